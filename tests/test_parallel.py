@@ -1,0 +1,43 @@
+"""Executors give the same results in the same order (lmi_codesign.parallel)."""
+
+import pytest
+
+from lmi_codesign.errors import InputFormatError
+from lmi_codesign.parallel import ExecutorSpec, resolve_executor, run_jobs
+
+
+def _job(seed: int, scale: float) -> float:
+    import numpy as np
+
+    return float(np.random.default_rng(seed).standard_normal() * scale)
+
+
+JOBS = [(s, 2.0) for s in range(5)]
+
+
+def test_serial_and_processes_agree():
+    serial = run_jobs(_job, JOBS)
+    procs = run_jobs(_job, JOBS, executor=ExecutorSpec("processes", workers=2))
+    assert serial == procs  # identical floats: the seeds fix everything
+
+
+def test_progress_called_for_every_job():
+    seen = []
+    run_jobs(_job, JOBS, progress=lambda i, r: seen.append(i))
+    assert sorted(seen) == list(range(len(JOBS)))
+
+
+def test_dask_local_cluster_agrees():
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            viaclient = run_jobs(_job, JOBS, executor=client)
+            viaaddress = run_jobs(_job, JOBS, executor=cluster.scheduler_address)
+    assert viaclient == run_jobs(_job, JOBS) == viaaddress
+
+
+@pytest.mark.parametrize("bad", ["threads", 3, "http://x"])
+def test_bad_executor_named(bad):
+    with pytest.raises(InputFormatError, match="executor"):
+        resolve_executor(bad)

@@ -1,0 +1,382 @@
+"""Closed loops affine in the tunable parameters: the data the LMI path works on.
+
+A structured controller (and any plant parameter block closed like one) is given by its
+controller matrix, affine in the tunable vector ``theta``,
+
+.. math::
+
+    \\mathcal K(\\theta) = \\begin{bmatrix} A_K & B_K \\\\ C_K & D_K \\end{bmatrix}
+    = M_0 + \\sum_i \\theta_i M_i ,
+
+and every requirement channel ``j`` by a plant ``P_j`` (``w_j -> z_j``) with the same
+controller-facing signals. When ``[B_K; D_K] D22 = 0`` the closed loop of each channel is affine
+in ``K`` (ALGORITHMS.md section 1; Gahinet & Apkarian, IJRNC 4(4), 1994, eq. (2.2)):
+
+.. math::
+
+    A_{cl} = \\tilde A + \\tilde B \\mathcal K \\tilde C, \\quad
+    B_{cl} = \\tilde B_1 + \\tilde B \\mathcal K \\tilde D_{21}, \\quad
+    C_{cl} = \\tilde C_1 + \\tilde D_{12} \\mathcal K \\tilde C, \\quad
+    D_{cl} = D_{11} + \\tilde D_{12} \\mathcal K \\tilde D_{21},
+
+with ``Ã = diag(A, 0)``, ``B̃ = [[0, B2], [I, 0]]``, ``C̃ = [[0, I], [C2, 0]]``,
+``B̃1 = [B1; 0]``, ``C̃1 = [C1, 0]``, ``D̃12 = [0, D12]``, ``D̃21 = [0; D21]``.
+
+:class:`AffineChannel` holds these matrices for one channel (in balanced state coordinates:
+a fixed diagonal similarity, recorded so that certificates map back), :class:`AffineLftProblem`
+the channels plus the parametrization and its bounds. The bounded-real matrix of section 1 and
+its floating-point check live here too, so that the dense step, the subspace step and the
+driver all test iterates the same way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import DimensionError, StructureError
+from ..norms import hinf_norm
+from ..systems import Plant, System
+
+__all__ = [
+    "AffineChannel",
+    "AffineLftProblem",
+    "brl_matrix",
+    "brl_margin",
+    "brl_passes",
+    "jacobi_max_eig",
+    "riccati_certificate",
+]
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class AffineChannel:
+    """One requirement channel in the affine closed-loop form (module docstring).
+
+    Attributes
+    ----------
+    name : str
+        Channel label (used in messages and results).
+    At, Bt, Ct, B1t, C1t, D12t, D21t, D11 : numpy.ndarray
+        ``Ã, B̃, C̃, B̃1, C̃1, D̃12, D̃21, D11`` in the scaled state coordinates
+        ``x = T x_s`` with ``T = diag(state_scale)``.
+    state_scale : numpy.ndarray
+        The diagonal of ``T`` (closed-loop states: plant states then controller states).
+    """
+
+    name: str
+    At: np.ndarray
+    Bt: np.ndarray
+    Ct: np.ndarray
+    B1t: np.ndarray
+    C1t: np.ndarray
+    D12t: np.ndarray
+    D21t: np.ndarray
+    D11: np.ndarray
+    state_scale: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Closed-loop order (plant states + controller states)."""
+        return self.At.shape[0]
+
+    @property
+    def nw(self) -> int:
+        return self.B1t.shape[1]
+
+    @property
+    def nz(self) -> int:
+        return self.C1t.shape[0]
+
+    def closed_loop(self, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(A_cl, B_cl, C_cl, D_cl)`` for the controller matrix ``K`` (scaled coordinates)."""
+        BK = self.Bt @ K
+        return (self.At + BK @ self.Ct, self.B1t + BK @ self.D21t,
+                self.C1t + self.D12t @ K @ self.Ct, self.D11 + self.D12t @ K @ self.D21t)
+
+    def rescaled(self, state_scale: np.ndarray, z_scale: float = 1.0) -> "AffineChannel":
+        """The channel in coordinates ``x_s = diag(state_scale)^-1 x_current``, ``z -> z_scale z``."""
+        s = np.asarray(state_scale, dtype=float)
+        return AffineChannel(self.name, self.At * s[None, :] / s[:, None], self.Bt / s[:, None],
+                             self.Ct * s[None, :], self.B1t / s[:, None],
+                             z_scale * self.C1t * s[None, :], z_scale * self.D12t, self.D21t,
+                             z_scale * self.D11, self.state_scale * s)
+
+
+@dataclass(frozen=True, eq=False)
+class AffineLftProblem:
+    """Channels affine in ``theta`` through ``K(theta) = M0 + sum_i theta_i Ms[i]``.
+
+    Attributes
+    ----------
+    channels : tuple of AffineChannel
+    M0 : numpy.ndarray
+        Constant part of the controller matrix, shape ``(nK + nu, nK + ny)``.
+    Ms : numpy.ndarray
+        Basis matrices, shape ``(n_theta, nK + nu, nK + ny)``.
+    lower, upper : numpy.ndarray
+        Bounds on ``theta`` (``-inf``/``inf`` allowed).
+    n_K : int
+        Controller order.
+    names : tuple of str
+        Parameter names.
+    z_scale : float
+        Every channel's ``z`` was multiplied by this factor: norms of the problem are
+        ``z_scale`` times the norms of the original channels.
+    """
+
+    channels: tuple[AffineChannel, ...]
+    M0: np.ndarray
+    Ms: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    n_K: int
+    names: tuple[str, ...] = ()
+    z_scale: float = 1.0
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "channels", tuple(self.channels))
+        if not self.channels:
+            raise StructureError("affine LFT problem: expected at least one channel, found none")
+        M0 = _frozen(self.M0)
+        Ms = np.asarray(self.Ms, dtype=float)
+        if Ms.ndim != 3 or Ms.shape[1:] != M0.shape:
+            raise DimensionError(f"affine LFT problem: expected Ms of shape (n_theta, "
+                                 f"{M0.shape[0]}, {M0.shape[1]}), found {Ms.shape}")
+        object.__setattr__(self, "M0", M0)
+        object.__setattr__(self, "Ms", _frozen(Ms))
+        m = Ms.shape[0]
+        lo = np.broadcast_to(np.asarray(self.lower, float), (m,))
+        hi = np.broadcast_to(np.asarray(self.upper, float), (m,))
+        if np.any(lo > hi):
+            i = int(np.argmax(lo > hi))
+            raise StructureError(f"affine LFT problem: parameter {i} has lower bound {lo[i]} > "
+                                 f"upper bound {hi[i]}")
+        object.__setattr__(self, "lower", _frozen(lo))
+        object.__setattr__(self, "upper", _frozen(hi))
+        names = tuple(self.names) or tuple(f"theta[{i}]" for i in range(m))
+        if len(names) != m:
+            raise StructureError(f"affine LFT problem: expected {m} parameter names, found "
+                                 f"{len(names)}")
+        object.__setattr__(self, "names", names)
+        for ch in self.channels:
+            if ch.Bt.shape[1] != M0.shape[0] or ch.Ct.shape[0] != M0.shape[1]:
+                raise DimensionError(
+                    f"channel {ch.name!r}: controller matrix shape {M0.shape} does not match "
+                    f"the channel's B~ ({ch.Bt.shape}) and C~ ({ch.Ct.shape})")
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_plants(cls, plants: Sequence[Plant], M0, Ms, *, n_K: int, u: Sequence[str],
+                    y: Sequence[str], lower=None, upper=None, names: Sequence[str] = (),
+                    channel_names: Sequence[str] = ()) -> "AffineLftProblem":
+        """Build from channel plants and an affine controller matrix.
+
+        Parameters
+        ----------
+        plants : sequence of Plant
+            One plant per channel; each must have the controls ``u`` and measurements ``y``.
+        M0, Ms : array_like
+            Controller matrix ``[[A_K, B_K], [C_K, D_K]] = M0 + sum_i theta_i Ms[i]``, rows
+            ``(controller states, u)``, columns ``(controller states, y)``.
+        n_K : int
+            Controller order.
+        u, y : sequence of str
+            Names of the plant signals the controller drives and reads (matrix order).
+
+        Raises
+        ------
+        StructureError
+            When ``[B_K; D_K] D22 != 0`` for some channel: the loop is then not affine in
+            ``theta`` (close such parameters into the plant first).
+        """
+        M0 = np.asarray(M0, dtype=float)
+        Ms = np.asarray(Ms, dtype=float).reshape((-1,) + M0.shape)
+        nu, ny = len(u), len(y)
+        if M0.shape != (n_K + nu, n_K + ny):
+            raise DimensionError(f"affine LFT problem: expected M0 of shape ({n_K + nu}, "
+                                 f"{n_K + ny}) for n_K={n_K}, {nu} controls, {ny} measurements; "
+                                 f"found {M0.shape}")
+        chans = []
+        for j, p in enumerate(plants):
+            label = channel_names[j] if channel_names else (p.name or f"channel {j}")
+            s = p.system
+            ui, yi = s.input_index(u), s.output_index(y)
+            wi, zi = s.input_index(p.w), s.output_index(p.z)
+            A, B2, B1 = s.A, s.B[:, ui], s.B[:, wi]
+            C2, C1 = s.C[yi, :], s.C[zi, :]
+            D11, D12 = s.D[np.ix_(zi, wi)], s.D[np.ix_(zi, ui)]
+            D21, D22 = s.D[np.ix_(yi, wi)], s.D[np.ix_(yi, ui)]
+            if np.any(D22):
+                cols = np.abs(np.concatenate([M0[None], Ms]))[:, :, n_K:].sum(axis=(0, 1))
+                if np.any(cols @ np.abs(D22) > 0):
+                    raise StructureError(
+                        f"channel {label!r}: D22 != 0 on measurements the controller reads "
+                        "([B_K; D_K] D22 != 0), so the closed loop is not affine in the "
+                        "parameters; close the offending parameters into the plant first")
+            n = A.shape[0]
+            At = sla.block_diag(A, np.zeros((n_K, n_K)))
+            Bt = np.block([[np.zeros((n, n_K)), B2], [np.eye(n_K), np.zeros((n_K, nu))]])
+            Ct = np.block([[np.zeros((n_K, n)), np.eye(n_K)], [C2, np.zeros((ny, n_K))]])
+            B1t = np.vstack([B1, np.zeros((n_K, B1.shape[1]))])
+            C1t = np.hstack([C1, np.zeros((C1.shape[0], n_K))])
+            D12t = np.hstack([np.zeros((C1.shape[0], n_K)), D12])
+            D21t = np.vstack([np.zeros((n_K, B1.shape[1])), D21])
+            chans.append(AffineChannel(label, At, Bt, Ct, B1t, C1t, D12t, D21t, D11,
+                                       np.ones(n + n_K)))
+        m = Ms.shape[0]
+        lo = np.full(m, -np.inf) if lower is None else lower
+        hi = np.full(m, np.inf) if upper is None else upper
+        return cls(tuple(chans), M0, Ms, lo, hi, n_K, tuple(names))
+
+    # ------------------------------------------------------------------ evaluation
+    @property
+    def n_theta(self) -> int:
+        return self.Ms.shape[0]
+
+    def K(self, theta: np.ndarray) -> np.ndarray:
+        """Controller matrix at ``theta``."""
+        return self.M0 + np.tensordot(np.asarray(theta, float), self.Ms, axes=1)
+
+    def dK(self, dtheta: np.ndarray) -> np.ndarray:
+        """Linear part of the controller matrix for a parameter step."""
+        return np.tensordot(np.asarray(dtheta, float), self.Ms, axes=1)
+
+    def closed_loops(self, theta: np.ndarray) -> list[System]:
+        """Closed loops (scaled coordinates and z) as :class:`System` objects."""
+        K = self.K(theta)
+        return [System(*ch.closed_loop(K), name=ch.name) for ch in self.channels]
+
+    def norms(self, theta: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+        """Per-channel H-infinity norms of the problem (``inf`` when unstable)."""
+        return np.array([hinf_norm(s, rtol=rtol).value for s in self.closed_loops(theta)])
+
+    def objective(self, theta: np.ndarray, rtol: float = 1e-9) -> float:
+        """``max_j ||T_j(theta)||_inf`` of the problem (scaled z)."""
+        return float(np.max(self.norms(theta, rtol)))
+
+    def in_bounds(self, theta: np.ndarray) -> bool:
+        t = np.asarray(theta, float)
+        return bool(np.all(t >= self.lower) and np.all(t <= self.upper))
+
+    # ------------------------------------------------------------------ scaling
+    def balanced(self, theta: np.ndarray, gamma: float | None = None) -> "AffineLftProblem":
+        """A copy with each channel's states balanced at ``theta`` and ``z`` scaled to ``gamma``.
+
+        The diagonal similarity comes from :func:`scipy.linalg.matrix_balance` of the
+        closed-loop ``[[A, B], [C, 0]]`` pattern (powers of two: exact in floating point).
+        With ``gamma`` given, every ``z`` is multiplied by ``1 / gamma`` so that the problem's
+        objective at ``theta`` is 1.
+        """
+        K = self.K(theta)
+        chans = []
+        c = 1.0 if gamma is None else 1.0 / float(gamma)
+        for ch in self.channels:
+            A, B, C, _ = ch.closed_loop(K)
+            n = A.shape[0]
+            big = np.block([[np.abs(A), np.abs(B).sum(axis=1, keepdims=True)],
+                            [np.abs(C).sum(axis=0, keepdims=True), np.zeros((1, 1))]])
+            big[np.arange(n), np.arange(n)] = 0.0
+            big[n, n] = 1.0
+            _, (scale, _) = sla.matrix_balance(big, permute=False, separate=True)
+            s = scale[:n] / scale[n]
+            chans.append(ch.rescaled(s, c))
+        return AffineLftProblem(tuple(chans), self.M0, self.Ms, self.lower, self.upper,
+                                self.n_K, self.names, self.z_scale * c, dict(self.meta))
+
+
+# ====================================================================== the BRL
+def brl_matrix(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, P: np.ndarray,
+               gamma: float) -> np.ndarray:
+    """Bounded-real matrix ``[[A'P+PA, PB, C'], [B'P, -g I, D'], [C, D, -g I]]`` (section 1)."""
+    nw, nz = B.shape[1], C.shape[0]
+    PA = P @ A
+    PB = P @ B
+    return np.block([[PA + PA.T, PB, C.T],
+                     [PB.T, -gamma * np.eye(nw), D.T],
+                     [C, D, -gamma * np.eye(nz)]])
+
+
+def jacobi_max_eig(M: np.ndarray) -> float:
+    """Largest eigenvalue of ``S M S`` with ``S = diag(|M_ii|)^-1/2`` (congruence: same inertia).
+
+    The Jacobi scaling makes the floating-point test independent of the units of the states,
+    which matters when ``P`` spans many orders of magnitude.
+    """
+    M = 0.5 * (M + M.T)
+    d = np.abs(np.diag(M)).copy()
+    d[d == 0] = 1.0
+    s = 1.0 / np.sqrt(d)
+    return float(np.linalg.eigvalsh(M * s[:, None] * s[None, :])[-1])
+
+
+#: Floating-point threshold: a Jacobi-scaled matrix counts as definite when its extreme
+#: eigenvalue is beyond ``VERIFY_TOL`` times its dimension (rounding of eigvalsh and of the
+#: assembly is ~ N * 1e-16 on a matrix with unit diagonal).
+VERIFY_TOL = 1e-13
+
+
+def brl_margin(A, B, C, D, P, gamma) -> tuple[float, float]:
+    """``(lambda_max(S L S), lambda_max(-S P S))`` with Jacobi scaling (floating point).
+
+    ``L`` is the BRL matrix at ``(P, gamma)``; both values below ``-VERIFY_TOL * N`` mean that
+    the iterate passes the floating-point check (it is a certificate *candidate*; only the
+    certification core proves anything).
+    """
+    L = brl_matrix(A, B, C, D, P, gamma)
+    return jacobi_max_eig(L), jacobi_max_eig(-np.asarray(P, float))
+
+
+def brl_passes(A, B, C, D, P, gamma) -> bool:
+    """True when :func:`brl_margin` passes its floating-point thresholds."""
+    if not np.all(np.isfinite(P)):
+        return False
+    lam, lamp = brl_margin(A, B, C, D, P, gamma)
+    N = A.shape[0] + B.shape[1] + C.shape[0]
+    return lam < -VERIFY_TOL * N and lamp < -VERIFY_TOL * max(A.shape[0], 1)
+
+
+def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = 1e-6
+                        ) -> np.ndarray | None:
+    """A ``P`` with the BRL matrix negative definite at ``gamma``, from a regularized Riccati.
+
+    Solves ``A'X + XA + C'C + eps I + (XB + C'D)(g^2 I - D'D)^-1 (B'X + D'C) = 0`` for its
+    stabilizing solution (scipy's generalized-Schur ARE solver, indefinite ``R``), which makes
+    the Schur complement of the ``gamma``-scaled BRL equal to ``-eps I``, and returns
+    ``P = X / gamma`` (the scaling between the ``gamma^2`` and ``gamma`` forms of the BRL).
+    ``eps`` runs from ``1e4 * rel_margin * ||C'C||`` down by factors of 100 until the
+    floating-point check :func:`brl_passes` passes; ``None`` when no candidate passes (``gamma`` below or too close to the norm,
+    or an ill-conditioned Riccati).
+    """
+    n = A.shape[0]
+    if n == 0:
+        return np.zeros((0, 0)) if np.linalg.norm(D, 2) < gamma else None
+    nw = B.shape[1]
+    R = D.T @ D - gamma**2 * np.eye(nw)
+    if np.max(np.linalg.eigvalsh(R)) >= 0:
+        return None
+    Q0 = C.T @ C
+    base = max(float(np.linalg.norm(Q0, 2)), float(np.linalg.norm(A, 2)) * 1e-3, 1e-12)
+    for k in range(8):
+        eps = rel_margin * base * 10.0 ** (4 - 2 * k)
+        try:
+            X = sla.solve_continuous_are(A, B, Q0 + eps * np.eye(n), R, s=C.T @ D)
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        if not np.all(np.isfinite(X)):
+            continue
+        X = 0.5 * (X + X.T)
+        P = X / gamma
+        if brl_passes(A, B, C, D, P, gamma):
+            return P
+    return None

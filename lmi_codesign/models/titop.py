@@ -310,7 +310,9 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
       an algebraic loop), ``{name}.d_Q[.]`` (strain-only displacement of Q relative to the
       clamp frame at P, ``Phi_Q eta``).
 
-    States ``{name}.eta{i}``, ``{name}.eta{i}_dot``. Ports: ``P`` (upstream), ``Q``
+    States ``{name}.weta{i}`` (``omega_i eta_i``: modal displacement scaled by the mode's
+    frequency, so that the realization stays well conditioned) and ``{name}.eta{i}_dot``
+    (modal velocity). Ports: ``P`` (upstream), ``Q``
     (downstream, with the ``d_Q`` deflection outputs).
 
     Properties (``TITOP.md`` sec. 1, checked in the tests): at DC the wrench at P is
@@ -320,18 +322,23 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
     """
     md = clamped_modes(segment, options)
     n, npz = md.n_modes, len(segment.patches)
-    Om2 = np.diag(md.omega**2)
-    ZOm = np.diag(2.0 * options.damping * md.omega)
-    I, Z0 = np.eye(n), np.zeros((n, n))
-    A = np.block([[Z0, I], [-Om2, -ZOm]])
+    w = md.omega
+    # state x = [Omega eta; eta'] (modal form scaled by the frequencies: A has eigenvalues of
+    # the same magnitudes as Omega itself instead of Omega^2, which keeps DC gains and
+    # frequency responses accurate when the modes span many decades)
+    Om = np.diag(w)
+    ZOm = np.diag(2.0 * options.damping * w)
+    Z0 = np.zeros((n, n))
+    A = np.block([[Z0, Om], [-Om, -ZOm]])
     Bacc = np.hstack([md.Phi_Q.T, -md.L_P, md.Phi_v])          # rows of eta''
     B = np.vstack([np.zeros((n, 6 + npz)), Bacc])
-    Cacc = np.hstack([-Om2, -ZOm])                              # eta'' = Cacc x + Bacc u
+    Cacc = np.hstack([-Om, -ZOm])                               # eta'' = Cacc x + Bacc u
+    Ceta = np.hstack([np.diag(1.0 / w), Z0])                    # eta = Ceta x
     C = np.vstack([md.Phi_Q @ Cacc,
                    -md.L_P.T @ Cacc,
-                   np.hstack([md.Phi_v.T, np.zeros((npz, n))]),
-                   np.hstack([md.Phi_v.T, np.zeros((npz, n))]),
-                   np.hstack([md.Phi_Q, np.zeros((3, n))])])
+                   md.Phi_v.T @ Ceta,
+                   md.Phi_v.T @ Ceta,
+                   md.Phi_Q @ Ceta])
     tau = md.tau_QP
     Dfeed = np.zeros((6, 6 + npz))
     Dfeed[:3, 3:6] = tau
@@ -348,8 +355,8 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
     inputs = list(WQ) + list(aP) + v
     outputs = (list(aQ) + list(WP) + [f"{name}.Q{k + 1}" for k in range(npz)]
                + [f"{name}.gc{k + 1}" for k in range(npz)] + list(dQ))
-    states = [f"{name}.eta{i + 1}" for i in range(n)] + [f"{name}.eta{i + 1}_dot"
-                                                         for i in range(n)]
+    states = [f"{name}.weta{i + 1}" for i in range(n)] + [f"{name}.eta{i + 1}_dot"
+                                                          for i in range(n)]
     system = System(A, B, C, D, inputs, outputs, states, name)
     ports = (Port("P", UPSTREAM, aP, WP, (0.0, 0.0)),
              Port("Q", DOWNSTREAM, aQ, WQ, (segment.length, 0.0), deflection=dQ))

@@ -1,0 +1,269 @@
+"""The ELMO model: check values of ELMO.md / TITOP.md, analytic rigid-body and beam results.
+
+Reference values come from (a) closed-form mechanics evaluated here (rigid mass matrix, beam
+compliance with the patch zones), (b) the check values of the project references ``ELMO.md`` and
+``TITOP.md`` (an independent FE model, 10 elements per segment), quoted with their digits.
+
+Numerical tolerance of DC gains: they are computed through the assembled realization, whose A
+matrix is strongly non-normal (condition number ~1e10 for ELMO: the payload and the static
+attachment vectors couple the segment coordinates), so ``D - C A^-1 B`` carries a relative error
+of order 1e-8; such comparisons use ``rtol = 1e-7``.
+"""
+
+RTOL_DC = 1e-7
+
+import json
+
+import numpy as np
+import pytest
+
+from lmi_codesign.cli import main
+from lmi_codesign.errors import ChannelError, ModelError
+from lmi_codesign.io import read_plant
+from lmi_codesign.models.elmo import ElmoConfig, build_elmo, mast_section
+from lmi_codesign.models.piezo import PiezoPatch
+
+Ls, ms, RHO = 4.06, 2.737, 2.737 / 4.06
+BARE = dict(patch_stiffness=False, patch_mass=False)
+
+
+@pytest.fixture(scope="module")
+def tab():
+    return build_elmo()
+
+
+@pytest.fixture(scope="module")
+def bare():
+    return build_elmo(**BARE)
+
+
+def analytic_mass_matrix(n, mt, patches=False):
+    """Rigid mass at G of hub + straight mast along x from P = (0, 1) + point payload."""
+    Lm = n * Ls
+    m = 500 + n * ms + mt
+    sx = RHO * Lm**2 / 2 + mt * Lm            # static moment along x (couples y and theta)
+    sy = n * ms + mt                          # mass at y = 1 (couples x and theta)
+    J = 250 + RHO * (Lm**3 / 3 + Lm) + mt * (Lm**2 + 1)
+    if patches:
+        p = PiezoPatch(0.0)
+        for k in range(n):
+            xc = k * Ls + p.length / 2
+            m += p.mass
+            sx += p.mass * xc
+            sy += p.mass
+            J += p.mass * (xc**2 + p.length**2 / 12 + 1)
+    return np.array([[m, 0, -sy], [0, m, sx], [-sy, sx, J]])
+
+
+def test_rigid_mass_matrix_matches_titop_check_matrix(bare):
+    M = bare.rigid_mass_matrix(60.0)
+    check = np.array([[568.2, 0, -68.2], [0, 568.2, 780.8], [-68.2, 780.8, 9625.4]])  # TITOP.md 6
+    np.testing.assert_allclose(M, check, atol=0.05)
+    np.testing.assert_allclose(M, analytic_mass_matrix(3, 60.0), rtol=RTOL_DC, atol=1e-6)
+
+
+@pytest.mark.parametrize("n,mt", [(1, 70.0), (3, 65.0), (5, 60.0)])
+def test_rigid_mass_matrix_with_patches_is_analytic_and_equals_inverse_dc_dynamics(n, mt):
+    model = build_elmo(segments=n, payload_mass=mt)
+    M = model.rigid_mass_matrix()
+    np.testing.assert_allclose(M, analytic_mass_matrix(n, mt, patches=True), rtol=RTOL_DC,
+                               atol=1e-6)
+    # the same matrix through the hub's direct dynamics of the closed assembly
+    acc = model.acceleration_system().subsystem(["Fx_hub", "Fy_hub", "T_hub"],
+                                                ["ax_hub", "ay_hub", "theta_ddot"])
+    np.testing.assert_allclose(np.linalg.inv(acc.dcgain()), M, rtol=RTOL_DC, atol=1e-6)
+
+
+def test_first_mode_antiresonance_and_mass_sensitivity_match_elmo_check_values(bare):
+    f = bare.flexible_frequencies(60.0)
+    assert f[0] == pytest.approx(0.4351, abs=5e-5)                      # TITOP.md 6, ELMO.md
+    assert bare.flexible_frequencies(70.0)[0] / f[0] - 1 == pytest.approx(-0.014, abs=5e-4)
+    acc = bare.acceleration_system(60.0).subsystem(["T_hub"], ["theta_ddot"])
+    zeros = np.linalg.eigvals(acc.A - acc.B @ acc.C / acc.D[0, 0])
+    z1 = np.min(np.abs(zeros[zeros.imag > 0])) / (2 * np.pi)
+    assert z1 == pytest.approx(0.0860, abs=5e-5)                          # ELMO.md
+    assert acc.D[0, 0] == pytest.approx(1 / 250, rel=5e-3)               # high-frequency 1/J_h
+    clamped = build_elmo(hub="clamped", **BARE).flexible_frequencies(60.0)[0]
+    assert clamped == pytest.approx(0.081, abs=5e-4)                      # ELMO.md
+
+
+@pytest.mark.parametrize("variant", ["tabulated", "calibrated"])
+def test_truncation_with_static_augmentation_keeps_first_frequency(variant):
+    full = build_elmo(variant=variant, modes=None).flexible_frequencies()
+    for modes in (1, 2, 4):
+        f = build_elmo(variant=variant, modes=modes).flexible_frequencies()
+        assert abs(f[0] / full[0] - 1) < 1e-3
+        assert abs(f[1] / full[1] - 1) < 1e-3
+    plain = build_elmo(variant=variant, modes=2, static_augmentation=False).flexible_frequencies()
+    assert plain[0] / full[0] - 1 > 0.05          # TITOP.md sec. 1: +7.2 % without it
+
+
+def test_calibration_solves_for_the_paper_first_mode():
+    cal = build_elmo(variant="calibrated", **BARE)
+    assert cal.flexible_frequencies()[0] == pytest.approx(0.62, rel=1e-6)
+    assert cal.ei_factor == pytest.approx(2.03, abs=0.005)                # ELMO.md flag 2
+    acc = cal.acceleration_system().subsystem(["T_hub"], ["theta_ddot"])
+    zeros = np.linalg.eigvals(acc.A - acc.B @ acc.C / acc.D[0, 0])
+    assert np.min(np.abs(zeros[zeros.imag > 0])) / (2 * np.pi) == pytest.approx(0.1225, abs=5e-5)
+    other = build_elmo(variant="calibrated", segments=2)
+    assert other.flexible_frequencies()[0] == pytest.approx(0.62, rel=1e-6)
+    assert other.ei_factor < cal.ei_factor    # a shorter mast needs less stiffness
+
+
+def test_tip_misalignment_compliance_bare_mast_is_l3_over_3ei():
+    model = build_elmo(hub="clamped", **BARE)
+    Lm = 3 * Ls
+    c = model.acceleration_system().subsystem(["Fy_tip"], ["y_tip"]).dcgain()[0, 0]
+    assert c == pytest.approx(6.2350e-2, abs=5e-6)                      # TITOP.md sec. 3
+    assert c == pytest.approx(Lm**3 / (3 * mast_section().EI), rel=RTOL_DC)
+
+
+def test_tip_misalignment_compliance_with_patch_zones_is_analytic():
+    model = build_elmo(hub="clamped", modes=2)
+    Lm, EI = 3 * Ls, mast_section().EI
+    p = PiezoPatch(0.0)
+    dEI = p.section_increment()[1]
+    c = Lm**3 / (3 * EI)
+    for k in range(3):
+        a, b = k * Ls, k * Ls + p.length
+        c -= ((Lm - a) ** 3 - (Lm - b) ** 3) / 3 * (1 / EI - 1 / (EI + dEI))
+    got = model.acceleration_system().subsystem(["Fy_tip"], ["y_tip"]).dcgain()[0, 0]
+    assert got == pytest.approx(c, rel=RTOL_DC)
+
+
+def test_piezo_static_authority_matches_check_values_and_beam_theory(tab):
+    s = tab.summary()
+    auth = np.array(s.patch["tip_authority"])
+    np.testing.assert_allclose(np.abs(auth) * 1e6, [0.63, 0.42, 0.21], atol=0.006)  # TITOP.md 2
+    p = PiezoPatch(0.0)
+    rot = p.actuation_gain * p.length / (mast_section().EI + p.section_increment()[1])
+    lever = np.array([3 * Ls - (k * Ls + p.length / 2) for k in range(3)])
+    # rtol 1e-5: a self-equilibrated load excites many assembled modes whose contributions to
+    # the static tip deflection largely cancel; the DC gain of the realization loses ~1e-6
+    np.testing.assert_allclose(auth, rot * lever, rtol=1e-5)
+    np.testing.assert_allclose(s.patch["charge_per_volt_dc"], 1.856e-8, atol=0.0005e-8)
+
+
+def test_assembled_v_to_q_is_collocated():
+    acc = build_elmo(damping=0.0).acceleration_system()
+    for k in (1, 3):
+        sub = acc.subsystem([f"v{k}"], [f"Q{k}"])
+        p = np.sort(np.abs(sub.poles().imag))[::2]
+        z = np.linalg.eigvals(sub.A - sub.B @ sub.C / sub.D[0, 0])
+        z = np.sort(np.abs(z.imag))[::2]
+        tol = 1e-8 * p
+        assert np.all(p <= z + tol) and np.all(z[:-1] <= p[1:] + tol[1:])
+        assert z[0] > p[0] * (1 + 1e-6)        # the first flexible mode is coupled
+        assert sub.dcgain()[0, 0] > PiezoPatch(0.0).blocked_capacitance
+
+
+@pytest.mark.parametrize("mass", [60.0, 62.5, 67.3, 70.0])
+def test_lfr_at_delta_equals_direct_rebuild_with_that_mass(tab, mass):
+    closed = tab.closed_system(mass)
+    direct = tab.direct_system(mass)
+    assert closed.inputs == direct.inputs and closed.outputs == direct.outputs
+    assert closed.states == direct.states
+    for a, b in ((closed.A, direct.A), (closed.B, direct.B), (closed.C, direct.C),
+                 (closed.D, direct.D)):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * np.abs(b).max())
+    plant = tab.plant(["T_tip"], ["T_hub"], ["y_tip"], ["theta"])
+    via_plant = plant.with_parameters({"payload_mass": mass}).system
+    ref = direct.subsystem(["T_tip", "T_hub"], ["y_tip", "theta"])
+    w = np.array([0.3, 2.0, 13.0])
+    np.testing.assert_allclose(via_plant.freqresp(w), ref.freqresp(w), rtol=RTOL_DC)
+
+
+def test_hub_angle_is_a_double_integrator_of_the_hub_acceleration(tab):
+    full = tab.closed_system()
+    lam = full.poles()
+    at_zero = np.abs(lam) < 1e-9
+    assert np.count_nonzero(at_zero) == 2
+    assert np.all(lam[~at_zero].real < 0)
+    assert set(tab.rigid_states) <= set(full.states)
+    s = 1j * 1.3
+    G = full.subsystem(["T_hub", "T_tip"], ["theta", "theta_dot", "theta_ddot"]).evaluate(s)
+    np.testing.assert_allclose(G[2], s**2 * G[0], rtol=1e-10)
+    np.testing.assert_allclose(G[1], s * G[0], rtol=1e-10)
+    # the misalignment and the charges do not see the rigid motion
+    cols = [full.states.index(x) for x in tab.rigid_states]
+    rows = full.output_index(["y_tip"] + list(tab.charges))
+    assert np.all(full.C[np.ix_(rows, cols)] == 0)
+    # the acceleration perturbation enters theta_ddot one-to-one at all frequencies
+    a = full.subsystem(["a_dist_hub"], ["theta_ddot", "y_tip"]).evaluate(s)
+    assert a[0, 0] == pytest.approx(1.0, rel=1e-12) and abs(a[1, 0]) < 1e-12
+
+
+def test_strategy_plants_channels_and_no_algebraic_loop(tab):
+    sizes = {"I": (1, 1), "II": (1, 2), "III": (4, 4), "IV": (4, 5)}
+    for name, (nu, ny) in sizes.items():
+        p = tab.strategy_plant(name)
+        assert (len(p.u), len(p.y)) == (nu, ny)
+        assert p.w_delta == ("w_mass_x", "w_mass_y") and p.parameters[0].name == "payload_mass"
+        assert np.all(p.D22 == 0)            # bridged charges: no feedthrough from v or T
+        assert p.metadata["strategy"] == name
+    p = tab.strategy_plant("IV", lfr=False, payload_mass=66.0)
+    assert p.z == ("theta_ddot", "z_y_tip") and not p.parameters
+    assert p.metadata["payload_mass"] == 66.0
+    with pytest.raises(ChannelError, match="lfr=False"):
+        tab.plant(["T_tip"], ["T_hub"], ["y_tip"], ["theta"], payload_mass=61.0)
+    with pytest.raises(ChannelError, match="strategy"):
+        tab.strategy_plant("V")
+    with pytest.raises(ChannelError):
+        tab.plant(["T_nowhere"], ["T_hub"], ["y_tip"], ["theta"])
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(segments=0), "at least one"), (dict(segments=-2), "at least one"),
+    (dict(payload_mass=75.0), "outside"), (dict(payload_mass=59.9), "outside"),
+    (dict(patch_position=4.0), "outside"), (dict(patch_position=(0.0, 1.0)), "positions"),
+    (dict(variant="exact"), "variant"), (dict(damping=-0.01), "damping"),
+    (dict(mass_range=(70.0, 60.0)), "range"), (dict(eps33=1.59e-12), "k31"),
+    (dict(hub="floating"), "hub"), (dict(modes=0), "modes")])
+def test_bad_elmo_options_raise_model_error(kwargs, match):
+    with pytest.raises(ModelError, match=match):
+        ElmoConfig(**kwargs)
+
+
+def test_mass_outside_range_on_an_existing_model_raises(tab):
+    with pytest.raises(ModelError, match="outside"):
+        tab.closed_system(71.0)
+
+
+def test_summary_lists_ours_beside_the_paper(tab):
+    s = tab.summary()
+    d = s.to_dict()
+    assert d["flexible_frequencies_hz"] == sorted(d["flexible_frequencies_hz"])
+    assert d["paper"]["first_flexible_mode_hz"] == 0.62
+    assert d["paper"]["inertia_G_kgm2"] == 9800.0
+    text = s.format()
+    for needle in ("0.62 Hz", "9800", "1.59e-08", "17", "double integrator"):
+        assert needle in text
+    assert s.n_states == tab.system.n_states == 2 + 3 * 2 * (4 + 3 + 1)
+
+
+def test_cli_json_and_export(tmp_path, capsys):
+    assert main(["model", "elmo", "--json", "--variant", "calibrated", "--segments", "2"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in ("variant", "segments", "payload_mass", "n_states", "flexible_frequencies_hz",
+                "rigid_mass_matrix_G"):
+        assert key in d
+    assert d["variant"] == "calibrated" and d["segments"] == 2
+    assert d["flexible_frequencies_hz"][0] == pytest.approx(0.62, rel=1e-6)
+    assert np.asarray(d["rigid_mass_matrix_G"]).shape == (3, 3)
+    out = tmp_path / "elmo.json"
+    assert main(["model", "elmo", "--export", str(out), "--strategy", "III"]) == 0
+    capsys.readouterr()
+    p = read_plant(out)
+    ref = build_elmo().strategy_plant("III")
+    assert p.u == ref.u and p.y == ref.y and p.w_delta == ref.w_delta
+    np.testing.assert_allclose(p.system.A, ref.system.A)
+    mat = tmp_path / "elmo.mat"
+    assert main(["model", "elmo", "--export", str(mat), "--mass", "64"]) == 0
+    capsys.readouterr()
+    pm = read_plant(mat)
+    refm = build_elmo(payload_mass=64.0).strategy_plant("IV", lfr=False)
+    np.testing.assert_allclose(pm.B2, refm.B2, rtol=1e-12)
+    np.testing.assert_allclose(pm.C1, refm.C1, rtol=1e-12)
+    assert main(["model", "elmo", "--mass", "90"]) == 2
+    assert main(["model", "elmo", "--segments", "0"]) == 2
+    capsys.readouterr()

@@ -126,7 +126,7 @@ def test_several_patches_on_one_segment():
     s = sys_of(seg, modes=None)
     dc = s.subsystem(["s.v1", "s.v2"], ["s.Q1", "s.Q2"]).dcgain()
     np.testing.assert_allclose(dc, dc.T, rtol=1e-10, atol=1e-12 * dc[0, 0])   # reciprocity
-    assert abs(dc[0, 1]) < 1e-3 * dc[0, 0]                     # disjoint patches: no static coupling
+    assert abs(dc[0, 1]) < 1e-3 * dc[0, 0]          # disjoint patches: no static coupling
 
 
 @pytest.mark.parametrize("start", [-0.01, 4.0, 4.1])

@@ -38,11 +38,43 @@ Data choices (each is also listed by :meth:`ElmoModel.summary`):
   flag 4).
 * **Payload**: point mass at the mast tip (J_t = 0), LFR nominal 65 kg, scale 5 kg.
 
-The full system's signals (see :data:`INPUTS`, :data:`OUTPUTS`) serve every strategy of the
-paper; :meth:`ElmoModel.plant` picks w/u/z/y. The hub angle states ``att.theta`` and
-``att.theta_dot`` integrate the hub angular acceleration: the open loop has the rigid-body
-**double integrator** (two poles at 0); all other poles are the damped flexible modes of the
-free-floating assembly. :meth:`ElmoModel.acceleration_system` gives the model without it.
+Signals of the full system (SI units; hub frame, x along the mast, y lateral):
+
+====================================  =========================================================
+inputs
+``T_hub``, ``Fx_hub``, ``Fy_hub``     control torque and forces at G
+``T_dist_hub``, ``F[xy]_dist_hub``    disturbance torque and forces at G (same entry point)
+``a_dist_hub``                        angular-acceleration perturbation [rad/s^2] added to the
+                                      hub angular acceleration *before the attitude integrator*:
+                                      it reaches ``theta``, ``theta_dot``, ``theta_ddot`` and not
+                                      the structure, so ``a_dist_hub -> theta_ddot`` in closed
+                                      loop is the output sensitivity ``1 / (1 + G K)`` of the
+                                      SOTAS template (an acceleration acting on the structure is
+                                      the torque ``J_h a``: use ``T_dist_hub``)
+``T_tip``, ``Fx_tip``, ``Fy_tip``     external wrench on the payload at the mast tip (e.g. the
+                                      paper's thermal torque)
+``v1`` ... ``vN``                     patch voltages [V]
+``w_mass_x``, ``w_mass_y``            payload-mass LFR channel (``w = delta z``)
+outputs
+``theta``, ``theta_dot``              hub angle and rate (attitude integrator states)
+``theta_ddot``                        hub angular acceleration (with ``a_dist_hub``)
+``ax_hub``, ``ay_hub``                translational acceleration of G
+``y_tip``                             tip misalignment: lateral strain-only displacement of the
+                                      tip relative to the hub line of sight (the hub x axis
+                                      through P), ``sum_i dy_i + (N - i) L dphi_i``
+                                      (``TITOP.md`` sec. 3); no rigid-body motion in it
+``ax_tip``, ``ay_tip``, ``atheta_tip``  absolute acceleration of the mast tip
+``gc1`` ... ``gcN``                   bridged charges ``Q - C_S v`` [C] (no feedthrough)
+``Q1`` ... ``QN``                     total charges [C] (with ``C_S v``)
+``z_mass_x``, ``z_mass_y``            payload-mass LFR channel
+====================================  =========================================================
+
+:meth:`ElmoModel.plant` and :meth:`ElmoModel.strategy_plant` pick w/u/z/y. The hub angle
+states ``att.theta`` and ``att.theta_dot`` integrate the hub angular acceleration: the open loop
+has the rigid-body **double integrator** (two poles at 0, :attr:`ElmoModel.rigid_states`); all
+other poles are the damped flexible modes of the free-floating assembly (the hub translations
+are not integrated: they appear only as accelerations). :meth:`ElmoModel.acceleration_system`
+gives the model without the integrator.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .elmo import (EPS33_PAPER, PAPER, SEGMENT_LENGTH, SEGMENT_MASS, _assemble, elmo_fe_model,
+from .elmo import (ATTACHMENT, EPS33_PAPER, PAPER, SEGMENT_LENGTH, SEGMENT_MASS, _assemble, elmo_fe_model,
                    mast_section)
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -139,6 +139,7 @@ def summarize(model: "ElmoModel") -> ElmoSummary:
     fe_bare, _ = elmo_fe_model(bare, model.ei_factor, m)
     f_bare = float(fe_bare.frequencies(count=4)[0][0])
     md = cfg.modes
+    lever2 = cfg.mast_length**2 + ATTACHMENT[1] ** 2     # squared distance G -> tip
     modes_txt = ("all FE modes" if md is None else
                  f"{md} clamped modes" + (" + static augmentation" if cfg.static_augmentation
                                           else " (no static augmentation)"))
@@ -154,8 +155,10 @@ def summarize(model: "ElmoModel") -> ElmoSummary:
          f"{cfg.calibration_mass:g} kg payload) so that the first free-floating mode is "
          f"{cfg.target_frequency_hz:g} Hz"),
         f"inertia at G: ours {M[2, 2]:.1f} kg m^2 at {m:g} kg vs the paper's 9800 "
-        f"(point payload at the tip of a {cfg.mast_length:.2f} m mast; the paper's N, payload "
-        "mass or inertia at the quoted 9800 are not stated)",
+        f"({100 * (M[2, 2] / PAPER['inertia_G_kgm2'] - 1):+.1f} %); with our data 9800 would "
+        f"need a payload of {m + (PAPER['inertia_G_kgm2'] - M[2, 2]) / lever2:.1f} kg (point "
+        f"mass at the tip of the {cfg.mast_length:.2f} m mast); the paper states neither N nor "
+        "the payload mass of its 9800",
         f"eps33^T = {cfg.eps33:.3g} F/m used; the paper prints {EPS33_PAPER:g} F/m, below the "
         "vacuum permittivity, which gives k31^2 = 708 and a negative blocked capacitance",
         f"patch: {patch.length * 1e3:g} x {patch.width * 1e3:g} x {patch.thickness * 1e3:g} mm at "

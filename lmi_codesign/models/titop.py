@@ -30,6 +30,11 @@ Equations, with modal damping ``Z = diag(xi)``:
     W_{B/A,P} = -M_{PP} a_P - L_P^T\\ddot\\eta + \\tau_{QP}^T W_{C/B,Q},\\quad
     Q = \\Phi_v^T\\eta + C_S v .
 
+State space (``TITOP.md`` sec. 1, in scaled modal coordinates): the state is
+``x = [Omega eta; eta']`` so that ``A = [[0, Omega], [-Omega, -2 Z Omega]]``; this is the same
+system as ``TITOP.md``'s ``x = [eta; eta']`` realization, with an A matrix whose norm is
+``max(omega)`` instead of ``max(omega)^2`` (better conditioned when the modes span decades).
+
 Note on the charge row: ``Q`` is a displacement-level output (charge follows strain), so its
 feedthrough is ``[0, 0, C_S]``. ``TITOP.md`` sec. 2 lists ``[Phi_v' Phi_Q', -Phi_v' L_P, C_S]``,
 which would be the feedthrough of ``Phi_v' eta''`` (an acceleration-level quantity) and
@@ -145,7 +150,7 @@ class BeamSegment:
         return BeamMesh.uniform(self.length, self.section, self.n_elements, breaks, overlays)
 
     def patch_vectors(self, mesh: BeamMesh) -> np.ndarray:
-        """FE load/charge vectors ``b_v`` (one column per patch): ``g_a (e_phi(x2) - e_phi(x1))``."""
+        """FE load/charge vectors ``b_v``, one column per patch: ``g_a (e_phi(x2) - e_phi(x1))``."""
         b = np.zeros((3 * mesh.n_nodes, len(self.patches)))
         for k, p in enumerate(self.patches):
             b[3 * mesh.node_at(p.start) + 2, k] -= p.actuation_gain
@@ -206,6 +211,9 @@ class ClampedModes:
         Kept clamped modes and static vectors added.
     n_fe_modes : int
         Number of clamped FE modes available (``3 * (nodes - 1)``).
+    static_compliance_Q : (3, 3) array
+        Exact FE flexibility at Q of the clamped segment, ``S_Q K_qq^-1 S_Q'`` (reference for
+        the truncated models).
     """
 
     omega: np.ndarray

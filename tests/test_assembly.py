@@ -7,6 +7,8 @@ mechanics evaluated by hand.
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lmi_codesign.errors import ChannelError, ModelError
 from lmi_codesign.models.assembly import Assembly, build_chain
@@ -36,7 +38,7 @@ def chain(n, clamped=False, payload=60.0, opts=FULL):
                        payload_block(Payload(payload)))
 
 
-def fe_chain(n, clamped=False, payload=60.0):
+def fe_chain(n, clamped=False, payload=60.0, nodes_out=None):
     fm = FrameModel()
     g = fm.add_rigid_body(500.0, 250.0, (0.0, 0.0))
     node = fm.add_node((0.0, 1.0))
@@ -44,7 +46,10 @@ def fe_chain(n, clamped=False, payload=60.0):
     if clamped:
         fm.fix(g)
     for _ in range(n):
-        node = fm.add_beam(node, 0.0, SEG.mesh())[-1]
+        beam = fm.add_beam(node, 0.0, SEG.mesh())
+        if nodes_out is not None:
+            nodes_out.append(beam)
+        node = beam[-1]
     fm.add_mass(node, np.diag([payload, payload, 0.0]))
     return fm
 
@@ -56,6 +61,62 @@ def test_chained_titop_poles_equal_monolithic_fe_poles(n, clamped):
     assert n_rigid == (0 if clamped else 3)
     assert f_titop.size == f_fe.size            # all FE modes kept: same number of flexible modes
     np.testing.assert_allclose(f_titop, f_fe, rtol=1e-7)
+
+
+def test_chained_titop_transfers_equal_monolithic_fe_transfers():
+    # hub torque -> hub angular acceleration, patch 1 voltage -> its charge (validates the
+    # charge row Q = Phi_v' eta + C_S v), tip force -> tip acceleration; undamped, off resonance
+    sysm = chain(3).build({"T": "hub.W_ext[t]", "v1": "s1.v1", "Fy": "payload.W_ext[y]"},
+                          {"aG": "hub.a_G[t]", "Q1": "s1.Q1", "ay": "s3.a_Q[y]"})
+    beams = []
+    fm = fe_chain(3, nodes_out=beams)
+    K, M, T = fm.matrices()
+    patch = SEG.patches[0]
+    mesh = SEG.mesh()
+
+    def unit(node, comp):
+        e = np.zeros(T.shape[0])
+        e[fm.dof(node, comp)] = 1.0
+        return T.T @ e
+    g, tip = 0, beams[-1][-1]
+    b = patch.actuation_gain * (unit(beams[0][mesh.node_at(patch.end)], 2)
+                                - unit(beams[0][mesh.node_at(patch.start)], 2))
+    F = np.column_stack([unit(g, 2), b, unit(tip, 1)])
+    O = np.vstack([unit(g, 2), b, unit(tip, 1)])
+    for f_hz in (0.2, 1.1, 3.7, 9.0):
+        w = 2 * np.pi * f_hz
+        X = O @ np.linalg.solve(K - w**2 * M, F)
+        fe = np.vstack([-w**2 * X[0], X[1], -w**2 * X[2]])
+        fe[1, 1] += patch.blocked_capacitance
+        got = sysm.evaluate(1j * w)
+        assert np.abs(got.imag).max() < 1e-9 * np.abs(got).max()
+        for r in range(3):   # per output row (different units)
+            np.testing.assert_allclose(got.real[r], fe[r], rtol=1e-7,
+                                       atol=1e-9 * np.abs(fe[r]).max())
+
+
+@settings(max_examples=12, deadline=None)
+@given(n=st.integers(1, 3), angles=st.lists(st.floats(-3.0, 3.0), min_size=3, max_size=3),
+       length=st.floats(0.5, 6.0), payload=st.floats(1.0, 100.0), clamped=st.booleans())
+def test_random_planar_chains_match_monolithic_fe(n, angles, length, payload, clamped):
+    seg = BeamSegment(length, EA, EI, RHO_A, n_elements=4)
+    blocks = [titop_segment(seg, FULL, f"s{i + 1}") for i in range(n)]
+    asm = build_chain(hub_block(RigidHub(), clamped=clamped), blocks,
+                      payload_block(Payload(payload)), angles=angles[:n])
+    fm = FrameModel()
+    g = fm.add_rigid_body(500.0, 250.0, (0.0, 0.0))
+    node = fm.add_node((0.0, 1.0))
+    fm.link(node, g)
+    if clamped:
+        fm.fix(g)
+    total = 0.0
+    for a in angles[:n]:
+        total += a
+        node = fm.add_beam(node, total, seg.mesh())[-1]
+    fm.add_mass(node, np.diag([payload, payload, 0.0]))
+    np.testing.assert_allclose(asm.port_position(f"s{n}.Q"), fm.positions[node], atol=1e-12)
+    f_fe, _ = fm.frequencies()
+    np.testing.assert_allclose(titop_freqs(asm.build()), f_fe, rtol=1e-6)
 
 
 def tree_models():

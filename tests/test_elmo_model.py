@@ -267,3 +267,20 @@ def test_cli_json_and_export(tmp_path, capsys):
     assert main(["model", "elmo", "--mass", "90"]) == 2
     assert main(["model", "elmo", "--segments", "0"]) == 2
     capsys.readouterr()
+
+
+def test_channel_selection_duplicates_shared_signals_and_convenience_builders(tab):
+    from lmi_codesign.models.elmo import elmo_plant, elmo_system
+    p = tab.plant(w=["T_hub", "T_tip"], u=["T_hub"], z=["theta", "y_tip"], y=["theta"],
+                  lfr=False)
+    assert p.w == ("w_T_hub", "T_tip") and p.z == ("z_theta", "y_tip")
+    np.testing.assert_allclose(p.B1[:, 0], p.B2[:, 0])
+    np.testing.assert_allclose(p.C1[0], p.C2[0])
+    sysm = elmo_system(segments=2)
+    assert {"v1", "v2", "w_mass_x"} <= set(sysm.inputs)
+    assert {"gc1", "gc2", "Q2", "z_mass_y"} <= set(sysm.outputs) and "gc3" not in sysm.outputs
+    q = elmo_plant(segments=2, w=["T_tip"], u=["T_hub", "v1", "v2"], z=["y_tip"],
+                   y=["theta", "gc1", "gc2"])
+    assert q.parameters[0].name == "payload_mass" and len(q.u) == 3
+    with pytest.raises(ChannelError, match="twice"):
+        tab.plant(["T_tip", "T_tip"], ["T_hub"], ["y_tip"], ["theta"])

@@ -32,42 +32,42 @@ Data choices (each is also listed by :meth:`ElmoModel.summary`):
 * **Patch position**: at the root of each segment (x = 0 to 80 mm), configurable.
 * **Damping**: modal damping ratio 0.005 on every clamped segment mode (not in the paper).
 * **Modes**: 4 clamped modes per segment plus static augmentation (3 attachment vectors at Q and
-  1 patch shape), which keeps the assembled frequencies within 1e-6 of the full FE; ``modes =
+  1 patch shape), which keeps the first three assembled frequencies within 1e-5 of the full
+  FE model (the first two within 1e-6) with 16 states per segment instead of 66; ``modes =
   None`` keeps all FE modes.
 * **Misalignment spec**: 0.08 deg and 17 mm (the paper's "5 arcsec" is a typo, ``ELMO.md``
   flag 4).
 * **Payload**: point mass at the mast tip (J_t = 0), LFR nominal 65 kg, scale 5 kg.
 
-Signals of the full system (SI units; hub frame, x along the mast, y lateral):
+Signals of the full system (SI units; hub frame, x along the mast, y lateral).
 
-====================================  =========================================================
-inputs
-``T_hub``, ``Fx_hub``, ``Fy_hub``     control torque and forces at G
-``T_dist_hub``, ``F[xy]_dist_hub``    disturbance torque and forces at G (same entry point)
-``a_dist_hub``                        angular-acceleration perturbation [rad/s^2] added to the
-                                      hub angular acceleration *before the attitude integrator*:
-                                      it reaches ``theta``, ``theta_dot``, ``theta_ddot`` and not
-                                      the structure, so ``a_dist_hub -> theta_ddot`` in closed
-                                      loop is the output sensitivity ``1 / (1 + G K)`` of the
-                                      SOTAS template (an acceleration acting on the structure is
-                                      the torque ``J_h a``: use ``T_dist_hub``)
-``T_tip``, ``Fx_tip``, ``Fy_tip``     external wrench on the payload at the mast tip (e.g. the
-                                      paper's thermal torque)
-``v1`` ... ``vN``                     patch voltages [V]
-``w_mass_x``, ``w_mass_y``            payload-mass LFR channel (``w = delta z``)
-outputs
-``theta``, ``theta_dot``              hub angle and rate (attitude integrator states)
-``theta_ddot``                        hub angular acceleration (with ``a_dist_hub``)
-``ax_hub``, ``ay_hub``                translational acceleration of G
-``y_tip``                             tip misalignment: lateral strain-only displacement of the
-                                      tip relative to the hub line of sight (the hub x axis
-                                      through P), ``sum_i dy_i + (N - i) L dphi_i``
-                                      (``TITOP.md`` sec. 3); no rigid-body motion in it
-``ax_tip``, ``ay_tip``, ``atheta_tip``  absolute acceleration of the mast tip
-``gc1`` ... ``gcN``                   bridged charges ``Q - C_S v`` [C] (no feedthrough)
-``Q1`` ... ``QN``                     total charges [C] (with ``C_S v``)
-``z_mass_x``, ``z_mass_y``            payload-mass LFR channel
-====================================  =========================================================
+Inputs:
+
+* ``T_hub``, ``Fx_hub``, ``Fy_hub``: control torque and forces at G.
+* ``T_dist_hub``, ``Fx_dist_hub``, ``Fy_dist_hub``: disturbance torque and forces at G (same
+  entry point as the controls).
+* ``a_dist_hub``: angular-acceleration perturbation [rad/s^2] added to the hub angular
+  acceleration *before the attitude integrator*: it reaches ``theta``, ``theta_dot`` and
+  ``theta_ddot`` but not the structure, so in closed loop ``a_dist_hub -> theta_ddot`` is the
+  output sensitivity ``1 / (1 + G K)`` of the SOTAS template. (An acceleration acting on the
+  structure is the torque ``J_h a``: use ``T_dist_hub``.)
+* ``T_tip``, ``Fx_tip``, ``Fy_tip``: external wrench on the payload at the mast tip (e.g. the
+  paper's thermal torque).
+* ``v1`` ... ``vN``: patch voltages [V].
+* ``w_mass_x``, ``w_mass_y``: payload-mass LFR channel (``w = delta z``).
+
+Outputs:
+
+* ``theta``, ``theta_dot``: hub angle and rate (the attitude integrator states);
+  ``theta_ddot``: hub angular acceleration (including ``a_dist_hub``).
+* ``ax_hub``, ``ay_hub``: translational acceleration of G.
+* ``y_tip``: tip misalignment, the lateral strain-only displacement of the tip relative to the
+  hub line of sight (the hub x axis through P), ``sum_i dy_i + (N - i) L dphi_i``
+  (``TITOP.md`` sec. 3); no rigid-body motion enters it.
+* ``ax_tip``, ``ay_tip``, ``atheta_tip``: absolute acceleration of the mast tip.
+* ``gc1`` ... ``gcN``: bridged charges ``Q - C_S v`` [C] (no feedthrough);
+  ``Q1`` ... ``QN``: total charges [C] (with ``C_S v``).
+* ``z_mass_x``, ``z_mass_y``: payload-mass LFR channel.
 
 :meth:`ElmoModel.plant` and :meth:`ElmoModel.strategy_plant` pick w/u/z/y. The hub angle
 states ``att.theta`` and ``att.theta_dot`` integrate the hub angular acceleration: the open loop
@@ -510,7 +510,7 @@ class ElmoModel:
         return Plant(p.system, p.w, p.u, p.z, p.y, p.w_delta, p.z_delta, p.parameters,
                      {**p.metadata, "strategy": strategy})
 
-    def summary(self):
+    def summary(self) -> "ElmoSummary":  # noqa: F821
         """The model summary (:class:`~.elmo_summary.ElmoSummary`)."""
         from .elmo_summary import summarize
         return summarize(self)

@@ -1,0 +1,82 @@
+"""``lmi-codesign compare``: certify several designs on one plant and tabulate the verdicts."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..compare import Design, compare, read_design
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "compare", help="certify designs from several tools on the same plant, in one table",
+        description="Certify each design (HIFOO/hinfstruct/systune/our own) on the same plant and "
+                    "compare the gamma each tool reported with the proven interval. Exit code: 0 "
+                    "when no reported gamma is contradicted, 1 when one is, 2 on bad input.")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--plant", type=Path, help="plant file (.json/.mat, the certify format)")
+    src.add_argument("--compleib", metavar="NAME", help="a shipped COMPleib problem")
+    p.add_argument("designs", nargs="+", metavar="DESIGN",
+                   help="design files: .mat/.json with a,b,c,d (or d) or Kp,Ki,Kd,Tf, and an "
+                        "optional 'gamma' (reported) and 'tool'; TOOL=FILE sets the tool name; "
+                        "a SynthesisResult JSON from 'lmi-codesign tune -o' is accepted too")
+    p.add_argument("--no-gap", action="store_true",
+                   help="skip the full-order lower bound (gap column)")
+    p.add_argument("--json", action="store_true", help="print the table as JSON")
+    p.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
+    p.set_defaults(func=run)
+
+
+def _load_design(spec: str, plant) -> Design:
+    tool = None
+    if "=" in spec and not Path(spec).exists():
+        tool, spec = spec.split("=", 1)
+    path = Path(spec)
+    from ..io import load_fields
+
+    fields = load_fields(path)
+    if "controller" in fields and isinstance(fields["controller"], dict):
+        # a SynthesisResult written by 'lmi-codesign tune -o'
+        from ..io import controller_from_dict
+
+        ctrl = controller_from_dict(fields["controller"], plant, name=path.stem, where=str(path))
+        reported = fields.get("gamma_hi", fields.get("gamma"))
+        return Design(tool or "lmi_codesign", ctrl,
+                      float(reported) if reported is not None else None, str(path))
+    return read_design(path, plant, tool=tool)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.compleib:
+        from .. import compleib
+
+        plant = compleib.load(args.compleib)
+    else:
+        from ..io import read_plant
+
+        plant = read_plant(args.plant)
+    designs = [_load_design(s, plant) for s in args.designs]
+    gamma_full = None
+    if not args.no_gap:
+        gamma_full = _gamma_full(plant)
+    result = compare(plant, designs, gamma_full=gamma_full)
+    if args.csv:
+        args.csv.write_text(result.to_csv())
+    print(result.to_json() if args.json else result.table())
+    return 1 if any(r.flagged for r in result.rows) else 0
+
+
+def _gamma_full(plant) -> float | None:
+    """The trustworthy full-order optimum of the plant's w -> z channel, or None."""
+    try:
+        from ..synthesis.fullorder import full_order_gamma
+    except ImportError:  # pragma: no cover - part of the package
+        return None
+    try:
+        res = full_order_gamma(plant)
+    except Exception as exc:  # a failed bound must not hide the comparison itself
+        print(f"lmi-codesign compare: full-order bound unavailable ({exc})", file=sys.stderr)
+        return None
+    return res.gamma if res.trustworthy else None

@@ -1,0 +1,78 @@
+"""lmi_codesign.compare and ``lmi-codesign compare``: external designs certified in one table."""
+
+import json
+
+import numpy as np
+import pytest
+import scipy.io
+
+from lmi_codesign import compleib
+from lmi_codesign.cli import main
+from lmi_codesign.compare import Design, compare, pid_controller, read_design
+from lmi_codesign.errors import InputFormatError
+from lmi_codesign.io import controller_from_dict
+from lmi_codesign.systems import Plant
+
+
+@pytest.fixture(scope="module")
+def ac15():
+    from importlib import resources
+
+    plant = compleib.load("AC15")
+    data = json.loads(resources.files("lmi_codesign.data")
+                      .joinpath("ac15_example_controller.json").read_text())
+    return plant, controller_from_dict(data, plant)
+
+
+def test_pid_realization_matches_formula():
+    # MATLAB's parallel form Kp + Ki/s + Kd s/(Tf s + 1), evaluated directly
+    Kp, Ki, Kd, Tf = 2.0, 0.5, 3.0, 0.1
+    K = pid_controller(Kp, Ki, Kd, Tf, inputs=["e"], outputs=["u"])
+    for w in (0.01, 1.0, 30.0):
+        s = 1j * w
+        assert K.evaluate(s)[0, 0] == pytest.approx(Kp + Ki / s + Kd * s / (Tf * s + 1), rel=1e-12)
+    with pytest.raises(InputFormatError, match="Tf > 0"):
+        pid_controller(1.0, 0.0, 1.0, 0.0, inputs=["e"], outputs=["u"])
+
+
+def test_verdicts_agree_contradicted_conservative(ac15):
+    plant, K = ac15
+    res = compare(plant, [Design("a", K, None)])
+    lo, hi = res.rows[0].gamma_lo, res.rows[0].gamma_hi
+    assert res.rows[0].certified and lo <= hi
+    res = compare(plant, [Design("ok", K, 0.5 * (lo + hi)), Design("low", K, 0.99 * lo),
+                          Design("high", K, 1.05 * hi)])
+    assert [r.agreement for r in res.rows] == ["agrees", "contradicted", "conservative"]
+    assert [r.flagged for r in res.rows] == [False, True, False]
+    csv = res.to_csv().splitlines()
+    assert len(csv) == 4 and csv[0].startswith("tool,")
+
+
+def test_unstable_design_with_finite_claim_is_contradicted():
+    # double integrator with a destabilizing positive feedback gain
+    plant = Plant.from_matrices([[0, 1], [0, 0]], [[0], [1]], [[0], [1]], [[1, 0]], [[1, 0]],
+                                name="dint")
+    K = pid_controller(+1.0, inputs=plant.y, outputs=plant.u)
+    row = compare(plant, [Design("bad", K, 3.0)]).rows[0]
+    assert not row.certified and row.agreement == "contradicted"
+
+
+def test_cli_table_json_and_exit_codes(ac15, tmp_path, capsys):
+    plant, K = ac15
+    lo = compare(plant, [Design("x", K)]).rows[0].gamma_lo
+    # a HIFOO-style design saved the way MATLAB's save(...) would
+    scipy.io.savemat(tmp_path / "hifoo.mat", {"d": np.array(K.D), "gamma": lo * 1.0000001,
+                                               "tool": "HIFOO"})
+    scipy.io.savemat(tmp_path / "forged.mat", {"d": np.array(K.D), "gamma": lo * 0.9})
+    assert read_design(tmp_path / "hifoo.mat", plant).tool == "HIFOO"
+    code = main(["compare", "--compleib", "AC15", str(tmp_path / "hifoo.mat"), "--no-gap",
+                 "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["rows"][0]["agreement"] == "agrees"
+    code = main(["compare", "--compleib", "AC15", str(tmp_path / "hifoo.mat"),
+                 f"mytool={tmp_path / 'forged.mat'}", "--no-gap", "--csv",
+                 str(tmp_path / "t.csv")])
+    text = capsys.readouterr().out
+    assert code == 1 and "contradicted" in text and "mytool" in text
+    assert (tmp_path / "t.csv").read_text().count("\n") == 3
+    assert main(["compare", "--compleib", "AC15", str(tmp_path / "missing.mat")]) == 2

@@ -1,0 +1,38 @@
+"""Certified H-infinity bounds and their independent verification.
+
+* :func:`certify_system` -- proven ``gamma_lo <= ||cl||_inf <= gamma_hi`` for one system
+  (:mod:`.bounds`), with the candidate ``P`` from :mod:`.riccati` and the proofs in
+  :mod:`.exact`;
+* :func:`certify` -- the same for the closed loop of a plant and a controller, built exactly,
+  returning a :class:`Certificate` that writes the JSON certificate (:mod:`.certificate`,
+  schema in :mod:`.format`);
+* :func:`summary` -- a short human-readable account (:mod:`.report`);
+* :mod:`.verify` -- the independent checker of a certificate file. It imports only numpy,
+  scipy, python-flint, :mod:`.format` and :mod:`.exact`; this package therefore loads its other
+  modules lazily, so that ``import lmi_codesign.certify.verify`` pulls in nothing else.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+__all__ = ["certify_system", "certify_exact", "CertifyOptions", "GammaBound", "certify",
+           "Certificate", "system_certificate", "summary", "verify_file", "VerificationReport"]
+
+_LAZY = {
+    "certify_system": ".bounds", "certify_exact": ".bounds", "CertifyOptions": ".bounds",
+    "GammaBound": ".bounds", "certify": ".certificate", "Certificate": ".certificate",
+    "system_certificate": ".certificate",
+    "summary": ".report", "verify_file": ".verify", "VerificationReport": ".verify",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(list(globals()) + list(_LAZY))

@@ -1,0 +1,413 @@
+"""Proven bounds ``gamma_lo <= ||G||_inf <= gamma_hi`` for one continuous-time system.
+
+:func:`certify_system` is the certification core used by everything else (the
+``lmi-codesign certify`` command, the synthesis results, the benchmark):
+
+1. a floating-point estimate ``gamma_hat``, peak frequency ``w*`` and singular vectors
+   (:func:`lmi_codesign.norms.hinf_norm`);
+2. ``gamma_lo`` = the lower end of a ball enclosing ``||G(j w*) v|| / ||v||`` for the computed
+   right singular vector ``v`` (:func:`lmi_codesign.certify.exact.gain_lower_bound`): a proven
+   lower bound, since ``sigma_max(G(j w*)) >= ||G(j w*) v|| / ||v||`` for any ``v``;
+3. ``gamma_hi = gamma_hat (1 + delta)`` with a candidate ``P`` from the regularized bounded-real
+   Riccati equation (:mod:`lmi_codesign.certify.riccati`), accepted only when ``P > 0`` and the
+   bounded-real matrix ``< 0`` are *proven* in ball arithmetic
+   (:func:`lmi_codesign.certify.exact.brl_holds`); this also proves stability. The inflation
+   ``delta`` starts at half the target, grows geometrically until a candidate verifies, then
+   is tightened by bisection (in ``log delta``) between the last failure and the last success;
+4. optionally (small systems) a candidate from the KYP LMI (:mod:`lmi_codesign.lmi.kyp`) when
+   the Riccati route verifies nothing.
+
+The data are taken as exact rationals (the float64 values of ``cl``, or the exact closed loop
+built by :func:`lmi_codesign.certify.certificate.certify`). A result with ``certified=False``
+still reports the proven lower bound and what is known about stability.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from flint import fmpq_mat
+
+from ..errors import DimensionError
+from ..norms import hamiltonian_crossings, hinf_norm, sigma_max
+from ..systems import System
+from . import exact
+from .riccati import RiccatiCandidates
+
+__all__ = ["CertifyOptions", "GammaBound", "certify_system", "certify_exact"]
+
+log = logging.getLogger(__name__)
+
+#: (r_alpha, r_eps) regularization splits tried for each inflation, in order.
+_SPLITS = ((0.25, 0.25), (0.5, 0.0), (0.0, 0.5))
+
+
+@dataclass(frozen=True)
+class CertifyOptions:
+    """Options of :func:`certify_system`.
+
+    Attributes
+    ----------
+    target_rtol : float
+        Aim for ``gamma_hi / gamma_lo - 1 <= target_rtol`` (default 1e-6).
+    time_limit : float or None
+        Wall-clock budget in seconds for the upper-bound search (checked between candidates).
+    max_inflation : float
+        Largest relative inflation ``delta`` tried before giving up (default 1e3).
+    tighten_steps : int
+        Bisection steps on ``log delta`` after the first verified inflation (default 3).
+    norm_rtol : float
+        Relative tolerance of the floating-point norm estimate (default 1e-10).
+    prec : int
+        Ball-arithmetic precision in bits (default 128; retried once at twice this).
+    newton_steps : int
+        Newton refinements of a Riccati candidate that fails verification (default 3).
+    lmi_fallback_states : int
+        Try the KYP LMI when the Riccati route fails and the system has at most this many
+        states (default 24; 0 disables; needs cvxpy + Clarabel).
+    """
+
+    target_rtol: float = 1e-6
+    time_limit: float | None = None
+    max_inflation: float = 1e3
+    tighten_steps: int = 3
+    norm_rtol: float = 1e-10
+    prec: int = exact.DEFAULT_PREC
+    lmi_fallback_states: int = 24
+    newton_steps: int = 3
+
+    def __post_init__(self) -> None:
+        if not (self.target_rtol > 0 and math.isfinite(self.target_rtol)):
+            raise ValueError(f"CertifyOptions: expected target_rtol > 0, found {self.target_rtol}")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise ValueError(f"CertifyOptions: expected time_limit > 0 or None, found "
+                             f"{self.time_limit}")
+        if not self.max_inflation > self.target_rtol:
+            raise ValueError(f"CertifyOptions: expected max_inflation > target_rtol, found "
+                             f"{self.max_inflation}")
+        if (self.tighten_steps < 0 or self.prec < 53 or self.lmi_fallback_states < 0
+                or self.newton_steps < 0):
+            raise ValueError("CertifyOptions: expected tighten_steps >= 0, prec >= 53, "
+                             "lmi_fallback_states >= 0, newton_steps >= 0, found "
+                             f"{self.tighten_steps}, {self.prec}, {self.lmi_fallback_states}, "
+                             f"{self.newton_steps}")
+        if not 0 < self.norm_rtol < 1e-3:
+            raise ValueError(f"CertifyOptions: expected 0 < norm_rtol < 1e-3, found "
+                             f"{self.norm_rtol}")
+
+
+@dataclass(frozen=True, eq=False)
+class GammaBound:
+    """Proven bounds on the H-infinity norm of one system (data taken as exact).
+
+    Attributes
+    ----------
+    certified : bool
+        True only when ``gamma_hi`` was verified (``P > 0`` and the bounded-real matrix
+        ``< 0`` proven in ball arithmetic).
+    stable : bool or None
+        True: proven (by the verified bounded-real inequality). False: an eigenvalue with a
+        positive real part was proven (``stability_proof = "eigenvalue enclosure"``) or seen in
+        floating point (``"floating-point eigenvalues"``). None: unknown.
+    gamma_lo, gamma_hi : float or None
+        Proven bounds; ``gamma_hi`` is None when not certified, ``gamma_lo`` None when unstable.
+    peak_frequency : float
+        Frequency (rad/s) of ``gamma_lo`` (``inf`` for the feedthrough, ``nan`` if unstable).
+    method : str
+        How ``gamma_hi`` was proven (``"riccati"``, ``"lmi"``) or ``"none"``.
+    time_s : float
+        Wall-clock time of the certification.
+    reason : str
+        A one-line explanation (always set; says why when not certified).
+    P_terms : tuple of numpy.ndarray
+        The verified matrix of the gamma-scaled bounded-real inequality is the *exact* sum of
+        these exactly symmetric float matrices (one term unless Newton refinement was needed);
+        empty when not certified. :attr:`P` is its float approximation.
+    gamma_hat : float
+        The floating-point norm estimate.
+    lower_vector : numpy.ndarray or None
+        The vector ``v`` with ``||G(j w*) v|| / ||v|| >= gamma_lo``.
+    inflation : float or None
+        ``gamma_hi / gamma_hat - 1``.
+    stability_proof : str
+        ``"bounded-real inequality"``, ``"eigenvalue enclosure"``, ``"floating-point
+        eigenvalues"`` or ``"none"``.
+    attempts : int
+        Candidates verified (successfully or not).
+    prec : int
+        Ball precision (bits) of the successful verification.
+    exact_system : tuple of fmpq_mat or None
+        The exact ``(A, B, C, D)`` that was certified.
+    """
+
+    certified: bool
+    stable: bool | None
+    gamma_lo: float | None
+    gamma_hi: float | None
+    peak_frequency: float
+    method: str
+    time_s: float
+    reason: str
+    P_terms: tuple = ()
+    gamma_hat: float = math.nan
+    lower_vector: np.ndarray | None = None
+    inflation: float | None = None
+    stability_proof: str = "none"
+    attempts: int = 0
+    prec: int = exact.DEFAULT_PREC
+    exact_system: tuple | None = field(default=None, repr=False)
+
+    @property
+    def P(self) -> np.ndarray | None:
+        """Float approximation of the verified ``P`` (None when not certified)."""
+        if not self.P_terms:
+            return None
+        return sum(self.P_terms[1:], np.array(self.P_terms[0], dtype=float))
+
+    @property
+    def tightness(self) -> float | None:
+        """``gamma_hi / gamma_lo - 1`` (None when not certified or ``gamma_lo = 0``)."""
+        if not self.certified or not self.gamma_lo:
+            return None
+        return self.gamma_hi / self.gamma_lo - 1.0
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (numbers as floats; no matrices)."""
+        return {"certified": self.certified, "stable": self.stable, "gamma_lo": self.gamma_lo,
+                "gamma_hi": self.gamma_hi, "peak_frequency": _jsonable(self.peak_frequency),
+                "tightness": self.tightness, "method": self.method, "time_s": self.time_s,
+                "reason": self.reason, "stability_proof": self.stability_proof,
+                "gamma_estimate": _jsonable(self.gamma_hat)}
+
+
+def _jsonable(x: float) -> float | str | None:
+    if x is None:
+        return None
+    if math.isnan(x):
+        return None
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    return float(x)
+
+
+def certify_system(cl: System, *, target_rtol: float = 1e-6, time_limit: float | None = None,
+                   options: CertifyOptions | None = None,
+                   progress: Callable[[str], None] | None = None) -> GammaBound:
+    """Prove bounds on ``||cl||_inf`` with the float64 data of ``cl`` taken as exact.
+
+    Parameters
+    ----------
+    cl : System
+        A continuous-time system with at least one input and one output.
+    target_rtol : float
+        Tightness goal ``gamma_hi / gamma_lo - 1`` (overridden by ``options``).
+    time_limit : float or None
+        Seconds allowed for the upper-bound search (overridden by ``options``).
+    options : CertifyOptions, optional
+        All options.
+    progress : callable, optional
+        Called with a short message after each verified candidate.
+
+    Returns
+    -------
+    GammaBound
+    """
+    opts = options or CertifyOptions(target_rtol=target_rtol, time_limit=time_limit)
+    data = tuple(exact.fmpq_matrix(M) for M in (cl.A, cl.B, cl.C, cl.D))
+    return certify_exact(data, cl, opts, progress=progress)
+
+
+def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: System,
+                  opts: CertifyOptions, *, progress: Callable[[str], None] | None = None
+                  ) -> GammaBound:
+    """Certify the exact system ``data`` using the float approximation ``approx`` for numerics."""
+    t0 = time.perf_counter()
+    if approx.n_inputs == 0 or approx.n_outputs == 0:
+        raise DimensionError(f"certify: {approx._label()} has {approx.n_inputs} inputs and "
+                             f"{approx.n_outputs} outputs; expected at least one of each")
+    note = progress or (lambda msg: log.info(msg))
+    est = hinf_norm(approx, rtol=opts.norm_rtol)
+    if not est.stable:
+        return _unstable(data, approx, est.spectral_abscissa, t0, opts)
+    w_peak, v = float(est.peak_frequency), np.asarray(est.v)
+    gamma_hat = float(est.value)
+    gamma_lo = _lower_bound(data, w_peak, v, opts.prec)
+    if gamma_hat <= 0:
+        gamma_hat = _fallback_scale(approx)
+    cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat, opts.prec)
+    deadline = None if opts.time_limit is None else t0 + opts.time_limit
+    state = {"attempts": 0}
+
+    def check(terms: list[np.ndarray], gamma: float):
+        P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
+        state["attempts"] += 1
+        for prec in (opts.prec, 2 * opts.prec):
+            pos, neg = exact.brl_holds(*data, P, gamma, prec=prec)
+            if pos and neg:
+                return prec
+            if not pos:
+                break
+        return 0
+
+    def attempt(delta: float, g_hat: float, w: float, vec: np.ndarray):
+        gamma = g_hat * (1.0 + delta)
+        for r_a, r_e in _SPLITS:
+            alpha, eps = cands.regularization(gamma, delta, w, vec, r_a, r_e)
+            X = cands.solve(gamma, alpha, eps)
+            if X is None:
+                continue
+            terms = [X]
+            for step in range(opts.newton_steps + 1):
+                got = check(terms, gamma)
+                if got:
+                    return gamma, tuple(terms), got
+                if step == opts.newton_steps or out_of_time():
+                    break
+                dX = cands.refine(terms, gamma, alpha, eps)
+                if dX is None:
+                    break
+                terms.append(dX)
+        return None
+
+    def out_of_time() -> bool:
+        return deadline is not None and time.perf_counter() > deadline
+
+    best = None  # (delta, gamma, X, prec)
+    failed = 0.0
+    delta = 0.5 * opts.target_rtol
+    while delta <= opts.max_inflation and not out_of_time():
+        got = attempt(delta, gamma_hat, w_peak, v)
+        if got is not None:
+            best = (delta,) + got
+            note(f"certify: verified gamma_hi = {got[0]:.12g} (inflation {delta:.3g})")
+            break
+        failed = delta
+        bigger = _higher_peak(approx, gamma_hat * (1.0 + delta))
+        if bigger is not None and bigger[0] > gamma_hat:
+            # the estimate missed a peak: restart from the better one (still a lower bound)
+            gamma_hat, w_peak, v = bigger
+            gamma_lo = max(gamma_lo, _lower_bound(data, w_peak, v, opts.prec))
+            cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat,
+                                      opts.prec)
+            delta, failed = 0.5 * opts.target_rtol, 0.0
+            note(f"certify: a higher peak {gamma_hat:.12g} at {w_peak:.6g} rad/s was found")
+            continue
+        delta *= 8.0
+    if best is not None:
+        lo = failed if failed > 0 else best[0] * 1e-3
+        for _ in range(opts.tighten_steps):
+            if out_of_time():
+                break
+            mid = math.sqrt(lo * best[0])
+            got = attempt(mid, gamma_hat, w_peak, v)
+            if got is not None:
+                best = (mid,) + got
+            else:
+                lo = mid
+    method = "riccati"
+    if best is None and 0 < approx.n_states <= opts.lmi_fallback_states and not out_of_time():
+        lmi = _lmi_candidate(data, approx, gamma_hat, opts)
+        if lmi is not None:
+            best, method = lmi, "lmi"
+            state["attempts"] += 1
+    elapsed = time.perf_counter() - t0
+    if best is None:
+        proven = exact.proven_unstable(data[0], prec=opts.prec)
+        if proven:
+            return GammaBound(False, False, None, None, math.nan, "none", elapsed,
+                              "an eigenvalue with positive real part was proven (floating point "
+                              "had called the system stable)", gamma_hat=gamma_hat,
+                              stability_proof="eigenvalue enclosure",
+                              attempts=state["attempts"], exact_system=data)
+        return GammaBound(False, None, gamma_lo, None, w_peak, "none", elapsed,
+                          f"no candidate P verified up to inflation "
+                          f"{min(delta, opts.max_inflation):.3g} (ill-conditioned, nearly "
+                          "unstable, or out of time)",
+                          gamma_hat=gamma_hat, lower_vector=v, attempts=state["attempts"],
+                          exact_system=data)
+    delta, gamma_hi, terms, prec = best
+    reached = gamma_lo > 0 and gamma_hi / gamma_lo - 1.0 <= opts.target_rtol
+    reason = ("certified" + ("" if reached else f"; target {opts.target_rtol:.1e} not reached"))
+    return GammaBound(True, True, gamma_lo, gamma_hi, w_peak, method, elapsed, reason,
+                      P_terms=tuple(terms),
+                      gamma_hat=gamma_hat, lower_vector=v, inflation=gamma_hi / gamma_hat - 1.0,
+                      stability_proof="bounded-real inequality", attempts=state["attempts"],
+                      prec=prec, exact_system=data)
+
+
+def _lower_bound(data, w: float, v: np.ndarray, prec: int) -> float:
+    if v.size == 0 or not np.any(v):
+        return 0.0
+    ball = exact.gain_lower_bound(*data, w, v, prec=prec)
+    return max(0.0, exact.float_below(ball))
+
+
+def _fallback_scale(sys: System) -> float:
+    """A positive level for a system whose norm estimate is 0 (e.g. C = 0 and D = 0)."""
+    scale = float(np.linalg.norm(sys.B) * np.linalg.norm(sys.C) + np.linalg.norm(sys.D))
+    return scale if scale > 0 else 2.0 ** -40
+
+
+def _higher_peak(sys: System, gamma: float):
+    """A peak above ``gamma`` if the Hamiltonian test finds one (estimate, frequency, v)."""
+    try:
+        freqs = hamiltonian_crossings(sys, gamma)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    if freqs.size == 0:
+        return None
+    trial = list(freqs)
+    if freqs.size > 1:
+        trial += list(0.5 * (freqs[:-1] + freqs[1:]))
+    best = None
+    for w in trial:
+        s, _u, v = sigma_max(sys, float(w))
+        if best is None or s > best[0]:
+            best = (s, float(w), v)
+    return best
+
+
+def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions):
+    """The KYP LMI route (cvxpy imported only here); returns (delta, gamma, X, prec) or None."""
+    try:
+        from ..lmi.kyp import brl_analysis
+    except ImportError:  # pragma: no cover - cvxpy is a dependency
+        return None
+    for margin in (1e-9, 1e-7, 1e-5):
+        try:
+            res = brl_analysis(approx, margin=margin)
+        except Exception as exc:  # a solver failure is not a proof of anything
+            log.info("certify: LMI fallback failed (%s)", exc)
+            return None
+        if not res.ok:
+            continue
+        for infl in (1e-7, 1e-5, 1e-3):
+            gamma = float(res.gamma) * (1.0 + infl)
+            X = gamma * np.asarray(res.P)
+            X = 0.5 * (X + X.T)
+            for prec in (opts.prec, 2 * opts.prec):
+                pos, neg = exact.brl_holds(*data, X, gamma, prec=prec)
+                if pos and neg:
+                    return gamma / gamma_hat - 1.0, gamma, (X,), prec
+    return None
+
+
+def _unstable(data, approx: System, alpha: float, t0: float, opts: CertifyOptions
+              ) -> GammaBound:
+    proven = exact.proven_unstable(data[0], prec=opts.prec)
+    elapsed = time.perf_counter() - t0
+    if proven:
+        return GammaBound(False, False, None, None, math.nan, "none", elapsed,
+                          f"unstable: an eigenvalue with positive real part was proven "
+                          f"(spectral abscissa ~ {alpha:.3g})", stability_proof="eigenvalue "
+                          "enclosure", gamma_hat=math.inf, exact_system=data)
+    return GammaBound(False, False, None, None, math.nan, "none", elapsed,
+                      f"not certified: floating-point spectral abscissa {alpha:.3g} >= 0 "
+                      "(unstable or on the stability boundary)",
+                      stability_proof="floating-point eigenvalues", gamma_hat=math.inf,
+                      exact_system=data)

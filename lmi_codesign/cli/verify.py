@@ -1,0 +1,63 @@
+"""``lmi-codesign verify CERT.json [--plant F --controller F]``.
+
+Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`).
+Exit codes: 0 verified, 1 rejected (reason on stderr), 2 unreadable certificate or input files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "verify", help="independently re-check a certificate",
+        description="Re-check every claim of a certificate from its own data (digest, closed "
+                    "loop re-derived from plant and controller, P > 0, bounded-real inequality, "
+                    "lower bound). Exit: 0 verified, 1 rejected, 2 unreadable.")
+    p.add_argument("certificate", help="certificate file (JSON)")
+    p.add_argument("--plant", help="check that the certificate is about this plant file")
+    p.add_argument("--controller", help="check that the certificate is about this controller "
+                                        "file (needs --plant)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..certify.format import UnreadableCertificate
+    from ..certify.verify import verify_file
+
+    plant_blocks = controller_blocks = None
+    if args.controller and not args.plant:
+        print("lmi-codesign verify: bad input: --controller needs --plant (the controller's "
+              "signals are matched to the plant's)", file=sys.stderr)
+        return 2
+    if args.plant:
+        from ..certify.certificate import controller_blocks as kb
+        from ..certify.certificate import plant_blocks as pb
+        from ..io import read_controller, read_plant
+
+        plant = read_plant(args.plant)
+        plant_blocks = pb(plant)
+        if args.controller:
+            controller_blocks = kb(read_controller(args.controller, plant))
+    try:
+        report = verify_file(args.certificate, plant=plant_blocks, controller=controller_blocks)
+    except UnreadableCertificate as exc:
+        print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps({"verified": report.verified, "reason": report.reason,
+                          "gamma_lo": report.gamma_lo, "gamma_hi": report.gamma_hi,
+                          "stable": report.stable, "time_s": report.time_s,
+                          "checks": [[name, ok] for name, ok in report.checks]}))
+    if report.verified:
+        if not args.json:
+            print(report.reason)
+        return 0
+    print(f"lmi-codesign verify: rejected: {report.reason}", file=sys.stderr)
+    return 1

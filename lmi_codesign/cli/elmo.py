@@ -1,0 +1,105 @@
+"""``lmi-codesign elmo``: the ELMO co-design end to end, writing a report folder."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["register", "run", "run_elmo"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("elmo", help="ELMO co-design: strategies I-IV, certified report",
+                              description=__doc__)
+    p.add_argument("--strategy", action="append", choices=["I", "II", "III", "IV"],
+                   help="strategy to design (repeatable; default all four)")
+    p.add_argument("--variant", default="calibrated", choices=["calibrated", "tabulated"])
+    p.add_argument("--starts", type=int, default=2, help="random starts per strategy [2]")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="elmo_report", help="report folder [elmo_report]")
+    p.add_argument("--time-limit", type=float, default=60.0,
+                   help="search time per strategy in seconds [60]")
+    p.add_argument("--xi", type=float, default=0.7, help="template damping [0.7]")
+    p.add_argument("--target", type=float, default=1.05, help="gamma_perf target [1.05]")
+    p.add_argument("--pareto-masses", type=int, default=3)
+    p.add_argument("--torque", type=float, default=0.5, help="tip thermal torque [N m]")
+    p.add_argument("--quick", action="store_true",
+                   help="small budgets for tests (1 start, short search, 2 Pareto masses)")
+    p.set_defaults(func=run)
+
+
+def _check(args) -> None:
+    from ..errors import StructureError
+
+    if args.starts < 0:
+        raise StructureError(f"--starts must be >= 0, found {args.starts}")
+    if not args.time_limit > 0:
+        raise StructureError(f"--time-limit must be positive, found {args.time_limit}")
+    if args.pareto_masses == 1 or args.pareto_masses < 0:
+        raise StructureError(f"--pareto-masses must be 0 or >= 2, found {args.pareto_masses}")
+
+
+def run_elmo(args, say=print) -> dict:
+    """Run the co-design described by parsed ``args`` and write the report; returns summary."""
+    from ..elmo.codesign import CodesignOptions, design_all, pareto_front
+    from ..elmo.report import write_report
+    from ..elmo.simulation import ScenarioOptions, simulate
+    from ..elmo.strategies import ElmoDesignOptions
+    from ..models import build_elmo
+
+    _check(args)
+    t0 = time.monotonic()
+    strategies = args.strategy or ["I", "II", "III", "IV"]
+    model = build_elmo(variant=args.variant)
+    opts = ElmoDesignOptions(xi=args.xi)
+    if args.quick:
+        co = CodesignOptions(starts=min(args.starts, 1), seed=args.seed,
+                             time_limit=min(args.time_limit, 8.0), max_iter=30, polish_iter=3,
+                             polish_time=5.0, pareto_masses=min(args.pareto_masses, 2) and 2,
+                             pareto_time=3.0, target=args.target, certify_rtol=1e-4)
+    else:
+        co = CodesignOptions(starts=args.starts, seed=args.seed, time_limit=args.time_limit,
+                             pareto_masses=args.pareto_masses, target=args.target)
+    say(f"ELMO co-design: {args.variant} model, {model.system.n_states} states, strategies "
+        f"{strategies}, {co.starts} random starts, seed {co.seed}")
+    designs = design_all(model, strategies, options=opts, codesign=co, progress=say)
+    timings = {s: {"synthesis": d.synthesis_time, "certification": d.certification_time,
+                   "states": d.config.problem().channels[0].plant.n_states
+                   + d.config.structure.n_states} for s, d in designs.items()}
+    sims, fronts = {}, {}
+    sc = ScenarioOptions(magnitude=args.torque)
+    for s, d in designs.items():
+        ts = time.monotonic()
+        try:
+            sims[s] = simulate(d, sc)
+        except Exception as exc:  # unstable closed loop: reported, not fatal
+            say(f"  {s}: simulation skipped ({exc})")
+        timings[s]["simulation"] = time.monotonic() - ts
+        if co.pareto_masses:
+            fronts[s] = pareto_front(d, codesign=co, progress=say)
+            timings[s]["pareto"] = fronts[s].time_s
+    summary = write_report(Path(args.out), model=model, designs=designs, sims=sims,
+                           fronts=fronts, options=opts, codesign=co, timings=timings,
+                           run_info={"starts": co.starts, "seed": co.seed,
+                                     "quick": bool(args.quick),
+                                     "total_time_s": time.monotonic() - t0})
+    say(f"report written to {args.out}/report.md ({time.monotonic() - t0:.1f} s)")
+    for s, r in summary["strategies"].items():
+        say(f"  {s}: gamma_perf in [{r['gamma_lo']}, {r['gamma_hi']}], Mt {r['payload_mass']:.2f}"
+            f" kg, misalignment {r['misalignment_mm']} mm, pointing {r['pointing_deg']} deg")
+    return summary
+
+
+def run(args) -> int:
+    from ..errors import LmiCodesignError
+
+    logging.basicConfig(level=logging.WARNING)
+    try:
+        run_elmo(args)
+    except LmiCodesignError as exc:
+        print(f"lmi-codesign elmo: error: {exc}", file=sys.stderr)
+        return 2
+    return 0

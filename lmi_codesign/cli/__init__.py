@@ -44,6 +44,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _limit_blas_threads() -> None:
+    """Use one BLAS thread for this command unless the user chose a thread count.
+
+    The package works on many small dense matrices (tens to a few hundred rows): there a
+    multi-threaded OpenBLAS only adds synchronization, and on a busy 2-core machine it was
+    measured ~100x slower (a 52-state H-infinity norm: 1.5 s with threads, 0.02 s without).
+    Setting OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS keeps the user's choice.
+    The library itself never changes thread settings; only the command-line program does.
+    """
+    import os
+
+    if any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+                                        "MKL_NUM_THREADS")):
+        return
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        return
+    threadpool_limits(limits=1, user_api="blas")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``lmi-codesign`` console script; returns the exit code."""
     parser = build_parser()
@@ -51,6 +72,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse exits 2 on bad usage, 0 on --help
         return int(exc.code or 0)
+    _limit_blas_threads()
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
                         stream=sys.stderr)

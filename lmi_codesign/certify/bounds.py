@@ -45,6 +45,8 @@ log = logging.getLogger(__name__)
 
 #: (r_alpha, r_eps) regularization splits tried for each inflation, in order.
 _SPLITS = ((0.25, 0.25), (0.5, 0.0), (0.0, 0.5))
+#: Restarts from a higher peak found by the Hamiltonian test at a failed level.
+_MAX_RESTARTS = 5
 
 
 @dataclass(frozen=True)
@@ -279,6 +281,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
 
     best = None  # (delta, gamma, X, prec)
     failed = 0.0
+    lo_w, lo_v, restarts = w_peak, v, 0
     delta = 0.5 * opts.target_rtol
     while delta <= opts.max_inflation and not out_of_time():
         got = attempt(delta, gamma_hat, w_peak, v)
@@ -287,11 +290,16 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
             note(f"certify: verified gamma_hi = {got[0]:.12g} (inflation {delta:.3g})")
             break
         failed = delta
-        bigger = _higher_peak(approx, gamma_hat * (1.0 + delta))
-        if bigger is not None and bigger[0] > gamma_hat:
-            # the estimate missed a peak: restart from the better one (still a lower bound)
+        bigger = (_higher_peak(approx, gamma_hat * (1.0 + delta)) if restarts < _MAX_RESTARTS
+                  else None)
+        if bigger is not None and bigger[0] > gamma_hat * (1.0 + 0.5 * delta):
+            # the estimate missed a peak: restart from the better one. The proven lower bound
+            # and its witness (frequency, vector) change only together, and only upwards.
+            restarts += 1
             gamma_hat, w_peak, v = bigger
-            gamma_lo = max(gamma_lo, _lower_bound(data, w_peak, v, opts.prec))
+            new_lo = _lower_bound(data, w_peak, v, opts.prec)
+            if new_lo > gamma_lo:
+                gamma_lo, lo_w, lo_v = new_lo, w_peak, v
             cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat,
                                       opts.prec)
             delta, failed = 0.5 * opts.target_rtol, 0.0
@@ -324,18 +332,18 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
                               "had called the system stable)", gamma_hat=gamma_hat,
                               stability_proof="eigenvalue enclosure",
                               attempts=state["attempts"], exact_system=data)
-        return GammaBound(False, None, gamma_lo, None, w_peak, "none", elapsed,
+        return GammaBound(False, None, gamma_lo, None, lo_w, "none", elapsed,
                           f"no candidate P verified up to inflation "
                           f"{min(delta, opts.max_inflation):.3g} (ill-conditioned, nearly "
                           "unstable, or out of time)",
-                          gamma_hat=gamma_hat, lower_vector=v, attempts=state["attempts"],
+                          gamma_hat=gamma_hat, lower_vector=lo_v, attempts=state["attempts"],
                           exact_system=data)
     delta, gamma_hi, terms, prec = best
     reached = gamma_lo > 0 and gamma_hi / gamma_lo - 1.0 <= opts.target_rtol
     reason = ("certified" + ("" if reached else f"; target {opts.target_rtol:.1e} not reached"))
-    return GammaBound(True, True, gamma_lo, gamma_hi, w_peak, method, elapsed, reason,
+    return GammaBound(True, True, gamma_lo, gamma_hi, lo_w, method, elapsed, reason,
                       P_terms=tuple(terms),
-                      gamma_hat=gamma_hat, lower_vector=v, inflation=gamma_hi / gamma_hat - 1.0,
+                      gamma_hat=gamma_hat, lower_vector=lo_v, inflation=gamma_hi / gamma_hat - 1.0,
                       stability_proof="bounded-real inequality", attempts=state["attempts"],
                       prec=prec, exact_system=data)
 

@@ -49,6 +49,7 @@ __all__ = [
     "brl_passes",
     "jacobi_max_eig",
     "riccati_certificate",
+    "central_riccati",
 ]
 
 
@@ -380,3 +381,48 @@ def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = 1e-6
         if brl_passes(A, B, C, D, P, gamma):
             return P
     return None
+
+
+def central_riccati(A, B, C, D, gamma: float, *, fraction: float = 0.5, trials: int = 14
+                    ) -> np.ndarray | None:
+    """A ``P`` deep inside the BRL set at ``gamma``: the regularized Riccati at a large ``eps``.
+
+    ``eps_max``, the largest ``eps`` for which ``A'X + XA + C'C + eps I + (XB + C'D)
+    (g^2 I - D'D)^-1 (B'X + D'C) = 0`` has a stabilizing solution passing the check, is
+    bracketed by bisection on ``log eps`` (``trials`` ARE solves, ``O(n^3)`` each); the
+    solution at ``fraction * eps_max`` is returned (its BRL Schur complement is
+    ``-fraction eps_max I``: a uniform margin, a cheap stand-in for the analytic center).
+    ``None`` when even a tiny ``eps`` fails.
+    """
+    n = A.shape[0]
+    nw = B.shape[1]
+    R = D.T @ D - gamma**2 * np.eye(nw)
+    if n == 0 or np.max(np.linalg.eigvalsh(R)) >= 0:
+        return None
+    Q0 = C.T @ C
+    base = max(float(np.linalg.norm(Q0, 2)), float(np.linalg.norm(A, 2)) * 1e-3, 1e-12)
+
+    def attempt(eps: float) -> np.ndarray | None:
+        try:
+            X = sla.solve_continuous_are(A, B, Q0 + eps * np.eye(n), R, s=C.T @ D)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+        if not np.all(np.isfinite(X)):
+            return None
+        P = 0.5 * (X + X.T) / gamma
+        return P if brl_passes(A, B, C, D, P, gamma) else None
+
+    lo, hi = np.log(base * 1e-12), np.log(base * 1e2)
+    if attempt(np.exp(lo)) is None:
+        return None
+    if attempt(np.exp(hi)) is not None:
+        lo = hi
+    else:
+        for _ in range(trials):
+            mid = 0.5 * (lo + hi)
+            if attempt(np.exp(mid)) is not None:
+                lo = mid
+            else:
+                hi = mid
+    P = attempt(fraction * np.exp(lo))
+    return P if P is not None else attempt(np.exp(lo))

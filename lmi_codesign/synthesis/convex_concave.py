@@ -67,9 +67,16 @@ class ConvexConcaveOptions:
 
     Attributes
     ----------
-    step : {"subspace", "dense"}
-        Step formulation: ``"dense"`` (full ``dP``, cvxpy + Clarabel) or ``"subspace"``
-        (:mod:`.fast_step`: ``dP`` in a few-matrix subspace, dedicated small-LMI solver).
+    step : {"auto", "dense", "subspace", "reduced"}
+        Step formulation: ``"dense"`` (full ``dP``, cvxpy + Clarabel), ``"subspace"``
+        (:mod:`.fast_step`: ``dP`` in a few-matrix subspace, dedicated small-LMI solver) or
+        ``"reduced"`` (:mod:`.reduced_step`: dense steps on reduced channel models, full-model
+        certificates). ``"auto"``: dense up to ``reduce_above`` closed-loop states, reduced
+        above.
+    reduce_above : int
+        See ``step``.
+    reduced_order : int
+        Initial plant order of the reduced models.
     max_iter : int
         Cap on step problems solved (accepted or not).
     rtol : float
@@ -90,16 +97,25 @@ class ConvexConcaveOptions:
         floating-point check.
     recenter : bool
         After an accepted step, replace ``P`` by a Riccati certificate at
-        ``(1 + eps_init) ||T(theta_new)||`` when that level is lower than the step's gamma.
+        ``(1 + recenter_eps) ||T(theta_new)||`` when that level is lower than the step's gamma.
+    recenter_eps : float
+        See ``recenter``.
     max_rejects : int
         Consecutive rejected steps (solver failure or failed check) before stopping.
+    restarts : int
+        Restarts allowed when the iteration stalls: ``P`` from a fresh Riccati certificate at
+        ``(1 + eps_init) ||T(theta)||``, ``G`` and the proximal weight reset.
     solver : str
         cvxpy solver of the dense step.
     subspace_rank : int
         Low-rank part of the subspace step (see :mod:`.fast_step`).
+    whiten_tau : float
+        Regularization of the ``P_k``-adapted coordinates of each step (:class:`Whitened`).
     """
 
-    step: str = "subspace"
+    step: str = "auto"
+    reduce_above: int = 24
+    reduced_order: int = 16
     max_iter: int = 200
     rtol: float = 1e-4
     patience: int = 3
@@ -109,20 +125,24 @@ class ConvexConcaveOptions:
     prox_min: float = 1e-6
     prox_max: float = 1e6
     margin: float = 1e-8
-    recenter: bool = True
+    recenter: bool = False
+    recenter_eps: float = 1e-3
     max_rejects: int = 6
+    restarts: int = 3
     solver: str = "CLARABEL"
     subspace_rank: int = 6
+    whiten_tau: float = 1e-3
 
     def __post_init__(self) -> None:
-        if self.step not in ("subspace", "dense"):
-            raise ValueError(f"ConvexConcaveOptions: step must be 'subspace' or 'dense', found "
-                             f"{self.step!r}")
+        if self.step not in ("auto", "dense", "subspace", "reduced"):
+            raise ValueError(f"ConvexConcaveOptions: step must be 'auto', 'dense', 'subspace' "
+                             f"or 'reduced', found {self.step!r}")
         for name in ("max_iter", "patience", "max_rejects"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ConvexConcaveOptions: {name} must be >= 1, found "
                                  f"{getattr(self, name)}")
-        for name in ("rtol", "eps_init", "prox", "prox_min", "prox_max", "margin"):
+        for name in ("rtol", "eps_init", "prox", "prox_min", "prox_max", "margin",
+                     "recenter_eps"):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"ConvexConcaveOptions: {name} must be a positive finite "
@@ -267,18 +287,78 @@ def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: floa
                       f"gamma = (1 + {e / 4:.3g}) * {top:.6g}")
 
 
+# ====================================================================== whitening
+@dataclass(frozen=True, eq=False)
+class Whitened:
+    """One channel at the current point in coordinates adapted to ``P_k``.
+
+    With ``P_k = V diag(l) V'`` and ``R = V diag(sqrt(l + tau l_max)) V'`` (symmetric),
+    ``x_w = R x``: ``A_w = R A R^-1``, ``B_w = R B``, ``C_w = C R^-1``, ``B̃_w = R B̃``,
+    ``C̃_w = C̃ R^-1`` and ``P_w = R^-1 P_k R^-1`` has eigenvalues ``l / (l + tau l_max)``
+    (``tau = 0``: ``P_w = I``). A step ``dP_w`` maps back to ``P = R (P_w + dP_w) R``. This is a
+    congruence of the step LMI: feasibility and the inner-approximation property are
+    unchanged, only the conditioning of the step problem improves; ``tau > 0`` bounds the
+    amplification of directions where ``P_k`` is nearly singular.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Bt: np.ndarray
+    Ct: np.ndarray
+    D21t: np.ndarray
+    P: np.ndarray
+    R: np.ndarray
+
+    @property
+    def V(self) -> np.ndarray:
+        """``[C̃_w, D̃21]`` (the zero block of ``V`` omitted)."""
+        return np.hstack([self.Ct, self.D21t])
+
+    def unwhiten(self, dPw: np.ndarray) -> np.ndarray:
+        P = self.R @ (self.P + dPw) @ self.R
+        return 0.5 * (P + P.T)
+
+
+def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = 1e-3) -> Whitened:
+    """The channel ``ch`` at controller matrix ``K`` in ``P``-adapted coordinates (see above)."""
+    A, B, C, D = ch.closed_loop(K)
+    lam, V = np.linalg.eigh(0.5 * (P + P.T))
+    lmax = float(lam[-1])
+    d = np.sqrt(np.maximum(lam, 0.0) + tau * lmax)
+    R = (V * d) @ V.T
+    Rinv = (V / d) @ V.T
+    Pw = (V * (lam / d**2)) @ V.T
+    return Whitened(R @ A @ Rinv, R @ B, C @ Rinv, D, R @ ch.Bt, ch.Ct @ Rinv, ch.D21t,
+                    0.5 * (Pw + Pw.T), R)
+
+
+def step_margin(w: Whitened, gamma: float, margin: float) -> float:
+    """LMI margin for one channel: ``margin``, or half the start's slack when that is smaller."""
+    from .affine_lft import brl_matrix
+
+    lam = float(np.linalg.eigvalsh(brl_matrix(w.A, w.B, w.C, w.D, w.P, gamma))[-1])
+    lamp = float(np.linalg.eigvalsh(w.P)[0])
+    slack = min(-lam, lamp, 1.0)
+    return float(min(margin, 0.5 * max(slack, 0.0)))
+
+
 # ====================================================================== dense step
 class DenseStep:
     """The convexified BRL step with a full ``dP`` per channel (cvxpy + Clarabel).
 
     Built once per problem with cvxpy Parameters; the problem is DPP (checked at build time,
-    see :attr:`is_dpp`), so later solves skip most of the canonicalization.
+    see :attr:`is_dpp`), so later solves skip most of the canonicalization. Each solve works in
+    the ``P_k``-whitened coordinates of :func:`whiten`.
     """
 
     def __init__(self, problem: AffineLftProblem, margin: float = 1e-8,
-                 solver: str = "CLARABEL") -> None:
+                 solver: str = "CLARABEL", tau: float = 1e-3) -> None:
         self.problem = problem
         self.solver = solver
+        self.margin = margin
+        self.tau = tau
         m = problem.n_theta
         nr, nc = problem.M0.shape
         self.dtheta = cp.Variable(m, name="dtheta")
@@ -300,28 +380,32 @@ class DenseStep:
             n, nw, nz = ch.n, ch.nw, ch.nz
             dP = cp.Variable((n, n), symmetric=True)
             par = dict(
-                P=cp.Parameter((n, n), symmetric=True), A=cp.Parameter((n, n)),
-                B=cp.Parameter((n, nw)), Q=cp.Parameter((n, n), symmetric=True),
-                PB=cp.Parameter((n, nw)), PBt=cp.Parameter((n, nr)),
-                C=cp.Parameter((nz, n)), D=cp.Parameter((nz, nw)),
-                g=cp.Parameter(pos=True), ginv=cp.Parameter(pos=True))
-            X = par["PBt"] @ dK @ ch.Ct
+                A=cp.Parameter((n, n)), B=cp.Parameter((n, nw)), C=cp.Parameter((nz, n)),
+                D=cp.Parameter((nz, nw)), Q=cp.Parameter((n, n), symmetric=True),
+                P=cp.Parameter((n, n), symmetric=True), PB=cp.Parameter((n, nw)),
+                PBt=cp.Parameter((n, nr)), BtU=cp.Parameter((n, nr)), Ct=cp.Parameter((nc, n)),
+                CtW=cp.Parameter((nc, n)), D21W=cp.Parameter((nc, nw)),
+                W=[cp.Parameter((n, n)) for _ in range(m)],
+                eps=cp.Parameter(nonneg=True))
+            X = sum((self.dtheta[i] * par["W"][i] for i in range(m)), np.zeros((n, n)))
             L11 = par["Q"] + par["A"].T @ dP + dP @ par["A"] + X + X.T
             L12 = par["PB"] + dP @ par["B"] + par["PBt"] @ dK @ ch.D21t
-            L13 = par["C"].T + (ch.D12t @ dK @ ch.Ct).T
+            L13 = par["C"].T + (ch.D12t @ dK @ par["Ct"]).T
             L23 = par["D"].T + (ch.D12t @ dK @ ch.D21t).T
-            U = cp.hstack([ch.Bt.T @ dP, np.zeros((nr, nw + nz))])
-            W = dK @ np.hstack([ch.Ct, ch.D21t, np.zeros((nc, nz))])
+            # Young/Schur blocks scaled by the congruence diag(I, g^-1/2 I, g^1/2 I): the
+            # bound's -G and -G^-1 become -I, U carries g^-1/2 and dK V carries g^1/2
+            U = cp.hstack([par["BtU"].T @ dP, np.zeros((nr, nw + nz))])
+            W = cp.hstack([dK @ par["CtW"], dK @ par["D21W"], np.zeros((nr, nz))])
             N = n + nw + nz
             Lmat = cp.bmat([[L11, L12, L13],
                             [L12.T, -self.gamma * np.eye(nw), L23],
                             [L13.T, L23.T, -self.gamma * np.eye(nz)]])
             big = cp.bmat([[Lmat, U.T, W.T],
-                           [U, -par["g"] * np.eye(nr), np.zeros((nr, nr))],
-                           [W, np.zeros((nr, nr)), -par["ginv"] * np.eye(nr)]])
+                           [U, -np.eye(nr), np.zeros((nr, nr))],
+                           [W, np.zeros((nr, nr)), -np.eye(nr)]])
             size = N + 2 * nr
-            cons.append(0.5 * (big + big.T) << -margin * np.eye(size))
-            cons.append(par["P"] + dP >> margin * np.eye(n))
+            cons.append(0.5 * (big + big.T) + par["eps"] * np.eye(size) << 0)
+            cons.append(par["P"] + dP - par["eps"] * np.eye(n) >> 0)
             self.ch_vars.append(dP)
             self.ch_pars.append(par)
         obj = self.gamma + self.rho * cp.sum_squares(self.dtheta)
@@ -333,19 +417,28 @@ class DenseStep:
         K = pr.K(state.theta)
         self.theta_k.value = np.asarray(state.theta, float)
         self.rho.value = float(state.rho)
+        ws = []
         for ch, par, P, g in zip(pr.channels, self.ch_pars, state.P, state.g):
-            A, B, C, D = ch.closed_loop(K)
-            PA = P @ A
-            par["P"].value = 0.5 * (P + P.T)
-            par["A"].value = A
-            par["B"].value = B
-            par["C"].value = C
-            par["D"].value = D
+            w = whiten(ch, K, P, self.tau)
+            ws.append(w)
+            par["A"].value = w.A
+            par["B"].value = w.B
+            par["C"].value = w.C
+            par["D"].value = w.D
+            PA = w.P @ w.A
             par["Q"].value = PA + PA.T
-            par["PB"].value = P @ B
-            par["PBt"].value = P @ ch.Bt
-            par["g"].value = float(g)
-            par["ginv"].value = 1.0 / float(g)
+            par["P"].value = w.P
+            par["PB"].value = w.P @ w.B
+            par["PBt"].value = w.P @ w.Bt
+            sg = np.sqrt(float(g))
+            par["BtU"].value = w.Bt / sg
+            par["Ct"].value = w.Ct
+            par["CtW"].value = w.Ct * sg
+            par["D21W"].value = w.D21t * sg
+            PBt = w.P @ w.Bt
+            for Wi, Mi in zip(par["W"], pr.Ms):
+                Wi.value = PBt @ Mi @ w.Ct
+            par["eps"].value = step_margin(w, state.gamma, self.margin)
         ok, status = solve_problem(self.prob, self.solver)
         if not ok:
             return StepOutcome(False, status)
@@ -355,34 +448,57 @@ class DenseStep:
         if not (np.all(np.isfinite(dth)) and np.isfinite(gam)
                 and all(np.all(np.isfinite(d)) for d in dPs)):
             return StepOutcome(False, "non_finite")
-        Ps = [0.5 * ((P + d) + (P + d).T) for P, d in zip(state.P, dPs)]
+        Ps = [w.unwhiten(d) for w, d in zip(ws, dPs)]
         return StepOutcome(True, status, state.theta + dth, Ps, gam,
-                           {"dP": dPs, "dtheta": dth})
+                           {"g_ratio": [_g_ratio(pr, w, d, dth) for w, d in zip(ws, dPs)]})
+
+
+def _g_ratio(problem: AffineLftProblem, w: Whitened, dPw: np.ndarray, dtheta: np.ndarray
+             ) -> float:
+    """``||B̃_w' dP_w|| / ||dK V_w||``: the ``g`` that would have balanced the Young bound."""
+    u = float(np.linalg.norm(w.Bt.T @ dPw))
+    dK = problem.dK(dtheta)
+    v = float(np.linalg.norm(dK @ w.V))
+    if u <= 1e-300 or v <= 1e-300:
+        return float("nan")
+    return u / v
 
 
 # ====================================================================== driver
-def _update_g(problem: AffineLftProblem, g: float, ch_index: int, dP: np.ndarray,
-              dtheta: np.ndarray) -> float:
-    """Balance the two squares of the Young bound: ``g ~ ||B̃' dP|| / ||dK V||``."""
-    ch = problem.channels[ch_index]
-    u = np.linalg.norm(ch.Bt.T @ dP)
-    dK = problem.dK(dtheta)
-    v = np.linalg.norm(dK @ np.hstack([ch.Ct, ch.D21t]))
-    if u <= 1e-300 or v <= 1e-300:
+def _update_g(g: float, ratio: float) -> float:
+    """Move ``g`` toward the ratio that balances the Young bound (geometric mean, clipped)."""
+    if not np.isfinite(ratio) or ratio <= 0:
         return g
-    target = u / v
-    return float(np.clip(np.sqrt(g * target), g / 100.0, g * 100.0))
+    return float(np.clip(np.sqrt(g * ratio), g / 100.0, g * 100.0))
 
 
-def _initial_g(problem: AffineLftProblem, P: Sequence[np.ndarray], theta: np.ndarray
-               ) -> list[float]:
+def _initial_g(problem: AffineLftProblem, P: Sequence[np.ndarray], theta: np.ndarray,
+               tau: float = 1e-3) -> list[float]:
+    """``g_j = ||B̃_w|| / (||V_w|| max(1, ||K||))`` in whitened coordinates."""
     out = []
-    scale_K = max(1.0, float(np.linalg.norm(problem.K(theta))))
+    K = problem.K(theta)
+    scale_K = max(1.0, float(np.linalg.norm(K)))
     for ch, Pj in zip(problem.channels, P):
-        u = float(np.linalg.norm(ch.Bt.T @ Pj, 2))
-        v = float(np.linalg.norm(np.hstack([ch.Ct, ch.D21t]), 2)) * scale_K
+        w = whiten(ch, K, Pj, tau)
+        u = float(np.linalg.norm(w.Bt, 2))
+        v = float(np.linalg.norm(w.V, 2)) * scale_K
         out.append(max(u, 1e-12) / max(v, 1e-12))
     return out
+
+
+def _restart(sp: AffineLftProblem, state: IterState, opts: ConvexConcaveOptions) -> bool:
+    """Replace ``P`` by Riccati certificates at a level between ``||T||`` and ``gamma``."""
+    top = sp.objective(state.theta)
+    e = float(np.clip(0.5 * (state.gamma / top - 1.0), 1e-8, opts.eps_init))
+    try:
+        gamma, Ps, _ = initial_certificates(sp, state.theta, e)
+    except (SolverError, StabilizationError):
+        return False
+    if gamma > state.gamma:
+        return False
+    state.P, state.gamma = Ps, gamma
+    state.g = _initial_g(sp, Ps, state.theta, opts.whiten_tau)
+    return True
 
 
 def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
@@ -428,20 +544,32 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
 
     gamma, Ps, _ = initial_certificates(sp, theta0, opts.eps_init)
     rho0 = opts.prox * gamma / (1.0 + float(np.linalg.norm(theta0))) ** 2
-    state = IterState(theta0.copy(), Ps, gamma, _initial_g(sp, Ps, theta0), rho0)
+    state = IterState(theta0.copy(), Ps, gamma, _initial_g(sp, Ps, theta0, opts.whiten_tau),
+                      rho0)
     rel_prox = opts.prox
+    kind = opts.step
+    if kind == "auto":
+        big = max(ch.n for ch in sp.channels) > opts.reduce_above
+        kind = "reduced" if big else "dense"
     if step_builder is None:
-        if opts.step == "dense":
-            step_builder = DenseStep(sp, opts.margin, opts.solver)
+        if kind == "dense":
+            step_builder = DenseStep(sp, opts.margin, opts.solver, opts.whiten_tau)
             log.debug("dense step built; DPP: %s", step_builder.is_dpp)
+        elif kind == "reduced":
+            from .reduced_step import ReducedModelStep
+
+            step_builder = ReducedModelStep(sp, order=opts.reduced_order, margin=opts.margin,
+                                            solver=opts.solver, tau=opts.whiten_tau)
         else:
             from .fast_step import SubspaceStep
 
-            step_builder = SubspaceStep(sp, margin=opts.margin, rank=opts.subspace_rank)
+            step_builder = SubspaceStep(sp, margin=opts.margin, rank=opts.subspace_rank,
+                                        tau=opts.whiten_tau)
     iterates = [LmiIterate(0, theta0.copy(), gamma / c, to_user(Ps), True, "start", 0.0,
-                           top0 / c * 1.0)]
+                           top0)]
     history = [gamma]
     rejects = 0
+    restarts = 0
     stopped = "max_iter"
     for it in range(1, opts.max_iter + 1):
         if opts.time_limit is not None and time.perf_counter() - t_start > opts.time_limit:
@@ -463,16 +591,15 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
                     gam = g_try
                     break
             if accepted and gam < state.gamma * (1.0 - 1e-12):
-                dth = th - state.theta
-                for j in range(len(sp.channels)):
-                    state.g[j] = _update_g(sp, state.g[j], j, out.P[j] - state.P[j], dth)
+                for j, ratio in enumerate(out.info.get("g_ratio", [])):
+                    state.g[j] = _update_g(state.g[j], ratio)
                 state.theta, state.P, state.gamma = th, list(out.P), gam
                 if opts.recenter:
                     nrm = sp.norms(th)
                     norm_new = float(np.max(nrm))
-                    lvl = (1.0 + opts.eps_init) * norm_new
+                    lvl = (1.0 + opts.recenter_eps) * norm_new
+                    K = sp.K(th)
                     if lvl < gam:
-                        K = sp.K(th)
                         cand = [riccati_certificate(*ch.closed_loop(K), lvl) for ch in sp.channels]
                         if all(P is not None for P in cand):
                             state.P, state.gamma = cand, lvl
@@ -502,9 +629,26 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
             if len(history) > opts.patience:
                 old = history[-1 - opts.patience]
                 if (old - state.gamma) <= opts.rtol * old:
+                    escalate = getattr(step_builder, "escalate", None)
+                    if escalate is not None and escalate():
+                        # a cheaper step stalled: refine it (e.g. a larger reduced model)
+                        history = [state.gamma]
+                        continue
+                    if restarts < opts.restarts and _restart(sp, state, opts):
+                        # small steps are often a stall of the overbound, not stationarity:
+                        # fresh Riccati P, G and proximal weight at the current point
+                        restarts += 1
+                        rel_prox = opts.prox
+                        history = [state.gamma]
+                        continue
                     stopped = "stationary"
                     break
         elif rejects >= opts.max_rejects:
+            escalate = getattr(step_builder, "escalate", None)
+            if escalate is not None and escalate():
+                rejects = 0
+                rel_prox = opts.prox
+                continue
             stopped = "rejects"
             break
     final_norm = iterates[-1].norm
@@ -512,4 +656,4 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
         final_norm = sp.objective(state.theta) / c
     return LmiPathResult(state.theta.copy(), state.gamma / c, to_user(state.P), final_norm,
                          iterates[0].gamma, tuple(iterates), stopped,
-                         time.perf_counter() - t_start, opts.step)
+                         time.perf_counter() - t_start, kind)

@@ -91,7 +91,10 @@ def _load_mat(path: Path) -> dict[str, Any]:
         raise InputFormatError(f"{path}: cannot read as a MAT file ({exc})") from exc
     fields = {k: v for k, v in raw.items() if not k.startswith("__")}
     for k, v in fields.items():
-        if type(v).__name__ == "MatlabOpaque" or (isinstance(v, np.ndarray)
+        # MatlabOpaque: classdef (MCOS) objects such as ss/tf; MatlabObject: old-style class
+        # objects (loadmat returns them as structs, which must not be read as a plant)
+        if type(v).__name__ in ("MatlabOpaque", "MatlabObject", "MatlabFunction") or (
+                isinstance(v, np.ndarray)
                                                    and v.dtype == object
                                                    and v.dtype.names is None and v.size
                                                    and type(v.flat[0]).__name__ == "MatlabOpaque"):
@@ -125,12 +128,12 @@ def _mat_value(v: Any) -> Any:
 
 def _matrix(fields: Mapping[str, Any], key: str, where: str) -> np.ndarray:
     val = fields[key]
+    if np.iscomplexobj(np.asarray(val)):
+        raise InputFormatError(f"{where}: field {key!r} has complex entries; expected real data")
     try:
         arr = np.array(val, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputFormatError(f"{where}: field {key!r} must be a numeric matrix ({exc})") from exc
-    if np.iscomplexobj(np.asarray(val)):
-        raise InputFormatError(f"{where}: field {key!r} has complex entries; expected real data")
     if arr.ndim == 0:
         arr = arr.reshape(1, 1)
     if arr.ndim == 1:
@@ -283,10 +286,10 @@ def controller_from_dict(fields: Mapping[str, Any], plant: Plant | None = None, 
     nk = a.shape[0]
     if a.ndim != 2 or a.shape[0] != a.shape[1]:
         raise InputFormatError(f"{where}: 'a' must be square, found shape {a.shape}")
-    b = _matrix(f, "b", where) if nk else np.zeros((0, d.shape[1]))
-    c = _matrix(f, "c", where) if nk else np.zeros((d.shape[0], 0))
     if nk and ("b" not in f or "c" not in f):
         raise InputFormatError(f"{where}: 'a' has {nk} states but 'b' or 'c' is missing")
+    b = _matrix(f, "b", where) if nk else np.zeros((0, d.shape[1]))
+    c = _matrix(f, "c", where) if nk else np.zeros((d.shape[0], 0))
     ins = _names(fields, "inputs")
     outs = _names(fields, "outputs")
     if plant is not None:

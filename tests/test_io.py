@@ -58,7 +58,6 @@ def test_ssdata_form_with_partition_sizes():
 
 
 def test_json_round_trip_with_parameters(tmp_path):
-    n = 2
     A = np.array([[0.0, 1.0], [-2.0, -0.3]])
     sysm = System(A, np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.5]]),
                   np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]), np.zeros((3, 3)),
@@ -69,7 +68,6 @@ def test_json_round_trip_with_parameters(tmp_path):
     q = read_plant(tmp_path / "p.json")
     assert q.parameters[0].name == "mass" and q.parameters[0].unit == "kg"
     assert np.array_equal(q.system.B, p.system.B) and q.w_delta == ("wd",)
-    del n
 
 
 def test_mat_round_trip_plant_and_controller(tmp_path):

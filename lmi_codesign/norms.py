@@ -139,7 +139,13 @@ def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
 def _imag_frequencies(A, B, C, D, gamma: float, rel: float = 1e-7) -> np.ndarray:
     ev = np.linalg.eigvals(_hamiltonian(A, B, C, D, gamma))
     scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
-    mask = np.abs(ev.real) <= rel * np.maximum(np.abs(ev), 1e-3 * scale)
+    # Eigenvalues on the imaginary axis are computed with an error of order
+    # sqrt(eps * ||H|| * |lambda|) where two of them are about to meet (next to a peak), which
+    # exceeds rel * |lambda| when H has a large eigenvalue (a stiff closed loop): accept that
+    # much too. A false candidate only costs an evaluation of sigma_max (callers check every
+    # candidate), while a missed one makes the norm an underestimate.
+    rounding = 100.0 * np.sqrt(np.finfo(float).eps * scale * np.maximum(np.abs(ev), 1e-300))
+    mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(np.abs(ev), 1e-3 * scale), rounding)
     w = np.abs(ev[mask].imag)
     return np.unique(np.round(w, 14)) if w.size else w
 

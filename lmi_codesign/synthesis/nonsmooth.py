@@ -1,0 +1,469 @@
+"""Nonsmooth local minimization of the largest normalized H-infinity norm (hinfstruct/HIFOO path).
+
+Two phases, from one start ``theta_0`` (ALGORITHMS.md section 4):
+
+1. **Stabilization** when the start does not stabilize every channel: minimize the spectral
+   abscissa ``alpha(theta) = max_j max Re eig(A_cl,j(theta))`` until it is below
+   ``-stab_margin`` (or stalls below 0). Its subgradients are the gradients of the real parts of
+   the eigenvalues within a tolerance of the max (simple eigenvalues, left/right eigenvectors).
+2. **H-infinity phase**: minimize ``f(theta) = max_j ||T_j(theta)||_inf``. At each iterate the
+   bundle holds the gradients ``g_i`` of every active peak (every channel's top peak, plus all
+   local peaks and singular values within ``peak_tol`` of ``f``, found on the Hamiltonian level
+   set), with values ``f_i``. The step solves the quadratic model
+
+   .. math::  \\min_{d,\\,t}\\; t + \\tfrac12 d^T B d \\quad\\text{s.t.}\\quad
+              f_i - f + g_i^T d \\le t,\\quad l - \\theta \\le d \\le u - \\theta,
+
+   whose dual (without active bounds) is the min-``H``-norm element of the convex hull of the
+   gradients, ``d = -H G lambda`` (Apkarian & Noll, "Nonsmooth H-infinity synthesis", IEEE TAC
+   51(1), 2006; Kiwiel's bundle QP). Both forms are solved with OSQP. ``H = B^{-1}`` is a BFGS
+   approximation built from the top-peak gradients, as in HIFOO (Burke, Henrion, Lewis,
+   Overton, ROCOND 2006; Lewis & Overton, "Nonsmooth optimization via quasi-Newton methods",
+   Math. Programming 141, 2013), followed by an Armijo backtracking line search (with
+   extrapolation while it keeps decreasing) on the true ``f``.
+
+Stops: predicted decrease of the model below ``stationarity_tol`` (relative), relative decrease
+over ``window`` iterations below ``tol``, no descent after a metric reset, ``max_iter``, the time
+limit. A QP status other than OSQP's "solved"/"solved inaccurate" falls back to the
+quasi-Newton direction of the top peak; a direction is only ever accepted through the line
+search on the exact objective.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import StabilizationError, StructureError
+from .problem import TuningProblem
+
+__all__ = ["NonsmoothOptions", "LocalResult", "minimize", "stabilize"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class NonsmoothOptions:
+    """Options of the local optimizer (defaults in brackets).
+
+    Parameters
+    ----------
+    max_iter : int
+        Iteration cap of the H-infinity phase [500].
+    time_limit : float or None
+        Wall-clock limit in seconds for one start (both phases) [None].
+    tol : float
+        Stop when the relative decrease of ``f`` over ``window`` iterations is below ``tol``
+        [1e-7].
+    window : int
+        [10].
+    stationarity_tol : float
+        Stop when the model's predicted decrease is below ``stationarity_tol * max(1, f)``
+        [1e-9].
+    peak_tol : float
+        Peaks within ``peak_tol * f`` of the max are active [0.05].
+    armijo : float
+        Sufficient-decrease constant [1e-4].
+    max_backtracks : int
+        Line-search halvings [40].
+    max_extrapolations : int
+        Line-search doublings while ``f`` decreases [8].
+    stab_max_iter : int
+        Iteration cap of the stabilization phase [300].
+    stab_margin : float
+        The stabilization phase stops when the spectral abscissa is ``<= -stab_margin`` [1e-6].
+    stab_tol : float
+        Eigenvalues within ``stab_tol * max(1, |alpha|)`` of the abscissa are active [1e-3].
+    qp_eps : float
+        OSQP absolute/relative tolerance [1e-10].
+    """
+
+    max_iter: int = 500
+    time_limit: float | None = None
+    tol: float = 1e-7
+    window: int = 10
+    stationarity_tol: float = 1e-9
+    peak_tol: float = 0.05
+    armijo: float = 1e-4
+    max_backtracks: int = 40
+    max_extrapolations: int = 8
+    stab_max_iter: int = 300
+    stab_margin: float = 1e-6
+    stab_tol: float = 1e-3
+    qp_eps: float = 1e-10
+
+    def __post_init__(self) -> None:
+        checks = [("max_iter", self.max_iter >= 0), ("window", self.window >= 1),
+                  ("tol", self.tol >= 0), ("stationarity_tol", self.stationarity_tol >= 0),
+                  ("peak_tol", 0 <= self.peak_tol < 1), ("armijo", 0 < self.armijo < 0.5),
+                  ("max_backtracks", self.max_backtracks >= 1),
+                  ("max_extrapolations", self.max_extrapolations >= 0),
+                  ("stab_max_iter", self.stab_max_iter >= 0),
+                  ("stab_margin", self.stab_margin >= 0), ("stab_tol", self.stab_tol >= 0),
+                  ("qp_eps", self.qp_eps > 0),
+                  ("time_limit", self.time_limit is None or self.time_limit > 0)]
+        bad = [n for n, ok in checks if not ok]
+        if bad:
+            raise StructureError(f"nonsmooth options: invalid values for {bad}: "
+                                 f"{ {n: getattr(self, n) for n in bad} }")
+
+
+@dataclass(frozen=True, eq=False)
+class LocalResult:
+    """Result of one local run (:func:`minimize`).
+
+    Attributes
+    ----------
+    theta : ndarray
+    gamma : float
+        ``max_j gamma_j`` at ``theta`` (``inf`` if not stabilized).
+    values : tuple of float
+        Per-channel gamma.
+    stable : bool
+    iterations : int
+        H-infinity iterations.
+    stab_iterations : int
+        Stabilization iterations.
+    evaluations : int
+        Objective evaluations (line searches included).
+    status : str
+        Why it stopped: "stationary", "tolerance", "no descent", "iteration cap",
+        "time limit", "not stabilized".
+    time_s : float
+    history : tuple of float
+        ``f`` after each H-infinity iteration (the start first).
+    """
+
+    theta: np.ndarray
+    gamma: float
+    values: tuple[float, ...]
+    stable: bool
+    iterations: int
+    stab_iterations: int
+    evaluations: int
+    status: str
+    time_s: float
+    history: tuple[float, ...] = field(default=())
+    spectral_abscissa: float = math.nan
+
+
+# ====================================================================== QP direction
+def _osqp(P, q, A, lo, hi, eps, duals=False):
+    import osqp
+
+    lam, V = np.linalg.eigh(0.5 * (P + P.T))     # rounding can make G^T H G indefinite
+    lam = np.maximum(lam, 1e-12 * max(float(lam.max()), 1e-300))
+    P = (V * lam) @ V.T
+    try:
+        m = osqp.OSQP()
+        m.setup(P=sp.csc_matrix(np.triu(P)), q=q, A=sp.csc_matrix(A), l=lo, u=hi,
+                verbose=False, eps_abs=eps, eps_rel=eps, polishing=True, max_iter=20000)
+        res = m.solve()
+    except (ValueError, RuntimeError, osqp.OSQPException) as exc:   # setup/factorization
+        log.debug("OSQP failed (%s); falling back to the top-peak direction", exc)
+        return None
+    if res.info.status not in ("solved", "solved inaccurate") or res.x is None \
+            or not np.all(np.isfinite(res.x)):
+        return None
+    return (res.x, res.y) if duals else res.x
+
+
+def _direction(x, f, bundle, H, lb, ub, eps) -> tuple[np.ndarray, float, np.ndarray]:
+    """Step ``d``, predicted model change ``max_i(f_i - f + g_i^T d)`` (<= 0) and the convex
+    weights ``lambda`` of the bundle elements (the QP multipliers)."""
+    G = np.array([it[1] for it in bundle]).T          # p x m
+    c = np.array([it[0] - f for it in bundle])         # <= 0
+    m = G.shape[1]
+    lam = np.zeros(m)
+    if m == 1:
+        lam[0] = 1.0
+    else:
+        Q = G.T @ H @ G
+        Q = 0.5 * (Q + Q.T)
+        s = max(1.0, float(np.max(np.abs(np.diag(Q)))))
+        sol = _osqp(Q / s, -c / s, np.vstack([np.ones((1, m)), np.eye(m)]),
+                    np.concatenate([[1.0], np.zeros(m)]), np.concatenate([[1.0], np.ones(m)]),
+                    eps)
+        if sol is None:
+            lam[int(np.argmax(c))] = 1.0
+        else:
+            lam = np.clip(sol, 0, None)
+            lam /= lam.sum()
+    d = -H @ (G @ lam)
+    lo, hi = lb - x, ub - x
+    if np.any(d < lo - 1e-15) or np.any(d > hi + 1e-15):
+        d, lam = _bounded_direction(G, c, H, lo, hi, eps, d, lam)
+    pred = float(np.max(c + G.T @ d))
+    return d, pred, lam
+
+
+def _bounded_direction(G, c, H, lo, hi, eps, fallback, lam):
+    p, m = G.shape
+    try:
+        B = np.linalg.inv(H)
+        B = 0.5 * (B + B.T)
+    except np.linalg.LinAlgError:
+        B = np.eye(p)
+    s = max(1.0, float(np.max(np.abs(np.diag(B)))))
+    P = np.zeros((p + 1, p + 1))
+    P[:p, :p] = B / s
+    q = np.zeros(p + 1)
+    q[p] = 1.0 / s
+    A = np.vstack([np.hstack([G.T, -np.ones((m, 1))]), np.hstack([np.eye(p), np.zeros((p, 1))])])
+    lo_all = np.concatenate([np.full(m, -np.inf), lo])
+    hi_all = np.concatenate([-c, hi])
+    sol = _osqp(P, q, A, lo_all, hi_all, eps, duals=True)
+    if sol is None:
+        return np.clip(fallback, lo, hi), lam
+    x, y = sol
+    w = np.clip(y[:m], 0, None)
+    if w.sum() > 0:
+        lam = w / w.sum()
+    return np.clip(x[:p], lo, hi), lam
+
+
+def _initial_metric(x: np.ndarray, g: np.ndarray | None, rel: float = 0.1) -> np.ndarray:
+    """``H_0 = h I`` with the first step ``h ||g||`` at most ``rel * max(1, ||x||)``: a first
+    quasi-Newton step of the size of the parameters, not of the gradient (a gradient step on
+    the raw scale can throw the gains to a far, high-gain region). BFGS rescales ``H`` at its
+    first update (Nocedal & Wright, eq. 6.20)."""
+    gn = float(np.linalg.norm(g)) if g is not None else 0.0
+    h = 1.0 if gn == 0 else min(1.0, rel * max(1.0, float(np.linalg.norm(x))) / gn)
+    return h * np.eye(x.size)
+
+
+def _aggregate_change(old, lam, new, gtop_new) -> np.ndarray:
+    """``y = sum_i lambda_i (g_i(x+) - g_i(x))``: the change of the aggregate subgradient, each
+    old bundle element matched to the new one of the same kind nearest to it (same channel,
+    nearest frequency or eigenvalue); unmatched elements use the new top gradient."""
+    y = np.zeros_like(gtop_new)
+    for li, (_, g_old, key) in zip(lam, old):
+        if li <= 1e-12:
+            continue
+        best, dist = None, np.inf
+        for _, g_new, key_new in new:
+            if key_new[0] != key[0]:
+                continue
+            dd = _key_distance(key, key_new)
+            if dd < dist:
+                best, dist = g_new, dd
+        y += li * ((gtop_new if best is None else best) - g_old)
+    return y
+
+
+def _key_distance(a, b) -> float:
+    """Distance between two bundle keys ``(kind, channel, location, index)``."""
+    if a[1] != b[1]:
+        return np.inf
+    wa, wb = a[2], b[2]
+    if isinstance(wa, complex) or isinstance(wb, complex):
+        return abs(complex(wa) - complex(wb)) / (1.0 + abs(complex(wa))) + abs(a[3] - b[3])
+    if not (np.isfinite(wa) and np.isfinite(wb)):
+        return 0.0 if wa == wb else np.inf
+    return abs(np.log1p(wa) - np.log1p(wb)) + 10.0 * abs(a[3] - b[3])
+
+
+def _bfgs(H, s, y, first: bool):
+    sy = float(s @ y)
+    if not (sy > 1e-12 * np.linalg.norm(s) * np.linalg.norm(y)):
+        return H, False
+    if first:
+        H = (sy / float(y @ y)) * np.eye(len(s))
+    rho = 1.0 / sy
+    V = np.eye(len(s)) - rho * np.outer(s, y)
+    H = V @ H @ V.T + rho * np.outer(s, s)
+    return 0.5 * (H + H.T), True
+
+
+# ====================================================================== generic descent
+@dataclass
+class _Run:
+    x: np.ndarray
+    f: float
+    iterations: int = 0
+    evaluations: int = 0
+    status: str = ""
+    history: list = field(default_factory=list)
+
+
+def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]],
+             bundle_at: Callable[[np.ndarray], tuple[float, list, np.ndarray]],
+             x0: np.ndarray, lb: np.ndarray, ub: np.ndarray, opts: NonsmoothOptions,
+             max_iter: int, deadline: float | None, stop_below: float | None = None,
+             tol: float | None = None, label: str = "") -> _Run:
+    x = np.clip(np.asarray(x0, float), lb, ub)
+    f, bundle, g = bundle_at(x)
+    run = _Run(x, f, evaluations=1, history=[f])
+    p = x.size
+    H, fresh, first = _initial_metric(x, g), True, True
+    tol = opts.tol if tol is None else tol
+    if p == 0:
+        run.status = "stationary"
+        return run
+    while True:
+        if stop_below is not None and f <= stop_below:
+            run.status = "target reached"
+            break
+        if run.iterations >= max_iter:
+            run.status = "iteration cap"
+            break
+        if deadline is not None and time.monotonic() > deadline:
+            run.status = "time limit"
+            break
+        d, pred, lam = _direction(x, f, bundle, H, lb, ub, opts.qp_eps)
+        if not (pred < -opts.stationarity_tol * max(1.0, abs(f))) or not np.any(d):
+            if not fresh:
+                H, fresh, first = _initial_metric(x, g), True, True
+                continue
+            run.status = "stationary"
+            break
+        t, fnew, ev = _line_search(value_grad, x, f, d, pred, lb, ub, opts)
+        run.evaluations += ev
+        if t == 0.0:
+            if not fresh:          # reset the metric once before giving up
+                H, fresh, first = _initial_metric(x, g), True, True
+                continue
+            run.status = "no descent"
+            break
+        xnew = np.clip(x + t * d, lb, ub)
+        fnew, bnew, gnew = bundle_at(xnew)
+        run.evaluations += 1
+        H, updated = _bfgs(H, xnew - x, _aggregate_change(bundle, lam, bnew, gnew), first)
+        if updated:
+            fresh = first = False
+        x, f, bundle, g = xnew, fnew, bnew, gnew
+        run.iterations += 1
+        run.history.append(f)
+        k = opts.window
+        if len(run.history) > k and (run.history[-k - 1] - f) <= tol * max(1.0, abs(f)):
+            run.status = "tolerance"
+            break
+    run.x, run.f = x, f
+    return run
+
+
+def _line_search(value_grad, x, f, d, pred, lb, ub, opts, c2: float = 0.5
+                 ) -> tuple[float, float, int]:
+    """Weak Wolfe line search by bracketing (Lewis & Overton 2013, as in HIFOO).
+
+    Accept ``t`` with ``f(x + t d) <= f + c1 t pred`` (sufficient decrease against the model's
+    predicted change ``pred < 0``) and ``g(x + t d)^T d >= c2 pred`` (the slope has risen enough);
+    double ``t`` while only the first holds, bisect while it fails. ``t`` stays where
+    ``x + t d`` is inside the box. Returns ``(t, f(x + t d), evaluations)``; ``t = 0`` if no
+    sufficient decrease was found.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tmax_hi = np.where(d > 0, (ub - x) / d, np.inf)
+        tmax_lo = np.where(d < 0, (lb - x) / d, np.inf)
+    tmax = max(1.0, float(min(np.min(tmax_hi), np.min(tmax_lo))))
+    lo, hi, t = 0.0, np.inf, 1.0
+    best_t, best_f = 0.0, f
+    ev = 0
+    for _ in range(opts.max_backtracks + opts.max_extrapolations):
+        ft, gt = value_grad(np.clip(x + t * d, lb, ub))
+        ev += 1
+        if not ft <= f + opts.armijo * t * pred:
+            hi = t
+        else:
+            if ft < best_f or best_t == 0.0:
+                best_t, best_f = t, ft
+            if gt is None or float(gt @ d) >= c2 * pred or t >= tmax:
+                return t, ft, ev
+            lo = t
+        if hi < np.inf:
+            t = 0.5 * (lo + hi)
+        else:
+            t = min(2.0 * t, tmax)
+        if hi < np.inf and hi - lo <= 1e-14 * max(1.0, hi):
+            break
+    return best_t, best_f, ev
+
+
+# ====================================================================== the two phases
+def stabilize(problem: TuningProblem, theta0: Sequence[float],
+              options: NonsmoothOptions | None = None, deadline: float | None = None
+              ) -> tuple[np.ndarray, float, int]:
+    """Minimize the spectral abscissa from ``theta0`` (phase 1).
+
+    Returns ``(theta, alpha, iterations)``; ``alpha < 0`` means stabilizing (floating-point
+    test). Does not raise: the caller decides what a failure means.
+    """
+    opts = options or NonsmoothOptions()
+    s = problem.structure
+    x0 = s.clip(theta0)
+    alpha0 = problem.stability(x0, gradients=False)[0]
+    if alpha0 <= -opts.stab_margin:
+        return x0, alpha0, 0
+
+    def value_grad(x):
+        a, items = problem.stability(x, tol=0.0)
+        top = max(items, key=lambda it: it[0]) if items else None
+        return a, (None if top is None else top[1])
+
+    def bundle_at(x):
+        a, items = problem.stability(x, tol=opts.stab_tol)
+        if not items:
+            items = [(a, np.zeros(x.size), ("eig", 0, 0j, 0))]
+        top = max(items, key=lambda it: it[0])
+        return a, items, top[1]
+
+    run = _descent(value_grad, bundle_at, x0, s.lower, s.upper, opts, opts.stab_max_iter,
+                   deadline,
+                   stop_below=-opts.stab_margin, tol=0.0, label="stabilization")
+    return run.x, run.f, run.iterations
+
+
+def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
+             options: NonsmoothOptions | None = None, *, raise_unstable: bool = True
+             ) -> LocalResult:
+    """Local nonsmooth minimization of ``max_j gamma_j`` from ``theta0`` (both phases).
+
+    Parameters
+    ----------
+    problem : TuningProblem
+    theta0 : sequence of float, optional
+        Start (default: the structure's initial values); clipped to the bounds.
+    options : NonsmoothOptions, optional
+    raise_unstable : bool
+        Raise :class:`~lmi_codesign.errors.StabilizationError` when no stabilizing point is
+        found (otherwise return a result with ``stable=False``).
+    """
+    opts = options or NonsmoothOptions()
+    t0 = time.monotonic()
+    deadline = None if opts.time_limit is None else t0 + opts.time_limit
+    s = problem.structure
+    x = s.initial() if theta0 is None else s.clip(theta0)
+    x, alpha, stab_it = stabilize(problem, x, opts, deadline)
+    if not alpha < 0 or not np.isfinite(problem.objective(x)):
+        msg = (f"problem {problem.name!r}: no stabilizing parameters found: spectral abscissa "
+               f"{alpha:.6g} after {stab_it} stabilization iterations (cap "
+               f"{opts.stab_max_iter})")
+        if raise_unstable:
+            raise StabilizationError(msg)
+        return LocalResult(x, math.inf, tuple(math.inf for _ in problem.channels), False, 0,
+                           stab_it, stab_it, "not stabilized", time.monotonic() - t0, (),
+                           float(alpha))
+
+    def value_grad(x):
+        ev = problem.evaluate(x)
+        return ev.objective, ev.gradient
+
+    def bundle_at(x):
+        ev = problem.evaluate(x, peak_tol=opts.peak_tol)
+        items = [(p.value, p.gradient, ("peak", p.channel, p.frequency, p.index))
+                 for p in ev.peaks]
+        return ev.objective, items, ev.gradient
+
+    run = _descent(value_grad, bundle_at, x, s.lower, s.upper, opts, opts.max_iter, deadline,
+                   label="hinf")
+    ev = problem.evaluate(run.x, gradients=False)
+    alpha = problem.stability(run.x, gradients=False)[0]
+    return LocalResult(run.x, ev.objective, ev.values, bool(ev.stable and alpha < 0),
+                       run.iterations, stab_it, run.evaluations, run.status,
+                       time.monotonic() - t0, tuple(run.history), float(alpha))

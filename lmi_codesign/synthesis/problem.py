@@ -1,0 +1,612 @@
+"""The tuning problem: channel plants, closed loops, norms, peaks and exact gradients.
+
+For each channel plant ``P_j`` (``w_j -> z_j`` weighted and normalized, controls ``u`` and
+measurements ``y`` shared with the structure) the controller states are absorbed into the plant
+(ALGORITHMS.md section 1), so that the controller is the *static* realization matrix
+``M = [[A_K, B_K], [C_K, D_K]]`` closed around the augmented plant
+
+.. math::
+
+    \\tilde A = \\mathrm{diag}(A, 0_k),\\; \\tilde B_2 = \\begin{bmatrix}0 & B_2\\\\ I_k & 0
+    \\end{bmatrix},\\; \\tilde C_2 = \\begin{bmatrix}0 & I_k\\\\ C_2 & 0\\end{bmatrix},\\;
+    \\tilde D_{12} = [0\\; D_{12}],\\; \\tilde D_{21} = \\begin{bmatrix}0\\\\ D_{21}
+    \\end{bmatrix},\\; \\tilde D_{22} = \\mathrm{diag}(0, D_{22}).
+
+With ``L = (I - M D22~)^{-1}`` and ``R = (I - D22~ M)^{-1}`` (``L M = M R``):
+``A_cl = A~ + B2~ L M C2~``, ``B_cl = B1~ + B2~ L M D21~``, ``C_cl = C1~ + D12~ L M C2~``,
+``D_cl = D11 + D12~ L M D21~``. A perturbation ``dM`` changes the closed loop by
+``dT = T_zr dM T_yw`` (first order, exact for the lower LFT), where ``T_zr`` is the closed-loop
+transfer from an input added to the controller output (``B2~ L``, ``D12~ L``) and ``T_yw`` the one
+from ``w`` to the controller input (``R C2~``, ``R D21~``). Hence, at a peak ``(omega, u, v)``
+with ``T(j omega) v = sigma u`` (Apkarian & Noll, IEEE TAC 51(1), 2006, sec. III):
+
+.. math::  \\frac{\\partial \\sigma}{\\partial M} = \\mathrm{Re}\\big(\\bar a\\, b^T\\big),\\quad
+           a = T_{zr}(j\\omega)^H u,\\quad b = T_{yw}(j\\omega) v,
+
+and ``d sigma / d theta_i = <dsigma/dM, dM/dtheta_i>`` by the chain rule through each block's
+realization. The same algebra gives ``dA_cl = B2~ L dM R C2~``, hence the gradient of the real
+part of a simple eigenvalue with right/left eigenvectors ``r``, ``l``:
+``Re(p^H dM q)`` with ``p = (B2~ L)^H l / conj(l^H r)``, ``q = R C2~ r`` (used by the
+stabilization phase).
+
+A block takes part in a channel only if it both reads a signal the channel plant drives and
+drives a signal the channel plant reads; the other blocks contribute nothing to that channel's
+transfer and are left out of its closed loop (a PID integrator must not make a static
+parameter channel "unstable").
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ChannelError, StructureError
+from ..norms import hamiltonian_crossings, hinf_norm
+from ._hinf import hinf_fast
+from ..requirements import Channel, HinfBound, Requirement
+from ..systems import Plant, System, connect
+from ..tunable.structure import Assembly, ControllerStructure
+from ._freq import local_peaks
+
+__all__ = ["TuningProblem", "Evaluation", "ChannelEvaluation", "Peak", "ChannelModel",
+           "design_plant"]
+
+log = logging.getLogger(__name__)
+
+
+# ====================================================================== design plant
+def design_plant(plant: Plant, structure: ControllerStructure,
+                 fixed_parameters: Mapping[str, float] | None = None) -> Plant:
+    """The plant as the structure sees it.
+
+    Tuned plant parameters (those of the structure's
+    :class:`~lmi_codesign.tunable.PlantParameterBlock`) move their ``w_delta``/``z_delta``
+    channels into ``u``/``y``; the other parameters are closed at ``fixed_parameters``
+    (physical values; nominal by default). Controls the structure does not drive and
+    measurements it does not read are dropped. ``u`` = structure outputs, ``y`` = structure
+    inputs, in the structure's order.
+
+    Raises
+    ------
+    StructureError
+        If a block reads or drives signals the plant does not have, or tunes a parameter the
+        plant does not have.
+    """
+    fixed = dict(fixed_parameters or {})
+    tuned = {}
+    for b in structure.parameter_blocks:
+        p = b.parameter
+        try:
+            plant_p = plant.parameter(p.name)
+        except ChannelError as exc:
+            raise StructureError(f"block {b.name!r}: tunes parameter {p.name!r}, which the plant "
+                                 f"{plant.name!r} does not have ({exc})") from exc
+        if tuple(plant_p.inputs) != tuple(p.inputs) or tuple(plant_p.outputs) != tuple(p.outputs):
+            raise StructureError(f"block {b.name!r}: parameter {p.name!r} channels "
+                                 f"{p.outputs}->{p.inputs} differ from the plant's "
+                                 f"{plant_p.outputs}->{plant_p.inputs}")
+        if p.name in fixed:
+            raise StructureError(f"parameter {p.name!r} is both tuned (block {b.name!r}) and "
+                                 "fixed")
+        tuned[p.name] = plant_p
+    sys = plant.system
+    for p in plant.parameters:
+        if p.name not in tuned:
+            v = fixed.pop(p.name, None)
+            sys = connect(sys, p.block(0.0 if v is None else p.to_delta(v)))
+    if fixed:
+        raise StructureError(f"fixed parameters {sorted(fixed)} are not parameters of plant "
+                             f"{plant.name!r} ({[p.name for p in plant.parameters]})")
+    u_ok = set(plant.u) | {n for p in tuned.values() for n in p.inputs}
+    y_ok = set(plant.y) | {n for p in tuned.values() for n in p.outputs}
+    for b in structure.blocks:
+        bad_in = [s for s in b.inputs if s not in y_ok]
+        bad_out = [s for s in b.outputs if s not in u_ok]
+        if bad_in or bad_out:
+            raise StructureError(
+                f"block {b.name!r}: signals missing from plant {plant.name!r}: inputs "
+                f"{bad_in} are not measurements (y = {list(plant.y)}), outputs {bad_out} are "
+                f"not controls (u = {list(plant.u)})"
+                + (f"; tuned parameter channels: {sorted(u_ok - set(plant.u))} / "
+                   f"{sorted(y_ok - set(plant.y))}" if tuned else ""))
+    ins = list(plant.w) + list(structure.outputs)
+    outs = list(plant.z) + list(structure.inputs)
+    sub = sys.subsystem(ins, outs, name=plant.name)
+    meta = dict(plant.metadata)
+    meta["tuned_parameters"] = sorted(tuned)
+    return Plant(sub, plant.w, structure.outputs, plant.z, structure.inputs, metadata=meta)
+
+
+# ====================================================================== channel models
+@dataclass(frozen=True, eq=False)
+class ChannelModel:
+    """A channel with the augmented plant that absorbs the involved blocks' states.
+
+    Attributes
+    ----------
+    name, requirement : str
+    plant : Plant
+        The channel plant ``P_j``.
+    assembly : Assembly
+        Which blocks take part, and where their matrices go in ``M_j``.
+    A, B1, B2, C1, C2, D11, D12, D21, D22 : ndarray
+        The augmented plant (tilde matrices of the module docstring) for ``M_j``.
+    """
+
+    name: str
+    requirement: str
+    plant: Plant
+    assembly: Assembly
+    A: np.ndarray
+    B1: np.ndarray
+    B2: np.ndarray
+    C1: np.ndarray
+    C2: np.ndarray
+    D11: np.ndarray
+    D12: np.ndarray
+    D21: np.ndarray
+    D22: np.ndarray
+
+    @property
+    def has_d22(self) -> bool:
+        return bool(np.any(self.D22))
+
+    @classmethod
+    def build(cls, channel: Channel, structure: ControllerStructure) -> "ChannelModel":
+        p = channel.plant
+        s = p.system
+        if tuple(p.u) != structure.outputs or tuple(p.y) != structure.inputs:
+            raise StructureError(f"channel {channel.name!r}: its plant's u/y {list(p.u)} / "
+                                 f"{list(p.y)} differ from the structure's outputs/inputs "
+                                 f"{list(structure.outputs)} / {list(structure.inputs)}")
+        A, B1, B2, C1, C2 = p.A, p.B1, p.B2, p.C1, p.C2
+        D11, D12, D21, D22 = p.D11, p.D12, p.D21, p.D22
+        reads = np.any(np.hstack([C2, D21, D22]) != 0, axis=1)    # y signals that move
+        writes = np.any(np.vstack([B2, D12, D22]) != 0, axis=0)   # u signals that matter
+        yi = {n: i for i, n in enumerate(p.y)}
+        ui = {n: i for i, n in enumerate(p.u)}
+        involved = [b for b, blk in enumerate(structure.blocks)
+                    if any(reads[yi[n]] for n in blk.inputs)
+                    and any(writes[ui[n]] for n in blk.outputs)]
+        asm = structure.assembly(involved)
+        n, k = s.n_states, asm.n_states
+        nu, ny = len(p.u), len(p.y)
+        nw, nz = len(p.w), len(p.z)
+        At = np.zeros((n + k, n + k))
+        At[:n, :n] = A
+        B1t = np.vstack([B1, np.zeros((k, nw))])
+        B2t = np.zeros((n + k, k + nu))
+        B2t[:n, k:] = B2
+        B2t[n:, :k] = np.eye(k)
+        C1t = np.hstack([C1, np.zeros((nz, k))])
+        C2t = np.zeros((k + ny, n + k))
+        C2t[:k, n:] = np.eye(k)
+        C2t[k:, :n] = C2
+        D12t = np.hstack([np.zeros((nz, k)), D12])
+        D21t = np.vstack([np.zeros((k, nw)), D21])
+        D22t = np.zeros((k + ny, k + nu))
+        D22t[k:, k:] = D22
+        return cls(channel.name, channel.requirement, p, asm, At, B1t, B2t, C1t, C2t, D11,
+                   D12t, D21t, D22t)
+
+    def closed(self, M: np.ndarray) -> "_Closed":
+        """Closed-loop data at the realization matrix ``M`` (module docstring)."""
+        if self.has_d22:
+            L = np.linalg.inv(np.eye(M.shape[0]) - M @ self.D22)
+            R = np.linalg.inv(np.eye(self.D22.shape[0]) - self.D22 @ M)
+            LM = L @ M
+        else:
+            L = R = None
+            LM = M
+        B2L = self.B2 if L is None else self.B2 @ L
+        D12L = self.D12 if L is None else self.D12 @ L
+        Cy = self.C2 if R is None else R @ self.C2
+        Dyw = self.D21 if R is None else R @ self.D21
+        B2LM = self.B2 @ LM
+        D12LM = self.D12 @ LM
+        return _Closed(self.A + B2LM @ self.C2, self.B1 + B2LM @ self.D21,
+                       self.C1 + D12LM @ self.C2, self.D11 + D12LM @ self.D21, B2L, D12L, Cy,
+                       Dyw)
+
+    def affine(self, structure: ControllerStructure) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(M0_j, Ms_j)`` of this channel's sub-controller (same layout as ``M_j``), or None."""
+        parts = [structure.blocks[b].affine() for b in self.assembly.blocks]
+        if any(p is None for p in parts):
+            return None
+        asm = self.assembly
+        full = [np.zeros(blk.shape) for blk in structure.blocks]
+        for b, part in zip(asm.blocks, parts):
+            full[b] = part[0]
+        M0 = asm.matrix(full)
+        Ms = np.zeros((structure.n_parameters,) + asm.shape)
+        for b, r, c in zip(asm.blocks, asm.rows, asm.cols):
+            s = structure.slices[b]
+            for i in range(s.stop - s.start):
+                Ms[s.start + i][np.ix_(r, c)] += structure.blocks[b].affine()[1][i]
+        return M0, Ms
+
+
+@dataclass(frozen=True, eq=False)
+class _Closed:
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Br: np.ndarray     # from an input added at the controller output
+    Dzr: np.ndarray
+    Cy: np.ndarray     # to the controller input
+    Dyw: np.ndarray
+
+    def system(self, ch: ChannelModel) -> System:
+        return System(self.A, self.B, self.C, self.D, ch.plant.w, ch.plant.z, None, ch.name)
+
+
+# ====================================================================== evaluation results
+@dataclass(frozen=True, eq=False)
+class Peak:
+    """A (local) peak of a channel's largest singular value, with its gradient.
+
+    ``frequency`` in rad/s (``inf`` for the feedthrough); ``gradient`` is ``d value/d theta``
+    (of ``sigma_i(T(j frequency))`` for the singular-vector pair used).
+    """
+
+    channel: int
+    frequency: float
+    value: float
+    gradient: np.ndarray
+    index: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class ChannelEvaluation:
+    """Norm of one channel at a parameter vector."""
+
+    name: str
+    requirement: str
+    value: float
+    peak_frequency: float
+    stable: bool
+    spectral_abscissa: float
+    peaks: tuple[Peak, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Result of :meth:`TuningProblem.evaluate`.
+
+    Attributes
+    ----------
+    theta : ndarray
+    objective : float
+        ``max_j gamma_j`` (``inf`` if a channel's closed loop is unstable).
+    channels : tuple of ChannelEvaluation
+    peaks : tuple of Peak
+        Every peak computed (empty without gradients).
+    gradient : ndarray or None
+        Gradient of the objective at its top peak (None without gradients or when unstable).
+    """
+
+    theta: np.ndarray
+    objective: float
+    channels: tuple[ChannelEvaluation, ...]
+    peaks: tuple[Peak, ...]
+    gradient: np.ndarray | None
+
+    @property
+    def values(self) -> tuple[float, ...]:
+        return tuple(c.value for c in self.channels)
+
+    @property
+    def stable(self) -> bool:
+        return all(c.stable for c in self.channels)
+
+    def gradients(self) -> list[np.ndarray]:
+        return [p.gradient for p in self.peaks]
+
+
+def _same_frequency(a: float, b: float, rtol: float = 1e-5) -> bool:
+    if not (np.isfinite(a) and np.isfinite(b)):
+        return a == b
+    return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-12
+
+
+# ====================================================================== the problem
+class TuningProblem:
+    """Structured H-infinity tuning problem: plant, controller structure, requirements.
+
+    Parameters
+    ----------
+    plant : Plant
+    structure : ControllerStructure
+    requirements : sequence of Requirement, optional
+        Default: one :class:`~lmi_codesign.requirements.HinfBound` on all ``w -> z`` of the
+        plant (the standard problem).
+    fixed_parameters : mapping, optional
+        Physical values at which untuned plant parameters are closed (nominal by default).
+    hinf_rtol : float
+        Relative tolerance of the norm computations in the optimizer.
+    fast_norm : bool
+        Use the warm-started norm of :mod:`lmi_codesign.synthesis._hinf` (seeded with the peak
+        frequencies of the last evaluation with peaks) instead of
+        :func:`lmi_codesign.norms.hinf_norm`. Both are floating-point estimates.
+    name : str, optional
+
+    Raises
+    ------
+    StructureError, ChannelError
+        For blocks whose signals the plant lacks, unknown channel signals, duplicated channel
+        or requirement names.
+    """
+
+    def __init__(self, plant: Plant, structure: ControllerStructure,
+                 requirements: Sequence[Requirement] | None = None, *,
+                 fixed_parameters: Mapping[str, float] | None = None, hinf_rtol: float = 1e-9,
+                 fast_norm: bool = True, name: str | None = None) -> None:
+        if not isinstance(plant, Plant):
+            raise StructureError(f"tuning problem: expected a Plant, found "
+                                 f"{type(plant).__name__}")
+        if not isinstance(structure, ControllerStructure):
+            raise StructureError(f"tuning problem: expected a ControllerStructure, found "
+                                 f"{type(structure).__name__}")
+        if not hinf_rtol > 0:
+            raise StructureError(f"tuning problem: expected hinf_rtol > 0, found {hinf_rtol}")
+        self.plant = plant
+        self.structure = structure
+        self.name = name or plant.name or "problem"
+        self.hinf_rtol = float(hinf_rtol)
+        self.design = design_plant(plant, structure, fixed_parameters)
+        self.fixed_parameters = dict(fixed_parameters or {})
+        reqs = tuple(requirements) if requirements is not None else (
+            HinfBound(self.design.w, self.design.z, name="hinf"),)
+        if not reqs:
+            raise StructureError("tuning problem: expected at least one requirement")
+        rnames = [r.name for r in reqs]
+        dup = sorted({n for n in rnames if rnames.count(n) > 1})
+        if dup:
+            raise StructureError(f"tuning problem: requirement names {dup} are used more than "
+                                 "once")
+        self.requirements = reqs
+        channels: list[Channel] = []
+        for r in reqs:
+            if not isinstance(r, Requirement):
+                raise StructureError(f"tuning problem: expected Requirement objects, found "
+                                     f"{type(r).__name__}")
+            channels += list(r.channels(self.design, structure))
+        cnames = [c.name for c in channels]
+        dup = sorted({n for n in cnames if cnames.count(n) > 1})
+        if dup:
+            raise ChannelError(f"tuning problem: channel names {dup} are used more than once")
+        self.channels = tuple(ChannelModel.build(c, structure) for c in channels)
+        used = {b for ch in self.channels for b in ch.assembly.blocks}
+        for b, blk in enumerate(structure.blocks):
+            if b not in used:
+                log.warning("block %r takes part in no channel: its parameters have no effect",
+                            blk.name)
+        self.fast_norm = bool(fast_norm)
+        self._cache_key: bytes | None = None
+        self._cache: tuple | None = None
+        self._warm: list | None = None
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_cache_key"] = None
+        state["_cache"] = None
+        state["_warm"] = None
+        return state
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def n_parameters(self) -> int:
+        return self.structure.n_parameters
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return self.structure.parameter_names
+
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.channels)
+
+    def channel_plants(self) -> list[Plant]:
+        """The weighted channel plants ``P_j`` (INTERFACES.md)."""
+        return [c.plant for c in self.channels]
+
+    def channel(self, name: str) -> ChannelModel:
+        """The channel called ``name`` (ChannelError if unknown)."""
+        for c in self.channels:
+            if c.name == name:
+                return c
+        raise ChannelError(f"tuning problem {self.name!r}: no channel named {name!r}; channels: "
+                           f"{list(self.channel_names)}")
+
+    def _closed_all(self, theta: Sequence[float]):
+        t = self.structure.check_theta(theta)
+        key = t.tobytes()
+        if key == self._cache_key and self._cache is not None:
+            return self._cache
+        mats = self.structure.block_matrices(t)
+        closed = []
+        for ch in self.channels:
+            closed.append(ch.closed(ch.assembly.matrix(mats)))
+        self._cache_key, self._cache = key, (t, closed, {})
+        return self._cache
+
+    def closed_loops(self, theta: Sequence[float]) -> list[System]:
+        """The closed-loop systems ``w_j -> z_j`` (one per channel)."""
+        _, closed, _ = self._closed_all(theta)
+        return [cl.system(ch) for cl, ch in zip(closed, self.channels)]
+
+    def controller(self, theta: Sequence[float], name: str = "K") -> System:
+        """The augmented controller (all blocks)."""
+        return self.structure.controller(theta, name)
+
+    # ------------------------------------------------------------------ norms
+    def _norms(self, theta):
+        t, closed, memo = self._closed_all(theta)
+        if "norms" not in memo:
+            if self.fast_norm:
+                warm = self._warm or [() for _ in self.channels]
+                norms = [hinf_fast(cl.A, cl.B, cl.C, cl.D, rtol=self.hinf_rtol, warm=wj)
+                         for cl, wj in zip(closed, warm)]
+            else:
+                norms = [hinf_norm(cl.system(ch), rtol=self.hinf_rtol)
+                         for cl, ch in zip(closed, self.channels)]
+            memo["norms"] = norms
+        return t, closed, memo["norms"]
+
+    def objective(self, theta: Sequence[float]) -> float:
+        """``max_j gamma_j`` (``inf`` when a closed loop is unstable)."""
+        _, _, norms = self._norms(theta)
+        return max(h.value for h in norms)
+
+    def evaluate(self, theta: Sequence[float], *, gradients: bool = True,
+                 peak_tol: float | None = None) -> Evaluation:
+        """Norms, peaks and exact gradients at ``theta``.
+
+        Parameters
+        ----------
+        gradients : bool
+            Compute the gradient at each channel's top peak (and, with ``peak_tol``, at the
+            other active peaks).
+        peak_tol : float, optional
+            Also return every local peak (of every channel, and every singular value) whose
+            value is at least ``(1 - peak_tol) * objective``; they are located with the
+            Hamiltonian level set at that level (:func:`lmi_codesign.norms.hamiltonian_crossings`).
+        """
+        t, closed, norms = self._norms(theta)
+        f = max(h.value for h in norms)
+        jac = self.structure.block_jacobians(t) if gradients and np.isfinite(f) else None
+        chans, allpeaks = [], []
+        for j, (ch, cl, h) in enumerate(zip(self.channels, closed, norms)):
+            peaks: list[Peak] = []
+            if jac is not None:
+                peaks.append(self._peak(j, ch, cl, h.peak_frequency, h.u, h.v, h.value, jac))
+                if peak_tol is not None and peak_tol > 0:
+                    peaks += self._other_peaks(j, ch, cl, h, (1.0 - peak_tol) * f, jac)
+            chans.append(ChannelEvaluation(ch.name, ch.requirement, float(h.value),
+                                           float(h.peak_frequency), bool(h.stable),
+                                           float(h.spectral_abscissa), tuple(peaks)))
+            allpeaks += peaks
+        grad = None
+        if jac is not None:
+            top = int(np.argmax([c.value for c in chans]))
+            grad = chans[top].peaks[0].gradient
+        if peak_tol is not None and jac is not None:
+            self._warm = [tuple(sorted({p.frequency for p in c.peaks if np.isfinite(p.frequency)}))
+                          for c in chans]
+        return Evaluation(t, float(f), tuple(chans), tuple(allpeaks), grad)
+
+    def _gradient_M(self, ch: ChannelModel, cl: _Closed, w: float, u: np.ndarray,
+                    v: np.ndarray) -> np.ndarray:
+        nx = cl.A.shape[0]
+        if nx == 0 or not np.isfinite(w):
+            a = cl.Dzr.conj().T @ u
+            b = cl.Dyw @ v
+        else:
+            lu = sla.lu_factor(1j * w * np.eye(nx) - cl.A)
+            b = cl.Cy @ sla.lu_solve(lu, cl.B @ v) + cl.Dyw @ v
+            a = cl.Br.conj().T @ sla.lu_solve(lu, cl.C.conj().T @ u, trans=2) + cl.Dzr.conj().T @ u
+        return np.real(np.outer(a.conj(), b))
+
+    def _peak(self, j, ch, cl, w, u, v, value, jac, index: int = 0) -> Peak:
+        G = self._gradient_M(ch, cl, w, np.asarray(u, complex), np.asarray(v, complex))
+        g = ch.assembly.gradient(G, jac, self.structure.slices, self.n_parameters)
+        return Peak(j, float(w), float(value), g, index)
+
+    def _sigma(self, cl: _Closed, w: float) -> np.ndarray:
+        nx = cl.A.shape[0]
+        if nx == 0 or not np.isfinite(w):
+            return cl.D.astype(complex)
+        return cl.C @ np.linalg.solve(1j * w * np.eye(nx) - cl.A, cl.B.astype(complex)) + cl.D
+
+    def _other_peaks(self, j, ch, cl, h, level, jac) -> list[Peak]:
+        """Local peaks at or above ``level`` other than the top one, and the other singular
+        values at or above ``level`` at every peak.
+
+        The super-level set ``{omega: sigma_max > level}`` is a union of intervals bounded by
+        the Hamiltonian crossings; each interval is sampled on a grid and every local maximum of
+        the samples is refined (an interval may hold several peaks), see
+        :func:`lmi_codesign.synthesis._freq.local_peaks`.
+        """
+        out: list[Peak] = []
+        if not (h.stable and h.value > level):
+            return out
+        wp = h.peak_frequency
+        cands = [wp]
+        nx = cl.A.shape[0]
+        dn = float(np.linalg.norm(cl.D, 2)) if cl.D.size else 0.0
+        lev = max(level, dn * (1 + 1e-9))
+        if nx and lev < h.value * (1 - 1e-12):
+            try:
+                freqs = np.sort(hamiltonian_crossings(cl.system(ch), lev))
+            except (ValueError, np.linalg.LinAlgError):
+                freqs = np.zeros(0)
+            edges = [0.0] + [float(x) for x in freqs if x > 0]
+            if np.isfinite(wp) and wp >= edges[-1]:
+                edges.append(2.0 * wp + 1.0)     # a peak beyond the last crossing (rounding)
+            for w, _ in local_peaks(cl.A, cl.B, cl.C, cl.D, edges, lev):
+                if not any(_same_frequency(w, wc) for wc in cands):
+                    cands.append(w)
+        for k, w in enumerate(cands):
+            U, s, Vh = np.linalg.svd(self._sigma(cl, w))
+            first = 1 if k == 0 else 0          # the top pair of the top peak is already in
+            for i in range(first, s.size):
+                if s[i] < lev:
+                    break
+                out.append(self._peak(j, ch, cl, w, U[:, i], Vh[i].conj(), s[i], jac, i))
+        return out
+
+    # ------------------------------------------------------------------ stability
+    def stability(self, theta: Sequence[float], *, tol: float = 0.0,
+                  gradients: bool = True) -> tuple[float, list[tuple[float, np.ndarray, tuple]]]:
+        """Spectral abscissa ``alpha = max_j max Re(eig(A_cl,j))`` and the gradients of the
+        real parts of the eigenvalues within ``tol * max(1, |alpha|)`` of it.
+
+        Returns ``(alpha, [(Re lambda, gradient, key), ...])`` with
+        ``key = ("eig", channel, lambda, 0)``.
+        """
+        t, closed, memo = self._closed_all(theta)
+        jac = self.structure.block_jacobians(t) if gradients else None
+        data = []
+        alpha = -np.inf
+        for ch, cl in zip(self.channels, closed):
+            if cl.A.shape[0] == 0:
+                continue
+            if gradients:
+                lam, vl, vr = sla.eig(cl.A, left=True, right=True)
+            else:
+                lam, vl, vr = np.linalg.eigvals(cl.A), None, None
+            data.append((ch, cl, lam, vl, vr))
+            alpha = max(alpha, float(np.max(lam.real)))
+        out: list[tuple[float, np.ndarray, tuple]] = []
+        if not gradients or not np.isfinite(alpha):
+            return alpha, out
+        thr = alpha - tol * max(1.0, abs(alpha))
+        for j, (ch, cl, lam, vl, vr) in enumerate(data):
+            for i in np.nonzero(lam.real >= thr)[0]:
+                if lam[i].imag < 0 and np.any(np.isclose(lam, lam[i].conjugate(), rtol=0,
+                                                         atol=1e-12 * (1 + abs(lam[i])))):
+                    continue   # the conjugate gives the same real-part gradient
+                r, l = vr[:, i], vl[:, i]
+                c = np.vdot(l, r)
+                if abs(c) < 1e-14 * np.linalg.norm(l) * np.linalg.norm(r):
+                    continue   # (nearly) defective eigenvalue: no usable derivative
+                p = cl.Br.conj().T @ l / np.conj(c)
+                q = cl.Cy @ r
+                G = np.real(np.outer(p.conj(), q))
+                g = ch.assembly.gradient(G, jac, self.structure.slices, self.n_parameters)
+                out.append((float(lam[i].real), g, ("eig", j, complex(lam[i]), 0)))
+        return alpha, out
+
+    def describe(self) -> str:
+        lines = [f"tuning problem {self.name!r}: plant {self.plant.n_states} states, "
+                 f"{self.n_parameters} parameters, {len(self.channels)} channels"]
+        for ch in self.channels:
+            lines.append(f"  channel {ch.name!r} ({ch.requirement}): {len(ch.plant.w)} -> "
+                         f"{len(ch.plant.z)}, {ch.plant.n_states} plant states, blocks "
+                         f"{[self.structure.blocks[b].name for b in ch.assembly.blocks]}")
+        return "\n".join(lines)

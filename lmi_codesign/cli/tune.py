@@ -1,0 +1,136 @@
+"""``lmi-codesign tune (PLANT | --compleib NAME) [options]``: structured H-infinity tuning.
+
+Without ``--structure`` the controller is a full static gain (``--order 0``, static output
+feedback) or a full state-space controller of ``--order K`` states, and the requirement is the
+plant's ``w -> z`` norm. ``--structure FILE`` (TOML or JSON, see
+:mod:`lmi_codesign.synthesis.config`) gives blocks, requirements and fixed plant parameters.
+One progress line per start goes to stderr; the result (certified interval) to stdout, or one
+JSON object with ``--json``. Exit codes: 0 certified, 1 not certified (or no stabilizing start),
+2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "tune", help="tune a structured controller (multistart, certified)",
+        description="Tune a structured controller minimizing the largest normalized "
+                    "closed-loop H-infinity norm from seeded random starts, then certify the "
+                    "best one. Exit: 0 certified, 1 not certified or not stabilized, "
+                    "2 bad input.")
+    p.add_argument("plant", nargs="?", help="plant file (.json or .mat, as 'certify' reads)")
+    p.add_argument("--compleib", metavar="NAME", help="a shipped COMPleib problem (e.g. AC15)")
+    p.add_argument("--order", type=int, default=None, metavar="K",
+                   help="controller order without --structure (default 0: static output "
+                        "feedback)")
+    p.add_argument("--structure", metavar="FILE",
+                   help="TOML/JSON file of blocks, requirements and fixed parameters")
+    p.add_argument("--starts", type=int, default=5, help="number of starts (default 5)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
+    p.add_argument("--method", default=None,
+                   help="synthesis method: nonsmooth, lmi or alternate (default: the "
+                        "registered default; nonsmooth when the LMI path is not installed)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+                   help="total synthesis time, shared equally by the starts")
+    p.add_argument("--max-iter", type=int, default=None, metavar="N",
+                   help="iteration cap of each start (default 500)")
+    p.add_argument("--executor", default="serial",
+                   help="where starts run: serial, processes, or a Dask scheduler tcp://HOST:PORT")
+    p.add_argument("--no-certify", action="store_true", help="skip the certification")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("-o", "--output", metavar="RESULT.json", help="write the full result")
+    p.add_argument("--controller-out", metavar="K.mat|K.json",
+                   help="write the tuned controller (HIFOO a, b, c, d)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=run)
+
+
+def _plant(args):
+    from ..errors import InputFormatError
+
+    if bool(args.plant) == bool(args.compleib):
+        raise InputFormatError("tune: give either a PLANT file or --compleib NAME")
+    if args.compleib:
+        from .. import compleib
+
+        return compleib.load(args.compleib)
+    from ..io import read_plant
+
+    return read_plant(args.plant)
+
+
+def build_problem(args):
+    """The tuning problem of the command line (plant, structure, requirements)."""
+    from ..errors import InputFormatError
+    from ..synthesis.config import default_structure, load_config
+    from ..synthesis.problem import TuningProblem
+
+    plant = _plant(args)
+    if args.structure:
+        if args.order is not None:
+            raise InputFormatError("tune: --order applies to the default full controller; it "
+                                   "cannot be combined with --structure")
+        cfg = load_config(args.structure, plant)
+        return TuningProblem(plant, cfg.structure, cfg.requirements,
+                             fixed_parameters=cfg.fixed_parameters or None)
+    order = 0 if args.order is None else args.order
+    if order < 0:
+        raise InputFormatError(f"tune: expected --order >= 0, found {order}")
+    return TuningProblem(plant, default_structure(plant, order))
+
+
+def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from ..errors import InputFormatError
+    from ..synthesis import KNOWN_METHODS, default_method, run_method
+    from ..synthesis.multistart import TuneOptions
+    from ..synthesis.nonsmooth import NonsmoothOptions
+
+    method = args.method or default_method()
+    if method not in KNOWN_METHODS:
+        raise InputFormatError(f"tune: unknown method {method!r}; expected one of "
+                               f"{list(KNOWN_METHODS)}")
+    if args.starts < 1:
+        raise InputFormatError(f"tune: expected --starts >= 1, found {args.starts}")
+    if args.seed < 0:
+        raise InputFormatError(f"tune: expected --seed >= 0, found {args.seed}")
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputFormatError(f"tune: expected a positive --time-limit, found "
+                               f"{args.time_limit}")
+    problem = build_problem(args)
+    ns = NonsmoothOptions()
+    if args.max_iter is not None:
+        if args.max_iter < 0:
+            raise InputFormatError(f"tune: expected --max-iter >= 0, found {args.max_iter}")
+        ns = replace(ns, max_iter=args.max_iter)
+    opts = TuneOptions(starts=args.starts, seed=args.seed, time_limit=args.time_limit,
+                       nonsmooth=ns, certify=not args.no_certify, executor=args.executor)
+
+    def progress(line: str) -> None:
+        if not args.quiet:
+            print(line, file=sys.stderr, flush=True)
+
+    progress(f"tune {problem.name}: method {method}, {problem.n_parameters} parameters, "
+             f"{len(problem.channels)} channel(s), {args.starts} starts, seed {args.seed}")
+    result = run_method(method, problem, opts, progress)
+    if args.output:
+        result.write(args.output)
+    if args.controller_out:
+        result.write_controller(args.controller_out)
+    if args.json:
+        d = result.to_dict()
+        keys = ("gamma_lo", "gamma_hi", "certified", "gamma", "stable", "controller", "time_s",
+                "starts", "seed", "method", "gamma_per_requirement", "values",
+                "plant_parameters", "best_start", "iterations", "status", "extra")
+        print(json.dumps({"problem": result.problem, **{k: d[k] for k in keys}}))
+    else:
+        print(result.summary())
+    return 0 if result.certified and result.stable else 1

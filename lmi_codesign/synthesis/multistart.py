@@ -1,0 +1,204 @@
+"""Seeded random restarts of the nonsmooth optimizer; the best start is kept and certified.
+
+Every start is an independent job: :func:`run_start` is a pure function of
+``(problem, options, index, seed)`` -- its start point comes from
+``numpy.random.default_rng([seed, index])`` (start 0 is the structure's initial values when
+``include_initial``) -- so the starts can run on any executor of :mod:`lmi_codesign.parallel`
+(serial, local processes, Dask) and give the same results. One summary line per start is
+logged and passed to the ``progress`` callback, like hinfstruct's ``Display='final'``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from ..errors import StabilizationError, StructureError
+from .nonsmooth import NonsmoothOptions, minimize
+from .problem import TuningProblem
+from .result import SynthesisResult, make_result
+
+__all__ = ["TuneOptions", "StartResult", "start_point", "run_start", "run_starts", "tune"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TuneOptions:
+    """Options of a tuning run (any method; defaults in brackets).
+
+    Parameters
+    ----------
+    starts : int
+        Number of starts [5].
+    seed : int
+        Seed of the random starts [0].
+    include_initial : bool
+        Start 0 is the structure's initial values (the others are random) [True].
+    time_limit : float or None
+        Total synthesis time in seconds; each of the ``starts`` jobs gets an equal share
+        (so that a job's result does not depend on the executor) [None].
+    nonsmooth : NonsmoothOptions
+        Options of each local run.
+    certify : bool
+        Certify the best result (every channel) [True].
+    certify_rtol : float
+        Certification tightness goal [1e-6].
+    certify_time_limit : float or None
+        Certification time per channel [None].
+    executor : str or object
+        Where the starts run (:func:`lmi_codesign.parallel.resolve_executor`) ["serial"].
+    extra : mapping
+        Method-specific options for registered methods (see :mod:`lmi_codesign.synthesis`).
+    """
+
+    starts: int = 5
+    seed: int = 0
+    include_initial: bool = True
+    time_limit: float | None = None
+    nonsmooth: NonsmoothOptions = field(default_factory=NonsmoothOptions)
+    certify: bool = True
+    certify_rtol: float = 1e-6
+    certify_time_limit: float | None = None
+    executor: Any = "serial"
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if int(self.starts) != self.starts or self.starts < 1:
+            raise StructureError(f"tune options: expected starts >= 1 (an integer), found "
+                                 f"{self.starts}")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise StructureError(f"tune options: expected a non-negative integer seed, found "
+                                 f"{self.seed}")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise StructureError(f"tune options: expected a positive time limit, found "
+                                 f"{self.time_limit}")
+        if not self.certify_rtol > 0:
+            raise StructureError(f"tune options: expected certify_rtol > 0, found "
+                                 f"{self.certify_rtol}")
+        if not isinstance(self.nonsmooth, NonsmoothOptions):
+            raise StructureError(f"tune options: nonsmooth must be NonsmoothOptions, found "
+                                 f"{type(self.nonsmooth).__name__}")
+        object.__setattr__(self, "starts", int(self.starts))
+        object.__setattr__(self, "seed", int(self.seed))
+
+    def job_options(self) -> NonsmoothOptions:
+        """The local options of one start (its share of the time limit)."""
+        if self.time_limit is None:
+            return self.nonsmooth
+        share = self.time_limit / self.starts
+        tl = share if self.nonsmooth.time_limit is None else min(share,
+                                                                 self.nonsmooth.time_limit)
+        return replace(self.nonsmooth, time_limit=tl)
+
+
+@dataclass(frozen=True, eq=False)
+class StartResult:
+    """Outcome of one start (picklable, executor-independent)."""
+
+    index: int
+    seed: int
+    theta0: np.ndarray
+    theta: np.ndarray
+    gamma: float
+    stable: bool
+    iterations: int
+    stab_iterations: int
+    evaluations: int
+    status: str
+    time_s: float
+    trace: tuple[float, ...]
+
+    def summary(self, starts: int | None = None) -> str:
+        """One line, as hinfstruct's ``Display='final'``."""
+        of = f"/{starts}" if starts else ""
+        g = f"{self.gamma:.6g}" if math.isfinite(self.gamma) else "inf"
+        return (f"start {self.index + 1}{of}: gamma = {g}"
+                f"{'' if self.stable else ' (not stabilized)'}, {self.iterations} iterations"
+                f" (+{self.stab_iterations} stabilization), {self.time_s:.2f} s, "
+                f"stop: {self.status}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"index": self.index, "seed": self.seed, "gamma": self.gamma,
+                "stable": self.stable, "iterations": self.iterations,
+                "stab_iterations": self.stab_iterations, "evaluations": self.evaluations,
+                "status": self.status, "time_s": self.time_s, "trace": list(self.trace)}
+
+
+def start_point(problem: TuningProblem, index: int, seed: int,
+                include_initial: bool = True) -> np.ndarray:
+    """The start of job ``index``: the initial values for index 0 (``include_initial``),
+    else a draw of :meth:`ControllerStructure.random_start` with
+    ``numpy.random.default_rng([seed, index])``."""
+    s = problem.structure
+    if include_initial and index == 0:
+        return s.initial()
+    return s.random_start(np.random.default_rng([int(seed), int(index)]))
+
+
+def run_start(problem: TuningProblem, options: NonsmoothOptions, index: int, seed: int,
+              include_initial: bool = True, trace_every: int = 1) -> StartResult:
+    """One start: a pure function of its arguments (a job for any executor)."""
+    theta0 = start_point(problem, index, seed, include_initial)
+    t0 = time.monotonic()
+    r = minimize(problem, theta0, options, raise_unstable=False)
+    trace = tuple(float(v) for v in r.history[::max(1, trace_every)])
+    return StartResult(int(index), int(seed), theta0, np.asarray(r.theta, float), float(r.gamma),
+                       bool(r.stable), int(r.iterations), int(r.stab_iterations),
+                       int(r.evaluations), r.status, time.monotonic() - t0, trace)
+
+
+def run_starts(problem: TuningProblem, options: TuneOptions,
+               progress: Callable[[str], None] | None = None) -> list[StartResult]:
+    """Run every start (on ``options.executor``) and return them in start order."""
+    from ..parallel import run_jobs
+
+    job_opts = options.job_options()
+    jobs = [(problem, job_opts, i, options.seed, options.include_initial)
+            for i in range(options.starts)]
+
+    def report(_i: int, res: StartResult) -> None:
+        line = res.summary(options.starts)
+        log.info(line)
+        if progress:
+            progress(line)
+
+    return run_jobs(run_start, jobs, options.executor, report)
+
+
+def tune(problem: TuningProblem, options: TuneOptions | None = None,
+         progress: Callable[[str], None] | None = None) -> SynthesisResult:
+    """The ``"nonsmooth"`` method: seeded multistart, best start kept, then certified.
+
+    Raises
+    ------
+    StabilizationError
+        If no start found stabilizing parameters within the stabilization cap.
+    """
+    opts = options or TuneOptions()
+    t0 = time.monotonic()
+    results = run_starts(problem, opts, progress)
+    ok = [r for r in results if r.stable and math.isfinite(r.gamma)]
+    if not ok:
+        raise StabilizationError(
+            f"problem {problem.name!r}: none of the {opts.starts} starts (seed {opts.seed}) "
+            f"found stabilizing parameters (stabilization cap "
+            f"{opts.nonsmooth.stab_max_iter} iterations, time limit "
+            f"{opts.job_options().time_limit}); statuses: "
+            f"{sorted({r.status for r in results})}")
+    best = min(ok, key=lambda r: (r.gamma, r.index))
+    if progress:
+        progress(f"best: start {best.index + 1}, gamma = {best.gamma:.9g}; certifying "
+                 f"{len(problem.channels)} channel(s)")
+    return make_result(problem, best.theta, method="nonsmooth", certify=opts.certify,
+                       certify_rtol=opts.certify_rtol,
+                       certify_time_limit=opts.certify_time_limit,
+                       iterations=best.iterations + best.stab_iterations,
+                       time_s=time.monotonic() - t0, seed=opts.seed, starts=opts.starts,
+                       best_start=best.index, history=[r.to_dict() for r in results],
+                       status=best.status, progress=progress)

@@ -179,3 +179,29 @@ def test_partial_controller_matches_float_loop():
     A = fmpq_to_float(cert.closed_loop[0])
     assert np.array_equal(A, cl.A) or np.allclose(A, cl.A, rtol=1e-15, atol=1e-15)
     assert cert.certified == cert.bound.certified
+
+
+def _flexible(n: int, seed: int) -> System:
+    """n/2 lightly damped modes (damping 1e-3 .. 5e-2) in a random basis of condition <= 10."""
+    rng = np.random.default_rng(seed)
+    k = n // 2
+    A = np.zeros((2 * k, 2 * k))
+    for i in range(k):
+        w = 10 ** rng.uniform(-1, 2)
+        z = 10 ** rng.uniform(-3, np.log10(5e-2))
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[0.0, w], [-w, -2 * z * w]]
+    Q, _ = np.linalg.qr(rng.standard_normal((2 * k, 2 * k)))
+    T = Q @ np.diag(10 ** rng.uniform(-0.5, 0.5, 2 * k))
+    return System(np.linalg.solve(T, A @ T), np.linalg.solve(T, rng.standard_normal((2 * k, 2))),
+                  rng.standard_normal((2, 2 * k)) @ T, np.zeros((2, 2)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [60, 120])
+def test_larger_flexible_loops_meet_the_target(n):
+    sys = _flexible(n, n)
+    b = certify_system(sys)
+    assert b.certified and b.tightness <= 1e-6
+    ref = ab13dd(sys)
+    if ref is not None:
+        assert ref <= b.gamma_hi * (1 + 1e-9)

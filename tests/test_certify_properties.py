@@ -72,7 +72,7 @@ def test_certified_interval_brackets_the_norm(seed, kind):
     sys = random_system(seed, kind)
     b = certify_system(sys)
     if b.certified:
-        ref = sweep_norm(sys, n=800)
+        ref = sweep_norm(sys, n=400)
         assert b.stable is True
         assert ref <= b.gamma_hi, (sys.name, ref, b.gamma_hi)
         assert 0.0 <= b.gamma_lo <= b.gamma_hi

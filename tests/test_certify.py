@@ -205,3 +205,24 @@ def test_larger_flexible_loops_meet_the_target(n):
     ref = ab13dd(sys)
     if ref is not None:
         assert ref <= b.gamma_hi * (1 + 1e-9)
+
+
+def test_lmi_fallback_when_riccati_gives_nothing(monkeypatch):
+    from lmi_codesign.certify import bounds
+
+    monkeypatch.setattr(bounds.RiccatiCandidates, "solve", lambda self, *a, **k: None)
+    b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3))
+    assert b.certified and b.method == "lmi" and second_order_peak(0.2) <= b.gamma_hi
+    monkeypatch.setattr(bounds, "_lmi_candidate", lambda *a, **k: None)
+    b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3))
+    assert not b.certified and b.stable is None and b.gamma_lo > 0 and "no candidate" in b.reason
+
+
+def test_progress_callback_and_summary():
+    from lmi_codesign.certify import summary
+
+    msgs = []
+    b = certify_system(second_order(1.0, 0.1), progress=msgs.append)
+    assert b.certified and any("verified gamma_hi" in m for m in msgs)
+    text = summary(b)
+    assert "certified" in text and "rad/s" in text

@@ -319,7 +319,8 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
                 lo = mid
     method = "riccati"
     if best is None and 0 < approx.n_states <= opts.lmi_fallback_states and not out_of_time():
-        lmi = _lmi_candidate(data, approx, gamma_hat, opts)
+        left = None if deadline is None else max(1.0, deadline - time.perf_counter())
+        lmi = _lmi_candidate(data, approx, gamma_hat, opts, left)
         if lmi is not None:
             best, method = lmi, "lmi"
             state["attempts"] += 1
@@ -380,7 +381,8 @@ def _higher_peak(sys: System, gamma: float):
     return best
 
 
-def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions):
+def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
+                   time_left: float | None = None):
     """The KYP LMI route (cvxpy imported only here); returns (delta, gamma, X, prec) or None."""
     try:
         from ..lmi.kyp import brl_analysis
@@ -388,7 +390,8 @@ def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions)
         return None
     for margin in (1e-9, 1e-7, 1e-5):
         try:
-            res = brl_analysis(approx, margin=margin)
+            res = brl_analysis(approx, margin=margin, time_limit=time_left,
+                               gain=gamma_hat if gamma_hat > 0 else None)
         except Exception as exc:  # a solver failure is not a proof of anything
             log.info("certify: LMI fallback failed (%s)", exc)
             return None

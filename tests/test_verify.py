@@ -19,7 +19,7 @@ from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.certificate import controller_blocks, plant_blocks
 from lmi_codesign.certify.verify import verify_document, verify_file
 from lmi_codesign.errors import CertificationError
-from lmi_codesign.systems import System, static_gain
+from lmi_codesign.systems import System
 
 from _certify_helpers import lqg_controller, second_order
 

@@ -276,18 +276,26 @@ def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = 1
 
 
 def _stable_embedding(problem, theta: np.ndarray) -> np.ndarray:
-    """An embedded start with zero-gain PI blocks has an unobservable integrator pole at 0;
-    nudge those integral gains by +-1e-6 (whichever is stable on the full model)."""
+    """Make an embedded start with zero-gain PI blocks strictly stable.
+
+    With ``ki = 0`` a PI block's integrator is an uncontrollable, unobservable pole at exactly 0
+    of the closed loop (the loop is only marginally stable). A small integral gain moves that
+    pole to about ``-ki g`` with ``g`` the loop's DC gain from the PI output to its input; for
+    the piezo loops ``g`` is tiny (sub-micrometre per volt), so the gain is searched on a
+    geometric scale, both signs, and the smallest one giving a spectral abscissa below
+    ``-1e-6`` is kept (the closed loops then differ from the embedded design only by that
+    slow, almost pole-zero-cancelled mode).
+    """
     names = problem.structure.parameter_names
-    idx = [i for i, n in enumerate(names) if n.startswith("pi_y") and n.endswith(".ki")
-           and theta[i] == 0.0]
-    if not idx or problem.stability(theta, gradients=False)[0] < 0:
+    idx = [i for i, n in enumerate(names) if n.startswith("pi_y.ki") and theta[i] == 0.0]
+    if not idx or problem.stability(theta, gradients=False)[0] < -1e-6:
         return theta
-    for eps in (1e-6, -1e-6):
-        t = np.array(theta, float)
-        t[idx] = eps
-        if problem.stability(t, gradients=False)[0] < 0:
-            return t
+    for mag in 10.0 ** np.arange(-6, 3):
+        for sign in (1.0, -1.0):
+            t = np.array(theta, float)
+            t[idx] = sign * mag
+            if problem.stability(t, gradients=False)[0] < -1e-6:
+                return t
     return theta
 
 
@@ -335,7 +343,7 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     if warm is not None:
         starts.append((f"warm({warm.strategy})",
                        _stable_embedding(fp, embed_theta(warm.config, warm.theta, full))))
-    starts.append(("rigid-body PID", full.structure.initial()))
+    starts.append(("rigid-body PID", _stable_embedding(fp, full.structure.initial())))
     starts += [(f"random#{k + 1}", full.structure.random_start(rng)) for k in range(co.starts)]
     deadline = t0 + co.time_limit
     candidates: list[tuple[float, np.ndarray]] = []

@@ -52,7 +52,8 @@ import numpy as np
 from ..errors import ChannelError, StructureError
 from ..requirements import ControllerRollOff, ParameterMaximization, SotasTemplate, highpass_weight
 from ..systems import Plant, System
-from ..tunable import PD, PI, PID, ControllerStructure, PlantParameterBlock
+from ..tunable import PD, PID, ControllerStructure, PlantParameterBlock
+from ..tunable.multi import SharedPI
 
 __all__ = ["STRATEGY_NAMES", "PAPER_TABLE2", "ElmoDesignOptions", "StrategyConfig",
            "strategy_config", "augmented_system", "TORQUE_UNIT", "Y_UNIT", "CHARGE_UNIT",
@@ -194,9 +195,10 @@ def _blocks(strategy: str, n: int, options: ElmoDesignOptions, J: float,
             blocks.append(PD(f"pd_gc{k + 1}", (f"gc{k + 1}",), (f"v{k + 1}",), tau=options.pd_tau,
                              scale={"kp": 1.0, "kd": 1.0}))
     if strategy == "IV":
-        for k in range(n):
-            blocks.append(PI(f"pi_y{k + 1}", ("y_tip",), (f"v{k + 1}",),
-                             scale={"kp": 1.0, "ki": 1.0}))
+        # v_i = PI_i(s) y for every segment: one shared integrator (N separate PI blocks on the
+        # same y would leave N - 1 uncontrollable integrator modes at s = 0, see SharedPI)
+        blocks.append(SharedPI("pi_y", ("y_tip",), tuple(f"v{k + 1}" for k in range(n)),
+                               scale=1.0))
     return blocks
 
 

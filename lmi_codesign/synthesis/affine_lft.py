@@ -72,6 +72,11 @@ class AffineChannel:
         ``x = T x_s`` with ``T = diag(state_scale)``.
     state_scale : numpy.ndarray
         The diagonal of ``T`` (closed-loop states: plant states then controller states).
+    M0, Ms : numpy.ndarray
+        This channel's controller matrix ``K_j(theta) = M0 + sum_i theta_i Ms[i]`` (channels
+        may involve different blocks, hence different matrices; ``theta`` is shared).
+    n_K : int
+        Controller states absorbed in this channel (the last ``n_K`` states).
     """
 
     name: str
@@ -84,6 +89,19 @@ class AffineChannel:
     D21t: np.ndarray
     D11: np.ndarray
     state_scale: np.ndarray
+    M0: np.ndarray
+    Ms: np.ndarray
+    n_K: int = 0
+
+    def __post_init__(self) -> None:
+        M0 = _frozen(self.M0)
+        Ms = np.asarray(self.Ms, dtype=float).reshape((-1,) + M0.shape)
+        object.__setattr__(self, "M0", M0)
+        object.__setattr__(self, "Ms", _frozen(Ms))
+        if self.Bt.shape[1] != M0.shape[0] or self.Ct.shape[0] != M0.shape[1]:
+            raise DimensionError(
+                f"channel {self.name!r}: controller matrix shape {M0.shape} does not match the "
+                f"channel's B~ ({self.Bt.shape}) and C~ ({self.Ct.shape})")
 
     @property
     def n(self) -> int:
@@ -98,11 +116,23 @@ class AffineChannel:
     def nz(self) -> int:
         return self.C1t.shape[0]
 
+    def K(self, theta: np.ndarray) -> np.ndarray:
+        """Controller matrix of this channel at ``theta``."""
+        return self.M0 + np.tensordot(np.asarray(theta, float), self.Ms, axes=1)
+
+    def dK(self, dtheta: np.ndarray) -> np.ndarray:
+        """Linear part of the controller matrix for a parameter step."""
+        return np.tensordot(np.asarray(dtheta, float), self.Ms, axes=1)
+
     def closed_loop(self, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(A_cl, B_cl, C_cl, D_cl)`` for the controller matrix ``K`` (scaled coordinates)."""
         BK = self.Bt @ K
         return (self.At + BK @ self.Ct, self.B1t + BK @ self.D21t,
                 self.C1t + self.D12t @ K @ self.Ct, self.D11 + self.D12t @ K @ self.D21t)
+
+    def loop(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``closed_loop(K(theta))``."""
+        return self.closed_loop(self.K(theta))
 
     def rescaled(self, state_scale: np.ndarray, z_scale: float = 1.0) -> "AffineChannel":
         """The channel in coordinates ``x_s = diag(state_scale)^-1 x_current``, ``z -> z_scale z``."""
@@ -110,24 +140,19 @@ class AffineChannel:
         return AffineChannel(self.name, self.At * s[None, :] / s[:, None], self.Bt / s[:, None],
                              self.Ct * s[None, :], self.B1t / s[:, None],
                              z_scale * self.C1t * s[None, :], z_scale * self.D12t, self.D21t,
-                             z_scale * self.D11, self.state_scale * s)
+                             z_scale * self.D11, self.state_scale * s, self.M0, self.Ms,
+                             self.n_K)
 
 
 @dataclass(frozen=True, eq=False)
 class AffineLftProblem:
-    """Channels affine in ``theta`` through ``K(theta) = M0 + sum_i theta_i Ms[i]``.
+    """Channels affine in a shared ``theta``: ``K_j(theta) = M0_j + sum_i theta_i Ms_j[i]``.
 
     Attributes
     ----------
     channels : tuple of AffineChannel
-    M0 : numpy.ndarray
-        Constant part of the controller matrix, shape ``(nK + nu, nK + ny)``.
-    Ms : numpy.ndarray
-        Basis matrices, shape ``(n_theta, nK + nu, nK + ny)``.
     lower, upper : numpy.ndarray
         Bounds on ``theta`` (``-inf``/``inf`` allowed).
-    n_K : int
-        Controller order.
     names : tuple of str
         Parameter names.
     z_scale : float
@@ -136,11 +161,8 @@ class AffineLftProblem:
     """
 
     channels: tuple[AffineChannel, ...]
-    M0: np.ndarray
-    Ms: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    n_K: int
     names: tuple[str, ...] = ()
     z_scale: float = 1.0
     meta: dict = field(default_factory=dict)
@@ -149,14 +171,11 @@ class AffineLftProblem:
         object.__setattr__(self, "channels", tuple(self.channels))
         if not self.channels:
             raise StructureError("affine LFT problem: expected at least one channel, found none")
-        M0 = _frozen(self.M0)
-        Ms = np.asarray(self.Ms, dtype=float)
-        if Ms.ndim != 3 or Ms.shape[1:] != M0.shape:
-            raise DimensionError(f"affine LFT problem: expected Ms of shape (n_theta, "
-                                 f"{M0.shape[0]}, {M0.shape[1]}), found {Ms.shape}")
-        object.__setattr__(self, "M0", M0)
-        object.__setattr__(self, "Ms", _frozen(Ms))
-        m = Ms.shape[0]
+        m = self.channels[0].Ms.shape[0]
+        for ch in self.channels:
+            if ch.Ms.shape[0] != m:
+                raise DimensionError(f"channel {ch.name!r}: {ch.Ms.shape[0]} parameter "
+                                     f"directions, other channels have {m}")
         lo = np.broadcast_to(np.asarray(self.lower, float), (m,))
         hi = np.broadcast_to(np.asarray(self.upper, float), (m,))
         if np.any(lo > hi):
@@ -170,11 +189,11 @@ class AffineLftProblem:
             raise StructureError(f"affine LFT problem: expected {m} parameter names, found "
                                  f"{len(names)}")
         object.__setattr__(self, "names", names)
-        for ch in self.channels:
-            if ch.Bt.shape[1] != M0.shape[0] or ch.Ct.shape[0] != M0.shape[1]:
-                raise DimensionError(
-                    f"channel {ch.name!r}: controller matrix shape {M0.shape} does not match "
-                    f"the channel's B~ ({ch.Bt.shape}) and C~ ({ch.Ct.shape})")
+
+    def with_channels(self, channels, z_scale: float | None = None) -> "AffineLftProblem":
+        """The same parametrization and bounds with other channels."""
+        return AffineLftProblem(tuple(channels), self.lower, self.upper, self.names,
+                                self.z_scale if z_scale is None else z_scale, dict(self.meta))
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -234,29 +253,20 @@ class AffineLftProblem:
             D12t = np.hstack([np.zeros((C1.shape[0], n_K)), D12])
             D21t = np.vstack([np.zeros((n_K, B1.shape[1])), D21])
             chans.append(AffineChannel(label, At, Bt, Ct, B1t, C1t, D12t, D21t, D11,
-                                       np.ones(n + n_K)))
+                                       np.ones(n + n_K), M0, Ms, n_K))
         m = Ms.shape[0]
         lo = np.full(m, -np.inf) if lower is None else lower
         hi = np.full(m, np.inf) if upper is None else upper
-        return cls(tuple(chans), M0, Ms, lo, hi, n_K, tuple(names))
+        return cls(tuple(chans), lo, hi, tuple(names))
 
     # ------------------------------------------------------------------ evaluation
     @property
     def n_theta(self) -> int:
-        return self.Ms.shape[0]
-
-    def K(self, theta: np.ndarray) -> np.ndarray:
-        """Controller matrix at ``theta``."""
-        return self.M0 + np.tensordot(np.asarray(theta, float), self.Ms, axes=1)
-
-    def dK(self, dtheta: np.ndarray) -> np.ndarray:
-        """Linear part of the controller matrix for a parameter step."""
-        return np.tensordot(np.asarray(dtheta, float), self.Ms, axes=1)
+        return self.channels[0].Ms.shape[0]
 
     def closed_loops(self, theta: np.ndarray) -> list[System]:
         """Closed loops (scaled coordinates and z) as :class:`System` objects."""
-        K = self.K(theta)
-        return [System(*ch.closed_loop(K), name=ch.name) for ch in self.channels]
+        return [System(*ch.loop(theta), name=ch.name) for ch in self.channels]
 
     def norms(self, theta: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
         """Per-channel H-infinity norms of the problem (``inf`` when unstable)."""
@@ -279,11 +289,10 @@ class AffineLftProblem:
         With ``gamma`` given, every ``z`` is multiplied by ``1 / gamma`` so that the problem's
         objective at ``theta`` is 1.
         """
-        K = self.K(theta)
         chans = []
         c = 1.0 if gamma is None else 1.0 / float(gamma)
         for ch in self.channels:
-            A, B, C, _ = ch.closed_loop(K)
+            A, B, C, _ = ch.loop(theta)
             n = A.shape[0]
             big = np.block([[np.abs(A), np.abs(B).sum(axis=1, keepdims=True)],
                             [np.abs(C).sum(axis=0, keepdims=True), np.zeros((1, 1))]])
@@ -292,8 +301,7 @@ class AffineLftProblem:
             _, (scale, _) = sla.matrix_balance(big, permute=False, separate=True)
             s = scale[:n] / scale[n]
             chans.append(ch.rescaled(s, c))
-        return AffineLftProblem(tuple(chans), self.M0, self.Ms, self.lower, self.upper,
-                                self.n_K, self.names, self.z_scale * c, dict(self.meta))
+        return self.with_channels(chans, self.z_scale * c)
 
 
 # ====================================================================== the BRL

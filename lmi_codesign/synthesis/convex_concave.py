@@ -249,9 +249,7 @@ def verify_iterate(problem: AffineLftProblem, theta: np.ndarray, P: Sequence[np.
     """
     if not problem.in_bounds(theta) or not np.isfinite(gamma):
         return False
-    K = problem.K(theta)
-    return all(brl_passes(*ch.closed_loop(K), Pj, gamma)
-               for ch, Pj in zip(problem.channels, P))
+    return all(brl_passes(*ch.loop(theta), Pj, gamma) for ch, Pj in zip(problem.channels, P))
 
 
 def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: float = 1e-3
@@ -274,12 +272,11 @@ def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: floa
         raise StabilizationError(f"LMI path: the start does not stabilize channel(s) {bad}; "
                                  "a stabilizing start is required (nonsmooth or "
                                  "spectral-abscissa phase)")
-    K = problem.K(theta)
     top = float(np.max(norms))
     e = eps
     for _ in range(10):
         gamma = (1.0 + e) * top
-        Ps = [riccati_certificate(*ch.closed_loop(K), gamma) for ch in problem.channels]
+        Ps = [riccati_certificate(*ch.loop(theta), gamma) for ch in problem.channels]
         if all(P is not None for P in Ps):
             return gamma, Ps, norms
         e *= 4.0
@@ -360,13 +357,10 @@ class DenseStep:
         self.margin = margin
         self.tau = tau
         m = problem.n_theta
-        nr, nc = problem.M0.shape
         self.dtheta = cp.Variable(m, name="dtheta")
         self.gamma = cp.Variable(name="gamma")
         self.theta_k = cp.Parameter(m, name="theta_k")
         self.rho = cp.Parameter(nonneg=True, name="rho")
-        Mflat = problem.Ms.reshape(m, -1).T  # (nr*nc, m), row-major vec of each M_i
-        dK = cp.reshape(Mflat @ self.dtheta, (nr, nc), order="C")
         cons = []
         lo, hi = problem.lower, problem.upper
         fin_lo, fin_hi = np.flatnonzero(np.isfinite(lo)), np.flatnonzero(np.isfinite(hi))
@@ -378,6 +372,9 @@ class DenseStep:
         self.ch_pars = []
         for ch in problem.channels:
             n, nw, nz = ch.n, ch.nw, ch.nz
+            nr, nc = ch.M0.shape
+            Mflat = ch.Ms.reshape(m, -1).T  # (nr*nc, m), row-major vec of each M_i
+            dK = cp.reshape(Mflat @ self.dtheta, (nr, nc), order="C")
             dP = cp.Variable((n, n), symmetric=True)
             par = dict(
                 A=cp.Parameter((n, n)), B=cp.Parameter((n, nw)), C=cp.Parameter((nz, n)),
@@ -414,12 +411,11 @@ class DenseStep:
 
     def solve(self, state: IterState) -> StepOutcome:
         pr = self.problem
-        K = pr.K(state.theta)
         self.theta_k.value = np.asarray(state.theta, float)
         self.rho.value = float(state.rho)
         ws = []
         for ch, par, P, g in zip(pr.channels, self.ch_pars, state.P, state.g):
-            w = whiten(ch, K, P, self.tau)
+            w = whiten(ch, ch.K(state.theta), P, self.tau)
             ws.append(w)
             par["A"].value = w.A
             par["B"].value = w.B
@@ -436,7 +432,7 @@ class DenseStep:
             par["CtW"].value = w.Ct * sg
             par["D21W"].value = w.D21t * sg
             PBt = w.P @ w.Bt
-            for Wi, Mi in zip(par["W"], pr.Ms):
+            for Wi, Mi in zip(par["W"], ch.Ms):
                 Wi.value = PBt @ Mi @ w.Ct
             par["eps"].value = step_margin(w, state.gamma, self.margin)
         ok, status = solve_problem(self.prob, self.solver)
@@ -450,14 +446,14 @@ class DenseStep:
             return StepOutcome(False, "non_finite")
         Ps = [w.unwhiten(d) for w, d in zip(ws, dPs)]
         return StepOutcome(True, status, state.theta + dth, Ps, gam,
-                           {"g_ratio": [_g_ratio(pr, w, d, dth) for w, d in zip(ws, dPs)]})
+                           {"g_ratio": [_g_ratio(ch, w, d, dth)
+                                        for ch, w, d in zip(pr.channels, ws, dPs)]})
 
 
-def _g_ratio(problem: AffineLftProblem, w: Whitened, dPw: np.ndarray, dtheta: np.ndarray
-             ) -> float:
+def _g_ratio(ch, w: Whitened, dPw: np.ndarray, dtheta: np.ndarray) -> float:
     """``||B̃_w' dP_w|| / ||dK V_w||``: the ``g`` that would have balanced the Young bound."""
     u = float(np.linalg.norm(w.Bt.T @ dPw))
-    dK = problem.dK(dtheta)
+    dK = ch.dK(dtheta)
     v = float(np.linalg.norm(dK @ w.V))
     if u <= 1e-300 or v <= 1e-300:
         return float("nan")
@@ -476,9 +472,9 @@ def _initial_g(problem: AffineLftProblem, P: Sequence[np.ndarray], theta: np.nda
                tau: float = 1e-3) -> list[float]:
     """``g_j = ||B̃_w|| / (||V_w|| max(1, ||K||))`` in whitened coordinates."""
     out = []
-    K = problem.K(theta)
-    scale_K = max(1.0, float(np.linalg.norm(K)))
     for ch, Pj in zip(problem.channels, P):
+        K = ch.K(theta)
+        scale_K = max(1.0, float(np.linalg.norm(K)))
         w = whiten(ch, K, Pj, tau)
         u = float(np.linalg.norm(w.Bt, 2))
         v = float(np.linalg.norm(w.V, 2)) * scale_K
@@ -598,9 +594,8 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
                     nrm = sp.norms(th)
                     norm_new = float(np.max(nrm))
                     lvl = (1.0 + opts.recenter_eps) * norm_new
-                    K = sp.K(th)
                     if lvl < gam:
-                        cand = [riccati_certificate(*ch.closed_loop(K), lvl) for ch in sp.channels]
+                        cand = [riccati_certificate(*ch.loop(th), lvl) for ch in sp.channels]
                         if all(P is not None for P in cand):
                             state.P, state.gamma = cand, lvl
                 rel_prox = max(opts.prox_min, rel_prox / 2.0)

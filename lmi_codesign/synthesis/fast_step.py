@@ -215,7 +215,7 @@ class SubspaceStep:
         self.gap_tol = gap_tol
         self.tau = tau
         self.modal = modal
-        self._modal = [modal_basis(ch.At, ch.n - problem.n_K) if modal else []
+        self._modal = [modal_basis(ch.At, ch.n - ch.n_K) if modal else []
                        for ch in problem.channels]
         self.last_info: dict = {}
         self._memory: list[list[np.ndarray]] = [[] for _ in problem.channels]
@@ -223,11 +223,10 @@ class SubspaceStep:
     def basis(self, ch, w: Whitened, gamma: float, extra: list[np.ndarray] = ()
               ) -> list[np.ndarray]:
         """The orthonormal subspace (whitened coordinates) for channel ``ch``."""
-        pr = self.problem
-        dA = [w.Bt @ M @ w.Ct for M in pr.Ms]
-        dB = [w.Bt @ M @ w.D21t for M in pr.Ms]
-        dC = [ch.D12t @ M @ w.Ct for M in pr.Ms]
-        dD = [ch.D12t @ M @ w.D21t for M in pr.Ms]
+        dA = [w.Bt @ M @ w.Ct for M in ch.Ms]
+        dB = [w.Bt @ M @ w.D21t for M in ch.Ms]
+        dC = [ch.D12t @ M @ w.Ct for M in ch.Ms]
+        dD = [ch.D12t @ M @ w.D21t for M in ch.Ms]
         mats = [w.P] + list(extra)
         mats += sensitivity_basis(w.A, w.B, w.C, w.D, w.P, gamma, dA, dB, dC, dD)
         mats += active_basis(brl_matrix(w.A, w.B, w.C, w.D, w.P, gamma), w.A.shape[0],
@@ -238,13 +237,13 @@ class SubspaceStep:
         """LMI blocks of the step for the current bases; returns (blocks, nx, it, ig)."""
         pr = self.problem
         m = pr.n_theta
-        nr, nc = pr.M0.shape
         offset = sum(len(c[3]) for c in chans)
         nx = offset + m + 1
         it, ig = offset, offset + m
         blocks = []
         for ch, w, g, E, off in chans:
             n, nw, nz = ch.n, ch.nw, ch.nz
+            nr, nc = ch.M0.shape
             N = n + nw + nz
             S = N + 2 * nr
             r = len(E)
@@ -268,7 +267,7 @@ class SubspaceStep:
                 Fl[:n, N:N + nr] = U.T
             V = np.hstack([w.Ct, w.D21t, np.zeros((nc, nz))])  # (nc, N)
             PBt = w.P @ w.Bt
-            for i, Mi in enumerate(pr.Ms):
+            for i, Mi in enumerate(ch.Ms):
                 Fi = Fs[r + i]
                 X = PBt @ Mi @ w.Ct
                 Fi[:n, :n] = X + X.T
@@ -295,8 +294,7 @@ class SubspaceStep:
     def solve(self, state: IterState) -> StepOutcome:
         pr = self.problem
         m = pr.n_theta
-        K = pr.K(state.theta)
-        ws = [whiten(ch, K, P, self.tau) for ch, P in zip(pr.channels, state.P)]
+        ws = [whiten(ch, ch.K(state.theta), P, self.tau) for ch, P in zip(pr.channels, state.P)]
         extras: list[list[np.ndarray]] = []
         for j, w in enumerate(ws):
             Rinv = np.linalg.inv(w.R)
@@ -352,7 +350,7 @@ class SubspaceStep:
             dPw = sum((x[off + l] * El for l, El in enumerate(E)), np.zeros_like(w.P))
             P_new = w.unwhiten(dPw)
             Ps.append(P_new)
-            ratios.append(_g_ratio(pr, w, dPw, dth))
+            ratios.append(_g_ratio(ch, w, dPw, dth))
             self._memory[j] = [P_new - state.P[j]]
         info = dict(self.last_info)
         info["g_ratio"] = ratios

@@ -45,13 +45,14 @@ def _balanced_truncation(A, B, C, r: int) -> tuple[np.ndarray, np.ndarray, np.nd
     return Ti @ A @ T, Ti @ B, C @ T
 
 
-def truncate_channel(ch: AffineChannel, n_K: int, r: int) -> AffineChannel:
+def truncate_channel(ch: AffineChannel, r: int) -> AffineChannel:
     """The channel with its plant part reduced to ``r`` states (controller states kept).
 
     The plant's stable part is balanced-truncated (inputs ``[B1, B2]``, outputs ``[C1; C2]``);
     its unstable part (eigenvalues with real part ``>= -1e-9 |lambda|``) is kept whole, so the
     reduced order may exceed ``r``.
     """
+    n_K = ch.n_K
     n_p = ch.n - n_K
     if r >= n_p:
         return ch
@@ -92,7 +93,7 @@ def truncate_channel(ch: AffineChannel, n_K: int, r: int) -> AffineChannel:
     B1t = np.vstack([Br[:, :nw], np.zeros((n_K, nw))])
     C1t = np.hstack([Cr[:nz], np.zeros((nz, n_K))])
     return AffineChannel(f"{ch.name}[r={m}]", At, Bt, Ct, B1t, C1t, ch.D12t, ch.D21t, ch.D11,
-                         np.ones(m + n_K))
+                         np.ones(m + n_K), ch.M0, ch.Ms, n_K)
 
 
 class ReducedModelStep:
@@ -130,7 +131,7 @@ class ReducedModelStep:
 
     @property
     def full_order(self) -> bool:
-        n_p = max(ch.n - self.problem.n_K for ch in self.problem.channels)
+        n_p = max(ch.n - ch.n_K for ch in self.problem.channels)
         return self.order >= n_p
 
     def escalate(self) -> bool:
@@ -149,9 +150,7 @@ class ReducedModelStep:
     def _build(self, theta: np.ndarray) -> None:
         """Reduced problem and its dense step for the current order (balanced at ``theta``)."""
         pr = self.problem
-        chans = tuple(truncate_channel(ch, pr.n_K, self.order) for ch in pr.channels)
-        red = AffineLftProblem(chans, pr.M0, pr.Ms, pr.lower, pr.upper, pr.n_K, pr.names,
-                               pr.z_scale)
+        red = pr.with_channels(truncate_channel(ch, self.order) for ch in pr.channels)
         self._red = red.balanced(theta)
         self._step = DenseStep(self._red, self.margin, self.solver, self.tau)
         self._reset(theta)
@@ -201,8 +200,7 @@ class ReducedModelStep:
             self._fails += 1
             return StepOutcome(False, "full_model_unstable", info=dict(self.last_info))
         level = (1.0 + self.eps) * float(np.max(norms))
-        K = pr.K(th)
-        Ps = [riccati_certificate(*ch.closed_loop(K), level) for ch in pr.channels]
+        Ps = [riccati_certificate(*ch.loop(th), level) for ch in pr.channels]
         if any(P is None for P in Ps):
             self._fails += 1
             return StepOutcome(False, "full_certificate_failed", info=dict(self.last_info))

@@ -38,10 +38,11 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..errors import StabilizationError, StructureError
-from .problem import TuningProblem
+from ._qp import direction as _direction
+from ._newton import newton_descent
+from .problem import Peak, TuningProblem
 
 __all__ = ["NonsmoothOptions", "LocalResult", "minimize", "stabilize"]
 
@@ -82,6 +83,13 @@ class NonsmoothOptions:
         Eigenvalues within ``stab_tol * max(1, |alpha|)`` of the abscissa are active [1e-3].
     qp_eps : float
         OSQP absolute/relative tolerance [1e-10].
+    second_order : bool
+        Use the Hessians of the active peak functions (finite differences of the exact
+        fixed-frequency gradients, :meth:`TuningProblem.peak_hessian`) for a modified-Newton
+        metric in the H-infinity phase (:mod:`._newton`) [True]; False: BFGS with a weak
+        Wolfe line search (HIFOO's choice).
+    hessian_floor : float
+        Eigenvalues of the model Hessian are at least this fraction of the largest [1e-8].
     """
 
     max_iter: int = 500
@@ -97,6 +105,8 @@ class NonsmoothOptions:
     stab_margin: float = 1e-6
     stab_tol: float = 1e-3
     qp_eps: float = 1e-10
+    second_order: bool = True
+    hessian_floor: float = 1e-8
 
     def __post_init__(self) -> None:
         checks = [("max_iter", self.max_iter >= 0), ("window", self.window >= 1),
@@ -151,81 +161,6 @@ class LocalResult:
     time_s: float
     history: tuple[float, ...] = field(default=())
     spectral_abscissa: float = math.nan
-
-
-# ====================================================================== QP direction
-def _osqp(P, q, A, lo, hi, eps, duals=False):
-    import osqp
-
-    lam, V = np.linalg.eigh(0.5 * (P + P.T))     # rounding can make G^T H G indefinite
-    lam = np.maximum(lam, 1e-12 * max(float(lam.max()), 1e-300))
-    P = (V * lam) @ V.T
-    try:
-        m = osqp.OSQP()
-        m.setup(P=sp.csc_matrix(np.triu(P)), q=q, A=sp.csc_matrix(A), l=lo, u=hi,
-                verbose=False, eps_abs=eps, eps_rel=eps, polishing=True, max_iter=20000)
-        res = m.solve()
-    except (ValueError, RuntimeError, osqp.OSQPException) as exc:   # setup/factorization
-        log.debug("OSQP failed (%s); falling back to the top-peak direction", exc)
-        return None
-    if res.info.status not in ("solved", "solved inaccurate") or res.x is None \
-            or not np.all(np.isfinite(res.x)):
-        return None
-    return (res.x, res.y) if duals else res.x
-
-
-def _direction(x, f, bundle, H, lb, ub, eps) -> tuple[np.ndarray, float, np.ndarray]:
-    """Step ``d``, predicted model change ``max_i(f_i - f + g_i^T d)`` (<= 0) and the convex
-    weights ``lambda`` of the bundle elements (the QP multipliers)."""
-    G = np.array([it[1] for it in bundle]).T          # p x m
-    c = np.array([it[0] - f for it in bundle])         # <= 0
-    m = G.shape[1]
-    lam = np.zeros(m)
-    if m == 1:
-        lam[0] = 1.0
-    else:
-        Q = G.T @ H @ G
-        Q = 0.5 * (Q + Q.T)
-        s = max(1.0, float(np.max(np.abs(np.diag(Q)))))
-        sol = _osqp(Q / s, -c / s, np.vstack([np.ones((1, m)), np.eye(m)]),
-                    np.concatenate([[1.0], np.zeros(m)]), np.concatenate([[1.0], np.ones(m)]),
-                    eps)
-        if sol is None:
-            lam[int(np.argmax(c))] = 1.0
-        else:
-            lam = np.clip(sol, 0, None)
-            lam /= lam.sum()
-    d = -H @ (G @ lam)
-    lo, hi = lb - x, ub - x
-    if np.any(d < lo - 1e-15) or np.any(d > hi + 1e-15):
-        d, lam = _bounded_direction(G, c, H, lo, hi, eps, d, lam)
-    pred = float(np.max(c + G.T @ d))
-    return d, pred, lam
-
-
-def _bounded_direction(G, c, H, lo, hi, eps, fallback, lam):
-    p, m = G.shape
-    try:
-        B = np.linalg.inv(H)
-        B = 0.5 * (B + B.T)
-    except np.linalg.LinAlgError:
-        B = np.eye(p)
-    s = max(1.0, float(np.max(np.abs(np.diag(B)))))
-    P = np.zeros((p + 1, p + 1))
-    P[:p, :p] = B / s
-    q = np.zeros(p + 1)
-    q[p] = 1.0 / s
-    A = np.vstack([np.hstack([G.T, -np.ones((m, 1))]), np.hstack([np.eye(p), np.zeros((p, 1))])])
-    lo_all = np.concatenate([np.full(m, -np.inf), lo])
-    hi_all = np.concatenate([-c, hi])
-    sol = _osqp(P, q, A, lo_all, hi_all, eps, duals=True)
-    if sol is None:
-        return np.clip(fallback, lo, hi), lam
-    x, y = sol
-    w = np.clip(y[:m], 0, None)
-    if w.sum() > 0:
-        lam = w / w.sum()
-    return np.clip(x[:p], lo, hi), lam
 
 
 def _initial_metric(x: np.ndarray, g: np.ndarray | None, rel: float = 0.1) -> np.ndarray:
@@ -297,6 +232,8 @@ def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]]
              x0: np.ndarray, lb: np.ndarray, ub: np.ndarray, opts: NonsmoothOptions,
              max_iter: int, deadline: float | None, stop_below: float | None = None,
              tol: float | None = None, label: str = "") -> _Run:
+    """Minimize a max-type function from ``x0`` with BFGS, the bundle QP and the weak Wolfe
+    line search (see the module docstring)."""
     x = np.clip(np.asarray(x0, float), lb, ub)
     f, bundle, g = bundle_at(x)
     run = _Run(x, f, evaluations=1, history=[f])
@@ -460,8 +397,18 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
                  for p in ev.peaks]
         return ev.objective, items, ev.gradient
 
-    run = _descent(value_grad, bundle_at, x, s.lower, s.upper, opts, opts.max_iter, deadline,
-                   label="hinf")
+    if opts.second_order:
+        def hessian_of(x, item):
+            val, g, key = item
+            return problem.peak_hessian(x, Peak(key[1], key[2], val, g, key[3]))
+
+        run = _Run(x, math.inf)
+        g0 = problem.evaluate(x).gradient
+        newton_descent(problem.objective, bundle_at, hessian_of, x, s.lower, s.upper,
+                       _initial_metric(x, g0), opts, run, opts.max_iter, deadline, opts.tol)
+    else:
+        run = _descent(value_grad, bundle_at, x, s.lower, s.upper, opts, opts.max_iter,
+                       deadline, label="hinf")
     ev = problem.evaluate(run.x, gradients=False)
     alpha = problem.stability(run.x, gradients=False)[0]
     return LocalResult(run.x, ev.objective, ev.values, bool(ev.stable and alpha < 0),

@@ -560,6 +560,66 @@ class TuningProblem:
                 out.append(self._peak(j, ch, cl, w, U[:, i], Vh[i].conj(), s[i], jac, i))
         return out
 
+    # ------------------------------------------------------------------ second order
+    def _fixed_frequency(self, j: int, mats, jacs, w: float, k: int) -> tuple[float, np.ndarray]:
+        """``(sigma_k(T_j(j w)), d sigma_k / d theta)`` at a fixed frequency."""
+        ch = self.channels[j]
+        cl = ch.closed(ch.assembly.matrix(mats))
+        U, s, Vh = np.linalg.svd(self._sigma(cl, w))
+        G = self._gradient_M(ch, cl, w, U[:, k], Vh[k].conj())
+        return float(s[k]), ch.assembly.gradient(G, jacs, self.structure.slices,
+                                                 self.n_parameters)
+
+    def peak_hessian(self, theta: Sequence[float], peak: Peak, *, rel_step: float = 1e-6,
+                     freq_step: float = 1e-5) -> np.ndarray:
+        r"""Hessian of the peak function ``f(theta) = max_w sigma(T(j w, theta))`` near ``peak``.
+
+        With ``phi(w, theta) = sigma_k(T(j w, theta))`` and the peak frequency following theta
+        (``phi_w = 0``), the implicit function theorem gives
+
+        .. math::  \nabla^2 f = \nabla^2_{\theta\theta}\phi
+                   - \frac{\nabla_\theta \phi_w\, \nabla_\theta \phi_w^T}{\phi_{ww}}
+
+        (the second term is positive semidefinite at a maximum, ``phi_ww < 0``). The first term
+        is a forward difference of the exact fixed-frequency gradient (steps
+        ``rel_step * max(1, |theta_i|)``, each block's realization and Jacobian recomputed),
+        the frequency terms central differences with relative step ``freq_step``; at ``w = 0``
+        and ``w = inf`` the frequency term vanishes (``phi`` is even in ``w``, or constant).
+        """
+        t = self.structure.check_theta(theta)
+        st = self.structure
+        mats = st.block_matrices(t)
+        jacs = st.block_jacobians(t)
+        j, w, k = peak.channel, peak.frequency, peak.index
+        blocks = set(self.channels[j].assembly.blocks)
+        _, g0 = self._fixed_frequency(j, mats, jacs, w, k)
+        p = self.n_parameters
+        H = np.zeros((p, p))
+        for b, sl in enumerate(st.slices):
+            if b not in blocks:
+                continue
+            blk = st.blocks[b]
+            for i in range(sl.start, sl.stop):
+                h = rel_step * max(1.0, abs(t[i]))
+                t2 = t.copy()
+                t2[i] += h
+                m2, j2 = list(mats), list(jacs)
+                m2[b] = blk.matrix(t2[sl])
+                j2[b] = blk.jacobian(t2[sl])
+                _, g2 = self._fixed_frequency(j, m2, j2, w, k)
+                H[:, i] = (g2 - g0) / h
+        H = 0.5 * (H + H.T)
+        if np.isfinite(w) and w > 0:
+            d = freq_step * w
+            sp, gp = self._fixed_frequency(j, mats, jacs, w + d, k)
+            sm, gm = self._fixed_frequency(j, mats, jacs, w - d, k)
+            s0 = float(peak.value)
+            phi_ww = (sp - 2.0 * s0 + sm) / d**2
+            c = (gp - gm) / (2.0 * d)
+            if phi_ww < 0:
+                H = H - np.outer(c, c) / phi_ww
+        return H
+
     # ------------------------------------------------------------------ stability
     def stability(self, theta: Sequence[float], *, tol: float = 0.0,
                   gradients: bool = True) -> tuple[float, list[tuple[float, np.ndarray, tuple]]]:

@@ -1,0 +1,105 @@
+"""Second-order (modified Newton) steps for the H-infinity phase.
+
+Model of ``f = max_i f_i`` at ``theta`` for a bundle of peak functions with values ``f_i``,
+gradients ``g_i`` and Hessians ``H_i`` (:meth:`TuningProblem.peak_hessian`):
+
+.. math::  m(d) = \\max_i (c_i + g_i^T d) + \\tfrac12 d^T W d,\\qquad
+           W = \\sum_i \\lambda_i H_i,
+
+the SQP model of a minimax problem with the Lagrangian Hessian ``W`` (Han, "Variable metric
+methods for minimizing a class of nondifferentiable functions", Math. Programming 20, 1981),
+made positive definite by taking absolute eigenvalues (floored), as in modified Newton
+methods. The multipliers ``lambda`` are those of the model itself: the QP is solved with the
+previous metric, ``W`` is formed from its multipliers, and the QP is solved again, until no
+peak without a Hessian gets weight (at most ``rounds`` times). The step is then accepted by an
+Armijo backtracking line search on the exact objective.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from ._qp import direction
+
+__all__ = ["newton_descent", "modified_inverse"]
+
+
+def modified_inverse(W: np.ndarray, floor: float) -> np.ndarray | None:
+    """Inverse of ``V |Lambda| V^T`` with eigenvalues floored at ``floor * max |eig|``."""
+    if not np.all(np.isfinite(W)):
+        return None
+    ev, V = np.linalg.eigh(0.5 * (W + W.T))
+    top = float(np.max(np.abs(ev))) if ev.size else 0.0
+    if top == 0.0:
+        return None
+    ev = np.maximum(np.abs(ev), floor * top)
+    return (V / ev) @ V.T
+
+
+def _backtrack(value, x, f, d, pred, lb, ub, opts) -> tuple[float, float, int]:
+    t = 1.0
+    for k in range(opts.max_backtracks):
+        ft = value(np.clip(x + t * d, lb, ub))
+        if ft <= f + opts.armijo * t * pred:
+            return t, ft, k + 1
+        t *= 0.5
+    return 0.0, f, opts.max_backtracks
+
+
+def newton_descent(value: Callable[[np.ndarray], float],
+                   bundle_at: Callable[[np.ndarray], tuple[float, list, np.ndarray]],
+                   hessian_of: Callable[[np.ndarray, tuple], np.ndarray],
+                   x0: np.ndarray, lb: np.ndarray, ub: np.ndarray, H0: np.ndarray,
+                   opts, run, max_iter: int, deadline: float | None, tol: float,
+                   rounds: int = 3) -> None:
+    """Run the modified-Newton bundle iteration, updating ``run`` (``nonsmooth._Run``)."""
+    x = np.clip(np.asarray(x0, float), lb, ub)
+    f, bundle, _ = bundle_at(x)
+    run.evaluations += 1
+    H = H0
+    while True:
+        if run.iterations >= max_iter:
+            run.status = "iteration cap"
+            break
+        if deadline is not None and time.monotonic() > deadline:
+            run.status = "time limit"
+            break
+        d, pred, lam = direction(x, f, bundle, H, lb, ub, opts.qp_eps)
+        hess: dict[int, np.ndarray] = {}
+        for _ in range(rounds):
+            top = float(lam.max())
+            act = [i for i, li in enumerate(lam) if li > 1e-3 * top]
+            new = [i for i in act if i not in hess]
+            if not new:
+                break
+            for i in new:
+                hess[i] = hessian_of(x, bundle[i])
+            W = sum(lam[i] * hess[i] for i in act)
+            Hn = modified_inverse(W, opts.hessian_floor)
+            if Hn is None:
+                break
+            d2, pred2, lam2 = direction(x, f, bundle, Hn, lb, ub, opts.qp_eps)
+            if not (pred2 < 0 and np.all(np.isfinite(d2))):
+                break
+            H, d, pred, lam = Hn, d2, pred2, lam2
+        if not (pred < -opts.stationarity_tol * max(1.0, abs(f))) or not np.any(d):
+            run.status = "stationary"
+            break
+        t, fnew, ev = _backtrack(value, x, f, d, pred, lb, ub, opts)
+        run.evaluations += ev
+        if t == 0.0:
+            run.status = "no descent"
+            break
+        x = np.clip(x + t * d, lb, ub)
+        f, bundle, _ = bundle_at(x)
+        run.evaluations += 1
+        run.iterations += 1
+        run.history.append(f)
+        k = opts.window
+        if len(run.history) > k and (run.history[-k - 1] - f) <= tol * max(1.0, abs(f)):
+            run.status = "tolerance"
+            break
+    run.x, run.f = x, f

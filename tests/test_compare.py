@@ -76,3 +76,15 @@ def test_cli_table_json_and_exit_codes(ac15, tmp_path, capsys):
     assert code == 1 and "contradicted" in text and "mytool" in text
     assert (tmp_path / "t.csv").read_text().count("\n") == 3
     assert main(["compare", "--compleib", "AC15", str(tmp_path / "missing.mat")]) == 2
+
+
+def test_cli_gap_column_uses_full_order_bound(ac15, tmp_path, capsys):
+    # regression: the gap column was always empty (the full-order import failed silently).
+    # gamma_full is a lower bound for every controller, so 0 < gamma_full <= gamma_lo.
+    plant, K = ac15
+    scipy.io.savemat(tmp_path / "k.mat", {"d": np.array(K.D)})
+    assert main(["compare", "--compleib", "AC15", str(tmp_path / "k.mat"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    row = out["rows"][0]
+    assert out["gamma_full"] is not None and 0 < out["gamma_full"] <= row["gamma_lo"]
+    assert row["gap"] == pytest.approx(row["gamma_hi"] / out["gamma_full"] - 1, rel=1e-12)

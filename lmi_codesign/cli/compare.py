@@ -71,12 +71,16 @@ def run(args: argparse.Namespace) -> int:
 def _gamma_full(plant) -> float | None:
     """The trustworthy full-order optimum of the plant's w -> z channel, or None."""
     try:
-        from ..synthesis.fullorder import full_order_gamma
-    except ImportError:  # pragma: no cover - part of the package
+        from ..synthesis.fullorder import gamma_full
+    except ImportError as exc:  # cvxpy missing: the comparison itself still runs
+        print(f"lmi-codesign compare: full-order bound unavailable ({exc})", file=sys.stderr)
         return None
     try:
-        res = full_order_gamma(plant)
+        res = gamma_full(plant)
     except Exception as exc:  # a failed bound must not hide the comparison itself
         print(f"lmi-codesign compare: full-order bound unavailable ({exc})", file=sys.stderr)
         return None
-    return res.gamma if res.trustworthy else None
+    if not res.trustworthy:
+        print(f"lmi-codesign compare: full-order bound not trustworthy ({res.reason})",
+              file=sys.stderr)
+    return res.value

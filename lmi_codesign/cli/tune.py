@@ -130,7 +130,12 @@ def run(args: argparse.Namespace) -> int:
         keys = ("gamma_lo", "gamma_hi", "certified", "gamma", "stable", "controller", "time_s",
                 "starts", "seed", "method", "gamma_per_requirement", "values",
                 "plant_parameters", "best_start", "iterations", "status", "extra")
-        print(json.dumps({"problem": result.problem, **{k: d[k] for k in keys}}))
+        out = {"problem": result.problem, **{k: d[k] for k in keys}}
+        # the LMI-path methods' summary keys (gamma_full is None when not trustworthy)
+        for k in ("gamma_full", "gap", "phase_iterations"):
+            if k in d["extra"]:
+                out[k] = d["extra"][k]
+        print(json.dumps(out))
     else:
         print(result.summary())
     return 0 if result.certified and result.stable else 1

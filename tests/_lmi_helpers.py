@@ -1,0 +1,61 @@
+"""Shared test data for the LMI path: COMPleib SOF problems and a synthetic flexible plant."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from lmi_codesign import compleib
+from lmi_codesign.synthesis.affine_lft import AffineLftProblem
+from lmi_codesign.synthesis.config import default_structure
+from lmi_codesign.synthesis.nonsmooth import stabilize
+from lmi_codesign.synthesis.problem import TuningProblem
+from lmi_codesign.systems import Plant
+
+
+def sof_problem(name: str) -> TuningProblem:
+    """Static output feedback on the COMPleib problem ``name`` (the problems' usual setting)."""
+    p = compleib.load(name)
+    return TuningProblem(p, default_structure(p, 0))
+
+
+def stabilized(problem: TuningProblem) -> np.ndarray:
+    """A stabilizing start from the structure's initial values (spectral-abscissa phase)."""
+    th, alpha, _ = stabilize(problem, problem.structure.initial())
+    assert alpha < 0, f"{problem.name}: no stabilizing start (alpha = {alpha})"
+    return th
+
+
+def flex_plant(n_modes: int, seed: int = 0, nu: int = 2, ny: int = 2, nw: int = 2) -> Plant:
+    """A lightly damped modal plant (damping 0.5-3 %, modes 0.5-50 rad/s), stable open loop."""
+    rng = np.random.default_rng(seed)
+    om = np.geomspace(0.5, 50.0, n_modes)
+    ze = rng.uniform(0.005, 0.03, n_modes)
+    n = 2 * n_modes
+    A = np.zeros((n, n))
+    for i, (w, z) in enumerate(zip(om, ze)):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[0.0, w], [-w, -2.0 * z * w]]
+    Bu, Bw = np.zeros((n, nu)), np.zeros((n, nw))
+    Cy, Cz = np.zeros((ny, n)), np.zeros((ny, n))
+    for i in range(n_modes):
+        Bu[2 * i + 1] = rng.standard_normal(nu) / np.sqrt(n_modes)
+        Bw[2 * i + 1] = rng.standard_normal(nw) / np.sqrt(n_modes)
+        phi = rng.standard_normal(ny)
+        Cy[:, 2 * i], Cy[:, 2 * i + 1] = phi, 0.1 * phi
+        Cz[:, 2 * i] = rng.standard_normal(ny)
+    C1 = np.vstack([Cz, np.zeros((nu, n))])
+    D12 = np.vstack([np.zeros((ny, nu)), 0.1 * np.eye(nu)])
+    D21 = 0.05 * np.eye(ny, nw)
+    return Plant.from_matrices(A, Bw, Bu, C1, Cy, None, D12, D21, None, name=f"flex{n}")
+
+
+def flex_affine(n_modes: int, n_K: int = 2, seed: int = 0) -> AffineLftProblem:
+    """The flexible plant with a full order-``n_K`` controller, ``A_K = -I + theta`` (stable at 0)."""
+    p = flex_plant(n_modes, seed)
+    nu, ny = len(p.u), len(p.y)
+    M0 = np.zeros((n_K + nu, n_K + ny))
+    M0[:n_K, :n_K] = -np.eye(n_K)
+    m = (n_K + nu) * (n_K + ny)
+    Ms = np.zeros((m, n_K + nu, n_K + ny))
+    for i in range(m):
+        Ms[i].flat[i] = 1.0
+    return AffineLftProblem.from_plants([p], M0, Ms, n_K=n_K, u=p.u, y=p.y)

@@ -1,0 +1,109 @@
+"""gamma_full: the full-order optimum as a lower bound, with its trustworthiness flag."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lmi_codesign import compleib
+from lmi_codesign.errors import ChannelError
+from lmi_codesign.norms import hinf_norm
+from lmi_codesign.synthesis.fullorder import gamma_full, gamma_full_channel
+from lmi_codesign.systems import Plant, System
+
+
+def _plant(A, B1, B2, C1, C2, D11=None, D12=None, D21=None, name="p"):
+    return Plant.from_matrices(A, B1, B2, C1, C2, D11, D12, D21, None, name=name)
+
+
+def test_no_control_authority_gives_the_open_loop_norm():
+    """With B2 = 0, D12 = 0 no controller changes T_zw: gamma_full = ||T_zw|| (analytic)."""
+    A = np.array([[-0.2, 1.0], [-1.0, -0.2]])
+    B1 = np.array([[0.0], [1.0]])
+    C1 = np.array([[1.0, 0.0]])
+    p = _plant(A, B1, np.zeros((2, 1)), C1, np.array([[1.0, 1.0]]), D21=np.ones((1, 1)))
+    ref = hinf_norm(System(A, B1, C1, np.zeros((1, 1)))).value
+    b = gamma_full_channel(p)
+    assert b.trustworthy, b.reason
+    assert b.gamma <= ref * (1 + 1e-9)
+    assert b.gamma == pytest.approx(ref, rel=1e-4)
+
+
+def test_full_information_first_order_analytic():
+    """x' = -x + w + u, z = [x; u], y = [x; w]: gamma_full = 1/sqrt(2) (Riccati, by hand).
+
+    Full information: the H-infinity Riccati -2X + (1/g^2 - 1) X^2 + 1 = 0 has a real root iff
+    1 + (1 - 1/g^2) >= 0, i.e. g >= 1/sqrt(2); at g = 1/sqrt(2), X = 1 and the closed loop
+    -1 + (1/g^2 - 1) X = 0 is marginal, so the infimum is 1/sqrt(2) (not attained).
+    """
+    p = _plant([[-1.0]], [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0], [0.0]],
+               D11=np.zeros((2, 1)), D12=np.array([[0.0], [1.0]]),
+               D21=np.array([[0.0], [1.0]]))
+    b = gamma_full_channel(p)
+    assert b.gamma == pytest.approx(1 / np.sqrt(2), rel=1e-3)
+    assert b.gamma <= 1 / np.sqrt(2) * (1 + 1e-6)
+
+
+@pytest.mark.parametrize("name, structured", [
+    ("AC15", 15.1687),   # static output feedback found by the tuner here (certified)
+    ("HE4", 22.8382),    # HIFOO SOF value (published, NeurIPS 2023 list)
+])
+def test_lower_bound_below_structured(name, structured):
+    b = gamma_full(compleib.load(name))
+    assert b.trustworthy, b.reason
+    assert b.gamma <= structured
+
+
+def test_pas_is_flagged_untrustworthy():
+    """PAS is badly scaled (ALGORITHMS.md): the differently scaled solves disagree."""
+    b = gamma_full(compleib.load("PAS"))
+    assert not b.trustworthy
+    assert b.value is None
+    assert "disagree" in b.reason or "fails" in b.reason or "not solved" in b.reason
+
+
+def test_multi_channel_is_max_of_channels():
+    p = compleib.load("AC15")
+    p1 = p.select(w=p.w[:2])
+    p2 = p.select(w=p.w[2:])
+    b = gamma_full([p1, p2])
+    b1, b2 = gamma_full(p1), gamma_full(p2)
+    assert b.gamma == pytest.approx(max(b1.gamma, b2.gamma), rel=1e-12)
+    assert len(b.per_channel) == 2
+    # each channel's bound is below the full problem's (fewer disturbances)
+    assert max(b1.gamma, b2.gamma) <= gamma_full(p).gamma * (1 + 1e-3)
+
+
+def test_gap_and_value_accessors():
+    b = gamma_full(compleib.load("AC15"))
+    assert b.gap(2 * b.gamma) == pytest.approx(1.0)
+    with pytest.raises(ChannelError, match="at least one"):
+        gamma_full([])
+
+
+def test_tight_against_a_tuned_full_order_controller():
+    """On a regular random plant the bound is attained by a tuned order-2 controller.
+
+    Independent check: the nonsmooth tuner (a different method) reaches 0.4333659 with a
+    state-space controller; gamma_full must be below it and within 1e-4. (python-control's
+    ``hinfsyn`` reports gamma = 0.3824 on this plant while its own controller gives 0.4402: its
+    gamma is not a usable reference here.)
+    """
+    from lmi_codesign.synthesis.config import default_structure
+    from lmi_codesign.synthesis.multistart import TuneOptions, tune
+    from lmi_codesign.synthesis.problem import TuningProblem
+
+    rng = np.random.default_rng(3)
+    n = 4
+    A = rng.standard_normal((n, n)) - 3.0 * np.eye(n)
+    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
+    C1 = np.vstack([rng.standard_normal((1, n)), np.zeros((1, n))])
+    C2 = rng.standard_normal((1, n))
+    p = _plant(A, B1, B2, C1, C2, np.zeros((2, 2)), np.array([[0.0], [1.0]]),
+               np.array([[0.0, 1.0]]))
+    b = gamma_full(p)
+    assert b.trustworthy, b.reason
+    tuned = tune(TuningProblem(p, default_structure(p, 2)),
+                 TuneOptions(starts=2, seed=1, certify=False)).gamma
+    assert b.gamma <= tuned
+    assert b.gamma >= tuned * (1 - 1e-4)

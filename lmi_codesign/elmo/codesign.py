@@ -71,6 +71,10 @@ class CodesignOptions:
         Target tightness of each certified interval [1e-5].
     certify_time : float
         Time limit of one certification [s] [60].
+    stability_margin : float
+        Candidates whose closed-loop spectral abscissa exceeds ``-stability_margin`` [rad/s]
+        are rejected [1e-4]: near-marginal loops (an almost cancelled pole at 0, e.g. an
+        integral gain driven to 0) have finite norms but cannot be certified.
     pareto_masses : int
         Number of masses of the trade-off grid over the mass range (0 disables) [4].
     pareto_time : float
@@ -88,6 +92,7 @@ class CodesignOptions:
     reduced_hz: float | None = 30.0
     certify_rtol: float = 1e-5
     certify_time: float = 60.0
+    stability_margin: float = 1e-4
     pareto_masses: int = 4
     pareto_time: float = 10.0
     target: float = 1.05
@@ -102,7 +107,7 @@ class CodesignOptions:
         if self.pareto_masses == 1:
             raise StructureError("co-design options: pareto_masses must be 0 or >= 2, found 1")
         for name in ("time_limit", "polish_time", "certify_rtol", "certify_time",
-                     "pareto_time", "target"):
+                     "pareto_time", "target", "stability_margin"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0):
                 raise StructureError(f"co-design options: {name} must be positive and finite, "
@@ -210,8 +215,11 @@ class StrategyDesign:
 LocalSolver = Callable[..., object]
 
 
-def checked_gamma(problem, theta) -> float:
+def checked_gamma(problem, theta, margin: float = 0.0) -> float:
     """gamma_perf of ``problem`` at ``theta``, cross-checked at every closed-loop pole frequency.
+
+    Returns ``inf`` when a channel closed loop has a pole with real part ``> -margin``
+    (unstable, or too close to the axis to be certified: such designs are not selected).
 
     :func:`lmi_codesign.norms.hinf_norm` can miss a peak of these stiff, lightly damped loops
     (seen on the tip channel: a level-set crossing lost in the Hamiltonian's eigenvalue
@@ -226,10 +234,12 @@ def checked_gamma(problem, theta) -> float:
         if cl.n_states == 0:
             worst = max(worst, float(np.linalg.norm(cl.D, 2)))
             continue
+        p = cl.poles()
+        if float(np.max(p.real)) > -margin:
+            return math.inf
         h = hinf_norm(cl, rtol=1e-8)
         if not h.stable:
             return math.inf
-        p = cl.poles()
         ws = np.unique(np.concatenate([np.abs(p.imag), np.abs(p)]))
         vals = [h.value] + [float(sigma_max(cl, float(w))[0]) for w in ws if w > 0]
         worst = max(worst, max(vals))
@@ -275,7 +285,7 @@ def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = 1
     return tuple(out), time.monotonic() - t0
 
 
-def _stable_embedding(problem, theta: np.ndarray) -> np.ndarray:
+def _stable_embedding(problem, theta: np.ndarray, margin: float = 1e-6) -> np.ndarray:
     """Make an embedded start with zero-gain PI blocks strictly stable.
 
     With ``ki = 0`` a PI block's integrator is an uncontrollable, unobservable pole at exactly 0
@@ -283,18 +293,18 @@ def _stable_embedding(problem, theta: np.ndarray) -> np.ndarray:
     pole to about ``-ki g`` with ``g`` the loop's DC gain from the PI output to its input; for
     the piezo loops ``g`` is tiny (sub-micrometre per volt), so the gain is searched on a
     geometric scale, both signs, and the smallest one giving a spectral abscissa below
-    ``-1e-6`` is kept (the closed loops then differ from the embedded design only by that
+    ``-margin`` is kept (the closed loops then differ from the embedded design only by that
     slow, almost pole-zero-cancelled mode).
     """
     names = problem.structure.parameter_names
     idx = [i for i, n in enumerate(names) if n.startswith("pi_y.ki") and theta[i] == 0.0]
-    if not idx or problem.stability(theta, gradients=False)[0] < -1e-6:
+    if not idx or problem.stability(theta, gradients=False)[0] < -margin:
         return theta
     for mag in 10.0 ** np.arange(-6, 3):
         for sign in (1.0, -1.0):
             t = np.array(theta, float)
             t[idx] = sign * mag
-            if problem.stability(t, gradients=False)[0] < -1e-6:
+            if problem.stability(t, gradients=False)[0] < -margin:
                 return t
     return theta
 
@@ -340,10 +350,11 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     sp, fp = search.problem(), full.problem()
     rng = np.random.default_rng(co.seed)
     starts: list[tuple[str, np.ndarray]] = []
+    margin = co.stability_margin
     if warm is not None:
         starts.append((f"warm({warm.strategy})",
-                       _stable_embedding(fp, embed_theta(warm.config, warm.theta, full))))
-    starts.append(("rigid-body PID", _stable_embedding(fp, full.structure.initial())))
+                       _stable_embedding(fp, embed_theta(warm.config, warm.theta, full), margin)))
+    starts.append(("rigid-body PID", _stable_embedding(fp, full.structure.initial(), margin)))
     starts += [(f"random#{k + 1}", full.structure.random_start(rng)) for k in range(co.starts)]
     deadline = t0 + co.time_limit
     candidates: list[tuple[float, np.ndarray]] = []
@@ -355,9 +366,9 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
             break
         per = max(min(left / max(len(starts) - k, 1), co.time_limit / 2), 2.0)
         ts = time.monotonic()
-        candidates.append((checked_gamma(fp, th0), np.asarray(th0, float)))
+        candidates.append((checked_gamma(fp, th0, co.stability_margin), np.asarray(th0, float)))
         r = _local(sp, th0, co.max_iter, per, solver)
-        g_full = checked_gamma(fp, r.theta) if r.stable else math.inf
+        g_full = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
         candidates.append((g_full, np.asarray(r.theta, float)))
         row = {"start": kind, "gamma_search": _num(r.gamma), "gamma_full": _num(g_full),
                "status": r.status, "iterations": int(r.iterations),
@@ -371,7 +382,7 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
                              f"({len(candidates)} candidates)")
     if co.polish_iter:
         r = _local(fp, th_best, co.polish_iter, co.polish_time, solver)
-        g_pol = checked_gamma(fp, r.theta) if r.stable else math.inf
+        g_pol = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
         if g_pol <= g_best:
             say(f"  {strategy} polish on the full model: {g_best:.5g} -> {g_pol:.5g} "
                 f"({r.iterations} it)")
@@ -382,7 +393,7 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     lo, hi, ok = _overall(bounds)
     fallback = False
     if warm is not None and warm.certified and (not ok or hi > warm.gamma_hi):
-        th_w = _stable_embedding(fp, embed_theta(warm.config, warm.theta, full))
+        th_w = _stable_embedding(fp, embed_theta(warm.config, warm.theta, full), margin)
         b2, t2 = certify_design(full, th_w, rtol=co.certify_rtol, time_limit=co.certify_time)
         cert_t += t2
         lo2, hi2, ok2 = _overall(b2)
@@ -390,7 +401,7 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
             say(f"  {strategy}: certified bound {hi} above the embedded {warm.strategy} design's;"
                 f" keeping the embedded design ({hi2:.6g})")
             th_best, bounds, lo, hi, ok, fallback = th_w, b2, lo2, hi2, ok2, True
-            g_best = checked_gamma(fp, th_w)
+            g_best = checked_gamma(fp, th_w, co.stability_margin)
     say(f"  {strategy}: gamma_perf in [{lo}, {hi}] (certified: {ok}; {synth_t:.1f} s search, "
         f"{cert_t:.1f} s certification)")
     return StrategyDesign(strategy, full, th_best, full.structure.values(th_best), float(g_best),
@@ -464,10 +475,11 @@ def pareto_front(design: StrategyDesign, *, codesign: CodesignOptions | None = N
         th0 = embed_theta(design.config, design.theta, full)
         cands = [th0] if theta_prev is None else [th0, theta_prev]
         fp = full.problem()
-        best = min(((checked_gamma(fp, t), t) for t in cands), key=lambda c: c[0])
+        best = min(((checked_gamma(fp, t, co.stability_margin), t) for t in cands),
+                   key=lambda c: c[0])
         for prob in ((search.problem(), fp) if search is not full else (fp,)):
             r = _local(prob, best[1], co.max_iter, co.pareto_time, solver)
-            g = checked_gamma(fp, r.theta) if r.stable else math.inf
+            g = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
             if g < best[0]:
                 best = (g, np.asarray(r.theta, float))
         bounds, _ = certify_design(full, best[1], rtol=co.certify_rtol,

@@ -44,6 +44,7 @@ nC, voltages in V, hub angle in rad.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Sequence
 
@@ -98,6 +99,11 @@ class ElmoDesignOptions:
         [10].
     pid_tau, pd_tau : float
         Derivative filter time constants [s] (fixed) [0.2 s and 0.05 s].
+    min_integral : float
+        Lower bound of the hub PID's integral gain ``|ki|`` as a fraction of the rigid-body
+        start's ``ki0 = 0.1 w kp0`` [0.01]: keeps the integrator pole at about
+        ``-1e-3 w`` rad/s or faster, so the designs are not marginally stable (a loop with
+        ``ki -> 0`` has a near-cancelled pole at 0 that no bounded-real certificate verifies).
     """
 
     bandwidth_hz: float = 0.173
@@ -111,10 +117,11 @@ class ElmoDesignOptions:
     rolloff_gain: float = 10.0
     pid_tau: float = 0.2
     pd_tau: float = 0.05
+    min_integral: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("bandwidth_hz", "xi", "mass_weight", "rolloff_hz", "rolloff_gain",
-                     "pid_tau", "pd_tau", "payload_mass"):
+                     "pid_tau", "pd_tau", "payload_mass", "min_integral"):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0):
                 raise StructureError(f"ELMO design options: {name} must be positive and finite,"
@@ -184,8 +191,13 @@ def _blocks(strategy: str, n: int, options: ElmoDesignOptions, J: float,
     kd0 = 2 * xi * w * J / TORQUE_UNIT
     ki0 = 0.1 * w * kp0
     s_pid = {"kp": kp0, "ki": ki0, "kd": kd0}
+    # integral gain bounded away from 0: with ki -> 0 the integrator becomes a closed-loop pole
+    # at ~ -ki/kp -> 0, almost cancelled (the norm stays finite, so the search drifts there)
+    # but the loop is then marginal and no bounded-real certificate can be verified
+    ki_max = -options.min_integral * ki0
     blocks = [PID("pid_theta", ("theta",), ("T_hub",), tau=options.pid_tau,
                   initial_values={"kp": -kp0, "ki": -ki0, "kd": -kd0} if rigid_gains else None,
+                  bounds={"ki": (-math.inf, ki_max)},
                   scale={k: v for k, v in s_pid.items()})]
     if strategy in ("II", "IV"):
         blocks.append(PD("pd_y", ("y_tip",), ("T_hub",), tau=options.pd_tau,

@@ -105,8 +105,9 @@ def local_peaks(A, B, C, D, edges: list[float], level: float, grid: int = 32
             if i == 0 and ws[0] == 0.0:
                 out.append((0.0, float(s[0])))
                 continue
-            if i + 1 == ws.size:                 # the maximum is at the interval's end
-                out.append((float(ws[i]), float(s[i])))
+            if i == 0 or i + 1 == ws.size:
+                # rising towards an edge: the edge is a spurious crossing (candidates are
+                # accepted generously) and the peak lies in the neighbouring interval
                 continue
             out.append(refine_peak(A, B, C, D, float(ws[i - 1]), float(ws[i]),
                                    float(ws[i + 1]), s_mid=float(s[i])))

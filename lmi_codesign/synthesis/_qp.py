@@ -53,7 +53,7 @@ def _osqp(P, q, A, lo, hi, eps):
         m.setup(P=sp.csc_matrix(np.triu(P)), q=q, A=sp.csc_matrix(A), l=lo, u=hi,
                 verbose=False, eps_abs=eps, eps_rel=eps, polishing=True, max_iter=4000,
                 eps_prim_inf=1e-14, eps_dual_inf=1e-14)
-        res = m.solve()
+        res = m.solve(raise_error=False)
     except (ValueError, RuntimeError, osqp.OSQPException) as exc:   # setup/factorization
         log.debug("OSQP failed (%s)", exc)
         return None

@@ -68,6 +68,9 @@ class AlternateOptions:
         Move the parameters held fixed in the LMI phase (feedthrough) by a line search.
     line_search_evals : int
         Objective evaluations per parameter line search.
+    first : {"nonsmooth", "lmi"}
+        Which phase runs first in the "alternate" mode (the LMI path first starts from a
+        stabilized point).
     """
 
     mode: str = "alternate"
@@ -78,6 +81,7 @@ class AlternateOptions:
     nonsmooth: NonsmoothOptions = field(default_factory=NonsmoothOptions)
     parameter_search: bool = True
     line_search_evals: int = 25
+    first: str = "nonsmooth"
 
     def __post_init__(self) -> None:
         if self.mode not in ("alternate", "lmi", "nonsmooth"):
@@ -91,6 +95,9 @@ class AlternateOptions:
         if self.time_limit is not None and not self.time_limit > 0:
             raise StructureError(f"alternate options: expected a positive time limit, found "
                                  f"{self.time_limit}")
+        if self.first not in ("nonsmooth", "lmi"):
+            raise StructureError(f"alternate options: first must be 'nonsmooth' or 'lmi', "
+                                 f"found {self.first!r}")
         if int(self.line_search_evals) < 3:
             raise StructureError("alternate options: line_search_evals must be >= 3")
 
@@ -286,7 +293,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
         return out
 
     # ---- a stabilizing start
-    if opts.mode in ("alternate", "nonsmooth"):
+    if opts.mode == "nonsmooth" or (opts.mode == "alternate" and opts.first == "nonsmooth"):
         theta = nonsmooth_phase(theta, 0)
     if not math.isfinite(problem.objective(theta)):
         th, alpha, it = stabilize(problem, theta, opts.nonsmooth)
@@ -398,37 +405,44 @@ def _run(problem: TuningProblem, options, progress, mode: str):
         if not ok:
             raise StabilizationError(f"problem {problem.name!r}: no start stabilized")
         n_alt = int(extra_opts.get("alternate_starts", 1))
-        seeds = [(r.index, np.asarray(r.theta, float)) for r in ok[:max(1, n_alt)]]
-        phase_start = "nonsmooth"
+        # from each selected start two chains: nonsmooth first (from its nonsmooth result,
+        # so never worse than the "nonsmooth" method) and LMI first (from the start itself:
+        # the LMI path often reaches another local minimum)
+        seeds = []
+        for r in ok[:max(1, n_alt)]:
+            seeds.append((r.index, np.asarray(r.theta, float), "nonsmooth"))
+            if extra_opts.get("lmi_first", True):
+                seeds.append((r.index, np.asarray(r.theta0, float), "lmi"))
     else:
-        seeds = [(i, start_point(problem, i, options.seed, options.include_initial))
+        seeds = [(i, start_point(problem, i, options.seed, options.include_initial), "lmi")
                  for i in range(options.starts)]
-        phase_start = "lmi"
     deadline = None if alt_total is None else t0 + alt_total
     results = []
-    for idx, th0 in seeds:
+    for k, (idx, th0, first) in enumerate(seeds):
         tl = None if deadline is None else max(1e-3, (deadline - time.monotonic())
-                                               / max(1, len(seeds) - len(results)))
+                                               / max(1, len(seeds) - k))
         aopts = AlternateOptions(mode="lmi" if mode == "lmi" else "alternate",
                                  time_limit=tl, lmi=lmi_opts, nonsmooth=options.nonsmooth,
-                                 tol=float(extra_opts.get("tol", 1e-4)))
+                                 tol=float(extra_opts.get("tol", 1e-4)), first=first)
         if progress:
-            progress(f"{mode} from start {idx + 1} ({phase_start} phase first)")
+            progress(f"{mode} from start {idx + 1} ({first} phase first)")
         try:
             r = alternate(problem, th0, aopts, progress)
         except StabilizationError as exc:
             if progress:
                 progress(f"start {idx + 1}: {exc}")
             continue
-        results.append((idx, r))
-        candidates.append((r.gamma, idx, r.theta))
+        results.append((k, r))
+        candidates.append((r.gamma, k, r.theta))
     if not results:
         raise StabilizationError(f"problem {problem.name!r}: method {mode!r} found no "
                                  f"stabilizing start ({len(seeds)} tried)")
-    best_gamma, best_idx, best_theta = min(candidates, key=lambda c: (c[0], c[1]))
-    best = dict(results)[best_idx]
+    best_gamma, best_k, best_theta = min(candidates, key=lambda c: (c[0], c[1]))
+    best = dict(results)[best_k]
+    best_idx = seeds[best_k][0]
     extra: dict[str, Any] = {
         "method": mode,
+        "first_phase": seeds[best_k][2],
         "phase_iterations": dict(best.phase_iterations),
         "handovers": [h.to_dict() for h in best.handovers],
         "fixed_in_lmi": list(best.fixed_in_lmi),
@@ -453,7 +467,14 @@ def _run(problem: TuningProblem, options, progress, mode: str):
 
 
 def run_alternate(problem: TuningProblem, options, progress=None):
-    """The ``"alternate"`` method: nonsmooth multistart, then alternation from the best start."""
+    """The ``"alternate"`` method: nonsmooth multistart, then alternation from the best start.
+
+    From the best start (``options.extra["alternate_starts"]`` starts) two chains run:
+    nonsmooth first from its nonsmooth result, and LMI first from the start itself
+    (``extra["lmi_first"]``, default True); the better one is kept. The first chain makes the
+    result never worse than the ``"nonsmooth"`` method with the same options and seeds
+    (without a time limit: with one, the multistart gets half of it).
+    """
     return _run(problem, options, progress, "alternate")
 
 

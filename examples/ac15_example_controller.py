@@ -9,10 +9,14 @@ it is not the project's synthesis method. The value reached is stored in the fil
 next to the published HIFOO value (15.2919). Run from the repository root (about a minute):
 
     python examples/ac15_example_controller.py  # writes lmi_codesign/data/ac15_example_controller.json
+
+Options: ``--output FILE`` writes elsewhere (the tests do, so that the shipped file is never
+overwritten), ``--quick`` runs 4 starts instead of 24.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import time
 from pathlib import Path
@@ -46,12 +50,18 @@ def norm_and_gradient(plant, k: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--output", default=str(OUT), help=f"output file (default {OUT})")
+    ap.add_argument("--quick", action="store_true", help="4 starts instead of 24")
+    args = ap.parse_args()
+    starts = 4 if args.quick else STARTS
+    out = Path(args.output)
     plant = compleib.load("AC15")
     nk = len(plant.u) * len(plant.y)
     rng = np.random.default_rng(SEED)
     t0 = time.perf_counter()
     best = None
-    for s in range(STARTS):
+    for s in range(starts):
         x0 = np.zeros(nk) if s == 0 else rng.normal(scale=0.05 * (1 + s % 4), size=nk)
         if norm_and_gradient(plant, x0)[0] >= 1e6:
             continue
@@ -71,14 +81,14 @@ def main() -> None:
             "method": "static output feedback u = K y; BFGS on the floating-point closed-loop "
                       "H-infinity norm with its peak-frequency gradient, seeded random starts",
             "script": "examples/ac15_example_controller.py",
-            "seed": SEED, "starts": STARTS,
+            "seed": SEED, "starts": starts,
             "closed_loop_hinf_estimate": value,
             "published_reference": "HIFOO static output feedback 15.2919 (hinfstruct 15.2)",
             "time_s": round(time.perf_counter() - t0, 1),
         },
     }
-    OUT.write_text(json.dumps(data, indent=1) + "\n")
-    print(f"closed-loop norm estimate {value:.6f} (HIFOO 15.2919); wrote {OUT}")
+    out.write_text(json.dumps(data, indent=1) + "\n")
+    print(f"closed-loop norm estimate {value:.6f} (HIFOO 15.2919); wrote {out}")
 
 
 if __name__ == "__main__":

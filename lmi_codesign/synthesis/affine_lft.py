@@ -49,7 +49,10 @@ __all__ = [
     "brl_passes",
     "jacobi_max_eig",
     "riccati_certificate",
-    "central_riccati",
+    "Whitened",
+    "whiten",
+    "step_margin",
+    "g_ratio",
 ]
 
 
@@ -391,46 +394,66 @@ def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = 1e-6
     return None
 
 
-def central_riccati(A, B, C, D, gamma: float, *, fraction: float = 0.5, trials: int = 14
-                    ) -> np.ndarray | None:
-    """A ``P`` deep inside the BRL set at ``gamma``: the regularized Riccati at a large ``eps``.
+# ====================================================================== whitening
+@dataclass(frozen=True, eq=False)
+class Whitened:
+    """One channel at the current point in coordinates adapted to ``P_k``.
 
-    ``eps_max``, the largest ``eps`` for which ``A'X + XA + C'C + eps I + (XB + C'D)
-    (g^2 I - D'D)^-1 (B'X + D'C) = 0`` has a stabilizing solution passing the check, is
-    bracketed by bisection on ``log eps`` (``trials`` ARE solves, ``O(n^3)`` each); the
-    solution at ``fraction * eps_max`` is returned (its BRL Schur complement is
-    ``-fraction eps_max I``: a uniform margin, a cheap stand-in for the analytic center).
-    ``None`` when even a tiny ``eps`` fails.
+    With ``P_k = V diag(l) V'`` and ``R = V diag(sqrt(l + tau l_max)) V'`` (symmetric),
+    ``x_w = R x``: ``A_w = R A R^-1``, ``B_w = R B``, ``C_w = C R^-1``, ``B̃_w = R B̃``,
+    ``C̃_w = C̃ R^-1`` and ``P_w = R^-1 P_k R^-1`` has eigenvalues ``l / (l + tau l_max)``
+    (``tau = 0``: ``P_w = I``). A step ``dP_w`` maps back to ``P = R (P_w + dP_w) R``. This is a
+    congruence of the step LMI: feasibility and the inner-approximation property are
+    unchanged, only the conditioning of the step problem improves; ``tau > 0`` bounds the
+    amplification of directions where ``P_k`` is nearly singular.
     """
-    n = A.shape[0]
-    nw = B.shape[1]
-    R = D.T @ D - gamma**2 * np.eye(nw)
-    if n == 0 or np.max(np.linalg.eigvalsh(R)) >= 0:
-        return None
-    Q0 = C.T @ C
-    base = max(float(np.linalg.norm(Q0, 2)), float(np.linalg.norm(A, 2)) * 1e-3, 1e-12)
 
-    def attempt(eps: float) -> np.ndarray | None:
-        try:
-            X = sla.solve_continuous_are(A, B, Q0 + eps * np.eye(n), R, s=C.T @ D)
-        except (np.linalg.LinAlgError, ValueError):
-            return None
-        if not np.all(np.isfinite(X)):
-            return None
-        P = 0.5 * (X + X.T) / gamma
-        return P if brl_passes(A, B, C, D, P, gamma) else None
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Bt: np.ndarray
+    Ct: np.ndarray
+    D21t: np.ndarray
+    P: np.ndarray
+    R: np.ndarray
 
-    lo, hi = np.log(base * 1e-12), np.log(base * 1e2)
-    if attempt(np.exp(lo)) is None:
-        return None
-    if attempt(np.exp(hi)) is not None:
-        lo = hi
-    else:
-        for _ in range(trials):
-            mid = 0.5 * (lo + hi)
-            if attempt(np.exp(mid)) is not None:
-                lo = mid
-            else:
-                hi = mid
-    P = attempt(fraction * np.exp(lo))
-    return P if P is not None else attempt(np.exp(lo))
+    @property
+    def V(self) -> np.ndarray:
+        """``[C̃_w, D̃21]`` (the zero block of ``V`` omitted)."""
+        return np.hstack([self.Ct, self.D21t])
+
+    def unwhiten(self, dPw: np.ndarray) -> np.ndarray:
+        P = self.R @ (self.P + dPw) @ self.R
+        return 0.5 * (P + P.T)
+
+
+def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = 1e-3) -> Whitened:
+    """The channel ``ch`` at controller matrix ``K`` in ``P``-adapted coordinates (see above)."""
+    A, B, C, D = ch.closed_loop(K)
+    lam, V = np.linalg.eigh(0.5 * (P + P.T))
+    lmax = float(lam[-1])
+    d = np.sqrt(np.maximum(lam, 0.0) + tau * lmax)
+    R = (V * d) @ V.T
+    Rinv = (V / d) @ V.T
+    Pw = (V * (lam / d**2)) @ V.T
+    return Whitened(R @ A @ Rinv, R @ B, C @ Rinv, D, R @ ch.Bt, ch.Ct @ Rinv, ch.D21t,
+                    0.5 * (Pw + Pw.T), R)
+
+
+def step_margin(w: Whitened, gamma: float, margin: float) -> float:
+    """LMI margin for one channel: ``margin``, or half the start's slack when that is smaller."""
+    lam = float(np.linalg.eigvalsh(brl_matrix(w.A, w.B, w.C, w.D, w.P, gamma))[-1])
+    lamp = float(np.linalg.eigvalsh(w.P)[0])
+    slack = min(-lam, lamp, 1.0)
+    return float(min(margin, 0.5 * max(slack, 0.0)))
+
+
+def g_ratio(ch, w: Whitened, dPw: np.ndarray, dtheta: np.ndarray) -> float:
+    """``||B̃_w' dP_w|| / ||dK V_w||``: the ``g`` that would have balanced the Young bound."""
+    u = float(np.linalg.norm(w.Bt.T @ dPw))
+    dK = ch.dK(dtheta)
+    v = float(np.linalg.norm(dK @ w.V))
+    if u <= 1e-300 or v <= 1e-300:
+        return float("nan")
+    return u / v

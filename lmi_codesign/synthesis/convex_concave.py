@@ -43,7 +43,8 @@ import numpy as np
 
 from ..errors import SolverError, StabilizationError
 from ._status import solve_problem
-from .affine_lft import AffineLftProblem, brl_passes, riccati_certificate
+from .affine_lft import (AffineLftProblem, brl_passes, g_ratio, riccati_certificate,
+                         step_margin, whiten)
 
 log = logging.getLogger(__name__)
 
@@ -110,7 +111,8 @@ class ConvexConcaveOptions:
     subspace_rank : int
         Low-rank part of the subspace step (see :mod:`.fast_step`).
     whiten_tau : float
-        Regularization of the ``P_k``-adapted coordinates of each step (:class:`Whitened`).
+        Regularization of the ``P_k``-adapted coordinates of each step
+        (:class:`.affine_lft.Whitened`).
     """
 
     step: str = "auto"
@@ -284,63 +286,6 @@ def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: floa
                       f"gamma = (1 + {e / 4:.3g}) * {top:.6g}")
 
 
-# ====================================================================== whitening
-@dataclass(frozen=True, eq=False)
-class Whitened:
-    """One channel at the current point in coordinates adapted to ``P_k``.
-
-    With ``P_k = V diag(l) V'`` and ``R = V diag(sqrt(l + tau l_max)) V'`` (symmetric),
-    ``x_w = R x``: ``A_w = R A R^-1``, ``B_w = R B``, ``C_w = C R^-1``, ``B̃_w = R B̃``,
-    ``C̃_w = C̃ R^-1`` and ``P_w = R^-1 P_k R^-1`` has eigenvalues ``l / (l + tau l_max)``
-    (``tau = 0``: ``P_w = I``). A step ``dP_w`` maps back to ``P = R (P_w + dP_w) R``. This is a
-    congruence of the step LMI: feasibility and the inner-approximation property are
-    unchanged, only the conditioning of the step problem improves; ``tau > 0`` bounds the
-    amplification of directions where ``P_k`` is nearly singular.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    Bt: np.ndarray
-    Ct: np.ndarray
-    D21t: np.ndarray
-    P: np.ndarray
-    R: np.ndarray
-
-    @property
-    def V(self) -> np.ndarray:
-        """``[C̃_w, D̃21]`` (the zero block of ``V`` omitted)."""
-        return np.hstack([self.Ct, self.D21t])
-
-    def unwhiten(self, dPw: np.ndarray) -> np.ndarray:
-        P = self.R @ (self.P + dPw) @ self.R
-        return 0.5 * (P + P.T)
-
-
-def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = 1e-3) -> Whitened:
-    """The channel ``ch`` at controller matrix ``K`` in ``P``-adapted coordinates (see above)."""
-    A, B, C, D = ch.closed_loop(K)
-    lam, V = np.linalg.eigh(0.5 * (P + P.T))
-    lmax = float(lam[-1])
-    d = np.sqrt(np.maximum(lam, 0.0) + tau * lmax)
-    R = (V * d) @ V.T
-    Rinv = (V / d) @ V.T
-    Pw = (V * (lam / d**2)) @ V.T
-    return Whitened(R @ A @ Rinv, R @ B, C @ Rinv, D, R @ ch.Bt, ch.Ct @ Rinv, ch.D21t,
-                    0.5 * (Pw + Pw.T), R)
-
-
-def step_margin(w: Whitened, gamma: float, margin: float) -> float:
-    """LMI margin for one channel: ``margin``, or half the start's slack when that is smaller."""
-    from .affine_lft import brl_matrix
-
-    lam = float(np.linalg.eigvalsh(brl_matrix(w.A, w.B, w.C, w.D, w.P, gamma))[-1])
-    lamp = float(np.linalg.eigvalsh(w.P)[0])
-    slack = min(-lam, lamp, 1.0)
-    return float(min(margin, 0.5 * max(slack, 0.0)))
-
-
 # ====================================================================== dense step
 class DenseStep:
     """The convexified BRL step with a full ``dP`` per channel (cvxpy + Clarabel).
@@ -446,18 +391,8 @@ class DenseStep:
             return StepOutcome(False, "non_finite")
         Ps = [w.unwhiten(d) for w, d in zip(ws, dPs)]
         return StepOutcome(True, status, state.theta + dth, Ps, gam,
-                           {"g_ratio": [_g_ratio(ch, w, d, dth)
+                           {"g_ratio": [g_ratio(ch, w, d, dth)
                                         for ch, w, d in zip(pr.channels, ws, dPs)]})
-
-
-def _g_ratio(ch, w: Whitened, dPw: np.ndarray, dtheta: np.ndarray) -> float:
-    """``||B̃_w' dP_w|| / ||dK V_w||``: the ``g`` that would have balanced the Young bound."""
-    u = float(np.linalg.norm(w.Bt.T @ dPw))
-    dK = ch.dK(dtheta)
-    v = float(np.linalg.norm(dK @ w.V))
-    if u <= 1e-300 or v <= 1e-300:
-        return float("nan")
-    return u / v
 
 
 # ====================================================================== driver

@@ -29,8 +29,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .affine_lft import AffineLftProblem, brl_matrix
-from .convex_concave import IterState, StepOutcome, Whitened, _g_ratio, step_margin, whiten
+from .affine_lft import AffineLftProblem, Whitened, brl_matrix, g_ratio, step_margin, whiten
+from .convex_concave import IterState, StepOutcome
 from .small_lmi import LmiBlock, solve_small_lmi
 
 __all__ = ["SubspaceStep", "sensitivity_basis", "active_basis"]
@@ -201,7 +201,7 @@ class SubspaceStep:
     gap_tol : float
         Relative suboptimality of each step problem (times ``gamma_k``).
     tau : float
-        Regularization of the ``P_k``-adapted coordinates (:class:`.convex_concave.Whitened`).
+        Regularization of the ``P_k``-adapted coordinates (:class:`.affine_lft.Whitened`).
     """
 
     def __init__(self, problem: AffineLftProblem, margin: float = 1e-8, rank: int = 6,
@@ -350,7 +350,7 @@ class SubspaceStep:
             dPw = sum((x[off + l] * El for l, El in enumerate(E)), np.zeros_like(w.P))
             P_new = w.unwhiten(dPw)
             Ps.append(P_new)
-            ratios.append(_g_ratio(ch, w, dPw, dth))
+            ratios.append(g_ratio(ch, w, dPw, dth))
             self._memory[j] = [P_new - state.P[j]]
         info = dict(self.last_info)
         info["g_ratio"] = ratios

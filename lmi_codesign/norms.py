@@ -137,14 +137,16 @@ def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
 
 
 def _imag_frequencies(A, B, C, D, gamma: float, rel: float = 1e-7) -> np.ndarray:
-    ev = np.linalg.eigvals(_hamiltonian(A, B, C, D, gamma))
+    H = _hamiltonian(A, B, C, D, gamma)
+    ev = np.linalg.eigvals(H)
     scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
+    hnorm = max(scale, float(np.max(np.abs(H)))) if H.size else 1.0
     # Eigenvalues on the imaginary axis are computed with an error of order
     # sqrt(eps * ||H|| * |lambda|) where two of them are about to meet (next to a peak), which
-    # exceeds rel * |lambda| when H has a large eigenvalue (a stiff closed loop): accept that
-    # much too. A false candidate only costs an evaluation of sigma_max (callers check every
+    # exceeds rel * |lambda| when H has large entries (a stiff closed loop, or a level just
+    # above sigma_max(D) where R is nearly singular): accept that much too. A false candidate only costs an evaluation of sigma_max (callers check every
     # candidate), while a missed one makes the norm an underestimate.
-    rounding = 100.0 * np.sqrt(np.finfo(float).eps * scale * np.maximum(np.abs(ev), 1e-300))
+    rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(np.abs(ev), 1e-300))
     mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(np.abs(ev), 1e-3 * scale), rounding)
     w = np.abs(ev[mask].imag)
     return np.unique(np.round(w, 14)) if w.size else w
@@ -177,6 +179,11 @@ def _start_frequencies(poles: np.ndarray, count: int = 12) -> list[float]:
             else:
                 cands.append(float(mag[i]))
     return cands
+
+
+#: Relative margin above ``sigma_max(D)`` of the lowest Hamiltonian test level: peaks closer
+#: to the feedthrough than this are not resolved (the estimate is then low by at most this).
+D_MARGIN = 1e-6
 
 
 def hinf_norm(sys: System, rtol: float = 1e-10, max_iter: int = 100) -> HinfNorm:
@@ -221,7 +228,9 @@ def hinf_norm(sys: System, rtol: float = 1e-10, max_iter: int = 100) -> HinfNorm
         it += 1
         if best <= 0:
             break
-        gamma = (1.0 + 2.0 * rtol) * best
+        # Just above sigma_max(D) the Hamiltonian is too ill-conditioned to show its imaginary
+        # eigenvalues (R = D'D - gamma^2 I is nearly singular): test at least 1e-6 above it.
+        gamma = max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm)
         freqs = _imag_frequencies(A, B, C, D, gamma)
         if freqs.size == 0:
             converged = True

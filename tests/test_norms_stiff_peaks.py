@@ -26,3 +26,19 @@ def test_stiff_closed_loop_peak_is_found():
     assert peak > dc * (1 + 5e-9)                  # the resonance, not DC, is the peak
     assert h.value >= peak * (1 - 1e-10)
     assert abs(h.peak_frequency - 0.8901901218) < 1e-3
+
+
+def test_peak_above_the_feedthrough_is_found():
+    """AC4 with a static gain from the optimizer: sigma_max(D) = 0.9065 (the value at infinite
+    frequency) and a resonance of 0.9712 at 0.50 rad/s (dense grid). Testing the Hamiltonian
+    just above sigma_max(D) (R = D'D - gamma^2 I nearly singular) showed no imaginary eigenvalue,
+    and the norm was reported as 0.9065."""
+    p = compleib.load("AC4")
+    cl = p.closed_loop(static_gain([[-0.29044936, -0.07334925]], p.y, p.u))
+    dn = float(np.linalg.norm(cl.D, 2))
+    grid = np.logspace(-3, 3, 6001)
+    peak = float(norms.sigma(cl, grid)[:, 0].max())
+    assert peak > 1.05 * dn
+    h = norms.hinf_norm(cl)
+    assert h.value >= peak * (1 - 1e-9)
+    assert np.isfinite(h.peak_frequency) and abs(h.peak_frequency - 0.5035) < 0.01

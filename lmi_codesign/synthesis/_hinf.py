@@ -17,7 +17,7 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ..norms import _imag_frequencies, _start_frequencies
+from ..norms import D_MARGIN, _imag_frequencies, _start_frequencies
 from ._freq import refine_peak, responses, sigma_max_batch
 
 __all__ = ["FastNorm", "hinf_fast"]
@@ -60,12 +60,14 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
     cands = np.array([np.inf] + [float(w) for w in warm if np.isfinite(w) and w >= 0]
                      + (_start_frequencies(poles) if n else []))
     vals = _smax(A, B, C, D, cands)
+    dnorm = float(vals[0])                       # cands[0] = inf: sigma_max(D)
     k = int(np.argmax(vals))
     best, best_w = float(vals[k]), float(cands[k])
     it = 0
     while n and it < max_iter and best > 0:
         it += 1
-        freqs = _imag_frequencies(A, B, C, D, (1.0 + 2.0 * rtol) * best)
+        freqs = _imag_frequencies(A, B, C, D, max((1.0 + 2.0 * rtol) * best,
+                                                  (1.0 + D_MARGIN) * dnorm))
         if freqs.size == 0:
             break
         trial = list(freqs)

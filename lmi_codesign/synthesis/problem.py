@@ -45,7 +45,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ChannelError, StructureError
-from ..norms import hamiltonian_crossings, hinf_norm
+from ..norms import D_MARGIN, hamiltonian_crossings, hinf_norm
 from ._hinf import hinf_fast
 from ..requirements import Channel, HinfBound, Requirement
 from ..systems import Plant, System, connect
@@ -539,7 +539,7 @@ class TuningProblem:
         cands = [wp]
         nx = cl.A.shape[0]
         dn = float(np.linalg.norm(cl.D, 2)) if cl.D.size else 0.0
-        lev = max(level, dn * (1 + 1e-9))
+        lev = max(level, dn * (1 + D_MARGIN))
         if nx and lev < h.value * (1 - 1e-12):
             try:
                 freqs = np.sort(hamiltonian_crossings(cl.system(ch), lev))

@@ -283,8 +283,9 @@ class System:
         """
         import control
 
+        given = getattr(sys, "name", "")
         if isinstance(sys, control.TransferFunction):
-            sys = control.ss(sys)
+            sys = control.ss(sys)   # python-control names it "<name>$converted"
         if not isinstance(sys, control.StateSpace):
             raise DimensionError(f"expected a control.StateSpace or TransferFunction, found "
                                  f"{type(sys).__name__}")
@@ -295,7 +296,7 @@ class System:
         ins = list(sys.input_labels)
         outs = list(sys.output_labels)
         states = list(sys.state_labels)
-        nm = name if name is not None else (sys.name if not str(sys.name).startswith("sys[")
+        nm = name if name is not None else (given if not str(given).startswith("sys[")
                                             else "")
         return cls(sys.A, sys.B, sys.C, sys.D, ins, outs, states, nm)
 

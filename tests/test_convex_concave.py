@@ -12,7 +12,7 @@ from lmi_codesign.synthesis.affine_lft import (AffineLftProblem, brl_passes,
                                                riccati_certificate)
 from lmi_codesign.synthesis.alternate import lmi_problem
 from lmi_codesign.synthesis.convex_concave import (ConvexConcaveOptions, DenseStep,
-                                                   convex_concave)
+                                                   convex_concave, prove_iterate)
 from lmi_codesign.synthesis.small_lmi import LmiBlock, solve_small_lmi
 from lmi_codesign.systems import System
 
@@ -60,6 +60,10 @@ def test_final_iterate_certified_by_the_core(ac4):
     # the LMI path's own level is an upper bound of the proven interval's lower end
     assert b.gamma_lo <= res.gamma * (1 + 1e-9)
     assert b.gamma_hi <= res.gamma * (1 + 1e-5)
+    # and the path's own final P is a certificate: proven in ball arithmetic at its gamma
+    assert prove_iterate(aff, res.theta, res.P, res.gamma)
+    # ... which fails below the norm (a proof cannot be forged)
+    assert not prove_iterate(aff, res.theta, res.P, 0.99 * b.gamma_lo)
 
 
 def test_dense_step_is_dpp(ac4):

@@ -38,7 +38,7 @@ from scipy.optimize import minimize_scalar
 from ..errors import LmiCodesignError, SolverError, StabilizationError, StructureError
 from . import register_method
 from .affine_lft import AffineChannel, AffineLftProblem
-from .convex_concave import ConvexConcaveOptions, LmiPathResult, convex_concave
+from .convex_concave import ConvexConcaveOptions, LmiPathResult, convex_concave, prove_iterate
 from .nonsmooth import NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
 
@@ -122,8 +122,10 @@ class Handover:
 class AlternateResult:
     """Outcome of :func:`alternate`.
 
-    ``gamma`` is the floating-point ``max_j ||T_j(theta)||``; ``lmi_gamma`` the level verified
-    (floating point) with the LMI path's last ``P`` when the last improvement came from it.
+    ``gamma`` is the floating-point ``max_j ||T_j(theta)||``; ``lmi_gamma`` the level at which
+    the LMI path's last ``P`` passed the floating-point check, when the last improvement came
+    from it, and ``lmi_proven`` whether that certificate was then proven in ball arithmetic
+    (:func:`.convex_concave.prove_iterate`).
     """
 
     theta: np.ndarray
@@ -134,6 +136,7 @@ class AlternateResult:
     status: str
     fixed_in_lmi: tuple[str, ...] = ()
     lmi_gamma: float | None = None
+    lmi_proven: bool | None = None
 
 
 # ====================================================================== LMI data
@@ -195,7 +198,8 @@ def lmi_problem(problem: TuningProblem, theta: Sequence[float]
 
 # ====================================================================== phases
 def _lmi_phase(problem: TuningProblem, theta: np.ndarray, opts: ConvexConcaveOptions,
-               progress, round_: int) -> tuple[np.ndarray, float, LmiPathResult | None, str]:
+               progress, round_: int
+               ) -> tuple[np.ndarray, float, LmiPathResult | None, str, AffineLftProblem]:
     aff, fixed = lmi_problem(problem, theta)
 
     def cb(d: dict) -> None:
@@ -207,9 +211,9 @@ def _lmi_phase(problem: TuningProblem, theta: np.ndarray, opts: ConvexConcaveOpt
         res = convex_concave(aff, theta, opts, callback=cb)
     except (SolverError, StabilizationError) as exc:
         log.info("LMI phase not run: %s", exc)
-        return theta, problem.objective(theta), None, f"not run: {exc}"
+        return theta, problem.objective(theta), None, f"not run: {exc}", aff
     th = np.asarray(res.theta, float)
-    return th, problem.objective(th), res, res.stopped
+    return th, problem.objective(th), res, res.stopped, aff
 
 
 def _line_search(problem: TuningProblem, theta: np.ndarray, idx: Sequence[int], evals: int
@@ -267,6 +271,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
     counts = {"lmi": 0, "nonsmooth": 0, "stabilization": 0, "line_search": 0}
     fixed_names: tuple[str, ...] = ()
     lmi_gamma = None
+    lmi_proven = None
 
     def remaining() -> float | None:
         return None if deadline is None else max(1e-3, deadline - time.monotonic())
@@ -316,7 +321,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
                 opts.lmi, time_limit=min(tl, opts.lmi.time_limit or tl))
             t1 = time.monotonic()
             try:
-                th, g, res, st = _lmi_phase(problem, theta, lopts, progress, rnd)
+                th, g, res, st, aff = _lmi_phase(problem, theta, lopts, progress, rnd)
             except StructureError as exc:
                 say(f"  lmi       round {rnd}: not applicable ({exc})")
                 status = f"lmi not applicable: {exc}"
@@ -326,6 +331,9 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
             if g <= gamma:
                 theta, gamma = th, g
                 lmi_gamma = res.gamma if res is not None else None
+                # the LMI path's own last certificate, proven in ball arithmetic
+                lmi_proven = (prove_iterate(aff, res.theta, res.P, res.gamma)
+                              if res is not None else None)
             handovers.append(Handover(rnd, "lmi", g_start, gamma, its,
                                       time.monotonic() - t1, st))
             say(f"  lmi       round {rnd}: gamma {g_start:.9g} -> {gamma:.9g}  ({its} steps, "
@@ -340,7 +348,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
                 g = problem.objective(th)
                 if g < gamma:
                     theta, gamma = th, g
-                    lmi_gamma = None
+                    lmi_gamma = lmi_proven = None
                 handovers.append(Handover(rnd, "parameter line search", g_in, gamma, n_eval,
                                           time.monotonic() - t2, f"{list(fixed_names)}"))
                 say(f"  line search round {rnd} on {list(fixed_names)}: gamma {g_in:.9g} -> "
@@ -355,13 +363,13 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
             theta = nonsmooth_phase(theta, rnd)
             gamma = problem.objective(theta)
             if gamma < g_mid:
-                lmi_gamma = None
+                lmi_gamma = lmi_proven = None
             if g_start - gamma <= opts.tol * g_start:
                 break
         else:
             status = "round cap"
     return AlternateResult(theta, float(gamma), tuple(handovers), counts,
-                           time.monotonic() - t0, status, fixed_names, lmi_gamma)
+                           time.monotonic() - t0, status, fixed_names, lmi_gamma, lmi_proven)
 
 
 # ====================================================================== methods
@@ -446,7 +454,8 @@ def _run(problem: TuningProblem, options, progress, mode: str):
         "phase_iterations": dict(best.phase_iterations),
         "handovers": [h.to_dict() for h in best.handovers],
         "fixed_in_lmi": list(best.fixed_in_lmi),
-        "lmi_certified_gamma_float": best.lmi_gamma,
+        "lmi_gamma": best.lmi_gamma,
+        "lmi_gamma_proven": best.lmi_proven,
     }
     _gamma_full(problem, extra, options)
     if progress:

@@ -58,6 +58,7 @@ __all__ = [
     "convex_concave",
     "initial_certificates",
     "verify_iterate",
+    "prove_iterate",
 ]
 
 
@@ -252,6 +253,27 @@ def verify_iterate(problem: AffineLftProblem, theta: np.ndarray, P: Sequence[np.
     if not problem.in_bounds(theta) or not np.isfinite(gamma):
         return False
     return all(brl_passes(*ch.loop(theta), Pj, gamma) for ch, Pj in zip(problem.channels, P))
+
+
+def prove_iterate(problem: AffineLftProblem, theta: np.ndarray, P: Sequence[np.ndarray],
+                  gamma: float) -> bool:
+    """Rigorous check of an iterate with the certification core's ball arithmetic.
+
+    For each channel the closed loop ``ch.loop(theta)`` (float64 data taken as exact, the
+    core's convention) and ``X = gamma P`` (the ``gamma^2`` form of the BRL used by
+    :func:`lmi_codesign.certify.exact.brl_holds`) must give ``X > 0`` and ``M(X, gamma) < 0``:
+    a proof that every channel is stable with ``||T_j|| <= gamma``.
+    """
+    from ..certify.exact import brl_holds, fmpq_matrix
+
+    for ch, Pj in zip(problem.channels, P):
+        X = float(gamma) * np.asarray(Pj, float)
+        X = 0.5 * (X + X.T)
+        data = [fmpq_matrix(M) for M in ch.loop(theta)]
+        pos, neg = brl_holds(*data, X, float(gamma))
+        if not (pos and neg):
+            return False
+    return True
 
 
 def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: float = 1e-3

@@ -9,7 +9,7 @@ import pytest
 from lmi_codesign import compleib
 from lmi_codesign.compleib import PUBLISHED_SOF
 from lmi_codesign.errors import StabilizationError, StructureError
-from lmi_codesign.synthesis import available_methods, run_method
+from lmi_codesign.synthesis import available_methods
 from lmi_codesign.synthesis._qp import direction
 from lmi_codesign.synthesis.multistart import TuneOptions, run_start, start_point, tune
 from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize

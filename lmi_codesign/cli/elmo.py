@@ -19,12 +19,19 @@ def register(subparsers) -> None:
     p.add_argument("--variant", default="calibrated", choices=["calibrated", "tabulated"])
     p.add_argument("--starts", type=int, default=2, help="random starts per strategy [2]")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--modes", type=int, default=None,
+                   help="FE modes per segment of the model (default: the model's, 4); smaller "
+                        "is faster (tests)")
     p.add_argument("--out", default="elmo_report", help="report folder [elmo_report]")
-    p.add_argument("--time-limit", type=float, default=60.0,
-                   help="search time per strategy in seconds [60]")
+    p.add_argument("--time-limit", type=float, default=45.0,
+                   help="search time per strategy in seconds [45]")
     p.add_argument("--xi", type=float, default=0.7, help="template damping [0.7]")
     p.add_argument("--target", type=float, default=1.05, help="gamma_perf target [1.05]")
-    p.add_argument("--pareto-masses", type=int, default=3)
+    p.add_argument("--pareto-masses", type=int, default=3,
+                   help="masses of the certified trade-off grid over [60, 70] kg (0 = off) [3]")
+    p.add_argument("--full-order", choices=["auto", "on", "off"], default="off",
+                   help="compute the full-order lower bound gamma_full per strategy (slow on "
+                        "the full model, minutes per channel; 'auto' = on unless --quick) [off]")
     p.add_argument("--torque", type=float, default=0.5, help="tip thermal torque [N m]")
     p.add_argument("--quick", action="store_true",
                    help="small budgets for tests (1 start, short search, 2 Pareto masses)")
@@ -36,6 +43,9 @@ def _check(args) -> None:
 
     if args.starts < 0:
         raise StructureError(f"--starts must be >= 0, found {args.starts}")
+    modes = getattr(args, "modes", None)
+    if modes is not None and modes < 1:
+        raise StructureError(f"--modes must be >= 1, found {modes}")
     if not args.time_limit > 0:
         raise StructureError(f"--time-limit must be positive, found {args.time_limit}")
     if args.pareto_masses == 1 or args.pareto_masses < 0:
@@ -44,7 +54,7 @@ def _check(args) -> None:
 
 def run_elmo(args, say=print) -> dict:
     """Run the co-design described by parsed ``args`` and write the report; returns summary."""
-    from ..elmo.codesign import CodesignOptions, design_all, pareto_front
+    from ..elmo.codesign import CodesignOptions, design_all, full_order_bound, pareto_front
     from ..elmo.report import write_report
     from ..elmo.simulation import ScenarioOptions, simulate
     from ..elmo.strategies import ElmoDesignOptions
@@ -53,7 +63,8 @@ def run_elmo(args, say=print) -> dict:
     _check(args)
     t0 = time.monotonic()
     strategies = args.strategy or ["I", "II", "III", "IV"]
-    model = build_elmo(variant=args.variant)
+    model = (build_elmo(variant=args.variant) if getattr(args, "modes", None) is None
+             else build_elmo(variant=args.variant, modes=args.modes))
     opts = ElmoDesignOptions(xi=args.xi)
     if args.quick:
         co = CodesignOptions(starts=min(args.starts, 1), seed=args.seed,
@@ -62,6 +73,7 @@ def run_elmo(args, say=print) -> dict:
                              pareto_time=3.0, target=args.target, certify_rtol=1e-4)
     else:
         co = CodesignOptions(starts=args.starts, seed=args.seed, time_limit=args.time_limit,
+                             polish_time=15.0, certify_time=30.0, pareto_time=6.0,
                              pareto_masses=args.pareto_masses, target=args.target)
     say(f"ELMO co-design: {args.variant} model, {model.system.n_states} states, strategies "
         f"{strategies}, {co.starts} random starts, seed {co.seed}")
@@ -69,6 +81,17 @@ def run_elmo(args, say=print) -> dict:
     timings = {s: {"synthesis": d.synthesis_time, "certification": d.certification_time,
                    "states": d.config.problem().channels[0].plant.n_states
                    + d.config.structure.n_states} for s, d in designs.items()}
+    gamma_full = {}
+    fo = getattr(args, "full_order", "off")
+    if fo == "on" or (fo == "auto" and not args.quick):
+        for s, d in designs.items():
+            ts = time.monotonic()
+            say(f"  {s}: full-order lower bound (hub and tip channels)...")
+            fb = full_order_bound(d, time_limit=120.0)
+            gamma_full[s] = fb
+            timings[s]["full_order"] = time.monotonic() - ts
+            say(f"  {s}: gamma_full = {fb['gamma_full']} (trustworthy: {fb['trustworthy']}; "
+                f"{fb['time_s']:.1f} s)")
     sims, fronts = {}, {}
     sc = ScenarioOptions(magnitude=args.torque)
     for s, d in designs.items():
@@ -83,6 +106,7 @@ def run_elmo(args, say=print) -> dict:
             timings[s]["pareto"] = fronts[s].time_s
     summary = write_report(Path(args.out), model=model, designs=designs, sims=sims,
                            fronts=fronts, options=opts, codesign=co, timings=timings,
+                           gamma_full=gamma_full,
                            run_info={"starts": co.starts, "seed": co.seed,
                                      "quick": bool(args.quick),
                                      "total_time_s": time.monotonic() - t0})

@@ -71,6 +71,9 @@ class CodesignOptions:
         Target tightness of each certified interval [1e-5].
     certify_time : float
         Time limit of one certification [s] [60].
+    certify_fallbacks : int
+        When the selected design cannot be certified, how many next-best distinct candidates
+        are certified in turn (the first certified one is kept) [2].
     stability_margin : float
         Candidates whose closed-loop spectral abscissa exceeds ``-stability_margin`` [rad/s]
         are rejected [1e-4]: near-marginal loops (an almost cancelled pole at 0, e.g. an
@@ -93,12 +96,14 @@ class CodesignOptions:
     certify_rtol: float = 1e-5
     certify_time: float = 60.0
     stability_margin: float = 1e-4
+    certify_fallbacks: int = 2
     pareto_masses: int = 4
     pareto_time: float = 10.0
     target: float = 1.05
 
     def __post_init__(self) -> None:
-        ints = {"starts": 0, "max_iter": 1, "polish_iter": 0, "pareto_masses": 0}
+        ints = {"starts": 0, "max_iter": 1, "polish_iter": 0, "pareto_masses": 0,
+                "certify_fallbacks": 0}
         for name, lo in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:
@@ -367,7 +372,14 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
         per = max(min(left / max(len(starts) - k, 1), co.time_limit / 2), 2.0)
         ts = time.monotonic()
         candidates.append((checked_gamma(fp, th0, co.stability_margin), np.asarray(th0, float)))
-        r = _local(sp, th0, co.max_iter, per, solver)
+        try:
+            r = _local(sp, th0, co.max_iter, per, solver)
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
+            # a numerical failure of one start (e.g. a singular matrix at a random point) must
+            # not end the run: the start is reported and skipped
+            log.warning("ELMO %s start %s failed: %s", strategy, kind, exc)
+            say(f"  {strategy} start {kind:>16}: failed ({exc})")
+            continue
         g_full = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
         candidates.append((g_full, np.asarray(r.theta, float)))
         row = {"start": kind, "gamma_search": _num(r.gamma), "gamma_full": _num(g_full),
@@ -391,6 +403,22 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     bounds, cert_t = certify_design(full, th_best, rtol=co.certify_rtol,
                                     time_limit=co.certify_time)
     lo, hi, ok = _overall(bounds)
+    # the best candidate could not be certified: try the next distinct candidates (by
+    # floating-point gamma) so that the reported design carries a proven bound
+    tried = 0
+    for g_c, th_c in sorted(candidates, key=lambda c: c[0]):
+        if ok or tried >= co.certify_fallbacks or not math.isfinite(g_c):
+            break
+        if np.allclose(th_c, th_best, rtol=1e-9, atol=0):
+            continue
+        tried += 1
+        b2, t2 = certify_design(full, th_c, rtol=co.certify_rtol, time_limit=co.certify_time)
+        cert_t += t2
+        lo2, hi2, ok2 = _overall(b2)
+        say(f"  {strategy}: best design not certified; candidate with gamma {g_c:.6g}: "
+            f"certified {ok2}")
+        if ok2:
+            th_best, g_best, bounds, lo, hi, ok = th_c, g_c, b2, lo2, hi2, ok2
     fallback = False
     if warm is not None and warm.certified and (not ok or hi > warm.gamma_hi):
         th_w = _stable_embedding(fp, embed_theta(warm.config, warm.theta, full), margin)
@@ -508,3 +536,41 @@ def design_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
         out[s] = design_strategy(s, model, options=options, codesign=codesign, warm=warm,
                                  local_solver=local_solver, progress=progress)
     return out
+
+
+# ====================================================================== full-order gap
+def full_order_bound(design: StrategyDesign, *, channels: Sequence[str] = ("hub", "tip"),
+                     time_limit: float | None = 60.0) -> dict:
+    """Controller-independent lower bound of gamma_perf: ``max_j gamma_full(P_j)``.
+
+    Every controller of the strategy's structure (at any payload mass the structure can
+    tune: the mass ``delta`` is then one more controller gain) is a full-order controller of
+    each channel plant ``P_j``, so ``||T_j(K)|| >= gamma_full(P_j)`` and the maximum over any
+    subset of channels is a lower bound of gamma_perf = ``max_j ||T_j||``
+    (:func:`lmi_codesign.synthesis.fullorder.gamma_full`). Only the performance channels are
+    used by default (the others are far from binding). The bound is reported only when the
+    full-order computation flags it trustworthy.
+
+    Returns ``{"gamma_full", "trustworthy", "reason", "per_channel", "gap", "time_s"}`` with
+    ``gap = gamma_hi / gamma_full - 1`` (None when a value is missing).
+    """
+    from ..synthesis.fullorder import gamma_full_channel
+
+    t0 = time.monotonic()
+    problem = design.config.problem()
+    per = {}
+    for ch, plant in zip(problem.channels, problem.channel_plants()):
+        if ch.name not in channels:
+            continue
+        b = gamma_full_channel(plant, time_limit=time_limit)
+        per[ch.name] = {"gamma": b.gamma, "trustworthy": bool(b.trustworthy),
+                        "reason": b.reason}
+    vals = [v["gamma"] for v in per.values()]
+    trust = bool(per) and all(v["trustworthy"] for v in per.values())
+    g = max(vals) if vals and all(v is not None for v in vals) else None
+    value = g if trust else None
+    gap = (design.gamma_hi / value - 1.0) if value and design.gamma_hi is not None else None
+    return {"gamma_full": value, "gamma_full_untrusted": g, "trustworthy": trust,
+            "reason": "ok" if trust else "; ".join(f"{k}: {v['reason']}" for k, v in per.items()
+                                                   if not v["trustworthy"]),
+            "per_channel": per, "gap": gap, "time_s": time.monotonic() - t0}

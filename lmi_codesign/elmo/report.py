@@ -114,7 +114,8 @@ def write_report(out: Path, *, model, designs: Mapping, sims: Mapping, fronts: M
                 sim.misalignment_ok and sim.pointing_ok and d.certified
                 and d.gamma_hi is not None and d.gamma_hi <= codesign.target),
             "certificate": certs.get(s), "certificates": certs.get(f"{s}:all"),
-            "gamma_full": gamma_full.get(s),
+            "gamma_full": (gamma_full.get(s) or {}).get("gamma_full"),
+            "full_order": gamma_full.get(s),
             "robust": robust.get(s), "pareto": None if fr is None else fr.to_dict(),
             "design": d.to_dict(), "timing": dict(timings.get(s, {})),
         }
@@ -166,6 +167,19 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
           "why the paper's gamma_perf = 1.3797 for strategy I cannot be reached with the "
           "paper's data under this reading of S_q; the paper's model or S_q must differ in "
           "ways its text does not state. We do not tune the formulation to match it.", "",
+          "Full-order bound: gamma_full = max over the hub and tip channels of the full-order "
+          "H-infinity optimum of each channel plant (Gahinet-Apkarian LMIs, "
+          "`lmi_codesign.synthesis.fullorder`), a lower bound of gamma_perf for *every* "
+          "controller of the strategy's signals; shown only when flagged trustworthy "
+          "('-' = not computed or not trustworthy; see `summary.json` -> full_order).", ""]
+    for s, r in S.items():
+        fo = r.get("full_order")
+        if fo:
+            L.append(f"- {s}: gamma_full = {_fmt(fo['gamma_full'])}, gap gamma_hi/gamma_full - 1"
+                     f" = {_fmt(fo['gap'])} (trustworthy: {fo['trustworthy']}; {fo['reason']})")
+        else:
+            L.append(f"- {s}: full-order bound not computed in this run")
+    L += ["",
           "## Nesting", "",
           "II contains I (PD(y) = 0) and IV contains III (PD(y) = PI(y) = 0): II is started "
           "from I's design and IV from III's, and the embedded design is kept when the "

@@ -193,7 +193,11 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
     L += ["", "## Payload mass", "",
           "Single formulation: the mass delta is tuned in the augmented controller against "
           "W_Delta (1 - delta). Trade-off: the controller re-tuned at fixed masses, each "
-          "certified.", ""]
+          "certified.", "",
+          "Robustness over a mass interval: **not certified in this version**. Each Pareto point "
+          "is proven at its own mass only; nothing is claimed between grid masses (a sound "
+          "interval statement needs an LFR robust bounded-real proof or a covering with a "
+          "rigorous variation bound, not implemented yet).", ""]
     for s, r in S.items():
         fr = r["pareto"]
         if fr:

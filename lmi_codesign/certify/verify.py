@@ -11,13 +11,13 @@ synthesis or certification code. The checks, in order:
    ``F_l(P, K)`` is re-derived exactly from their float64 data (taken as exact rationals) and
    must equal the stored rational closed loop entry by entry; optionally the plant and
    controller must equal the user's own (``plant=``, ``controller=``), bit for bit;
-2. **the claims** are consistent: ``certified`` and ``stable`` are true, the bounds stored with
+3. **the claims** are consistent: ``certified`` and ``stable`` are true, the bounds stored with
    the proofs are the claimed ones, ``gamma_lo <= gamma_hi``;
-3. **the upper bound and stability** -- ``P = sum(P_terms)`` (exact) is symmetric, ``P > 0`` and
+4. **the upper bound and stability** -- ``P = sum(P_terms)`` (exact) is symmetric, ``P > 0`` and
    the gamma-scaled bounded-real matrix at ``gamma_hi`` is ``< 0``, proven in ball arithmetic
    (:func:`.exact.brl_holds`); this proves that the closed loop is stable and
    ``||G||_inf <= gamma_hi``;
-4. **the lower bound** -- a ball enclosing ``||G(j omega) v|| / ||v||`` lies entirely above
+5. **the lower bound** -- a ball enclosing ``||G(j omega) v|| / ||v||`` lies entirely above
    ``gamma_lo`` (:func:`.exact.gain_lower_bound`), which proves ``gamma_lo <= ||G||_inf``.
 
 :func:`verify_file` raises :class:`~.format.UnreadableCertificate` for a file that cannot be read

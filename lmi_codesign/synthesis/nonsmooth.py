@@ -81,6 +81,9 @@ class NonsmoothOptions:
         The stabilization phase stops when the spectral abscissa is ``<= -stab_margin`` [1e-6].
     stab_tol : float
         Eigenvalues within ``stab_tol * max(1, |alpha|)`` of the abscissa are active [1e-3].
+    stab_rescale : int
+        When the stabilization fails, retry from the start scaled away from the initial
+        values (or the box centre) by 10, 100, ... up to ``10^stab_rescale`` [3].
     qp_eps : float
         OSQP absolute/relative tolerance [1e-10].
     second_order : bool
@@ -104,6 +107,7 @@ class NonsmoothOptions:
     stab_max_iter: int = 300
     stab_margin: float = 1e-6
     stab_tol: float = 1e-3
+    stab_rescale: int = 3
     qp_eps: float = 1e-10
     second_order: bool = True
     hessian_floor: float = 1e-8
@@ -116,6 +120,7 @@ class NonsmoothOptions:
                   ("max_extrapolations", self.max_extrapolations >= 0),
                   ("stab_max_iter", self.stab_max_iter >= 0),
                   ("stab_margin", self.stab_margin >= 0), ("stab_tol", self.stab_tol >= 0),
+                  ("stab_rescale", self.stab_rescale >= 0),
                   ("qp_eps", self.qp_eps > 0),
                   ("time_limit", self.time_limit is None or self.time_limit > 0)]
         bad = [n for n, ok in checks if not ok]
@@ -375,8 +380,21 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
     t0 = time.monotonic()
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
     s = problem.structure
-    x = s.initial() if theta0 is None else s.clip(theta0)
-    x, alpha, stab_it = stabilize(problem, x, opts, deadline)
+    start = s.initial() if theta0 is None else s.clip(theta0)
+    x, alpha, stab_it = stabilize(problem, start, opts, deadline)
+    boxed = np.isfinite(s.lower) & np.isfinite(s.upper)
+    center = s.initial()
+    center[boxed] = 0.5 * (s.lower[boxed] + s.upper[boxed])
+    for k in range(1, opts.stab_rescale + 1):
+        # a start too timid for a badly scaled plant (gains that must be large to move the
+        # closed-loop poles): retry along the same direction, 10^k times farther
+        if alpha < 0 and np.isfinite(problem.objective(x)):
+            break
+        if deadline is not None and time.monotonic() > deadline:
+            break
+        x, alpha, it = stabilize(problem, s.clip(center + 10.0**k * (start - center)), opts,
+                                 deadline)
+        stab_it += it
     if not alpha < 0 or not np.isfinite(problem.objective(x)):
         msg = (f"problem {problem.name!r}: no stabilizing parameters found: spectral abscissa "
                f"{alpha:.6g} after {stab_it} stabilization iterations (cap "

@@ -41,3 +41,22 @@ def test_dask_local_cluster_agrees():
 def test_bad_executor_named(bad):
     with pytest.raises(InputFormatError, match="executor"):
         resolve_executor(bad)
+
+
+def test_dask_multistart_gives_the_local_result():
+    """A seeded multi-start on a Dask LocalCluster returns exactly the serial result."""
+    distributed = pytest.importorskip("dask.distributed")
+    from lmi_codesign import compleib
+    from lmi_codesign.synthesis.multistart import TuneOptions, tune
+    from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions
+    from lmi_codesign.synthesis.problem import TuningProblem
+    from lmi_codesign.tunable import ControllerStructure, StaticGain
+
+    p = compleib.load("HE1")
+    prob = TuningProblem(p, ControllerStructure([StaticGain("K", p.y, p.u)]))
+    opts = dict(starts=3, seed=7, nonsmooth=NonsmoothOptions(max_iter=15), certify=False)
+    local = tune(prob, TuneOptions(**opts))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        remote = tune(prob, TuneOptions(executor=cluster.scheduler_address, **opts))
+    assert remote.theta == local.theta and remote.gamma == local.gamma

@@ -41,8 +41,9 @@ def register(subparsers) -> None:
                    help="total synthesis time, shared equally by the starts")
     p.add_argument("--max-iter", type=int, default=None, metavar="N",
                    help="iteration cap of each start (default 500)")
-    p.add_argument("--executor", default="serial",
-                   help="where starts run: serial, processes, or a Dask scheduler tcp://HOST:PORT")
+    p.add_argument("--executor", "--scheduler", dest="executor", default="serial",
+                   help="where starts run: serial, processes, or a Dask scheduler address "
+                        "tcp://HOST:PORT (--scheduler is the same option)")
     p.add_argument("--no-certify", action="store_true", help="skip the certification")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="RESULT.json", help="write the full result")

@@ -37,6 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from _lmi_helpers import flex_affine  # noqa: E402
 
 from lmi_codesign import compleib  # noqa: E402
+from lmi_codesign.errors import StabilizationError  # noqa: E402
 from lmi_codesign.synthesis import run_method  # noqa: E402
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate  # noqa: E402
 from lmi_codesign.synthesis.config import default_structure  # noqa: E402
@@ -92,8 +93,12 @@ def table_compleib(names, starts: int, seed: int) -> None:
         # alternated, as the "alternate" method: from the nonsmooth best start's result
         # (nonsmooth first) and from that start itself (LMI first); the better one is kept
         t1 = time.monotonic()
-        chains = [alternate(tp, best.theta, AlternateOptions(max_rounds=4)),
-                  alternate(tp, best.theta0, AlternateOptions(max_rounds=4, first="lmi"))]
+        chains = [alternate(tp, best.theta, AlternateOptions(max_rounds=4))]
+        try:
+            chains.append(alternate(tp, best.theta0, AlternateOptions(max_rounds=4,
+                                                                      first="lmi")))
+        except StabilizationError:  # the spectral-abscissa phase alone did not stabilize
+            pass
         alt = min(chains, key=lambda c: c.gamma)
         t_alt = time.monotonic() - t1
         ar = make_result(tp, alt.theta, method="alternate")

@@ -49,13 +49,15 @@ from flint import fmpq, fmpq_mat
 from ..errors import InputFormatError
 
 __all__ = [
-    "FORMAT", "UnreadableCertificate", "encode_float", "decode_float", "encode_matrix",
+    "FORMAT", "ROBUST_FORMAT", "UnreadableCertificate", "encode_float", "decode_float", "encode_matrix",
     "decode_matrix", "encode_vector", "encode_rational_matrix", "decode_rational_matrix", "decode_names",
     "canonical_bytes", "compute_digest", "seal", "digest_matches", "loads", "load",
 ]
 
 #: Format identifier written in every certificate.
 FORMAT = "lmi_codesign.certificate/1"
+#: Format of the robust (parameter-interval) certificates, checked by :mod:`.verify_robust`.
+ROBUST_FORMAT = "lmi_codesign.robust-certificate/1"
 
 _HEX = re.compile(r"^-?0x[01]\.[0-9a-f]+p[+-][0-9]+$")
 _RAT = re.compile(r"^-?[0-9]+(/[0-9]+)?$")
@@ -195,8 +197,12 @@ def _no_constants(name: str) -> Any:
     raise ValueError(f"the JSON literal {name} is not allowed in a certificate")
 
 
-def loads(text: str, where: str = "certificate") -> dict[str, Any]:
-    """Parse certificate text (JSON only; NaN/Infinity literals rejected)."""
+def loads(text: str, where: str = "certificate",
+          formats: Sequence[str] = (FORMAT,)) -> dict[str, Any]:
+    """Parse certificate text (JSON only; NaN/Infinity literals rejected).
+
+    ``formats`` lists the accepted format identifiers (the ``format`` member).
+    """
     try:
         doc = json.loads(text, parse_constant=_no_constants)
     except (ValueError, RecursionError) as exc:
@@ -204,20 +210,21 @@ def loads(text: str, where: str = "certificate") -> dict[str, Any]:
     if not isinstance(doc, dict):
         raise UnreadableCertificate(f"{where}: expected a JSON object, found "
                                     f"{type(doc).__name__}")
-    if doc.get("format") != FORMAT:
-        raise UnreadableCertificate(f"{where}: expected format {FORMAT!r}, found "
+    if doc.get("format") not in tuple(formats):
+        expected = " or ".join(repr(f) for f in formats)
+        raise UnreadableCertificate(f"{where}: expected format {expected}, found "
                                     f"{doc.get('format')!r}")
     return doc
 
 
-def load(path: str | Path) -> dict[str, Any]:
-    """Read and parse a certificate file."""
+def load(path: str | Path, formats: Sequence[str] = (FORMAT,)) -> dict[str, Any]:
+    """Read and parse a certificate file (``formats``: accepted format identifiers)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise UnreadableCertificate(f"{path}: cannot read ({exc})") from exc
-    return loads(text, str(path))
+    return loads(text, str(path), formats)
 
 
 def encode_vector(v: Sequence[float]) -> list[str]:

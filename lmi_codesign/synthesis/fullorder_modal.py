@@ -1,0 +1,263 @@
+"""Lower bounds of ``gamma_full`` for large, stiff channel plants (flexible structures).
+
+Every bound here is a lower bound of the full-order optimum ``gamma_full`` of one channel
+plant, hence of ``||T_zw(K)||`` for every internally stabilizing LTI controller ``K`` (of any
+order and structure) of that plant:
+
+1. ``gamma_ff`` -- the feedthrough bound. For a proper controller the closed-loop feedthrough
+   is ``D11 + D12 X D21`` for some ``X`` (``X = D_K (I - D22 D_K)^{-1}``), and
+   ``||T||_inf >= ||T(j inf)||``, so ``gamma_full >= min_X ||D11 + D12 X D21||``, which by
+   Parrott's theorem (Davis, Kahan & Weinberger, SIAM J. Numer. Anal. 19, 1982) equals
+   ``max(||U_2' D11||, ||D11 V_2||)`` with ``U_2`` spanning ``range(D12)^perp`` and ``V_2``
+   spanning ``null(D21)``. Ranks are taken with tolerance 0 (any non-zero singular value
+   counts), which can only lower the bound. Only a small SVD, rounded down by 1e-10.
+2. ``gamma_X``, ``gamma_Y``, ``gamma_C`` -- the elimination LMIs of Gahinet & Apkarian (1994)
+   solved in a modal realization (:mod:`.modal`, :mod:`.fullorder_lmi`): the X-only
+   (full-information) and Y-only (full-control) relaxations and the coupled conditions.
+   Strict feasibility of the LMIs at ``gamma`` is *necessary* for a controller with
+   ``||T|| < gamma`` (the strict bounded-real lemma needs no minimality), so the infimum of
+   each is ``<= gamma_full``. A computed value counts only if it is *trustworthy*: solver
+   status OPTIMAL; primal point passing a floating-point check at ``gamma (1 + rtol)``;
+   multipliers PSD (Jacobi-scaled eigenvalue ``>= -1e-8``) and dual-feasible enough that
+   ``|<grad, v*>| <= agree_rtol gamma`` (:mod:`.fullorder_lmi`); primal and dual values within
+   ``agree_rtol``; and a second solve on a differently scaled realization (other state
+   scaling and a time scaling ``s -> alpha s``, which leaves ``gamma_full`` unchanged) agreeing
+   within ``agree_rtol``. The value used is the smallest of the primal and dual values of both
+   solves, rounded down by ``rtol``.
+
+The reported bound is the largest trustworthy one; ``gamma_ff`` is always available, so the
+result is always a defensible lower bound (possibly only the feedthrough one). When the
+coupled conditions are solved and their primal point passes the float check, a full-order
+controller with ``||T|| < gamma_C`` exists (the LMIs are also sufficient), so
+``gamma_full <= gamma_C``: reported as ``upper`` (the bracket of ``gamma_full``).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..errors import ModelError
+from ..systems import Plant
+from .fullorder import FullOrderBound, _blocks
+from .fullorder_lmi import CONDITIONS, LmiSolution, solve_conditions
+from .modal import real_modal_form
+
+__all__ = ["feedthrough_bound", "modal_realization", "gamma_full_modal"]
+
+log = logging.getLogger(__name__)
+
+
+def _complement(M: np.ndarray, side: str) -> np.ndarray:
+    """Orthonormal basis of ``range(M)^perp`` ("left") or ``null(M)`` ("right"), tol 0."""
+    if side == "left":
+        M = M.T
+    if M.size == 0:
+        return np.eye(M.shape[1])
+    _, s, vt = np.linalg.svd(M)
+    rank = int(np.sum(s > 0.0))
+    return vt[rank:].T
+
+
+def feedthrough_bound(D11: np.ndarray, D12: np.ndarray, D21: np.ndarray) -> float:
+    """``min_X ||D11 + D12 X D21||`` by Parrott's theorem (module docstring), rounded down."""
+    D11 = np.atleast_2d(np.asarray(D11, dtype=float))
+    if D11.size == 0:
+        return 0.0
+    U2 = _complement(np.asarray(D12, dtype=float).reshape(D11.shape[0], -1), "left")
+    V2 = _complement(np.asarray(D21, dtype=float).reshape(-1, D11.shape[1]), "right")
+    vals = [0.0]
+    if U2.shape[1]:
+        vals.append(float(np.linalg.norm(U2.T @ D11, 2)))
+    if V2.shape[1]:
+        vals.append(float(np.linalg.norm(D11 @ V2, 2)))
+    return max(vals) * (1.0 - 1e-10)
+
+
+def modal_realization(raw, mode: str = "balanced"):
+    """Modal, scaled data ``(data, c)`` with ``gamma_scaled = c gamma`` (see module docstring).
+
+    ``mode``: "balanced" (each modal block scaled so that its input and output gains are
+    equal) or "alt" (unit input gain per block and a power-of-two time scaling at the
+    geometric mean of the non-zero modal frequencies).
+    """
+    A, B1, B2, C1, C2, D11, D12, D21 = (np.asarray(x, dtype=float) for x in raw)
+    mf = real_modal_form(A)
+    A, T, Ti = mf.A, mf.T, mf.Tinv
+    B1, B2, C1, C2 = Ti @ B1, Ti @ B2, C1 @ T, C2 @ T
+    # controls and measurements: unit columns / rows (absorbed by the controller)
+    cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
+    cu[cu == 0] = 1.0
+    B2, D12 = B2 / cu, D12 / cu
+    ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
+    ry[ry == 0] = 1.0
+    C2, D21 = C2 / ry[:, None], D21 / ry[:, None]
+    # w and z: one power-of-two factor each (undone on gamma)
+    a = 1.0 / max(float(np.linalg.norm(np.vstack([B1, D11, D21]))), 1e-300)
+    b = 1.0 / max(float(np.linalg.norm(np.hstack([C1, D11, D12]))), 1e-300)
+    a, b = 2.0 ** round(math.log2(a)), 2.0 ** round(math.log2(b))
+    B1, C1, D11, D12, D21 = a * B1, b * C1, a * b * D11, b * D12, a * D21
+    B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
+    n = A.shape[0]
+    t = np.ones(n)
+    i = 0
+    for j, size in enumerate(mf.blocks):
+        sl = slice(i, i + size)
+        nb, nc = float(np.linalg.norm(B[sl])), float(np.linalg.norm(C[:, sl]))
+        if j == 0 and size:
+            # near-zero cluster (rigid body): diagonal balancing of the small block
+            big = np.zeros((size + 1, size + 1))
+            big[:size, :size] = np.abs(A[sl, sl])
+            big[:size, size] = np.abs(B[sl]).sum(1)
+            big[size, :size] = np.abs(C[:, sl]).sum(0)
+            big[np.arange(size), np.arange(size)] = 0.0
+            big[size, size] = 1.0
+            _, (sc, _) = sla.matrix_balance(big, permute=False, separate=True)
+            t[sl] = sc[:size] / sc[size]
+        elif nb > 0 and nc > 0:
+            t[sl] = math.sqrt(nb / nc) if mode == "balanced" else nb
+        i += size
+    A = A * t[None, :] / t[:, None]
+    B1, B2, C1, C2 = B1 / t[:, None], B2 / t[:, None], C1 * t[None, :], C2 * t[None, :]
+    if mode == "alt":
+        lam = np.abs(np.linalg.eigvals(A))
+        lam = lam[lam > 1e-9 * max(lam.max(initial=0.0), 1e-300)]
+        if lam.size:
+            alpha = 2.0 ** round(math.log2(math.sqrt(lam.min() * lam.max())))
+            A, B1, B2 = A / alpha, B1 / alpha, B2 / alpha
+    return (A, B1, B2, C1, C2, D11, D12, D21), a * b
+
+
+def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_options):
+    """Solve one condition on two realizations; ``(value or None, reason, details)``."""
+    sols, reasons = [], []
+    for mode in (("balanced", "alt") if cross_check else ("balanced",)):
+        left = time_left()
+        if left <= 1.0:
+            reasons.append(f"{mode} realization: no time left")
+            break
+        try:
+            data, c = modal_realization(raw, mode)
+        except ModelError as exc:
+            reasons.append(f"{mode} realization: {exc}")
+            break
+        sol = solve_conditions(data, which, rtol=rtol, time_limit=left,
+                               solver_options=solver_options)
+        sols.append((mode, c, sol))
+        if not sol.ok:
+            reasons.append(f"{mode} realization: solver status {sol.status}")
+            break
+    lows, det = [], {}
+    for mode, c, sol in sols:
+        det[mode] = {"status": sol.status, "time_s": sol.time_s,
+                     "primal": None if sol.gamma is None else sol.gamma / c,
+                     "dual": None if sol.dual is None else sol.dual / c,
+                     "dual_infeasibility": sol.dual_gap_infeasible, "dual_psd": sol.dual_psd,
+                     "attained": sol.attained, **sol.values}
+        if not sol.ok:
+            continue
+        g = sol.gamma
+        if not sol.attained:
+            reasons.append(f"{mode}: primal point fails the floating-point check")
+        if sol.dual is None or not math.isfinite(sol.dual):
+            reasons.append(f"{mode}: no dual value")
+            continue
+        if sol.dual_psd is None or sol.dual_psd < -1e-8:
+            reasons.append(f"{mode}: multipliers not PSD ({sol.dual_psd})")
+        if abs(sol.dual_gap_infeasible or 0.0) > agree_rtol:
+            reasons.append(f"{mode}: multipliers not dual feasible (gap share "
+                           f"{sol.dual_gap_infeasible:.3g})")
+        if abs(g - sol.dual) > agree_rtol * max(abs(g), 1e-300):
+            reasons.append(f"{mode}: primal and dual values disagree ({g / c:.6g} vs "
+                           f"{sol.dual / c:.6g})")
+        lows.append(min(g, sol.dual) / c)
+    if cross_check and len(lows) == 2 and abs(lows[0] - lows[1]) > agree_rtol * max(
+            abs(lows[0]), 1e-300):
+        reasons.append(f"realizations disagree ({lows[0]:.6g} vs {lows[1]:.6g})")
+    if cross_check and len(lows) < 2 and not reasons:
+        reasons.append("no second realization to cross-check")
+    if not lows:
+        return None, "; ".join(reasons) or "not solved", det, sols
+    value = max(0.0, min(lows) * (1.0 - rtol))
+    det["value"] = value
+    return (value if not reasons else None), ("ok" if not reasons else "; ".join(reasons)), \
+        det, sols
+
+
+def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
+                     y: Sequence[str] | None = None, conditions: Sequence[str] = ("Y", "X"),
+                     time_limit: float | None = 60.0, rtol: float = 1e-5,
+                     agree_rtol: float = 1e-3, cross_check: bool = True,
+                     threads: int | None = 1) -> FullOrderBound:
+    """The largest trustworthy lower bound of ``gamma_full`` for one channel plant.
+
+    Parameters
+    ----------
+    plant : Plant
+        ``w -> z`` channel with controls ``u`` and measurements ``y`` (default the plant's).
+    conditions : sequence of {"X", "Y", "full"}
+        LMI conditions to try, in order, while time remains ("full" = the coupled conditions,
+        i.e. ``gamma_full`` itself; expensive beyond ~30 states).
+    time_limit : float, optional
+        Wall-clock budget for the whole channel [s]; conditions not reached are skipped.
+    rtol, agree_rtol : float
+        Rounding-down of solver values; agreement required between primal, dual and the two
+        realizations.
+    cross_check : bool
+        Solve each condition on a second realization (required for trust).
+    threads : int, optional
+        Solver threads (Clarabel ``max_threads``; None = solver default).
+
+    Returns
+    -------
+    FullOrderBound
+        ``gamma`` the bound (always trustworthy: at worst the feedthrough bound),
+        ``details["method"]`` which bound it is ("feedthrough" or the LMI condition),
+        ``details["conditions"]`` everything computed, ``details["upper"]`` an upper bound of
+        ``gamma_full`` when the coupled conditions were solved with a checked primal point.
+    """
+    t0 = time.perf_counter()
+    bad = [c for c in conditions if c not in CONDITIONS]
+    if bad:
+        raise ValueError(f"gamma_full_modal: unknown conditions {bad}; expected {CONDITIONS}")
+    raw = _blocks(plant, u, y)
+    gff = feedthrough_bound(raw[5], raw[6], raw[7])
+    best, method, reasons = gff, "feedthrough", []
+    per, upper = {}, None
+    opts = {"max_threads": int(threads)} if threads is not None else {}
+
+    def time_left() -> float:
+        return math.inf if time_limit is None else time_limit - (time.perf_counter() - t0)
+
+    for which in conditions:
+        if time_left() <= 1.0:
+            per[which] = {"reason": "skipped: no time left"}
+            reasons.append(f"{which}: skipped (time)")
+            continue
+        value, why, det, sols = _condition(raw, which, rtol=rtol, agree_rtol=agree_rtol,
+                                           time_left=time_left, cross_check=cross_check,
+                                           solver_options=opts)
+        per[which] = {"value": value, "reason": why, "solves": det}
+        log.info("gamma_full %s: %s (%s)", which, value, why)
+        if value is None:
+            reasons.append(f"{which}: {why}")
+        elif value > best:
+            best, method = value, which
+        if which == "full":
+            ups = [s.gamma / c for _, c, s in sols if s.ok and s.attained]
+            upper = min(ups) if ups else None
+    if upper is not None and upper < best:
+        # a checked full-order controller level below a lower bound: something is wrong
+        return FullOrderBound(gff, True, f"inconsistent: upper {upper:.6g} < lower {best:.6g};"
+                              " only the feedthrough bound is kept", time_s=time.perf_counter()
+                              - t0, details={"method": "feedthrough", "feedthrough": gff,
+                                             "conditions": per, "upper": None})
+    reason = "ok" if not reasons else "; ".join(reasons)
+    return FullOrderBound(best, True, reason, time_s=time.perf_counter() - t0,
+                          details={"method": method, "feedthrough": gff, "conditions": per,
+                                   "upper": upper})

@@ -7,6 +7,9 @@
   returning a :class:`Certificate` that writes the JSON certificate (:mod:`.certificate`,
   schema in :mod:`.format`);
 * :func:`summary` -- a short human-readable account (:mod:`.report`);
+* :func:`certify_robust` -- bounds that hold for every value of a plant parameter in an
+  interval (verified covering by robust bounded-real inequalities, :mod:`.robust`), checked
+  independently by :mod:`.verify_robust`;
 * :mod:`.verify` -- the independent checker of a certificate file. It imports only numpy,
   scipy, python-flint, :mod:`.format` and :mod:`.exact`; this package therefore loads its other
   modules lazily, so that ``import lmi_codesign.certify.verify`` pulls in nothing else.
@@ -18,13 +21,16 @@ import importlib
 from typing import Any
 
 __all__ = ["certify_system", "certify_exact", "CertifyOptions", "GammaBound", "certify",
-           "Certificate", "system_certificate", "summary", "verify_file", "VerificationReport"]
+           "Certificate", "system_certificate", "summary", "verify_file", "VerificationReport",
+           "certify_robust", "RobustOptions", "RobustCertificate", "verify_robust_file"]
 
 _LAZY = {
     "certify_system": ".bounds", "certify_exact": ".bounds", "CertifyOptions": ".bounds",
     "GammaBound": ".bounds", "certify": ".certificate", "Certificate": ".certificate",
     "system_certificate": ".certificate",
     "summary": ".report", "verify_file": ".verify", "VerificationReport": ".verify",
+    "certify_robust": ".robust", "RobustOptions": ".robust", "RobustCertificate": ".robust",
+    "verify_robust_file": ".verify_robust",
 }
 
 

@@ -1,6 +1,7 @@
 """``lmi-codesign verify CERT.json [--plant F --controller F]``.
 
-Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`).
+Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`, or
+:mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates).
 Exit codes: 0 verified, 1 rejected (reason on stderr), 2 unreadable certificate or input files.
 """
 
@@ -28,8 +29,10 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..certify import format as fmt
     from ..certify.format import UnreadableCertificate
-    from ..certify.verify import verify_file
+    from ..certify.verify import verify_document
+    from ..certify.verify_robust import verify_robust_document
 
     plant_blocks = controller_blocks = None
     if args.controller and not args.plant:
@@ -46,7 +49,15 @@ def run(args: argparse.Namespace) -> int:
         if args.controller:
             controller_blocks = kb(read_controller(args.controller, plant))
     try:
-        report = verify_file(args.certificate, plant=plant_blocks, controller=controller_blocks)
+        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT))
+        if doc["format"] == fmt.ROBUST_FORMAT:
+            if args.plant:
+                print("lmi-codesign verify: bad input: --plant/--controller apply to "
+                      f"{fmt.FORMAT!r} certificates, not to robust ones", file=sys.stderr)
+                return 2
+            report = verify_robust_document(doc)
+        else:
+            report = verify_document(doc, plant=plant_blocks, controller=controller_blocks)
     except UnreadableCertificate as exc:
         print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
         return 2

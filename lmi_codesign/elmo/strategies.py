@@ -37,9 +37,13 @@ the paper's gamma_perf):
   the same patch) and get no roll-off channel.
 
 Signal units of the design plants (scaled so that all tuned gains are of order one; the
-closed-loop norms do not depend on this choice, and :func:`physical_controller` converts back):
-hub torque in units of ``TORQUE_UNIT`` = 1e4 N m, misalignment ``y`` in mm, piezo charges in
-nC, voltages in V, hub angle in rad.
+closed-loop norms do not depend on this choice): hub torque in units of ``TORQUE_UNIT`` = 1e4
+N m, misalignment ``y_tip`` in mm, piezo charges in nC, voltages in V, hub angle in rad. The
+hub-torque law on the misalignment (``PD(s) y`` of strategies II and IV) reads ``y_tip_m``, the
+same misalignment in metres: its gains are then of the order of the hub PID's divided by the
+mast length (``y ~ L theta``). In mm they were ~1e-5 beside PID gains ~0.1, and the local
+optimizer, which steps in the raw parameters, needed hundreds of iterations to move them
+(strategy II stalled at the iteration cap far from its local minimum).
 """
 
 from __future__ import annotations
@@ -155,19 +159,22 @@ def augmented_system(model, options: ElmoDesignOptions | None = None) -> System:
     """The model's full system, scaled to design units, with the tip template signals added.
 
     Added outputs: ``tip_pos = L theta + y``, ``tip_vel``, ``tip_acc`` (m, m/s, m/s^2, physical
-    units) and ``y_tip_mm`` (the misalignment in mm, for the simulation). ``T_hub`` is scaled to
-    ``TORQUE_UNIT``, ``y_tip`` to mm, ``gc_i`` to nC (see the module docstring).
+    units) and ``y_tip_m`` (the misalignment in m, read by the hub-torque law ``PD(s) y``).
+    ``T_hub`` is scaled to ``TORQUE_UNIT``, ``y_tip`` to mm, ``gc_i`` to nC (see the module
+    docstring).
     """
     sys = model.system
     L = model.config.mast_length
     cv, dv, ca, da = _derivatives(sys, "y_tip")
     it, itd, itdd = sys.output_index(["theta", "theta_dot", "theta_ddot"])
     iy = sys.output_index(["y_tip"])[0]
-    C_new = np.vstack([L * sys.C[it] + sys.C[iy], L * sys.C[itd] + cv, L * sys.C[itdd] + ca])
-    D_new = np.vstack([L * sys.D[it] + sys.D[iy], L * sys.D[itd] + dv, L * sys.D[itdd] + da])
+    C_new = np.vstack([L * sys.C[it] + sys.C[iy], L * sys.C[itd] + cv, L * sys.C[itdd] + ca,
+                       sys.C[iy]])
+    D_new = np.vstack([L * sys.D[it] + sys.D[iy], L * sys.D[itd] + dv, L * sys.D[itdd] + da,
+                       sys.D[iy]])
     C = np.vstack([sys.C, C_new])
     D = np.vstack([sys.D, D_new])
-    outs = list(sys.outputs) + ["tip_pos", "tip_vel", "tip_acc"]
+    outs = list(sys.outputs) + ["tip_pos", "tip_vel", "tip_acc", "y_tip_m"]
     B = np.array(sys.B, dtype=float)
     D = np.array(D, dtype=float)
     C = np.array(C, dtype=float)
@@ -184,7 +191,7 @@ def augmented_system(model, options: ElmoDesignOptions | None = None) -> System:
 
 
 def _blocks(strategy: str, n: int, options: ElmoDesignOptions, J: float,
-            rigid_gains: bool) -> list:
+            rigid_gains: bool, mast_length: float = 1.0) -> list:
     w, xi = options.omega, options.xi
     # rigid-body PD start: J theta'' = -(kp + kd s) theta matches the template's poles
     kp0 = J * w * w / TORQUE_UNIT
@@ -200,8 +207,9 @@ def _blocks(strategy: str, n: int, options: ElmoDesignOptions, J: float,
                   bounds={"ki": (-math.inf, ki_max)},
                   scale={k: v for k, v in s_pid.items()})]
     if strategy in ("II", "IV"):
-        blocks.append(PD("pd_y", ("y_tip",), ("T_hub",), tau=options.pd_tau,
-                         scale={"kp": 0.1 * kp0 / 10.0, "kd": 0.1 * kd0 / 10.0}))
+        # y in metres: y ~ L theta, so the gains are of the order of the PID's divided by L
+        blocks.append(PD("pd_y", ("y_tip_m",), ("T_hub",), tau=options.pd_tau,
+                         scale={"kp": 0.1 * kp0 / mast_length, "kd": 0.1 * kd0 / mast_length}))
     if strategy in ("III", "IV"):
         for k in range(n):
             blocks.append(PD(f"pd_gc{k + 1}", (f"gc{k + 1}",), (f"v{k + 1}",), tau=options.pd_tau,
@@ -310,7 +318,8 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
                        name=f"elmo-{strategy}", metadata={"strategy": strategy,
                                                           "variant": model.config.variant})
     J = float(model.rigid_mass_matrix(opts.payload_mass)[2, 2])
-    blocks = _blocks(strategy, n, opts, J, rigid_gains=True)
+    blocks = _blocks(strategy, n, opts, J, rigid_gains=True,
+                     mast_length=float(model.config.mast_length))
     fixed = {}
     if opts.tune_mass:
         d0 = float(np.clip(model.parameter.to_delta(opts.payload_mass), -1.0, 1.0))
@@ -344,9 +353,9 @@ def _strategy_signals(strategy: str, n: int) -> tuple[list[str], list[str]]:
     volts = [f"v{i + 1}" for i in range(n)]
     charges = [f"gc{i + 1}" for i in range(n)]
     return {"I": (["T_hub"], ["theta"]),
-            "II": (["T_hub"], ["theta", "y_tip"]),
+            "II": (["T_hub"], ["theta", "y_tip_m"]),
             "III": (["T_hub"] + volts, ["theta"] + charges),
-            "IV": (["T_hub"] + volts, ["theta", "y_tip"] + charges)}[strategy]
+            "IV": (["T_hub"] + volts, ["theta", "y_tip_m", "y_tip"] + charges)}[strategy]
 
 
 def embed_theta(source: StrategyConfig, theta: Sequence[float], target: StrategyConfig

@@ -32,7 +32,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -41,7 +41,8 @@ from ..systems import System
 from .strategies import ElmoDesignOptions, StrategyConfig, embed_theta, strategy_config
 
 __all__ = ["CodesignOptions", "ChannelBound", "StrategyDesign", "design_strategy",
-           "certify_design", "ParetoPoint", "ParetoFront", "pareto_front", "design_all"]
+           "certify_design", "ParetoPoint", "ParetoFront", "pareto_front", "pareto_job",
+           "adopt_pareto", "design_all", "codesign_all", "CodesignRun", "checked_gamma"]
 
 log = logging.getLogger(__name__)
 
@@ -84,6 +85,18 @@ class CodesignOptions:
         Search time per Pareto mass [s] [10].
     target : float
         gamma_perf target for the largest admissible mass [1.05].
+    rounds : int
+        Local runs per start, each restarted from the previous end point while it decreases
+        gamma by more than ``round_tol`` (relative) [4] (:mod:`.search`).
+    round_tol : float
+        [1e-4].
+    polish_candidates : int
+        Distinct best candidates polished on the full model [2].
+    executor : str, ExecutorSpec or dask Client
+        Where the starts, polishes and Pareto masses run
+        (:func:`lmi_codesign.parallel.resolve_executor`: "serial", "processes", a Dask
+        scheduler address or Client) ["serial"]. Every job is seeded and gets a fixed time
+        share, so the executors give the same designs unless a time limit is hit.
     """
 
     starts: int = 3
@@ -100,10 +113,17 @@ class CodesignOptions:
     pareto_masses: int = 4
     pareto_time: float = 10.0
     target: float = 1.05
+    rounds: int = 4
+    round_tol: float = 1e-4
+    polish_candidates: int = 2
+    executor: Any = "serial"
 
     def __post_init__(self) -> None:
+        from ..parallel import resolve_executor
+
+        resolve_executor(self.executor)  # raises InputFormatError for a bad executor
         ints = {"starts": 0, "max_iter": 1, "polish_iter": 0, "pareto_masses": 0,
-                "certify_fallbacks": 0}
+                "certify_fallbacks": 0, "rounds": 1, "polish_candidates": 0}
         for name, lo in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:
@@ -112,7 +132,7 @@ class CodesignOptions:
         if self.pareto_masses == 1:
             raise StructureError("co-design options: pareto_masses must be 0 or >= 2, found 1")
         for name in ("time_limit", "polish_time", "certify_rtol", "certify_time",
-                     "pareto_time", "target", "stability_margin"):
+                     "pareto_time", "target", "stability_margin", "round_tol"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0):
                 raise StructureError(f"co-design options: {name} must be positive and finite, "
@@ -178,6 +198,9 @@ class StrategyDesign:
         Strategy whose design was embedded as a start.
     fallback : bool
         True when the embedded simpler design was kept (nesting of the certified bounds).
+    origin : str
+        "search", or "pareto(<m> kg)" when a certified point of the strategy's own Pareto
+        front was better and was adopted (:func:`adopt_pareto`).
     """
 
     strategy: str
@@ -195,6 +218,7 @@ class StrategyDesign:
     certification_time: float = 0.0
     warm_start: str | None = None
     fallback: bool = False
+    origin: str = "search"
 
     @property
     def controller(self) -> System:
@@ -214,7 +238,8 @@ class StrategyDesign:
                 "channels": [c.to_dict() for c in self.channels], "starts": list(self.starts),
                 "synthesis_time_s": self.synthesis_time,
                 "certification_time_s": self.certification_time,
-                "warm_start": self.warm_start, "fallback": self.fallback}
+                "warm_start": self.warm_start, "fallback": self.fallback,
+                "origin": self.origin}
 
 
 LocalSolver = Callable[..., object]
@@ -257,13 +282,6 @@ def _default_solver() -> LocalSolver:
     return minimize
 
 
-def _local(problem, theta0, max_iter: int, time_limit: float, solver: LocalSolver):
-    from ..synthesis.nonsmooth import NonsmoothOptions
-
-    opts = NonsmoothOptions(max_iter=max_iter, time_limit=max(time_limit, 1e-3))
-    return solver(problem, theta0, opts, raise_unstable=False)
-
-
 def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = 1e-5,
                    time_limit: float | None = 60.0) -> tuple[tuple[ChannelBound, ...], float]:
     """Certify every channel closed loop of ``config`` (full model) at ``theta``.
@@ -299,19 +317,25 @@ def _stable_embedding(problem, theta: np.ndarray, margin: float = 1e-6) -> np.nd
     the piezo loops ``g`` is tiny (sub-micrometre per volt), so the gain is searched on a
     geometric scale, both signs, and the smallest one giving a spectral abscissa below
     ``-margin`` is kept (the closed loops then differ from the embedded design only by that
-    slow, almost pole-zero-cancelled mode).
+    slow, almost pole-zero-cancelled mode). Among the stabilizing gains, the one with the
+    smallest gamma_perf is kept.
     """
     names = problem.structure.parameter_names
     idx = [i for i, n in enumerate(names) if n.startswith("pi_y.ki") and theta[i] == 0.0]
     if not idx or problem.stability(theta, gradients=False)[0] < -margin:
         return theta
+    best, g_best = theta, math.inf
     for mag in 10.0 ** np.arange(-6, 3):
         for sign in (1.0, -1.0):
             t = np.array(theta, float)
             t[idx] = sign * mag
             if problem.stability(t, gradients=False)[0] < -margin:
-                return t
-    return theta
+                # the smallest stabilizing gain is not always the least disturbing one (the
+                # slow pole sits under a template weight ~ 1/s^2): keep the best gamma
+                g = checked_gamma(problem, t, margin)
+                if g < g_best:
+                    best, g_best = t, g
+    return best
 
 
 def _overall(bounds: Sequence[ChannelBound]) -> tuple[float | None, float | None, bool]:
@@ -322,9 +346,17 @@ def _overall(bounds: Sequence[ChannelBound]) -> tuple[float | None, float | None
     return lo, hi, ok
 
 
+def _warm_list(warm) -> list:
+    if warm is None:
+        return []
+    if isinstance(warm, StrategyDesign):
+        return [warm]
+    return [w for w in warm if w is not None]
+
+
 def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None = None,
                     codesign: CodesignOptions | None = None,
-                    warm: StrategyDesign | None = None,
+                    warm: "StrategyDesign | Sequence[StrategyDesign] | None" = None,
                     local_solver: LocalSolver | None = None,
                     progress: Callable[[str], None] | None = None) -> StrategyDesign:
     """Tune, select, polish and certify one strategy (module docstring, steps 1-3).
@@ -335,188 +367,127 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     model : ElmoModel
     options : ElmoDesignOptions, optional
     codesign : CodesignOptions, optional
-    warm : StrategyDesign, optional
-        A design of a strategy nested in this one (I for II, III for IV, or the same
-        strategy), embedded as the first start and used as the certified fallback.
+    warm : StrategyDesign or sequence of them, optional
+        Designs of strategies nested in this one (I in II and III, II and III in IV, or the
+        same strategy): each is embedded as a start, and the certified ones are the fallback
+        that keeps the certified nesting (the result's ``gamma_hi`` is at most each certified
+        warm design's, whenever the embedding certifies).
     local_solver : callable, optional
         ``solver(problem, theta0, NonsmoothOptions, raise_unstable=False) -> LocalResult``
-        (default :func:`lmi_codesign.synthesis.nonsmooth.minimize`).
+        (default :func:`lmi_codesign.synthesis.nonsmooth.minimize`; module-level for a
+        process or Dask executor).
     progress : callable, optional
         Receives one line per start and per phase.
     """
+    from ..parallel import run_jobs
+    from .search import SearchSpec, distinct, polish_job, search_job, start_points
+
     co = codesign or CodesignOptions()
     opts = options or ElmoDesignOptions()
     solver = local_solver or _default_solver()
     say = progress or (lambda msg: None)
+    warms = _warm_list(warm)
     t0 = time.monotonic()
     full = strategy_config(strategy, model, opts)
     search = full if co.reduced_hz is None else strategy_config(strategy, model, opts,
                                                                 reduced_hz=co.reduced_hz)
     sp, fp = search.problem(), full.problem()
-    rng = np.random.default_rng(co.seed)
-    starts: list[tuple[str, np.ndarray]] = []
     margin = co.stability_margin
-    if warm is not None:
-        starts.append((f"warm({warm.strategy})",
-                       _stable_embedding(fp, embed_theta(warm.config, warm.theta, full), margin)))
+    starts: list[tuple[str, np.ndarray]] = []
+    for w in warms:
+        starts.append((f"warm({w.strategy})",
+                       _stable_embedding(fp, embed_theta(w.config, w.theta, full), margin)))
     starts.append(("rigid-body PID", _stable_embedding(fp, full.structure.initial(), margin)))
-    starts += [(f"random#{k + 1}", full.structure.random_start(rng)) for k in range(co.starts)]
-    deadline = t0 + co.time_limit
-    candidates: list[tuple[float, np.ndarray]] = []
-    log_rows = []
-    for k, (kind, th0) in enumerate(starts):
-        left = deadline - time.monotonic()
-        if left <= 0 and candidates:
-            say(f"  {strategy} start {kind}: skipped (time limit)")
-            break
-        per = max(min(left / max(len(starts) - k, 1), co.time_limit / 2), 2.0)
-        ts = time.monotonic()
-        candidates.append((checked_gamma(fp, th0, co.stability_margin), np.asarray(th0, float)))
-        try:
-            r = _local(sp, th0, co.max_iter, per, solver)
-        except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
-            # a numerical failure of one start (e.g. a singular matrix at a random point) must
-            # not end the run: the start is reported and skipped
-            log.warning("ELMO %s start %s failed: %s", strategy, kind, exc)
-            say(f"  {strategy} start {kind:>16}: failed ({exc})")
-            continue
-        g_full = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
-        candidates.append((g_full, np.asarray(r.theta, float)))
-        row = {"start": kind, "gamma_search": _num(r.gamma), "gamma_full": _num(g_full),
-               "status": r.status, "iterations": int(r.iterations),
-               "time_s": time.monotonic() - ts}
-        log_rows.append(row)
-        say(f"  {strategy} start {kind:>16}: search gamma {r.gamma:9.4f}, full model "
-            f"{g_full:9.4f} ({r.status}, {r.iterations} it, {row['time_s']:.1f} s)")
-    g_best, th_best = min(candidates, key=lambda c: c[0])
-    if not math.isfinite(g_best):
+    stream = "I II III IV".split().index(strategy)
+    starts += [(f"random#{k + 1}", th)
+               for k, th in enumerate(start_points(full.structure, co.starts, co.seed, stream))]
+    spec = SearchSpec(co.max_iter, co.rounds, co.round_tol, co.time_limit / len(starts), margin)
+    jobs = [(sp, fp, th, kind, spec, solver) for kind, th in starts]
+
+    def report(_i, out) -> None:
+        r = out.row
+        if out.error is not None and len(out.candidates) <= 1:
+            say(f"  {strategy} start {r['start']:>16}: failed ({out.error})")
+            return
+        say(f"  {strategy} start {r['start']:>16}: full model {_fmt(r['gamma_start'])} -> "
+            f"search {_fmt(r['gamma_search'])}, full {_fmt(r['gamma_full'])} "
+            f"({r['status']}, {r['rounds']} rounds, "
+            f"{r['iterations']} it, {r['time_s']:.1f} s)")
+
+    outcomes = run_jobs(search_job, jobs, co.executor, report)
+    candidates = [c for o in outcomes for c in o.candidates]
+    log_rows = [o.row for o in outcomes]
+    ranked = distinct(candidates)
+    if not ranked:
         raise StructureError(f"ELMO strategy {strategy}: no start stabilized the full model "
                              f"({len(candidates)} candidates)")
-    if co.polish_iter:
-        r = _local(fp, th_best, co.polish_iter, co.polish_time, solver)
-        g_pol = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
-        if g_pol <= g_best:
-            say(f"  {strategy} polish on the full model: {g_best:.5g} -> {g_pol:.5g} "
-                f"({r.iterations} it)")
-            g_best, th_best = g_pol, np.asarray(r.theta, float)
+    # polish the best distinct candidates on the full model (the search model is truncated)
+    if co.polish_iter and co.polish_candidates:
+        top = ranked[:co.polish_candidates]
+        pol = run_jobs(polish_job, [(fp, th, g, co.polish_iter, co.polish_time, margin, solver)
+                                    for g, th in top], co.executor)
+        for (g0, _), (g1, th1, info) in zip(top, pol):
+            if g1 < g0:
+                say(f"  {strategy} polish on the full model: {g0:.6g} -> {g1:.6g} "
+                    f"({info.get('iterations', 0)} it)")
+            candidates.append((g1, th1))
+        ranked = distinct(candidates)
+    g_best, th_best = ranked[0]
     synth_t = time.monotonic() - t0
     bounds, cert_t = certify_design(full, th_best, rtol=co.certify_rtol,
                                     time_limit=co.certify_time)
     lo, hi, ok = _overall(bounds)
     # the best candidate could not be certified: try the next distinct candidates (by
     # floating-point gamma) so that the reported design carries a proven bound
-    tried = 0
-    for g_c, th_c in sorted(candidates, key=lambda c: c[0]):
-        if ok or tried >= co.certify_fallbacks or not math.isfinite(g_c):
+    for g_c, th_c in ranked[1:1 + co.certify_fallbacks]:
+        if ok:
             break
-        if np.allclose(th_c, th_best, rtol=1e-9, atol=0):
-            continue
-        tried += 1
         b2, t2 = certify_design(full, th_c, rtol=co.certify_rtol, time_limit=co.certify_time)
         cert_t += t2
         lo2, hi2, ok2 = _overall(b2)
         say(f"  {strategy}: best design not certified; candidate with gamma {g_c:.6g}: "
-            f"certified {ok2}")
+            f"certified {ok2}" + (f" ({hi2:.6g})" if ok2 else ""))
         if ok2:
             th_best, g_best, bounds, lo, hi, ok = th_c, g_c, b2, lo2, hi2, ok2
     fallback = False
-    if warm is not None and warm.certified and (not ok or hi > warm.gamma_hi):
-        th_w = _stable_embedding(fp, embed_theta(warm.config, warm.theta, full), margin)
+    # nesting of the certified bounds: a richer strategy is never reported worse than an
+    # embedded simpler design that certifies
+    for w in sorted((w for w in warms if w.certified), key=lambda w: w.gamma_hi):
+        if ok and hi <= w.gamma_hi:
+            continue
+        th_w = _stable_embedding(fp, embed_theta(w.config, w.theta, full), margin)
         b2, t2 = certify_design(full, th_w, rtol=co.certify_rtol, time_limit=co.certify_time)
         cert_t += t2
         lo2, hi2, ok2 = _overall(b2)
         if ok2 and (not ok or hi2 < hi):
-            say(f"  {strategy}: certified bound {hi} above the embedded {warm.strategy} design's;"
+            say(f"  {strategy}: certified bound {hi} above the embedded {w.strategy} design's;"
                 f" keeping the embedded design ({hi2:.6g})")
             th_best, bounds, lo, hi, ok, fallback = th_w, b2, lo2, hi2, ok2, True
-            g_best = checked_gamma(fp, th_w, co.stability_margin)
+            g_best = checked_gamma(fp, th_w, margin)
     say(f"  {strategy}: gamma_perf in [{lo}, {hi}] (certified: {ok}; {synth_t:.1f} s search, "
         f"{cert_t:.1f} s certification)")
     return StrategyDesign(strategy, full, th_best, full.structure.values(th_best), float(g_best),
                           bounds, lo, hi, ok, full.mass_of(th_best), tuple(log_rows), synth_t,
-                          cert_t, None if warm is None else warm.strategy, fallback)
+                          cert_t, ",".join(w.strategy for w in warms) or None, fallback)
 
 
-# ====================================================================== Pareto front
-@dataclass(frozen=True, eq=False)
-class ParetoPoint:
-    """Best certified gamma_perf found at one fixed payload mass."""
+def _fmt(x) -> str:
+    return f"{x:9.4f}" if isinstance(x, float) else f"{str(x):>9}"
 
-    mass: float
-    gamma: float
-    gamma_lo: float | None
-    gamma_hi: float | None
-    certified: bool
-    theta: np.ndarray
 
-    def to_dict(self) -> dict:
-        return {"mass": self.mass, "gamma": _num(self.gamma), "gamma_lo": self.gamma_lo,
-                "gamma_hi": self.gamma_hi, "certified": self.certified}
+from .pareto import ParetoFront, ParetoPoint, adopt_pareto, pareto_front, pareto_job  # noqa: E402
 
 
 @dataclass(frozen=True, eq=False)
-class ParetoFront:
-    """The trade-off gamma_perf vs payload mass of one strategy."""
+class CodesignRun:
+    """Designs and trade-off fronts of :func:`codesign_all` (by strategy)."""
 
-    strategy: str
-    points: tuple
-    target: float
+    designs: dict
+    fronts: dict
     time_s: float
 
-    @property
-    def max_mass_at_target(self) -> float | None:
-        """Largest grid mass whose certified gamma_perf upper bound is ``<= target``."""
-        ok = [p.mass for p in self.points if p.certified and p.gamma_hi <= self.target]
-        return max(ok) if ok else None
 
-    def to_dict(self) -> dict:
-        return {"strategy": self.strategy, "target": self.target, "time_s": self.time_s,
-                "max_mass_at_target": self.max_mass_at_target,
-                "points": [p.to_dict() for p in self.points]}
-
-
-def pareto_front(design: StrategyDesign, *, codesign: CodesignOptions | None = None,
-                 masses: Sequence[float] | None = None, local_solver: LocalSolver | None = None,
-                 progress: Callable[[str], None] | None = None) -> ParetoFront:
-    """Re-tune ``design``'s strategy at fixed masses and certify each (the trade-off curve).
-
-    Each mass is tuned from the co-designed controller (mass channel removed, mass fixed),
-    searched on the reduced model for ``pareto_time`` seconds, polished briefly on the full
-    model, and certified on the full model (the performance channels only: hub, tip,
-    roll-off).
-    """
-    co = codesign or CodesignOptions()
-    solver = local_solver or _default_solver()
-    say = progress or (lambda msg: None)
-    t0 = time.monotonic()
-    model = design.config.model
-    lo, hi = model.config.mass_range
-    grid = list(masses) if masses is not None else list(np.linspace(lo, hi, co.pareto_masses))
-    points = []
-    theta_prev = None
-    for m in grid:
-        full = strategy_config(design.strategy, model,
-                               replace(design.config.options, tune_mass=False,
-                                       payload_mass=float(m)))
-        search = full if co.reduced_hz is None else strategy_config(
-            design.strategy, model, full.options, reduced_hz=co.reduced_hz)
-        th0 = embed_theta(design.config, design.theta, full)
-        cands = [th0] if theta_prev is None else [th0, theta_prev]
-        fp = full.problem()
-        best = min(((checked_gamma(fp, t, co.stability_margin), t) for t in cands),
-                   key=lambda c: c[0])
-        for prob in ((search.problem(), fp) if search is not full else (fp,)):
-            r = _local(prob, best[1], co.max_iter, co.pareto_time, solver)
-            g = checked_gamma(fp, r.theta, co.stability_margin) if r.stable else math.inf
-            if g < best[0]:
-                best = (g, np.asarray(r.theta, float))
-        bounds, _ = certify_design(full, best[1], rtol=co.certify_rtol,
-                                   time_limit=co.certify_time)
-        glo, ghi, ok = _overall(bounds)
-        points.append(ParetoPoint(float(m), float(best[0]), glo, ghi, ok, best[1]))
-        theta_prev = best[1]
-        say(f"  {design.strategy} Pareto: Mt = {m:6.2f} kg -> gamma_perf in [{glo}, {ghi}]")
-    return ParetoFront(design.strategy, tuple(points), co.target, time.monotonic() - t0)
+NESTED = {"I": (), "II": ("I",), "III": ("I",), "IV": ("II", "III")}
 
 
 def design_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
@@ -524,18 +495,53 @@ def design_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
                codesign: CodesignOptions | None = None,
                local_solver: LocalSolver | None = None,
                progress: Callable[[str], None] | None = None) -> dict[str, StrategyDesign]:
-    """Design the strategies in nesting order (I, II from I, III, IV from III)."""
-    out: dict[str, StrategyDesign] = {}
-    nest = {"II": "I", "IV": "III"}
+    """Design the strategies in nesting order, each seeded by the designs nested in it.
+
+    I in II and III (zero ``PD(y)`` / piezo gains), II and III in IV; see
+    :func:`design_strategy` for the certified nesting. No Pareto front: see
+    :func:`codesign_all`.
+    """
+    return codesign_all(model, strategies, options=options,
+                        codesign=replace(codesign or CodesignOptions(), pareto_masses=0),
+                        local_solver=local_solver, progress=progress).designs
+
+
+def codesign_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
+                 options: ElmoDesignOptions | None = None,
+                 codesign: CodesignOptions | None = None,
+                 local_solver: LocalSolver | None = None,
+                 progress: Callable[[str], None] | None = None) -> CodesignRun:
+    """The whole co-design: every strategy, its Pareto front, and their reconciliation.
+
+    For each strategy in nesting order (I, II, III, IV): :func:`design_strategy` seeded with
+    the (final) designs nested in it; then, if ``codesign.pareto_masses``, its
+    :func:`pareto_front` seeded with the co-design and the nested fronts, and
+    :func:`adopt_pareto` (a better certified point replaces the co-design). So the
+    co-design is never worse than a certified point of its own front (up to the ``W_Delta``
+    term, see :func:`adopt_pareto`), and the certified nesting ``gamma_II <= gamma_I``,
+    ``gamma_IV <= gamma_III`` (and ``<= gamma_II``) holds whenever the embedded designs
+    certify.
+    """
+    co = codesign or CodesignOptions()
     say = progress or (lambda msg: None)
+    t0 = time.monotonic()
+    designs: dict[str, StrategyDesign] = {}
+    fronts: dict[str, ParetoFront] = {}
     for s in ("I", "II", "III", "IV"):
         if s not in strategies:
             continue
-        warm = out.get(nest.get(s, ""))
-        say(f"strategy {s}" + (f" (warm start from {warm.strategy})" if warm else ""))
-        out[s] = design_strategy(s, model, options=options, codesign=codesign, warm=warm,
-                                 local_solver=local_solver, progress=progress)
-    return out
+        warms = [designs[n] for n in NESTED[s] if n in designs]
+        say(f"strategy {s}" + (f" (warm starts from {', '.join(w.strategy for w in warms)})"
+                               if warms else ""))
+        d = design_strategy(s, model, options=options, codesign=co, warm=warms,
+                            local_solver=local_solver, progress=progress)
+        if co.pareto_masses:
+            fronts[s] = pareto_front(d, codesign=co, local_solver=local_solver,
+                                     progress=progress,
+                                     nested=[fronts[n] for n in NESTED[s] if n in fronts])
+            d = adopt_pareto(d, fronts[s], codesign=co, progress=progress)
+        designs[s] = d
+    return CodesignRun(designs, fronts, time.monotonic() - t0)
 
 
 # ====================================================================== full-order gap

@@ -48,7 +48,8 @@ def main(argv=None) -> int:
                 t0 = time.perf_counter()
                 res = channel_bounds(strategy_config(s, model),
                                      channels=tuple(args.channels.split(",")),
-                                     time_limit=args.time_limit, conditions=conds, threads=1)
+                                     time_limit=args.time_limit, conditions=conds, threads=1,
+                                     attempt_singular=True)
                 per_strategy[(s, var)] = time.perf_counter() - t0
                 for ch, r in res.items():
                     y = r["conditions"].get("Y", {}).get("solves", {})

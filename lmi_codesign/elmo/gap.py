@@ -14,11 +14,11 @@ the feedthrough (Parrott) bound, always, and the elimination-LMI relaxations in 
 realization when they pass every trust check. On the ELMO hub and tip channels the
 disturbance does not reach the measurements directly (``D21 = 0``) and ``D11 = 1``, so the
 feedthrough bound is ``1``: no proper controller can beat the template at high frequency.
-The LMI values there are *not* trusted: the infimum of the LMIs is approached only with
-unbounded multipliers, and Clarabel stops at "optimal" points whose value depends on the
-realization (e.g. 1.016 vs 1.041 for strategy I's hub channel; on the rigid-body part alone
-it reports 1.016 and 1.048 where the exact infimum is 1, see the tests), which the
-cross-check of two realizations detects.
+The LMI values there are *not* trusted: the channels are singular (``D21 = 0``, and
+``D12`` has one row for three to six controls), the infimum of the LMIs is approached only
+with unbounded variables, and Clarabel stops at "optimal" points whose value depends on the
+realization (1.016 vs 1.041 for strategy I's calibrated hub channel; on a rigid body with
+exact infimum 1 it reports 1.016-1.05, see tests/test_fullorder_elmo.py).
 
 A computed bound is also compared with the design's own certified channel bounds: a lower
 bound above a certified ``gamma_hi`` is a proven contradiction, and the LMI part is then
@@ -37,7 +37,7 @@ __all__ = ["full_order_bound", "channel_bounds"]
 
 def channel_bounds(config, *, channels: Sequence[str] = ("hub", "tip"),
                    time_limit: float | None = 60.0, conditions: Sequence[str] = (),
-                   threads: int | None = 1) -> dict:
+                   threads: int | None = 1, attempt_singular: bool = False) -> dict:
     """Per-channel lower bounds of ``gamma_full`` of a strategy configuration.
 
     Parameters
@@ -54,6 +54,9 @@ def channel_bounds(config, *, channels: Sequence[str] = ("hub", "tip"),
         one core for the 50-state ELMO plants).
     threads : int, optional
         Solver threads.
+    attempt_singular : bool
+        Solve the LMI conditions even where the channel is singular (``D21 = 0`` on ELMO):
+        values for information only, never used as the bound.
 
     Returns
     -------
@@ -67,7 +70,7 @@ def channel_bounds(config, *, channels: Sequence[str] = ("hub", "tip"),
         if ch.name not in channels:
             continue
         b = gamma_full_modal(plant, conditions=tuple(conditions), time_limit=time_limit,
-                             threads=threads)
+                             threads=threads, attempt_singular=attempt_singular)
         out[ch.name] = {"gamma": b.gamma, "method": b.details["method"],
                         "feedthrough": b.details["feedthrough"], "reason": b.reason,
                         "n_states": plant.system.n_states, "time_s": b.time_s,

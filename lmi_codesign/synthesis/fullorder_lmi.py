@@ -40,6 +40,7 @@ import numpy as np
 
 from ..lmi.solve import solve_detailed
 from .affine_lft import jacobi_max_eig
+from .fullorder import _lmis, ga_data
 
 __all__ = ["LmiSolution", "solve_conditions", "CONDITIONS"]
 
@@ -62,7 +63,8 @@ class LmiSolution:
     dual_gap_infeasible : float or None
         ``<grad, v*>`` (see the module docstring), relative to ``gamma``.
     dual_psd : float or None
-        Smallest Jacobi-scaled eigenvalue of the multipliers (``>= -1e-8`` expected).
+        Smallest eigenvalue of the multipliers relative to their largest (``>= -1e-8``
+        expected).
     attained : bool
         The primal point passes a floating-point check of its LMIs at ``gamma (1 + rtol)``.
     time_s : float
@@ -134,7 +136,22 @@ def _lagrangian(data, which, duals, v):
     return val
 
 
-def solve_conditions(data, which: str, *, margin: float = 1e-9, rtol: float = 1e-5,
+def _projected_check(data, which, R, S, gamma) -> bool:
+    """Floating-point check of the projected LMIs (and ``R, S >= 0`` or coupling) at gamma."""
+    n = data[0].shape[0]
+    N12, N21 = ga_data(data)
+    Rm = R if R is not None else np.zeros((n, n))
+    Sm = S if S is not None else np.zeros((n, n))
+    L1, L2, L3 = _lmis(data, Rm, Sm, gamma, N12, N21)
+    tests = ([L1] if which in ("X", "full") else []) + ([L2] if which in ("Y", "full") else [])
+    if not all(jacobi_max_eig(L) < 0.0 for L in tests if L.shape[0]):
+        return False
+    P = 0.5 * (L3 + L3.T) if which == "full" else (Rm if which == "X" else Sm)
+    ev = np.linalg.eigvalsh(P)
+    return bool(ev[0] >= -1e-8 * max(float(ev[-1]), 1.0))
+
+
+def solve_conditions(data, which: str, *, margin: float = 1e-7, rtol: float = 1e-5,
                      time_limit: float | None = None, solver: str = "CLARABEL",
                      solver_options: dict | None = None) -> LmiSolution:
     """``min gamma`` subject to the ``which`` conditions (module docstring), Finsler form.
@@ -170,29 +187,23 @@ def solve_conditions(data, which: str, *, margin: float = 1e-9, rtol: float = 1e
         if var is not None:
             val = np.asarray(var.value, dtype=float)
             v[name] = 0.5 * (val + val.T) if val.ndim == 2 else float(val)
-    # floating-point check of the primal point a hair above its value
-    chk = dict(v, g=v["g"] * (1.0 + rtol) + rtol * 1e-300)
-    H1, H2 = _mats(data, chk.get("R"), chk.get("S"), chk["g"], chk.get("s1", 0.0),
-                   chk.get("s2", 0.0))
-    attained = all(-jacobi_max_eig(-H) > 0.0 for H in (H1, H2) if H is not None)
-    if which == "full":
-        L3 = _coupling(v["R"], v["S"], n)
-        lam = float(np.linalg.eigvalsh(L3)[0])
-        attained = attained and lam > -1e-8 * max(1.0, float(np.max(np.abs(np.diag(L3)))))
-    else:
-        P = v["R"] if which == "X" else v["S"]
-        attained = attained and float(np.linalg.eigvalsh(P)[0]) >= -1e-8 * max(
-            1.0, float(np.max(np.abs(np.diag(P)))))
-    # dual value and its consistency
-    duals, psd = {}, math.inf
+    # floating-point check of the primal point a hair above its value, in the *projected*
+    # form (no multiplier sigma: the Finsler form's sigma b b' dominates the rounding)
+    attained = _projected_check(data, which, v.get("R"), v.get("S"), v["g"] * (1.0 + rtol))
+    # dual value and its consistency (PSD relative to the largest multiplier: they share the
+    # normalization tr(E Z) = 1, and a near-zero multiplier is mostly rounding)
+    duals = {}
     try:
         for key, cn in zip(keys, cons):
             Z = np.asarray(cn.dual_value, dtype=float)
-            Z = 0.5 * (Z + Z.T)
-            duals[key] = Z
-            psd = min(psd, -jacobi_max_eig(-Z) if Z.size else math.inf)
+            duals[key] = 0.5 * (Z + Z.T)
     except (TypeError, ValueError):
         duals = {}
+    psd = math.inf
+    if duals:
+        evs = [np.linalg.eigvalsh(Z) for Z in duals.values() if Z.size]
+        top = max(float(e[-1]) for e in evs)
+        psd = min(float(e[0]) for e in evs) / max(top, 1e-300)
     dual = gap_inf = None
     if duals:
         zero = {"g": 0.0, "R": None if R is None else np.zeros((n, n)),

@@ -16,14 +16,18 @@ order and structure) of that plant:
    (full-information) and Y-only (full-control) relaxations and the coupled conditions.
    Strict feasibility of the LMIs at ``gamma`` is *necessary* for a controller with
    ``||T|| < gamma`` (the strict bounded-real lemma needs no minimality), so the infimum of
-   each is ``<= gamma_full``. A computed value counts only if it is *trustworthy*: solver
-   status OPTIMAL; primal point passing a floating-point check at ``gamma (1 + rtol)``;
-   multipliers PSD (Jacobi-scaled eigenvalue ``>= -1e-8``) and dual-feasible enough that
-   ``|<grad, v*>| <= agree_rtol gamma`` (:mod:`.fullorder_lmi`); primal and dual values within
+   each is ``<= gamma_full``. A computed value counts only if it is *trustworthy*: the
+   problem is regular for that condition (:func:`regularity`: ``D12`` of full column rank
+   for X, ``D21`` of full row rank for Y; singular problems have LMI infima that are not
+   attained, and Clarabel's "optimal" values on them were 1.6-5 % too high on a rigid body
+   with exact infimum 1, with every other check below passing); solver status OPTIMAL;
+   primal point passing a floating-point check (projected form) at ``gamma (1 + rtol)``;
+   multipliers PSD (smallest eigenvalue ``>= -1e-6`` times the largest) and dual-feasible
+   enough that ``|<grad, v*>| <= agree_rtol gamma`` (:mod:`.fullorder_lmi`); primal and dual values within
    ``agree_rtol``; and a second solve on a differently scaled realization (other state
    scaling and a time scaling ``s -> alpha s``, which leaves ``gamma_full`` unchanged) agreeing
    within ``agree_rtol``. The value used is the smallest of the primal and dual values of both
-   solves, rounded down by ``rtol``.
+   solves, rounded down by ``agree_rtol`` (the accuracy that was checked).
 
 The reported bound is the largest trustworthy one; ``gamma_ff`` is always available, so the
 result is always a defensible lower bound (possibly only the feedthrough one). When the
@@ -127,15 +131,46 @@ def modal_realization(raw, mode: str = "balanced"):
     if mode == "alt":
         lam = np.abs(np.linalg.eigvals(A))
         lam = lam[lam > 1e-9 * max(lam.max(initial=0.0), 1e-300)]
-        if lam.size:
-            alpha = 2.0 ** round(math.log2(math.sqrt(lam.min() * lam.max())))
-            A, B1, B2 = A / alpha, B1 / alpha, B2 / alpha
+        alpha = 2.0 ** round(math.log2(math.sqrt(lam.min() * lam.max()))) if lam.size else 1.0
+        if alpha == 1.0:
+            alpha = 4.0  # the second realization must differ from the first
+        A, B1, B2 = A / alpha, B1 / alpha, B2 / alpha
     return (A, B1, B2, C1, C2, D11, D12, D21), a * b
+
+
+def regularity(raw, which: str, tol: float = 1e-6) -> str | None:
+    """Why the ``which`` conditions are singular (None if regular).
+
+    (X) needs ``D12`` of full column rank, (Y) ``D21`` of full row rank, with the smallest
+    singular value above ``tol`` after normalizing the control columns of ``[B2; D12]`` and
+    the measurement rows of ``[C2, D21]``. In singular problems the LMI infimum is in general
+    not attained (it needs unbounded ``R``, ``S`` or multipliers) and interior-point solvers
+    stop at "optimal" values above it (the tests show 1.6-5 % on a rigid body whose exact
+    infimum is 1), which no check of the solver output detects reliably.
+    """
+    A, B1, B2, C1, C2, D11, D12, D21 = raw
+    out = []
+    if which in ("X", "full") and B2.shape[1]:
+        cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
+        cu[cu == 0] = 1.0
+        sv = np.linalg.svd(D12 / cu, compute_uv=False) if D12.size else np.zeros(0)
+        if D12.shape[0] < D12.shape[1] or sv.size < D12.shape[1] or sv.min() < tol:
+            out.append(f"D12 ({D12.shape[0]}x{D12.shape[1]}) is not of full column rank")
+    if which in ("Y", "full") and C2.shape[0]:
+        ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
+        ry[ry == 0] = 1.0
+        sv = np.linalg.svd(D21 / ry[:, None], compute_uv=False) if D21.size else np.zeros(0)
+        if D21.shape[1] < D21.shape[0] or sv.size < D21.shape[0] or sv.min() < tol:
+            out.append(f"D21 ({D21.shape[0]}x{D21.shape[1]}) is not of full row rank")
+    return "; ".join(out) if out else None
 
 
 def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_options):
     """Solve one condition on two realizations; ``(value or None, reason, details)``."""
     sols, reasons = [], []
+    singular = regularity(raw, which)
+    if singular:
+        reasons.append(f"singular problem ({singular}): values not trusted")
     for mode in (("balanced", "alt") if cross_check else ("balanced",)):
         left = time_left()
         if left <= 1.0:
@@ -167,7 +202,7 @@ def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_o
         if sol.dual is None or not math.isfinite(sol.dual):
             reasons.append(f"{mode}: no dual value")
             continue
-        if sol.dual_psd is None or sol.dual_psd < -1e-8:
+        if sol.dual_psd is None or sol.dual_psd < -1e-6:
             reasons.append(f"{mode}: multipliers not PSD ({sol.dual_psd})")
         if abs(sol.dual_gap_infeasible or 0.0) > agree_rtol:
             reasons.append(f"{mode}: multipliers not dual feasible (gap share "
@@ -179,11 +214,13 @@ def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_o
     if cross_check and len(lows) == 2 and abs(lows[0] - lows[1]) > agree_rtol * max(
             abs(lows[0]), 1e-300):
         reasons.append(f"realizations disagree ({lows[0]:.6g} vs {lows[1]:.6g})")
-    if cross_check and len(lows) < 2 and not reasons:
+    if cross_check and len(lows) < 2 and not any("realization" in r for r in reasons):
         reasons.append("no second realization to cross-check")
     if not lows:
         return None, "; ".join(reasons) or "not solved", det, sols
-    value = max(0.0, min(lows) * (1.0 - rtol))
+    # rounded down by the agreement tolerance: the accuracy actually checked (on a regular
+    # random plant the Finsler-form values were 5e-5 above the projected-form optimum)
+    value = max(0.0, min(lows) * (1.0 - max(rtol, agree_rtol)))
     det["value"] = value
     return (value if not reasons else None), ("ok" if not reasons else "; ".join(reasons)), \
         det, sols
@@ -193,7 +230,8 @@ def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
                      y: Sequence[str] | None = None, conditions: Sequence[str] = ("Y", "X"),
                      time_limit: float | None = 60.0, rtol: float = 1e-5,
                      agree_rtol: float = 1e-3, cross_check: bool = True,
-                     threads: int | None = 1) -> FullOrderBound:
+                     threads: int | None = 1, attempt_singular: bool = False
+                     ) -> FullOrderBound:
     """The largest trustworthy lower bound of ``gamma_full`` for one channel plant.
 
     Parameters
@@ -212,6 +250,9 @@ def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
         Solve each condition on a second realization (required for trust).
     threads : int, optional
         Solver threads (Clarabel ``max_threads``; None = solver default).
+    attempt_singular : bool
+        Also solve conditions that :func:`regularity` finds singular (their values are
+        reported in the details, never used as the bound).
 
     Returns
     -------
@@ -238,6 +279,12 @@ def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
         if time_left() <= 1.0:
             per[which] = {"reason": "skipped: no time left"}
             reasons.append(f"{which}: skipped (time)")
+            continue
+        singular = regularity(raw, which)
+        if singular and not attempt_singular:
+            per[which] = {"value": None, "reason": f"singular problem ({singular}): not solved",
+                          "solves": {}}
+            reasons.append(f"{which}: singular ({singular})")
             continue
         value, why, det, sols = _condition(raw, which, rtol=rtol, agree_rtol=agree_rtol,
                                            time_left=time_left, cross_check=cross_check,

@@ -86,8 +86,9 @@ def real_modal_form(A: np.ndarray, *, zero_tol: float = 1e-9, max_residual: floa
     ----------
     A : ndarray, shape (n, n)
     zero_tol : float
-        Eigenvalues with ``|lambda| <= zero_tol * ||A||_1`` form the leading cluster ``A_0``
-        (kept as one block: it may be defective).
+        Eigenvalues with ``|lambda| <= max(zero_tol rho(A), 100 sqrt(eps ||A||_1))`` form the
+        leading cluster ``A_0`` (kept as one block: it may be defective, and a rounded Jordan
+        block splits by ~ ``sqrt(eps ||A||)``).
     max_residual : float
         Largest accepted relative off-block residual.
     max_cond : float
@@ -106,8 +107,11 @@ def real_modal_form(A: np.ndarray, *, zero_tol: float = 1e-9, max_residual: floa
     if n == 0:
         e = np.zeros((0, 0))
         return ModalForm(e, e, e, (0,), 0.0, 1.0)
+    # near-zero cluster: relative to the spectral radius, and above the split of a rounded
+    # Jordan block (~ sqrt(eps ||A||))
+    rho = float(np.max(np.abs(np.linalg.eigvals(A))))
     norm1 = float(np.linalg.norm(A, 1))
-    thr = zero_tol * max(norm1, 1e-300)
+    thr = max(zero_tol * rho, 100.0 * np.sqrt(np.finfo(float).eps * norm1), 1e-300)
     Ts, Z, k = sla.schur(A, output="real", sort=lambda re, im: abs(complex(re, im)) <= thr)
     A11, A12, A22 = Ts[:k, :k], Ts[:k, k:], Ts[k:, k:]
     X = (sla.solve_sylvester(A11, -A22, -A12) if k and k < n else np.zeros((k, n - k)))

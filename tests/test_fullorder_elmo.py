@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from lmi_codesign.norms import hinf_norm
@@ -23,8 +24,6 @@ def _flexible_A(rng, modes=6):
     for w in np.geomspace(1.0, 1e4, modes):
         z = 10 ** rng.uniform(-3.5, -2)
         blocks.append(np.array([[0.0, 1.0], [-w * w, -2 * z * w]]))
-    import scipy.linalg as sla
-
     Ad = sla.block_diag(*blocks)
     Q = 0.3 * rng.standard_normal(Ad.shape) + np.eye(Ad.shape[0])
     return Q @ Ad @ np.linalg.inv(Q)
@@ -140,12 +139,17 @@ def test_elmo_channels_feedthrough_bound():
     from lmi_codesign.elmo.strategies import strategy_config
     from lmi_codesign.models import build_elmo
 
-    res = channel_bounds(strategy_config("I", build_elmo(variant="calibrated")))
+    cfg = strategy_config("I", build_elmo(variant="calibrated"))
+    res = channel_bounds(cfg)
     assert set(res) == {"hub", "tip"}
     for r in res.values():
         assert r["n_states"] >= 50
         assert r["method"] == "feedthrough" and r["trustworthy"]
         assert r["gamma"] == pytest.approx(1.0, rel=1e-9) and r["gamma"] <= 1.0
+    # the Y relaxation is singular there (D21 = 0): skipped, not solved, with the reason
+    res = channel_bounds(cfg, channels=("hub",), conditions=("Y",))
+    assert "singular" in res["hub"]["conditions"]["Y"]["reason"]
+    assert res["hub"]["gamma"] == pytest.approx(1.0, rel=1e-9)
 
 
 class _Chan:

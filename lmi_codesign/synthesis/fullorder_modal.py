@@ -23,8 +23,8 @@ order and structure) of that plant:
    with exact infimum 1, with every other check below passing); solver status OPTIMAL;
    primal point passing a floating-point check (projected form) at ``gamma (1 + rtol)``;
    multipliers PSD (smallest eigenvalue ``>= -1e-6`` times the largest) and dual-feasible
-   enough that ``|<grad, v*>| <= agree_rtol gamma`` (:mod:`.fullorder_lmi`); primal and dual values within
-   ``agree_rtol``; and a second solve on a differently scaled realization (other state
+   enough that ``|<grad, v*>| <= agree_rtol gamma`` (:mod:`.fullorder_lmi`); primal and dual
+   values within ``agree_rtol``; and a second solve on a differently scaled realization (other state
    scaling and a time scaling ``s -> alpha s``, which leaves ``gamma_full`` unchanged) agreeing
    within ``agree_rtol``. The value used is the smallest of the primal and dual values of both
    solves, rounded down by ``agree_rtol`` (the accuracy that was checked).
@@ -49,7 +49,7 @@ import scipy.linalg as sla
 from ..errors import ModelError
 from ..systems import Plant
 from .fullorder import FullOrderBound, _blocks
-from .fullorder_lmi import CONDITIONS, LmiSolution, solve_conditions
+from .fullorder_lmi import CONDITIONS, solve_conditions
 from .modal import real_modal_form
 
 __all__ = ["feedthrough_bound", "modal_realization", "gamma_full_modal"]

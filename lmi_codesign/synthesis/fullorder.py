@@ -44,6 +44,14 @@ is a lower bound of the infimum; in singular problems the infimum is not attaine
 primal value only approaches it), rounded down by ``rtol`` (solver tolerance); the primal and
 dual values must agree within ``agree_rtol`` too.
 
+Singular problems (``D12`` not of full column rank or ``D21`` not of full row rank) have LMI
+infima that are in general not attained; interior-point solvers then stop at "optimal" values
+*above* the infimum, with primal and dual agreeing (a rigid body with exact infimum 1 gave
+1.016-1.05, ``tests/test_fullorder_elmo.py``), so treat a trustworthy flag from this module
+on a singular plant with care. Large, lightly damped plants (ELMO: 50 states, solver errors
+and time limits here) and the singularity test are handled by :mod:`.fullorder_modal`
+(modal realization, Finsler-form LMIs, Parrott feedthrough bound).
+
 Multi-channel objectives: the full-order optimum of the *stacked* channels (one controller for
 all ``w_j -> z_j`` at once) bounds ``||diag-stacked T||``, which can exceed ``max_j ||T_j||``:
 it is NOT a lower bound of ``max_j ||T_j||``. What is a lower bound: ``max_j gamma_full(P_j)``,

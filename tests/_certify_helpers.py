@@ -50,7 +50,13 @@ def second_order_peak(zeta: float) -> float:
 def sweep_norm(sys: System, n: int = 2000) -> float:
     """Independent lower estimate of ``||G||_inf``: a dense log sweep around the poles refined
     by a bounded scalar maximization at the best grid points (every value is an attained
-    ``sigma_max``, so the result never exceeds the true norm)."""
+    ``sigma_max``, so the result never exceeds the true norm -- up to the floating-point error
+    of evaluating ``G(j w)``, about 1e-10 relative near a pole with damping 1e-6)."""
+    return sweep_peak(sys, n)[0]
+
+
+def sweep_peak(sys: System, n: int = 2000) -> tuple[float, float]:
+    """:func:`sweep_norm` with the frequency where it was attained (``inf`` for ``D``)."""
     poles = sys.poles()
     mags = np.abs(poles[np.abs(poles) > 0]) if poles.size else np.array([1.0])
     lo = np.log10(max(mags.min() if mags.size else 1.0, 1e-300)) - 3
@@ -62,14 +68,19 @@ def sweep_norm(sys: System, n: int = 2000) -> float:
         return float(np.linalg.norm(sys.evaluate(1j * w), 2))
 
     vals = np.array([smax(w) for w in grid])
-    best = float(max(vals.max(), np.linalg.norm(sys.D, 2) if sys.D.size else 0.0))
+    k = int(np.argmax(vals))
+    best = (float(vals[k]), float(grid[k]))
+    d_norm = float(np.linalg.norm(sys.D, 2)) if sys.D.size else 0.0
+    if d_norm > best[0]:
+        best = (d_norm, np.inf)
     for k in np.argsort(vals)[-5:]:
         a = grid[max(k - 1, 0)]
         b = grid[min(k + 1, grid.size - 1)]
         if b > a:
             r = minimize_scalar(lambda w: -smax(w), bounds=(a, b), method="bounded",
                                 options={"xatol": 1e-14 * max(b, 1e-300)})
-            best = max(best, -float(r.fun))
+            if -float(r.fun) > best[0]:
+                best = (-float(r.fun), float(r.x))
     return best
 
 

@@ -211,10 +211,12 @@ def test_lmi_fallback_when_riccati_gives_nothing(monkeypatch):
     from lmi_codesign.certify import bounds
 
     monkeypatch.setattr(bounds.RiccatiCandidates, "solve", lambda self, *a, **k: None)
-    b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3))
+    b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3,
+                                                                        modal_route=False))
     assert b.certified and b.method == "lmi" and second_order_peak(0.2) <= b.gamma_hi
     monkeypatch.setattr(bounds, "_lmi_candidate", lambda *a, **k: None)
-    b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3))
+    b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3,
+                                                                        modal_route=False))
     assert not b.certified and b.stable is None and b.gamma_lo > 0 and "no candidate" in b.reason
 
 

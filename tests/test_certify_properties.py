@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from lmi_codesign.certify import certify_system
 from lmi_codesign.systems import System
 
-from _certify_helpers import exact_gain_squared, sweep_norm
+from _certify_helpers import exact_gain_squared, sweep_peak
 
 KINDS = ("dense", "modal_1e-3", "scaled", "near_axis", "feedthrough")
 
@@ -72,13 +72,19 @@ def test_certified_interval_brackets_the_norm(seed, kind):
     sys = random_system(seed, kind)
     b = certify_system(sys)
     if b.certified:
-        ref = sweep_norm(sys, n=400)
-        assert b.stable is True
-        assert ref <= b.gamma_hi, (sys.name, ref, b.gamma_hi)
-        assert 0.0 <= b.gamma_lo <= b.gamma_hi
-        # independent exact check of the lower bound (Fractions, not python-flint)
         from fractions import Fraction
 
+        ref, w_ref = sweep_peak(sys, n=400)
+        assert b.stable is True
+        if ref > b.gamma_hi:
+            # the float sweep can overshoot by its rounding error (up to ~1e-7 relative seen
+            # near a pole with damping 1e-6): decide exactly (Fractions) where it was found
+            G = sys.evaluate(1j * w_ref) if np.isfinite(w_ref) else sys.D.astype(complex)
+            v = np.linalg.svd(G)[2][0].conj()
+            g2 = exact_gain_squared(sys, w_ref, v)
+            assert g2 <= Fraction(b.gamma_hi) ** 2, (sys.name, ref, b.gamma_hi)
+        assert 0.0 <= b.gamma_lo <= b.gamma_hi
+        # independent exact check of the lower bound (Fractions, not python-flint)
         if b.gamma_lo > 0:
             g2 = exact_gain_squared(sys, b.peak_frequency, b.lower_vector)
             assert Fraction(b.gamma_lo) ** 2 <= g2

@@ -14,6 +14,11 @@
    (:func:`lmi_codesign.certify.exact.brl_holds`); this also proves stability. The inflation
    ``delta`` starts at half the target, grows geometrically until a candidate verifies, then
    is tightened by bisection (in ``log delta``) between the last failure and the last success;
+   When the balanced realization gives nothing at an inflation, the same equation is solved in
+   a scaled real modal realization (:mod:`lmi_codesign.certify.modal`: stiff loops with
+   ill-conditioned eigenvectors and slow, nearly unobservable modes), the candidate is mapped
+   back exactly and proven with the inverse modal transformation as a congruence hint
+   (``method = "riccati-modal"``);
 4. optionally (small systems) a candidate from the KYP LMI (:mod:`lmi_codesign.lmi.kyp`) when
    the Riccati route verifies nothing.
 
@@ -37,6 +42,7 @@ from ..errors import DimensionError
 from ..norms import hamiltonian_crossings, hinf_norm, sigma_max
 from ..systems import System
 from . import exact
+from .modal import ModalCandidates
 from .riccati import RiccatiCandidates
 
 __all__ = ["CertifyOptions", "GammaBound", "certify_system", "certify_exact"]
@@ -72,6 +78,11 @@ class CertifyOptions:
     lmi_fallback_states : int
         Try the KYP LMI when the Riccati route fails and the system has at most this many
         states (default 24; 0 disables; needs cvxpy + Clarabel).
+    modal_route : bool
+        When the balanced realization gives no verified candidate at an inflation, try the
+        Riccati candidate of a scaled real modal realization, mapped back exactly, with its
+        inverse transformation as a congruence hint of the definiteness tests
+        (:mod:`lmi_codesign.certify.modal`; default True).
     """
 
     target_rtol: float = 1e-6
@@ -82,6 +93,7 @@ class CertifyOptions:
     prec: int = exact.DEFAULT_PREC
     lmi_fallback_states: int = 24
     newton_steps: int = 3
+    modal_route: bool = True
 
     def __post_init__(self) -> None:
         if not (self.target_rtol > 0 and math.isfinite(self.target_rtol)):
@@ -121,7 +133,7 @@ class GammaBound:
     peak_frequency : float
         Frequency (rad/s) of ``gamma_lo`` (``inf`` for the feedthrough, ``nan`` if unstable).
     method : str
-        How ``gamma_hi`` was proven (``"riccati"``, ``"lmi"``) or ``"none"``.
+        How ``gamma_hi`` was proven (``"riccati"``, ``"riccati-modal"``, ``"lmi"``) or ``"none"``.
     time_s : float
         Wall-clock time of the certification.
     reason : str
@@ -145,6 +157,10 @@ class GammaBound:
         Ball precision (bits) of the successful verification.
     exact_system : tuple of fmpq_mat or None
         The exact ``(A, B, C, D)`` that was certified.
+    congruence : numpy.ndarray or None
+        The float matrix ``G`` (``n x n``) used as a congruence hint by the definiteness tests
+        (``G^T P G > 0`` and ``diag(G, I)^T M diag(G, I) < 0`` were proven, which is
+        equivalent to ``P > 0`` and ``M < 0`` for any ``G``); None when not needed.
     """
 
     certified: bool
@@ -163,6 +179,7 @@ class GammaBound:
     attempts: int = 0
     prec: int = exact.DEFAULT_PREC
     exact_system: tuple | None = field(default=None, repr=False)
+    congruence: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def P(self) -> np.ndarray | None:
@@ -243,34 +260,68 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
         gamma_hat = _fallback_scale(approx)
     cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat, opts.prec)
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
-    state = {"attempts": 0}
+    # routes: the balanced realization first; the modal realization (built on first need)
+    # after it, or first once it has produced the last verified candidate. A route that failed
+    # at some inflation is not tried again at a smaller one (a larger inflation is easier).
+    state = {"attempts": 0, "modal": None, "modal_ok": opts.modal_route, "prefer": 0,
+             "failed": [0.0, 0.0]}
 
-    def check(terms: list[np.ndarray], gamma: float):
+    def check(terms: list[np.ndarray], gamma: float, G: np.ndarray | None):
         P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
         state["attempts"] += 1
         for prec in (opts.prec, 2 * opts.prec):
-            pos, neg = exact.brl_holds(*data, P, gamma, prec=prec)
+            pos, neg = exact.brl_holds(*data, P, gamma, prec=prec, congruence=G)
             if pos and neg:
                 return prec
             if not pos:
                 break
         return 0
 
+    def modal_route(g_hat: float):
+        if state["modal"] is None and state["modal_ok"]:
+            try:
+                state["modal"] = ModalCandidates(approx.A, approx.B, approx.C, approx.D, data,
+                                                 g_hat, opts.prec)
+            except ValueError as exc:
+                log.info("certify: no modal route (%s)", exc)
+                state["modal_ok"] = False
+        return state["modal"]
+
     def attempt(delta: float, g_hat: float, w: float, vec: np.ndarray):
         gamma = g_hat * (1.0 + delta)
+        order = (1, 0) if state["prefer"] else (0, 1)
+        for route in order:
+            if delta <= state["failed"][route]:
+                continue
+            gen = cands if route == 0 else modal_route(g_hat)
+            if gen is None:
+                continue
+            got = _attempt_route(gen, route, gamma, delta, w, vec)
+            if got is not None:
+                state["prefer"] = route
+                return got
+            state["failed"][route] = max(state["failed"][route], delta)
+        return None
+
+    def _attempt_route(gen, route: int, gamma: float, delta: float, w: float,
+                       vec: np.ndarray):
+        G = None if route == 0 else gen.congruence
         for r_a, r_e in _SPLITS:
-            alpha, eps = cands.regularization(gamma, delta, w, vec, r_a, r_e)
-            X = cands.solve(gamma, alpha, eps)
+            if out_of_time():
+                return None
+            alpha, eps = gen.regularization(gamma, delta, w, vec, r_a, r_e)
+            X = gen.solve(gamma, alpha, eps)
             if X is None:
                 continue
             terms = [X]
             for step in range(opts.newton_steps + 1):
-                got = check(terms, gamma)
+                P_terms = terms if route == 0 else gen.to_original(terms)
+                got = check(P_terms, gamma, G) if P_terms else 0
                 if got:
-                    return gamma, tuple(terms), got
+                    return gamma, tuple(P_terms), got, G
                 if step == opts.newton_steps or out_of_time():
                     break
-                dX = cands.refine(terms, gamma, alpha, eps)
+                dX = gen.refine(terms, gamma, alpha, eps)
                 if dX is None:
                     break
                 terms.append(dX)
@@ -279,9 +330,10 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
     def out_of_time() -> bool:
         return deadline is not None and time.perf_counter() > deadline
 
-    best = None  # (delta, gamma, X, prec)
+    best = None  # (delta, gamma, P_terms, prec, congruence)
     failed = 0.0
     lo_w, lo_v, restarts = w_peak, v, 0
+    pole_search_done = False
     delta = 0.5 * opts.target_rtol
     while delta <= opts.max_inflation and not out_of_time():
         got = attempt(delta, gamma_hat, w_peak, v)
@@ -292,6 +344,10 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
         failed = delta
         bigger = (_higher_peak(approx, gamma_hat * (1.0 + delta)) if restarts < _MAX_RESTARTS
                   else None)
+        if bigger is None and not pole_search_done:
+            # the Hamiltonian test can miss a crossing of a stiff loop: look near the poles
+            pole_search_done = True
+            bigger = _pole_peak(approx, gamma_hat * (1.0 + delta))
         if bigger is not None and bigger[0] > gamma_hat * (1.0 + 0.5 * delta):
             # the estimate missed a peak: restart from the better one. The proven lower bound
             # and its witness (frequency, vector) change only together, and only upwards.
@@ -302,6 +358,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
                 gamma_lo, lo_w, lo_v = new_lo, w_peak, v
             cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat,
                                       opts.prec)
+            state["failed"] = [0.0, 0.0]  # the modal basis does not depend on the level
             delta, failed = 0.5 * opts.target_rtol, 0.0
             note(f"certify: a higher peak {gamma_hat:.12g} at {w_peak:.6g} rad/s was found")
             continue
@@ -317,7 +374,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
                 best = (mid,) + got
             else:
                 lo = mid
-    method = "riccati"
+    method = "riccati" if best is None or best[4] is None else "riccati-modal"
     if best is None and 0 < approx.n_states <= opts.lmi_fallback_states and not out_of_time():
         left = None if deadline is None else max(1.0, deadline - time.perf_counter())
         lmi = _lmi_candidate(data, approx, gamma_hat, opts, left)
@@ -339,14 +396,14 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
                           "unstable, or out of time)",
                           gamma_hat=gamma_hat, lower_vector=lo_v, attempts=state["attempts"],
                           exact_system=data)
-    delta, gamma_hi, terms, prec = best
+    delta, gamma_hi, terms, prec, congruence = best
     reached = gamma_lo > 0 and gamma_hi / gamma_lo - 1.0 <= opts.target_rtol
     reason = ("certified" + ("" if reached else f"; target {opts.target_rtol:.1e} not reached"))
     return GammaBound(True, True, gamma_lo, gamma_hi, lo_w, method, elapsed, reason,
                       P_terms=tuple(terms),
                       gamma_hat=gamma_hat, lower_vector=lo_v, inflation=gamma_hi / gamma_hat - 1.0,
                       stability_proof="bounded-real inequality", attempts=state["attempts"],
-                      prec=prec, exact_system=data)
+                      prec=prec, exact_system=data, congruence=congruence)
 
 
 def _lower_bound(data, w: float, v: np.ndarray, prec: int) -> float:
@@ -381,9 +438,51 @@ def _higher_peak(sys: System, gamma: float):
     return best
 
 
+def _pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40):
+    """A peak above ``gamma`` near a lightly damped pole (estimate, frequency, v), or None.
+
+    ``sigma_max`` is maximized (golden section in ``log w``) between ``|Im p|`` and ``|p|``
+    (widened by the damping) for the ``max_poles`` least damped poles. Floating point only:
+    a found peak restarts the search, whose lower bound is then proven as usual.
+    """
+    try:
+        poles = np.linalg.eigvals(sys.A)
+    except np.linalg.LinAlgError:
+        return None
+    poles = poles[np.isfinite(poles) & (poles.imag >= 0) & (np.abs(poles) > 0)]
+    if poles.size == 0:
+        return None
+    zeta = -poles.real / np.abs(poles)
+    best = None
+
+    def sig(lw: float):
+        return sigma_max(sys, float(math.exp(lw)))
+
+    for p in poles[np.argsort(zeta)[:max_poles]]:
+        lo_w, hi_w = abs(p.imag), abs(p)
+        lo_w = max(lo_w, hi_w * 1e-3) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
+        a, b = math.log(lo_w), math.log(hi_w * (1.0 + min(0.5, 2.0 * float(-p.real / abs(p)))))
+        r = 0.5 * (math.sqrt(5.0) - 1.0)
+        c, d = b - r * (b - a), a + r * (b - a)
+        fc, fd = sig(c), sig(d)
+        for _ in range(steps):
+            if fc[0] >= fd[0]:
+                b, d, fd = d, c, fc
+                c = b - r * (b - a)
+                fc = sig(c)
+            else:
+                a, c, fc = c, d, fd
+                d = a + r * (b - a)
+                fd = sig(d)
+        top, lw = (fc, c) if fc[0] >= fd[0] else (fd, d)
+        if best is None or top[0] > best[0]:
+            best = (top[0], float(math.exp(lw)), top[2])
+    return best if best is not None and best[0] > gamma else None
+
+
 def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
                    time_left: float | None = None):
-    """The KYP LMI route (cvxpy imported only here); returns (delta, gamma, X, prec) or None."""
+    """The KYP LMI route (cvxpy imported only here); (delta, gamma, P_terms, prec, None) or None."""
     try:
         from ..lmi.kyp import brl_analysis
     except ImportError:  # pragma: no cover - cvxpy is a dependency
@@ -404,7 +503,7 @@ def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
             for prec in (opts.prec, 2 * opts.prec):
                 pos, neg = exact.brl_holds(*data, X, gamma, prec=prec)
                 if pos and neg:
-                    return gamma / gamma_hat - 1.0, gamma, (X,), prec
+                    return gamma / gamma_hat - 1.0, gamma, (X,), prec, None
     return None
 
 

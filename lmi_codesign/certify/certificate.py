@@ -103,6 +103,8 @@ class Certificate:
                             "statement": "gamma_lo <= ||G(j omega) v|| / ||v|| <= ||G||_inf"},
             "metadata": dict(self.metadata),
         }
+        if b.congruence is not None:
+            doc["upper_bound"]["congruence"] = fmt.encode_matrix(b.congruence)
         return fmt.seal(doc)
 
     def to_json(self, indent: int | None = 1) -> str:

@@ -236,12 +236,19 @@ def _frobenius_sq_upper(m: arb_mat) -> arb:
     return total
 
 
-def positive_definite(S: arb_mat, stages: int = 3) -> bool:
+def positive_definite(S: arb_mat, stages: int = 3, congruence: np.ndarray | None = None
+                      ) -> bool:
     """Rigorous test that the exact symmetric matrix enclosed by ``S`` is positive definite.
 
     Returns ``True`` only when proven (see the module docstring); ``False`` means *not proven*
     (the matrix may still be definite, e.g. too ill-conditioned at this precision). The exact
     matrix must be symmetric; ``S`` itself may be a non-symmetric enclosure of it.
+
+    ``congruence`` is an optional square float matrix ``G`` (taken as exact): the test is then
+    run on ``G^T S G`` (computed in ball arithmetic). This is sound for *any* ``G``: if
+    ``G^T S G > 0`` then ``G x != 0`` for every ``x != 0`` (``G`` is nonsingular), and
+    ``S > 0`` by Sylvester's law of inertia. A good ``G`` (e.g. the inverse of a modal
+    transformation) removes an ill-conditioning that a float Cholesky cannot handle.
     """
     n = S.nrows()
     if S.ncols() != n:
@@ -249,6 +256,13 @@ def positive_definite(S: arb_mat, stages: int = 3) -> bool:
     if n == 0:
         return True
     T = S
+    if congruence is not None:
+        G = np.asarray(congruence, dtype=float)
+        if G.shape != (n, n) or not np.all(np.isfinite(G)):
+            raise ValueError(f"positive_definite: expected a finite {n}x{n} congruence, found "
+                             f"shape {G.shape}")
+        Ga = arb_mat(G.tolist())
+        T = Ga.transpose() * S * Ga
     eye = arb_mat(n, n)
     for i in range(n):
         eye[i, i] = 1
@@ -315,13 +329,15 @@ def exact_sum(terms: Sequence[np.ndarray]) -> fmpq_mat:
 
 
 def brl_holds(A: fmpq_mat, B: fmpq_mat, C: fmpq_mat, D: fmpq_mat,
-              P: np.ndarray | fmpq_mat, gamma: float, prec: int = DEFAULT_PREC
-              ) -> tuple[bool, bool]:
+              P: np.ndarray | fmpq_mat, gamma: float, prec: int = DEFAULT_PREC,
+              congruence: np.ndarray | None = None) -> tuple[bool, bool]:
     """Prove ``P > 0`` and ``M(P, gamma) < 0`` for exact data; returns ``(P > 0, M < 0)``.
 
     ``P`` is an exactly symmetric float or rational matrix (taken as exact); ``gamma`` a
     positive float. Both ``True`` prove that ``A`` is Hurwitz and
-    ``||C (sI - A)^{-1} B + D||_inf <= gamma``.
+    ``||C (sI - A)^{-1} B + D||_inf <= gamma``. ``congruence`` (optional, ``n x n`` float ``G``)
+    is a hint for the definiteness tests: ``G^T P G > 0`` and ``-diag(G, I)^T M diag(G, I) > 0``
+    are proven instead, which is equivalent for any ``G`` (:func:`positive_definite`).
     """
     n = A.nrows()
     if isinstance(P, fmpq_mat):
@@ -335,14 +351,24 @@ def brl_holds(A: fmpq_mat, B: fmpq_mat, C: fmpq_mat, D: fmpq_mat,
         raise ValueError("brl_holds: P must be exactly symmetric")
     if not (math.isfinite(gamma) and gamma > 0):
         raise ValueError(f"brl_holds: expected a finite gamma > 0, found {gamma}")
+    G = GM = None
+    if congruence is not None:
+        G = np.asarray(congruence, dtype=float)
+        if G.shape != (n, n):
+            raise ValueError(f"brl_holds: expected a congruence of shape {(n, n)}, found "
+                             f"{G.shape}")
+        m = B.ncols()
+        GM = np.zeros((n + m, n + m))
+        GM[:n, :n] = G
+        GM[n:, n:] = np.eye(m)
     with working_precision(prec):
         Pa = arb_matrix(P)
-        pos = positive_definite(Pa)
+        pos = positive_definite(Pa, congruence=G)
         if not pos:
             return False, False
         M = brl_matrix(arb_matrix(A), arb_matrix(B), arb_matrix(C), arb_matrix(D), Pa,
                        arb(to_fmpq(gamma)))
-        neg = positive_definite(-M)
+        neg = positive_definite(-M, congruence=GM)
     return pos, neg
 
 

@@ -11,7 +11,8 @@ A certificate is one JSON object::
       "controller": {"a": M, "b": M, "c": M, "d": M, "inputs": [...], "outputs": [...],
                      "name": "..."} | null,
       "closed_loop": {"A": Q, "B": Q, "C": Q, "D": Q, "inputs": [...], "outputs": [...]},
-      "upper_bound": {"gamma": F, "P_terms": [M, ...], "inequality": "...", "method": "..."},
+      "upper_bound": {"gamma": F, "P_terms": [M, ...], "inequality": "...", "method": "...",
+                      "congruence": M (optional)},
       "lower_bound": {"gamma": F, "omega": F, "v_real": [F, ...], "v_imag": [F, ...]},
       "metadata": {...},
       "digest": {"algorithm": "sha256", "value": "<64 hex digits>"}
@@ -22,7 +23,12 @@ A certificate is one JSON object::
 * ``M`` is a float matrix ``{"rows": r, "cols": c, "hex": [r*c entries, row-major]}``.
 * ``Q`` is an exact rational matrix ``{"rows": r, "cols": c, "rational": ["p/q" or "p", ...]}``
   in lowest terms (the closed loop of float data is rational, not always a float).
-* ``P = sum(P_terms)`` exactly (one term unless Newton refinement was used).
+* ``P = sum(P_terms)`` exactly (one term unless Newton refinement or a transformed
+  realization was used).
+* ``congruence`` (optional, ``n x n``): a float matrix ``G`` with which the definiteness tests are
+  preconditioned (``G^T P G > 0`` and ``diag(G, I)^T M diag(G, I) < 0`` are proven, equivalent
+  to ``P > 0`` and ``M < 0`` for *any* ``G``). It is a hint, not a claim; files without it are
+  verified exactly as before.
 * The ``*_decimal`` numbers and ``metadata`` are informational; the verifier checks only the
   exact fields (but the digest covers everything).
 

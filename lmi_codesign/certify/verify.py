@@ -16,7 +16,9 @@ synthesis or certification code. The checks, in order:
 4. **the upper bound and stability** -- ``P = sum(P_terms)`` (exact) is symmetric, ``P > 0`` and
    the gamma-scaled bounded-real matrix at ``gamma_hi`` is ``< 0``, proven in ball arithmetic
    (:func:`.exact.brl_holds`); this proves that the closed loop is stable and
-   ``||G||_inf <= gamma_hi``;
+   ``||G||_inf <= gamma_hi``. An optional ``congruence`` matrix ``G`` in the file is only a
+   hint: ``G^T P G > 0`` and ``diag(G, I)^T M diag(G, I) < 0`` are proven instead, which
+   implies the same for any ``G`` (a proven ``G^T S G > 0`` forces ``G`` nonsingular);
 5. **the lower bound** -- a ball enclosing ``||G(j omega) v|| / ||v||`` lies entirely above
    ``gamma_lo`` (:func:`.exact.gain_lower_bound`), which proves ``gamma_lo <= ||G||_inf``.
 
@@ -194,6 +196,14 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
     terms = [fmt.decode_matrix(t, f"upper_bound.P_terms[{i}]") for i, t in enumerate(terms_raw)]
     if any(t.shape != (n, n) for t in terms):
         raise fmt.UnreadableCertificate(f"upper_bound.P_terms: expected {n}x{n} matrices")
+    # optional congruence hint G of the definiteness tests (any G is sound: G^T S G > 0
+    # implies S > 0); files without it are checked without a hint, as before
+    G = None
+    if isinstance(ub, dict) and "congruence" in ub:
+        G = fmt.decode_matrix(ub["congruence"], "upper_bound.congruence")
+        if G.shape != (n, n):
+            raise fmt.UnreadableCertificate(f"upper_bound.congruence: expected a {n}x{n} "
+                                            f"matrix, found {G.shape[0]}x{G.shape[1]}")
     g_lb = fmt.decode_float(_get(lb, "gamma", "lower_bound"), "lower_bound.gamma")
     omega = fmt.decode_float(_get(lb, "omega", "lower_bound"), "lower_bound.omega",
                              allow_inf=True)
@@ -255,7 +265,7 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
             raise _Rejected("P is not exactly symmetric")
         pos = neg = False
         for bits in (prec, 2 * prec):
-            pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits)
+            pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits, congruence=G)
             if pos and neg:
                 break
         checks.append(("P > 0", pos))

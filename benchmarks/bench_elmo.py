@@ -1,59 +1,83 @@
-"""Benchmark of the ELMO co-design: time per strategy (synthesis, certification, simulation)
-and state counts, on one model variant.
+"""Benchmark of the ELMO co-design: per strategy, the certified gamma_perf, co-designed mass and
+the time of each phase (search, certification, Pareto front, simulation), on one model variant.
 
 Usage::
 
     python benchmarks/bench_elmo.py [--variant calibrated|tabulated] [--modes N]
-                                    [--time-limit S] [--starts K]
+                                    [--time-limit S] [--starts K] [--pareto-masses M]
+                                    [--executor serial|processes] [--workers W]
 
-Prints one table measured in this run (one BLAS thread, as the CLI). Times depend on the
-machine load; the ratios between phases are the informative part.
+The defaults are the ``lmi-codesign elmo`` defaults (45 s search per strategy, 2 random
+starts, 3 Pareto masses, 15 s polish, 30 s per certification, 6 s per Pareto mass). Prints one
+table measured in this run (one BLAS thread per process, as the CLI). Times depend on the
+machine load; the ratios between phases and the wall/CPU split are the informative part.
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
 import time
+
+
+def _cpu() -> float:
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variant", default="calibrated", choices=["calibrated", "tabulated"])
     ap.add_argument("--modes", type=int, default=None)
-    ap.add_argument("--time-limit", type=float, default=15.0)
-    ap.add_argument("--starts", type=int, default=0)
+    ap.add_argument("--time-limit", type=float, default=45.0)
+    ap.add_argument("--starts", type=int, default=2)
+    ap.add_argument("--pareto-masses", type=int, default=3)
+    ap.add_argument("--executor", default="serial", choices=["serial", "processes"])
+    ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)
-    from lmi_codesign.elmo.codesign import CodesignOptions, design_all
+    from lmi_codesign.elmo.codesign import CodesignOptions, codesign_all
     from lmi_codesign.elmo.simulation import simulate
     from lmi_codesign.models import build_elmo
+    from lmi_codesign.parallel import ExecutorSpec
 
-    t = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     model = (build_elmo(variant=a.variant) if a.modes is None
              else build_elmo(variant=a.variant, modes=a.modes))
-    t_model = time.perf_counter() - t
-    co = CodesignOptions(starts=a.starts, time_limit=a.time_limit, polish_time=5.0,
-                         polish_iter=5, pareto_masses=0, certify_time=30.0)
-    designs = design_all(model, options=None, codesign=co)
-    print(f"ELMO {a.variant}: model {model.system.n_states} states, built in {t_model:.2f} s")
-    print(f"{'strategy':>8} {'plant n':>8} {'ctrl n':>7} {'cl n':>5} {'search s':>9} "
-          f"{'certify s':>10} {'sim s':>7} {'gamma_lo':>10} {'gamma_hi':>10} {'cert/search':>11}")
-    for s, d in designs.items():
-        pb = d.config.problem()
-        n_plant = pb.channel_plants()[0].system.n_states
-        n_k = d.config.structure.n_states
+    t_model = time.perf_counter() - t0
+    ex = "serial" if a.executor == "serial" else ExecutorSpec("processes", workers=a.workers)
+    co = CodesignOptions(starts=a.starts, time_limit=a.time_limit, polish_time=15.0,
+                         certify_time=30.0, pareto_time=6.0, pareto_masses=a.pareto_masses,
+                         executor=ex)
+    run = codesign_all(model, codesign=co)
+    sims = {}
+    for s, d in run.designs.items():
         ts = time.perf_counter()
         try:
             simulate(d)
-            t_sim = time.perf_counter() - ts
+            sims[s] = time.perf_counter() - ts
         except Exception:  # unstable design: no simulation time
-            t_sim = float("nan")
+            sims[s] = float("nan")
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    print(f"ELMO {a.variant}: model {model.system.n_states} states, built in {t_model:.2f} s; "
+          f"executor {a.executor}" + (f" ({a.workers} workers)" if a.executor != "serial"
+                                      else ""))
+    print(f"{'strategy':>8} {'gamma':>9} {'gamma_lo':>10} {'gamma_hi':>10} {'Mt kg':>7} "
+          f"{'origin':>16} {'search s':>9} {'certify s':>10} {'pareto s':>9} {'sim s':>6} "
+          f"{'best front point':>24}")
+    for s, d in run.designs.items():
         hi = "-" if d.gamma_hi is None else f"{d.gamma_hi:.5f}"
-        print(f"{s:>8} {n_plant:>8} {n_k:>7} {n_plant + n_k:>5} {d.synthesis_time:>9.1f} "
-              f"{d.certification_time:>10.1f} {t_sim:>7.2f} {d.gamma_lo:>10.5f} {hi:>10} "
-              f"{d.certification_time / max(d.synthesis_time, 1e-9):>11.2f}")
+        f = run.fronts.get(s)
+        pts = [p for p in (f.points if f else ()) if p.certified]
+        best = min(pts, key=lambda p: p.gamma_hi) if pts else None
+        bp = "-" if best is None else f"{best.gamma_hi:.5f} @ {best.mass:g} kg"
+        print(f"{s:>8} {d.gamma:>9.5f} {d.gamma_lo:>10.5f} {hi:>10} {d.payload_mass:>7.2f} "
+              f"{d.origin:>16} {d.synthesis_time:>9.1f} {d.certification_time:>10.1f} "
+              f"{(f.time_s if f else 0.0):>9.1f} {sims[s]:>6.2f} {bp:>24}")
+    print(f"total: wall {wall:.1f} s, CPU (this process + workers) {cpu:.1f} s")
 
 
 if __name__ == "__main__":

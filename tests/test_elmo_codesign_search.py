@@ -127,3 +127,33 @@ def test_bad_search_options_raise_named_errors():
         CodesignOptions(round_tol=0.0)
     with pytest.raises(InputFormatError, match="executor"):
         CodesignOptions(executor="threads")
+
+
+@pytest.mark.slow
+def test_codesign_all_guarantees_on_all_four_strategies(model):
+    # the whole co-design (quick budgets): minutes of CPU, hence slow
+    from lmi_codesign.elmo.codesign import codesign_all
+
+    co = CodesignOptions(starts=1, seed=0, time_limit=8.0, max_iter=30, polish_iter=3,
+                         polish_time=5.0, pareto_masses=2, pareto_time=3.0, certify_rtol=1e-4)
+    run = codesign_all(model, codesign=co)
+    D, F = run.designs, run.fronts
+    tol = 1 + 1e-9
+    assert D["II"].gamma <= D["I"].gamma * tol and D["III"].gamma <= D["I"].gamma * tol
+    # IV contains III and II up to the integral nudge of the embedded PI(y) (a small change
+    # of the closed loops), so the float nesting is checked with a loose tolerance only
+    assert D["IV"].gamma <= min(D["II"].gamma, D["III"].gamma) * 1.05
+    for rich, simple in (("II", "I"), ("III", "I")):
+        assert D[rich].gamma_hi <= D[simple].gamma_hi * (1 + co.certify_rtol)
+    if D["IV"].certified and D["III"].certified:
+        assert D["IV"].gamma_hi <= D["III"].gamma_hi * (1 + co.certify_rtol)
+    for s, d in D.items():
+        # IV's hub channel (slow shared-PI pole) may not certify yet: then [lo, None]
+        assert d.certified or (s == "IV" and d.gamma_hi is None), s
+        if not d.certified:
+            continue
+        w = d.config.options.mass_weight
+        for p in F[s].points:
+            if p.certified:
+                delta = d.config.model.parameter.to_delta(p.mass)
+                assert d.gamma_hi <= max(p.gamma_hi, w * (1 - delta)) * tol, (s, p.mass)

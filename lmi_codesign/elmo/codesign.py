@@ -3,27 +3,37 @@
 Pipeline for one strategy (:func:`design_strategy`):
 
 1. **Search** on a modal truncation of the design plant (:mod:`.reduce`), from seeded starts:
-   the warm starts (a simpler strategy's design embedded with the extra gains at 0, see
-   :func:`~.strategies.embed_theta`), the rigid-body PID start, then random starts. Each start
-   runs the nonsmooth optimizer (:func:`lmi_codesign.synthesis.nonsmooth.minimize`, or any
-   function with its signature passed as ``local_solver``).
+   the warm starts (the designs of the strategies nested in this one -- I in II and III, II
+   and III in IV -- embedded with the extra gains at 0, see :func:`~.strategies.embed_theta`),
+   the rigid-body PID start, then random perturbations of it
+   (:func:`~.search.perturbed_start`). Each start is a job (:func:`~.search.search_job`):
+   restarted runs of the nonsmooth optimizer (:func:`lmi_codesign.synthesis.nonsmooth.minimize`,
+   or any function with its signature passed as ``local_solver``) on a fixed time share, on
+   ``CodesignOptions.executor`` (serial, processes, Dask: same results).
 2. **Selection and polish on the full model**: every candidate (including the warm starts
-   themselves) is evaluated on the full plant; the best is refined there for a few iterations.
-   The nonsmooth optimizer only accepts descent steps, so the result is never worse than the
-   best candidate -- in particular never worse than the embedded simpler design, which gives
-   ``gamma_II <= gamma_I`` and ``gamma_IV <= gamma_III`` in floating point.
+   themselves) is evaluated on the full plant; the ``polish_candidates`` best are refined
+   there. The nonsmooth optimizer only accepts descent steps, so the result is never worse than
+   the best candidate -- in particular never worse than the embedded simpler designs, which
+   gives ``gamma_II <= gamma_I``, ``gamma_III <= gamma_I`` and ``gamma_IV <= gamma_III,
+   gamma_II`` in floating point (exactly for II and III; for IV up to the small integral gain
+   that makes the embedded design's ``PI(y)`` integrator strictly stable, see
+   :func:`_stable_embedding`).
 3. **Certification** of every channel closed loop of the full model with
    :func:`lmi_codesign.certify.certify_system` (proven ``gamma_lo <= ||T_j|| <= gamma_hi``);
-   gamma_perf's interval is ``[max_j lo_j, max_j hi_j]``. If the certified upper bound of the
-   richer strategy exceeds the simpler one's, the embedded simpler design (a valid design of
-   the richer structure with the same closed loops) is certified and used instead, so that the
-   nesting holds for the *certified* bounds too (reported as ``fallback``).
+   gamma_perf's interval is ``[max_j lo_j, max_j hi_j]``. If the best design cannot be
+   certified, the next-best distinct candidates are tried. If the certified upper bound of the
+   richer strategy exceeds a simpler one's, the embedded simpler design (a valid design of the
+   richer structure with the same closed loops) is certified and used instead, so that the
+   nesting holds for the *certified* bounds too, to the certification tolerance (reported as
+   ``fallback``) -- whenever that embedding certifies.
 
 Payload mass, two ways: the paper's single formulation (the mass ``delta`` tuned in the
 augmented controller against the ``W_Delta`` channel) gives ``payload_mass``; the trade-off
-(:func:`pareto_front`) re-tunes the controller at fixed masses across [60, 70] kg and
+(:func:`~.pareto.pareto_front`) re-tunes the controller at fixed masses across [60, 70] kg and
 certifies each, giving the best certified gamma_perf per mass and the largest grid mass whose
-certified gamma_perf is ``<= target``.
+certified gamma_perf is ``<= target``. :func:`codesign_all` runs both for every strategy and
+reconciles them (:func:`~.pareto.adopt_pareto`): a certified point of the front that is better
+than the co-design becomes the co-design.
 """
 
 from __future__ import annotations
@@ -64,7 +74,7 @@ class CodesignOptions:
     polish_iter : int
         Iterations of the refinement on the full model [20].
     polish_time : float
-        Time limit of the refinement [s] [25].
+        Time limit of the refinement (shared by the ``polish_candidates``) [s] [25].
     reduced_hz : float or None
         Modes kept in the search model [Hz] [30]; None searches on the full model (slow).
         Every candidate is re-evaluated on the full model, which decides.
@@ -424,7 +434,8 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     # polish the best distinct candidates on the full model (the search model is truncated)
     if co.polish_iter and co.polish_candidates:
         top = ranked[:co.polish_candidates]
-        pol = run_jobs(polish_job, [(fp, th, g, co.polish_iter, co.polish_time, margin, solver)
+        share = co.polish_time / len(top)
+        pol = run_jobs(polish_job, [(fp, th, g, co.polish_iter, share, margin, solver)
                                     for g, th in top], co.executor)
         for (g0, _), (g1, th1, info) in zip(top, pol):
             if g1 < g0:
@@ -438,8 +449,12 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
                                     time_limit=co.certify_time)
     lo, hi, ok = _overall(bounds)
     # the best candidate could not be certified: try the next distinct candidates (by
-    # floating-point gamma) so that the reported design carries a proven bound
-    for g_c, th_c in ranked[1:1 + co.certify_fallbacks]:
+    # floating-point gamma) so that the reported design carries a proven bound -- only those
+    # not worse than the embedded simpler designs (a certified but worse design would break
+    # the floating-point nesting; the best design is then reported with its lower bound only)
+    limit = min((o.candidates[0][0] for o, (kind, _) in zip(outcomes, starts)
+                 if kind.startswith("warm(")), default=math.inf)
+    for g_c, th_c in [c for c in ranked[1:] if c[0] <= limit][:co.certify_fallbacks]:
         if ok:
             break
         b2, t2 = certify_design(full, th_c, rtol=co.certify_rtol, time_limit=co.certify_time)

@@ -116,7 +116,9 @@ def pareto_job(strategy: str, model, options: ElmoDesignOptions, mass: float, se
                          f"pareto {mass:g} kg", spec, solver)
         cands += list(out.candidates)
         ranked = distinct(cands)
-        if ranked and co.polish_iter:
+        # the seeds are full-model designs already (polished): polish only a better point
+        # found on the search model
+        if ranked and co.polish_iter and ranked[0][0] < g0 * (1.0 - co.round_tol):
             g1, th1, _ = polish_job(fp, ranked[0][1], ranked[0][0], max(co.polish_iter, 1),
                                     co.pareto_time, margin, solver)
             cands.append((g1, th1))
@@ -199,9 +201,10 @@ def adopt_pareto(design: "StrategyDesign", front: ParetoFront, *,
     A point tuned at the fixed mass ``m`` is a design of the single formulation too (the mass
     ``delta`` set to ``m``'s); its single-formulation gamma_perf adds the ``W_Delta`` channel
     ``w_Delta (1 - delta)``. When that design certifies below the co-design's certified
-    bound, it replaces the co-design (``origin`` says so). Hence, after this step, the
-    co-design's ``gamma_hi`` is at most ``max(point.gamma_hi, w_Delta (1 - delta(m)))`` for
-    every certified point of ``front``.
+    bound, it replaces the co-design (``origin`` says so); an uncertified co-design is replaced
+    by a certified point whose floating-point gamma is not larger. Hence, after this step, a
+    certified co-design's ``gamma_hi`` is at most ``max(point.gamma_hi, w_Delta (1 -
+    delta(m)))`` for every certified point of ``front``.
     """
     from .codesign import CodesignOptions, _overall, certify_design, checked_gamma
 
@@ -221,7 +224,9 @@ def adopt_pareto(design: "StrategyDesign", front: ParetoFront, *,
         th = embed_theta(src, p.theta, cfg)
         th[i_delta] = float(cfg.model.parameter.to_delta(p.mass))
         g = checked_gamma(fp, th, co.stability_margin)
-        if not math.isfinite(g):
+        # an uncertified co-design is replaced only by a point that is not worse in floating
+        # point (a certified but worse design would break the nesting of the strategies)
+        if not math.isfinite(g) or (not out.certified and g > out.gamma):
             continue
         bounds, t_c = certify_design(cfg, th, rtol=co.certify_rtol, time_limit=co.certify_time)
         lo, hi, ok = _overall(bounds)

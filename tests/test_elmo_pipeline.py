@@ -37,17 +37,9 @@ def run(tmp_path_factory):
     return out, summary
 
 
-# Known limitation (lead's note on issue 6): strategy IV's shared PI(y) -> piezo integrator is a
-# very slow closed-loop pole (~ -5e-4 rad/s: the patches have almost no static authority) inside a
-# stiff 57-state loop, and the certifier's Riccati candidates do not verify the bounded-real
-# inequality for its hub channel yet. The run then reports [gamma_lo, None] for IV, honestly;
-# these two checks stay in the suite (non-strict xfail) so that a fix shows up as XPASS.
-IV_UNCERTIFIED = pytest.mark.xfail(strict=False, reason="strategy IV hub channel not yet "
-                                   "certifiable (slow shared-PI pole in a stiff loop)")
-
-
-@pytest.mark.parametrize("strategy", ["I", "II", "III",
-                                      pytest.param("IV", marks=IV_UNCERTIFIED)])
+# strategy IV's hub channel (a slow shared-PI pole in a stiff loop) is certified through the
+# modal route of the certifier (lmi_codesign.certify.modal; fixture tests/data/elmo_iv_loops.json)
+@pytest.mark.parametrize("strategy", ["I", "II", "III", "IV"])
 def test_every_strategy_certified_and_stable(run, strategy):
     out, summary = run
     assert set(summary["strategies"]) == {"I", "II", "III", "IV"}
@@ -63,7 +55,6 @@ def test_nesting_II_below_I(run):
     assert S["II"]["gamma_hi"] <= S["I"]["gamma_hi"]
 
 
-@IV_UNCERTIFIED
 def test_nesting_IV_below_III(run):
     S = run[1]["strategies"]
     assert S["IV"]["gamma_hi"] is not None and S["III"]["gamma_hi"] is not None

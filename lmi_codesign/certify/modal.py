@@ -56,6 +56,8 @@ __all__ = ["ModalCandidates"]
 _MAX_COND = 1e13
 #: Bits of the ball computations of the work realization and of ``W^T X W``.
 _HIGH_PREC = 320
+#: Larger systems skip the route (the verified inverse of ``W`` grows like ``n^3``).
+_MAX_STATES = 300
 
 
 def _modal_basis(A: np.ndarray) -> tuple[np.ndarray, list[int], np.ndarray] | None:
@@ -104,8 +106,8 @@ class ModalCandidates:
                  exact_data: tuple[fmpq_mat, ...], gain: float,
                  prec: int = exact.DEFAULT_PREC) -> None:
         n, m = B.shape
-        if n == 0:
-            raise ValueError("modal route: no states")
+        if n == 0 or n > _MAX_STATES:
+            raise ValueError(f"modal route: {n} states (expected 1 to {_MAX_STATES})")
         _, (t, _perm) = sla.matrix_balance(A, permute=False, separate=True)
         t = np.asarray(t, dtype=float)
         Ab = A * t[None, :] / t[:, None]

@@ -308,12 +308,14 @@ def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - 
 # ---------------------------------------------------------------------- one channel
 def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: float,
                     hi: float, opts: RobustOptions, say: Callable[[str], None],
-                    blocks: dict) -> RobustChannel:
+                    blocks: dict, level: float = 0.0) -> RobustChannel:
     """Covering of ``[lo, hi]`` for one channel, refined left to right (depth first).
 
     A piece is split in two when no D-scaling makes its parameter loop small on the frequency
     grid, when its grid bound exceeds the sampled nominal norms by more than ``split_tol``, or
     when its proof fails -- as long as the halves are at least ``(hi - lo) / max_pieces`` wide.
+    A piece whose bound is ``<= level`` is never split for tightness (several channels: only
+    the largest bound matters).
     """
     t0 = time.monotonic()
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
@@ -351,7 +353,8 @@ def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo:
         if not math.isfinite(g) and t_prev is not None:
             t, g = _best_scaling(H, k, r, None)
         ref = max(nominal(a), nominal(c), nominal(b))
-        if can_split and (not math.isfinite(g) or g > (1.0 + opts.split_tol) * ref):
+        loose = g > max((1.0 + opts.split_tol) * ref, level)
+        if can_split and (not math.isfinite(g) or loose):
             stack[:0] = [(a, c), (c, b)]
             continue
         piece = _certify_piece(M, k, a, b, parts, t, g, opts, deadline)
@@ -413,7 +416,8 @@ def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
     gamma = _level_for(parts, r, t, g_grid)
     if not math.isfinite(gamma):
         return done(None, False, "robust stability not shown (scaled norm stays >= 1)")
-    copts = CertifyOptions(target_rtol=opts.certify_rtol,
+    # only "scaled norm <= 1" matters (gamma is set above), not the tightness of that bound
+    copts = CertifyOptions(target_rtol=max(opts.certify_rtol, 1e-3),
                            time_limit=None if deadline is None
                            else max(deadline - time.monotonic(), 1.0))
     last = "not attempted"
@@ -577,7 +581,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
         raise ChannelError("robust certificate: expected at least one channel plant")
     kb = controller_blocks(controller)
     par = None
-    channels = []
+    loops = []
     for cname, plant in items:
         blocks, k = lfr_blocks(plant, parameter)
         p = plant.parameter(parameter)
@@ -600,7 +604,17 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
             raise CertificationError(f"robust certificate {cname}: the loop is not well posed")\
                 from exc
         Mf = tuple(exact.fmpq_to_float(X) for X in M)
-        channels.append(_robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks))
+        loops.append((cname, M, Mf, k, blocks))
+    # the level below which no channel needs refining: the largest sampled nominal norm
+    level = 0.0
+    for _, _, Mf, k, _ in loops:
+        for d in np.linspace(d_lo, d_hi, 5):
+            cl = _closed_float(_recentred_float(Mf, k, float(d)))
+            if float(np.max(np.linalg.eigvals(cl.A).real, initial=-math.inf)) < 0:
+                level = max(level, float(hinf_norm(cl, rtol=1e-9).value))
+    level *= 1.0 + opts.split_tol
+    channels = [_robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks, level)
+                for cname, M, Mf, k, blocks in loops]
     meta = {"method": "verified covering by constant-D-scaled robust bounded-real "
                       "inequalities (lmi_codesign.certify.robust)",
             "options": {"max_pieces": opts.max_pieces, "split_tol": opts.split_tol,

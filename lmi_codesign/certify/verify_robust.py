@@ -156,8 +156,9 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                 checks.append((f"{name}: piece {i} [{ends[i][0]!r}, {ends[i][1]!r}] "
                                f"gamma <= {g!r}", pos and neg))
                 if not (pos and neg):
+                    why = "P > 0 not proven" if not pos else "inequality not proven"
                     raise _Rejected(f"channel {name} piece {i}: the robust bounded-real "
-                                    f"inequality is not proven ({'P > 0 fails' if not pos else 'BRL fails'})")
+                                    f"inequality is not proven ({why})")
                 piece_max = max(piece_max, g)
                 n_pieces += 1
             for i, s in enumerate(_get(ch, "lower_bounds", where) or []):

@@ -32,6 +32,11 @@ def register(subparsers) -> None:
     p.add_argument("--full-order", choices=["auto", "on", "off"], default="off",
                    help="compute the full-order lower bound gamma_full per strategy (slow on "
                         "the full model, minutes per channel; 'auto' = on unless --quick) [off]")
+    p.add_argument("--robust-range", default="auto", metavar="LO:HI|auto|off",
+                   help="payload masses [kg] over which each design is certified robustly (every "
+                        "mass of the interval, verified covering); 'auto' = [Mt, Mt + 1] with Mt "
+                        "the co-designed mass; the full range 60:70 costs minutes per strategy "
+                        "[auto]")
     p.add_argument("--torque", type=float, default=0.5, help="tip thermal torque [N m]")
     p.add_argument("--quick", action="store_true",
                    help="small budgets for tests (1 start, short search, 2 Pareto masses)")
@@ -50,6 +55,33 @@ def _check(args) -> None:
         raise StructureError(f"--time-limit must be positive, found {args.time_limit}")
     if args.pareto_masses == 1 or args.pareto_masses < 0:
         raise StructureError(f"--pareto-masses must be 0 or >= 2, found {args.pareto_masses}")
+    _robust_range(getattr(args, "robust_range", "off"), 60.0, (60.0, 70.0))
+
+
+def _robust_range(text: str, mass: float, limits: tuple[float, float], width: float = 1.0
+                  ) -> tuple[float, float] | None:
+    """Parse ``--robust-range``: None for 'off', the interval otherwise (checked).
+
+    'auto' is ``[mass, mass + width]`` (shifted to stay inside ``limits``).
+    """
+    from ..errors import StructureError
+
+    text = str(text).strip().lower()
+    if text == "off":
+        return None
+    lo_lim, hi_lim = limits
+    if text == "auto":
+        lo = min(max(mass, lo_lim), hi_lim - width)
+        return lo, lo + width
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise StructureError(f"--robust-range: expected LO:HI in kg, 'auto' or 'off', found "
+                             f"{text!r}") from None
+    if not lo_lim <= lo <= hi <= hi_lim:
+        raise StructureError(f"--robust-range: expected {lo_lim} <= LO <= HI <= {hi_lim} kg "
+                             f"(the model's mass range), found {lo}:{hi}")
+    return lo, hi
 
 
 def run_elmo(args, say=print) -> dict:
@@ -92,6 +124,25 @@ def run_elmo(args, say=print) -> dict:
             timings[s]["full_order"] = time.monotonic() - ts
             say(f"  {s}: gamma_full = {fb['gamma_full']} (trustworthy: {fb['trustworthy']}; "
                 f"{fb['time_s']:.1f} s)")
+    robust = {}
+    for s, d in designs.items():
+        rng = _robust_range(getattr(args, "robust_range", "off"), d.payload_mass,
+                            tuple(model.config.mass_range), 0.25 if args.quick else 1.0)
+        if rng is None or not d.certified:
+            continue
+        from ..certify.robust import RobustOptions
+        from ..elmo.robust import robust_mass_certificate
+
+        ts = time.monotonic()
+        say(f"  {s}: robust certificate for every mass in [{rng[0]:.2f}, {rng[1]:.2f}] kg...")
+        ropts = RobustOptions(time_limit=60.0 if args.quick else 300.0,
+                              max_pieces=64 if args.quick else 256)
+        robust[s] = robust_mass_certificate(d, rng, options=ropts)
+        timings[s]["robust"] = time.monotonic() - ts
+        rc = robust[s]
+        say(f"  {s}: robust gamma_perf in [{rc.gamma_lo}, {rc.gamma_hi}] over "
+            f"[{rng[0]:.2f}, {rng[1]:.2f}] kg ({sum(len(c.pieces) for c in rc.channels)} "
+            f"pieces, {timings[s]['robust']:.1f} s)")
     sims, fronts = {}, {}
     sc = ScenarioOptions(magnitude=args.torque)
     for s, d in designs.items():
@@ -106,7 +157,7 @@ def run_elmo(args, say=print) -> dict:
             timings[s]["pareto"] = fronts[s].time_s
     summary = write_report(Path(args.out), model=model, designs=designs, sims=sims,
                            fronts=fronts, options=opts, codesign=co, timings=timings,
-                           gamma_full=gamma_full,
+                           gamma_full=gamma_full, robust=robust,
                            run_info={"starts": co.starts, "seed": co.seed,
                                      "quick": bool(args.quick),
                                      "total_time_s": time.monotonic() - t0})

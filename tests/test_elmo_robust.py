@@ -1,0 +1,74 @@
+"""Robust payload-mass certificates of ELMO designs (reduced model: 2 FE modes per segment).
+
+Soundness cross-checks against independent pointwise certificates: a mass-interval bound must
+lie above the proven norm at every mass inside the interval, and its own proven lower bound
+must not exceed it.
+"""
+
+
+import numpy as np
+import pytest
+
+from lmi_codesign.certify.robust import RobustOptions
+from lmi_codesign.certify.verify_robust import verify_robust_document
+from lmi_codesign.elmo.codesign import CodesignOptions, certify_design, design_strategy
+from lmi_codesign.elmo.robust import mass_channel_plants, robust_mass_certificate
+from lmi_codesign.elmo.strategies import embed_theta
+from lmi_codesign.errors import StructureError
+from lmi_codesign.models import build_elmo
+
+
+@pytest.fixture(scope="module")
+def design():
+    model = build_elmo(variant="calibrated", modes=2)
+    co = CodesignOptions(starts=0, time_limit=6.0, max_iter=25, polish_iter=2, polish_time=3.0,
+                         pareto_masses=0, certify_rtol=1e-4)
+    return design_strategy("I", model, codesign=co)
+
+
+def test_mass_channels_are_open_and_weights_unchanged(design):
+    plants = mass_channel_plants(design)
+    assert set(plants) == {"hub", "tip", "rolloff"}   # not the W_Delta channel
+    for p in plants.values():
+        assert [q.name for q in p.parameters] == ["payload_mass"]
+        assert not set(p.u) & set(p.w_delta)
+    # closing the open channel at the design's mass gives back the design's closed loops
+    mass = design.payload_mass
+    K = design.controller
+    C = K.subsystem([n for n in K.inputs if not n.startswith("z_mass")],
+                    [n for n in K.outputs if not n.startswith("w_mass")])
+    loops = dict(zip([c.name for c in design.config.problem().channels],
+                     design.config.problem().closed_loops(design.theta)))
+    for name, p in plants.items():
+        cl = p.with_parameters({"payload_mass": mass}).closed_loop(C)
+        w = np.logspace(-2, 2, 7)
+        assert np.allclose(cl.freqresp(w), loops[name].freqresp(w), rtol=1e-7, atol=1e-9), name
+
+
+def test_robust_interval_certificate_is_sound_and_verifies(design):
+    lo, hi = design.payload_mass, design.payload_mass + 0.25
+    rc = robust_mass_certificate(design, (lo, hi), options=RobustOptions(time_limit=120))
+    assert rc.certified, [c.reason for c in rc.channels]
+    assert rc.gamma_lo <= rc.gamma_hi
+    rep = verify_robust_document(rc.to_dict())
+    assert rep.verified, rep.reason
+    # independent pointwise proofs inside the interval stay below the interval bound
+    mid = 0.5 * (lo + hi)
+    cfg = design.config.with_mass(mid)
+    bounds, _ = certify_design(cfg, embed_theta(design.config, design.theta, cfg), rtol=1e-5)
+    perf = [b for b in bounds if b.name in ("hub", "tip", "rolloff")]
+    assert all(b.certified for b in perf)
+    assert max(b.gamma_lo for b in perf) <= rc.gamma_hi
+
+
+def test_cli_robust_range_is_checked():
+    from lmi_codesign.cli.elmo import _robust_range
+
+    assert _robust_range("off", 60.0, (60.0, 70.0)) is None
+    assert _robust_range("auto", 60.0, (60.0, 70.0)) == (60.0, 61.0)
+    assert _robust_range("auto", 70.0, (60.0, 70.0)) == (69.0, 70.0)
+    assert _robust_range("62:64.5", 60.0, (60.0, 70.0)) == (62.0, 64.5)
+    for bad in ("59:61", "65:64", "abc", "60"):
+        with pytest.raises(StructureError, match="--robust-range"):
+            _robust_range(bad, 60.0, (60.0, 70.0))
+

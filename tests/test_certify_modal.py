@@ -37,8 +37,8 @@ def _loops():
 
 
 LOOPS = _loops()
-FAST = ["m2_cl05", "m2_cl06"]          # 45 states (2 FE modes per segment)
-SLOW = ["m4_cl05", "m4_cl09"]          # 57 states (default tabulated model)
+REDUCED = ["m2_cl05", "m2_cl06"]       # 45 states (2 FE modes per segment)
+FULL = ["m4_cl05", "m4_cl09"]          # 57 states (default tabulated model)
 
 
 def _rigorous_gain(cl: System, w: float) -> float:
@@ -60,7 +60,7 @@ def _check_bound(cl: System, b, rtol: float) -> None:
         assert _rigorous_gain(cl, w) <= b.gamma_hi, w
 
 
-@pytest.mark.parametrize("name", FAST)
+@pytest.mark.parametrize("name", REDUCED)
 def test_strategy_iv_loops_certified_tightly(name):
     cl = LOOPS[name]
     b = certify_system(cl, target_rtol=1e-5, time_limit=60.0)
@@ -68,23 +68,17 @@ def test_strategy_iv_loops_certified_tightly(name):
     assert b.method == "riccati-modal" and b.congruence is not None
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", SLOW)
+@pytest.mark.parametrize("name", FULL)
 def test_strategy_iv_loops_full_model_certified_tightly(name):
     cl = LOOPS[name]
     b = certify_system(cl, target_rtol=1e-5, time_limit=60.0)
     _check_bound(cl, b, 1e-5)
-
-
-def test_missed_peak_found_near_the_poles():
-    # the norm estimate of this loop misses its peak near 0.567 rad/s by 3e-5 (relative); the
-    # pole search finds it, so that the proven interval is tight (reference: ball evaluation)
-    cl = LOOPS["m4_cl09"]
-    ref = _rigorous_gain(cl, 0.56706)
-    b = certify_system(cl, target_rtol=1e-5, time_limit=60.0)
-    assert b.certified
-    assert b.gamma_lo >= ref * (1 - 1e-7) and b.gamma_hi >= ref
-    assert b.tightness <= 1e-5
+    if name == "m4_cl09":
+        # the norm estimate of this loop misses its peak near 0.567 rad/s by 3e-5 (relative);
+        # the pole search finds it, so the proven interval is tight (reference: ball
+        # evaluation of G(j w) at the peak, independent of the certifier's search)
+        ref = _rigorous_gain(cl, 0.56706)
+        assert b.gamma_lo >= ref * (1 - 1e-7) and b.gamma_hi >= ref
 
 
 def test_certificate_with_congruence_verifies_and_hint_is_not_trusted(tmp_path):
@@ -162,3 +156,17 @@ def test_modal_route_can_be_disabled():
                        options=opts)
     assert b.certified and b.method == "riccati" and b.congruence is None
     assert math.isclose(b.gamma_hi, 1.5, rel_tol=1e-5)
+
+
+def test_modal_route_refuses_a_defective_matrix_and_certify_still_works():
+    from lmi_codesign.certify.modal import ModalCandidates
+
+    # a Jordan block: no eigenvector basis; the balanced route certifies it on its own
+    A = np.array([[-1.0, 1.0], [0.0, -1.0]])
+    B, C, D = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.array([[0.0]])
+    data = tuple(exact.fmpq_matrix(M) for M in (A, B, C, D))
+    with pytest.raises(ValueError, match="modal route"):
+        ModalCandidates(A, B, C, D, data, 1.0)
+    b = certify_system(System(A, B, C, D), target_rtol=1e-6)
+    # G(s) = 1 / (s + 1)^2: ||G||_inf = 1 at w = 0
+    assert b.certified and b.gamma_lo <= 1.0 <= b.gamma_hi and b.tightness <= 1e-6

@@ -221,7 +221,7 @@ def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_o
     # rounded down by the agreement tolerance: the accuracy actually checked (on a regular
     # random plant the Finsler-form values were 5e-5 above the projected-form optimum)
     value = max(0.0, min(lows) * (1.0 - max(rtol, agree_rtol)))
-    det["value"] = value
+    det["computed"] = value
     return (value if not reasons else None), ("ok" if not reasons else "; ".join(reasons)), \
         det, sols
 
@@ -296,7 +296,8 @@ def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
         elif value > best:
             best, method = value, which
         if which == "full":
-            ups = [s.gamma / c for _, c, s in sols if s.ok and s.attained]
+            # the checked point satisfies the strict LMIs at gamma (1 + rtol): sufficiency
+            ups = [s.gamma * (1.0 + rtol) / c for _, c, s in sols if s.ok and s.attained]
             upper = min(ups) if ups else None
     if upper is not None and upper < best:
         # a checked full-order controller level below a lower bound: something is wrong

@@ -102,7 +102,8 @@ class RobustPiece:
     """One piece ``[lo, hi]`` (normalized ``delta``) of the covering.
 
     ``gamma`` is the proven bound on the piece (None when not certified); ``P_terms`` prove it
-    (``P = sum(P_terms)`` exactly, for :func:`.robust_exact.scaled_system` at level 1).
+    (``P = sum(P_terms)`` exactly, for :func:`.robust_exact.scaled_system` at level 1), with
+    ``congruence`` the optional hint of the definiteness tests (:func:`.exact.brl_holds`).
     """
 
     lo: float
@@ -114,6 +115,7 @@ class RobustPiece:
     gamma_estimate: float = math.nan
     P_terms: tuple = ()
     time_s: float = 0.0
+    congruence: np.ndarray | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict:
         return {"delta_lo": self.lo, "delta_hi": self.hi, "scaling": list(self.scaling),
@@ -349,10 +351,10 @@ def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo:
                                                               "piece centre"))
             continue
         H = _closed_scaled_response(parts, opts.grid)
+        ref = max(nominal(a), nominal(c), nominal(b))
         t, g = _best_scaling(H, k, r, t_prev)
         if not math.isfinite(g) and t_prev is not None:
             t, g = _best_scaling(H, k, r, None)
-        ref = max(nominal(a), nominal(c), nominal(b))
         loose = g > max((1.0 + opts.split_tol) * ref, level)
         if can_split and (not math.isfinite(g) or loose):
             stack[:0] = [(a, c), (c, b)]
@@ -402,9 +404,9 @@ def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
     ts = time.monotonic()
     r = 0.5 * (b - a)
 
-    def done(gamma, ok, reason, terms=(), est=math.nan):
+    def done(gamma, ok, reason, terms=(), est=math.nan, hint=None):
         return RobustPiece(a, b, tuple(float(x) for x in t), gamma, ok, reason, est,
-                           tuple(terms), time.monotonic() - ts)
+                           tuple(terms), time.monotonic() - ts, hint)
 
     if deadline is not None and time.monotonic() > deadline:
         return done(None, False, "time limit reached before this piece")
@@ -428,7 +430,7 @@ def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
         bound = certify_exact(data, approx, copts)
         if bound.certified and bound.gamma_hi is not None and bound.gamma_hi <= 1.0:
             return done(g_try, True, f"proven (scaled norm <= {bound.gamma_hi:.9f})",
-                        bound.P_terms, gamma)
+                        bound.P_terms, gamma, getattr(bound, "congruence", None))
         last = (bound.reason if not bound.certified else
                 f"scaled norm bound {bound.gamma_hi:.9f} > 1")
         if deadline is not None and time.monotonic() > deadline:
@@ -494,6 +496,8 @@ class RobustCertificate:
                             "scaling": fmt.encode_vector(p.scaling),
                             "gamma": fmt.encode_float(p.gamma),
                             "P_terms": [fmt.encode_matrix(x) for x in p.P_terms]}
+                           | ({} if p.congruence is None
+                              else {"congruence": fmt.encode_matrix(p.congruence)})
                            for p in c.pieces],
                 "lower_bounds": [{"delta": fmt.encode_float(s.delta),
                                   "gamma": fmt.encode_float(s.gamma_lo),

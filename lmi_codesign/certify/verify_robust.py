@@ -12,7 +12,8 @@ the certificate. The checks, in order:
    next begins) and cover the claimed ``[delta_lo, delta_hi]`` inside the parameter's declared
    range ``[-1, 1]``;
 4. **the upper bound** -- on every piece, ``P > 0`` and the bounded-real matrix of the exact
-   scaled, re-centred loop at level 1 is ``< 0`` (ball arithmetic); by the theorem of
+   scaled, re-centred loop at level 1 is ``< 0`` (ball arithmetic, with the piece's optional
+   congruence hint, see :func:`.exact.brl_holds`); by the theorem of
    :mod:`.robust_exact` this proves stability and ``||T_j(delta)||_inf <= gamma_piece`` for every
    ``delta`` of the piece; the claimed ``gamma_hi`` must be the largest piece bound;
 5. **the lower bound** -- at each sample ``delta`` of the interval, a ball enclosing
@@ -50,10 +51,11 @@ def _vector(d: Any, key: str, where: str, count: int) -> np.ndarray:
     return np.array([fmt.decode_float(x, f"{where}.{key}") for x in v], dtype=float)
 
 
-def _proves(data, P, prec: int) -> tuple[bool, bool]:
+def _proves(data, P, prec: int, congruence=None) -> tuple[bool, bool]:
+    # the congruence hint only helps the definiteness tests; any hint gives a sound proof
     pos = neg = False
     for bits in (prec, 2 * prec):
-        pos, neg = exact.brl_holds(*data, P, 1.0, prec=bits)
+        pos, neg = exact.brl_holds(*data, P, 1.0, prec=bits, congruence=congruence)
         if pos and neg:
             break
     return pos, neg
@@ -142,6 +144,11 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                 n = M[0].nrows()
                 if any(x.shape != (n, n) for x in terms):
                     raise fmt.UnreadableCertificate(f"{pw}.P_terms: expected {n}x{n} matrices")
+                G = p.get("congruence") if isinstance(p, dict) else None
+                if G is not None:
+                    G = fmt.decode_matrix(G, f"{pw}.congruence")
+                    if G.shape != (n, n):
+                        raise fmt.UnreadableCertificate(f"{pw}.congruence: expected {n}x{n}")
                 P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
                 sym = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
                        else P == P.transpose())
@@ -152,7 +159,7 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                 except ZeroDivisionError as exc:
                     raise _Rejected(f"channel {name} piece {i}: loop not well posed at the "
                                     "piece centre") from exc
-                pos, neg = _proves(data, P, prec)
+                pos, neg = _proves(data, P, prec, G)
                 checks.append((f"{name}: piece {i} [{ends[i][0]!r}, {ends[i][1]!r}] "
                                f"gamma <= {g!r}", pos and neg))
                 if not (pos and neg):

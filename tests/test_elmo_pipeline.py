@@ -25,7 +25,7 @@ pytestmark = pytest.mark.slow
 def _args(out, **kw):
     base = dict(strategy=None, variant="tabulated", starts=0, seed=0, out=str(out),
                 time_limit=8.0, xi=0.7, target=1.05, pareto_masses=2, torque=0.5, quick=True,
-                modes=2, full_order="off")
+                modes=2, full_order="off", robust_range="auto")
     base.update(kw)
     return argparse.Namespace(**base)
 
@@ -94,6 +94,26 @@ def test_report_sections_and_certificates_verify(run):
     assert any(f.suffix == ".pdf" for f in (out / "figures").iterdir())
 
 
+def test_robust_mass_certificates_verify(run):
+    # every certified design gets a robust certificate over [Mt, Mt + 0.25] kg (--quick)
+    from lmi_codesign.certify.verify_robust import verify_robust_file
+
+    out, summary = run
+    for s, r in summary["strategies"].items():
+        rb = r["robust"]
+        assert rb is not None, s
+        assert rb["mass_lo"] == pytest.approx(r["payload_mass"]) or rb["mass_hi"] == 70.0
+        if rb["certified"]:
+            rep = verify_robust_file(out / rb["certificate"])
+            assert rep.verified, (s, rep.reason)
+            # the interval contains the design mass: the robust bound is above the proven
+            # norms of the design's performance channels there
+            perf = [c["gamma_lo"] for c in r["design"]["channels"]
+                    if c["name"] in rb["channels"] and c["gamma_lo"] is not None]
+            assert rb["gamma_hi"] >= max(perf) * (1 - 1e-12)
+            assert rb["gamma_lo"] <= rb["gamma_hi"]
+
+
 def test_simulation_static_value_matches_design(run):
     _, summary = run
     for s, r in summary["strategies"].items():
@@ -104,7 +124,8 @@ def test_simulation_static_value_matches_design(run):
 @pytest.mark.parametrize("kw, match", [({"starts": -1}, "--starts"),
                                        ({"time_limit": 0.0}, "--time-limit"),
                                        ({"pareto_masses": 1}, "--pareto-masses"),
-                                       ({"modes": 0}, "--modes")])
+                                       ({"modes": 0}, "--modes"),
+                                       ({"robust_range": "55:61"}, "--robust-range")])
 def test_bad_cli_options(tmp_path, kw, match):
     with pytest.raises(LmiCodesignError, match=match):
         _check(_args(tmp_path, **kw))

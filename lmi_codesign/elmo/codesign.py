@@ -5,7 +5,8 @@ Pipeline for one strategy (:func:`design_strategy`):
 1. **Search** on a modal truncation of the design plant (:mod:`.reduce`), from seeded starts:
    the warm starts (the designs of the strategies nested in this one -- I in II and III, II
    and III in IV -- embedded with the extra gains at 0, see :func:`~.strategies.embed_theta`),
-   the rigid-body PID start, then random perturbations of it
+   the rigid-body PID start (only without warm starts: it is the start of strategy I, whose
+   design is embedded), then random perturbations of it
    (:func:`~.search.perturbed_start`). Each start is a job (:func:`~.search.search_job`):
    restarted runs of the nonsmooth optimizer (:func:`lmi_codesign.synthesis.nonsmooth.minimize`,
    or any function with its signature passed as ``local_solver``) on a fixed time share, on
@@ -407,7 +408,11 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     for w in warms:
         starts.append((f"warm({w.strategy})",
                        _stable_embedding(fp, embed_theta(w.config, w.theta, full), margin)))
-    starts.append(("rigid-body PID", _stable_embedding(fp, full.structure.initial(), margin)))
+    if not warms:
+        # with warm starts, the rigid-body PID (the start of strategy I, whose design is
+        # embedded) only duplicates them; its time share goes to the others
+        starts.append(("rigid-body PID", _stable_embedding(fp, full.structure.initial(),
+                                                           margin)))
     stream = "I II III IV".split().index(strategy)
     starts += [(f"random#{k + 1}", th)
                for k, th in enumerate(start_points(full.structure, co.starts, co.seed, stream))]

@@ -28,9 +28,11 @@ def register(subparsers) -> None:
     p.add_argument("--target", type=float, default=1.05, help="gamma_perf target [1.05]")
     p.add_argument("--pareto-masses", type=int, default=3,
                    help="masses of the certified trade-off grid over [60, 70] kg (0 = off) [3]")
-    p.add_argument("--full-order", choices=["auto", "on", "off"], default="off",
-                   help="compute the full-order lower bound gamma_full per strategy (slow on "
-                        "the full model, minutes per channel; 'auto' = on unless --quick) [off]")
+    p.add_argument("--full-order", choices=["auto", "on", "off"], default="on",
+                   help="report the controller-independent lower bound gamma_full per strategy "
+                        "and the optimality gap (lmi_codesign.elmo.gap; milliseconds: on the "
+                        "singular ELMO channels only the feedthrough bound is defensible, see "
+                        "the report); 'auto' = on unless --quick [on]")
     p.add_argument("--robust-range", default="auto", metavar="LO:HI|auto|off",
                    help="payload masses [kg] over which each design is certified robustly (every "
                         "mass of the interval, verified covering); 'auto' = [Mt, Mt + 1] with Mt "
@@ -85,7 +87,8 @@ def _robust_range(text: str, mass: float, limits: tuple[float, float], width: fl
 
 def run_elmo(args, say=print) -> dict:
     """Run the co-design described by parsed ``args`` and write the report; returns summary."""
-    from ..elmo.codesign import CodesignOptions, design_all, full_order_bound, pareto_front
+    from ..elmo.codesign import CodesignOptions, design_all, pareto_front
+    from ..elmo.gap import full_order_bound
     from ..elmo.report import write_report
     from ..elmo.simulation import ScenarioOptions, simulate
     from ..elmo.strategies import ElmoDesignOptions
@@ -118,7 +121,7 @@ def run_elmo(args, say=print) -> dict:
         for s, d in designs.items():
             ts = time.monotonic()
             say(f"  {s}: full-order lower bound (hub and tip channels)...")
-            fb = full_order_bound(d, time_limit=120.0)
+            fb = full_order_bound(d, time_limit=60.0)
             gamma_full[s] = fb
             timings[s]["full_order"] = time.monotonic() - ts
             say(f"  {s}: gamma_full = {fb['gamma_full']} (trustworthy: {fb['trustworthy']}; "

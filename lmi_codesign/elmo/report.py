@@ -188,11 +188,16 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
           "why the paper's gamma_perf = 1.3797 for strategy I cannot be reached with the "
           "paper's data under this reading of S_q; the paper's model or S_q must differ in "
           "ways its text does not state. We do not tune the formulation to match it.", "",
-          "Full-order bound: gamma_full = max over the hub and tip channels of the full-order "
-          "H-infinity optimum of each channel plant (Gahinet-Apkarian LMIs, "
-          "`lmi_codesign.synthesis.fullorder`), a lower bound of gamma_perf for *every* "
-          "controller of the strategy's signals; shown only when flagged trustworthy "
-          "('-' = not computed or not trustworthy; see `summary.json` -> full_order).", ""]
+          "Full-order bound (`lmi_codesign.elmo.gap`): gamma_full is a lower bound of "
+          "gamma_perf for *every* controller of the strategy's signals (any order, any "
+          "structure), the largest defensible lower bound of the full-order H-infinity optimum "
+          "over the hub and tip channels. On these channels the disturbance does not reach the "
+          "measurements (D21 = 0) and D11 = 1, so the feedthrough (Parrott) bound gives "
+          "gamma_full >= 1; the elimination-LMI values (about 1.01-1.06) are not used, because "
+          "the problems are singular and the solver's optimum depends on the realization "
+          "(`summary.json` -> full_order). The gap gamma_hi / gamma_full - 1 is therefore an "
+          "upper bound of the distance to the best possible controller, not an estimate of it.",
+          ""]
     for s, r in S.items():
         fo = r.get("full_order")
         if fo:

@@ -39,6 +39,12 @@ def register(subparsers) -> None:
                         "the co-designed mass; the full range 60:70 costs minutes per strategy "
                         "[auto]")
     p.add_argument("--torque", type=float, default=0.5, help="tip thermal torque [N m]")
+    p.add_argument("--executor", "--scheduler", dest="executor", default="processes",
+                   help="where the seeded starts and Pareto masses run: serial, processes, or "
+                        "a Dask scheduler address tcp://HOST:PORT (same designs unless a time "
+                        "limit binds) [processes]")
+    p.add_argument("--workers", type=int, default=2,
+                   help="local processes of the 'processes' executor [2]")
     p.add_argument("--quick", action="store_true",
                    help="small budgets for tests (1 start, short search, 2 Pareto masses)")
     p.set_defaults(func=run)
@@ -54,6 +60,8 @@ def _check(args) -> None:
         raise StructureError(f"--modes must be >= 1, found {modes}")
     if not args.time_limit > 0:
         raise StructureError(f"--time-limit must be positive, found {args.time_limit}")
+    if getattr(args, "workers", 1) < 1:
+        raise StructureError(f"--workers must be >= 1, found {args.workers}")
     if args.pareto_masses == 1 or args.pareto_masses < 0:
         raise StructureError(f"--pareto-masses must be 0 or >= 2, found {args.pareto_masses}")
     _robust_range(getattr(args, "robust_range", "off"), 60.0, (60.0, 70.0))
@@ -87,8 +95,9 @@ def _robust_range(text: str, mass: float, limits: tuple[float, float], width: fl
 
 def run_elmo(args, say=print) -> dict:
     """Run the co-design described by parsed ``args`` and write the report; returns summary."""
-    from ..elmo.codesign import CodesignOptions, design_all, pareto_front
+    from ..elmo.codesign import CodesignOptions, codesign_all
     from ..elmo.gap import full_order_bound
+    from ..parallel import ExecutorSpec, resolve_executor
     from ..elmo.report import write_report
     from ..elmo.simulation import ScenarioOptions, simulate
     from ..elmo.strategies import ElmoDesignOptions
@@ -100,18 +109,23 @@ def run_elmo(args, say=print) -> dict:
     model = (build_elmo(variant=args.variant) if getattr(args, "modes", None) is None
              else build_elmo(variant=args.variant, modes=args.modes))
     opts = ElmoDesignOptions(xi=args.xi)
+    kind = getattr(args, "executor", "serial")
+    executor = (ExecutorSpec("processes", workers=getattr(args, "workers", 2))
+                if kind == "processes" else resolve_executor(kind))
     if args.quick:
-        co = CodesignOptions(starts=min(args.starts, 1), seed=args.seed,
+        co = CodesignOptions(executor=executor, starts=min(args.starts, 1), seed=args.seed,
                              time_limit=min(args.time_limit, 8.0), max_iter=30, polish_iter=3,
                              polish_time=5.0, pareto_masses=min(args.pareto_masses, 2) and 2,
                              pareto_time=3.0, target=args.target, certify_rtol=1e-4)
     else:
-        co = CodesignOptions(starts=args.starts, seed=args.seed, time_limit=args.time_limit,
+        co = CodesignOptions(executor=executor, starts=args.starts, seed=args.seed,
+                             time_limit=args.time_limit,
                              polish_time=15.0, certify_time=30.0, pareto_time=6.0,
                              pareto_masses=args.pareto_masses, target=args.target)
     say(f"ELMO co-design: {args.variant} model, {model.system.n_states} states, strategies "
         f"{strategies}, {co.starts} random starts, seed {co.seed}")
-    designs = design_all(model, strategies, options=opts, codesign=co, progress=say)
+    run = codesign_all(model, strategies, options=opts, codesign=co, progress=say)
+    designs, fronts = run.designs, dict(run.fronts)
     timings = {s: {"synthesis": d.synthesis_time, "certification": d.certification_time,
                    "states": d.config.problem().channels[0].plant.n_states
                    + d.config.structure.n_states} for s, d in designs.items()}
@@ -126,26 +140,8 @@ def run_elmo(args, say=print) -> dict:
             timings[s]["full_order"] = time.monotonic() - ts
             say(f"  {s}: gamma_full = {fb['gamma_full']} (trustworthy: {fb['trustworthy']}; "
                 f"{fb['time_s']:.1f} s)")
-    robust = {}
-    for s, d in designs.items():
-        rng = _robust_range(getattr(args, "robust_range", "off"), d.payload_mass,
-                            tuple(model.config.mass_range), 0.25 if args.quick else 1.0)
-        if rng is None or not d.certified:
-            continue
-        from ..certify.robust import RobustOptions
-        from ..elmo.robust import robust_mass_certificate
-
-        ts = time.monotonic()
-        say(f"  {s}: robust certificate for every mass in [{rng[0]:.2f}, {rng[1]:.2f}] kg...")
-        ropts = RobustOptions(time_limit=60.0 if args.quick else 300.0,
-                              max_pieces=64 if args.quick else 256)
-        robust[s] = robust_mass_certificate(d, rng, options=ropts)
-        timings[s]["robust"] = time.monotonic() - ts
-        rc = robust[s]
-        say(f"  {s}: robust gamma_perf in [{rc.gamma_lo}, {rc.gamma_hi}] over "
-            f"[{rng[0]:.2f}, {rng[1]:.2f}] kg ({sum(len(c.pieces) for c in rc.channels)} "
-            f"pieces, {timings[s]['robust']:.1f} s)")
-    sims, fronts = {}, {}
+    robust = _robust_certificates(args, designs, model, executor, timings, say)
+    sims = {}
     sc = ScenarioOptions(magnitude=args.torque)
     for s, d in designs.items():
         ts = time.monotonic()
@@ -154,8 +150,7 @@ def run_elmo(args, say=print) -> dict:
         except Exception as exc:  # unstable closed loop: reported, not fatal
             say(f"  {s}: simulation skipped ({exc})")
         timings[s]["simulation"] = time.monotonic() - ts
-        if co.pareto_masses:
-            fronts[s] = pareto_front(d, codesign=co, progress=say)
+        if s in fronts:
             timings[s]["pareto"] = fronts[s].time_s
     summary = write_report(Path(args.out), model=model, designs=designs, sims=sims,
                            fronts=fronts, options=opts, codesign=co, timings=timings,
@@ -168,6 +163,49 @@ def run_elmo(args, say=print) -> dict:
         say(f"  {s}: gamma_perf in [{r['gamma_lo']}, {r['gamma_hi']}], Mt {r['payload_mass']:.2f}"
             f" kg, misalignment {r['misalignment_mm']} mm, pointing {r['pointing_deg']} deg")
     return summary
+
+
+def _robust_job(design, rng, options):
+    """One strategy's robust mass certificate (a pure job for the executors)."""
+    from threadpoolctl import threadpool_limits
+
+    from ..elmo.robust import robust_mass_certificate
+
+    threadpool_limits(limits=1, user_api="blas")   # a worker process of the executor
+    t = time.monotonic()
+    return robust_mass_certificate(design, rng, options=options), time.monotonic() - t
+
+
+def _robust_certificates(args, designs, model, executor, timings, say) -> dict:
+    """Robust certificates of the certified designs over ``--robust-range`` (in parallel)."""
+    from dataclasses import replace
+
+    from ..certify.robust import RobustOptions
+    from ..parallel import run_jobs
+
+    ropts = RobustOptions(time_limit=60.0 if args.quick else 600.0,
+                          max_pieces=64 if args.quick else 256)
+    jobs, names = [], []
+    for s, d in designs.items():
+        rng = _robust_range(getattr(args, "robust_range", "off"), d.payload_mass,
+                            tuple(model.config.mass_range), 0.25 if args.quick else 1.0)
+        if rng is None or not d.certified:
+            continue
+        # the channel certificates (exact rational data) are not needed by the job
+        jobs.append((replace(d, channels=()), rng, ropts))
+        names.append(s)
+    if not jobs:
+        return {}
+    say(f"robust certificates over the payload-mass intervals: strategies {names}")
+    out = {}
+    for s, (rc, dt) in zip(names, run_jobs(_robust_job, jobs, executor)):
+        out[s] = rc
+        timings[s]["robust"] = dt
+        lo, hi = rc.value_range
+        say(f"  {s}: every Mt in [{lo:.2f}, {hi:.2f}] kg: sup gamma_perf in "
+            f"[{rc.gamma_lo}, {rc.gamma_hi}] ({sum(len(c.pieces) for c in rc.channels)} "
+            f"pieces, {dt:.1f} s)")
+    return out
 
 
 def run(args) -> int:

@@ -42,7 +42,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -562,41 +562,3 @@ def codesign_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
             d = adopt_pareto(d, fronts[s], codesign=co, progress=progress)
         designs[s] = d
     return CodesignRun(designs, fronts, time.monotonic() - t0)
-
-
-# ====================================================================== full-order gap
-def full_order_bound(design: StrategyDesign, *, channels: Sequence[str] = ("hub", "tip"),
-                     time_limit: float | None = 60.0) -> dict:
-    """Controller-independent lower bound of gamma_perf: ``max_j gamma_full(P_j)``.
-
-    Every controller of the strategy's structure (at any payload mass the structure can
-    tune: the mass ``delta`` is then one more controller gain) is a full-order controller of
-    each channel plant ``P_j``, so ``||T_j(K)|| >= gamma_full(P_j)`` and the maximum over any
-    subset of channels is a lower bound of gamma_perf = ``max_j ||T_j||``
-    (:func:`lmi_codesign.synthesis.fullorder.gamma_full`). Only the performance channels are
-    used by default (the others are far from binding). The bound is reported only when the
-    full-order computation flags it trustworthy.
-
-    Returns ``{"gamma_full", "trustworthy", "reason", "per_channel", "gap", "time_s"}`` with
-    ``gap = gamma_hi / gamma_full - 1`` (None when a value is missing).
-    """
-    from ..synthesis.fullorder import gamma_full_channel
-
-    t0 = time.monotonic()
-    problem = design.config.problem()
-    per = {}
-    for ch, plant in zip(problem.channels, problem.channel_plants()):
-        if ch.name not in channels:
-            continue
-        b = gamma_full_channel(plant, time_limit=time_limit)
-        per[ch.name] = {"gamma": b.gamma, "trustworthy": bool(b.trustworthy),
-                        "reason": b.reason}
-    vals = [v["gamma"] for v in per.values()]
-    trust = bool(per) and all(v["trustworthy"] for v in per.values())
-    g = max(vals) if vals and all(v is not None for v in vals) else None
-    value = g if trust else None
-    gap = (design.gamma_hi / value - 1.0) if value and design.gamma_hi is not None else None
-    return {"gamma_full": value, "gamma_full_untrusted": g, "trustworthy": trust,
-            "reason": "ok" if trust else "; ".join(f"{k}: {v['reason']}" for k, v in per.items()
-                                                   if not v["trustworthy"]),
-            "per_channel": per, "gap": gap, "time_s": time.monotonic() - t0}

@@ -95,7 +95,7 @@ def full_order_bound(design, *, channels: Sequence[str] = ("hub", "tip"),
     Returns
     -------
     dict
-        Same keys as :func:`lmi_codesign.elmo.codesign.full_order_bound`:
+        The keys of the earlier ``elmo.codesign.full_order_bound`` (removed):
         ``gamma_full`` (the bound, None only if no channel was bounded),
         ``gamma_full_untrusted`` (same value: every reported bound is defensible),
         ``trustworthy``, ``reason``, ``per_channel``, ``gap`` (``gamma_hi / gamma_full - 1``,

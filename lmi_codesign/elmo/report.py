@@ -127,6 +127,13 @@ def write_report(out: Path, *, model, designs: Mapping, sims: Mapping, fronts: M
     return summary
 
 
+def _robust_cell(rb: dict | None) -> str:
+    if not rb:
+        return "-"
+    hi = _fmt(rb["gamma_hi"]) if rb["certified"] else "not certified"
+    return f"[{_fmt(rb['gamma_lo'])}, {hi}] for [{rb['mass_lo']:.2f}, {rb['mass_hi']:.2f}]"
+
+
 def _robust_row(rc, out: Path, strategy: str) -> dict:
     """Summary of a robust mass-interval certificate; writes its file when certified."""
     lo, hi = rc.value_range
@@ -171,13 +178,15 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
          "model, float64 data taken as exact), the co-designed mass (single formulation), and "
          f"the largest grid mass whose certified gamma_perf <= {summary['target']}.", "",
          "| Strategy | paper gamma_perf | paper max Mt | our gamma_perf (certified) | our Mt "
-         "(co-design) | max Mt at target | gamma_full | specs met |",
-         "|---|---|---|---|---|---|---|---|"]
+         "(co-design) | robust: every Mt in [lo, hi] kg | max Mt at target | gamma_full | "
+         "specs met |",
+         "|---|---|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         p = summary["paper_table2"][s]
         L.append(f"| {s} | {p['gamma_perf']} | {p['max_Mt']} kg | "
                  f"[{_fmt(r['gamma_lo'])}, {_fmt(r['gamma_hi'])}] | "
-                 f"{_fmt(r['payload_mass'], 2)} kg | {_fmt(r['max_payload_mass_at_target'], 2)}"
+                 f"{_fmt(r['payload_mass'], 2)} kg | {_robust_cell(r.get('robust'))} | "
+                 f"{_fmt(r['max_payload_mass_at_target'], 2)}"
                  f" | {_fmt(r['gamma_full'])} | {r['specs_met']} |")
     L += ["", "## Lower bound", "",
           f"The hub channel (torque -> angle) has a lightly damped zero at "

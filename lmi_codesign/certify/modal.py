@@ -48,7 +48,7 @@ import scipy.linalg as sla
 from flint import arb, arb_mat, fmpq_mat
 
 from . import exact
-from .riccati import _pow2, _schur_are
+from .riccati import _pow2, regularization, regularized_are
 
 __all__ = ["ModalCandidates"]
 
@@ -162,40 +162,13 @@ class ModalCandidates:
                        v: np.ndarray | None, r_alpha: float, r_eps: float
                        ) -> tuple[float, float]:
         """``(alpha, eps)`` of the regularized equation in the work coordinates."""
-        n, m = self.B.shape
-        alpha = r_alpha * delta * float(np.min(np.abs(self.poles.real)))
-        res = 1.0
-        if v is not None and v.size == m and math.isfinite(peak_frequency):
-            try:
-                x = np.linalg.solve(1j * peak_frequency * np.eye(n) - self.A, self.B @ v)
-                res = max(1.0, float(np.vdot(x, x).real) / max(float(np.vdot(v, v).real),
-                                                              1e-300))
-            except np.linalg.LinAlgError:
-                res = 1.0
-        g = gamma / self.s
-        return alpha, r_eps * delta * g * g / res
+        return regularization(self.A, self.B, self.poles, self.s, gamma, delta,
+                              peak_frequency, v, r_alpha, r_eps)
 
     def solve(self, gamma: float, alpha: float, eps: float) -> np.ndarray | None:
         """Float solution of the regularized equation in the *work* coordinates (or None)."""
-        A, B, C, D = self.A, self.B, self.C, self.D
-        n, m = B.shape
-        g = gamma / self.s
-        R = D.T @ D - g * g * np.eye(m)
-        if np.max(np.linalg.eigvalsh(R)) >= 0:
-            return None
-        Q = C.T @ C + eps * np.eye(n)
-        As = A + alpha * np.eye(n)
-        # the ordered Schur form of the Hamiltonian first: much cheaper than scipy's QZ of the
-        # extended pencil on these stiff realizations, and Newton steps correct its accuracy
-        X = _schur_are(As, B, Q, R, C.T @ D)
-        if X is None:
-            try:
-                X = sla.solve_continuous_are(As, B, Q, R, s=C.T @ D)
-            except (np.linalg.LinAlgError, ValueError):
-                return None
-        if not np.all(np.isfinite(X)):
-            return None
-        return 0.5 * (X + X.T)
+        return regularized_are(self.A, self.B, self.C, self.D, gamma / self.s, alpha, eps,
+                               schur_first=True)
 
     def refine(self, terms: list[np.ndarray], gamma: float, alpha: float, eps: float
                ) -> np.ndarray | None:

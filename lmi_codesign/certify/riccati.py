@@ -110,18 +110,8 @@ class RiccatiCandidates:
                        v: np.ndarray | None, r_alpha: float, r_eps: float
                        ) -> tuple[float, float]:
         """``(alpha, eps)`` of the regularized equation (scaled coordinates)."""
-        n, m = self.B.shape
-        alpha = r_alpha * delta * float(np.min(np.abs(self.poles.real))) if n else 0.0
-        res = 1.0
-        if v is not None and v.size == m and math.isfinite(peak_frequency) and n:
-            try:
-                x = np.linalg.solve(1j * peak_frequency * np.eye(n) - self.A, self.B @ v)
-                res = max(1.0, float(np.vdot(x, x).real) / max(float(np.vdot(v, v).real),
-                                                              1e-300))
-            except np.linalg.LinAlgError:
-                res = 1.0
-        g = gamma / self.s
-        return alpha, r_eps * delta * g * g / res
+        return regularization(self.A, self.B, self.poles, self.s, gamma, delta,
+                              peak_frequency, v, r_alpha, r_eps)
 
     def solve(self, gamma: float, alpha: float, eps: float) -> np.ndarray | None:
         """Float solution of the regularized equation, in original coordinates (or None)."""
@@ -131,24 +121,9 @@ class RiccatiCandidates:
             return np.zeros((0, 0))
         if np.max(self.poles.real) >= 0:
             return None
-        g = gamma / self.s
-        R = D.T @ D - g * g * np.eye(m)
-        if np.max(np.linalg.eigvalsh(R)) >= 0:
+        Xs = regularized_are(A, B, C, D, gamma / self.s, alpha, eps, schur_first=False)
+        if Xs is None:
             return None
-        Q = C.T @ C + eps * np.eye(n)
-        As = A + alpha * np.eye(n)
-        try:
-            Xs = sla.solve_continuous_are(As, B, Q, R, s=C.T @ D)
-        except (np.linalg.LinAlgError, ValueError):
-            # scipy refuses Hamiltonians with eigenvalues "too close" to the axis relative to
-            # their norm (slow lightly damped modes next to fast ones); the ordered Schur
-            # method below has no such threshold, and Newton steps correct its accuracy.
-            Xs = _schur_are(As, B, Q, R, C.T @ D)
-            if Xs is None:
-                return None
-        if not np.all(np.isfinite(Xs)):
-            return None
-        Xs = 0.5 * (Xs + Xs.T)
         X = self.to_original(Xs)
         X = 0.5 * (X + X.T)
         return X if np.all(np.isfinite(X)) else None
@@ -201,6 +176,63 @@ class RiccatiCandidates:
         dX = self.to_original(dXs)
         dX = 0.5 * (dX + dX.T)
         return dX if np.all(np.isfinite(dX)) else None
+
+
+def regularization(A: np.ndarray, B: np.ndarray, poles: np.ndarray, s: float, gamma: float,
+                   delta: float, peak_frequency: float, v: np.ndarray | None, r_alpha: float,
+                   r_eps: float) -> tuple[float, float]:
+    """``(alpha, eps)`` of the regularized Riccati equation at inflation ``delta``.
+
+    ``alpha = r_alpha delta min|Re p|`` shifts the spectrum; ``eps`` is ``r_eps delta g^2``
+    (``g = gamma / s``) divided by the gain ``||x||^2 / ||v||^2`` of the peak direction
+    ``x = (j w* I - A)^{-1} B v``, so that the margin term does not swamp the peak.
+    """
+    n, m = B.shape
+    alpha = r_alpha * delta * float(np.min(np.abs(poles.real))) if n else 0.0
+    res = 1.0
+    if v is not None and v.size == m and math.isfinite(peak_frequency) and n:
+        try:
+            x = np.linalg.solve(1j * peak_frequency * np.eye(n) - A, B @ v)
+            res = max(1.0, float(np.vdot(x, x).real) / max(float(np.vdot(v, v).real), 1e-300))
+        except np.linalg.LinAlgError:
+            res = 1.0
+    g = gamma / s
+    return alpha, r_eps * delta * g * g / res
+
+
+def regularized_are(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, g: float,
+                    alpha: float, eps: float, *, schur_first: bool) -> np.ndarray | None:
+    """Symmetric float solution of the regularized bounded-real Riccati equation, or None.
+
+    The equation of the shifted system ``A + alpha I`` with ``Q = C^T C + eps I``,
+    ``R = D^T D - g^2 I`` (must be negative definite) and ``S = C^T D``. scipy refuses
+    Hamiltonians with eigenvalues "too close" to the axis relative to their norm (slow
+    lightly damped modes next to fast ones); the ordered Schur method :func:`_schur_are` has
+    no such threshold (Newton steps correct its accuracy) and is much cheaper on stiff modal
+    realizations, hence ``schur_first`` there.
+    """
+    n, m = B.shape
+    R = D.T @ D - g * g * np.eye(m)
+    if np.max(np.linalg.eigvalsh(R)) >= 0:
+        return None
+    Q = C.T @ C + eps * np.eye(n)
+    As = A + alpha * np.eye(n)
+
+    def scipy_are():
+        try:
+            return sla.solve_continuous_are(As, B, Q, R, s=C.T @ D)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+
+    first, second = ((lambda: _schur_are(As, B, Q, R, C.T @ D)), scipy_are)
+    if not schur_first:
+        first, second = second, first
+    X = first()
+    if X is None:
+        X = second()
+    if X is None or not np.all(np.isfinite(X)):
+        return None
+    return 0.5 * (X + X.T)
 
 
 def _schur_are(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, S: np.ndarray

@@ -160,6 +160,17 @@ def _scale(data, mode: str):
         C1, C2 = C1 * t[None, :], C2 * t[None, :]
     if mode == "states":
         return (A, B1, B2, C1, C2, D11, D12, D21), 1.0
+    return channel_scaling((A, B1, B2, C1, C2, D11, D12, D21))
+
+
+def channel_scaling(data):
+    """Unit control columns and measurement rows, one power-of-two factor on ``w`` and ``z``.
+
+    The control and measurement scalings are absorbed by the controller (the optimum does not
+    change); the factors ``a`` on ``w`` and ``b`` on ``z`` multiply the closed-loop norm by
+    ``a b``. Returns ``(data, a b)`` with ``gamma_scaled = a b gamma``.
+    """
+    A, B1, B2, C1, C2, D11, D12, D21 = data
     cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
     cu[cu == 0] = 1.0
     B2, D12 = B2 / cu, D12 / cu

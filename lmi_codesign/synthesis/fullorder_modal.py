@@ -48,7 +48,7 @@ import scipy.linalg as sla
 
 from ..errors import ModelError
 from ..systems import Plant
-from .fullorder import FullOrderBound, _blocks
+from .fullorder import FullOrderBound, _blocks, channel_scaling
 from .fullorder_lmi import CONDITIONS, solve_conditions
 from .modal import real_modal_form
 
@@ -94,18 +94,8 @@ def modal_realization(raw, mode: str = "balanced"):
     mf = real_modal_form(A)
     A, T, Ti = mf.A, mf.T, mf.Tinv
     B1, B2, C1, C2 = Ti @ B1, Ti @ B2, C1 @ T, C2 @ T
-    # controls and measurements: unit columns / rows (absorbed by the controller)
-    cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
-    cu[cu == 0] = 1.0
-    B2, D12 = B2 / cu, D12 / cu
-    ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
-    ry[ry == 0] = 1.0
-    C2, D21 = C2 / ry[:, None], D21 / ry[:, None]
-    # w and z: one power-of-two factor each (undone on gamma)
-    a = 1.0 / max(float(np.linalg.norm(np.vstack([B1, D11, D21]))), 1e-300)
-    b = 1.0 / max(float(np.linalg.norm(np.hstack([C1, D11, D12]))), 1e-300)
-    a, b = 2.0 ** round(math.log2(a)), 2.0 ** round(math.log2(b))
-    B1, C1, D11, D12, D21 = a * B1, b * C1, a * b * D11, b * D12, a * D21
+    # unit control columns / measurement rows; one power-of-two factor on w and z
+    (A, B1, B2, C1, C2, D11, D12, D21), ab = channel_scaling((A, B1, B2, C1, C2, D11, D12, D21))
     B, C = np.hstack([B1, B2]), np.vstack([C1, C2])
     n = A.shape[0]
     t = np.ones(n)
@@ -135,7 +125,7 @@ def modal_realization(raw, mode: str = "balanced"):
         if alpha == 1.0:
             alpha = 4.0  # the second realization must differ from the first
         A, B1, B2 = A / alpha, B1 / alpha, B2 / alpha
-    return (A, B1, B2, C1, C2, D11, D12, D21), a * b
+    return (A, B1, B2, C1, C2, D11, D12, D21), ab
 
 
 def regularity(raw, which: str, tol: float = 1e-6) -> str | None:

@@ -175,8 +175,10 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
          f"- run: {json.dumps(summary['run'])}", "",
          "## Table 2", "",
          "Ours: gamma_perf as a certified interval [gamma_lo, gamma_hi] (proven on the full "
-         "model, float64 data taken as exact), the co-designed mass (single formulation), and "
-         f"the largest grid mass whose certified gamma_perf <= {summary['target']}.", "",
+         "model, float64 data taken as exact), the co-designed mass (single formulation), the "
+         "certified interval of sup gamma_perf over a mass interval (robust certificate, see "
+         "Payload mass), and the largest grid mass whose certified gamma_perf <= "
+         f"{summary['target']}.", "",
          "| Strategy | paper gamma_perf | paper max Mt | our gamma_perf (certified) | our Mt "
          "(co-design) | robust: every Mt in [lo, hi] kg | max Mt at target | gamma_full | "
          "specs met |",
@@ -216,9 +218,10 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
             L.append(f"- {s}: full-order bound not computed in this run")
     L += ["",
           "## Nesting", "",
-          "II contains I (PD(y) = 0) and IV contains III (PD(y) = PI(y) = 0): II is started "
-          "from I's design and IV from III's, and the embedded design is kept when the "
-          "richer search does not improve the certified bound.", ""]
+          "II contains I (PD(y) = 0), III contains I (piezo gains = 0) and IV contains II and "
+          "III (PD(y) = PI(y) = 0, or piezo gains = 0): each strategy is seeded with the "
+          "designs nested in it (I -> II, III; II, III -> IV), and an embedded design is kept "
+          "when the richer search does not improve the certified bound.", ""]
     for a, b in (("I", "II"), ("III", "IV")):
         if a in S and b in S and S[a]["gamma_hi"] is not None and S[b]["gamma_hi"] is not None:
             ok = S[b]["gamma_hi"] <= S[a]["gamma_hi"]
@@ -272,12 +275,12 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
     for s, r in S.items():
         L.append(f"- {s}: `{r['certificate']}`")
     L += ["", "## Timing", "", "| Strategy | synthesis [s] | certification [s] | simulation [s]"
-          " | Pareto [s] | states |", "|---|---|---|---|---|---|"]
+          " | Pareto [s] | robust [s] | states |", "|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         t = r["timing"]
         L.append(f"| {s} | {_fmt(t.get('synthesis'), 1)} | {_fmt(t.get('certification'), 1)} | "
                  f"{_fmt(t.get('simulation'), 2)} | {_fmt(t.get('pareto'), 1)} | "
-                 f"{t.get('states', '-')} |")
+                 f"{_fmt(t.get('robust'), 1)} | {t.get('states', '-')} |")
     L += ["", "## Notes", "",
           "- The search runs on a modal truncation; every candidate is re-evaluated and the "
           "result certified on the full model.",

@@ -308,9 +308,30 @@ def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - 
 
 
 # ---------------------------------------------------------------------- one channel
+class _Nominal:
+    """Floating-point norm of the closed loop at one parameter value, cached by value.
+
+    ``samples[delta] = (norm, peak frequency, right singular vector)``; ``norm`` is ``inf``
+    for an unstable loop. The cache serves the splitting rule, the binding level and the
+    choice of the proven lower-bound sample.
+    """
+
+    def __init__(self, Mf: tuple[np.ndarray, ...], k: int) -> None:
+        self.Mf, self.k = Mf, k
+        self.samples: dict[float, tuple[float, float, np.ndarray]] = {}
+
+    def __call__(self, delta: float) -> float:
+        delta = float(delta)
+        if delta not in self.samples:
+            h = hinf_norm(_closed_float(_recentred_float(self.Mf, self.k, delta)), rtol=1e-9)
+            self.samples[delta] = (float(h.value) if h.stable else math.inf,
+                                   float(h.peak_frequency), np.asarray(h.v))
+        return self.samples[delta][0]
+
+
 def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: float,
                     hi: float, opts: RobustOptions, say: Callable[[str], None],
-                    blocks: dict, level: float = 0.0) -> RobustChannel:
+                    blocks: dict, level: float, nominal: _Nominal) -> RobustChannel:
     """Covering of ``[lo, hi]`` for one channel, refined left to right (depth first).
 
     A piece is split in two when no D-scaling makes its parameter loop small on the frequency
@@ -321,16 +342,8 @@ def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo:
     """
     t0 = time.monotonic()
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
-    samples_f: dict[float, tuple[float, float, np.ndarray]] = {}
+    samples_f = nominal.samples
     min_width = (hi - lo) / opts.max_pieces
-
-    def nominal(delta: float) -> float:
-        if delta not in samples_f:
-            cl = _closed_float(_recentred_float(Mf, k, delta))
-            h = hinf_norm(cl, rtol=1e-9)
-            samples_f[delta] = (float(h.value) if h.stable else math.inf,
-                                float(h.peak_frequency), np.asarray(h.v))
-        return samples_f[delta][0]
 
     stack = [(lo, hi)]
     pieces: list[RobustPiece] = []
@@ -401,6 +414,7 @@ def _closed_scaled_response(parts, count: int) -> np.ndarray:
 
 
 def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
+    """Level and proof of one piece (its centre loop is stable: the covering checked it)."""
     ts = time.monotonic()
     r = 0.5 * (b - a)
 
@@ -410,8 +424,6 @@ def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
 
     if deadline is not None and time.monotonic() > deadline:
         return done(None, False, "time limit reached before this piece")
-    if float(np.max(np.linalg.eigvals(parts[0]).real)) >= 0:
-        return done(None, False, "closed loop unstable at the piece centre")
     if not math.isfinite(g_grid):
         return done(None, False, "no D-scaling makes the parameter loop small on this piece "
                                  "(robust stability not shown)")
@@ -610,15 +622,11 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
         Mf = tuple(exact.fmpq_to_float(X) for X in M)
         loops.append((cname, M, Mf, k, blocks))
     # the level below which no channel needs refining: the largest sampled nominal norm
-    level = 0.0
-    for _, _, Mf, k, _ in loops:
-        for d in np.linspace(d_lo, d_hi, 5):
-            cl = _closed_float(_recentred_float(Mf, k, float(d)))
-            if float(np.max(np.linalg.eigvals(cl.A).real, initial=-math.inf)) < 0:
-                level = max(level, float(hinf_norm(cl, rtol=1e-9).value))
-    level *= 1.0 + opts.split_tol
-    channels = [_robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks, level)
-                for cname, M, Mf, k, blocks in loops]
+    samplers = [_Nominal(Mf, k) for _, _, Mf, k, _ in loops]
+    norms = [f(d) for f in samplers for d in np.linspace(d_lo, d_hi, 5)]
+    level = max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
+    channels = [_robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks, level, f)
+                for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]
     meta = {"method": "verified covering by constant-D-scaled robust bounded-real "
                       "inequalities (lmi_codesign.certify.robust)",
             "options": {"max_pieces": opts.max_pieces, "split_tol": opts.split_tol,

@@ -45,10 +45,10 @@ import math
 
 import numpy as np
 import scipy.linalg as sla
-from flint import arb, arb_mat, fmpq_mat
+from flint import arb, fmpq_mat
 
 from . import exact
-from .riccati import _pow2, regularization, regularized_are
+from .riccati import _pow2, regularization, regularized_are, riccati_residual
 
 __all__ = ["ModalCandidates"]
 
@@ -173,30 +173,14 @@ class ModalCandidates:
     def refine(self, terms: list[np.ndarray], gamma: float, alpha: float, eps: float
                ) -> np.ndarray | None:
         """One Newton step in the work coordinates (residual from the enclosed realization)."""
-        n, m = self.B.shape
+        n = self.B.shape[0]
         with exact.working_precision(max(self.prec, 2 * exact.DEFAULT_PREC)):
-            A, B, C, D = self._work
-            X = exact.arb_matrix(terms[0])
-            for term in terms[1:]:
-                X = X + exact.arb_matrix(term)
             g = arb(exact.to_fmpq(gamma)) * arb(exact.to_fmpq(1.0 / self.s))
-            Rg = -(D.transpose() * D)
-            for i in range(m):
-                Rg[i, i] = Rg[i, i] + g * g
-            try:
-                Rinv = Rg.inv()
-            except ZeroDivisionError:
-                return None
-            F = X * B + C.transpose() * D
-            AtX = A.transpose() * X
-            E = arb_mat(n, n)
-            e = arb(exact.to_fmpq(eps))
-            for i in range(n):
-                E[i, i] = e
-            res = (AtX + AtX.transpose() + X * (2 * arb(exact.to_fmpq(alpha)))
-                   + C.transpose() * C + E + F * Rinv * F.transpose())
-            Rmid, Fmid, Rinv_mid = (exact._midpoint(M) for M in (res, F, Rinv))
-        Rmid = 0.5 * (Rmid + Rmid.T)
+            mids = riccati_residual(*self._work, terms, g, alpha,
+                                    [arb(exact.to_fmpq(eps))] * n)
+        if mids is None:
+            return None
+        Rmid, Fmid, Rinv_mid = mids
         AK = self.A + alpha * np.eye(n) + self.B @ Rinv_mid @ Fmid.T
         try:
             dX = sla.solve_continuous_lyapunov(AK.T, -Rmid)

@@ -135,37 +135,19 @@ class RiccatiCandidates:
         The residual ``R(X)`` of ``X = sum(terms)`` is evaluated in ball arithmetic from the
         exact data; returns None if the correction cannot be computed.
         """
-        n, m = self.B.shape
+        n = self.B.shape[0]
         if n == 0:
             return None
         with exact.working_precision(self.prec):
             if self._arb is None:
                 self._arb = tuple(exact.arb_matrix(M) for M in self._exact)
-            A, B, C, D = self._arb
-            X = exact.arb_matrix(terms[0])
-            for term in terms[1:]:
-                X = X + exact.arb_matrix(term)
-            g = arb(exact.to_fmpq(gamma))
-            Rg = -(D.transpose() * D)
-            for i in range(m):
-                Rg[i, i] = Rg[i, i] + g * g
-            try:
-                Rinv = Rg.inv()
-            except ZeroDivisionError:
-                return None
-            F = X * B + C.transpose() * D
-            AtX = A.transpose() * X
             # E = eps I in scaled coordinates is eps s^2 T^{-2} in the original ones
-            E = arb_mat(n, n)
-            a = arb(exact.to_fmpq(alpha))
-            for i in range(n):
-                E[i, i] = arb(exact.to_fmpq(eps * self.s * self.s / (self.t[i] * self.t[i])))
-            res = AtX + AtX.transpose() + X * (2 * a) + C.transpose() * C + E + F * Rinv * \
-                F.transpose()
-            Rmid = exact._midpoint(res)
-            Fmid = exact._midpoint(F)
-            Rinv_mid = exact._midpoint(Rinv)
-        Rmid = 0.5 * (Rmid + Rmid.T)
+            eps_diag = [arb(exact.to_fmpq(eps * self.s * self.s / (t * t))) for t in self.t]
+            mids = riccati_residual(*self._arb, terms, arb(exact.to_fmpq(gamma)), alpha,
+                                    eps_diag)
+        if mids is None:
+            return None
+        Rmid, Fmid, Rinv_mid = mids
         # A_K in scaled coordinates: T^{-1} A_K T = A_s + alpha I + B_s Rinv (T F)^T
         AK = self.A + alpha * np.eye(n) + self.B @ Rinv_mid @ (Fmid * self.t[:, None]).T
         try:
@@ -176,6 +158,40 @@ class RiccatiCandidates:
         dX = self.to_original(dXs)
         dX = 0.5 * (dX + dX.T)
         return dX if np.all(np.isfinite(dX)) else None
+
+
+def riccati_residual(A: arb_mat, B: arb_mat, C: arb_mat, D: arb_mat, terms: list[np.ndarray],
+                     g: arb, alpha: float, eps_diag: list[arb]
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Enclosed residual of the regularized bounded-real Riccati equation, as float midpoints.
+
+    For ``X = sum(terms)`` (exact), ``F = X B + C^T D`` and ``R_g = g^2 I - D^T D``:
+    ``R(X) = A^T X + X A + 2 alpha X + C^T C + E + F R_g^{-1} F^T`` with
+    ``E = diag(eps_diag)``, evaluated in ball arithmetic at the current working precision
+    (the caller's :func:`.exact.working_precision` context). Returns the symmetrized midpoint
+    of ``R(X)`` and the midpoints of ``F`` and ``R_g^{-1}`` (for the Newton step's
+    Lyapunov equation), or None when ``R_g`` is singular.
+    """
+    n, m = B.nrows(), B.ncols()
+    X = exact.arb_matrix(terms[0])
+    for term in terms[1:]:
+        X = X + exact.arb_matrix(term)
+    Rg = -(D.transpose() * D)
+    for i in range(m):
+        Rg[i, i] = Rg[i, i] + g * g
+    try:
+        Rinv = Rg.inv()
+    except ZeroDivisionError:
+        return None
+    F = X * B + C.transpose() * D
+    AtX = A.transpose() * X
+    E = arb_mat(n, n)
+    for i in range(n):
+        E[i, i] = eps_diag[i]
+    res = (AtX + AtX.transpose() + X * (2 * arb(exact.to_fmpq(alpha))) + C.transpose() * C + E
+           + F * Rinv * F.transpose())
+    Rmid, Fmid, Rinv_mid = (exact._midpoint(M) for M in (res, F, Rinv))
+    return 0.5 * (Rmid + Rmid.T), Fmid, Rinv_mid
 
 
 def regularization(A: np.ndarray, B: np.ndarray, poles: np.ndarray, s: float, gamma: float,

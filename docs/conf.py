@@ -65,8 +65,8 @@ _write_cli_reference()
 #: package (no leading underscore in any part) is documented in the first group that matches;
 #: the CLI modules are documented by their --help in cli.rst.
 API_GROUPS = (
-    ("core", ("lmi_codesign.errors", "lmi_codesign.systems", "lmi_codesign.norms",
-              "lmi_codesign.io", "lmi_codesign.compleib")),
+    ("core", ("lmi_codesign.errors", "lmi_codesign.systems", "lmi_codesign.plants",
+              "lmi_codesign.norms", "lmi_codesign.io", "lmi_codesign.compleib")),
     ("models", ("lmi_codesign.models",)),
     ("tuning", ("lmi_codesign.requirements", "lmi_codesign.tunable")),
     ("synthesis", ("lmi_codesign.synthesis",)),

@@ -14,7 +14,8 @@ from .errors import (CertificationError, ChannelError, DimensionError, InputForm
                      LmiCodesignError, ModelError, SolverError, StabilizationError,
                      StructureError, VerificationError)
 from .norms import HinfNorm, hinf_norm, sigma, sigma_max
-from .systems import Plant, PlantParameter, System, append, connect, feedback, series, static_gain
+from .plants import Plant, PlantParameter
+from .systems import System, append, connect, feedback, series, static_gain
 
 __all__ = [
     "__version__",

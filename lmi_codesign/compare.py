@@ -35,7 +35,8 @@ import numpy as np
 
 from .errors import InputFormatError
 from .io import controller_from_dict, load_fields
-from .systems import Plant, System
+from .plants import Plant
+from .systems import System
 
 __all__ = ["Design", "ComparisonRow", "Comparison", "compare", "read_design", "pid_controller"]
 

@@ -16,7 +16,7 @@ from functools import lru_cache
 from importlib import resources
 
 from .errors import InputFormatError
-from .systems import Plant
+from .plants import Plant
 
 __all__ = ["names", "load", "PUBLISHED_SOF"]
 
@@ -39,7 +39,7 @@ def names() -> list[str]:
 
 
 def load(name: str) -> Plant:
-    """The COMPleib problem ``name`` as a :class:`~lmi_codesign.systems.Plant`.
+    """The COMPleib problem ``name`` as a :class:`~lmi_codesign.plants.Plant`.
 
     Channels are named ``w[i], u[i], z[i], y[i]``; ``D22 = 0``.
     """

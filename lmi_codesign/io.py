@@ -31,7 +31,8 @@ from typing import Any, Mapping
 import numpy as np
 
 from .errors import DimensionError, InputFormatError
-from .systems import Plant, PlantParameter, System
+from .plants import Plant, PlantParameter
+from .systems import System
 
 __all__ = [
     "PLANT_FORMAT",

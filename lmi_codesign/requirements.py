@@ -62,7 +62,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from .errors import ChannelError, StructureError
-from .systems import Plant, System, append
+from .plants import Plant
+from .systems import System, append
 
 __all__ = ["Channel", "Requirement", "HinfBound", "SotasTemplate", "ParameterMaximization",
            "ControllerRollOff", "as_weight", "highpass_weight", "channel_plant"]

@@ -21,7 +21,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .systems import Plant, System
+from .plants import Plant
+from .systems import System
 
 __all__ = ["assert_certified", "certified_interval"]
 

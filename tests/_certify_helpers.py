@@ -6,7 +6,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
-from lmi_codesign.systems import Plant, System
+from lmi_codesign.plants import Plant
+from lmi_codesign.systems import System
 
 
 def lqg_controller(plant: Plant, eps: float = 1e-3) -> System:

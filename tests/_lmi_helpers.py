@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from lmi_codesign import compleib
+from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis.affine_lft import AffineLftProblem
 from lmi_codesign.synthesis.config import default_structure
 from lmi_codesign.synthesis.nonsmooth import stabilize
 from lmi_codesign.synthesis.problem import TuningProblem
-from lmi_codesign.systems import Plant
 
 
 def sof_problem(name: str) -> TuningProblem:

@@ -11,13 +11,14 @@ import pytest
 from _lmi_helpers import sof_problem
 from lmi_codesign import compleib
 from lmi_codesign.cli import main
+from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.synthesis import default_method
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate, lmi_problem
 from lmi_codesign.synthesis.fullorder import gamma_full
 from lmi_codesign.synthesis.multistart import start_point
 from lmi_codesign.synthesis.nonsmooth import minimize
 from lmi_codesign.synthesis.problem import TuningProblem
-from lmi_codesign.systems import Plant, PlantParameter, System
+from lmi_codesign.systems import System
 from lmi_codesign.tunable import ControllerStructure, PlantParameterBlock, StaticGain
 
 

@@ -9,7 +9,8 @@ import pytest
 from flint import arb, arb_mat, fmpq, fmpq_mat
 
 from lmi_codesign.certify import exact
-from lmi_codesign.systems import Plant, System
+from lmi_codesign.plants import Plant
+from lmi_codesign.systems import System
 
 from _certify_helpers import second_order, second_order_peak
 

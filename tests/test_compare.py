@@ -11,7 +11,7 @@ from lmi_codesign.cli import main
 from lmi_codesign.compare import Design, compare, pid_controller, read_design
 from lmi_codesign.errors import InputFormatError
 from lmi_codesign.io import controller_from_dict
-from lmi_codesign.systems import Plant
+from lmi_codesign.plants import Plant
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,9 @@ import pytest
 from lmi_codesign import compleib
 from lmi_codesign.errors import ChannelError
 from lmi_codesign.norms import hinf_norm
+from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis.fullorder import gamma_full, gamma_full_channel
-from lmi_codesign.systems import Plant, System
+from lmi_codesign.systems import System
 
 
 def _plant(A, B1, B2, C1, C2, D11=None, D12=None, D21=None, name="p"):

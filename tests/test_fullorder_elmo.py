@@ -8,10 +8,11 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from lmi_codesign.norms import hinf_norm
+from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis.fullorder import gamma_full_channel
 from lmi_codesign.synthesis.fullorder_modal import feedthrough_bound, gamma_full_modal
 from lmi_codesign.synthesis.modal import real_modal_form
-from lmi_codesign.systems import Plant, System
+from lmi_codesign.systems import System
 
 
 def _plant(A, B1, B2, C1, C2, D11=None, D12=None, D21=None, name="p"):

@@ -13,7 +13,8 @@ from lmi_codesign import compleib
 from lmi_codesign.errors import ChannelError, InputFormatError
 from lmi_codesign.io import (controller_from_dict, plant_from_dict, read_controller, read_plant,
                              write_controller, write_plant)
-from lmi_codesign.systems import Plant, PlantParameter, System
+from lmi_codesign.plants import Plant, PlantParameter
+from lmi_codesign.systems import System
 
 AC15 = compleib.load("AC15")
 HIFOO_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")

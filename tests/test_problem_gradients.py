@@ -7,11 +7,12 @@ import pytest
 from lmi_codesign import compleib
 from lmi_codesign.errors import StructureError
 from lmi_codesign.norms import hinf_norm
+from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.requirements import HinfBound, ParameterMaximization
 from lmi_codesign.synthesis._freq import refine_peak
 from lmi_codesign.synthesis._hinf import hinf_fast
 from lmi_codesign.synthesis.problem import TuningProblem
-from lmi_codesign.systems import Plant, PlantParameter, System, connect
+from lmi_codesign.systems import System, connect
 from lmi_codesign.tunable import (PD, PID, ControllerStructure, PlantParameterBlock,
                                   StateSpaceBlock, StaticGain)
 

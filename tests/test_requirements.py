@@ -6,7 +6,8 @@ import pytest
 from lmi_codesign.errors import ChannelError, StructureError
 from lmi_codesign.requirements import (ControllerRollOff, HinfBound, ParameterMaximization,
                                        SotasTemplate, highpass_weight)
-from lmi_codesign.systems import Plant, PlantParameter, System
+from lmi_codesign.plants import Plant, PlantParameter
+from lmi_codesign.systems import System
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.tunable import PI, ControllerStructure, PlantParameterBlock, StaticGain
 

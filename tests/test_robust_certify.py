@@ -18,7 +18,8 @@ from lmi_codesign.certify.robust import RobustOptions, certify_robust
 from lmi_codesign.certify.verify_robust import verify_robust_document, verify_robust_file
 from lmi_codesign.errors import CertificationError, ChannelError
 from lmi_codesign.norms import hinf_norm
-from lmi_codesign.systems import Plant, PlantParameter, System
+from lmi_codesign.plants import Plant, PlantParameter
+from lmi_codesign.systems import System
 
 
 def _static(d: float) -> System:

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from lmi_codesign.errors import ChannelError, DimensionError
-from lmi_codesign.systems import (Plant, PlantParameter, System, append, connect, feedback,
-                                  series, static_gain)
+from lmi_codesign.plants import Plant, PlantParameter
+from lmi_codesign.systems import System, append, connect, feedback, series, static_gain
 
 W = np.array([0.0, 0.3, 1.0, 7.0, 100.0])
 
@@ -136,3 +136,13 @@ def test_validation_messages():
                   ["z", "y"])
     with pytest.raises(ChannelError, match="no channel"):
         Plant(sysm, ("w",), (), ("z",), ("y",))
+
+
+def test_plant_types_still_importable_from_systems():
+    # Plant and PlantParameter moved to lmi_codesign.plants; the old import path keeps working
+    import lmi_codesign.plants as plants
+    import lmi_codesign.systems as systems
+
+    assert systems.Plant is plants.Plant and systems.PlantParameter is plants.PlantParameter
+    with pytest.raises(AttributeError):
+        systems.NoSuchName  # noqa: B018

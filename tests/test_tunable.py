@@ -6,7 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lmi_codesign.errors import StructureError
-from lmi_codesign.systems import PlantParameter, System
+from lmi_codesign.plants import PlantParameter
+from lmi_codesign.systems import System
 from lmi_codesign.tunable import (PD, PI, PID, ControllerStructure, ParameterSpec,
                                   PlantParameterBlock, StateSpaceBlock, StaticGain)
 

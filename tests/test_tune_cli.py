@@ -9,7 +9,8 @@ from lmi_codesign.cli import main
 from lmi_codesign.compleib import PUBLISHED_SOF
 from lmi_codesign.io import read_controller, write_plant
 from lmi_codesign import compleib
-from lmi_codesign.systems import Plant, System
+from lmi_codesign.plants import Plant
+from lmi_codesign.systems import System
 
 
 def run_cli(capsys, *argv):

@@ -23,7 +23,8 @@ from typing import Any, Callable
 import numpy as np
 
 from ..errors import CertificationError
-from ..systems import Plant, System
+from ..plants import Plant
+from ..systems import System
 from . import exact
 from . import format as fmt
 from .bounds import CertifyOptions, GammaBound, certify_exact

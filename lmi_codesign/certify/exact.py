@@ -191,7 +191,7 @@ def expand_controller(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray
 
     A controller reading only some measurements (``inputs``, by name) and driving only some
     controls (``outputs``) gets zero columns for the unread measurements and zero rows for the
-    undriven controls: exactly the loop that :meth:`lmi_codesign.systems.Plant.closed_loop`
+    undriven controls: exactly the loop that :meth:`lmi_codesign.plants.Plant.closed_loop`
     closes. Raises ``ValueError`` for a name that is not a plant signal.
     """
     yi = {name: k for k, name in enumerate(y)}

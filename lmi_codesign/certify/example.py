@@ -9,7 +9,8 @@ from importlib import resources
 
 from .. import compleib
 from ..io import controller_from_dict
-from ..systems import Plant, System
+from ..plants import Plant
+from ..systems import System
 
 __all__ = ["example_ac15", "EXAMPLE_CONTROLLER"]
 

@@ -39,7 +39,8 @@ import scipy.optimize as sopt
 
 from ..errors import CertificationError, ChannelError, StructureError
 from ..norms import hinf_norm
-from ..systems import Plant, System
+from ..plants import Plant
+from ..systems import System
 from . import exact
 from . import robust_exact as rx
 from .bounds import CertifyOptions, certify_exact
@@ -180,7 +181,7 @@ def lfr_blocks(plant: Plant, parameter: str) -> tuple[dict[str, Any], int]:
     """HIFOO blocks of ``plant`` with the parameter channel first in ``w`` and ``z``.
 
     Returns ``(blocks, k)``. The plant must have exactly this one parameter (close the others
-    with :meth:`~lmi_codesign.systems.Plant.with_parameters` first).
+    with :meth:`~lmi_codesign.plants.Plant.with_parameters` first).
     """
     names = [p.name for p in plant.parameters]
     if names != [parameter]:

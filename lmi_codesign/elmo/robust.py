@@ -18,7 +18,7 @@ from typing import Callable
 
 from ..certify.robust import RobustCertificate, RobustOptions, certify_robust
 from ..errors import StructureError
-from ..systems import Plant
+from ..plants import Plant
 from .strategies import strategy_config
 
 __all__ = ["robust_mass_certificate", "mass_channel_plants"]

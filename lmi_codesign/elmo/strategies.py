@@ -55,8 +55,9 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import ChannelError, StructureError
+from ..plants import Plant
 from ..requirements import ControllerRollOff, ParameterMaximization, SotasTemplate, highpass_weight
-from ..systems import Plant, System
+from ..systems import System
 from ..tunable import PD, PID, ControllerStructure, PlantParameterBlock
 from ..tunable.multi import SharedPI
 

@@ -1,4 +1,4 @@
-"""Making a :class:`~lmi_codesign.systems.Plant` from a model's full system by picking channels.
+"""Making a :class:`~lmi_codesign.plants.Plant` from a model's full system by picking channels.
 
 Each control strategy and requirement uses different signals of the same physical model, and a
 signal may be needed twice (the tip misalignment as a measurement *and* a performance output;
@@ -15,7 +15,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import ChannelError
-from ..systems import Plant, PlantParameter, System
+from ..plants import Plant, PlantParameter
+from ..systems import System
 
 __all__ = ["make_plant"]
 

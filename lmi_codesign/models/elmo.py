@@ -87,7 +87,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import ChannelError, ModelError
-from ..systems import Plant, PlantParameter, System, connect
+from ..plants import Plant, PlantParameter
+from ..systems import System, connect
 from .assembly import Assembly, build_chain
 from .channels import make_plant
 from .fe import BeamSection, FrameModel

@@ -27,7 +27,8 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import ModelError
-from ..systems import PlantParameter, System
+from ..plants import PlantParameter
+from ..systems import System
 from .fe import planar_rotation
 from .ports import AXES, DOWNSTREAM, UPSTREAM, Port, Substructure, port_signals
 

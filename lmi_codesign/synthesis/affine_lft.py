@@ -39,7 +39,8 @@ import scipy.linalg as sla
 
 from ..errors import DimensionError, StructureError
 from ..norms import hinf_norm
-from ..systems import Plant, System
+from ..plants import Plant
+from ..systems import System
 
 __all__ = [
     "AffineChannel",

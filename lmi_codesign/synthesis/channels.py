@@ -12,8 +12,9 @@ from typing import Mapping
 import numpy as np
 
 from ..errors import ChannelError, StructureError
+from ..plants import Plant
 from ..requirements import Channel
-from ..systems import Plant, System, connect
+from ..systems import System, connect
 from ..tunable.structure import Assembly, ControllerStructure
 
 __all__ = ["design_plant", "ChannelModel"]

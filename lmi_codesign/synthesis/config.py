@@ -64,7 +64,8 @@ import numpy as np
 from ..errors import InputFormatError, StructureError
 from ..requirements import (ControllerRollOff, HinfBound, ParameterMaximization, Requirement,
                             SotasTemplate, highpass_weight)
-from ..systems import Plant, System
+from ..plants import Plant
+from ..systems import System
 from ..tunable import (PD, PI, PID, ControllerStructure, PlantParameterBlock, StateSpaceBlock,
                        StaticGain)
 

@@ -73,7 +73,7 @@ import scipy.linalg as sla
 
 from ..errors import ChannelError
 from ..lmi.solve import solve_detailed
-from ..systems import Plant
+from ..plants import Plant
 from .affine_lft import jacobi_max_eig
 
 __all__ = ["FullOrderBound", "gamma_full", "gamma_full_channel", "ga_data"]

@@ -47,7 +47,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelError
-from ..systems import Plant
+from ..plants import Plant
 from .fullorder import FullOrderBound, _blocks, channel_scaling
 from .fullorder_lmi import CONDITIONS, solve_conditions
 from .modal import real_modal_form

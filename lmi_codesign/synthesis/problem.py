@@ -46,8 +46,9 @@ import scipy.linalg as sla
 
 from ..errors import ChannelError, StructureError
 from ..norms import D_MARGIN, hamiltonian_crossings, hinf_norm
+from ..plants import Plant
 from ..requirements import Channel, HinfBound, Requirement
-from ..systems import Plant, System
+from ..systems import System
 from ..tunable.structure import ControllerStructure
 from ._freq import local_peaks
 from ._hinf import hinf_fast

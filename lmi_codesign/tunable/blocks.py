@@ -28,7 +28,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ..errors import StructureError
-from ..systems import PlantParameter, System
+from ..plants import PlantParameter
+from ..systems import System
 from .base import AffineBlock, ParameterSpec, TunableBlock, resolve_bounds, signal_tuple
 
 __all__ = ["StaticGain", "PI", "PD", "PID", "StateSpaceBlock", "PlantParameterBlock"]
@@ -355,7 +356,7 @@ class PlantParameterBlock(AffineBlock):
     The block is the static gain ``w_delta = delta * z_delta`` (``delta`` repeated on every
     channel pair of the parameter): its inputs are the parameter's ``z_delta`` outputs of the
     plant, its outputs the ``w_delta`` inputs. The physical value is
-    ``nominal + scale * delta`` (:class:`~lmi_codesign.systems.PlantParameter`).
+    ``nominal + scale * delta`` (:class:`~lmi_codesign.plants.PlantParameter`).
 
     Parameters
     ----------

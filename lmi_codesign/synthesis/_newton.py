@@ -17,7 +17,6 @@ Armijo backtracking line search on the exact objective.
 
 from __future__ import annotations
 
-import time
 from typing import Callable
 
 import numpy as np
@@ -61,11 +60,7 @@ def newton_descent(value: Callable[[np.ndarray], float],
     run.evaluations += 1
     H = H0
     while True:
-        if run.iterations >= max_iter:
-            run.status = "iteration cap"
-            break
-        if deadline is not None and time.monotonic() > deadline:
-            run.status = "time limit"
+        if run.out_of_budget(max_iter, deadline):
             break
         d, pred, lam = direction(x, f, bundle, H, lb, ub, opts.qp_eps)
         hess: dict[int, np.ndarray] = {}

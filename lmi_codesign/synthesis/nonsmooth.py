@@ -231,6 +231,16 @@ class _Run:
     status: str = ""
     history: list = field(default_factory=list)
 
+    def out_of_budget(self, max_iter: int, deadline: float | None) -> bool:
+        """True (with the status set) once the iteration cap or the deadline is reached."""
+        if self.iterations >= max_iter:
+            self.status = "iteration cap"
+        elif deadline is not None and time.monotonic() > deadline:
+            self.status = "time limit"
+        else:
+            return False
+        return True
+
 
 def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]],
              bundle_at: Callable[[np.ndarray], tuple[float, list, np.ndarray]],
@@ -252,11 +262,7 @@ def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]]
         if stop_below is not None and f <= stop_below:
             run.status = "target reached"
             break
-        if run.iterations >= max_iter:
-            run.status = "iteration cap"
-            break
-        if deadline is not None and time.monotonic() > deadline:
-            run.status = "time limit"
+        if run.out_of_budget(max_iter, deadline):
             break
         d, pred, lam = _direction(x, f, bundle, H, lb, ub, opts.qp_eps)
         if not (pred < -opts.stationarity_tol * max(1.0, abs(f))) or not np.any(d):

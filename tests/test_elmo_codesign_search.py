@@ -9,7 +9,8 @@ pipeline promises for any run (``lmi_codesign.elmo.codesign`` module docstring),
   floating point and for the certified upper bounds;
 * a Pareto front nests like the strategies (II's point at a mass is never above I's);
 * after :func:`adopt_pareto`, the co-design is never worse than a certified point of its
-  own front (up to the ``W_Delta`` term of the single formulation);
+  own front (up to the ``W_Delta`` term of the single formulation and the certification
+  tolerance: adoption certifies the embedded point afresh);
 * serial and process executors give identical designs.
 """
 
@@ -91,7 +92,7 @@ def test_pareto_fronts_nest_and_adoption_makes_the_codesign_consistent(model, de
         assert a.certified and a.gamma_hi <= d.gamma_hi
         for p in f.points:
             delta = model.parameter.to_delta(p.mass)
-            assert a.gamma_hi <= max(p.gamma_hi, w * (1 - delta)) * (1 + 1e-9)
+            assert a.gamma_hi <= max(p.gamma_hi, w * (1 - delta)) * (1 + FAST.certify_rtol)
 
 
 def test_a_weak_codesign_adopts_its_better_front_point(model, designs):
@@ -156,4 +157,7 @@ def test_codesign_all_guarantees_on_all_four_strategies(model):
         for p in F[s].points:
             if p.certified:
                 delta = d.config.model.parameter.to_delta(p.mass)
-                assert d.gamma_hi <= max(p.gamma_hi, w * (1 - delta)) * tol, (s, p.mass)
+                # adoption re-certifies the embedded point afresh: its upper bound may exceed
+                # the point's by the certification tolerance (seen in CI: 6.5e-9 relative)
+                assert d.gamma_hi <= max(p.gamma_hi, w * (1 - delta)) * (1 + co.certify_rtol), \
+                    (s, p.mass)

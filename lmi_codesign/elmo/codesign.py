@@ -538,7 +538,7 @@ def codesign_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
     :func:`pareto_front` seeded with the co-design and the nested fronts, and
     :func:`adopt_pareto` (a better certified point replaces the co-design). So the
     co-design is never worse than a certified point of its own front (up to the ``W_Delta``
-    term, see :func:`adopt_pareto`), and the certified nesting ``gamma_II <= gamma_I``,
+    term and the certification tolerance, see :func:`adopt_pareto`), and the certified nesting ``gamma_II <= gamma_I``,
     ``gamma_IV <= gamma_III`` (and ``<= gamma_II``) holds whenever the embedded designs
     certify.
     """

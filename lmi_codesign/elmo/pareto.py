@@ -204,7 +204,11 @@ def adopt_pareto(design: "StrategyDesign", front: ParetoFront, *,
     bound, it replaces the co-design (``origin`` says so); an uncertified co-design is replaced
     by a certified point whose floating-point gamma is not larger. Hence, after this step, a
     certified co-design's ``gamma_hi`` is at most ``max(point.gamma_hi, w_Delta (1 -
-    delta(m)))`` for every certified point of ``front``.
+    delta(m)))`` for every certified point of ``front``, up to the certification tolerance:
+    the embedded point is the same closed loop as the fixed-mass one only up to the rounding
+    of the mass LFR, and its own certificate is a fresh interval of relative width
+    ``codesign.certify_rtol``, so its ``gamma_hi`` may exceed the point's by that much (then
+    the co-design is kept, whose ``gamma_hi`` is below the embedded point's).
     """
     from .codesign import CodesignOptions, _overall, certify_design, checked_gamma
 

@@ -55,12 +55,33 @@ def test_lower_bound_below_structured(name, structured):
     assert b.gamma <= structured
 
 
-def test_pas_is_flagged_untrustworthy():
-    """PAS is badly scaled (ALGORITHMS.md): the differently scaled solves disagree."""
+def test_pas_coupled_value_is_not_reported():
+    """PAS is badly scaled and singular on both sides (ALGORITHMS.md: Clarabel says "optimal"
+    40x off): its coupled value is never the bound; only the feedthrough bound (0) remains."""
     b = gamma_full(compleib.load("PAS"))
-    assert not b.trustworthy
-    assert b.value is None
+    assert b.details["method"] == "feedthrough" and b.gamma == 0.0
+    assert "not trusted" in b.reason
+    assert b.gap(1.0) is None            # no gap from a zero bound
+
+
+def test_disagreeing_scalings_are_flagged_untrustworthy():
+    """AC4 is regular, but its two scaled solves disagree by about 1.6 %: not trusted."""
+    b = gamma_full(compleib.load("AC4"))
+    assert not b.trustworthy and b.value is None
     assert "disagree" in b.reason or "fails" in b.reason or "not solved" in b.reason
+
+
+def test_singular_plant_falls_back_on_the_regular_relaxation():
+    """Most COMPleib plants have ``D21`` of deficient row rank: the coupled LMI infimum is not
+    attained, so the state-feedback (R) relaxation, a lower bound of it, is what is reported;
+    it is never above the coupled solver value."""
+    for name in ("AC15", "AC17", "REA1"):
+        b = gamma_full(compleib.load(name))
+        assert b.trustworthy and b.details["method"] == "R", (name, b.reason)
+        assert "singular problem" in b.reason
+        assert b.gamma <= b.details["coupled_estimate"] * (1 + 1e-6)
+    # REA1: the relaxation is far below the (untrusted) coupled value (0.50 vs 0.86)
+    assert b.gamma < 0.7 * b.details["coupled_estimate"]
 
 
 def test_multi_channel_is_max_of_channels():

@@ -44,13 +44,20 @@ is a lower bound of the infimum; in singular problems the infimum is not attaine
 primal value only approaches it), rounded down by ``rtol`` (solver tolerance); the primal and
 dual values must agree within ``agree_rtol`` too.
 
-Singular problems (``D12`` not of full column rank or ``D21`` not of full row rank) have LMI
-infima that are in general not attained; interior-point solvers then stop at "optimal" values
-*above* the infimum, with primal and dual agreeing (a rigid body with exact infimum 1 gave
-1.016-1.05, ``tests/test_fullorder_elmo.py``), so treat a trustworthy flag from this module
-on a singular plant with care. Large, lightly damped plants (ELMO: 50 states, solver errors
-and time limits here) and the singularity test are handled by :mod:`.fullorder_modal`
-(modal realization, Finsler-form LMIs, Parrott feedthrough bound).
+Singular problems (``D12`` not of full column rank or ``D21`` not of full row rank, e.g. most
+COMPleib plants) have LMI infima that are in general not attained; interior-point solvers
+then stop at "optimal" values *above* the infimum, with primal and dual agreeing (a rigid body
+with exact infimum 1 gave 1.016-1.05, ``tests/test_fullorder_elmo.py``). So the coupled value
+of a singular plant is never trusted (it is kept in ``details["coupled_estimate"]``); the bound
+reported is the largest of the Parrott feedthrough bound
+(:func:`.fullorder_modal.feedthrough_bound`) and the *regular* one-sided relaxations that pass
+the checks above: the ``R`` LMI with ``R >= 0`` alone (the state-feedback condition, regular
+when ``D12`` has full column rank) or the ``S`` LMI with ``S >= 0`` alone (regular when ``D21``
+has full row rank). Each relaxation's feasible set contains the coupled one's, so its infimum
+is a lower bound of ``gamma_full`` (on COMPleib AC15: 14.8555 against the coupled 14.8627;
+on REA1 0.5028 against 0.8617). Large, lightly damped plants (ELMO: 50 states, solver errors
+and time limits here) are handled by :mod:`.fullorder_modal` (modal realization, Finsler-form
+LMIs, Parrott feedthrough bound).
 
 Multi-channel objectives: the full-order optimum of the *stacked* channels (one controller for
 all ``w_j -> z_j`` at once) bounds ``||diag-stacked T||``, which can exceed ``max_j ||T_j||``:
@@ -222,12 +229,21 @@ def _lmis(data, R, S, gamma, N12, N21):
     return W1.T @ M1 @ W1, W2.T @ M2 @ W2, M3
 
 
-def _solve(data, solver: str, margin: float, time_limit: float | None):
+#: The LMI problems: the coupled conditions, and the one-sided relaxations (the ``R`` LMI with
+#: ``R >= 0``, the state-feedback condition, regular when ``D12`` has full column rank; the
+#: ``S`` LMI with ``S >= 0``, the output-injection condition, regular when ``D21`` has full row
+#: rank). A relaxation's feasible set contains the coupled one's, so its infimum is a lower
+#: bound of ``gamma_full``.
+PROBLEMS = ("full", "R", "S")
+
+
+def _solve(data, solver: str, margin: float, time_limit: float | None, which: str = "full"):
     """``min gamma``; returns ``(gamma, dual_value, status, R, S)`` (None values on failure).
 
-    ``dual_value`` is the Lagrangian at ``R = S = 0, gamma = 0`` with the solver's multipliers:
-    the dual objective, a lower bound of the LMI infimum whenever the multipliers are dual
-    feasible (their residuals are returned in the details by the caller's checks).
+    ``which`` is one of :data:`PROBLEMS`. ``dual_value`` is the Lagrangian at ``R = S = 0,
+    gamma = 0`` with the solver's multipliers: the dual objective, a lower bound of the LMI
+    infimum whenever the multipliers are dual feasible (their residuals are returned in the
+    details by the caller's checks).
     """
     A = data[0]
     n = A.shape[0]
@@ -238,11 +254,14 @@ def _solve(data, solver: str, margin: float, time_limit: float | None):
     L1, L2, L3 = _lmis(data, R, S, g, N12, N21)
     cons, consts = [], []
     Z0 = _lmis(data, np.zeros((n, n)), np.zeros((n, n)), 0.0, N12, N21)
-    for L, L0 in zip((L1, L2), Z0[:2]):
-        if L.shape[0]:
+    for L, L0, used in zip((L1, L2), Z0[:2], (which != "S", which != "R")):
+        if L.shape[0] and used:
             cons.append(0.5 * (L + L.T) << -margin * np.eye(L.shape[0]))
             consts.append(margin * np.eye(L.shape[0]) + L0)
-    c3 = 0.5 * (L3 + L3.T) >> 0
+    if which == "full":
+        c3 = 0.5 * (L3 + L3.T) >> 0
+    else:
+        c3 = (R if which == "R" else S) >> 0
     cons.append(c3)
     prob = cp.Problem(cp.Minimize(g), cons)
     out = solve_detailed(prob, solver, time_limit=time_limit)
@@ -251,54 +270,46 @@ def _solve(data, solver: str, margin: float, time_limit: float | None):
     dual = None
     try:
         dual = sum(float(np.sum(np.asarray(cn.dual_value) * K)) for cn, K in zip(cons, consts))
-        dual -= float(np.sum(np.asarray(c3.dual_value) * Z0[2]))
+        if which == "full":
+            dual -= float(np.sum(np.asarray(c3.dual_value) * Z0[2]))
     except (TypeError, ValueError):
         dual = None
-    return float(g.value), dual, out.status.value, np.asarray(R.value), np.asarray(S.value)
+    val = (lambda v: None if v.value is None else np.asarray(v.value))
+    return float(g.value), dual, out.status.value, val(R), val(S)
 
 
-def _attained(data, R, S, gamma) -> bool:
-    """Floating-point check that ``(R, S)`` satisfies the three LMIs at ``gamma``."""
+def _attained(data, R, S, gamma, which: str = "full") -> bool:
+    """Floating-point check that ``(R, S)`` satisfies the ``which`` LMIs at ``gamma``."""
     N12, N21 = ga_data(data)
-    L1, L2, L3 = _lmis(data, 0.5 * (R + R.T), 0.5 * (S + S.T), gamma, N12, N21)
-    ok = all(jacobi_max_eig(L) < 0.0 for L in (L1, L2) if L.shape[0])
-    lam3 = float(np.linalg.eigvalsh(0.5 * (L3 + L3.T))[0])
-    scale3 = max(1.0, float(np.max(np.abs(np.diag(L3)))))
+    n = data[0].shape[0]
+    R = np.zeros((n, n)) if R is None else 0.5 * (R + R.T)
+    S = np.zeros((n, n)) if S is None else 0.5 * (S + S.T)
+    L1, L2, L3 = _lmis(data, R, S, gamma, N12, N21)
+    used = {"full": (L1, L2), "R": (L1,), "S": (L2,)}[which]
+    ok = all(jacobi_max_eig(L) < 0.0 for L in used if L.shape[0])
+    L3 = {"full": L3, "R": R, "S": S}[which]
+    lam3 = float(np.linalg.eigvalsh(0.5 * (L3 + L3.T))[0]) if L3.shape[0] else 0.0
+    scale3 = max(1.0, float(np.max(np.abs(np.diag(L3))))) if L3.shape[0] else 1.0
     return ok and lam3 > -1e-8 * scale3
 
 
-def gamma_full_channel(plant: Plant, *, u: Sequence[str] | None = None,
-                       y: Sequence[str] | None = None, solver: str = "CLARABEL",
-                       rtol: float = 1e-5, agree_rtol: float = 1e-3, margin: float = 1e-9,
-                       time_limit: float | None = None
-                       ) -> FullOrderBound:
-    """Full-order optimum of one channel plant (see the module docstring for the checks).
+def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit):
+    """One LMI problem on two differently scaled realizations, with the trust checks.
 
-    Parameters
-    ----------
-    plant : Plant
-        ``w -> z`` channel with controls ``u`` and measurements ``y`` (default: the plant's).
-    rtol : float
-        Relative rounding-down of the solver's gamma (solver tolerance).
-    agree_rtol : float
-        Required agreement of the two differently scaled solves.
-    time_limit : float, optional
-        Per-solve wall-clock limit in seconds.
+    Returns ``(value or None, reasons, details)``: ``value`` is the smallest primal/dual value
+    rounded down by ``rtol``; ``reasons`` lists the failed checks (empty: trustworthy).
     """
-    t0 = time.perf_counter()
-    raw = _blocks(plant, u, y)
     solves = []  # (mode, scale c, gamma, dual, status, R, S, data)
     for mode in ("full", "states", "raw"):
         data, c = _scale(raw, mode)
-        g, d, st, R, S = _solve(data, solver, margin, time_limit)
+        g, d, st, R, S = _solve(data, solver, margin, time_limit, which)
         solves.append((mode, c, g, d, st, R, S, data))
         if sum(1 for x in solves if x[2] is not None) == 2:
             break
     ok = [x for x in solves if x[2] is not None]
     if not ok:
-        return FullOrderBound(None, False, "full-order LMI not solved ("
-                              + ", ".join(f"{x[0]}: {x[4]}" for x in solves) + ")",
-                              time_s=time.perf_counter() - t0)
+        return None, [f"{which} LMI not solved ("
+                      + ", ".join(f"{x[0]}: {x[4]}" for x in solves) + ")"], {}
     reasons = []
     lows = []
     for mode, c, g, d, st, R, S, data in ok:
@@ -311,7 +322,7 @@ def gamma_full_channel(plant: Plant, *, u: Sequence[str] | None = None,
         lows.append(min(g, d) / c)
     mode, c, g1, d1, st1, R, S, data = ok[0]
     # attained: (R, S) feasible a hair above the solver's gamma (in the data they solve)
-    if not _attained(data, R, S, g1 * (1.0 + rtol)):
+    if not _attained(data, R, S, g1 * (1.0 + rtol), which):
         reasons.append("solution fails the floating-point check of the LMIs")
     if len(ok) < 2:
         reasons.append("no second, differently scaled solve to cross-check ("
@@ -320,12 +331,69 @@ def gamma_full_channel(plant: Plant, *, u: Sequence[str] | None = None,
         reasons.append(f"{ok[0][0]} and {ok[1][0]} scalings disagree ({lows[0]:.6g} vs "
                        f"{lows[1]:.6g})")
     value = max(0.0, min(lows) * (1.0 - rtol))
-    return FullOrderBound(value, not reasons, "ok" if not reasons else "; ".join(reasons),
-                          gamma_alt=lows[1] if len(lows) > 1 else None,
-                          time_s=time.perf_counter() - t0,
-                          details={"status": st1, "scaling": mode, "primal": g1 / c,
-                                   "dual": (d1 if d1 is not None else g1) / c,
-                                   "solves": [(x[0], x[4]) for x in solves]})
+    return value, reasons, {"status": st1, "scaling": mode, "primal": g1 / c,
+                            "dual": (d1 if d1 is not None else g1) / c,
+                            "gamma_alt": lows[1] if len(lows) > 1 else None,
+                            "solves": [(x[0], x[4]) for x in solves]}
+
+
+def gamma_full_channel(plant: Plant, *, u: Sequence[str] | None = None,
+                       y: Sequence[str] | None = None, solver: str = "CLARABEL",
+                       rtol: float = 1e-5, agree_rtol: float = 1e-3, margin: float = 1e-9,
+                       time_limit: float | None = None
+                       ) -> FullOrderBound:
+    """Full-order optimum of one channel plant, or a lower bound of it (module docstring).
+
+    Regular plants: the coupled LMIs, trustworthy when every check passes. Singular plants:
+    the coupled value is never trusted (it is kept as ``details["coupled_estimate"]``);
+    ``gamma`` is then the largest defensible lower bound among the feedthrough bound and the
+    regular one-sided relaxation (``R`` if ``D12`` has full column rank, ``S`` if ``D21`` has
+    full row rank) when it passes the checks; ``details["method"]`` names it.
+
+    Parameters
+    ----------
+    plant : Plant
+        ``w -> z`` channel with controls ``u`` and measurements ``y`` (default: the plant's).
+    rtol : float
+        Relative rounding-down of the solver's gamma (solver tolerance).
+    agree_rtol : float
+        Required agreement of the two differently scaled solves.
+    time_limit : float, optional
+        Per-solve wall-clock limit in seconds.
+    """
+    from .fullorder_modal import feedthrough_bound, regularity
+
+    t0 = time.perf_counter()
+    raw = _blocks(plant, u, y)
+    kw = dict(solver=solver, rtol=rtol, agree_rtol=agree_rtol, margin=margin,
+              time_limit=time_limit)
+    singular = regularity(raw, "full")
+    value, reasons, det = _bound(raw, "full", **kw)
+    if not singular:
+        if value is None:
+            return FullOrderBound(None, False, reasons[0], time_s=time.perf_counter() - t0)
+        return FullOrderBound(value, not reasons, "ok" if not reasons else "; ".join(reasons),
+                              gamma_alt=det["gamma_alt"], time_s=time.perf_counter() - t0,
+                              details={**det, "method": "full"})
+    # singular: the infimum is not attained and the interior-point value can lie above it with
+    # every check passing (module docstring); fall back on bounds that are defensible
+    gff = feedthrough_bound(raw[5], raw[6], raw[7])
+    best, method = gff, "feedthrough"
+    why = [f"singular problem ({singular}): the coupled LMI value "
+           f"{'(not solved)' if value is None else f'{value:.6g}'} is not trusted"]
+    side = {"R": regularity(raw, "X"), "S": regularity(raw, "Y")}
+    for which, sing in side.items():
+        if sing:
+            continue
+        v, rs, _ = _bound(raw, which, **kw)
+        if v is None or rs:
+            why.append(f"{which} relaxation: " + "; ".join(rs))
+        elif v > best:
+            best, method = v, which
+    why.append(f"bound: {method} ({best:.6g})")
+    return FullOrderBound(best, True, "; ".join(why), time_s=time.perf_counter() - t0,
+                          details={**det, "method": method, "feedthrough": gff,
+                                   "coupled_estimate": value})
 
 
 def gamma_full(plants: Plant | Sequence[Plant], **kwargs) -> FullOrderBound:

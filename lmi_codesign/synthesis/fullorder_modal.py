@@ -133,12 +133,18 @@ def regularity(raw, which: str, tol: float = 1e-6) -> str | None:
 
     (X) needs ``D12`` of full column rank, (Y) ``D21`` of full row rank, with the smallest
     singular value above ``tol`` after normalizing the control columns of ``[B2; D12]`` and
-    the measurement rows of ``[C2, D21]``. In singular problems the LMI infimum is in general
+    the measurement rows of ``[C2, D21]`` (identically zero ones are dropped: they act on, or
+    see, nothing). In singular problems the LMI infimum is in general
     not attained (it needs unbounded ``R``, ``S`` or multipliers) and interior-point solvers
     stop at "optimal" values above it (the tests show 1.6-5 % on a rigid body whose exact
     infimum is 1), which no check of the solver output detects reliably.
     """
     A, B1, B2, C1, C2, D11, D12, D21 = raw
+    # a control column with B2 = D12 = 0 (a measurement row with C2 = D21 = 0) acts on (sees)
+    # nothing: no controller uses it, so it is dropped before the rank test
+    keep_u = np.any(np.vstack([B2, D12]) != 0, axis=0)
+    keep_y = np.any(np.hstack([C2, D21]) != 0, axis=1)
+    B2, D12, C2, D21 = B2[:, keep_u], D12[:, keep_u], C2[keep_y], D21[keep_y]
     out = []
     if which in ("X", "full") and B2.shape[1]:
         cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)

@@ -84,7 +84,10 @@ def test_cli_gap_column_uses_full_order_bound(ac15, tmp_path, capsys):
     plant, K = ac15
     scipy.io.savemat(tmp_path / "k.mat", {"d": np.array(K.D)})
     assert main(["compare", "--compleib", "AC15", str(tmp_path / "k.mat"), "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
     row = out["rows"][0]
     assert out["gamma_full"] is not None and 0 < out["gamma_full"] <= row["gamma_lo"]
     assert row["gap"] == pytest.approx(row["gamma_hi"] / out["gamma_full"] - 1, rel=1e-12)
+    # AC15 is singular (D21 of deficient row rank): the user is told the bound is a relaxation
+    assert "relaxation" in captured.err and "singular" in captured.err

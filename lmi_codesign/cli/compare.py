@@ -83,4 +83,9 @@ def _gamma_full(plant) -> float | None:
     if not res.trustworthy:
         print(f"lmi-codesign compare: full-order bound not trustworthy ({res.reason})",
               file=sys.stderr)
+    elif res.details.get("method", "full") != "full" or any(
+            b.details.get("method", "full") != "full" for b in res.per_channel):
+        # a singular plant: the bound is a relaxation of gamma_full, the gaps are upper bounds
+        print(f"lmi-codesign compare: gamma_full is bounded below by a relaxation "
+              f"({res.reason})", file=sys.stderr)
     return res.value

@@ -1,8 +1,9 @@
 """Running independent jobs (random starts, Pareto points, benchmark problems) on an executor.
 
 Every job is a pure function call ``fn(*args)`` whose result depends only on its arguments (the
-random starts carry their own seeds), so the results are identical whichever executor ran them,
-and they are always returned in the order of the jobs.
+random starts carry their own seeds; serial jobs get deep copies of their arguments, as a worker
+gets unpickled ones, so no cached state passes from job to job), so the results are identical
+whichever executor ran them, and they are always returned in the order of the jobs.
 
 Executors:
 
@@ -14,6 +15,7 @@ Executors:
 
 from __future__ import annotations
 
+import copy
 import logging
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -97,7 +99,10 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: Any = None
     results: list[Any] = [None] * len(jobs)
     if spec.kind == "serial" or len(jobs) <= 1:
         for i, job in enumerate(jobs):
-            results[i] = fn(*job)
+            # a deep copy is what a worker receives after pickling: state cached inside an
+            # argument (a problem's warm-started norm evaluations) cannot leak from one job
+            # into the next, so serial and parallel runs give the same results
+            results[i] = fn(*copy.deepcopy(job))
             if progress:
                 progress(i, results[i])
         return results

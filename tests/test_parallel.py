@@ -21,6 +21,28 @@ def test_serial_and_processes_agree():
     assert serial == procs  # identical floats: the seeds fix everything
 
 
+class _Counter:
+    """An argument with state that a job mutates (like a problem's warm-start cache)."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+
+def _count(c: _Counter) -> int:
+    c.calls += 1
+    return c.calls
+
+
+def test_job_state_does_not_leak_between_serial_jobs():
+    # regression: serial jobs sharing one argument object saw each other's state (the ELMO
+    # search's warm-started norms), so serial and process runs differed in the iterates
+    shared = _Counter()
+    jobs = [(shared,), (shared,), (shared,)]
+    assert run_jobs(_count, jobs, "serial") == [1, 1, 1]
+    assert run_jobs(_count, jobs, ExecutorSpec("processes", workers=2)) == [1, 1, 1]
+    assert shared.calls == 0          # the caller's object is not touched either
+
+
 def test_progress_called_for_every_job():
     seen = []
     run_jobs(_job, JOBS, progress=lambda i, r: seen.append(i))

@@ -128,6 +128,13 @@ def test_bad_search_options_raise_named_errors():
         CodesignOptions(round_tol=0.0)
     with pytest.raises(InputFormatError, match="executor"):
         CodesignOptions(executor="threads")
+    for bad in (0.0, -30.0, (), (30.0, "100"), (30.0, float("inf")), True):
+        with pytest.raises(StructureError, match="reduced_hz"):
+            CodesignOptions(reduced_hz=bad)
+    # one frequency, None (the full model) or several: always a tuple afterwards
+    assert CodesignOptions(reduced_hz=30).reduced_hz == (30.0,)
+    assert CodesignOptions(reduced_hz=None).reduced_hz == (None,)
+    assert CodesignOptions(reduced_hz=[30, None]).reduced_hz == (30.0, None)
 
 
 @pytest.mark.slow

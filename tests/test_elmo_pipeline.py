@@ -125,7 +125,9 @@ def test_simulation_static_value_matches_design(run):
                                        ({"time_limit": 0.0}, "--time-limit"),
                                        ({"pareto_masses": 1}, "--pareto-masses"),
                                        ({"modes": 0}, "--modes"),
-                                       ({"robust_range": "55:61"}, "--robust-range")])
+                                       ({"robust_range": "55:61"}, "--robust-range"),
+                                       ({"search_hz": "30,-5"}, "--search-hz"),
+                                       ({"search_hz": "30,abc"}, "--search-hz")])
 def test_bad_cli_options(tmp_path, kw, match):
     with pytest.raises(LmiCodesignError, match=match):
         _check(_args(tmp_path, **kw))

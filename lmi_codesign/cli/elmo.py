@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import sys
 import time
 from pathlib import Path
@@ -23,7 +24,11 @@ def register(subparsers) -> None:
                         "is faster (tests)")
     p.add_argument("--out", default="elmo_report", help="report folder [elmo_report]")
     p.add_argument("--time-limit", type=float, default=45.0,
-                   help="search time per strategy in seconds [45]")
+                   help="search time per strategy and search model in seconds [45]")
+    p.add_argument("--search-hz", default="30,100", metavar="HZ[,HZ...]",
+                   help="search models: flexible modes kept [Hz], comma-separated, 'full' for "
+                        "the untruncated model; every start runs on each, the full model "
+                        "decides [30,100] (--quick: the first only)")
     p.add_argument("--xi", type=float, default=0.7, help="template damping [0.7]")
     p.add_argument("--target", type=float, default=1.05, help="gamma_perf target [1.05]")
     p.add_argument("--pareto-masses", type=int, default=3,
@@ -65,6 +70,28 @@ def _check(args) -> None:
     if args.pareto_masses == 1 or args.pareto_masses < 0:
         raise StructureError(f"--pareto-masses must be 0 or >= 2, found {args.pareto_masses}")
     _robust_range(getattr(args, "robust_range", "off"), 60.0, (60.0, 70.0))
+    _search_hz(getattr(args, "search_hz", "30"))
+
+
+def _search_hz(text: str) -> tuple[float | None, ...]:
+    """Parse ``--search-hz``: positive frequencies [Hz] or 'full' (checked)."""
+    from ..errors import StructureError
+
+    out = []
+    for item in str(text).split(","):
+        item = item.strip().lower()
+        if item == "full":
+            out.append(None)
+            continue
+        try:
+            hz = float(item)
+        except ValueError:
+            hz = math.nan
+        if not (math.isfinite(hz) and hz > 0):
+            raise StructureError(f"--search-hz: expected positive frequencies in Hz or 'full', "
+                                 f"comma-separated, found {text!r}")
+        out.append(hz)
+    return tuple(out)
 
 
 def _robust_range(text: str, mass: float, limits: tuple[float, float], width: float = 1.0
@@ -114,12 +141,14 @@ def run_elmo(args, say=print) -> dict:
                 if kind == "processes" else resolve_executor(kind))
     if args.quick:
         co = CodesignOptions(executor=executor, starts=min(args.starts, 1), seed=args.seed,
+                             reduced_hz=_search_hz(getattr(args, "search_hz", "30"))[0],
                              time_limit=min(args.time_limit, 8.0), max_iter=30, polish_iter=3,
                              polish_time=5.0, pareto_masses=min(args.pareto_masses, 2) and 2,
                              pareto_time=3.0, target=args.target, certify_rtol=1e-4)
     else:
         co = CodesignOptions(executor=executor, starts=args.starts, seed=args.seed,
                              time_limit=args.time_limit,
+                             reduced_hz=_search_hz(getattr(args, "search_hz", "30,100")),
                              polish_time=15.0, certify_time=30.0, pareto_time=6.0,
                              pareto_masses=args.pareto_masses, target=args.target)
     say(f"ELMO co-design: {args.variant} model, {model.system.n_states} states, strategies "
@@ -156,6 +185,7 @@ def run_elmo(args, say=print) -> dict:
                            fronts=fronts, options=opts, codesign=co, timings=timings,
                            gamma_full=gamma_full, robust=robust,
                            run_info={"starts": co.starts, "seed": co.seed,
+                                     "search_hz": list(co.reduced_hz),
                                      "quick": bool(args.quick),
                                      "total_time_s": time.monotonic() - t0})
     say(f"report written to {args.out}/report.md ({time.monotonic() - t0:.1f} s)")

@@ -76,9 +76,14 @@ class CodesignOptions:
         Iterations of the refinement on the full model [20].
     polish_time : float
         Time limit of the refinement (shared by the ``polish_candidates``) [s] [25].
-    reduced_hz : float or None
-        Modes kept in the search model [Hz] [30]; None searches on the full model (slow).
-        Every candidate is re-evaluated on the full model, which decides.
+    reduced_hz : float, None, or a tuple of them
+        Search models: the flexible modes kept [Hz] (None = the full model, slow). Every start
+        runs on every search model (each with the per-start time share of ``time_limit``), and
+        every candidate is re-evaluated on the full model, which decides [(30, 100)]. Two
+        fidelities because neither wins everywhere: on the calibrated model, strategy III
+        reaches 6.2985 from the 100 Hz model and 6.4980 from the 30 Hz one, strategy IV 3.6830
+        from the 30 Hz model and 3.7270 from the 100 Hz one. The Pareto re-tuning uses the
+        first model only.
     certify_rtol : float
         Target tightness of each certified interval [1e-5].
     certify_time : float
@@ -116,7 +121,7 @@ class CodesignOptions:
     max_iter: int = 150
     polish_iter: int = 20
     polish_time: float = 25.0
-    reduced_hz: float | None = 30.0
+    reduced_hz: float | None | tuple = (30.0, 100.0)
     certify_rtol: float = 1e-5
     certify_time: float = 60.0
     stability_margin: float = 1e-4
@@ -148,9 +153,12 @@ class CodesignOptions:
             if not (math.isfinite(v) and v > 0):
                 raise StructureError(f"co-design options: {name} must be positive and finite, "
                                      f"found {getattr(self, name)!r}")
-        if self.reduced_hz is not None and not self.reduced_hz > 0:
-            raise StructureError(f"co-design options: reduced_hz must be positive or None, "
-                                 f"found {self.reduced_hz!r}")
+        hz = self.reduced_hz if isinstance(self.reduced_hz, (tuple, list)) else (self.reduced_hz,)
+        if not hz or any(h is not None and (isinstance(h, bool) or not isinstance(h, (int, float))
+                                            or not h > 0 or not math.isfinite(h)) for h in hz):
+            raise StructureError(f"co-design options: reduced_hz must be a positive frequency, "
+                                 f"None, or a non-empty tuple of them, found {self.reduced_hz!r}")
+        object.__setattr__(self, "reduced_hz", tuple(None if h is None else float(h) for h in hz))
 
 
 @dataclass(frozen=True, eq=False)
@@ -400,9 +408,9 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     warms = _warm_list(warm)
     t0 = time.monotonic()
     full = strategy_config(strategy, model, opts)
-    search = full if co.reduced_hz is None else strategy_config(strategy, model, opts,
-                                                                reduced_hz=co.reduced_hz)
-    sp, fp = search.problem(), full.problem()
+    fp = full.problem()
+    sps = [fp if hz is None else strategy_config(strategy, model, opts, reduced_hz=hz).problem()
+           for hz in co.reduced_hz]
     margin = co.stability_margin
     starts: list[tuple[str, np.ndarray]] = []
     for w in warms:
@@ -417,7 +425,11 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     starts += [(f"random#{k + 1}", th)
                for k, th in enumerate(start_points(full.structure, co.starts, co.seed, stream))]
     spec = SearchSpec(co.max_iter, co.rounds, co.round_tol, co.time_limit / len(starts), margin)
-    jobs = [(sp, fp, th, kind, spec, solver) for kind, th in starts]
+    many = len(sps) > 1
+    job_kinds = [kind + (f" @{_hz(hz)}" if many else "") for hz in co.reduced_hz
+                 for kind, _ in starts]
+    jobs = [(sp, fp, th, job_kinds[i * len(starts) + j], spec, solver)
+            for i, sp in enumerate(sps) for j, (_, th) in enumerate(starts)]
 
     def report(_i, out) -> None:
         r = out.row
@@ -457,7 +469,7 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     # floating-point gamma) so that the reported design carries a proven bound -- only those
     # not worse than the embedded simpler designs (a certified but worse design would break
     # the floating-point nesting; the best design is then reported with its lower bound only)
-    limit = min((o.candidates[0][0] for o, (kind, _) in zip(outcomes, starts)
+    limit = min((o.candidates[0][0] for o, kind in zip(outcomes, job_kinds)
                  if kind.startswith("warm(")), default=math.inf)
     for g_c, th_c in [c for c in ranked[1:] if c[0] <= limit][:co.certify_fallbacks]:
         if ok:
@@ -489,6 +501,10 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     return StrategyDesign(strategy, full, th_best, full.structure.values(th_best), float(g_best),
                           bounds, lo, hi, ok, full.mass_of(th_best), tuple(log_rows), synth_t,
                           cert_t, ",".join(w.strategy for w in warms) or None, fallback)
+
+
+def _hz(hz: float | None) -> str:
+    return "full" if hz is None else f"{hz:g} Hz"
 
 
 def _fmt(x) -> str:

@@ -103,8 +103,9 @@ def pareto_job(strategy: str, model, options: ElmoDesignOptions, mass: float, se
     solver = solver or _default_solver()
     margin = co.stability_margin
     full = _fixed_mass(strategy, model, options, mass)
-    search = full if co.reduced_hz is None else strategy_config(
-        strategy, model, full.options, reduced_hz=co.reduced_hz)
+    hz = co.reduced_hz[0]     # the first search model only (cost)
+    search = full if hz is None else strategy_config(strategy, model, full.options,
+                                                     reduced_hz=hz)
     fp = full.problem()
     scored = [(checked_gamma(fp, th, margin), label, np.asarray(th, float), hi)
               for label, th, hi in seeds]

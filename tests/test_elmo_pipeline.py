@@ -87,8 +87,12 @@ def test_report_sections_and_certificates_verify(run):
             assert rep.gamma_hi == pytest.approx(next(
                 c["gamma_hi"] for c in r["design"]["channels"] if c["name"] == name), rel=1e-12)
         for key in ("gamma_lo", "gamma_hi", "payload_mass", "max_payload_mass_at_target",
-                    "misalignment_mm", "pointing_deg", "specs_met", "gamma_full"):
+                    "misalignment_mm", "pointing_deg", "specs_met", "gamma_full",
+                    "max_hub_torque_Nm", "max_voltage_V"):
             assert key in r
+        assert r["max_hub_torque_Nm"] > 0
+        # I and II drive no patch (III and IV may, unless they kept an embedded design)
+        assert r["max_voltage_V"] >= 0.0 and (s not in ("I", "II") or r["max_voltage_V"] == 0.0)
     for p in on_disk["strategies"]["I"]["pareto"]["points"]:
         assert p["certified"] and p["gamma_hi"] is not None
     assert any(f.suffix == ".pdf" for f in (out / "figures").iterdir())

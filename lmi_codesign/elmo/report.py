@@ -111,6 +111,8 @@ def write_report(out: Path, *, model, designs: Mapping, sims: Mapping, fronts: M
             "misalignment_mm": None if sim is None else sim.max_misalignment_mm,
             "static_misalignment_mm": None if sim is None else sim.static_misalignment_mm,
             "pointing_deg": None if sim is None else sim.max_pointing_deg,
+            "max_hub_torque_Nm": None if sim is None else sim.to_dict()["max_hub_torque_Nm"],
+            "max_voltage_V": None if sim is None else sim.to_dict()["max_voltage_V"],
             "specs_met": None if sim is None else bool(
                 sim.misalignment_ok and sim.pointing_ok and d.certified
                 and d.gamma_hi is not None and d.gamma_hi <= codesign.target),
@@ -254,15 +256,22 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
             L.append("  - robust mass-interval certificate not computed in this run")
     L += ["", "## Simulation", "",
           "Thermal torque at the mast tip entering eclipse (profile in "
-          "`lmi_codesign.elmo.simulation`): budgets 17 mm misalignment, 0.08 deg pointing.", "",
+          "`lmi_codesign.elmo.simulation`): budgets 17 mm misalignment, 0.08 deg pointing. "
+          "The paper gives no piezo voltage limit and the formulation puts no weight on the "
+          "voltages (the piezo loops have no roll-off channel), so the peak voltage is "
+          "reported, not checked: compare it with the patches' rating (typically a few hundred "
+          "volts for PZT). Static authority is 0.2-0.6 um/V per patch, so cancelling a static "
+          "deflection of millimetres (III's PD on the charge, IV's PI(y)) takes kilovolts.", "",
           "| Strategy | max misalignment [mm] | static [mm] | <= 17 mm | max pointing [deg] | "
-          "<= 0.08 deg |", "|---|---|---|---|---|---|"]
+          "<= 0.08 deg | max hub torque [N m] | max piezo voltage [V] |",
+          "|---|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         if r["misalignment_mm"] is None:
             continue
         L.append(f"| {s} | {r['misalignment_mm']:.3f} | {r['static_misalignment_mm']:.3f} | "
                  f"{r['misalignment_mm'] <= MISALIGNMENT_BUDGET_MM} | {r['pointing_deg']:.5f} "
-                 f"| {r['pointing_deg'] <= POINTING_BUDGET_DEG} |")
+                 f"| {r['pointing_deg'] <= POINTING_BUDGET_DEG} | {r['max_hub_torque_Nm']:.3f} "
+                 f"| {r['max_voltage_V']:.0f} |")
     L += ["", "## Figures", ""]
     for k, names in figs.items():
         png = [n for n in names if n.endswith(".png")]

@@ -33,7 +33,10 @@ def test_ac15_static_output_feedback_reaches_hifoo_and_is_certified():
     target = PUBLISHED_SOF["AC15"]["HIFOO"]
     assert res.certified and res.stable
     assert res.gamma_hi <= target * 1.01
-    assert res.gamma_lo <= res.gamma <= res.gamma_hi
+    # the optimizer's gamma is a float estimate with relative tolerance hinf_rtol (1e-9): it may
+    # sit that much below the proven lower bound (seen: 6e-10), never more
+    tol = prob.hinf_rtol
+    assert res.gamma_lo <= res.gamma * (1 + tol) and res.gamma <= res.gamma_hi * (1 + tol)
     assert sum(line.startswith("start ") for line in lines) == 5
     assert len(res.history) == 5 and res.best_start is not None
     # every returned start with a finite gamma is stabilizing

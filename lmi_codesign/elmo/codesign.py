@@ -2,7 +2,8 @@
 
 Pipeline for one strategy (:func:`design_strategy`):
 
-1. **Search** on a modal truncation of the design plant (:mod:`.reduce`), from seeded starts:
+1. **Search** on modal truncations of the design plant (:mod:`.reduce`; every start on each
+   of ``CodesignOptions.reduced_hz``), from seeded starts:
    the warm starts (the designs of the strategies nested in this one -- I in II and III, II
    and III in IV -- embedded with the extra gains at 0, see :func:`~.strategies.embed_theta`),
    the rigid-body PID start (only without warm starts: it is the start of strategy I, whose
@@ -425,11 +426,12 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     starts += [(f"random#{k + 1}", th)
                for k, th in enumerate(start_points(full.structure, co.starts, co.seed, stream))]
     spec = SearchSpec(co.max_iter, co.rounds, co.round_tol, co.time_limit / len(starts), margin)
-    many = len(sps) > 1
-    job_kinds = [kind + (f" @{_hz(hz)}" if many else "") for hz in co.reduced_hz
-                 for kind, _ in starts]
-    jobs = [(sp, fp, th, job_kinds[i * len(starts) + j], spec, solver)
-            for i, sp in enumerate(sps) for j, (_, th) in enumerate(starts)]
+    jobs, job_kinds = [], []
+    for hz, sp in zip(co.reduced_hz, sps):
+        for kind, th in starts:
+            label = f"{kind} @{_hz(hz)}" if len(sps) > 1 else kind
+            jobs.append((sp, fp, th, label, spec, solver))
+            job_kinds.append(label)
 
     def report(_i, out) -> None:
         r = out.row
@@ -554,9 +556,9 @@ def codesign_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
     :func:`pareto_front` seeded with the co-design and the nested fronts, and
     :func:`adopt_pareto` (a better certified point replaces the co-design). So the
     co-design is never worse than a certified point of its own front (up to the ``W_Delta``
-    term and the certification tolerance, see :func:`adopt_pareto`), and the certified nesting ``gamma_II <= gamma_I``,
-    ``gamma_IV <= gamma_III`` (and ``<= gamma_II``) holds whenever the embedded designs
-    certify.
+    term and the certification tolerance, see :func:`adopt_pareto`), and the certified
+    nesting ``gamma_II <= gamma_I``, ``gamma_IV <= gamma_III`` (and ``<= gamma_II``) holds
+    whenever the embedded designs certify.
     """
     co = codesign or CodesignOptions()
     say = progress or (lambda msg: None)

@@ -260,8 +260,9 @@ def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
           "The paper gives no piezo voltage limit and the formulation puts no weight on the "
           "voltages (the piezo loops have no roll-off channel), so the peak voltage is "
           "reported, not checked: compare it with the patches' rating (typically a few hundred "
-          "volts for PZT). Static authority is 0.2-0.6 um/V per patch, so cancelling a static "
-          "deflection of millimetres (III's PD on the charge, IV's PI(y)) takes kilovolts.", "",
+          "volts for PZT). III's PD on the patch charge holds a static voltage proportional to "
+          "the static strain, and IV's PI(y) cancels the static tip deflection, which at "
+          "0.2-0.6 um/V per patch takes kilovolts per millimetre.", "",
           "| Strategy | max misalignment [mm] | static [mm] | <= 17 mm | max pointing [deg] | "
           "<= 0.08 deg | max hub torque [N m] | max piezo voltage [V] |",
           "|---|---|---|---|---|---|---|---|"]

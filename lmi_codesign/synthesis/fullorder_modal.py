@@ -48,39 +48,14 @@ import scipy.linalg as sla
 
 from ..errors import ModelError
 from ..plants import Plant
-from .fullorder import FullOrderBound, _blocks, channel_scaling
+from .fullorder import (FullOrderBound, _blocks, channel_scaling, feedthrough_bound,
+                        regularity)
 from .fullorder_lmi import CONDITIONS, solve_conditions
 from .modal import real_modal_form
 
 __all__ = ["feedthrough_bound", "modal_realization", "gamma_full_modal"]
 
 log = logging.getLogger(__name__)
-
-
-def _complement(M: np.ndarray, side: str) -> np.ndarray:
-    """Orthonormal basis of ``range(M)^perp`` ("left") or ``null(M)`` ("right"), tol 0."""
-    if side == "left":
-        M = M.T
-    if M.size == 0:
-        return np.eye(M.shape[1])
-    _, s, vt = np.linalg.svd(M)
-    rank = int(np.sum(s > 0.0))
-    return vt[rank:].T
-
-
-def feedthrough_bound(D11: np.ndarray, D12: np.ndarray, D21: np.ndarray) -> float:
-    """``min_X ||D11 + D12 X D21||`` by Parrott's theorem (module docstring), rounded down."""
-    D11 = np.atleast_2d(np.asarray(D11, dtype=float))
-    if D11.size == 0:
-        return 0.0
-    U2 = _complement(np.asarray(D12, dtype=float).reshape(D11.shape[0], -1), "left")
-    V2 = _complement(np.asarray(D21, dtype=float).reshape(-1, D11.shape[1]), "right")
-    vals = [0.0]
-    if U2.shape[1]:
-        vals.append(float(np.linalg.norm(U2.T @ D11, 2)))
-    if V2.shape[1]:
-        vals.append(float(np.linalg.norm(D11 @ V2, 2)))
-    return max(vals) * (1.0 - 1e-10)
 
 
 def modal_realization(raw, mode: str = "balanced"):
@@ -126,39 +101,6 @@ def modal_realization(raw, mode: str = "balanced"):
             alpha = 4.0  # the second realization must differ from the first
         A, B1, B2 = A / alpha, B1 / alpha, B2 / alpha
     return (A, B1, B2, C1, C2, D11, D12, D21), ab
-
-
-def regularity(raw, which: str, tol: float = 1e-6) -> str | None:
-    """Why the ``which`` conditions are singular (None if regular).
-
-    (X) needs ``D12`` of full column rank, (Y) ``D21`` of full row rank, with the smallest
-    singular value above ``tol`` after normalizing the control columns of ``[B2; D12]`` and
-    the measurement rows of ``[C2, D21]`` (identically zero ones are dropped: they act on, or
-    see, nothing). In singular problems the LMI infimum is in general
-    not attained (it needs unbounded ``R``, ``S`` or multipliers) and interior-point solvers
-    stop at "optimal" values above it (the tests show 1.6-5 % on a rigid body whose exact
-    infimum is 1), which no check of the solver output detects reliably.
-    """
-    A, B1, B2, C1, C2, D11, D12, D21 = raw
-    # a control column with B2 = D12 = 0 (a measurement row with C2 = D21 = 0) acts on (sees)
-    # nothing: no controller uses it, so it is dropped before the rank test
-    keep_u = np.any(np.vstack([B2, D12]) != 0, axis=0)
-    keep_y = np.any(np.hstack([C2, D21]) != 0, axis=1)
-    B2, D12, C2, D21 = B2[:, keep_u], D12[:, keep_u], C2[keep_y], D21[keep_y]
-    out = []
-    if which in ("X", "full") and B2.shape[1]:
-        cu = np.linalg.norm(np.vstack([B2, D12]), axis=0)
-        cu[cu == 0] = 1.0
-        sv = np.linalg.svd(D12 / cu, compute_uv=False) if D12.size else np.zeros(0)
-        if D12.shape[0] < D12.shape[1] or sv.size < D12.shape[1] or sv.min() < tol:
-            out.append(f"D12 ({D12.shape[0]}x{D12.shape[1]}) is not of full column rank")
-    if which in ("Y", "full") and C2.shape[0]:
-        ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
-        ry[ry == 0] = 1.0
-        sv = np.linalg.svd(D21 / ry[:, None], compute_uv=False) if D21.size else np.zeros(0)
-        if D21.shape[1] < D21.shape[0] or sv.size < D21.shape[0] or sv.min() < tol:
-            out.append(f"D21 ({D21.shape[0]}x{D21.shape[1]}) is not of full row rank")
-    return "; ".join(out) if out else None
 
 
 def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_options):

@@ -103,6 +103,7 @@ def write_report(out: Path, *, model, designs: Mapping, sims: Mapping, fronts: M
                      "run": dict(run_info or {})}
     for s, d in designs.items():
         sim = sims.get(s)
+        peaks = {} if sim is None else sim.to_dict()
         fr = fronts.get(s)
         summary["strategies"][s] = {
             "gamma": d.gamma, "gamma_lo": d.gamma_lo, "gamma_hi": d.gamma_hi,
@@ -111,8 +112,8 @@ def write_report(out: Path, *, model, designs: Mapping, sims: Mapping, fronts: M
             "misalignment_mm": None if sim is None else sim.max_misalignment_mm,
             "static_misalignment_mm": None if sim is None else sim.static_misalignment_mm,
             "pointing_deg": None if sim is None else sim.max_pointing_deg,
-            "max_hub_torque_Nm": None if sim is None else sim.to_dict()["max_hub_torque_Nm"],
-            "max_voltage_V": None if sim is None else sim.to_dict()["max_voltage_V"],
+            "max_hub_torque_Nm": peaks.get("max_hub_torque_Nm"),
+            "max_voltage_V": peaks.get("max_voltage_V"),
             "specs_met": None if sim is None else bool(
                 sim.misalignment_ok and sim.pointing_ok and d.certified
                 and d.gamma_hi is not None and d.gamma_hi <= codesign.target),

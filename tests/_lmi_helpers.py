@@ -59,3 +59,21 @@ def flex_affine(n_modes: int, n_K: int = 2, seed: int = 0) -> AffineLftProblem:
     for i in range(m):
         Ms[i].flat[i] = 1.0
     return AffineLftProblem.from_plants([p], M0, Ms, n_K=n_K, u=p.u, y=p.y)
+
+
+def channel_plant(A, B1, B2, C1, C2, D11=None, D12=None, D21=None, name="p") -> Plant:
+    """A ``w -> z`` channel plant from its blocks (``D22 = 0``)."""
+    return Plant.from_matrices(A, B1, B2, C1, C2, D11, D12, D21, None, name=name)
+
+
+def regular_random_plant() -> Plant:
+    """A regular 4-state plant (``D12``, ``D21`` of full rank), seed 3, for the full-order
+    bounds (``tests/test_fullorder.py`` tunes an order-2 controller on it: 0.4333659)."""
+    rng = np.random.default_rng(3)
+    n = 4
+    A = rng.standard_normal((n, n)) - 3.0 * np.eye(n)
+    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
+    C1 = np.vstack([rng.standard_normal((1, n)), np.zeros((1, n))])
+    C2 = rng.standard_normal((1, n))
+    return channel_plant(A, B1, B2, C1, C2, np.zeros((2, 2)), np.array([[0.0], [1.0]]),
+                         np.array([[0.0, 1.0]]))

@@ -8,13 +8,10 @@ import pytest
 from lmi_codesign import compleib
 from lmi_codesign.errors import ChannelError
 from lmi_codesign.norms import hinf_norm
-from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis.fullorder import gamma_full, gamma_full_channel
 from lmi_codesign.systems import System
 
-
-def _plant(A, B1, B2, C1, C2, D11=None, D12=None, D21=None, name="p"):
-    return Plant.from_matrices(A, B1, B2, C1, C2, D11, D12, D21, None, name=name)
+from _lmi_helpers import channel_plant, regular_random_plant
 
 
 def test_no_control_authority_gives_the_open_loop_norm():
@@ -22,7 +19,7 @@ def test_no_control_authority_gives_the_open_loop_norm():
     A = np.array([[-0.2, 1.0], [-1.0, -0.2]])
     B1 = np.array([[0.0], [1.0]])
     C1 = np.array([[1.0, 0.0]])
-    p = _plant(A, B1, np.zeros((2, 1)), C1, np.array([[1.0, 1.0]]), D21=np.ones((1, 1)))
+    p = channel_plant(A, B1, np.zeros((2, 1)), C1, np.array([[1.0, 1.0]]), D21=np.ones((1, 1)))
     ref = hinf_norm(System(A, B1, C1, np.zeros((1, 1)))).value
     b = gamma_full_channel(p)
     assert b.trustworthy, b.reason
@@ -37,7 +34,7 @@ def test_full_information_first_order_analytic():
     1 + (1 - 1/g^2) >= 0, i.e. g >= 1/sqrt(2); at g = 1/sqrt(2), X = 1 and the closed loop
     -1 + (1/g^2 - 1) X = 0 is marginal, so the infimum is 1/sqrt(2) (not attained).
     """
-    p = _plant([[-1.0]], [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0], [0.0]],
+    p = channel_plant([[-1.0]], [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0], [0.0]],
                D11=np.zeros((2, 1)), D12=np.array([[0.0], [1.0]]),
                D21=np.array([[0.0], [1.0]]))
     b = gamma_full_channel(p)
@@ -115,14 +112,7 @@ def test_tight_against_a_tuned_full_order_controller():
     from lmi_codesign.synthesis.multistart import TuneOptions, tune
     from lmi_codesign.synthesis.problem import TuningProblem
 
-    rng = np.random.default_rng(3)
-    n = 4
-    A = rng.standard_normal((n, n)) - 3.0 * np.eye(n)
-    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
-    C1 = np.vstack([rng.standard_normal((1, n)), np.zeros((1, n))])
-    C2 = rng.standard_normal((1, n))
-    p = _plant(A, B1, B2, C1, C2, np.zeros((2, 2)), np.array([[0.0], [1.0]]),
-               np.array([[0.0, 1.0]]))
+    p = regular_random_plant()
     b = gamma_full(p)
     assert b.trustworthy, b.reason
     tuned = tune(TuningProblem(p, default_structure(p, 2)),

@@ -8,15 +8,12 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from lmi_codesign.norms import hinf_norm
-from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis.fullorder import gamma_full_channel
 from lmi_codesign.synthesis.fullorder_modal import feedthrough_bound, gamma_full_modal
 from lmi_codesign.synthesis.modal import real_modal_form
 from lmi_codesign.systems import System
 
-
-def _plant(A, B1, B2, C1, C2, D11=None, D12=None, D21=None, name="p"):
-    return Plant.from_matrices(A, B1, B2, C1, C2, D11, D12, D21, None, name=name)
+from _lmi_helpers import channel_plant, regular_random_plant
 
 
 def _flexible_A(rng, modes=6):
@@ -82,7 +79,7 @@ def _rigid_full_control(omega=2 * np.pi * 0.173, xi=0.7):
     B2 = np.hstack([np.eye(2), np.zeros((2, 1))])
     D12 = np.array([[0.0, 0.0, 1.0]])
     C2 = np.array([[1.0, 0.0]])
-    return _plant(A, B1, B2, C1, C2, np.ones((1, 1)), D12, np.zeros((1, 1)), name="rigid-fc")
+    return channel_plant(A, B1, B2, C1, C2, np.ones((1, 1)), D12, np.zeros((1, 1)), name="rigid-fc")
 
 
 def test_rigid_body_full_control_infimum_is_one_and_is_not_overestimated():
@@ -114,14 +111,7 @@ def test_regular_plant_lmi_bound_is_trusted_and_below_a_tuned_controller():
     """Regular random plant of tests/test_fullorder.py: the order-2 controller tuned there
     reaches 0.4333659 (nonsmooth tuner); the modal Finsler LMIs must give a trustworthy bound
     below it and within 0.3 %, and agree with the projected-form solve."""
-    rng = np.random.default_rng(3)
-    n = 4
-    A = rng.standard_normal((n, n)) - 3.0 * np.eye(n)
-    B1, B2 = rng.standard_normal((n, 2)), rng.standard_normal((n, 1))
-    C1 = np.vstack([rng.standard_normal((1, n)), np.zeros((1, n))])
-    C2 = rng.standard_normal((1, n))
-    p = _plant(A, B1, B2, C1, C2, np.zeros((2, 2)), np.array([[0.0], [1.0]]),
-               np.array([[0.0, 1.0]]))
+    p = regular_random_plant()
     tuned = 0.4333659
     b = gamma_full_modal(p, conditions=("X", "Y", "full"), time_limit=60)
     assert b.trustworthy and b.details["method"] in ("X", "full"), b.reason

@@ -206,10 +206,18 @@ class System:
         return out
 
     def dcgain(self) -> np.ndarray:
-        """Static gain ``D - C A^{-1} B`` (raises ``numpy.linalg.LinAlgError`` if A is singular)."""
+        """Static gain ``D - C A^{-1} B`` (raises ``numpy.linalg.LinAlgError`` if A is singular).
+
+        One step of iterative refinement follows the solve: the flexible-structure models have
+        ``cond(A) ~ 1e9`` and static gains that are sums of many cancelling modal terms, where
+        the plain LU solution loses a few more digits than the conditioning explains (and how
+        many depends on the BLAS kernels of the machine).
+        """
         if self.n_states == 0:
             return np.array(self.D)
-        return self.D - self.C @ np.linalg.solve(self.A, self.B)
+        X = np.linalg.solve(self.A, self.B)
+        X = X + np.linalg.solve(self.A, self.B - self.A @ X)
+        return self.D - self.C @ X
 
     # ------------------------------------------------------------------ selection
     def input_index(self, names: Iterable[str]) -> list[int]:

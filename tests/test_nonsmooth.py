@@ -15,7 +15,6 @@ from lmi_codesign.synthesis._qp import direction
 from lmi_codesign.synthesis.multistart import TuneOptions, run_start, start_point, tune
 from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize
 from lmi_codesign.synthesis.problem import TuningProblem
-from lmi_codesign.synthesis.result import make_result
 from lmi_codesign.systems import System
 from lmi_codesign.tunable import ControllerStructure, StaticGain
 
@@ -44,12 +43,16 @@ def test_ac15_static_output_feedback_reaches_hifoo_and_is_certified():
         assert h["stable"] == math.isfinite(h["gamma"])
 
 
-def test_he4_static_output_feedback_single_start_reaches_hifoo():
-    """HE4 SOF: HIFOO 22.8382; start 1 of seed 1 converges to it (deterministic job)."""
+@pytest.mark.slow
+def test_he4_static_output_feedback_multistart_reaches_hifoo():
+    """HE4 SOF: HIFOO 22.8382 (PUBLISHED_SOF); the best of 4 seeded starts reaches it within 1 %.
+
+    One start alone is not a reproducible reference: the same start of seed 1 ended at 23.38
+    with one BLAS thread and at 24.41 with two on the same machine (a nonsmooth descent's path
+    depends on the last bits of every product), so only the multistart's best is tested.
+    """
     prob = sof_problem("HE4")
-    r = run_start(prob, NonsmoothOptions(), 1, 1)
-    assert r.stable and r.gamma <= PUBLISHED_SOF["HE4"]["HIFOO"] * 1.01
-    res = make_result(prob, r.theta, method="nonsmooth")
+    res = tune(prob, TuneOptions(starts=4, seed=1))
     assert res.certified and res.gamma_hi <= PUBLISHED_SOF["HE4"]["HIFOO"] * 1.01
 
 

@@ -256,6 +256,9 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
     w_peak, v = float(est.peak_frequency), np.asarray(est.v)
     gamma_hat = float(est.value)
     gamma_lo = _lower_bound(data, w_peak, v, opts.prec)
+    # the proven lower bound is a better estimate of the peak than a float norm below it (a
+    # lightly damped peak's sigma_max is evaluated to a few 1e-6 only): inflate from it
+    gamma_hat = max(gamma_hat, gamma_lo)
     if gamma_hat <= 0:
         gamma_hat = _fallback_scale(approx)
     cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat, opts.prec)
@@ -356,6 +359,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
             new_lo = _lower_bound(data, w_peak, v, opts.prec)
             if new_lo > gamma_lo:
                 gamma_lo, lo_w, lo_v = new_lo, w_peak, v
+            gamma_hat = max(gamma_hat, gamma_lo)
             cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat,
                                       opts.prec)
             state["failed"] = [0.0, 0.0]  # the modal basis does not depend on the level

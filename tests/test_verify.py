@@ -39,6 +39,21 @@ def _resealed(doc):
     return fmt.seal(doc)
 
 
+def _forged(doc, lo: str | None = None, hi: str | None = None):
+    """Claims set to ``lo``/``hi`` (hex) everywhere a reader sees them -- the hex claims, the
+    proofs' levels, the decimal renderings, the tightness -- then resealed: only the proofs can
+    tell such a forgery from a genuine certificate."""
+    c = doc["claims"]
+    if hi is not None:
+        c["gamma_hi"] = doc["upper_bound"]["gamma"] = hi
+    if lo is not None:
+        c["gamma_lo"] = doc["lower_bound"]["gamma"] = lo
+    flo, fhi = fmt.decode_float(c["gamma_lo"], "lo"), fmt.decode_float(c["gamma_hi"], "hi")
+    c["gamma_lo_decimal"], c["gamma_hi_decimal"] = fmt.decimal(flo), fmt.decimal(fhi)
+    doc["metadata"]["tightness"] = fmt.decimal(fhi / flo - 1.0) if flo > 0 else None
+    return fmt.seal(doc)
+
+
 def _hex_scaled(h: str, factor: float) -> str:
     return fmt.encode_float(fmt.decode_float(h, "x") * factor)
 
@@ -74,8 +89,22 @@ def test_uncertified_result_cannot_be_written():
 
 # ------------------------------------------------------------------ integrity
 def _first_digit_changed(s: str) -> str:
+    """One digit of a hex float, a rational or a decimal changed, keeping the canonical form
+    (a well-formed document whose content changed after issue, not a malformed one)."""
+    if "0x" in s:
+        if float.fromhex(s) == 0.0:
+            return (5e-324).hex()
+        head, _, exp = s.partition("p")
+        last = head[-1]
+        return head[:-1] + ("3" if last != "3" else "5") + "p" + exp
+    if "/" in s or s.lstrip("-").isdigit():
+        from flint import fmpq
+
+        num, _, den = s.partition("/")
+        q = fmpq(int(num), int(den or 1))
+        return str(q + fmpq(1, int(den or 1)))
     for i, ch in enumerate(s):
-        if ch.isdigit() and i > 2:  # skip the '0x' prefix
+        if ch.isdigit():
             return s[:i] + ("1" if ch != "1" else "2") + s[i + 1:]
     raise AssertionError(s)
 
@@ -104,28 +133,31 @@ def test_one_changed_digit_is_rejected(ac15, where):
     assert not rep.verified and "modified" in rep.reason
 
 
-def test_missing_digest_rejected(ac15):
+def test_missing_or_malformed_digest_is_unreadable(ac15):
+    # not "modified after issue" (exit 1) but not a certificate as issued (exit 2)
     doc = copy.deepcopy(ac15[2])
     del doc["digest"]
-    assert not verify_document(doc).verified
+    with pytest.raises(fmt.UnreadableCertificate, match="no 'digest' member"):
+        verify_document(doc)
+    for bad in ({"algorithm": "md5", "value": "0" * 64}, {"algorithm": "sha256", "value": 1},
+                {"algorithm": "sha256"}, "abc"):
+        doc["digest"] = bad
+        with pytest.raises(fmt.UnreadableCertificate, match="digest"):
+            verify_document(doc)
 
 
 # ------------------------------------------------------------------ soundness
 def test_forged_gamma_hi_below_norm_rejected(ac15):
     doc = copy.deepcopy(ac15[2])
     low = _hex_scaled(doc["claims"]["gamma_lo"], 0.999)
-    doc["claims"]["gamma_hi"] = low
-    doc["upper_bound"]["gamma"] = low
-    doc["claims"]["gamma_lo"] = doc["lower_bound"]["gamma"] = _hex_scaled(low, 0.5)
-    rep = verify_document(_resealed(doc))
+    rep = verify_document(_forged(doc, lo=_hex_scaled(low, 0.5), hi=low))
     assert not rep.verified and "bounded-real" in rep.reason
 
 
 def test_forged_gamma_lo_above_norm_rejected(ac15):
     doc = copy.deepcopy(ac15[2])
     up = doc["claims"]["gamma_hi"]
-    doc["claims"]["gamma_lo"] = doc["lower_bound"]["gamma"] = up  # a lower bound = gamma_hi
-    rep = verify_document(_resealed(doc))
+    rep = verify_document(_forged(doc, lo=up))  # a lower bound = gamma_hi
     assert not rep.verified and "gamma_lo" in rep.reason
 
 

@@ -31,9 +31,8 @@ from .bounds import CertifyOptions, GammaBound, certify_exact
 
 __all__ = ["Certificate", "certify", "system_certificate", "INEQUALITY"]
 
-#: Text of the verified inequality, stored in every certificate.
-INEQUALITY = ("P > 0 and [[A'P + P A + C'C, P B + C'D], [B'P + D'C, D'D - gamma^2 I]] < 0 "
-              "(gamma-scaled bounded-real lemma; implies A Hurwitz and ||G||_inf <= gamma)")
+#: Text of the verified inequality, stored in every certificate (defined with the format).
+INEQUALITY = fmt.BRL_INEQUALITY
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +86,8 @@ class Certificate:
                 "certified": True, "stable": True,
                 "gamma_lo": fmt.encode_float(b.gamma_lo), "gamma_hi": fmt.encode_float(b.gamma_hi),
                 "peak_frequency": fmt.encode_float(b.peak_frequency),
-                "gamma_lo_decimal": repr(b.gamma_lo), "gamma_hi_decimal": repr(b.gamma_hi),
+                "gamma_lo_decimal": fmt.decimal(b.gamma_lo),
+                "gamma_hi_decimal": fmt.decimal(b.gamma_hi),
             },
             "plant": _encode_plant(self.plant) if self.plant is not None else None,
             "controller": (_encode_controller(self.controller) if self.controller is not None
@@ -101,7 +101,7 @@ class Certificate:
             "lower_bound": {"gamma": fmt.encode_float(b.gamma_lo),
                             "omega": fmt.encode_float(b.peak_frequency),
                             "v_real": fmt.encode_vector(v.real), "v_imag": fmt.encode_vector(v.imag),
-                            "statement": "gamma_lo <= ||G(j omega) v|| / ||v|| <= ||G||_inf"},
+                            "statement": fmt.LOWER_STATEMENT},
             "metadata": dict(self.metadata),
         }
         if b.congruence is not None:

@@ -4,8 +4,9 @@ A certificate is one JSON object::
 
     {
       "format": "lmi_codesign.certificate/1",
+      "name": "...",
       "claims": {"certified": true, "stable": true, "gamma_lo": F, "gamma_hi": F,
-                 "peak_frequency": F, "gamma_lo_decimal": 1.23, "gamma_hi_decimal": 1.23},
+                 "peak_frequency": F, "gamma_lo_decimal": "1.23", "gamma_hi_decimal": "1.23"},
       "plant": {"A": M, "B1": M, "B2": M, "C1": M, "C2": M, "D11": M, "D12": M, "D21": M,
                 "D22": M, "w": [...], "u": [...], "z": [...], "y": [...], "name": "..."} | null,
       "controller": {"a": M, "b": M, "c": M, "d": M, "inputs": [...], "outputs": [...],
@@ -13,7 +14,8 @@ A certificate is one JSON object::
       "closed_loop": {"A": Q, "B": Q, "C": Q, "D": Q, "inputs": [...], "outputs": [...]},
       "upper_bound": {"gamma": F, "P_terms": [M, ...], "inequality": "...", "method": "...",
                       "congruence": M (optional)},
-      "lower_bound": {"gamma": F, "omega": F, "v_real": [F, ...], "v_imag": [F, ...]},
+      "lower_bound": {"gamma": F, "omega": F, "v_real": [F, ...], "v_imag": [F, ...],
+                      "statement": "..."},
       "metadata": {...},
       "digest": {"algorithm": "sha256", "value": "<64 hex digits>"}
     }
@@ -29,15 +31,24 @@ A certificate is one JSON object::
   preconditioned (``G^T P G > 0`` and ``diag(G, I)^T M diag(G, I) < 0`` are proven, equivalent
   to ``P > 0`` and ``M < 0`` for *any* ``G``). It is a hint, not a claim; files without it are
   verified exactly as before.
-* The ``*_decimal`` numbers and ``metadata`` are informational; the verifier checks only the
-  exact fields (but the digest covers everything).
+* Every member is either checked by the verifier against the proven data or outside the claims
+  (``name`` labels, ``metadata``, ``upper_bound.method``): the ``*_decimal`` numbers must be
+  the :func:`decimal` rendering of the proven hex values, ``claims.peak_frequency`` the lower
+  bound's ``omega``, the closed-loop signal names the plant's ``w`` and ``z``, the two
+  statement texts the ones below (:data:`BRL_INEQUALITY`, :data:`LOWER_STATEMENT`), and
+  ``metadata.tightness`` / ``metadata.method`` the values the proven data give. Members other
+  than the ones above make a document unreadable. The documentation page *Certificates*
+  tables every member.
 
 The digest is the SHA-256 of the canonical JSON (``sort_keys``, separators ``,`` and ``:``,
 ASCII) of the whole object without its ``digest`` member. It detects any edit after issue
 (integrity); it is not a signature -- soundness comes from re-checking the claims.
 
-Loading uses :func:`json.loads` only (no code is evaluated); NaN/Infinity literals, non-canonical
-numbers and malformed shapes make a document *unreadable*.
+Loading uses :func:`lmi_codesign.strictread.loads_json` (JSON only, no code is evaluated;
+duplicate keys, NaN/Infinity literals and excessive nesting refused); non-canonical numbers,
+malformed shapes, unknown or missing members and a missing or malformed ``digest`` member make a
+document *unreadable* (command-line exit code 2). A readable document whose digest does not
+match is *modified after issue*, and one whose claims are not proven is *rejected* (exit 1).
 """
 
 from __future__ import annotations
@@ -52,12 +63,15 @@ from typing import Any, Sequence
 import numpy as np
 from flint import fmpq, fmpq_mat
 
+from .. import strictread
 from ..errors import InputFormatError
 
 __all__ = [
-    "FORMAT", "ROBUST_FORMAT", "UnreadableCertificate", "encode_float", "decode_float", "encode_matrix",
-    "decode_matrix", "encode_vector", "encode_rational_matrix", "decode_rational_matrix", "decode_names",
-    "canonical_bytes", "compute_digest", "seal", "digest_matches", "loads", "load",
+    "FORMAT", "ROBUST_FORMAT", "BRL_INEQUALITY", "LOWER_STATEMENT", "ROBUST_STATEMENT",
+    "ROBUST_INEQUALITY", "UnreadableCertificate", "encode_float", "decode_float", "decimal",
+    "encode_matrix", "decode_matrix", "encode_vector", "encode_rational_matrix",
+    "decode_rational_matrix", "decode_names", "decode_label", "members", "canonical_bytes",
+    "compute_digest", "seal", "check_digest_member", "digest_matches", "loads", "load",
 ]
 
 #: Format identifier written in every certificate.
@@ -65,7 +79,22 @@ FORMAT = "lmi_codesign.certificate/1"
 #: Format of the robust (parameter-interval) certificates, checked by :mod:`.verify_robust`.
 ROBUST_FORMAT = "lmi_codesign.robust-certificate/1"
 
+#: The inequality proven by ``upper_bound.P_terms`` (text stored in every certificate and
+#: checked by the verifier: a file cannot state another inequality than the one proven).
+BRL_INEQUALITY = ("P > 0 and [[A'P + P A + C'C, P B + C'D], [B'P + D'C, D'D - gamma^2 I]] < 0 "
+                  "(gamma-scaled bounded-real lemma; implies A Hurwitz and ||G||_inf <= gamma)")
+#: The statement of the lower bound (stored and checked like :data:`BRL_INEQUALITY`).
+LOWER_STATEMENT = "gamma_lo <= ||G(j omega) v|| / ||v|| <= ||G||_inf"
+#: The claim of a robust certificate (stored and checked).
+ROBUST_STATEMENT = ("for every parameter value nominal + scale * delta, delta in [delta_lo, "
+                    "delta_hi]: the closed loop is stable and every channel norm is <= gamma_hi; "
+                    "gamma_lo <= the largest channel norm at some delta in the interval")
+#: The inequality of each piece of a robust certificate (stored and checked).
+ROBUST_INEQUALITY = ("robust bounded-real: P > 0 and BRL(scaled_system(piece), P, 1) < 0 "
+                     "(lmi_codesign.certify.robust_exact)")
+
 _HEX = re.compile(r"^-?0x[01]\.[0-9a-f]+p[+-][0-9]+$")
+_DIGEST = re.compile(r"^[0-9a-f]{64}$")
 _RAT = re.compile(r"^-?[0-9]+(/[0-9]+)?$")
 _MAX_ENTRIES = 10_000_000
 
@@ -99,6 +128,27 @@ def decode_float(s: Any, where: str, allow_inf: bool = False) -> float:
     return x
 
 
+def decimal(x: float) -> str:
+    """The decimal rendering of a float written next to its hex form (``repr``: the shortest
+    decimal that reads back as the same float; ``"inf"`` for infinity)."""
+    return repr(float(x))
+
+
+# ---------------------------------------------------------------------- members
+def members(obj: Any, where: str, required: Sequence[str], optional: Sequence[str] = ()
+            ) -> dict[str, Any]:
+    """``obj`` as a JSON object with exactly these members (unknown or missing: unreadable)."""
+    return strictread.check_keys(obj, where, required, optional, error=UnreadableCertificate)
+
+
+def decode_label(v: Any, where: str) -> str:
+    """A free-text label (a name): any string; it is not part of the claims."""
+    if not isinstance(v, str):
+        raise UnreadableCertificate(f"{where}: expected a string, found "
+                                    f"{strictread.describe(v)}")
+    return v
+
+
 # ---------------------------------------------------------------------- matrices
 def encode_matrix(a: np.ndarray) -> dict[str, Any]:
     """Exact encoding of a float matrix."""
@@ -110,15 +160,14 @@ def encode_matrix(a: np.ndarray) -> dict[str, Any]:
 
 
 def _shape(d: Any, key: str, where: str) -> tuple[int, int, list]:
-    if not isinstance(d, dict) or set(d) != {"rows", "cols", key}:
-        raise UnreadableCertificate(f"{where}: expected an object with exactly 'rows', 'cols' "
-                                    f"and '{key}', found {type(d).__name__}"
-                                    + (f" with keys {sorted(d)}" if isinstance(d, dict) else ""))
-    r, c, data = d["rows"], d["cols"], d[key]
-    if not (isinstance(r, int) and isinstance(c, int) and not isinstance(r, bool)
-            and not isinstance(c, bool) and r >= 0 and c >= 0 and r * c <= _MAX_ENTRIES):
-        raise UnreadableCertificate(f"{where}: expected non-negative integer rows/cols, found "
-                                    f"{r!r} x {c!r}")
+    members(d, where, ("rows", "cols", key))
+    r = strictread.exact_int(d["rows"], f"{where}.rows", error=UnreadableCertificate)
+    c = strictread.exact_int(d["cols"], f"{where}.cols", error=UnreadableCertificate)
+    if not (isinstance(d["rows"], int) and isinstance(d["cols"], int)) or r * c > _MAX_ENTRIES:
+        raise UnreadableCertificate(f"{where}: expected integer rows/cols with at most "
+                                    f"{_MAX_ENTRIES} entries, found {d['rows']!r} x "
+                                    f"{d['cols']!r}")
+    data = d[key]
     if not isinstance(data, list) or len(data) != r * c:
         raise UnreadableCertificate(f"{where}: expected {r * c} entries for a {r}x{c} matrix, "
                                     f"found {len(data) if isinstance(data, list) else data!r}")
@@ -165,8 +214,8 @@ def decode_names(v: Any, count: int, where: str) -> tuple[str, ...]:
     """A list of ``count`` distinct strings."""
     if (not isinstance(v, list) or len(v) != count or not all(isinstance(x, str) for x in v)
             or len(set(v)) != len(v)):
-        raise UnreadableCertificate(f"{where}: expected a list of {count} distinct names, found "
-                                    f"{v!r}")
+        raise UnreadableCertificate(f"{where}: expected a list of {count} distinct names "
+                                    f"(strings), found {strictread.describe(v)}")
     return tuple(v)
 
 
@@ -190,6 +239,20 @@ def seal(doc: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def check_digest_member(doc: dict[str, Any], where: str = "certificate") -> str:
+    """The stored digest value; a missing or malformed ``digest`` member is unreadable."""
+    if "digest" not in doc:
+        raise UnreadableCertificate(f"{where}: no 'digest' member (every certificate carries "
+                                    "the SHA-256 of its content); not a certificate as issued")
+    dg = members(doc["digest"], f"{where}.digest", ("algorithm", "value"))
+    if dg["algorithm"] != "sha256" or not (isinstance(dg["value"], str)
+                                           and _DIGEST.match(dg["value"])):
+        raise UnreadableCertificate(f"{where}.digest: expected algorithm 'sha256' and 64 "
+                                    f"lower-case hex digits, found {dg['algorithm']!r} and "
+                                    f"{strictread.describe(dg['value'])}")
+    return dg["value"]
+
+
 def digest_matches(doc: dict[str, Any]) -> bool:
     """True when the stored SHA-256 digest equals the recomputed one."""
     dg = doc.get("digest")
@@ -199,20 +262,15 @@ def digest_matches(doc: dict[str, Any]) -> bool:
 
 
 # ---------------------------------------------------------------------- loading
-def _no_constants(name: str) -> Any:
-    raise ValueError(f"the JSON literal {name} is not allowed in a certificate")
-
-
 def loads(text: str, where: str = "certificate",
           formats: Sequence[str] = (FORMAT,)) -> dict[str, Any]:
-    """Parse certificate text (JSON only; NaN/Infinity literals rejected).
+    """Parse certificate text under the strict reading rules (:mod:`lmi_codesign.strictread`).
 
-    ``formats`` lists the accepted format identifiers (the ``format`` member).
+    ``formats`` lists the accepted format identifiers (the ``format`` member). The result is
+    a JSON object with a well-formed ``digest`` member; the members of the format itself are
+    checked by its verifier.
     """
-    try:
-        doc = json.loads(text, parse_constant=_no_constants)
-    except (ValueError, RecursionError) as exc:
-        raise UnreadableCertificate(f"{where}: not valid JSON ({exc})") from exc
+    doc = strictread.loads_json(text, where, error=UnreadableCertificate)
     if not isinstance(doc, dict):
         raise UnreadableCertificate(f"{where}: expected a JSON object, found "
                                     f"{type(doc).__name__}")
@@ -220,6 +278,7 @@ def loads(text: str, where: str = "certificate",
         expected = " or ".join(repr(f) for f in formats)
         raise UnreadableCertificate(f"{where}: expected format {expected}, found "
                                     f"{doc.get('format')!r}")
+    check_digest_member(doc, where)
     return doc
 
 

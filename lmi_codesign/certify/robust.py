@@ -42,6 +42,7 @@ from ..norms import hinf_norm
 from ..plants import Plant
 from ..systems import System
 from . import exact
+from . import format as fmt
 from . import robust_exact as rx
 from .bounds import CertifyOptions, certify_exact
 
@@ -51,7 +52,7 @@ __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "Robu
 log = logging.getLogger(__name__)
 
 #: Format identifier of robust certificate files.
-ROBUST_FORMAT = "lmi_codesign.robust-certificate/1"
+ROBUST_FORMAT = fmt.ROBUST_FORMAT
 
 
 @dataclass(frozen=True)
@@ -488,8 +489,6 @@ class RobustCertificate:
 
     def to_dict(self) -> dict[str, Any]:
         """The sealed certificate document (raises if a channel is not certified)."""
-        from . import format as fmt
-
         if not self.certified:
             bad = [c.name for c in self.channels if not c.certified]
             raise CertificationError(f"robust certificate {self.name!r}: channels {bad} not "
@@ -531,19 +530,15 @@ class RobustCertificate:
                        "delta_lo": fmt.encode_float(lo), "delta_hi": fmt.encode_float(hi),
                        "gamma_hi": fmt.encode_float(self.gamma_hi),
                        "gamma_lo": fmt.encode_float(self.gamma_lo or 0.0),
-                       "value_range_decimal": [repr(v) for v in self.value_range],
-                       "gamma_hi_decimal": repr(self.gamma_hi),
-                       "statement": "for every parameter value nominal + scale * delta, delta "
-                                    "in [delta_lo, delta_hi]: the closed loop is stable and "
-                                    "every channel norm is <= gamma_hi; gamma_lo <= the "
-                                    "largest channel norm at some delta in the interval"},
+                       "value_range_decimal": [fmt.decimal(v) for v in self.value_range],
+                       "gamma_hi_decimal": fmt.decimal(self.gamma_hi),
+                       "statement": fmt.ROBUST_STATEMENT},
             "controller": {x: fmt.encode_matrix(self.controller[x]) for x in "abcd"}
             | {"inputs": list(self.controller["inputs"]),
                "outputs": list(self.controller["outputs"]),
                "name": str(self.controller.get("name", ""))},
             "channels": chans,
-            "inequality": "robust bounded-real: P > 0 and BRL(scaled_system(piece), P, 1) < 0 "
-                          "(lmi_codesign.certify.robust_exact)",
+            "inequality": fmt.ROBUST_INEQUALITY,
             "metadata": dict(self.metadata),
         }
         return fmt.seal(doc)

@@ -2,17 +2,25 @@
 
 This module re-checks every claim of a certificate from the data in the file, and nothing else.
 It imports only the standard library, numpy, python-flint (through :mod:`.exact`), the file
-format (:mod:`.format`) and the exception classes; not cvxpy, not the norm computation, not the
-synthesis or certification code. The checks, in order:
+format (:mod:`.format`, with the shared reading rules of :mod:`lmi_codesign.strictread`) and the
+exception classes; not scipy, not cvxpy, not the norm computation, not the synthesis or
+certification code. The checks, in order:
 
+0. **readable** -- the document has exactly the members of the format, each well formed
+   (canonical hex floats, rationals in lowest terms, matrix shapes, distinct signal names) and a
+   well-formed ``digest`` member; otherwise it is *unreadable*, whatever its digest says;
 1. **integrity** -- the SHA-256 digest of the canonical document matches (any edit after issue,
    even one digit, is rejected as a modification);
 2. **the closed loop** -- when the file has a plant and a controller, the closed loop
    ``F_l(P, K)`` is re-derived exactly from their float64 data (taken as exact rationals) and
    must equal the stored rational closed loop entry by entry; optionally the plant and
    controller must equal the user's own (``plant=``, ``controller=``), bit for bit;
-3. **the claims** are consistent: ``certified`` and ``stable`` are true, the bounds stored with
-   the proofs are the claimed ones, ``gamma_lo <= gamma_hi``;
+3. **the claims** are consistent with the proven data: ``certified`` and ``stable`` are true,
+   the bounds stored with the proofs are the claimed ones, ``0 <= gamma_lo <= gamma_hi``, the
+   decimal renderings are those of the proven values, ``peak_frequency`` is the lower bound's
+   ``omega``, the closed loop's signal names are the plant's ``w`` and ``z``, the stated
+   inequality and lower-bound texts are the ones proven, and the derived ``metadata`` values
+   (``tightness``, ``method``, ``stability_proof``) follow from the data;
 4. **the upper bound and stability** -- ``P = sum(P_terms)`` (exact) is symmetric, ``P > 0`` and
    the gamma-scaled bounded-real matrix at ``gamma_hi`` is ``< 0``, proven in ball arithmetic
    (:func:`.exact.brl_holds`); this proves that the closed loop is stable and
@@ -43,6 +51,14 @@ from . import format as fmt
 __all__ = ["VerificationReport", "verify_document", "verify_file"]
 
 _PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
+_PLANT_MEMBERS = _PLANT_KEYS + ("w", "u", "z", "y")
+_TOP = ("format", "claims", "plant", "controller", "closed_loop", "upper_bound", "lower_bound",
+        "digest")
+_CLAIMS = ("certified", "stable", "gamma_lo", "gamma_hi", "peak_frequency", "gamma_lo_decimal",
+           "gamma_hi_decimal")
+#: ``metadata`` members whose value follows from the proven data (checked); the others are
+#: provenance (dates, versions, timings, estimates) outside the claims.
+_DERIVED_METADATA = ("tightness", "method", "stability_proof")
 
 
 @dataclass(frozen=True)
@@ -83,12 +99,12 @@ def _get(d: Any, key: str, where: str) -> Any:
     return d[key]
 
 
-def _plant(doc: dict) -> dict[str, Any] | None:
-    p = _get(doc, "plant", "certificate")
+def _plant(doc: dict, where: str = "plant") -> dict[str, Any] | None:
+    p = _get(doc, "plant", "certificate" if where == "plant" else where.rsplit(".", 1)[0])
     if p is None:
         return None
-    out: dict[str, Any] = {k: fmt.decode_matrix(_get(p, k, "plant"), f"plant.{k}")
-                           for k in _PLANT_KEYS}
+    fmt.members(p, where, _PLANT_MEMBERS, ("name",))
+    out: dict[str, Any] = {k: fmt.decode_matrix(p[k], f"{where}.{k}") for k in _PLANT_KEYS}
     n = out["A"].shape[0]
     nw, nu = out["B1"].shape[1], out["B2"].shape[1]
     nz, ny = out["C1"].shape[0], out["C2"].shape[0]
@@ -96,10 +112,12 @@ def _plant(doc: dict) -> dict[str, Any] | None:
             "D11": (nz, nw), "D12": (nz, nu), "D21": (ny, nw), "D22": (ny, nu)}
     for k, shape in want.items():
         if out[k].shape != shape:
-            raise fmt.UnreadableCertificate(f"plant.{k}: expected shape {shape}, found "
+            raise fmt.UnreadableCertificate(f"{where}.{k}: expected shape {shape}, found "
                                             f"{out[k].shape}")
     for k, count in (("w", nw), ("u", nu), ("z", nz), ("y", ny)):
-        out[k] = fmt.decode_names(_get(p, k, "plant"), count, f"plant.{k}")
+        out[k] = fmt.decode_names(p[k], count, f"{where}.{k}")
+    if "name" in p:
+        fmt.decode_label(p["name"], f"{where}.name")
     return out
 
 
@@ -107,7 +125,8 @@ def _controller(doc: dict) -> dict[str, Any] | None:
     k = _get(doc, "controller", "certificate")
     if k is None:
         return None
-    out: dict[str, Any] = {x: fmt.decode_matrix(_get(k, x, "controller"), f"controller.{x}")
+    fmt.members(k, "controller", ("a", "b", "c", "d", "inputs", "outputs"), ("name",))
+    out: dict[str, Any] = {x: fmt.decode_matrix(k[x], f"controller.{x}")
                            for x in ("a", "b", "c", "d")}
     nk, (nu, ny) = out["a"].shape[0], out["d"].shape
     want = {"a": (nk, nk), "b": (nk, ny), "c": (nu, nk), "d": (nu, ny)}
@@ -115,9 +134,10 @@ def _controller(doc: dict) -> dict[str, Any] | None:
         if out[x].shape != shape:
             raise fmt.UnreadableCertificate(f"controller.{x}: expected shape {shape}, found "
                                             f"{out[x].shape}")
-    out["inputs"] = fmt.decode_names(_get(k, "inputs", "controller"), ny, "controller.inputs")
-    out["outputs"] = fmt.decode_names(_get(k, "outputs", "controller"), nu,
-                                      "controller.outputs")
+    out["inputs"] = fmt.decode_names(k["inputs"], ny, "controller.inputs")
+    out["outputs"] = fmt.decode_names(k["outputs"], nu, "controller.outputs")
+    if "name" in k:
+        fmt.decode_label(k["name"], "controller.name")
     return out
 
 
@@ -139,6 +159,110 @@ def _widened(k: Mapping[str, Any], plant: dict) -> tuple[np.ndarray, ...]:
         raise _Rejected(f"controller does not fit the plant: {exc}") from exc
 
 
+def _decode(doc: dict[str, Any]) -> dict[str, Any]:
+    """Every member of the document, decoded (raises ``UnreadableCertificate``)."""
+    fmt.members(doc, "certificate", _TOP, ("name", "metadata"))
+    if "name" in doc:
+        fmt.decode_label(doc["name"], "name")
+    claims = fmt.members(doc["claims"], "claims", _CLAIMS)
+    out: dict[str, Any] = {"claims": claims}
+    out["lo"] = fmt.decode_float(claims["gamma_lo"], "claims.gamma_lo")
+    out["hi"] = fmt.decode_float(claims["gamma_hi"], "claims.gamma_hi")
+    out["peak"] = fmt.decode_float(claims["peak_frequency"], "claims.peak_frequency",
+                                   allow_inf=True)
+    for k in ("gamma_lo_decimal", "gamma_hi_decimal"):
+        fmt.decode_label(claims[k], f"claims.{k}")
+    cl = fmt.members(doc["closed_loop"], "closed_loop", ("A", "B", "C", "D", "inputs",
+                                                          "outputs"))
+    A, B, C, D = (fmt.decode_rational_matrix(cl[k], f"closed_loop.{k}") for k in "ABCD")
+    n, m, p = A.nrows(), B.ncols(), C.nrows()
+    if (A.ncols(), B.nrows(), C.ncols(), D.nrows(), D.ncols()) != (n, n, n, p, m):
+        raise fmt.UnreadableCertificate(f"closed_loop: inconsistent shapes A {A.nrows()}x"
+                                        f"{A.ncols()}, B {B.nrows()}x{m}, C {p}x{C.ncols()}, D "
+                                        f"{D.nrows()}x{D.ncols()}")
+    out["system"] = (A, B, C, D)
+    out["inputs"] = fmt.decode_names(cl["inputs"], m, "closed_loop.inputs")
+    out["outputs"] = fmt.decode_names(cl["outputs"], p, "closed_loop.outputs")
+    ub = fmt.members(doc["upper_bound"], "upper_bound", ("gamma", "P_terms", "inequality",
+                                                         "method"), ("congruence",))
+    out["g_ub"] = fmt.decode_float(ub["gamma"], "upper_bound.gamma")
+    out["inequality"] = fmt.decode_label(ub["inequality"], "upper_bound.inequality")
+    out["method"] = fmt.decode_label(ub["method"], "upper_bound.method")
+    terms_raw = ub["P_terms"]
+    if not isinstance(terms_raw, list) or not terms_raw:
+        raise fmt.UnreadableCertificate("upper_bound.P_terms: expected a non-empty list")
+    out["terms"] = [fmt.decode_matrix(t, f"upper_bound.P_terms[{i}]")
+                    for i, t in enumerate(terms_raw)]
+    if any(t.shape != (n, n) for t in out["terms"]):
+        raise fmt.UnreadableCertificate(f"upper_bound.P_terms: expected {n}x{n} matrices")
+    # optional congruence hint G of the definiteness tests (any G is sound: G^T S G > 0
+    # implies S > 0); files without it are checked without a hint
+    out["G"] = None
+    if "congruence" in ub:
+        G = fmt.decode_matrix(ub["congruence"], "upper_bound.congruence")
+        if G.shape != (n, n):
+            raise fmt.UnreadableCertificate(f"upper_bound.congruence: expected a {n}x{n} "
+                                            f"matrix, found {G.shape[0]}x{G.shape[1]}")
+        out["G"] = G
+    lb = fmt.members(doc["lower_bound"], "lower_bound", ("gamma", "omega", "v_real", "v_imag",
+                                                         "statement"))
+    out["g_lb"] = fmt.decode_float(lb["gamma"], "lower_bound.gamma")
+    omega = fmt.decode_float(lb["omega"], "lower_bound.omega", allow_inf=True)
+    if omega == -np.inf:
+        raise fmt.UnreadableCertificate("lower_bound.omega: expected a float or 'inf', found "
+                                        "'-inf'")
+    out["omega"] = omega
+    out["statement"] = fmt.decode_label(lb["statement"], "lower_bound.statement")
+    vr, vi = lb["v_real"], lb["v_imag"]
+    if not (isinstance(vr, list) and isinstance(vi, list) and len(vr) == len(vi) == m):
+        raise fmt.UnreadableCertificate(f"lower_bound.v_real/v_imag: expected {m} entries each")
+    out["v"] = (np.array([fmt.decode_float(x, "lower_bound.v_real") for x in vr])
+                + 1j * np.array([fmt.decode_float(x, "lower_bound.v_imag") for x in vi]))
+    meta = doc.get("metadata", {})
+    if not isinstance(meta, dict):
+        raise fmt.UnreadableCertificate(f"metadata: expected a JSON object, found "
+                                        f"{type(meta).__name__}")
+    out["metadata"] = meta
+    out["plant"], out["controller"] = _plant(doc), _controller(doc)
+    return out
+
+
+def _bound_fields(d: dict[str, Any], certified: Any, stable: Any) -> list[str]:
+    """The readable fields that disagree with the proven data (empty when all agree)."""
+    lo, hi = d["lo"], d["hi"]
+    bad = []
+    if not (certified is True and stable is True):
+        bad.append(f"certified={certified!r} and stable={stable!r} (both must be true)")
+    if d["g_ub"] != hi or d["g_lb"] != lo:
+        bad.append(f"gamma_hi = {hi!r} with a proof for {d['g_ub']!r}, gamma_lo = {lo!r} with "
+                   f"a proof for {d['g_lb']!r}")
+    if not (0.0 <= lo <= hi and hi > 0):
+        bad.append(f"need 0 <= gamma_lo <= gamma_hi and gamma_hi > 0, found {lo!r}, {hi!r}")
+    claims = d["claims"]
+    for k, x in (("gamma_lo_decimal", lo), ("gamma_hi_decimal", hi)):
+        if claims[k] != fmt.decimal(x):
+            bad.append(f"claims.{k} = {claims[k]!r} is not the decimal form {fmt.decimal(x)!r} "
+                       f"of the proven value")
+    if d["peak"] != d["omega"]:
+        bad.append(f"claims.peak_frequency = {d['peak']!r} is not the frequency "
+                   f"{d['omega']!r} of the lower bound")
+    if d["inequality"] != fmt.BRL_INEQUALITY:
+        bad.append("upper_bound.inequality is not the text of the inequality that is proven")
+    if d["statement"] != fmt.LOWER_STATEMENT:
+        bad.append("lower_bound.statement is not the text of the lower bound that is proven")
+    plant = d["plant"]
+    if plant is not None and (d["inputs"] != plant["w"] or d["outputs"] != plant["z"]):
+        bad.append(f"closed_loop.inputs/outputs {list(d['inputs'])}/{list(d['outputs'])} are "
+                   f"not the plant's w/z {list(plant['w'])}/{list(plant['z'])}")
+    meta = d["metadata"]
+    derived = {"tightness": fmt.decimal(hi / lo - 1.0) if lo > 0 else None,
+               "method": d["method"], "stability_proof": "bounded-real inequality"}
+    for k in _DERIVED_METADATA:
+        if k in meta and meta[k] != derived[k]:
+            bad.append(f"metadata.{k} = {meta[k]!r}, the proven data give {derived[k]!r}")
+    return bad
+
+
 def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = None,
                     controller: Mapping[str, Any] | None = None,
                     prec: int = exact.DEFAULT_PREC) -> VerificationReport:
@@ -156,6 +280,12 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
         close the same loop (same widened blocks) bit for bit.
     prec : int
         Ball precision (bits); a failed proof is retried once at twice this precision.
+
+    Raises
+    ------
+    UnreadableCertificate
+        When the document is not a well-formed certificate of this format (checked before
+        the digest: a malformed document is unreadable whatever its digest says).
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
@@ -166,56 +296,23 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
                                   claims_out.get("hi"), claims_out.get("stable"),
                                   time.perf_counter() - t0)
 
-    if doc.get("format") != fmt.FORMAT:
+    if not isinstance(doc, dict) or doc.get("format") != fmt.FORMAT:
         raise fmt.UnreadableCertificate(f"expected format {fmt.FORMAT!r}, found "
-                                        f"{doc.get('format')!r}")
+                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
+    fmt.check_digest_member(doc)
+    # 0. readable: every member decoded (unreadable content raises)
+    d = _decode(doc)
+    certified, stable = d["claims"]["certified"], d["claims"]["stable"]
+    lo, hi = d["lo"], d["hi"]
+    claims_out.update(lo=lo, hi=hi, stable=stable if isinstance(stable, bool) else None)
     # 1. integrity
     ok = fmt.digest_matches(doc)
     checks.append(("digest", ok))
     if not ok:
         return reject("modified after issue: the SHA-256 digest does not match the content")
-    # decode everything (unreadable content raises)
-    claims = _get(doc, "claims", "certificate")
-    certified, stable = _get(claims, "certified", "claims"), _get(claims, "stable", "claims")
-    lo = fmt.decode_float(_get(claims, "gamma_lo", "claims"), "claims.gamma_lo")
-    hi = fmt.decode_float(_get(claims, "gamma_hi", "claims"), "claims.gamma_hi")
-    claims_out.update(lo=lo, hi=hi, stable=stable if isinstance(stable, bool) else None)
-    cl = _get(doc, "closed_loop", "certificate")
-    A, B, C, D = (fmt.decode_rational_matrix(_get(cl, k, "closed_loop"), f"closed_loop.{k}")
-                  for k in "ABCD")
+    A, B, C, D = d["system"]
     n, m, p = A.nrows(), B.ncols(), C.nrows()
-    if (A.ncols(), B.nrows(), C.ncols(), D.nrows(), D.ncols()) != (n, n, n, p, m):
-        raise fmt.UnreadableCertificate(f"closed_loop: inconsistent shapes A {A.nrows()}x"
-                                        f"{A.ncols()}, B {B.nrows()}x{m}, C {p}x{C.ncols()}, D "
-                                        f"{D.nrows()}x{D.ncols()}")
-    ub, lb = _get(doc, "upper_bound", "certificate"), _get(doc, "lower_bound", "certificate")
-    g_ub = fmt.decode_float(_get(ub, "gamma", "upper_bound"), "upper_bound.gamma")
-    terms_raw = _get(ub, "P_terms", "upper_bound")
-    if not isinstance(terms_raw, list) or not terms_raw:
-        raise fmt.UnreadableCertificate("upper_bound.P_terms: expected a non-empty list")
-    terms = [fmt.decode_matrix(t, f"upper_bound.P_terms[{i}]") for i, t in enumerate(terms_raw)]
-    if any(t.shape != (n, n) for t in terms):
-        raise fmt.UnreadableCertificate(f"upper_bound.P_terms: expected {n}x{n} matrices")
-    # optional congruence hint G of the definiteness tests (any G is sound: G^T S G > 0
-    # implies S > 0); files without it are checked without a hint, as before
-    G = None
-    if isinstance(ub, dict) and "congruence" in ub:
-        G = fmt.decode_matrix(ub["congruence"], "upper_bound.congruence")
-        if G.shape != (n, n):
-            raise fmt.UnreadableCertificate(f"upper_bound.congruence: expected a {n}x{n} "
-                                            f"matrix, found {G.shape[0]}x{G.shape[1]}")
-    g_lb = fmt.decode_float(_get(lb, "gamma", "lower_bound"), "lower_bound.gamma")
-    omega = fmt.decode_float(_get(lb, "omega", "lower_bound"), "lower_bound.omega",
-                             allow_inf=True)
-    if omega == -np.inf:
-        raise fmt.UnreadableCertificate("lower_bound.omega: expected a float or 'inf', found "
-                                        "'-inf'")
-    vr, vi = _get(lb, "v_real", "lower_bound"), _get(lb, "v_imag", "lower_bound")
-    if not (isinstance(vr, list) and isinstance(vi, list) and len(vr) == len(vi) == m):
-        raise fmt.UnreadableCertificate(f"lower_bound.v_real/v_imag: expected {m} entries each")
-    v = (np.array([fmt.decode_float(x, "lower_bound.v_real") for x in vr])
-         + 1j * np.array([fmt.decode_float(x, "lower_bound.v_imag") for x in vi]))
-    mine_p, mine_k = _plant(doc), _controller(doc)
+    mine_p, mine_k = d["plant"], d["controller"]
     try:
         # 2. the closed loop is the one of the plant and controller in the file
         if (mine_p is None) != (mine_k is None):
@@ -247,16 +344,13 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
                 checks.append(("controller equals the given controller", same))
                 if not same:
                     raise _Rejected("the certificate is about another controller")
-        # 3. claims consistent
-        consistent = (certified is True and stable is True and g_ub == hi and g_lb == lo
-                      and 0.0 <= lo <= hi and hi > 0)
-        checks.append(("claims consistent", consistent))
-        if not consistent:
-            raise _Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r}, "
-                            f"gamma_lo={lo!r} (proof for {g_lb!r}), gamma_hi={hi!r} (proof for "
-                            f"{g_ub!r}); need certified and stable true, 0 <= gamma_lo <= "
-                            "gamma_hi")
+        # 3. claims consistent, and every readable field the one the proven data give
+        bad = _bound_fields(d, certified, stable)
+        checks.append(("claims consistent with the proven data", not bad))
+        if bad:
+            raise _Rejected("inconsistent claims: " + "; ".join(bad))
         # 4. upper bound and stability
+        terms = d["terms"]
         P: np.ndarray | fmpq_mat = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
         symmetric = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
                      else P == P.transpose())
@@ -265,7 +359,7 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
             raise _Rejected("P is not exactly symmetric")
         pos = neg = False
         for bits in (prec, 2 * prec):
-            pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits, congruence=G)
+            pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits, congruence=d["G"])
             if pos and neg:
                 break
         checks.append(("P > 0", pos))
@@ -277,6 +371,7 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
                             "proven: gamma_hi is not shown to bound the norm")
         # 5. lower bound
         if lo > 0:
+            v, omega = d["v"], d["omega"]
             if not np.any(v):
                 raise _Rejected("gamma_lo > 0 needs a nonzero vector v")
             below = False

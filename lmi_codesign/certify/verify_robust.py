@@ -4,6 +4,8 @@ Like :mod:`.verify`, it imports only numpy, python-flint (through :mod:`.exact`)
 format and the exact LFR algebra of :mod:`.robust_exact`; nothing that produced the design or
 the certificate. The checks, in order:
 
+0. **readable** -- exactly the members of the format, each well formed (otherwise the document
+   is *unreadable*, whatever its digest says);
 1. **integrity** -- the SHA-256 digest matches;
 2. **the loops** -- for every channel, the closed loop ``F_l(P_j, K)`` (the parameter channel
    left open as its first ``k`` inputs/outputs) is derived exactly from the plant and
@@ -15,10 +17,15 @@ the certificate. The checks, in order:
    scaled, re-centred loop at level 1 is ``< 0`` (ball arithmetic, with the piece's optional
    congruence hint, see :func:`.exact.brl_holds`); by the theorem of
    :mod:`.robust_exact` this proves stability and ``||T_j(delta)||_inf <= gamma_piece`` for every
-   ``delta`` of the piece; the claimed ``gamma_hi`` must be the largest piece bound;
+   ``delta`` of the piece;
 5. **the lower bound** -- at each sample ``delta`` of the interval, a ball enclosing
    ``||T_j(delta, j omega) v|| / ||v||`` lies above the sample's bound; the claimed
-   ``gamma_lo`` must not exceed the largest of them.
+   ``gamma_lo`` must be the largest of them;
+6. **the readable fields** -- each channel's ``gamma_hi`` / ``gamma_lo`` are its largest piece
+   bound and largest proven sample, the claimed bounds the largest over the channels, the
+   decimal renderings (``gamma_hi_decimal``, ``value_range_decimal`` = ``nominal + scale *
+   delta`` in float64) those of the proven values, and the statement and inequality texts the
+   ones proven (:data:`.format.ROBUST_STATEMENT`, :data:`.format.ROBUST_INEQUALITY`).
 """
 
 from __future__ import annotations
@@ -33,19 +40,25 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import robust_exact as rx
-from .verify import VerificationReport, _controller, _get, _plant, _Rejected, _widened
+from .verify import VerificationReport, _controller, _plant, _Rejected, _widened
 
 __all__ = ["ROBUST_FORMAT", "verify_robust_document", "verify_robust_file"]
 
 ROBUST_FORMAT = fmt.ROBUST_FORMAT
 
+_TOP = ("format", "parameter", "claims", "controller", "channels", "inequality", "digest")
+_CLAIMS = ("certified", "stable", "delta_lo", "delta_hi", "gamma_hi", "gamma_lo",
+           "value_range_decimal", "gamma_hi_decimal", "statement")
+_CHANNEL = ("name", "plant", "parameter_channels", "gamma_hi", "gamma_lo", "pieces",
+            "lower_bounds")
 
-def _f(d: Any, key: str, where: str) -> float:
-    return fmt.decode_float(_get(d, key, where), f"{where}.{key}")
+
+def _f(d: dict, key: str, where: str, allow_inf: bool = False) -> float:
+    return fmt.decode_float(d[key], f"{where}.{key}", allow_inf=allow_inf)
 
 
-def _vector(d: Any, key: str, where: str, count: int) -> np.ndarray:
-    v = _get(d, key, where)
+def _vector(d: dict, key: str, where: str, count: int) -> np.ndarray:
+    v = d[key]
     if not isinstance(v, list) or len(v) != count:
         raise fmt.UnreadableCertificate(f"{where}.{key}: expected {count} entries")
     return np.array([fmt.decode_float(x, f"{where}.{key}") for x in v], dtype=float)
@@ -61,9 +74,124 @@ def _proves(data, P, prec: int, congruence=None) -> tuple[bool, bool]:
     return pos, neg
 
 
+def _piece(p: Any, where: str, k: int, n: int) -> dict[str, Any]:
+    fmt.members(p, where, ("delta_lo", "delta_hi", "scaling", "gamma", "P_terms"),
+                ("congruence",))
+    out = {"lo": _f(p, "delta_lo", where), "hi": _f(p, "delta_hi", where),
+           "gamma": _f(p, "gamma", where), "scaling": _vector(p, "scaling", where, k)}
+    terms_raw = p["P_terms"]
+    if not isinstance(terms_raw, list) or not terms_raw:
+        raise fmt.UnreadableCertificate(f"{where}.P_terms: expected a non-empty list")
+    out["terms"] = [fmt.decode_matrix(x, f"{where}.P_terms[{i}]")
+                    for i, x in enumerate(terms_raw)]
+    if any(x.shape != (n, n) for x in out["terms"]):
+        raise fmt.UnreadableCertificate(f"{where}.P_terms: expected {n}x{n} matrices")
+    out["G"] = None
+    if "congruence" in p:
+        out["G"] = fmt.decode_matrix(p["congruence"], f"{where}.congruence")
+        if out["G"].shape != (n, n):
+            raise fmt.UnreadableCertificate(f"{where}.congruence: expected {n}x{n}")
+    return out
+
+
+def _sample(s: Any, where: str, m: int) -> dict[str, Any]:
+    fmt.members(s, where, ("delta", "gamma", "omega", "v_real", "v_imag"))
+    return {"delta": _f(s, "delta", where), "gamma": _f(s, "gamma", where),
+            "omega": _f(s, "omega", where, allow_inf=True),
+            "v": _vector(s, "v_real", where, m) + 1j * _vector(s, "v_imag", where, m)}
+
+
+def _channel(ch: Any, where: str) -> dict[str, Any]:
+    fmt.members(ch, where, _CHANNEL)
+    out: dict[str, Any] = {"name": fmt.decode_label(ch["name"], f"{where}.name")}
+    plant = _plant(ch, f"{where}.plant")
+    if plant is None:
+        raise fmt.UnreadableCertificate(f"{where}.plant: expected the plant's data")
+    k = ch["parameter_channels"]
+    if not isinstance(k, int) or isinstance(k, bool) or not (
+            0 < k <= min(plant["B1"].shape[1], plant["C1"].shape[0])):
+        raise fmt.UnreadableCertificate(f"{where}.parameter_channels: expected an integer in "
+                                        f"1..size of w and z, found {k!r}")
+    out.update(plant=plant, k=k, gamma_hi=_f(ch, "gamma_hi", where),
+               gamma_lo=_f(ch, "gamma_lo", where))
+    pieces = ch["pieces"]
+    if not isinstance(pieces, list) or not pieces:
+        raise fmt.UnreadableCertificate(f"{where}.pieces: expected a non-empty list")
+    n = plant["A"].shape[0]
+    out["pieces"] = [_piece(p, f"{where}.pieces[{i}]", k, n) for i, p in enumerate(pieces)]
+    samples = ch["lower_bounds"]
+    if not isinstance(samples, list):
+        raise fmt.UnreadableCertificate(f"{where}.lower_bounds: expected a list")
+    m = plant["B1"].shape[1] - k
+    out["samples"] = [_sample(x, f"{where}.lower_bounds[{i}]", m) for i, x in enumerate(samples)]
+    return out
+
+
+def _decode(doc: dict[str, Any]) -> dict[str, Any]:
+    """Every member of a robust certificate, decoded (raises ``UnreadableCertificate``)."""
+    fmt.members(doc, "certificate", _TOP, ("name", "metadata"))
+    if "name" in doc:
+        fmt.decode_label(doc["name"], "name")
+    if "metadata" in doc and not isinstance(doc["metadata"], dict):
+        raise fmt.UnreadableCertificate("metadata: expected a JSON object")
+    claims = fmt.members(doc["claims"], "claims", _CLAIMS)
+    out: dict[str, Any] = {"claims": claims}
+    for key in ("delta_lo", "delta_hi", "gamma_lo", "gamma_hi"):
+        out[key] = _f(claims, key, "claims")
+    for key in ("gamma_hi_decimal", "statement"):
+        fmt.decode_label(claims[key], f"claims.{key}")
+    vr = claims["value_range_decimal"]
+    if not (isinstance(vr, list) and len(vr) == 2 and all(isinstance(x, str) for x in vr)):
+        raise fmt.UnreadableCertificate(f"claims.value_range_decimal: expected two decimal "
+                                        f"strings, found {vr!r}")
+    par = fmt.members(doc["parameter"], "parameter", ("name", "nominal", "scale", "unit"))
+    out["parameter"] = {"name": fmt.decode_label(par["name"], "parameter.name"),
+                        "unit": fmt.decode_label(par["unit"], "parameter.unit"),
+                        "nominal": _f(par, "nominal", "parameter"),
+                        "scale": _f(par, "scale", "parameter")}
+    fmt.decode_label(doc["inequality"], "inequality")
+    out["controller"] = _controller(doc)
+    if out["controller"] is None:
+        raise fmt.UnreadableCertificate("controller: expected the controller's data")
+    chans = doc["channels"]
+    if not isinstance(chans, list) or not chans:
+        raise fmt.UnreadableCertificate("channels: expected a non-empty list")
+    out["channels"] = [_channel(ch, f"channels[{j}]") for j, ch in enumerate(chans)]
+    names = [c["name"] for c in out["channels"]]
+    if len(set(names)) != len(names):
+        raise fmt.UnreadableCertificate(f"channels: expected distinct channel names, found "
+                                        f"{names}")
+    return out
+
+
+def _claims_agree(d: dict[str, Any], piece_max: float, lower_max: float) -> list[str]:
+    """Readable fields that disagree with the proven data (empty when all agree)."""
+    c, par = d["claims"], d["parameter"]
+    bad = []
+    if d["gamma_hi"] != piece_max or d["gamma_lo"] != lower_max:
+        bad.append(f"claimed gamma_hi = {d['gamma_hi']!r} and gamma_lo = {d['gamma_lo']!r} "
+                   f"are not the proven {piece_max!r} (largest piece bound) and "
+                   f"{lower_max!r} (largest proven sample)")
+    if c["gamma_hi_decimal"] != fmt.decimal(d["gamma_hi"]):
+        bad.append(f"claims.gamma_hi_decimal = {c['gamma_hi_decimal']!r} is not the decimal "
+                   f"form {fmt.decimal(d['gamma_hi'])!r} of gamma_hi")
+    values = [fmt.decimal(par["nominal"] + par["scale"] * x)
+              for x in (d["delta_lo"], d["delta_hi"])]
+    if c["value_range_decimal"] != values:
+        bad.append(f"claims.value_range_decimal = {c['value_range_decimal']!r} is not "
+                   f"nominal + scale * [delta_lo, delta_hi] = {values!r}")
+    if c["statement"] != fmt.ROBUST_STATEMENT:
+        bad.append("claims.statement is not the text of the claim that is proven")
+    return bad
+
+
 def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
                            ) -> VerificationReport:
-    """Verify a parsed robust certificate (module docstring)."""
+    """Verify a parsed robust certificate (module docstring).
+
+    Raises :class:`~.format.UnreadableCertificate` when the document is not a well-formed
+    robust certificate (checked before the digest).
+    """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
     out: dict[str, Any] = {}
@@ -72,26 +200,20 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
         return VerificationReport(False, msg, tuple(checks), out.get("lo"), out.get("hi"),
                                   out.get("stable"), time.perf_counter() - t0)
 
-    if doc.get("format") != ROBUST_FORMAT:
+    if not isinstance(doc, dict) or doc.get("format") != ROBUST_FORMAT:
         raise fmt.UnreadableCertificate(f"expected format {ROBUST_FORMAT!r}, found "
-                                        f"{doc.get('format')!r}")
+                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
+    fmt.check_digest_member(doc)
+    d = _decode(doc)
+    claims = d["claims"]
+    d_lo, d_hi, lo, hi = d["delta_lo"], d["delta_hi"], d["gamma_lo"], d["gamma_hi"]
+    certified, stable = claims["certified"], claims["stable"]
+    out.update(lo=lo, hi=hi, stable=stable if isinstance(stable, bool) else None)
     ok = fmt.digest_matches(doc)
     checks.append(("digest", ok))
     if not ok:
         return reject("modified after issue: the SHA-256 digest does not match the content")
-    claims = _get(doc, "claims", "certificate")
-    d_lo, d_hi = _f(claims, "delta_lo", "claims"), _f(claims, "delta_hi", "claims")
-    lo, hi = _f(claims, "gamma_lo", "claims"), _f(claims, "gamma_hi", "claims")
-    certified, stable = _get(claims, "certified", "claims"), _get(claims, "stable", "claims")
-    out.update(lo=lo, hi=hi, stable=stable if isinstance(stable, bool) else None)
-    par = _get(doc, "parameter", "certificate")
-    nominal, scale = _f(par, "nominal", "parameter"), _f(par, "scale", "parameter")
-    K = _controller(doc)
-    if K is None:
-        raise fmt.UnreadableCertificate("controller: expected the controller's data")
-    chans = _get(doc, "channels", "certificate")
-    if not isinstance(chans, list) or not chans:
-        raise fmt.UnreadableCertificate("channels: expected a non-empty list")
+    K = d["controller"]
     try:
         if not (certified is True and stable is True and -1.0 <= d_lo <= d_hi <= 1.0
                 and 0.0 <= lo <= hi):
@@ -99,30 +221,20 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
             raise _Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r},"
                             f" delta in [{d_lo!r}, {d_hi!r}] (must lie in [-1, 1]), gamma_lo="
                             f"{lo!r}, gamma_hi={hi!r}")
+        if doc["inequality"] != fmt.ROBUST_INEQUALITY:
+            checks.append(("claims consistent", False))
+            raise _Rejected("the stated inequality is not the one that is proven")
         checks.append(("claims consistent", True))
         piece_max, lower_max, n_pieces = 0.0, 0.0, 0
-        for j, ch in enumerate(chans):
-            where = f"channels[{j}]"
-            name = _get(ch, "name", where)
-            plant = _plant(ch)
-            if plant is None:
-                raise fmt.UnreadableCertificate(f"{where}.plant: expected the plant's data")
-            k = _get(ch, "parameter_channels", where)
-            if not isinstance(k, int) or isinstance(k, bool) or not (
-                    0 < k <= min(plant["B1"].shape[1], plant["C1"].shape[0])):
-                raise fmt.UnreadableCertificate(f"{where}.parameter_channels: expected an "
-                                                f"integer in 1..size of w and z, found {k!r}")
+        for ch in d["channels"]:
+            name, plant, k = ch["name"], ch["plant"], ch["k"]
             try:
                 M = exact.closed_loop_exact(plant, _widened(K, plant))
             except ZeroDivisionError as exc:
                 raise _Rejected(f"channel {name}: the plant/controller loop is not well "
                                 "posed") from exc
             checks.append((f"{name}: closed loop derived from plant and controller", True))
-            pieces = _get(ch, "pieces", where)
-            if not isinstance(pieces, list) or not pieces:
-                raise fmt.UnreadableCertificate(f"{where}.pieces: expected a non-empty list")
-            ends = [(_f(p, "delta_lo", f"{where}.pieces[{i}]"),
-                     _f(p, "delta_hi", f"{where}.pieces[{i}]")) for i, p in enumerate(pieces)]
+            ends = [(p["lo"], p["hi"]) for p in ch["pieces"]]
             covers = (ends[0][0] == d_lo and ends[-1][1] == d_hi
                       and all(a <= b for a, b in ends)
                       and all(ends[i][1] == ends[i + 1][0] for i in range(len(ends) - 1)))
@@ -130,76 +242,66 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
             if not covers:
                 raise _Rejected(f"channel {name}: the pieces {ends} do not cover the claimed "
                                 f"interval [{d_lo!r}, {d_hi!r}] contiguously")
-            for i, p in enumerate(pieces):
-                pw = f"{where}.pieces[{i}]"
-                g = _f(p, "gamma", pw)
-                t = _vector(p, "scaling", pw, k)
+            chan_max = 0.0
+            for i, p in enumerate(ch["pieces"]):
+                g, t = p["gamma"], p["scaling"]
                 if not (g > 0 and np.all(t > 0)):
                     raise _Rejected(f"channel {name} piece {i}: gamma and the scalings must be "
                                     "positive")
-                terms_raw = _get(p, "P_terms", pw)
-                if not isinstance(terms_raw, list) or not terms_raw:
-                    raise fmt.UnreadableCertificate(f"{pw}.P_terms: expected a non-empty list")
-                terms = [fmt.decode_matrix(x, f"{pw}.P_terms") for x in terms_raw]
-                n = M[0].nrows()
-                if any(x.shape != (n, n) for x in terms):
-                    raise fmt.UnreadableCertificate(f"{pw}.P_terms: expected {n}x{n} matrices")
-                G = p.get("congruence") if isinstance(p, dict) else None
-                if G is not None:
-                    G = fmt.decode_matrix(G, f"{pw}.congruence")
-                    if G.shape != (n, n):
-                        raise fmt.UnreadableCertificate(f"{pw}.congruence: expected {n}x{n}")
+                terms = p["terms"]
                 P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
                 sym = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
                        else P == P.transpose())
                 if not sym:
                     raise _Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
                 try:
-                    data = rx.scaled_system(M, k, ends[i][0], ends[i][1], list(t), g)
+                    data = rx.scaled_system(M, k, p["lo"], p["hi"], list(t), g)
                 except ZeroDivisionError as exc:
                     raise _Rejected(f"channel {name} piece {i}: loop not well posed at the "
                                     "piece centre") from exc
-                pos, neg = _proves(data, P, prec, G)
-                checks.append((f"{name}: piece {i} [{ends[i][0]!r}, {ends[i][1]!r}] "
+                pos, neg = _proves(data, P, prec, p["G"])
+                checks.append((f"{name}: piece {i} [{p['lo']!r}, {p['hi']!r}] "
                                f"gamma <= {g!r}", pos and neg))
                 if not (pos and neg):
                     why = "P > 0 not proven" if not pos else "inequality not proven"
                     raise _Rejected(f"channel {name} piece {i}: the robust bounded-real "
                                     f"inequality is not proven ({why})")
-                piece_max = max(piece_max, g)
+                chan_max = max(chan_max, g)
                 n_pieces += 1
-            for i, s in enumerate(_get(ch, "lower_bounds", where) or []):
-                sw = f"{where}.lower_bounds[{i}]"
-                d = _f(s, "delta", sw)
-                g_s = _f(s, "gamma", sw)
-                omega = fmt.decode_float(_get(s, "omega", sw), f"{sw}.omega", allow_inf=True)
-                m = plant["B1"].shape[1] - k
-                v = _vector(s, "v_real", sw, m) + 1j * _vector(s, "v_imag", sw, m)
-                if not d_lo <= d <= d_hi:
-                    raise _Rejected(f"channel {name}: lower-bound sample delta = {d!r} is "
+            chan_lower = 0.0
+            for i, s in enumerate(ch["samples"]):
+                dl, g_s, omega, v = s["delta"], s["gamma"], s["omega"], s["v"]
+                if not d_lo <= dl <= d_hi:
+                    raise _Rejected(f"channel {name}: lower-bound sample delta = {dl!r} is "
                                     "outside the interval")
                 if not np.any(v) or omega < 0:
                     raise _Rejected(f"channel {name}: lower-bound sample {i} needs a nonzero v "
                                     "and omega >= 0")
-                ball = exact.gain_lower_bound(*rx.closed_at(M, k, d), omega, v, prec=prec)
+                ball = exact.gain_lower_bound(*rx.closed_at(M, k, dl), omega, v, prec=prec)
                 with exact.working_precision(prec):
                     below = bool(arb(exact.to_fmpq(g_s)) <= ball)
-                checks.append((f"{name}: ||T({d!r})|| >= {g_s!r}", below))
+                checks.append((f"{name}: ||T({dl!r})|| >= {g_s!r}", below))
                 if not below:
-                    raise _Rejected(f"channel {name}: lower bound {g_s!r} at delta = {d!r} is "
+                    raise _Rejected(f"channel {name}: lower bound {g_s!r} at delta = {dl!r} is "
                                     "not proven")
-                lower_max = max(lower_max, g_s)
-        consistent = hi == piece_max and lo <= lower_max
-        checks.append(("claimed bounds = proven bounds", consistent))
-        if not consistent:
-            raise _Rejected(f"claimed gamma_hi = {hi!r} is not the largest proven piece bound "
-                            f"{piece_max!r}, or gamma_lo = {lo!r} exceeds the proven "
-                            f"{lower_max!r}")
+                chan_lower = max(chan_lower, g_s)
+            if ch["gamma_hi"] != chan_max or ch["gamma_lo"] != chan_lower:
+                checks.append((f"{name}: channel bounds = proven bounds", False))
+                raise _Rejected(f"channel {name}: stated gamma_hi = {ch['gamma_hi']!r} and "
+                                f"gamma_lo = {ch['gamma_lo']!r} are not its proven "
+                                f"{chan_max!r} (largest piece) and {chan_lower!r} (largest "
+                                "sample)")
+            piece_max, lower_max = max(piece_max, chan_max), max(lower_max, chan_lower)
+        bad = _claims_agree(d, piece_max, lower_max)
+        checks.append(("claimed bounds = proven bounds", not bad))
+        if bad:
+            raise _Rejected("inconsistent claims: " + "; ".join(bad))
     except _Rejected as exc:
         return reject(str(exc))
-    v_lo, v_hi = nominal + scale * d_lo, nominal + scale * d_hi
-    summary = (f"verified: for every {par.get('name', 'parameter')} in [{v_lo!r}, {v_hi!r}] "
-               f"{par.get('unit', '')} the {len(chans)} closed loops are stable and "
+    par = d["parameter"]
+    v_lo, v_hi = par["nominal"] + par["scale"] * d_lo, par["nominal"] + par["scale"] * d_hi
+    summary = (f"verified: for every {par['name']} in [{v_lo!r}, {v_hi!r}] "
+               f"{par['unit']} the {len(d['channels'])} closed loops are stable and "
                f"{lo!r} <= max_j sup ||T_j||_inf <= {hi!r} ({n_pieces} pieces)")
     return VerificationReport(True, summary, tuple(checks), lo, hi, True,
                               time.perf_counter() - t0)

@@ -4,18 +4,30 @@ The pipeline reads from the package tree: ``models`` (TITOP substructures, ELMO)
 ``systems`` (plants with named channels, LFTs) -> ``requirements`` and ``tunable`` (what to
 achieve, what to tune) -> ``synthesis`` (nonsmooth and LMI paths) -> ``certify`` (proven gamma
 bounds and an independent verifier) -> ``report``.
+
+The names below are loaded on first use (:pep:`562`): ``import lmi_codesign`` itself imports
+nothing heavy, so that the command-line help and the independent certificate verifiers
+(:mod:`lmi_codesign.certify.verify`, which loads only numpy, python-flint and its own modules)
+do not pull in scipy or the norm code.
 """
 
 from __future__ import annotations
 
+import importlib
+from typing import Any
+
 __version__ = "0.1.0"
 
-from .errors import (CertificationError, ChannelError, DimensionError, InputFormatError,
-                     LmiCodesignError, ModelError, SolverError, StabilizationError,
-                     StructureError, VerificationError)
-from .norms import HinfNorm, hinf_norm, sigma, sigma_max
-from .plants import Plant, PlantParameter
-from .systems import System, append, connect, feedback, series, static_gain
+_LAZY = {
+    "System": ".systems", "append": ".systems", "connect": ".systems", "feedback": ".systems",
+    "series": ".systems", "static_gain": ".systems",
+    "Plant": ".plants", "PlantParameter": ".plants",
+    "HinfNorm": ".norms", "hinf_norm": ".norms", "sigma": ".norms", "sigma_max": ".norms",
+    **{name: ".errors" for name in (
+        "CertificationError", "ChannelError", "DimensionError", "InputFormatError",
+        "LmiCodesignError", "ModelError", "SolverError", "StabilizationError",
+        "StructureError", "VerificationError")},
+}
 
 __all__ = [
     "__version__",
@@ -26,3 +38,15 @@ __all__ = [
     "StructureError", "SolverError", "StabilizationError", "CertificationError",
     "VerificationError",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

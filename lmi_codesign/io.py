@@ -18,8 +18,16 @@ Controller format: HIFOO's ``a, b, c, d`` (a static gain may give ``d`` alone), 
 ``inputs`` (measurement names) and ``outputs`` (control names); without names the controller maps
 all measurements to all controls in order.
 
-Loading never evaluates code: JSON via :mod:`json`, MAT files via :func:`scipy.io.loadmat` with
-numeric arrays only (MATLAB objects are rejected with the ``save`` call that works).
+Loading never evaluates code: JSON via :func:`lmi_codesign.strictread.loads_json` (duplicate
+keys, NaN/Infinity literals and excessive nesting refused), MAT files via
+:func:`scipy.io.loadmat` with numeric arrays only (MATLAB objects are rejected with the ``save``
+call that works). Matrices must be real, finite, non-boolean and rectangular, partition sizes
+exact non-negative integers (:func:`lmi_codesign.strictread.numeric_matrix`,
+:func:`~lmi_codesign.strictread.exact_int`); every error names the file and the field.
+
+Discrete-time data are refused: a field ``Ts`` (also ``dt`` or ``sample_time``) other than 0
+marks a discrete-time model (``-1``: discrete with an unspecified sampling period, MATLAB's
+convention), and lmi_codesign handles continuous time only.
 """
 
 from __future__ import annotations
@@ -30,6 +38,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from . import strictread
 from .errors import DimensionError, InputFormatError
 from .plants import Plant, PlantParameter
 from .systems import System
@@ -67,9 +76,10 @@ def load_fields(path: str | Path) -> dict[str, Any]:
     suffix = path.suffix.lower()
     if suffix == ".json":
         try:
-            data = json.loads(path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise InputFormatError(f"{path}: not valid JSON ({exc})") from exc
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputFormatError(f"{path}: cannot read ({exc})") from exc
+        data = strictread.loads_json(text, str(path))
         if not isinstance(data, dict):
             raise InputFormatError(f"{path}: expected a JSON object with matrix fields, found "
                                    f"{type(data).__name__}")
@@ -128,25 +138,10 @@ def _mat_value(v: Any) -> Any:
 
 
 def _matrix(fields: Mapping[str, Any], key: str, where: str) -> np.ndarray:
-    val = fields[key]
-    if np.iscomplexobj(np.asarray(val)):
-        raise InputFormatError(f"{where}: field {key!r} has complex entries; expected real data")
-    try:
-        arr = np.array(val, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputFormatError(f"{where}: field {key!r} must be a numeric matrix ({exc})") from exc
-    if arr.ndim == 0:
-        arr = arr.reshape(1, 1)
-    if arr.ndim == 1:
-        arr = arr.reshape(1, -1) if arr.size else arr.reshape(0, 0)
-    if arr.ndim != 2:
-        raise InputFormatError(f"{where}: field {key!r} must be 2-D, found {arr.ndim}-D")
-    if not np.all(np.isfinite(arr)):
-        raise InputFormatError(f"{where}: field {key!r} has non-finite entries (NaN or inf)")
-    return arr
+    return strictread.numeric_matrix(fields[key], f"{where}: field {key!r}")
 
 
-def _names(fields: Mapping[str, Any], key: str) -> list[str] | None:
+def _names(fields: Mapping[str, Any], key: str, where: str = "") -> list[str] | None:
     val = fields.get(key)
     if val is None:
         return None
@@ -154,16 +149,33 @@ def _names(fields: Mapping[str, Any], key: str) -> list[str] | None:
         return [val]
     if isinstance(val, np.ndarray):
         val = val.reshape(-1).tolist()
+    if not isinstance(val, (list, tuple)) or not all(isinstance(v, str) for v in val):
+        raise InputFormatError(f"{where or 'file'}: field {key!r} must be a list of signal "
+                               f"names (strings), found {strictread.describe(val)}")
     return [str(v) for v in val]
+
+
+def _size(fields: Mapping[str, Any], key: str, where: str) -> int:
+    return strictread.exact_int(fields[key], f"{where}: field {key!r} (a partition size)")
 
 
 def _check_continuous(fields: Mapping[str, Any], where: str) -> None:
     for key in ("Ts", "dt", "sample_time"):
         if key in fields:
-            ts = np.asarray(fields[key], dtype=float).reshape(-1)
-            if ts.size and ts[0] != 0:
-                raise InputFormatError(f"{where}: the data are flagged discrete-time ({key} = "
-                                       f"{ts[0]}); lmi_codesign handles continuous time only")
+            v = fields[key]
+            try:
+                ts = strictread.numeric_matrix(v, f"{where}: field {key!r}").reshape(-1)
+            except InputFormatError:
+                raise InputFormatError(f"{where}: field {key!r} (the sampling time) must be "
+                                       f"a number, found {strictread.describe(v)}") from None
+            if ts.size != 1:
+                raise InputFormatError(f"{where}: field {key!r} (the sampling time) must be one "
+                                       f"number, found {ts.size}")
+            if ts[0] != 0:
+                period = ("unspecified" if ts[0] == -1 else f"{ts[0]:g} s")
+                raise InputFormatError(f"{where}: the data are a discrete-time model ({key} = "
+                                       f"{ts[0]:g}, sampling period {period}); lmi_codesign "
+                                       "handles continuous-time models only")
 
 
 def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "plant") -> Plant:
@@ -199,8 +211,9 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
             del n
             plant = Plant.from_matrices(
                 mats["A"], mats["B1"], mats[B2], mats["C1"], mats[C2], opt["D11"], opt["D12"],
-                opt["D21"], opt["D22"], w=_names(fields, "w"), u=_names(fields, "u"),
-                z=_names(fields, "z"), y=_names(fields, "y"), name=name,
+                opt["D21"], opt["D22"], w=_names(fields, "w", where),
+                u=_names(fields, "u", where), z=_names(fields, "z", where),
+                y=_names(fields, "y", where), name=name,
                 metadata=_extra(extra, need + list(opt) + ["w", "u", "z", "y"]))
             return plant
         if {"A", "B", "C", "D"} <= keys:
@@ -210,10 +223,7 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                 raise InputFormatError(f"{where}: a single A, B, C, D needs the partition sizes "
                                        f"nw, nu, nz, ny as fields; missing {missing}")
             A, B, C, D = (_matrix(fields, k, where) for k in "ABCD")
-            nw, nu, nz, ny = (int(np.asarray(fields[k]).reshape(-1)[0]) for k in sizes)
-            if min(nw, nu, nz, ny) < 0:
-                raise InputFormatError(f"{where}: partition sizes must be >= 0, found "
-                                       f"nw={nw}, nu={nu}, nz={nz}, ny={ny}")
+            nw, nu, nz, ny = (_size(fields, k, where) for k in sizes)
             if B.shape[1] != nw + nu or C.shape[0] != nz + ny:
                 raise InputFormatError(f"{where}: partition sizes nw + nu = {nw + nu} and "
                                        f"nz + ny = {nz + ny} do not match B with {B.shape[1]} "
@@ -226,8 +236,8 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                                        f"(nu = {nu}, ny = {ny})")
             return Plant.from_matrices(
                 A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw],
-                D[nz:, nw:], w=_names(fields, "w"), u=_names(fields, "u"), z=_names(fields, "z"),
-                y=_names(fields, "y"), name=name,
+                D[nz:, nw:], w=_names(fields, "w", where), u=_names(fields, "u", where),
+                z=_names(fields, "z", where), y=_names(fields, "y", where), name=name,
                 metadata=_extra(extra, ["A", "B", "C", "D", "w", "u", "z", "y"] + sizes))
     except DimensionError as exc:
         raise InputFormatError(f"{where}: {exc}") from exc
@@ -250,17 +260,20 @@ def _plant_full(fields: Mapping[str, Any], name: str, where: str) -> Plant:
     groups = fields["groups"]
     if not isinstance(groups, Mapping):
         raise InputFormatError(f"{where}: field 'groups' must map group names to signal lists")
-    system = System(A, B, C, D, _names(fields, "inputs"), _names(fields, "outputs"),
-                    _names(fields, "states"), name or str(fields.get("name", "")))
+    system = System(A, B, C, D, _names(fields, "inputs", where),
+                    _names(fields, "outputs", where), _names(fields, "states", where),
+                    name or str(fields.get("name", "")))
     params = []
     for p in fields.get("parameters", []) or []:
         try:
             params.append(PlantParameter(str(p["name"]), float(p["nominal"]), float(p["scale"]),
                                          tuple(p["inputs"]), tuple(p["outputs"]),
                                          str(p.get("unit", ""))))
-        except (KeyError, TypeError) as exc:
-            raise InputFormatError(f"{where}: malformed parameter entry {p!r} ({exc})") from exc
-    g = {k: tuple(_names(groups, k) or ()) for k in ("w", "u", "z", "y", "w_delta", "z_delta")}
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputFormatError(f"{where}: malformed parameter entry "
+                                   f"{strictread.describe(p)} ({exc})") from exc
+    g = {k: tuple(_names(groups, k, f"{where}: groups") or ())
+         for k in ("w", "u", "z", "y", "w_delta", "z_delta")}
     return Plant(system, g["w"], g["u"], g["z"], g["y"], g["w_delta"], g["z_delta"],
                  tuple(params), _extra(fields, ["A", "B", "C", "D", "inputs", "outputs",
                                                 "states", "groups", "parameters", "B1", "B2",
@@ -291,8 +304,8 @@ def controller_from_dict(fields: Mapping[str, Any], plant: Plant | None = None, 
         raise InputFormatError(f"{where}: 'a' has {nk} states but 'b' or 'c' is missing")
     b = _matrix(f, "b", where) if nk else np.zeros((0, d.shape[1]))
     c = _matrix(f, "c", where) if nk else np.zeros((d.shape[0], 0))
-    ins = _names(fields, "inputs")
-    outs = _names(fields, "outputs")
+    ins = _names(fields, "inputs", where)
+    outs = _names(fields, "outputs", where)
     if plant is not None:
         if ins is None:
             if d.shape[1] != len(plant.y):

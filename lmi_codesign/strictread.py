@@ -71,7 +71,7 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def _no_constant(name: str) -> Any:
-    raise ValueError(f"the JSON literal {name} is not allowed (numbers must be finite)")
+    raise ValueError(f"the JSON literal {name} is not allowed (non-finite numbers are refused)")
 
 
 def _depth(value: Any, limit: int) -> int:
@@ -153,7 +153,7 @@ def _number(x: Any, where: str, error: Type[InputFormatError]) -> float:
         return float(x)
     if isinstance(x, numbers.Complex):
         raise error(f"{where}: expected a real number, found the complex {x!r}")
-    raise error(f"{where}: expected a real number, found {describe(x)}")
+    raise error(f"{where}: expected a real (numeric) entry, found {describe(x)}")
 
 
 def numeric_matrix(value: Any, where: str, error: Type[InputFormatError] = InputFormatError,
@@ -216,7 +216,8 @@ def _finite(arr: np.ndarray, where: str, error: Type[InputFormatError],
     bad = ~np.isfinite(arr)
     if bad.any():
         i, j = (int(k) for k in np.argwhere(bad)[0])
-        raise error(f"{where}: entry [{i}][{j}] is {arr[i, j]!r}; expected finite numbers")
+        raise error(f"{where}: non-finite entry [{i}][{j}] = {arr[i, j]!r}; expected finite "
+                    "numbers")
     big = np.abs(arr) > max_magnitude
     if big.any():
         i, j = (int(k) for k in np.argwhere(big)[0])

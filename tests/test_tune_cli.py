@@ -129,7 +129,7 @@ def test_json_structure_file_and_unknown_key(capsys, tmp_path):
     (["--compleib", "AC15", "nothere.json"], "either a PLANT file or --compleib"),
     (["--compleib", "AC15", "--method", "magic"], "unknown method"),
     (["--compleib", "NOPE"], "unknown COMPleib problem"),
-    (["--compleib", "AC15", "--starts", "0"], "--starts >= 1"),
+    (["--compleib", "AC15", "--starts", "0"], "--starts in 1..10000"),
 ])
 def test_bad_inputs_exit_2(capsys, argv, msg):
     code, _, err = run_cli(capsys, *argv)

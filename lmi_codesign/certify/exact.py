@@ -1,6 +1,6 @@
 """Rigorous arithmetic for certificates: exact rationals, ball matrices, definiteness tests.
 
-This module is deliberately small and imports only numpy, scipy and python-flint: the
+This module is deliberately small and imports only numpy and python-flint: the
 independent verifier (:mod:`lmi_codesign.certify.verify`) rests on it, so every claim of a
 certificate reduces to the few functions below. Data are taken as *exact*: a float64 number is
 the rational ``m 2^e`` it denotes (``fmpq``), and every derived matrix is either an exact
@@ -21,7 +21,7 @@ reduces ``||T - I||`` by about ``u cond(S)``), up to ``stages`` times. This is t
 variant of the verified Cholesky of S. M. Rump, "Verification methods: rigorous results using
 floating-point arithmetic", Acta Numerica 19 (2010), section 10.8.
 
-Measured alternatives (ALGORITHMS.md section 6): an exact fraction-free LU of the integer-scaled
+Measured alternatives: an exact fraction-free LU of the integer-scaled
 matrix (Sylvester's criterion) costs 0.2-0.4 s at N = 60 and 11 s at N = 130; an interval
 Cholesky written in Python over arb is exact-free but loops over N^3/6 ball operations; a float
 Cholesky with an a-priori rounding bound is the fastest (< 1 ms) but its proof depends on the
@@ -58,7 +58,6 @@ from contextlib import contextmanager
 from typing import Iterator, Sequence
 
 import numpy as np
-import scipy.linalg as sla
 from flint import acb, acb_mat, arb, arb_mat, ctx, fmpq, fmpq_mat
 
 __all__ = [
@@ -236,6 +235,22 @@ def _frobenius_sq_upper(m: arb_mat) -> arb:
     return total
 
 
+def _lower_inverse(L: np.ndarray) -> np.ndarray:
+    """``L^{-1}`` of a lower-triangular float matrix by forward substitution (numpy only).
+
+    Any float matrix ``X`` makes the congruence test sound; this one is close to ``L^{-1}``
+    so that ``X S X^T`` is close to the identity. Row ``i`` of ``X`` solves
+    ``L[i, :i] X[:i] + L[i, i] X[i] = e_i``.
+    """
+    n = L.shape[0]
+    X = np.zeros((n, n))
+    for i in range(n):
+        row = -(L[i, :i] @ X[:i]) if i else np.zeros(n)
+        row[i] += 1.0
+        X[i] = row / L[i, i]
+    return X
+
+
 def positive_definite(S: arb_mat, stages: int = 3, congruence: np.ndarray | None = None
                       ) -> bool:
     """Rigorous test that the exact symmetric matrix enclosed by ``S`` is positive definite.
@@ -279,7 +294,7 @@ def positive_definite(S: arb_mat, stages: int = 3, congruence: np.ndarray | None
             L = np.linalg.cholesky(mid * s[:, None] * s[None, :])
         except np.linalg.LinAlgError:
             return False
-        Xf = sla.solve_triangular(L, np.diag(s), lower=True)
+        Xf = _lower_inverse(L) * s[None, :]
         if not np.all(np.isfinite(Xf)):
             return False
         X = arb_mat(Xf.tolist())

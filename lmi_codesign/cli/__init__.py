@@ -5,7 +5,13 @@ the library and writes the result. Sub-command modules define ``register(subpars
 their parser and sets ``func`` (a callable ``args -> exit code``).
 
 Exit codes common to every command: 0 success, 1 a negative answer (not certified, rejected,
-specifications not met where the command says so), 2 bad input.
+specifications not met where the command says so), 2 bad input, 130 interrupted (Ctrl-C),
+141 the output pipe was closed by its reader (``lmi-codesign model elmo --json | head -1``;
+128 + SIGPIPE, as other Unix tools report it; nothing more is written).
+
+The parser and the sub-command modules import only the standard library at module level (the
+library is imported inside each command's ``run``), so that ``lmi-codesign --help`` and
+``lmi-codesign COMMAND --help`` do not load numpy, scipy, cvxpy or matplotlib.
 """
 
 from __future__ import annotations
@@ -14,15 +20,18 @@ import argparse
 import importlib
 import importlib.util
 import logging
+import os
 import sys
 from typing import Sequence
 
 from ..errors import InputFormatError, LmiCodesignError
 
-__all__ = ["main", "COMMANDS"]
+__all__ = ["main", "COMMANDS", "EXIT_BROKEN_PIPE"]
 
 #: Sub-command modules, in the order shown by ``--help``.
 COMMANDS = ("certify", "verify", "model", "tune", "elmo", "compare")
+#: Exit code when the reader of the output pipe closed it (128 + SIGPIPE).
+EXIT_BROKEN_PIPE = 141
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,8 +62,6 @@ def _limit_blas_threads() -> None:
     Setting OPENBLAS_NUM_THREADS, OMP_NUM_THREADS or MKL_NUM_THREADS keeps the user's choice.
     The library itself never changes thread settings; only the command-line program does.
     """
-    import os
-
     if any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
                                         "MKL_NUM_THREADS")):
         return
@@ -65,8 +72,29 @@ def _limit_blas_threads() -> None:
     threadpool_limits(limits=1, user_api="blas")
 
 
+def _quiet_stdout() -> None:
+    """Point stdout at /dev/null after its reader went away (no error at interpreter exit)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # pragma: no cover - stdout replaced
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``lmi-codesign`` console script; returns the exit code."""
+    try:
+        code = _run(argv)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        # the reader of our output closed the pipe (e.g. '| head -1'): not bad input
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+
+
+def _run(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -81,6 +109,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args))
+    except BrokenPipeError:
+        raise
     except (InputFormatError, LmiCodesignError, ValueError, OSError) as exc:
         if isinstance(exc, LmiCodesignError) and not isinstance(exc, (InputFormatError,
                                                                        ValueError)):

@@ -1,10 +1,11 @@
-"""``lmi-codesign certify PLANT CONTROLLER [-o CERT.json] [--json]``.
+"""``lmi-codesign certify (PLANT | --compleib NAME) CONTROLLER [-o CERT.json] [--json]``.
 
-Reads a plant (HIFOO fields, or A, B, C, D with nw, nu, nz, ny; ``.json`` or ``.mat``) and a
-controller (HIFOO ``a, b, c, d``), proves bounds on the closed-loop H-infinity norm and writes
-the certificate. ``--example`` certifies the built-in example (COMPleib AC15 with the shipped
-static output-feedback controller) and needs no files. Exit codes: 0 certified, 1 not
-certified, 2 bad input.
+Reads a plant (HIFOO fields, or A, B, C, D with nw, nu, nz, ny; ``.json`` or ``.mat``) or a
+shipped COMPleib problem, and a controller (HIFOO ``a, b, c, d``), proves bounds on the
+closed-loop H-infinity norm and writes the certificate. ``--example`` certifies the built-in
+example (COMPleib AC15 with the shipped static output-feedback controller) and needs no files.
+Every option is checked before any work starts. Exit codes: 0 certified, 1 not certified,
+2 bad input.
 """
 
 from __future__ import annotations
@@ -24,8 +25,12 @@ def register(subparsers) -> None:
                     "(float64 data taken as exact) and write a certificate that "
                     "'lmi-codesign verify' re-checks. Exit: 0 certified, 1 not certified, "
                     "2 bad input.")
-    p.add_argument("plant", nargs="?", help="plant file (.json or .mat)")
+    p.add_argument("plant", nargs="?", help="plant file (.json or .mat); omitted with "
+                                            "--compleib")
     p.add_argument("controller", nargs="?", help="controller file (.json or .mat)")
+    p.add_argument("--compleib", metavar="NAME",
+                   help="a shipped COMPleib problem as the plant (e.g. AC15); then the only "
+                        "file is the controller")
     p.add_argument("--example", action="store_true",
                    help="certify the built-in example (COMPleib AC15 with a shipped static "
                         "output-feedback controller)")
@@ -44,23 +49,57 @@ def _finite(x: float | None) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
 
+def _check(args: argparse.Namespace) -> None:
+    """Fail fast: the options and the output path, before any file is read."""
+    from ..errors import InputFormatError
+
+    if args.example and (args.plant or args.controller or args.compleib):
+        raise InputFormatError("certify: give either --example or the plant and controller, "
+                               "not both")
+    if args.compleib and args.controller:
+        raise InputFormatError(f"certify: with --compleib {args.compleib} give only the "
+                               f"CONTROLLER file, found {args.plant!r} and {args.controller!r}")
+    if not args.example and not args.compleib and not (args.plant and args.controller):
+        raise InputFormatError("certify: expected PLANT and CONTROLLER files (or --compleib "
+                               "NAME CONTROLLER, or --example)")
+    if args.compleib and not args.plant:
+        raise InputFormatError(f"certify: --compleib {args.compleib} needs the CONTROLLER file")
+    if not (math.isfinite(args.target_rtol) and args.target_rtol > 0):
+        raise InputFormatError(f"certify: expected --target-rtol > 0, found {args.target_rtol}")
+    if args.time_limit is not None and not (math.isfinite(args.time_limit)
+                                            and args.time_limit > 0):
+        raise InputFormatError(f"certify: expected a positive --time-limit in seconds, found "
+                               f"{args.time_limit}")
+    if args.output:
+        out = Path(args.output)
+        if out.suffix.lower() != ".json":
+            raise InputFormatError(f"certify: -o {args.output}: a certificate is a .json file, "
+                                   f"found suffix {out.suffix!r}")
+        if not out.parent.is_dir():
+            raise InputFormatError(f"certify: -o {args.output}: the folder "
+                                   f"{str(out.parent)!r} does not exist")
+
+
 def run(args: argparse.Namespace) -> int:
+    _check(args)
     from ..certify.certificate import certify
     from ..certify.report import summary
-    from ..errors import InputFormatError
     from ..io import read_controller, read_plant
 
     if args.example:
-        if args.plant or args.controller:
-            raise InputFormatError("certify: give either --example or PLANT CONTROLLER, not both")
         from ..certify.example import example_ac15
 
         plant, controller = example_ac15()
         stem = "ac15_example"
         sources = {"plant": "built-in COMPleib AC15", "controller": "built-in example"}
+    elif args.compleib:
+        from .. import compleib
+
+        plant = compleib.load(args.compleib)
+        controller = read_controller(args.plant, plant)
+        stem = plant.name.lower()
+        sources = {"plant": f"built-in COMPleib {plant.name}", "controller": args.plant}
     else:
-        if not args.plant or not args.controller:
-            raise InputFormatError("certify: expected PLANT and CONTROLLER files (or --example)")
         plant = read_plant(args.plant)
         controller = read_controller(args.controller, plant)
         stem = Path(args.plant).stem

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
-from ..compare import Design, compare, read_design
+__all__ = ["register", "run"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -29,7 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _load_design(spec: str, plant) -> Design:
+def _load_design(spec: str, plant):
+    from ..compare import Design, read_design
+
     tool = None
     if "=" in spec and not Path(spec).exists():
         tool, spec = spec.split("=", 1)
@@ -43,12 +46,39 @@ def _load_design(spec: str, plant) -> Design:
 
         ctrl = controller_from_dict(fields["controller"], plant, name=path.stem, where=str(path))
         reported = fields.get("gamma_hi", fields.get("gamma"))
-        return Design(tool or "lmi_codesign", ctrl,
-                      float(reported) if reported is not None else None, str(path))
-    return read_design(path, plant, tool=tool)
+        design = Design(tool or "lmi_codesign", ctrl,
+                        _reported(reported, path) if reported is not None else None, str(path))
+    else:
+        design = read_design(path, plant, tool=tool)
+    if design.reported_gamma is not None:
+        _reported(design.reported_gamma, path)
+    return design
+
+
+def _reported(value, path: Path) -> float:
+    """A design's reported gamma: a positive finite number (NaN is not silently ignored)."""
+    from ..errors import InputFormatError
+    from ..strictread import describe
+
+    try:
+        g = float(value)
+    except (TypeError, ValueError):
+        raise InputFormatError(f"{path}: field 'gamma' (the reported gamma) must be a number, "
+                               f"found {describe(value)}") from None
+    if math.isnan(g) or not g > 0:
+        raise InputFormatError(f"{path}: field 'gamma' (the reported gamma) must be a positive "
+                               f"number (or inf for a design its tool reported unstable), found "
+                               f"{g!r}; leave the field out if the tool reported none")
+    return g
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..compare import compare
+    from ..errors import InputFormatError
+
+    if args.csv is not None and not args.csv.parent.is_dir():
+        raise InputFormatError(f"compare: --csv {args.csv}: the folder {str(args.csv.parent)!r} "
+                               "does not exist")
     if args.compleib:
         from .. import compleib
 

@@ -20,13 +20,19 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 
-from ..io import write_plant
-from ..models.elmo import STRATEGIES, build_elmo
-
-__all__ = ["register", "run_elmo"]
+__all__ = ["register", "run_elmo", "MAX_SEGMENTS", "STRATEGY_CHOICES"]
 
 log = logging.getLogger(__name__)
+
+#: Strategies whose channels ``--export`` can write (the keys of
+#: :data:`lmi_codesign.models.elmo.STRATEGIES`; listed here so that ``--help`` needs no model
+#: code, and checked against them by the tests).
+STRATEGY_CHOICES = ("I", "II", "III", "IV")
+#: Sanity bound of ``--segments`` (the paper's mast has 3; each segment adds its clamped modes
+#: and a TITOP block, and the model build grows with the count).
+MAX_SEGMENTS = 50
 
 
 def _modes(text: str) -> int | None:
@@ -51,7 +57,8 @@ def register(subparsers) -> None:
     parser.set_defaults(func=lambda args: (parser.print_help(), 2)[1])
     e = sub.add_parser("elmo", help="the ELMO spacecraft of Perez et al. (2016)",
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    e.add_argument("--segments", type=int, default=3, help="number of mast segments (default 3)")
+    e.add_argument("--segments", type=int, default=3,
+                   help=f"number of mast segments, 1..{MAX_SEGMENTS} (default 3)")
     e.add_argument("--variant", choices=("tabulated", "calibrated"), default="tabulated",
                    help="mast EI as tabulated, or calibrated to a 0.62 Hz first mode")
     e.add_argument("--mass", type=float, default=None,
@@ -68,7 +75,7 @@ def register(subparsers) -> None:
                    help="do not model the patches' own stiffness and mass")
     e.add_argument("--hub", choices=("free", "clamped"), default="free",
                    help="free-floating hub (default) or clamped hub")
-    e.add_argument("--strategy", choices=tuple(STRATEGIES), default="IV",
+    e.add_argument("--strategy", choices=STRATEGY_CHOICES, default="IV",
                    help="control strategy whose u/y channels the exported plant has (default IV)")
     e.add_argument("--json", action="store_true", help="print the summary as JSON")
     e.add_argument("--export", metavar="FILE", default=None,
@@ -76,8 +83,40 @@ def register(subparsers) -> None:
     e.set_defaults(func=run_elmo)
 
 
+def _check(args: argparse.Namespace) -> None:
+    """Fail fast: every option checked before the model is built."""
+    from ..errors import InputFormatError
+
+    if not 1 <= args.segments <= MAX_SEGMENTS:
+        raise InputFormatError(f"model elmo: expected --segments in 1..{MAX_SEGMENTS}, found "
+                               f"{args.segments}")
+    for name in ("damping", "patch_position"):
+        v = getattr(args, name)
+        if not math.isfinite(v) or v < 0:
+            raise InputFormatError(f"model elmo: expected a finite --{name.replace('_', '-')} "
+                                   f">= 0, found {v}")
+    if args.damping >= 1:
+        raise InputFormatError(f"model elmo: expected --damping in [0, 1), found {args.damping}")
+    if args.mass is not None and not math.isfinite(args.mass):
+        raise InputFormatError(f"model elmo: expected a finite --mass in kg, found {args.mass}")
+    if args.export:
+        from pathlib import Path
+
+        out = Path(args.export)
+        if out.suffix.lower() not in (".json", ".mat"):
+            raise InputFormatError(f"model elmo: --export {args.export}: expected a .json or "
+                                   f".mat file, found suffix {out.suffix!r}")
+        if not out.parent.is_dir():
+            raise InputFormatError(f"model elmo: --export {args.export}: the folder "
+                                   f"{str(out.parent)!r} does not exist")
+
+
 def run_elmo(args: argparse.Namespace) -> int:
     """Build ELMO from the parsed options, print the summary, optionally export the plant."""
+    _check(args)
+    from ..io import write_plant
+    from ..models.elmo import build_elmo
+
     options = dict(segments=args.segments, variant=args.variant, modes=args.modes,
                    damping=args.damping, patch_position=args.patch_position,
                    patch_stiffness=not args.bare_mast, patch_mass=not args.bare_mast,

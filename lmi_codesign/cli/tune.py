@@ -5,7 +5,10 @@ feedback) or a full state-space controller of ``--order K`` states, and the requ
 plant's ``w -> z`` norm. ``--structure FILE`` (TOML or JSON, see
 :mod:`lmi_codesign.synthesis.config`) gives blocks, requirements and fixed plant parameters.
 One progress line per start goes to stderr; the result (certified interval) to stdout, or one
-JSON object with ``--json``. Exit codes: 0 certified, 1 not certified (or no stabilizing start),
+JSON object with ``--json`` (its ``best_start`` is the start number as the progress lines print
+it, 1-based). Every option, the output paths' suffixes and folders and the controller order
+(at most the plant's state count: a full-order H-infinity controller needs no more) are checked
+before any work starts. Exit codes: 0 certified, 1 not certified (or no stabilizing start),
 2 bad input.
 """
 
@@ -13,9 +16,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+from pathlib import Path
 
-__all__ = ["register", "run"]
+__all__ = ["register", "run", "MAX_STARTS", "MAX_ITER"]
+
+#: Sanity bounds of ``--starts`` and ``--max-iter`` (a mistyped count must not start an
+#: endless run; both are far above what any tuning here needs).
+MAX_STARTS = 10_000
+MAX_ITER = 1_000_000
 
 
 def register(subparsers) -> None:
@@ -67,13 +77,13 @@ def _plant(args):
     return read_plant(args.plant)
 
 
-def build_problem(args):
+def build_problem(args, plant=None):
     """The tuning problem of the command line (plant, structure, requirements)."""
     from ..errors import InputFormatError
     from ..synthesis.config import default_structure, load_config
     from ..synthesis.problem import TuningProblem
 
-    plant = _plant(args)
+    plant = plant if plant is not None else _plant(args)
     if args.structure:
         if args.order is not None:
             raise InputFormatError("tune: --order applies to the default full controller; it "
@@ -82,14 +92,69 @@ def build_problem(args):
         return TuningProblem(plant, cfg.structure, cfg.requirements,
                              fixed_parameters=cfg.fixed_parameters or None)
     order = 0 if args.order is None else args.order
-    if order < 0:
-        raise InputFormatError(f"tune: expected --order >= 0, found {order}")
+    _check_order(order, plant)
     return TuningProblem(plant, default_structure(plant, order))
+
+
+def _check_order(order: int, plant) -> None:
+    from ..errors import InputFormatError
+
+    n = plant.n_states
+    if order < 0 or order > max(n, 1):
+        raise InputFormatError(f"tune: expected --order in 0..{max(n, 1)} for {plant.name} "
+                               f"({n} states; a full-order H-infinity controller has as many "
+                               f"states as the plant, more never helps), found {order}")
+
+
+def _check_output(path: str | None, option: str, suffixes: tuple[str, ...]) -> None:
+    from ..errors import InputFormatError
+
+    if path is None:
+        return
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise InputFormatError(f"tune: {option} {path}: expected a {' or '.join(suffixes)} "
+                               f"file, found suffix {p.suffix!r}")
+    if not p.parent.is_dir():
+        raise InputFormatError(f"tune: {option} {path}: the folder {str(p.parent)!r} does not "
+                               "exist")
+
+
+def _check(args: argparse.Namespace) -> None:
+    """Fail fast: every option checked before the plant is read or any work starts."""
+    from ..errors import InputFormatError
+    from ..parallel import resolve_executor
+
+    if bool(args.plant) == bool(args.compleib):
+        raise InputFormatError("tune: give either a PLANT file or --compleib NAME")
+    if not 1 <= args.starts <= MAX_STARTS:
+        raise InputFormatError(f"tune: expected --starts in 1..{MAX_STARTS}, found "
+                               f"{args.starts}")
+    if args.seed < 0:
+        raise InputFormatError(f"tune: expected --seed >= 0, found {args.seed}")
+    if args.time_limit is not None and not (math.isfinite(args.time_limit)
+                                            and args.time_limit > 0):
+        raise InputFormatError(f"tune: expected a positive --time-limit, found "
+                               f"{args.time_limit}")
+    if args.max_iter is not None and not 0 <= args.max_iter <= MAX_ITER:
+        raise InputFormatError(f"tune: expected --max-iter in 0..{MAX_ITER}, found "
+                               f"{args.max_iter}")
+    if args.order is not None and args.order < 0:
+        raise InputFormatError(f"tune: expected --order >= 0, found {args.order}")
+    if args.structure and args.order is not None:
+        raise InputFormatError("tune: --order applies to the default full controller; it "
+                               "cannot be combined with --structure")
+    if args.structure and not Path(args.structure).is_file():
+        raise InputFormatError(f"tune: --structure {args.structure}: no such file")
+    _check_output(args.output, "-o", (".json",))
+    _check_output(args.controller_out, "--controller-out", (".json", ".mat"))
+    resolve_executor(args.executor)
 
 
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    _check(args)
     from ..errors import InputFormatError
     from ..synthesis import KNOWN_METHODS, default_method, run_method
     from ..synthesis.multistart import TuneOptions
@@ -99,18 +164,12 @@ def run(args: argparse.Namespace) -> int:
     if method not in KNOWN_METHODS:
         raise InputFormatError(f"tune: unknown method {method!r}; expected one of "
                                f"{list(KNOWN_METHODS)}")
-    if args.starts < 1:
-        raise InputFormatError(f"tune: expected --starts >= 1, found {args.starts}")
-    if args.seed < 0:
-        raise InputFormatError(f"tune: expected --seed >= 0, found {args.seed}")
-    if args.time_limit is not None and not args.time_limit > 0:
-        raise InputFormatError(f"tune: expected a positive --time-limit, found "
-                               f"{args.time_limit}")
-    problem = build_problem(args)
+    plant = _plant(args)
+    if not args.structure:
+        _check_order(0 if args.order is None else args.order, plant)
+    problem = build_problem(args, plant)
     ns = NonsmoothOptions()
     if args.max_iter is not None:
-        if args.max_iter < 0:
-            raise InputFormatError(f"tune: expected --max-iter >= 0, found {args.max_iter}")
         ns = replace(ns, max_iter=args.max_iter)
     opts = TuneOptions(starts=args.starts, seed=args.seed, time_limit=args.time_limit,
                        nonsmooth=ns, certify=not args.no_certify, executor=args.executor)
@@ -132,6 +191,9 @@ def run(args: argparse.Namespace) -> int:
                 "starts", "seed", "method", "gamma_per_requirement", "values",
                 "plant_parameters", "best_start", "iterations", "status", "extra")
         out = {"problem": result.problem, **{k: d[k] for k in keys}}
+        # the start number as the progress lines print it ("start 3/5"), not a 0-based index
+        if out["best_start"] is not None:
+            out["best_start"] = int(out["best_start"]) + 1
         # the LMI-path methods' summary keys (gamma_full is None when not trustworthy)
         for k in ("gamma_full", "gap", "phase_iterations"):
             if k in d["extra"]:

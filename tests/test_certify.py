@@ -79,7 +79,10 @@ def test_unstable_or_marginal_never_certified(alpha):
     sys = System([[alpha, 1.0], [0.0, -1.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.0]])
     b = certify_system(sys)
     assert not b.certified and b.gamma_hi is None and b.stable is False
-    assert "unstable" in b.reason or "spectral abscissa" in b.reason
+    # a proof of instability, never a floating-point impression
+    assert b.stability_proof == ("exact zero eigenvalue" if alpha == 0 else
+                                 "eigenvalue enclosure")
+    assert "unstable" in b.reason or "eigenvalue 0" in b.reason
 
 
 def test_unstable_eigenvalue_is_proven():
@@ -217,7 +220,9 @@ def test_lmi_fallback_when_riccati_gives_nothing(monkeypatch):
     monkeypatch.setattr(bounds, "_lmi_candidate", lambda *a, **k: None)
     b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3,
                                                                         modal_route=False))
-    assert not b.certified and b.stable is None and b.gamma_lo > 0 and "no candidate" in b.reason
+    # no bound, but stability proven by the eigenvalue enclosures
+    assert not b.certified and b.gamma_lo > 0 and "no candidate" in b.reason
+    assert b.stable is True and b.stability_proof == "eigenvalue enclosure"
 
 
 def test_progress_callback_and_summary():

@@ -53,6 +53,8 @@ log = logging.getLogger(__name__)
 _SPLITS = ((0.25, 0.25), (0.5, 0.0), (0.0, 0.5))
 #: Restarts from a higher peak found by the Hamiltonian test at a failed level.
 _MAX_RESTARTS = 5
+#: Largest state count for which an undecided stability is settled by an exact det(A) = 0.
+_EXACT_DET_STATES = 60
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,11 @@ class CertifyOptions:
     target_rtol : float
         Aim for ``gamma_hi / gamma_lo - 1 <= target_rtol`` (default 1e-6).
     time_limit : float or None
-        Wall-clock budget in seconds for the upper-bound search (checked between candidates).
+        Wall-clock budget in seconds of the certification, a safety stop (default None: the
+        inflation, tightening and Newton budgets decide). It is checked between candidates,
+        between the two precisions of one proof, in the search of peaks near the poles and
+        before the final instability test, so a run stops within about one proof of the
+        limit; :attr:`GammaBound.time_limited` says when it did.
     max_inflation : float
         Largest relative inflation ``delta`` tried before giving up (default 1e3).
     tighten_steps : int
@@ -98,7 +104,8 @@ class CertifyOptions:
     def __post_init__(self) -> None:
         if not (self.target_rtol > 0 and math.isfinite(self.target_rtol)):
             raise ValueError(f"CertifyOptions: expected target_rtol > 0, found {self.target_rtol}")
-        if self.time_limit is not None and not self.time_limit > 0:
+        if self.time_limit is not None and not (self.time_limit > 0
+                                                and math.isfinite(self.time_limit)):
             raise ValueError(f"CertifyOptions: expected time_limit > 0 or None, found "
                              f"{self.time_limit}")
         if not self.max_inflation > self.target_rtol:
@@ -125,9 +132,12 @@ class GammaBound:
         True only when ``gamma_hi`` was verified (``P > 0`` and the bounded-real matrix
         ``< 0`` proven in ball arithmetic).
     stable : bool or None
-        True: proven (by the verified bounded-real inequality). False: an eigenvalue with a
-        positive real part was proven (``stability_proof = "eigenvalue enclosure"``) or seen in
-        floating point (``"floating-point eigenvalues"``). None: unknown.
+        True: proven, by the verified bounded-real inequality or by verified eigenvalue
+        enclosures (``stability_proof``). False: an eigenvalue with a positive real part was
+        proven (``stability_proof = "eigenvalue enclosure"``) or ``det(A) = 0`` exactly
+        (``"exact zero eigenvalue"``). None: unknown -- neither proven
+        (floating-point eigenvalues on or right of the axis are not a proof: a defective
+        eigenvalue's computed copies spread around it).
     gamma_lo, gamma_hi : float or None
         Proven bounds; ``gamma_hi`` is None when not certified, ``gamma_lo`` None when unstable.
     peak_frequency : float
@@ -149,8 +159,8 @@ class GammaBound:
     inflation : float or None
         ``gamma_hi / gamma_hat - 1``.
     stability_proof : str
-        ``"bounded-real inequality"``, ``"eigenvalue enclosure"``, ``"floating-point
-        eigenvalues"`` or ``"none"``.
+        ``"bounded-real inequality"``, ``"eigenvalue enclosure"``, ``"exact zero eigenvalue"``
+        or ``"none"``.
     attempts : int
         Candidates verified (successfully or not).
     prec : int
@@ -161,6 +171,9 @@ class GammaBound:
         The float matrix ``G`` (``n x n``) used as a congruence hint by the definiteness tests
         (``G^T P G > 0`` and ``diag(G, I)^T M diag(G, I) < 0`` were proven, which is
         equivalent to ``P > 0`` and ``M < 0`` for any ``G``); None when not needed.
+    time_limited : bool
+        True when :attr:`CertifyOptions.time_limit` stopped the search (what is reported is
+        proven, but a longer run could have proven more or a tighter bound).
     """
 
     certified: bool
@@ -180,6 +193,7 @@ class GammaBound:
     prec: int = exact.DEFAULT_PREC
     exact_system: tuple | None = field(default=None, repr=False)
     congruence: np.ndarray | None = field(default=None, repr=False)
+    time_limited: bool = False
 
     @property
     def P(self) -> np.ndarray | None:
@@ -201,7 +215,7 @@ class GammaBound:
                 "gamma_hi": self.gamma_hi, "peak_frequency": _jsonable(self.peak_frequency),
                 "tightness": self.tightness, "method": self.method, "time_s": self.time_s,
                 "reason": self.reason, "stability_proof": self.stability_proof,
-                "gamma_estimate": _jsonable(self.gamma_hat)}
+                "gamma_estimate": _jsonable(self.gamma_hat), "time_limited": self.time_limited}
 
 
 def _jsonable(x: float) -> float | str | None:
@@ -250,6 +264,19 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
         raise DimensionError(f"certify: {approx._label()} has {approx.n_inputs} inputs and "
                              f"{approx.n_outputs} outputs; expected at least one of each")
     note = progress or (lambda msg: log.info(msg))
+    try:
+        return _certify(data, approx, opts, note, t0)
+    except (OverflowError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        # float64 cannot evaluate this system (entries near the overflow range, a singular
+        # step): nothing is proven, and that is the answer -- not a traceback
+        return GammaBound(False, None, None, None, math.nan, "none", time.perf_counter() - t0,
+                          f"not certified: the floating-point computations failed on these "
+                          f"data ({type(exc).__name__}: {exc}); rescale the model",
+                          exact_system=data)
+
+
+def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], None],
+             t0: float) -> GammaBound:
     est = hinf_norm(approx, rtol=opts.norm_rtol)
     if not est.stable:
         return _unstable(data, approx, est.spectral_abscissa, t0, opts)
@@ -267,7 +294,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
     # after it, or first once it has produced the last verified candidate. A route that failed
     # at some inflation is not tried again at a smaller one (a larger inflation is easier).
     state = {"attempts": 0, "modal": None, "modal_ok": opts.modal_route, "prefer": 0,
-             "failed": [0.0, 0.0]}
+             "failed": [0.0, 0.0], "timed_out": False}
 
     def check(terms: list[np.ndarray], gamma: float, G: np.ndarray | None):
         P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
@@ -276,7 +303,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
             pos, neg = exact.brl_holds(*data, P, gamma, prec=prec, congruence=G)
             if pos and neg:
                 return prec
-            if not pos:
+            if not pos or out_of_time():
                 break
         return 0
 
@@ -331,7 +358,9 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
         return None
 
     def out_of_time() -> bool:
-        return deadline is not None and time.perf_counter() > deadline
+        if deadline is not None and time.perf_counter() > deadline:
+            state["timed_out"] = True
+        return state["timed_out"]
 
     best = None  # (delta, gamma, P_terms, prec, congruence)
     failed = 0.0
@@ -350,7 +379,7 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
         if bigger is None and not pole_search_done:
             # the Hamiltonian test can miss a crossing of a stiff loop: look near the poles
             pole_search_done = True
-            bigger = _pole_peak(approx, gamma_hat * (1.0 + delta))
+            bigger = _pole_peak(approx, gamma_hat * (1.0 + delta), stop=out_of_time)
         if bigger is not None and bigger[0] > gamma_hat * (1.0 + 0.5 * delta):
             # the estimate missed a peak: restart from the better one. The proven lower bound
             # and its witness (frequency, vector) change only together, and only upwards.
@@ -385,29 +414,37 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
         if lmi is not None:
             best, method = lmi, "lmi"
             state["attempts"] += 1
-    elapsed = time.perf_counter() - t0
+    timed = state["timed_out"]
+    stop = f"; stopped at the time limit of {opts.time_limit:g} s" if timed else ""
     if best is None:
-        proven = exact.proven_unstable(data[0], prec=opts.prec)
+        # the eigenvalue enclosures (up to 150 states) cannot be interrupted: skipped once
+        # the time is up, leaving stability unknown
+        proven = None if timed else exact.proven_unstable(data[0], prec=opts.prec)
+        elapsed = time.perf_counter() - t0
         if proven:
             return GammaBound(False, False, None, None, math.nan, "none", elapsed,
                               "an eigenvalue with positive real part was proven (floating point "
                               "had called the system stable)", gamma_hat=gamma_hat,
                               stability_proof="eigenvalue enclosure",
                               attempts=state["attempts"], exact_system=data)
-        return GammaBound(False, None, gamma_lo, None, lo_w, "none", elapsed,
+        return GammaBound(False, True if proven is False else None, gamma_lo, None, lo_w,
+                          "none", elapsed,
                           f"no candidate P verified up to inflation "
                           f"{min(delta, opts.max_inflation):.3g} (ill-conditioned, nearly "
-                          "unstable, or out of time)",
+                          f"unstable, or out of time){stop}",
                           gamma_hat=gamma_hat, lower_vector=lo_v, attempts=state["attempts"],
-                          exact_system=data)
+                          exact_system=data, time_limited=timed,
+                          stability_proof="eigenvalue enclosure" if proven is False else "none")
+    elapsed = time.perf_counter() - t0
     delta, gamma_hi, terms, prec, congruence = best
     reached = gamma_lo > 0 and gamma_hi / gamma_lo - 1.0 <= opts.target_rtol
-    reason = ("certified" + ("" if reached else f"; target {opts.target_rtol:.1e} not reached"))
+    reason = ("certified" + ("" if reached else f"; target {opts.target_rtol:.1e} not reached")
+              + stop)
     return GammaBound(True, True, gamma_lo, gamma_hi, lo_w, method, elapsed, reason,
                       P_terms=tuple(terms),
                       gamma_hat=gamma_hat, lower_vector=lo_v, inflation=gamma_hi / gamma_hat - 1.0,
                       stability_proof="bounded-real inequality", attempts=state["attempts"],
-                      prec=prec, exact_system=data, congruence=congruence)
+                      prec=prec, exact_system=data, congruence=congruence, time_limited=timed)
 
 
 def _lower_bound(data, w: float, v: np.ndarray, prec: int) -> float:
@@ -442,7 +479,8 @@ def _higher_peak(sys: System, gamma: float):
     return best
 
 
-def _pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40):
+def _pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40,
+               stop: Callable[[], bool] = lambda: False):
     """A peak above ``gamma`` near a lightly damped pole (estimate, frequency, v), or None.
 
     ``sigma_max`` is maximized (golden section in ``log w``) between ``|Im p|`` and ``|p|``
@@ -463,6 +501,8 @@ def _pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40):
         return sigma_max(sys, float(math.exp(lw)))
 
     for p in poles[np.argsort(zeta)[:max_poles]]:
+        if stop():
+            break
         lo_w, hi_w = abs(p.imag), abs(p)
         lo_w = max(lo_w, hi_w * 1e-3) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
         a, b = math.log(lo_w), math.log(hi_w * (1.0 + min(0.5, 2.0 * float(-p.real / abs(p)))))
@@ -513,15 +553,32 @@ def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
 
 def _unstable(data, approx: System, alpha: float, t0: float, opts: CertifyOptions
               ) -> GammaBound:
+    """Floating point saw an eigenvalue with ``Re >= 0``: decide with verified enclosures."""
     proven = exact.proven_unstable(data[0], prec=opts.prec)
     elapsed = time.perf_counter() - t0
+    alpha = float(alpha) + 0.0  # no "-0" in messages
     if proven:
         return GammaBound(False, False, None, None, math.nan, "none", elapsed,
                           f"unstable: an eigenvalue with positive real part was proven "
                           f"(spectral abscissa ~ {alpha:.3g})", stability_proof="eigenvalue "
                           "enclosure", gamma_hat=math.inf, exact_system=data)
-    return GammaBound(False, False, None, None, math.nan, "none", elapsed,
-                      f"not certified: floating-point spectral abscissa {alpha:.3g} >= 0 "
-                      "(unstable or on the stability boundary)",
-                      stability_proof="floating-point eigenvalues", gamma_hat=math.inf,
+    if proven is None and data[0].nrows() <= _EXACT_DET_STATES and data[0].det() == 0:
+        return GammaBound(False, False, None, None, math.nan, "none",
+                          time.perf_counter() - t0,
+                          "not stable: det(A) = 0 exactly, so A has the eigenvalue 0 on the "
+                          "imaginary axis", stability_proof="exact zero eigenvalue",
+                          gamma_hat=math.inf, exact_system=data)
+    if proven is False:
+        return GammaBound(False, True, None, None, math.nan, "none", elapsed,
+                          f"not certified: every eigenvalue was proven to have a negative real "
+                          f"part, but the floating-point eigenvalues (largest real part "
+                          f"{alpha:.3g}) gave no norm estimate to certify from",
+                          stability_proof="eigenvalue enclosure", gamma_hat=math.inf,
+                          exact_system=data)
+    return GammaBound(False, None, None, None, math.nan, "none", elapsed,
+                      f"not certified; stability unknown: the floating-point eigenvalues reach "
+                      f"Re >= 0 (largest real part {alpha:.3g}) but no eigenvalue with a "
+                      "positive real part could be proven (eigenvalues on or near the axis, "
+                      "or multiple/defective ones, which floating point spreads around their "
+                      "true value)", stability_proof="none", gamma_hat=math.inf,
                       exact_system=data)

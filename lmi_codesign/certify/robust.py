@@ -35,16 +35,16 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
-import scipy.optimize as sopt
 
 from ..errors import CertificationError, ChannelError, StructureError
-from ..norms import hinf_norm
 from ..plants import Plant
 from ..systems import System
 from . import exact
 from . import format as fmt
 from . import robust_exact as rx
 from .bounds import CertifyOptions, certify_exact
+from .robust_search import (NominalNorms, best_scaling, closed_scaled_response, level_for,
+                            recentred_float)
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
            "certify_robust", "lfr_blocks", "ROBUST_FORMAT"]
@@ -204,136 +204,10 @@ def lfr_blocks(plant: Plant, parameter: str) -> tuple[dict[str, Any], int]:
     return blocks, len(p.inputs)
 
 
-# ---------------------------------------------------------------------- float helpers
-def _recentred_float(M: tuple[np.ndarray, ...], k: int, c: float):
-    A, B, C, D = M
-    Bd, Bw, Cd, Cz = B[:, :k], B[:, k:], C[:k], C[k:]
-    Ddd, Ddw, Dzd, Dzw = D[:k, :k], D[:k, k:], D[k:, :k], D[k:, k:]
-    E = np.linalg.inv(np.eye(k) - c * Ddd)
-    BdE, DzdE = Bd @ E, Dzd @ E
-    return (A + c * BdE @ Cd, BdE, Bw + c * BdE @ Ddw, E @ Cd, E @ Ddd, E @ Ddw,
-            Cz + c * DzdE @ Cd, DzdE, Dzw + c * DzdE @ Ddw)
-
-
-def _scaled_float(parts, r: float, t: np.ndarray, gamma: float) -> System:
-    Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = parts
-    ti = 1.0 / t
-    Bs = np.hstack([Bh * ti[None, :], Bw / gamma])
-    Cs = np.vstack([r * t[:, None] * Cd, Cz])
-    Ds = np.block([[r * t[:, None] * Ddd * ti[None, :], r * t[:, None] * Ddw / gamma],
-                   [Dzh * ti[None, :], Dzw / gamma]])
-    return System(Ac, Bs, Cs, Ds)
-
-
-def _closed_float(parts) -> System:
-    Ac, _, Bw, _, _, _, Cz, _, Dzw = parts
-    return System(Ac, Bw, Cz, Dzw)
-
-
-def _frequencies(A: np.ndarray, count: int) -> np.ndarray:
-    p = np.linalg.eigvals(A)
-    mags = np.abs(p[np.abs(p) > 0])
-    lo = max(float(mags.min()) / 10.0 if mags.size else 1e-3, 1e-6)
-    hi = float(mags.max()) * 10.0 if mags.size else 1e3
-    base = np.logspace(np.log10(lo), np.log10(hi), count)
-    res = np.abs(p.imag[p.imag > 0])
-    return np.unique(np.concatenate([base, res, np.abs(p)]))
-
-
-def _grid_gamma(H: np.ndarray, k: int, r: float, t: np.ndarray) -> float:
-    """Smallest gamma with ``sigma_max`` of the scaled response ``<= 1`` on the grid."""
-    X = np.concatenate([r * t[None, :, None] * H[:, :k, :k] / t[None, None, :],
-                        H[:, k:, :k] / t[None, None, :]], axis=1)
-    Y = np.concatenate([r * t[None, :, None] * H[:, :k, k:], H[:, k:, k:]], axis=1)
-    Q = np.eye(X.shape[1])[None] - X @ np.conj(np.transpose(X, (0, 2, 1)))
-    try:
-        L = np.linalg.cholesky(Q)
-    except np.linalg.LinAlgError:
-        return math.inf
-    Z = np.linalg.solve(L, Y)
-    return float(np.max(np.linalg.svd(Z, compute_uv=False)[:, 0]))
-
-
-def _best_scaling(H: np.ndarray, k: int, r: float, t0: np.ndarray | None = None
-                  ) -> tuple[np.ndarray, float]:
-    """Diagonal D-scaling minimizing the grid bound (Nelder-Mead in ``log t``).
-
-    Without a start ``t0``, a scan over common scales ``t = s (1, ..., 1)`` (``s`` from 1e-8
-    to 1e8) picks the start; infeasible scalings (parameter loop not small on the grid) are
-    ranked by their loop gain so that the search moves towards feasibility.
-    """
-    def f(logt):
-        return _grid_gamma(H, k, r, np.exp(logt))
-
-    if t0 is None:
-        scan = [(f(np.full(k, x)), np.full(k, x)) for x in np.linspace(-18.4, 18.4, 33)]
-        v0, x0 = min(scan, key=lambda c: c[0])
-    else:
-        x0 = np.log(np.asarray(t0, float))
-        v0 = f(x0)
-    if not math.isfinite(v0):
-        return np.exp(x0), math.inf
-    res = sopt.minimize(f, x0, method="Nelder-Mead",
-                        options={"maxfev": (120 if t0 is None else 40) * k, "xatol": 1e-3,
-                                 "fatol": 1e-7})
-    x = np.asarray(res.x, float) if res.fun < v0 else x0
-    # short binary fractions: the scaling is stored and re-used exactly
-    t = np.array([float(np.float32(v)) for v in np.exp(x)])
-    return t, _grid_gamma(H, k, r, t)
-
-
-def _norm_at(parts, r, t, gamma) -> float:
-    return float(hinf_norm(_scaled_float(parts, r, t, gamma), rtol=1e-9).value)
-
-
-def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - 1e-6,
-               rtol: float = 1e-4, max_iter: int = 40) -> float:
-    """Smallest gamma (bisection) with ``||scaled(gamma)||_inf <= target`` (float)."""
-    lo, hi = g0, g0 * (1.0 + 2e-4)
-    for _ in range(40):
-        if _norm_at(parts, r, t, hi) <= target:
-            break
-        lo, hi = hi, hi * 1.5
-    else:
-        return math.inf
-    if lo == g0 and hi <= g0 * (1.0 + 2e-4):
-        return hi   # the grid level (a lower estimate) works up to 2e-4
-    for _ in range(max_iter):
-        if hi / lo - 1.0 < rtol:
-            break
-        mid = math.sqrt(lo * hi)
-        if _norm_at(parts, r, t, mid) <= target:
-            hi = mid
-        else:
-            lo = mid
-    return hi
-
-
 # ---------------------------------------------------------------------- one channel
-class _Nominal:
-    """Floating-point norm of the closed loop at one parameter value, cached by value.
-
-    ``samples[delta] = (norm, peak frequency, right singular vector)``; ``norm`` is ``inf``
-    for an unstable loop. The cache serves the splitting rule, the binding level and the
-    choice of the proven lower-bound sample.
-    """
-
-    def __init__(self, Mf: tuple[np.ndarray, ...], k: int) -> None:
-        self.Mf, self.k = Mf, k
-        self.samples: dict[float, tuple[float, float, np.ndarray]] = {}
-
-    def __call__(self, delta: float) -> float:
-        delta = float(delta)
-        if delta not in self.samples:
-            h = hinf_norm(_closed_float(_recentred_float(self.Mf, self.k, delta)), rtol=1e-9)
-            self.samples[delta] = (float(h.value) if h.stable else math.inf,
-                                   float(h.peak_frequency), np.asarray(h.v))
-        return self.samples[delta][0]
-
-
 def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: float,
                     hi: float, opts: RobustOptions, say: Callable[[str], None],
-                    blocks: dict, level: float, nominal: _Nominal) -> RobustChannel:
+                    blocks: dict, level: float, nominal: NominalNorms) -> RobustChannel:
     """Covering of ``[lo, hi]`` for one channel, refined left to right (depth first).
 
     A piece is split in two when no D-scaling makes its parameter loop small on the frequency
@@ -357,7 +231,7 @@ def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo:
         if deadline is not None and time.monotonic() > deadline:
             pieces.append(RobustPiece(a, b, (), None, False, "time limit reached"))
             continue
-        parts = _recentred_float(Mf, k, c)
+        parts = recentred_float(Mf, k, c)
         if float(np.max(np.linalg.eigvals(parts[0]).real, initial=-math.inf)) >= 0:
             if can_split:
                 stack[:0] = [(a, c), (c, b)]
@@ -365,11 +239,11 @@ def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo:
             pieces.append(RobustPiece(a, b, (), None, False, "closed loop unstable at the "
                                                               "piece centre"))
             continue
-        H = _closed_scaled_response(parts, opts.grid)
+        H = closed_scaled_response(parts, opts.grid)
         ref = max(nominal(a), nominal(c), nominal(b))
-        t, g = _best_scaling(H, k, r, t_prev)
+        t, g = best_scaling(H, k, r, t_prev)
         if not math.isfinite(g) and t_prev is not None:
-            t, g = _best_scaling(H, k, r, None)
+            t, g = best_scaling(H, k, r, None)
         loose = g > max((1.0 + opts.split_tol) * ref, level)
         if can_split and (not math.isfinite(g) or loose):
             stack[:0] = [(a, c), (c, b)]
@@ -405,16 +279,6 @@ def _robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo:
                          time.monotonic() - t0, blocks, k)
 
 
-def _closed_scaled_response(parts, count: int) -> np.ndarray:
-    """Frequency response of the re-centred loop (inputs w_hat, w; outputs z_delta, z)."""
-    Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = parts
-    sys = System(Ac, np.hstack([Bh, Bw]), np.vstack([Cd, Cz]),
-                 np.block([[Ddd, Ddw], [Dzh, Dzw]]))
-    if sys.n_states == 0:
-        return sys.D.astype(complex)[None]
-    return sys.freqresp(_frequencies(Ac, count))
-
-
 def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
     """Level and proof of one piece (its centre loop is stable: the covering checked it)."""
     ts = time.monotonic()
@@ -429,7 +293,9 @@ def _certify_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> RobustPiece:
     if not math.isfinite(g_grid):
         return done(None, False, "no D-scaling makes the parameter loop small on this piece "
                                  "(robust stability not shown)")
-    gamma = _level_for(parts, r, t, g_grid)
+    gamma = level_for(parts, r, t, g_grid, deadline=deadline)
+    if gamma is None:
+        return done(None, False, "time limit reached while choosing this piece's level")
     if not math.isfinite(gamma):
         return done(None, False, "robust stability not shown (scaled norm stays >= 1)")
     # only "scaled norm <= 1" matters (gamma is set above), not the tightness of that bound
@@ -618,7 +484,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
         Mf = tuple(exact.fmpq_to_float(X) for X in M)
         loops.append((cname, M, Mf, k, blocks))
     # the level below which no channel needs refining: the largest sampled nominal norm
-    samplers = [_Nominal(Mf, k) for _, _, Mf, k, _ in loops]
+    samplers = [NominalNorms(Mf, k) for _, _, Mf, k, _ in loops]
     norms = [f(d) for f in samplers for d in np.linspace(d_lo, d_hi, 5)]
     level = max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
     channels = [_robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks, level, f)

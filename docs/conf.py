@@ -18,6 +18,9 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
+    # MathJax 3 bundled into _static/mathjax: the pages render math without any network
+    # (the default would load it from a CDN); it sets mathjax_path to the local copy
+    "sphinx-mathjax-offline",
     "sphinx.ext.viewcode",
 ]
 napoleon_google_docstring = False
@@ -66,7 +69,8 @@ _write_cli_reference()
 #: the CLI modules are documented by their --help in cli.rst.
 API_GROUPS = (
     ("core", ("lmi_codesign.errors", "lmi_codesign.systems", "lmi_codesign.plants",
-              "lmi_codesign.norms", "lmi_codesign.io", "lmi_codesign.compleib")),
+              "lmi_codesign.norms", "lmi_codesign.io", "lmi_codesign.strictread",
+              "lmi_codesign.compleib")),
     ("models", ("lmi_codesign.models",)),
     ("tuning", ("lmi_codesign.requirements", "lmi_codesign.tunable")),
     ("synthesis", ("lmi_codesign.synthesis",)),

@@ -173,15 +173,25 @@ def test_certify_rejects_foreign_controller_signals():
 
 def test_partial_controller_matches_float_loop():
     # a controller reading one measurement and driving one control: the exact loop widens it
+    # (zero columns/rows for the unread measurements and undriven controls)
+    from lmi_codesign.certify.exact import fmpq_to_float
+    from lmi_codesign.certify.verify import verify_document
+    from lmi_codesign.norms import hinf_norm
+
     plant = compleib.load("AC15")
     K = static_gain([[0.1]], [plant.y[1]], [plant.u[0]], "K1")
     cert = certify(plant, K)
     cl = plant.closed_loop(K)
-    from lmi_codesign.certify.exact import fmpq_to_float
-
-    A = fmpq_to_float(cert.closed_loop[0])
-    assert np.array_equal(A, cl.A) or np.allclose(A, cl.A, rtol=1e-15, atol=1e-15)
-    assert cert.certified == cert.bound.certified
+    # the exact loop rounded to float64 is the float loop up to the rounding of one product
+    # A + B2[:, 0] 0.1 C2[1, :] (entries <= 1.25: 2^-52 relative)
+    for exact_m, float_m in zip(cert.closed_loop, (cl.A, cl.B, cl.C, cl.D)):
+        np.testing.assert_allclose(fmpq_to_float(exact_m), float_m, rtol=0, atol=1e-15)
+    # AC15 is open-loop stable and this weak feedback keeps it so: certified, the interval
+    # brackets the float norm (relative 1e-9, the estimate's tolerance), and it verifies
+    assert cert.certified and cert.stable is True
+    g = hinf_norm(cl).value
+    assert cert.gamma_lo <= g * (1 + 1e-9) and g <= cert.gamma_hi * (1 + 1e-9)
+    assert verify_document(cert.to_dict()).verified
 
 
 def _flexible(n: int, seed: int) -> System:

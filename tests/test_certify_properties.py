@@ -1,7 +1,7 @@
 """Property tests of the certificate: never a false bound, never a certified unstable loop.
 
-Random continuous-time systems (hypothesis, seeded by its database-free default profile):
-dense random, lightly damped modal (damping 1e-3) in a random non-orthogonal basis, state and
+Random continuous-time systems (60 seeds per kind for the bracketing test, which also asserts
+a certification rate; hypothesis, derandomized, for the unstable loops): dense random, lightly damped modal (damping 1e-3) in a random non-orthogonal basis, state and
 gain scalings of 1e-6 .. 1e+6, and poles close to the imaginary axis. The reference is a dense
 frequency sweep refined by a scalar maximization (every value attained, so a lower estimate of
 the norm): a certified ``gamma_hi`` must never be below it, and ``gamma_lo`` must not exceed
@@ -11,6 +11,7 @@ the norm): a certified ``gamma_hi`` must never be below it, and ``gamma_lo`` mus
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -65,31 +66,47 @@ def random_system(seed: int, kind: str, stable: bool = True) -> System:
     return System(A, B, C, D, name=f"{kind}-{seed}")
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(KINDS))
-def test_certified_interval_brackets_the_norm(seed, kind):
-    sys = random_system(seed, kind)
-    b = certify_system(sys)
-    if b.certified:
-        from fractions import Fraction
+def _check_bracket(sys: System, b) -> None:
+    """A certified interval brackets the norm (references of the module docstring)."""
+    from fractions import Fraction
 
-        ref, w_ref = sweep_peak(sys, n=400)
-        assert b.stable is True
-        if ref > b.gamma_hi:
-            # the float sweep can overshoot by its rounding error (up to ~1e-7 relative seen
-            # near a pole with damping 1e-6): decide exactly (Fractions) where it was found
-            G = sys.evaluate(1j * w_ref) if np.isfinite(w_ref) else sys.D.astype(complex)
-            v = np.linalg.svd(G)[2][0].conj()
-            g2 = exact_gain_squared(sys, w_ref, v)
-            assert g2 <= Fraction(b.gamma_hi) ** 2, (sys.name, ref, b.gamma_hi)
-        assert 0.0 <= b.gamma_lo <= b.gamma_hi
-        # independent exact check of the lower bound (Fractions, not python-flint)
-        if b.gamma_lo > 0:
-            g2 = exact_gain_squared(sys, b.peak_frequency, b.lower_vector)
-            assert Fraction(b.gamma_lo) ** 2 <= g2
-    else:
-        assert b.gamma_hi is None
+    ref, w_ref = sweep_peak(sys, n=400)
+    assert b.stable is True
+    if ref > b.gamma_hi:
+        # the float sweep can overshoot by its rounding error (up to ~1e-7 relative seen
+        # near a pole with damping 1e-6): decide exactly (Fractions) where it was found
+        G = sys.evaluate(1j * w_ref) if np.isfinite(w_ref) else sys.D.astype(complex)
+        v = np.linalg.svd(G)[2][0].conj()
+        g2 = exact_gain_squared(sys, w_ref, v)
+        assert g2 <= Fraction(b.gamma_hi) ** 2, (sys.name, ref, b.gamma_hi)
+    assert 0.0 <= b.gamma_lo <= b.gamma_hi
+    # independent exact check of the lower bound (Fractions, not python-flint)
+    if b.gamma_lo > 0:
+        g2 = exact_gain_squared(sys, b.peak_frequency, b.lower_vector)
+        assert Fraction(b.gamma_lo) ** 2 <= g2
+
+
+#: Certification rate required per kind of generated loop. Measured: 60/60 of every kind on
+#: this project's machine; the margin allows for another BLAS/CPU deciding a borderline
+#: proof differently. A certifier that never certifies fails here (it used to pass: every check
+#: sat under ``if b.certified``).
+MIN_RATE = 0.95
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_certified_interval_brackets_the_norm(kind):
+    seeds = range(60)
+    certified = 0
+    for seed in seeds:
+        sys = random_system(seed, kind)
+        b = certify_system(sys)
+        if b.certified:
+            certified += 1
+            _check_bracket(sys, b)
+        else:
+            assert b.gamma_hi is None and b.stable is not False, (sys.name, b.reason)
+    rate = certified / len(seeds)
+    assert rate >= MIN_RATE, f"{kind}: certified {certified}/{len(seeds)}"
 
 
 @settings(max_examples=120, deadline=None, derandomize=True,

@@ -1,8 +1,10 @@
 """The documentation: builds with warnings as errors, its Python blocks run, it lists the examples.
 
-* ``test_docs_build`` (slow) runs ``sphinx-build -W`` (skipped when Sphinx is not installed);
-  it imports every public module for the API reference, so a module that fails to import or a
-  docstring with broken markup fails it.
+* ``test_docs_build`` (slow) runs ``sphinx-build -W``; it imports every public module for the
+  API reference, so a module that fails to import or a docstring with broken markup fails it,
+  and it checks that the pages render math offline (MathJax bundled, no CDN). Sphinx is in the
+  test extra, so the test runs wherever the tests run (it used to skip when Sphinx was absent,
+  which was everywhere the tests ran: it could not fail).
 * ``test_python_blocks_run`` (slow) executes the ``.. code-block:: python`` blocks of the
   tutorial, testing, certificate and compare pages, in that order and in one namespace (the
   later pages reuse names the tutorial defines), in a temporary directory.
@@ -93,7 +95,11 @@ def test_python_blocks_run(tmp_path: Path):
 
 @pytest.mark.slow
 def test_docs_build(tmp_path: Path):
-    pytest.importorskip("sphinx")
+    import importlib.util
+
+    missing = [m for m in ("sphinx", "numpydoc", "sphinx-mathjax-offline")
+               if importlib.util.find_spec(m) is None]
+    assert not missing, f"install the test extra (pip install -e '.[test]'): missing {missing}"
     res = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-E", "-q",
                           "-b", "html", str(DOCS), str(tmp_path / "html")], cwd=ROOT,
                          env=_env(), capture_output=True, text=True, timeout=900)
@@ -102,8 +108,17 @@ def test_docs_build(tmp_path: Path):
                  "examples", "testing", "install"):
         assert (tmp_path / "html" / f"{page}.html").exists(), page
     api = (tmp_path / "html" / "api.html").read_text()
-    for obj in ("lmi_codesign.certify.verify.verify_file", "lmi_codesign.systems.Plant",
-                "lmi_codesign.testing.assert_certified"):
+    for obj in ("lmi_codesign.certify.verify.verify_file", "lmi_codesign.plants.Plant",
+                "lmi_codesign.testing.assert_certified", "lmi_codesign.strictread.loads_json"):
         assert f'id="{obj}"' in api, f"{obj} missing from the API reference"
     cli = (tmp_path / "html" / "cli.html").read_text()
     assert "lmi-codesign compare" in cli and "--executor" in cli
+    # math renders offline: the bundled MathJax, no script from the network
+    html = tmp_path / "html"
+    assert (html / "_static" / "mathjax" / "tex-chtml.js").is_file()
+    assert list((html / "_static" / "mathjax" / "output" / "chtml" / "fonts").rglob("*.woff"))
+    for page in html.glob("*.html"):
+        scripts = re.findall(r'<script[^>]*src="([^"]+)"', page.read_text())
+        remote = [src for src in scripts if src.startswith(("http:", "https:", "//"))]
+        assert not remote, (page.name, remote)
+    assert '_static/mathjax/tex-chtml.js' in (html / "theory.html").read_text()

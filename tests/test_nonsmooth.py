@@ -110,7 +110,10 @@ def test_bfgs_variant_descends():
     prob = sof_problem("AC15")
     x0 = start_point(prob, 1, 1)
     r = minimize(prob, x0, NonsmoothOptions(second_order=False, max_iter=200))
-    assert r.stable and r.gamma < 20.0
+    # this start reaches 15.1687 with either variant (measured); the reference is HIFOO's
+    # published AC15 value 15.2919 (PUBLISHED_SOF) with 1 % tolerance -- "gamma < 20" could
+    # not fail on a problem whose local minima sit near 15.2
+    assert r.stable and r.gamma <= PUBLISHED_SOF["AC15"]["HIFOO"] * 1.01
     assert all(b <= a * (1 + 1e-12) for a, b in zip(r.history, r.history[1:]))
 
 

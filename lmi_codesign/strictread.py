@@ -203,7 +203,7 @@ def numeric_matrix(value: Any, where: str, error: Type[InputFormatError] = Input
         vals = []
         for i, r in enumerate(rows):
             for j, x in enumerate(r):
-                vals.append(_number(x, f"{where}[{i}][{j}]", error))
+                vals.append(_number(x, f"{where}, entry [{i}][{j}]", error))
         arr = np.array(vals, dtype=float).reshape(len(rows), len(rows[0]))
         if len(rows[0]) == 0:
             arr = np.zeros((len(rows), 0))
@@ -216,12 +216,12 @@ def _finite(arr: np.ndarray, where: str, error: Type[InputFormatError],
     bad = ~np.isfinite(arr)
     if bad.any():
         i, j = (int(k) for k in np.argwhere(bad)[0])
-        raise error(f"{where}: non-finite entry [{i}][{j}] = {arr[i, j]!r}; expected finite "
-                    "numbers")
+        raise error(f"{where}: non-finite entry [{i}][{j}] = {float(arr[i, j])!r}; expected "
+                    "finite numbers")
     big = np.abs(arr) > max_magnitude
     if big.any():
         i, j = (int(k) for k in np.argwhere(big)[0])
-        raise error(f"{where}: entry [{i}][{j}] = {arr[i, j]!r} exceeds {max_magnitude:g} in "
+        raise error(f"{where}: entry [{i}][{j}] = {float(arr[i, j])!r} exceeds {max_magnitude:g} in "
                     "magnitude (products of the data must stay finite in float64); rescale "
                     "the model's units")
     return arr

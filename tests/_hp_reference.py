@@ -6,10 +6,10 @@ frequency response. The reference here uses other theorems and other algorithms 
 exact data (the float64 entries taken as exact rationals), in exact rational arithmetic with
 rigorous root isolation only:
 
-* **stability** -- the Routh-Hurwitz criterion on the exact characteristic polynomial of ``A``
-  (``A`` is Hurwitz if and only if every entry of the first column of the Routh array is
-  positive; E. J. Routh, "A Treatise on the Stability of a Given State of Motion", 1877; any
-  control text, e.g. K. Ogata, "Modern Control Engineering", section 5-6);
+* **stability** -- the roots of the exact characteristic polynomial of ``A``, isolated
+  rigorously by python-flint (multiple roots exactly, through the squarefree factorization):
+  ``A`` is Hurwitz when every root's ball lies in ``Re < 0`` (the certifier decides its hard
+  cases with eigenvalue enclosures of ``A`` and the Routh-Hurwitz criterion instead);
 * **the norm** -- the Hamiltonian test of S. Boyd, V. Balakrishnan, P. Kabamba, "A bisection
   method for computing the H-infinity norm of a transfer matrix and related problems", Math.
   Control Signals Systems 2 (1989), Theorem 1: for ``A`` Hurwitz and ``gamma > sigma_max(D)``,
@@ -28,7 +28,7 @@ rigorous root isolation only:
   exact positive definiteness of ``R`` (leading principal minors).
 
 Each check answers ``True`` (the claim holds), ``False`` (the claim is refuted) or ``None``
-(undecided: a real root whose isolating ball contains 0 while ``q(0) != 0``, or
+(undecided: an isolating ball that contains 0 without the root being 0, or
 ``gamma = sigma_max(D)`` exactly; counted and reported, expected never).
 
 The loop generators (``generate``) make the families of issue 14: lightly damped, badly
@@ -66,31 +66,20 @@ def _eye(n: int) -> fmpq_mat:
     return E
 
 
-def hurwitz(p: fmpq_poly) -> bool:
-    """Routh-Hurwitz: are all roots of ``p`` in the open left half plane (exact)?"""
-    a = [p.coeffs()[k] for k in range(p.degree(), -1, -1)]    # a0 s^n + a1 s^(n-1) + ...
-    if a[0] < 0:
-        a = [-x for x in a]
-    rows = [a[0::2], a[1::2]]
-    width = len(rows[0])
-    rows = [r + [fmpq(0)] * (width - len(r)) for r in rows]
-    first = [rows[0][0], rows[1][0]]
-    for _ in range(len(a) - 2):
-        prev, cur = rows[-2], rows[-1]
-        if cur[0] <= 0:
-            return False
-        new = [(cur[0] * prev[j + 1] - prev[0] * cur[j + 1]) / cur[0]
-               for j in range(width - 1)] + [fmpq(0)]
-        rows.append(new)
-        first.append(new[0])
-    return all(x > 0 for x in first)
-
-
-def stability(A: np.ndarray) -> bool:
-    """Is ``A`` Hurwitz? (exact: Routh-Hurwitz on its characteristic polynomial)."""
+def stability(A: np.ndarray) -> bool | None:
+    """Is ``A`` Hurwitz? Exact: rigorous isolation of the roots of its exact characteristic
+    polynomial (multiple roots found exactly by the squarefree factorization); None only if an
+    isolating ball straddles ``Re = 0`` without being on it."""
     if A.shape[0] == 0:
         return True
-    return hurwitz(_exact(A).charpoly())
+    stable = True
+    for root, _mult in _exact(A).charpoly().complex_roots():
+        if root.real.upper() < 0:
+            continue
+        if root.real.lower() >= 0:
+            return False                  # Re >= 0 (on the axis or to its right)
+        stable = None
+    return stable
 
 
 def _positive_definite(R: fmpq_mat) -> bool:

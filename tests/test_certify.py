@@ -80,9 +80,10 @@ def test_unstable_or_marginal_never_certified(alpha):
     b = certify_system(sys)
     assert not b.certified and b.gamma_hi is None and b.stable is False
     # a proof of instability, never a floating-point impression
-    assert b.stability_proof == ("exact zero eigenvalue" if alpha == 0 else
+    # (alpha = 0: an eigenvalue exactly 0, which only the exact criterion can decide)
+    assert b.stability_proof == ("Routh-Hurwitz (exact)" if alpha == 0 else
                                  "eigenvalue enclosure")
-    assert "unstable" in b.reason or "eigenvalue 0" in b.reason
+    assert "unstable" in b.reason or "not stable" in b.reason
 
 
 def test_unstable_eigenvalue_is_proven():

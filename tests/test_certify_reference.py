@@ -3,12 +3,13 @@
 Six families of 340 loops each (lightly damped, badly scaled, near the axis, defective, large
 feedthrough, MIMO; 2 to 60 states, one loop in ten made unstable), certified with the default
 options (budgets in candidates, no time limit), then every proven claim is checked against an
-exact reference on the same data (:mod:`_hp_reference`: Routh-Hurwitz on the exact
+exact reference on the same data (:mod:`_hp_reference`: rigorous root isolation of the exact
 characteristic polynomial for stability, the Hamiltonian test of Boyd, Balakrishnan and
 Kabamba with rigorous root isolation for the norm):
 
 * a certified loop must be stable, ``||G|| <= gamma_hi`` and ``gamma_lo <= ||G||``;
-* ``stable = True`` without a bound (proven by eigenvalue enclosures) must be stable;
+* ``stable = True`` without a bound (proven by eigenvalue enclosures or the exact
+  Routh-Hurwitz criterion) must be stable;
 * ``stable = False`` (proven) must have an eigenvalue with ``Re >= 0``.
 
 A claim the reference refutes is a *false certificate*: there must be none. The reference's
@@ -55,6 +56,9 @@ def test_certified_claims_against_high_precision_reference(family, capsys):
         ref_stable = stability(sys_.A)
         tally["loops"] += 1
         tally["ref_stable"] += bool(ref_stable)
+        if ref_stable is None:
+            tally["undecided"] += 1
+            undecided.append((sys_.name, "reference stability"))
         checks = []
         if b.certified:
             tally["certified"] += 1

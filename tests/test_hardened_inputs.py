@@ -166,32 +166,50 @@ def test_certify_compleib_form(capsys, files, tmp_path, monkeypatch):
 
 
 # ---------------------------------------------------------------------- verdicts
-def _jordan_loop(n: int = 8) -> dict:
-    """An exactly stable defective loop: the Jordan block J = -2^-10 I + N (nilpotent N) under
-    an integer unimodular similarity T (T and T^{-1} integer, so A = T J T^{-1} is exact in
-    float64). Floating point spreads the 8-fold eigenvalue by ~(1e-16)^(1/8) = 1e-2 around
-    -1e-3, into the right half plane."""
-    J = -2.0 ** -10 * np.eye(n) + np.diag(np.ones(n - 1), 1)
-    L = np.eye(n) + np.tril(np.ones((n, n)), -1) * (np.arange(n)[:, None] % 2)
-    U = np.eye(n) + np.triu(np.ones((n, n)), 1) * (np.arange(n)[None, :] % 3 == 1)
+def _jordan_loop(n: int = 8, blocks: int = 1) -> dict:
+    """An exactly stable defective loop: ``blocks`` Jordan blocks ``J = -2^-10 I + N`` of size
+    ``n`` (nilpotent ``N``) under an integer unimodular similarity ``T`` (``T`` and ``T^{-1}``
+    integer, so ``A = T J T^{-1}`` is exact in float64). Floating point spreads the n-fold
+    eigenvalue by ~(1e-16)^(1/n) around -1e-3, into the right half plane."""
+    N = n * blocks
+    J = -2.0 ** -10 * np.eye(N)
+    for b in range(blocks):
+        J[b * n:(b + 1) * n, b * n:(b + 1) * n] += np.diag(np.ones(n - 1), 1)
+    L = np.eye(N) + np.tril(np.ones((N, N)), -1) * (np.arange(N)[:, None] % 2)
+    L = np.where(np.abs(np.arange(N)[:, None] - np.arange(N)[None, :]) <= 2, L, np.eye(N))
+    U = np.eye(N) + np.triu(np.ones((N, N)), 1) * (np.arange(N)[None, :] % 3 == 1)
+    U = np.where(np.abs(np.arange(N)[:, None] - np.arange(N)[None, :]) <= 2, U, np.eye(N))
     T = L @ U
     Ti = np.rint(np.linalg.inv(T))
-    assert np.array_equal(T @ Ti, np.eye(n))
+    assert np.array_equal(T @ Ti, np.eye(N))
     A = T @ J @ Ti
     assert np.array_equal(A @ T, T @ J)            # exact in float64
     assert np.max(np.linalg.eigvals(A).real) > 0    # floating point calls it unstable
-    return {"A": A.tolist(), "B1": np.ones((n, 1)).tolist(), "B2": np.eye(n)[:, :1].tolist(),
-            "C1": np.ones((1, n)).tolist(), "C2": np.eye(n)[:1].tolist(), "D11": [[0.0]],
+    return {"A": A.tolist(), "B1": np.ones((N, 1)).tolist(), "B2": np.eye(N)[:, :1].tolist(),
+            "C1": np.ones((1, N)).tolist(), "C2": np.eye(N)[:1].tolist(), "D11": [[0.0]],
             "D12": [[0.0]], "D21": [[0.0]]}
 
 
-def test_stability_unknown_when_not_proven_either_way(capsys, tmp_path):
-    # before: "stable": false ("unstable or on the stability boundary") for a stable loop
-    (tmp_path / "p.json").write_text(json.dumps(_jordan_loop()))
+def _certify_json(capsys, tmp_path, plant: dict) -> tuple[int, dict]:
+    (tmp_path / "p.json").write_text(json.dumps(plant))
     (tmp_path / "k.json").write_text(json.dumps({"d": [[0.0]]}))
     code = main(["certify", str(tmp_path / "p.json"), str(tmp_path / "k.json"), "--json",
                  "--no-certificate"])
-    out = json.loads(capsys.readouterr().out)
+    return code, json.loads(capsys.readouterr().out)
+
+
+def test_stable_defective_loop_is_proven_stable_not_unstable(capsys, tmp_path):
+    # before: "stable": false ("unstable or on the stability boundary") for a stable loop;
+    # the exact Routh-Hurwitz criterion proves it stable (no bound: no float estimate)
+    code, out = _certify_json(capsys, tmp_path, _jordan_loop())
+    assert code == 1 and out["certified"] is False
+    assert out["stable"] is True and out["stability_proof"] == "Routh-Hurwitz (exact)"
+
+
+def test_stability_unknown_when_not_proven_either_way(capsys, tmp_path):
+    # 64 states: above the exact criterion's size, and the eigenvalue enclosures cannot
+    # isolate eight-fold eigenvalues -- neither proven: null, not false
+    code, out = _certify_json(capsys, tmp_path, _jordan_loop(8, 8))
     assert code == 1 and out["certified"] is False
     assert out["stable"] is None and "stability unknown" in out["reason"]
     assert out["stability_proof"] == "none"
@@ -201,7 +219,9 @@ def test_marginal_loop_message_has_no_negative_zero():
     # an undamped oscillator: floating point gives spectral abscissa -0.0 (printed "-0 >= 0")
     b = certify_system(System([[0.0, 1.0], [-1.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]],
                               [[0.0]]))
-    assert not b.certified and b.stable is not True and "-0" not in b.reason
+    assert not b.certified and "-0" not in b.reason
+    # eigenvalues +-j exactly: not Hurwitz, decided exactly
+    assert b.stable is False and b.stability_proof == "Routh-Hurwitz (exact)"
 
 
 def test_discrete_compleib_problems_are_refused():

@@ -39,10 +39,11 @@ import numpy as np
 from flint import fmpq_mat
 
 from ..errors import DimensionError
-from ..norms import hamiltonian_crossings, hinf_norm, sigma_max
+from ..norms import hinf_norm
 from ..systems import System
 from . import exact
 from .modal import ModalCandidates
+from .peaks import fallback_scale, higher_peak, pole_peak
 from .riccati import RiccatiCandidates
 
 __all__ = ["CertifyOptions", "GammaBound", "certify_system", "certify_exact"]
@@ -53,8 +54,10 @@ log = logging.getLogger(__name__)
 _SPLITS = ((0.25, 0.25), (0.5, 0.0), (0.0, 0.5))
 #: Restarts from a higher peak found by the Hamiltonian test at a failed level.
 _MAX_RESTARTS = 5
-#: Largest state count for which an undecided stability is settled by an exact det(A) = 0.
-_EXACT_DET_STATES = 60
+#: Largest state count for which a stability the eigenvalue enclosures leave undecided is
+#: settled exactly (Routh-Hurwitz on the exact characteristic polynomial, ~2 s at 60 states).
+_EXACT_STATES = 60
+_ROUTH = "Routh-Hurwitz (exact)"
 
 
 @dataclass(frozen=True)
@@ -132,10 +135,11 @@ class GammaBound:
         True only when ``gamma_hi`` was verified (``P > 0`` and the bounded-real matrix
         ``< 0`` proven in ball arithmetic).
     stable : bool or None
-        True: proven, by the verified bounded-real inequality or by verified eigenvalue
-        enclosures (``stability_proof``). False: an eigenvalue with a positive real part was
-        proven (``stability_proof = "eigenvalue enclosure"``) or ``det(A) = 0`` exactly
-        (``"exact zero eigenvalue"``). None: unknown -- neither proven
+        True: proven, by the verified bounded-real inequality, by verified eigenvalue
+        enclosures or by the exact Routh-Hurwitz criterion (``stability_proof``). False: an
+        eigenvalue with a positive real part was proven (``"eigenvalue enclosure"``) or the
+        exact criterion fails (``"Routh-Hurwitz (exact)"``: an eigenvalue with ``Re >= 0``,
+        possibly on the axis). None: unknown -- neither proven
         (floating-point eigenvalues on or right of the axis are not a proof: a defective
         eigenvalue's computed copies spread around it).
     gamma_lo, gamma_hi : float or None
@@ -159,7 +163,7 @@ class GammaBound:
     inflation : float or None
         ``gamma_hi / gamma_hat - 1``.
     stability_proof : str
-        ``"bounded-real inequality"``, ``"eigenvalue enclosure"``, ``"exact zero eigenvalue"``
+        ``"bounded-real inequality"``, ``"eigenvalue enclosure"``, ``"Routh-Hurwitz (exact)"``
         or ``"none"``.
     attempts : int
         Candidates verified (successfully or not).
@@ -287,7 +291,7 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
     # lightly damped peak's sigma_max is evaluated to a few 1e-6 only): inflate from it
     gamma_hat = max(gamma_hat, gamma_lo)
     if gamma_hat <= 0:
-        gamma_hat = _fallback_scale(approx)
+        gamma_hat = fallback_scale(approx)
     cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat, opts.prec)
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
     # routes: the balanced realization first; the modal realization (built on first need)
@@ -374,12 +378,12 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
             note(f"certify: verified gamma_hi = {got[0]:.12g} (inflation {delta:.3g})")
             break
         failed = delta
-        bigger = (_higher_peak(approx, gamma_hat * (1.0 + delta)) if restarts < _MAX_RESTARTS
+        bigger = (higher_peak(approx, gamma_hat * (1.0 + delta)) if restarts < _MAX_RESTARTS
                   else None)
         if bigger is None and not pole_search_done:
             # the Hamiltonian test can miss a crossing of a stiff loop: look near the poles
             pole_search_done = True
-            bigger = _pole_peak(approx, gamma_hat * (1.0 + delta), stop=out_of_time)
+            bigger = pole_peak(approx, gamma_hat * (1.0 + delta), stop=out_of_time)
         if bigger is not None and bigger[0] > gamma_hat * (1.0 + 0.5 * delta):
             # the estimate missed a peak: restart from the better one. The proven lower bound
             # and its witness (frequency, vector) change only together, and only upwards.
@@ -420,12 +424,15 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
         # the eigenvalue enclosures (up to 150 states) cannot be interrupted: skipped once
         # the time is up, leaving stability unknown
         proven = None if timed else exact.proven_unstable(data[0], prec=opts.prec)
+        proof = "eigenvalue enclosure"
+        if proven is None and not out_of_time() and data[0].nrows() <= _EXACT_STATES:
+            proven, proof = not exact.routh_hurwitz(data[0]), _ROUTH
         elapsed = time.perf_counter() - t0
         if proven:
             return GammaBound(False, False, None, None, math.nan, "none", elapsed,
-                              "an eigenvalue with positive real part was proven (floating point "
-                              "had called the system stable)", gamma_hat=gamma_hat,
-                              stability_proof="eigenvalue enclosure",
+                              "not stable: an eigenvalue with a nonnegative real part was proven "
+                              "(floating point had called the system stable)",
+                              gamma_hat=gamma_hat, stability_proof=proof,
                               attempts=state["attempts"], exact_system=data)
         return GammaBound(False, True if proven is False else None, gamma_lo, None, lo_w,
                           "none", elapsed,
@@ -434,7 +441,7 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
                           f"unstable, or out of time){stop}",
                           gamma_hat=gamma_hat, lower_vector=lo_v, attempts=state["attempts"],
                           exact_system=data, time_limited=timed,
-                          stability_proof="eigenvalue enclosure" if proven is False else "none")
+                          stability_proof=proof if proven is False else "none")
     elapsed = time.perf_counter() - t0
     delta, gamma_hi, terms, prec, congruence = best
     reached = gamma_lo > 0 and gamma_hi / gamma_lo - 1.0 <= opts.target_rtol
@@ -452,76 +459,6 @@ def _lower_bound(data, w: float, v: np.ndarray, prec: int) -> float:
         return 0.0
     ball = exact.gain_lower_bound(*data, w, v, prec=prec)
     return max(0.0, exact.float_below(ball))
-
-
-def _fallback_scale(sys: System) -> float:
-    """A positive level for a system whose norm estimate is 0 (e.g. C = 0 and D = 0)."""
-    scale = float(np.linalg.norm(sys.B) * np.linalg.norm(sys.C) + np.linalg.norm(sys.D))
-    return scale if scale > 0 else 2.0 ** -40
-
-
-def _higher_peak(sys: System, gamma: float):
-    """A peak above ``gamma`` if the Hamiltonian test finds one (estimate, frequency, v)."""
-    try:
-        freqs = hamiltonian_crossings(sys, gamma)
-    except (ValueError, np.linalg.LinAlgError):
-        return None
-    if freqs.size == 0:
-        return None
-    trial = list(freqs)
-    if freqs.size > 1:
-        trial += list(0.5 * (freqs[:-1] + freqs[1:]))
-    best = None
-    for w in trial:
-        s, _u, v = sigma_max(sys, float(w))
-        if best is None or s > best[0]:
-            best = (s, float(w), v)
-    return best
-
-
-def _pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40,
-               stop: Callable[[], bool] = lambda: False):
-    """A peak above ``gamma`` near a lightly damped pole (estimate, frequency, v), or None.
-
-    ``sigma_max`` is maximized (golden section in ``log w``) between ``|Im p|`` and ``|p|``
-    (widened by the damping) for the ``max_poles`` least damped poles. Floating point only:
-    a found peak restarts the search, whose lower bound is then proven as usual.
-    """
-    try:
-        poles = np.linalg.eigvals(sys.A)
-    except np.linalg.LinAlgError:
-        return None
-    poles = poles[np.isfinite(poles) & (poles.imag >= 0) & (np.abs(poles) > 0)]
-    if poles.size == 0:
-        return None
-    zeta = -poles.real / np.abs(poles)
-    best = None
-
-    def sig(lw: float):
-        return sigma_max(sys, float(math.exp(lw)))
-
-    for p in poles[np.argsort(zeta)[:max_poles]]:
-        if stop():
-            break
-        lo_w, hi_w = abs(p.imag), abs(p)
-        lo_w = max(lo_w, hi_w * 1e-3) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
-        a, b = math.log(lo_w), math.log(hi_w * (1.0 + min(0.5, 2.0 * float(-p.real / abs(p)))))
-        r = 0.5 * (math.sqrt(5.0) - 1.0)
-        c, d = b - r * (b - a), a + r * (b - a)
-        fc, fd = sig(c), sig(d)
-        for _ in range(steps):
-            if fc[0] >= fd[0]:
-                b, d, fd = d, c, fc
-                c = b - r * (b - a)
-                fc = sig(c)
-            else:
-                a, c, fc = c, d, fd
-                d = a + r * (b - a)
-                fd = sig(d)
-        top, lw = (fc, c) if fc[0] >= fd[0] else (fd, d)
-        if best is None or top[0] > best[0]:
-            best = (top[0], float(math.exp(lw)), top[2])
-    return best if best is not None and best[0] > gamma else None
 
 
 def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
@@ -562,12 +499,19 @@ def _unstable(data, approx: System, alpha: float, t0: float, opts: CertifyOption
                           f"unstable: an eigenvalue with positive real part was proven "
                           f"(spectral abscissa ~ {alpha:.3g})", stability_proof="eigenvalue "
                           "enclosure", gamma_hat=math.inf, exact_system=data)
-    if proven is None and data[0].nrows() <= _EXACT_DET_STATES and data[0].det() == 0:
-        return GammaBound(False, False, None, None, math.nan, "none",
-                          time.perf_counter() - t0,
-                          "not stable: det(A) = 0 exactly, so A has the eigenvalue 0 on the "
-                          "imaginary axis", stability_proof="exact zero eigenvalue",
-                          gamma_hat=math.inf, exact_system=data)
+    if proven is None and data[0].nrows() <= _EXACT_STATES:
+        if exact.routh_hurwitz(data[0]):
+            return GammaBound(False, True, None, None, math.nan, "none",
+                              time.perf_counter() - t0,
+                              f"not certified: stability proven exactly (Routh-Hurwitz), but the "
+                              f"floating-point eigenvalues (largest real part {alpha:.3g}) gave "
+                              "no norm estimate to certify from (defective or clustered "
+                              "eigenvalues near the axis)", stability_proof=_ROUTH,
+                              gamma_hat=math.inf, exact_system=data)
+        return GammaBound(False, False, None, None, math.nan, "none", time.perf_counter() - t0,
+                          "not stable: the exact Routh-Hurwitz criterion fails (an eigenvalue "
+                          "with a nonnegative real part, possibly on the imaginary axis)",
+                          stability_proof=_ROUTH, gamma_hat=math.inf, exact_system=data)
     if proven is False:
         return GammaBound(False, True, None, None, math.nan, "none", elapsed,
                           f"not certified: every eigenvalue was proven to have a negative real "

@@ -76,6 +76,7 @@ __all__ = [
     "exact_sum",
     "gain_lower_bound",
     "proven_unstable",
+    "routh_hurwitz",
     "float_below",
 ]
 
@@ -459,3 +460,34 @@ def proven_unstable(A: fmpq_mat, prec: int = DEFAULT_PREC, max_states: int = 150
         if all(e.real < 0 for e in eig):
             return False
         return None
+
+
+def routh_hurwitz(A: fmpq_mat) -> bool:
+    """Exactly: is every eigenvalue of the rational matrix ``A`` in the open left half plane?
+
+    The Routh-Hurwitz criterion on the exact characteristic polynomial ``a_0 s^n + a_1 s^{n-1}
+    + ... + a_n`` (``a_0 = 1``): ``A`` is Hurwitz if and only if every entry of the first
+    column of the Routh array is positive (E. J. Routh, "A Treatise on the Stability of a Given
+    State of Motion", 1877; K. Ogata, "Modern Control Engineering", section 5-6). Rational
+    arithmetic throughout, so the answer is a proof either way -- also for defective or
+    clustered eigenvalues and eigenvalues on the imaginary axis, where eigenvalue enclosures
+    cannot decide. The cost grows quickly with the size and the bit length of the entries:
+    the certifier uses it up to a few tens of states.
+    """
+    n = A.nrows()
+    if n == 0:
+        return True
+    coeffs = A.charpoly().coeffs()          # constant term first
+    a = [coeffs[k] for k in range(n, -1, -1)]
+    width = (n + 2) // 2
+    prev = a[0::2] + [fmpq(0)] * (width - len(a[0::2]))
+    cur = a[1::2] + [fmpq(0)] * (width - len(a[1::2]))
+    if not prev[0] > 0:
+        return False
+    for _ in range(n):
+        if not cur[0] > 0:
+            return False
+        nxt = [(cur[0] * prev[j + 1] - prev[0] * cur[j + 1]) / cur[0]
+               for j in range(width - 1)] + [fmpq(0)]
+        prev, cur = cur, nxt
+    return True

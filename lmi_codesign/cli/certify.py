@@ -41,7 +41,8 @@ def register(subparsers) -> None:
     p.add_argument("--target-rtol", type=float, default=1e-6,
                    help="aim for gamma_hi/gamma_lo - 1 <= this (default 1e-6)")
     p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
-                   help="time budget of the upper-bound search")
+                   help="safety stop of the certification (default none: candidate budgets "
+                        "decide); checked inside the search, the result says when it stopped")
     p.set_defaults(func=run)
 
 

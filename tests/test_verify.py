@@ -294,14 +294,20 @@ def test_verify_module_imports_only_allowed_modules():
                 assert node.level == 1 and (node.module in ALLOWED_LOCAL or (
                     node.module is None and {a.name for a in node.names} <= ALLOWED_LOCAL)), \
                     ast.dump(node)
-    for dep in ("exact.py", "format.py"):
+    stdlib = {"__future__", "contextlib", "typing", "pathlib", "hashlib", "json", "math", "re",
+              "numbers"}
+    for dep in ("exact.py", "format.py", "../strictread.py"):
         src = ast.parse((VERIFY_PY.parent / dep).read_text())
         for node in ast.walk(src):
             if isinstance(node, ast.ImportFrom) and node.level:
-                assert node.module in (None, "errors") and node.level <= 2, ast.dump(node)
-            if isinstance(node, ast.ImportFrom) and node.level == 0:
-                assert node.module.split(".")[0] in {"__future__", "contextlib", "typing",
-                                                     "numpy", "scipy", "flint", "pathlib"}
+                assert node.module in (None, "errors", "strictread") and node.level <= 2, \
+                    ast.dump(node)
+                if node.module is None:
+                    assert {a.name for a in node.names} <= {"strictread"}, ast.dump(node)
+            names = ([node.module] if isinstance(node, ast.ImportFrom) and node.level == 0
+                     else [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            for name in names:   # no scipy: the verifier process loads numpy and flint only
+                assert name.split(".")[0] in stdlib | {"numpy", "flint"}, (dep, name)
 
 
 def test_importing_verifier_pulls_no_solver_or_certifier():

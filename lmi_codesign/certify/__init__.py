@@ -11,8 +11,9 @@
   interval (verified covering by robust bounded-real inequalities, :mod:`.robust`), checked
   independently by :mod:`.verify_robust`;
 * :mod:`.verify` -- the independent checker of a certificate file. It imports only numpy,
-  scipy, python-flint, :mod:`.format` and :mod:`.exact`; this package therefore loads its other
-  modules lazily, so that ``import lmi_codesign.certify.verify`` pulls in nothing else.
+  python-flint, :mod:`.format`, :mod:`.exact` and :mod:`lmi_codesign.strictread`; this package
+  (like the top-level one) therefore loads its other modules lazily, so that
+  ``import lmi_codesign.certify.verify`` pulls in nothing else (no scipy).
 """
 
 from __future__ import annotations

@@ -228,3 +228,14 @@ def test_verifier_process_loads_only_numpy_flint_and_verifier_modules(module):
                "lmi_codesign.certify.format", "lmi_codesign.certify.verify",
                "lmi_codesign.certify.verify_robust", "lmi_codesign.certify.robust_exact"}
     assert set(own) <= allowed, sorted(set(own) - allowed)
+
+
+def test_robust_certificate_with_a_dynamic_controller_verifies():
+    # the pieces' P are of the closed loop's order (plant + controller states), checked when
+    # the document is decoded
+    plant, _ = _first_order()
+    K = System([[-10.0]], [[1.0]], [[-5.0]], [[0.0]], ["y"], ["u"], name="K_lag")
+    rc = certify_robust({"ch": plant}, K, "a", (1.0, 3.0))
+    doc = rc.to_dict()
+    assert doc["channels"][0]["pieces"][0]["P_terms"][0]["rows"] == 2
+    assert verify_robust_document(doc).verified

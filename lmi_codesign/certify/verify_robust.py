@@ -101,7 +101,8 @@ def _sample(s: Any, where: str, m: int) -> dict[str, Any]:
             "v": _vector(s, "v_real", where, m) + 1j * _vector(s, "v_imag", where, m)}
 
 
-def _channel(ch: Any, where: str) -> dict[str, Any]:
+def _channel(ch: Any, where: str, nk: int) -> dict[str, Any]:
+    """One channel, decoded; ``nk``: the controller's order (the loop has plant + nk states)."""
     fmt.members(ch, where, _CHANNEL)
     out: dict[str, Any] = {"name": fmt.decode_label(ch["name"], f"{where}.name")}
     plant = _plant(ch, f"{where}.plant")
@@ -117,7 +118,7 @@ def _channel(ch: Any, where: str) -> dict[str, Any]:
     pieces = ch["pieces"]
     if not isinstance(pieces, list) or not pieces:
         raise fmt.UnreadableCertificate(f"{where}.pieces: expected a non-empty list")
-    n = plant["A"].shape[0]
+    n = plant["A"].shape[0] + nk
     out["pieces"] = [_piece(p, f"{where}.pieces[{i}]", k, n) for i, p in enumerate(pieces)]
     samples = ch["lower_bounds"]
     if not isinstance(samples, list):
@@ -156,7 +157,8 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
     chans = doc["channels"]
     if not isinstance(chans, list) or not chans:
         raise fmt.UnreadableCertificate("channels: expected a non-empty list")
-    out["channels"] = [_channel(ch, f"channels[{j}]") for j, ch in enumerate(chans)]
+    nk = out["controller"]["a"].shape[0]
+    out["channels"] = [_channel(ch, f"channels[{j}]", nk) for j, ch in enumerate(chans)]
     names = [c["name"] for c in out["channels"]]
     if len(set(names)) != len(names):
         raise fmt.UnreadableCertificate(f"channels: expected distinct channel names, found "

@@ -16,7 +16,7 @@ import argparse
 import numpy as np
 
 from lmi_codesign.io import write_plant
-from lmi_codesign.models import build_elmo
+from lmi_codesign.models import build_elmo, summarize
 
 
 def figures_table() -> str:
@@ -24,7 +24,7 @@ def figures_table() -> str:
             f"{'f1 clamped':>10} {'anti Hz':>8} {'I_G kg m2':>10} {'mass kg':>8}"]
     for variant in ("tabulated", "calibrated"):
         for n in range(1, 6):
-            s = build_elmo(segments=n, variant=variant).summary()
+            s = summarize(build_elmo(segments=n, variant=variant))
             f = s.flexible_frequencies_hz
             rows.append(f"{variant:<11}{n:>2} {s.n_states:>6} {s.ei_factor:7.4f} {f[0]:8.4f} "
                         f"{f[1]:8.4f} {s.clamped_hub_first_frequency_hz:10.4f} "
@@ -40,7 +40,7 @@ def main() -> None:
     args = ap.parse_args()
 
     model = build_elmo()
-    print(model.summary().format())
+    print(summarize(model).format())
     print("\nFigures for N = 1..5 (payload 60 kg, patches modelled, 4 modes + static "
           "augmentation per segment):")
     print(figures_table())

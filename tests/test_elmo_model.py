@@ -21,6 +21,7 @@ from lmi_codesign.cli import main
 from lmi_codesign.errors import ChannelError, ModelError
 from lmi_codesign.io import read_plant
 from lmi_codesign.models.elmo import ElmoConfig, build_elmo, mast_section
+from lmi_codesign.models.elmo_summary import summarize
 from lmi_codesign.models.piezo import PiezoPatch
 
 Ls, ms, RHO = 4.06, 2.737, 2.737 / 4.06
@@ -132,7 +133,7 @@ def test_tip_misalignment_compliance_with_patch_zones_is_analytic():
 
 
 def test_piezo_static_authority_matches_check_values_and_beam_theory(tab):
-    s = tab.summary()
+    s = summarize(tab)
     auth = np.array(s.patch["tip_authority"])
     np.testing.assert_allclose(np.abs(auth) * 1e6, [0.63, 0.42, 0.21], atol=0.006)  # TITOP.md 2
     p = PiezoPatch(0.0)
@@ -230,7 +231,7 @@ def test_mass_outside_range_on_an_existing_model_raises(tab):
 
 
 def test_summary_lists_ours_beside_the_paper(tab):
-    s = tab.summary()
+    s = summarize(tab)
     d = s.to_dict()
     assert d["flexible_frequencies_hz"] == sorted(d["flexible_frequencies_hz"])
     assert d["paper"]["first_flexible_mode_hz"] == 0.62
@@ -284,3 +285,69 @@ def test_channel_selection_duplicates_shared_signals_and_convenience_builders(ta
     assert q.parameters[0].name == "payload_mass" and len(q.u) == 3
     with pytest.raises(ChannelError, match="twice"):
         tab.plant(["T_tip", "T_tip"], ["T_hub"], ["y_tip"], ["theta"])
+
+
+# ---------------------------------------------------------------- damping model (issue: v2)
+@pytest.mark.parametrize("variant", ["tabulated", "calibrated"])
+def test_assembled_damping_puts_the_ratio_on_every_free_floating_mode(variant):
+    """Classical modal damping: |lambda| of the damped modes equals the undamped assembled
+    frequency and every ratio is the configured one at the nominal mass (analytic property of
+    C_a = 2 xi M V Lambda^(1/2) V' M); other masses of the range stay close to it."""
+    from lmi_codesign.models.damping import modal_frequencies_and_damping
+
+    damped = build_elmo(variant=variant, damping=0.005)
+    undamped = build_elmo(variant=variant, damping=0.0)
+    f_d, z_d = modal_frequencies_and_damping(damped.acceleration_system(60.0).A)
+    lam0 = np.linalg.eigvals(undamped.acceleration_system(60.0).A)
+    f_0 = np.sort(np.abs(lam0[lam0.imag > 0])) / (2 * np.pi)
+    np.testing.assert_allclose(f_d, f_0, rtol=1e-8)
+    np.testing.assert_allclose(z_d, 0.005, rtol=1e-6)
+    _, z70 = modal_frequencies_and_damping(damped.acceleration_system(70.0).A)
+    assert np.all(np.abs(z70 - 0.005) < 0.0005)          # a fixed C_a on a heavier payload
+
+
+def test_component_damping_leaves_the_assembled_modes_lighter():
+    """The old model (0.5 % on the clamped segment modes): the first assembled mode gets only
+    ~0.04 % (the figure that motivated the assembled default)."""
+    from lmi_codesign.models.damping import modal_frequencies_and_damping
+
+    comp = build_elmo(variant="calibrated", damping_model="component")
+    _, z = modal_frequencies_and_damping(comp.acceleration_system(60.0).A)
+    assert 2e-4 < z[0] < 6e-4
+
+
+def test_assembled_damping_keeps_the_kinematics_of_the_ports():
+    """The damping force enters through eta'', so theta_ddot stays the derivative of
+    theta_dot, and the LFR closed at a mass equals the direct rebuild at that mass."""
+    model = build_elmo(variant="calibrated")
+    sys = model.closed_system(66.0)
+    H = [sys.evaluate(s) for s in (0.3j + 0.05, 2.0j)]
+    it, itd, itdd = sys.output_index(["theta", "theta_dot", "theta_ddot"])
+    for s, h in zip((0.3j + 0.05, 2.0j), H):
+        np.testing.assert_allclose(h[itdd], s * h[itd], rtol=1e-9, atol=1e-14)
+        np.testing.assert_allclose(h[itd], s * h[it], rtol=1e-9, atol=1e-14)
+    direct = model.direct_system(66.0)
+    for s in (0.7j, 5.0j + 0.1):
+        np.testing.assert_allclose(sys.evaluate(s), direct.evaluate(s), rtol=1e-7, atol=1e-12)
+
+
+def test_mass_normalization_is_the_papers():
+    """delta = 0 at the nominal 60 kg, delta = 1 at 70 kg (paper Sec. 2.3: 0 is the nominal,
+    payload expected around 60 kg, range [60, 70] kg); below 60 kg is refused."""
+    model = build_elmo()
+    p = model.parameter
+    assert (p.nominal, p.scale) == (60.0, 10.0)
+    assert p.to_delta(60.0) == 0.0 and p.to_delta(70.0) == 1.0
+    with pytest.raises(ModelError, match="outside"):
+        model.closed_system(59.0)
+    with pytest.raises(ModelError, match="nominal"):
+        ElmoConfig(nominal_mass=75.0)
+
+
+def test_summary_lists_modes_damping_and_hub_zero():
+    s = summarize(build_elmo(variant="calibrated")).to_dict()
+    assert s["damping_model"] == "assembled"
+    assert s["first_mode_hz"] == pytest.approx(0.62, abs=5e-4)
+    assert s["first_mode_damping"] == pytest.approx(0.005, rel=1e-6)
+    assert s["hub_zeros"][0]["frequency_hz"] == pytest.approx(0.1225, abs=2e-3)  # ELMO check
+    assert 0 < s["hub_zeros"][0]["damping"] < 0.005

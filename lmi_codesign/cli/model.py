@@ -23,6 +23,7 @@ import logging
 
 from ..io import write_plant
 from ..models.elmo import STRATEGIES, build_elmo
+from ..models.elmo_summary import summarize
 
 __all__ = ["register", "run_elmo"]
 
@@ -61,7 +62,10 @@ def register(subparsers) -> None:
                    help="clamped modes kept per segment, or 'all' (default 4, with static "
                         "augmentation)")
     e.add_argument("--damping", type=float, default=0.005,
-                   help="modal damping ratio of the segment modes (default 0.005)")
+                   help="modal damping ratio (default 0.005)")
+    e.add_argument("--damping-model", choices=("assembled", "component"), default="assembled",
+                   help="where the damping sits: on the assembled free-floating modes at the "
+                        "nominal 60 kg (default) or on the clamped segment modes")
     e.add_argument("--patch-position", type=float, default=0.0,
                    help="start of each segment's patch from the segment root, m (default 0)")
     e.add_argument("--bare-mast", action="store_true",
@@ -79,13 +83,14 @@ def register(subparsers) -> None:
 def run_elmo(args: argparse.Namespace) -> int:
     """Build ELMO from the parsed options, print the summary, optionally export the plant."""
     options = dict(segments=args.segments, variant=args.variant, modes=args.modes,
-                   damping=args.damping, patch_position=args.patch_position,
+                   damping=args.damping, damping_model=args.damping_model,
+                   patch_position=args.patch_position,
                    patch_stiffness=not args.bare_mast, patch_mass=not args.bare_mast,
                    hub=args.hub)
     if args.mass is not None:
         options["payload_mass"] = args.mass
     model = build_elmo(**options)
-    summary = model.summary()
+    summary = summarize(model)
     if args.json:
         print(json.dumps(summary.to_dict(), indent=1))
     else:

@@ -17,7 +17,7 @@ from .assembly import Assembly, build_chain
 from .channels import make_plant
 from .elmo import (STRATEGIES, ElmoConfig, ElmoModel, build_elmo, calibrate_ei_factor,
                    elmo_plant, elmo_system)
-from .elmo_summary import ElmoSummary
+from .elmo_summary import ElmoSummary, summarize
 from .fe import BeamMesh, BeamSection, FrameModel, element_matrices
 from .piezo import PiezoPatch
 from .ports import Port, Substructure
@@ -30,6 +30,7 @@ __all__ = [
     "PiezoPatch", "BeamSegment", "TitopOptions", "ClampedModes", "clamped_modes",
     "titop_segment", "RigidHub", "hub_block", "Payload", "payload_block", "attitude_integrator",
     "kinematic_transport", "frame_rotation", "Port", "Substructure", "Assembly", "build_chain",
-    "make_plant", "ElmoConfig", "ElmoModel", "ElmoSummary", "build_elmo", "elmo_system",
+    "make_plant", "ElmoConfig", "ElmoModel", "ElmoSummary", "summarize", "build_elmo",
+    "elmo_system",
     "elmo_plant", "calibrate_ei_factor", "STRATEGIES",
 ]

@@ -30,14 +30,21 @@ Data choices (each is also listed by :meth:`ElmoModel.summary`):
   F``, 0.63/0.42/0.21 um/V). The bare-mast check values (f1 = 0.4351 Hz, the rigid mass matrix,
   6.2350e-2 m/N) are those of ``patch_stiffness=False, patch_mass=False``.
 * **Patch position**: at the root of each segment (x = 0 to 80 mm), configurable.
-* **Damping**: modal damping ratio 0.005 on every clamped segment mode (not in the paper).
+* **Damping** (not in the paper): ratio ``damping`` = 0.005 placed by ``damping_model``:
+  ``"assembled"`` (default) on every free-floating mode of the assembled spacecraft at the
+  nominal payload mass (classical modal damping, :mod:`.damping`; the usual assumption when no
+  data are given), or ``"component"`` on every clamped segment mode, which leaves the assembled
+  modes far lighter (~0.04 % on the first bending mode).
 * **Modes**: 4 clamped modes per segment plus static augmentation (3 attachment vectors at Q and
   1 patch shape), which keeps the first three assembled frequencies within 1e-5 of the full
   FE model (the first two within 1e-6) with 16 states per segment instead of 66; ``modes =
   None`` keeps all FE modes.
 * **Misalignment spec**: 0.08 deg and 17 mm (the paper's "5 arcsec" is a typo, ``ELMO.md``
   flag 4).
-* **Payload**: point mass at the mast tip (J_t = 0), LFR nominal 65 kg, scale 5 kg.
+* **Payload**: point mass at the mast tip (J_t = 0). LFR normalization as the paper states it
+  (Sec. 2.3: "value 0 indicating the nominal value", payload "expected around 60 kg", range
+  [60, 70] kg): ``delta = 0`` at the nominal ``nominal_mass`` = 60 kg and ``delta = 1`` at 70 kg
+  (scale 10 kg); ``delta < 0`` (below 60 kg) lies outside the design range and is refused.
 
 Signals of the full system (SI units; hub frame, x along the mast, y lateral).
 
@@ -91,6 +98,7 @@ from ..plants import Plant, PlantParameter
 from ..systems import System, connect
 from .assembly import Assembly, build_chain
 from .channels import make_plant
+from .damping import assembled_modes, damper_block, damping_matrix
 from .fe import BeamSection, FrameModel
 from .piezo import PiezoPatch
 from .rigid import (Payload, RigidHub, attitude_integrator, hub_block, kinematic_transport,
@@ -174,9 +182,17 @@ class ElmoConfig:
     payload_mass : float
         Payload mass used by the summary and by closed plants [kg]; must lie in ``mass_range``.
     mass_range : (float, float)
-        Range of the payload-mass LFR parameter [kg] (nominal = midpoint, scale = half-range).
+        Design range of the payload mass [kg] ([60, 70], the paper's Table 1).
+    nominal_mass : float
+        Payload mass at ``delta = 0`` [kg] (60, the paper's expected mass); must lie in
+        ``mass_range``. The LFR scale is the larger distance to an end of the range, so
+        ``delta`` spans ``[-1, 1]`` over ``[nominal - scale, nominal + scale]`` and the design
+        range is a sub-interval (``[0, 1]`` by default).
     damping : float
-        Modal damping ratio of the clamped segment modes.
+        Modal damping ratio (see ``damping_model``).
+    damping_model : {"assembled", "component"}
+        Where the damping sits: on the assembled free-floating modes at ``nominal_mass``
+        (default) or on the clamped segment modes.
     modes : int or None
         Clamped modes kept per segment (None = all FE modes).
     static_augmentation : bool
@@ -202,7 +218,9 @@ class ElmoConfig:
     variant: str = "tabulated"
     payload_mass: float = 60.0
     mass_range: tuple[float, float] = PAYLOAD_RANGE
+    nominal_mass: float = PAPER["payload_expected_kg"]
     damping: float = 0.005
+    damping_model: str = "assembled"
     modes: int | None = 4
     static_augmentation: bool = True
     elements_per_segment: int = 10
@@ -224,6 +242,9 @@ class ElmoConfig:
         if self.variant not in ("tabulated", "calibrated"):
             raise ModelError(f"ELMO: variant must be 'tabulated' or 'calibrated', found "
                              f"{self.variant!r}")
+        if self.damping_model not in ("assembled", "component"):
+            raise ModelError(f"ELMO: damping_model must be 'assembled' or 'component', found "
+                             f"{self.damping_model!r}")
         if self.hub not in ("free", "clamped"):
             raise ModelError(f"ELMO: hub must be 'free' or 'clamped', found {self.hub!r}")
         lo, hi = (float(v) for v in self.mass_range)
@@ -235,6 +256,11 @@ class ElmoConfig:
             raise ModelError(f"ELMO: payload mass {m} kg is outside its declared range "
                              f"[{lo}, {hi}] kg")
         object.__setattr__(self, "payload_mass", m)
+        m0 = float(self.nominal_mass)
+        if not np.isfinite(m0) or not lo <= m0 <= hi:
+            raise ModelError(f"ELMO: nominal payload mass {m0} kg is outside the mass range "
+                             f"[{lo}, {hi}] kg")
+        object.__setattr__(self, "nominal_mass", m0)
         for name in ("target_frequency_hz", "calibration_mass", "eps33"):
             v = float(getattr(self, name))
             if not np.isfinite(v) or v <= 0:
@@ -261,7 +287,15 @@ class ElmoConfig:
 
     @property
     def options(self) -> TitopOptions:
-        return TitopOptions(self.modes, self.static_augmentation, self.damping)
+        """TITOP segment options (component damping only in the ``"component"`` model)."""
+        return TitopOptions(self.modes, self.static_augmentation,
+                            self.damping if self.damping_model == "component" else 0.0)
+
+    @property
+    def mass_scale(self) -> float:
+        """LFR scale of the payload mass [kg] (``mass = nominal_mass + scale * delta``)."""
+        lo, hi = self.mass_range
+        return max(hi - self.nominal_mass, self.nominal_mass - lo)
 
     @property
     def mast_length(self) -> float:
@@ -324,20 +358,68 @@ def calibrate_ei_factor(config: ElmoConfig) -> float:
     scaled; the patches' own stiffness is not. Cached per configuration.
     """
     key = replace(config, variant="tabulated", payload_mass=config.mass_range[0], hub="free",
-                  damping=0.0, modes=None)
+                  damping=0.0, damping_model="component", modes=None)
     return _calibrate(key)
 
 
 # ---------------------------------------------------------------- assembly
+def _segments(config: ElmoConfig, ei_factor: float, modal_force: bool):
+    return [titop_segment(config.segment(k, ei_factor), config.options, f"seg{k + 1}",
+                          modal_force=modal_force) for k in range(config.segments)]
+
+
+def _chain(config: ElmoConfig, ei_factor: float, *, lfr: bool, payload_mass: float, hub: str,
+           modal_force: bool) -> tuple[Assembly, list]:
+    segs = _segments(config, ei_factor, modal_force)
+    pay = payload_block(Payload(payload_mass), "payload",
+                        mass_range=config.mass_range if lfr else None,
+                        nominal=config.nominal_mass, scale=config.mass_scale)
+    asm = build_chain(hub_block(RigidHub(HUB_MASS, HUB_INERTIA, (ATTACHMENT,)), "hub",
+                                clamped=(hub == "clamped")), segs, pay, name="elmo")
+    return asm, segs
+
+
+def _modal_ports(segs) -> tuple[list[str], list[str], list[str], list[str], np.ndarray]:
+    """States ``Omega eta``, ``eta'``, modal-force inputs and rate outputs of all segments."""
+    disp, vel, forces, rates, om = [], [], [], [], []
+    for seg in segs:
+        md = seg.metadata["modal"]
+        nm = seg.system.name
+        for i in range(md.n_modes):
+            disp.append(f"{nm}.weta{i + 1}")
+            vel.append(f"{nm}.eta{i + 1}_dot")
+            forces.append(f"{nm}.f{i + 1}")
+            rates.append(f"{nm}.rate{i + 1}")
+        om.extend(md.omega)
+    return disp, vel, forces, rates, np.array(om)
+
+
+@lru_cache(maxsize=16)
+def _assembled_damping(config: ElmoConfig, ei_factor: float) -> np.ndarray:
+    """Damping matrix ``C_a`` of the assembled modes at the nominal mass (:mod:`.damping`)."""
+    asm, segs = _chain(config, ei_factor, lfr=False, payload_mass=config.nominal_mass,
+                       hub=config.hub, modal_force=True)
+    disp, vel, forces, rates, om = _modal_ports(segs)
+    und = asm.build({f: f for f in forces}, {r: r for r in rates}, name="elmo_undamped")
+    modes = assembled_modes(und, disp, vel, forces, om)
+    C = damping_matrix(modes, config.damping)
+    C.setflags(write=False)
+    return C
+
+
 def _assemble(config: ElmoConfig, ei_factor: float, *, lfr: bool, payload_mass: float,
               hub: str) -> System:
     N = config.segments
-    opts = config.options
-    segs = [titop_segment(config.segment(k, ei_factor), opts, f"seg{k + 1}") for k in range(N)]
-    pay = payload_block(Payload(payload_mass), "payload",
-                        mass_range=config.mass_range if lfr else None)
-    asm = build_chain(hub_block(RigidHub(HUB_MASS, HUB_INERTIA, (ATTACHMENT,)), "hub",
-                                clamped=(hub == "clamped")), segs, pay, name="elmo")
+    assembled = config.damping_model == "assembled" and config.damping > 0
+    asm, segs = _chain(config, ei_factor, lfr=lfr, payload_mass=payload_mass, hub=hub,
+                       modal_force=assembled)
+    if assembled:
+        _, _, forces, rates, _ = _modal_ports(segs)
+        block, links = damper_block(_assembled_damping(replace(config, hub=hub), ei_factor),
+                                    rates, forces)
+        asm.add(block)
+        for out, inp in links:
+            asm.link(out, inp)
     asm.add(attitude_integrator("att"))
     asm.link("hub.a_G[t]", "att.alpha")
     tip = f"seg{N}"
@@ -511,10 +593,6 @@ class ElmoModel:
         return Plant(p.system, p.w, p.u, p.z, p.y, p.w_delta, p.z_delta, p.parameters,
                      {**p.metadata, "strategy": strategy})
 
-    def summary(self) -> "ElmoSummary":  # noqa: F821
-        """The model summary (:class:`~.elmo_summary.ElmoSummary`)."""
-        from .elmo_summary import summarize
-        return summarize(self)
 
 
 def build_elmo(config: ElmoConfig | None = None, **options) -> ElmoModel:
@@ -536,8 +614,7 @@ def build_elmo(config: ElmoConfig | None = None, **options) -> ElmoModel:
         config = replace(config, **options)
     factor = 1.0 if config.variant == "tabulated" else calibrate_ei_factor(config)
     system = _assemble(config, factor, lfr=True, payload_mass=config.payload_mass, hub=config.hub)
-    lo, hi = config.mass_range
-    param = PlantParameter("payload_mass", 0.5 * (lo + hi), 0.5 * (hi - lo), MASS_INPUTS,
+    param = PlantParameter("payload_mass", config.nominal_mass, config.mass_scale, MASS_INPUTS,
                            MASS_OUTPUTS, "kg")
     return ElmoModel(config, system, param, factor)
 

@@ -8,25 +8,26 @@ for each difference (``ELMO.md``, data flags).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .elmo import (ATTACHMENT, EPS33_PAPER, PAPER, SEGMENT_LENGTH, SEGMENT_MASS, _assemble, elmo_fe_model,
-                   mast_section)
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .elmo import ElmoModel
+from .damping import modal_frequencies_and_damping
+from .elmo import (ATTACHMENT, EPS33_PAPER, PAPER, SEGMENT_LENGTH, SEGMENT_MASS, ElmoModel,
+                   _assemble, elmo_fe_model, mast_section)
 
 __all__ = ["ElmoSummary", "summarize"]
 
 
-def _zeros_hz(sys, inp: str, out: str) -> np.ndarray:
-    """Positive-frequency transmission zeros |z|/2pi of a SISO channel with nonzero D."""
+def _zeros(sys, inp: str, out: str) -> tuple[np.ndarray, np.ndarray]:
+    """Oscillatory transmission zeros of a SISO channel with nonzero D: ([Hz], damping)."""
     s = sys.subsystem([inp], [out])
     d = float(s.D[0, 0])
-    z = np.linalg.eigvals(s.A - s.B @ s.C / d)
-    return np.sort(np.abs(z[z.imag > 0])) / (2 * np.pi)
+    return modal_frequencies_and_damping(s.A - s.B @ s.C / d)
+
+
+def _modes(freq: np.ndarray, damp: np.ndarray, count: int) -> list[dict]:
+    return [{"frequency_hz": float(f), "damping": float(z)}
+            for f, z in zip(freq[:count], damp[:count])]
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,8 @@ class ElmoSummary:
     states_per_segment: int
     modes_per_segment: str
     damping: float
+    damping_model: str
+    nominal_mass: float
     mast_length: float
     EI: float
     EI_tabulated: float
@@ -51,6 +54,10 @@ class ElmoSummary:
     first_frequency_range_hz: tuple[float, float]
     clamped_hub_first_frequency_hz: float
     hub_antiresonances_hz: list[float]
+    modes: list[dict]
+    hub_zeros: list[dict]
+    first_mode_hz: float
+    first_mode_damping: float
     rigid_mass_matrix_G: list[list[float]]
     total_mass: float
     inertia_G: float
@@ -77,14 +84,19 @@ class ElmoSummary:
             f"(x{self.ei_factor:.4f} of tabulated {self.EI_tabulated:.4g}), EA = {self.EA:.4g} N",
             f"  states: {self.n_states} ({self.n_rigid_states} rigid: hub angle/rate double "
             f"integrator; {self.states_per_segment} per segment: {self.modes_per_segment}), "
-            f"modal damping {self.damping:g}",
-            "  flexible frequencies, free-floating [Hz]: "
-            + ", ".join(f"{v:.4f}" for v in f[:6]) + (" ..." if len(f) > 6 else ""),
+            f"modal damping {self.damping:g} on the "
+            + ("assembled modes" if self.damping_model == "assembled" else
+               "clamped segment modes"),
+            "  assembled free-floating modes at "
+            f"{self.payload_mass:g} kg [Hz (damping %)]: "
+            + ", ".join(f"{m['frequency_hz']:.4f} ({100 * m['damping']:.3g} %)"
+                        for m in self.modes[:6]) + (" ..." if len(self.modes) > 6 else ""),
             f"  first mode over the payload range {self.mass_range[0]:g}-{self.mass_range[1]:g}"
             f" kg: {self.first_frequency_range_hz[0]:.4f} - {self.first_frequency_range_hz[1]:.4f}"
             f" Hz; hub clamped: {self.clamped_hub_first_frequency_hz:.4f} Hz",
-            "  hub channel T_hub -> theta_ddot anti-resonances [Hz]: "
-            + ", ".join(f"{v:.4f}" for v in self.hub_antiresonances_hz[:3]),
+            "  hub channel T_hub -> theta_ddot zeros (anti-resonances) [Hz (damping %)]: "
+            + ", ".join(f"{z['frequency_hz']:.4f} ({100 * z['damping']:.3g} %)"
+                        for z in self.hub_zeros[:3]),
             f"  rigid mass matrix at G [x, y, theta] (total mass {self.total_mass:.2f} kg):",
         ]
         lines += ["    [" + ", ".join(f"{v:10.2f}" for v in row) + "]" for row in M]
@@ -109,7 +121,7 @@ class ElmoSummary:
         return "\n".join(lines)
 
 
-def summarize(model: "ElmoModel") -> ElmoSummary:
+def summarize(model: ElmoModel) -> ElmoSummary:
     """Compute the :class:`ElmoSummary` of a model."""
     cfg = model.config
     N, m = cfg.segments, cfg.payload_mass
@@ -119,7 +131,9 @@ def summarize(model: "ElmoModel") -> ElmoSummary:
     f_lo, f_hi = model.flexible_frequencies(lo)[0], model.flexible_frequencies(hi)[0]
     fe_clamped, _ = elmo_fe_model(cfg, model.ei_factor, m, clamped=True)
     f_cl = float(fe_clamped.frequencies(count=1)[0][0])
-    anti = _zeros_hz(acc, "T_hub", "theta_ddot") if cfg.hub == "free" else np.zeros(0)
+    mf, mz = modal_frequencies_and_damping(acc.A)
+    zf, zz = (_zeros(acc, "T_hub", "theta_ddot") if cfg.hub == "free"
+              else (np.zeros(0), np.zeros(0)))
     M = model.rigid_mass_matrix(m)
     clamped = _assemble(cfg, model.ei_factor, lfr=False, payload_mass=m, hub="clamped")
     keep = [i for i, s in enumerate(clamped.states) if not s.startswith("att.")]
@@ -170,10 +184,18 @@ def summarize(model: "ElmoModel") -> ElmoSummary:
         + f" (bare-mast first mode: {f_bare:.4f} Hz)",
         "misalignment spec: 0.08 deg = 17 mm at the tip of the 12.18 m mast (the paper's "
         "'5 arcsec' is inconsistent with 0.08 deg = 288 arcsec)",
-        f"damping: modal ratio {cfg.damping:g} on every clamped segment mode (not in the paper)",
-        "payload: point mass at the mast tip; LFR parameter payload_mass, nominal "
-        f"{model.parameter.nominal:g} kg, scale {model.parameter.scale:g} kg, delta repeated "
-        "twice (x and y)",
+        (f"damping (not in the paper): ratio {cfg.damping:g} on every assembled free-floating "
+         f"mode at the nominal {cfg.nominal_mass:g} kg (classical modal damping; at "
+         f"{hi:g} kg the first mode has {100 * _first_damping(model, hi):.3g} %)"
+         if cfg.damping_model == "assembled" else
+         f"damping (not in the paper): ratio {cfg.damping:g} on every clamped segment mode; "
+         f"the assembled modes are lighter (first mode {100 * mz[0]:.3g} %)"),
+        "payload: point mass at the mast tip; LFR parameter payload_mass, delta = 0 at the "
+        f"nominal {model.parameter.nominal:g} kg (the paper's expected mass), scale "
+        f"{model.parameter.scale:g} kg (delta = 1 at {model.parameter.high:g} kg), delta "
+        "repeated twice (x and y); design range "
+        f"[{lo:g}, {hi:g}] kg = delta in [{model.parameter.to_delta(lo):g}, "
+        f"{model.parameter.to_delta(hi):g}]",
         "hub: free-floating; theta and theta_dot integrate the hub angular acceleration (rigid-"
         "body double integrator, two poles at 0)" if cfg.hub == "free" else
         "hub: clamped (cantilevered mast)",
@@ -182,11 +204,14 @@ def summarize(model: "ElmoModel") -> ElmoSummary:
         variant=cfg.variant, segments=N, payload_mass=m, mass_range=(lo, hi),
         n_states=model.system.n_states, n_rigid_states=len(model.rigid_states),
         states_per_segment=len(seg_states), modes_per_segment=modes_txt, damping=cfg.damping,
+        damping_model=cfg.damping_model, nominal_mass=cfg.nominal_mass,
         mast_length=cfg.mast_length, EI=sec.EI, EI_tabulated=mast_section().EI,
         ei_factor=model.ei_factor, EA=sec.EA, flexible_frequencies_hz=[float(v) for v in freqs],
         first_frequency_range_hz=(float(f_lo), float(f_hi)),
         clamped_hub_first_frequency_hz=f_cl,
-        hub_antiresonances_hz=[float(v) for v in anti],
+        hub_antiresonances_hz=[float(v) for v in zf],
+        modes=_modes(mf, mz, 12), hub_zeros=_modes(zf, zz, 6),
+        first_mode_hz=float(mf[0]), first_mode_damping=float(mz[0]),
         rigid_mass_matrix_G=M.tolist(), total_mass=float(M[0, 0]), inertia_G=float(M[2, 2]),
         tip_compliance_clamped=compliance, tip_budget_m=float(budget),
         patch={"actuation_gain": patch.actuation_gain,
@@ -197,3 +222,7 @@ def summarize(model: "ElmoModel") -> ElmoSummary:
                "eps33": cfg.eps33, "charge_per_volt_dc": q_dc, "tip_authority": authority,
                "stiffness_modelled": cfg.patch_stiffness, "mass_modelled": cfg.patch_mass},
         paper=dict(PAPER), notes=notes)
+
+
+def _first_damping(model: ElmoModel, mass: float) -> float:
+    return float(modal_frequencies_and_damping(model.acceleration_system(mass).A)[1][0])

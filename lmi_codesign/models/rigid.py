@@ -156,15 +156,18 @@ class Payload:
 
 def payload_block(payload: Payload, name: str = "payload", *,
                   mass_range: tuple[float, float] | None = None,
-                  parameter_name: str = "payload_mass") -> Substructure:
+                  parameter_name: str = "payload_mass", nominal: float | None = None,
+                  scale: float | None = None) -> Substructure:
     """Inverse dynamics of the payload, optionally with its mass as an LFR parameter.
 
     Inputs ``{name}.a_P[.]`` (acceleration of the attachment point) and ``{name}.W_ext[.]``
     (external wrench on the payload, reduced at the attachment point); output
     ``{name}.W_P[.]`` (wrench of the payload on its parent). Port ``P`` (upstream).
 
-    With ``mass_range = (lo, hi)`` the block is realized at the nominal mass
-    ``M0 = (lo + hi) / 2`` with half-range ``dM = (hi - lo) / 2`` and has the parameter channels
+    With ``mass_range = (lo, hi)`` the block is realized at the nominal mass ``M0`` (``nominal``,
+    default the midpoint) with scale ``dM`` (``scale``, default the larger distance from ``M0``
+    to an end of the range, so that ``[lo, hi]`` lies in ``M0 + dM [-1, 1]``) and has the
+    parameter channels
     ``{name}.w_m[x|y]`` (inputs) and ``{name}.z_m[x|y]`` (outputs), described by the
     :class:`PlantParameter` in ``metadata["parameter"]`` (``delta`` repeated twice). The mass of
     ``payload`` must lie in the range; its normalized value is ``metadata["delta"]``.
@@ -191,7 +194,11 @@ def payload_block(payload: Payload, name: str = "payload", *,
         if not lo - 1e-12 * hi <= payload.mass <= hi * (1 + 1e-12):
             raise ModelError(f"payload {name!r}: mass {payload.mass} kg is outside its declared "
                              f"range [{lo}, {hi}] kg")
-        M0, dM = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        M0 = 0.5 * (lo + hi) if nominal is None else float(nominal)
+        dM = max(hi - M0, M0 - lo) if scale is None else float(scale)
+        if not (lo <= M0 <= hi and np.isfinite(dM) and dM >= max(hi - M0, M0 - lo) > 0):
+            raise ModelError(f"payload {name!r}: nominal {M0} kg and scale {dM} kg do not cover "
+                             f"the range [{lo}, {hi}] kg with |delta| <= 1")
         sq = np.sqrt(dM)
         D0 = M0 * E.T @ E + J_part
         wn = [f"{name}.w_m[{a}]" for a in AXES[:2]]

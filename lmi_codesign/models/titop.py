@@ -305,7 +305,7 @@ def clamped_modes(segment: BeamSegment, options: TitopOptions = TitopOptions()) 
 
 
 def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
-                  name: str = "seg") -> Substructure:
+                  name: str = "seg", *, modal_force: bool = False) -> Substructure:
     """The (actuated) TITOP model of a beam segment as a :class:`Substructure`.
 
     Signals (``k`` = 1..n_patches; components ``[x]``, ``[y]``, ``[t]`` in the segment frame):
@@ -317,6 +317,12 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
       (bridged charge ``Q - C_S v = Phi_v' eta``: no feedthrough, for charge feedback without
       an algebraic loop), ``{name}.d_Q[.]`` (strain-only displacement of Q relative to the
       clamp frame at P, ``Phi_Q eta``).
+    * with ``modal_force=True`` also inputs ``{name}.f{i}`` (a generalized force on modal
+      coordinate ``i``, entering the modal equation beside ``Phi_Q' W_Q - L_P a_P``) and outputs
+      ``{name}.rate{i}`` (the modal velocity ``eta_i'``): the ports through which an assembly
+      closes a damping law on the *assembled* modes (:func:`lmi_codesign.models.damping.
+      assembled_damping`). The force reaches ``a_Q`` and ``W_P`` through ``eta''`` like every
+      other modal load, so the accelerations stay the derivatives of the velocities.
 
     States ``{name}.weta{i}`` (``omega_i eta_i``: modal displacement scaled by the mode's
     frequency, so that the realization stays well conditioned) and ``{name}.eta{i}_dot``
@@ -338,36 +344,40 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
     ZOm = np.diag(2.0 * options.damping * w)
     Z0 = np.zeros((n, n))
     A = np.block([[Z0, Om], [-Om, -ZOm]])
-    Bacc = np.hstack([md.Phi_Q.T, -md.L_P, md.Phi_v])          # rows of eta''
-    B = np.vstack([np.zeros((n, 6 + npz)), Bacc])
+    nf = n if modal_force else 0
+    Bacc = np.hstack([md.Phi_Q.T, -md.L_P, md.Phi_v, np.eye(n)[:, :nf]])   # rows of eta''
+    nu = 6 + npz + nf
+    B = np.vstack([np.zeros((n, nu)), Bacc])
     Cacc = np.hstack([-Om, -ZOm])                               # eta'' = Cacc x + Bacc u
     Ceta = np.hstack([np.diag(1.0 / w), Z0])                    # eta = Ceta x
     C = np.vstack([md.Phi_Q @ Cacc,
                    -md.L_P.T @ Cacc,
                    md.Phi_v.T @ Ceta,
                    md.Phi_v.T @ Ceta,
-                   md.Phi_Q @ Ceta])
+                   md.Phi_Q @ Ceta,
+                   np.hstack([Z0, np.eye(n)])[:nf]])
     tau = md.tau_QP
-    Dfeed = np.zeros((6, 6 + npz))
+    Dfeed = np.zeros((6, nu))
     Dfeed[:3, 3:6] = tau
     Dfeed[3:6, :3] = tau.T
     Dfeed[3:6, 3:6] = -md.M_PP
     D = np.vstack([Dfeed + np.vstack([md.Phi_Q, -md.L_P.T]) @ Bacc,
-                   np.hstack([np.zeros((npz, 6)), np.diag(md.C_S)]),
-                   np.zeros((npz, 6 + npz)),
-                   np.zeros((3, 6 + npz))])
+                   np.hstack([np.zeros((npz, 6)), np.diag(md.C_S), np.zeros((npz, nf))]),
+                   np.zeros((npz, nu)),
+                   np.zeros((3 + nf, nu))])
     WQ, aP = port_signals(name, "W", "Q"), port_signals(name, "a", "P")
     aQ, WP = port_signals(name, "a", "Q"), port_signals(name, "W", "P")
     dQ = port_signals(name, "d", "Q")
     v = [f"{name}.v{k + 1}" for k in range(npz)]
-    inputs = list(WQ) + list(aP) + v
+    inputs = list(WQ) + list(aP) + v + [f"{name}.f{i + 1}" for i in range(nf)]
     outputs = (list(aQ) + list(WP) + [f"{name}.Q{k + 1}" for k in range(npz)]
-               + [f"{name}.gc{k + 1}" for k in range(npz)] + list(dQ))
+               + [f"{name}.gc{k + 1}" for k in range(npz)] + list(dQ)
+               + [f"{name}.rate{i + 1}" for i in range(nf)])
     states = [f"{name}.weta{i + 1}" for i in range(n)] + [f"{name}.eta{i + 1}_dot"
                                                           for i in range(n)]
     system = System(A, B, C, D, inputs, outputs, states, name)
     ports = (Port("P", UPSTREAM, aP, WP, (0.0, 0.0)),
              Port("Q", DOWNSTREAM, aQ, WQ, (segment.length, 0.0), deflection=dQ))
     meta = {"length": segment.length, "modal": md, "options": options, "segment": segment,
-            "voltages": tuple(v), "axes": AXES}
+            "voltages": tuple(v), "axes": AXES, "modal_force": bool(modal_force)}
     return Substructure(system, ports, kind="segment", metadata=meta)

@@ -4,13 +4,13 @@ the time of each phase (search, certification, Pareto front, simulation), on one
 Usage::
 
     python benchmarks/bench_elmo.py [--variant calibrated|tabulated] [--modes N]
-                                    [--time-limit S] [--starts K] [--pareto-masses M]
+                                    [--max-iter N] [--starts K] [--pareto-masses M]
                                     [--executor serial|processes] [--workers W]
 
-The defaults are the ``lmi-codesign elmo`` defaults (45 s search per strategy, 2 random
-starts, 3 Pareto masses, 15 s polish, 30 s per certification, 6 s per Pareto mass). Prints one
-table measured in this run (one BLAS thread per process, as the CLI). Times depend on the
-machine load; the ratios between phases and the wall/CPU split are the informative part.
+The defaults are the ``lmi-codesign elmo`` defaults (iteration budgets: 150 iterations per
+local run, 2 random starts, 3 Pareto masses). Prints one table measured in this run (one BLAS
+thread per process, as the CLI): the designs do not depend on the machine load (budgets are
+iterations), the times do; the wall/CPU split is the informative part.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variant", default="calibrated", choices=["calibrated", "tabulated"])
     ap.add_argument("--modes", type=int, default=None)
-    ap.add_argument("--time-limit", type=float, default=45.0)
+    ap.add_argument("--max-iter", type=int, default=150)
     ap.add_argument("--starts", type=int, default=2)
     ap.add_argument("--pareto-masses", type=int, default=3)
     ap.add_argument("--executor", default="serial", choices=["serial", "processes"])
@@ -49,8 +49,7 @@ def main() -> None:
              else build_elmo(variant=a.variant, modes=a.modes))
     t_model = time.perf_counter() - t0
     ex = "serial" if a.executor == "serial" else ExecutorSpec("processes", workers=a.workers)
-    co = CodesignOptions(starts=a.starts, time_limit=a.time_limit, polish_time=15.0,
-                         certify_time=30.0, pareto_time=6.0, pareto_masses=a.pareto_masses,
+    co = CodesignOptions(starts=a.starts, max_iter=a.max_iter, pareto_masses=a.pareto_masses,
                          executor=ex)
     run = codesign_all(model, codesign=co)
     sims = {}
@@ -70,11 +69,12 @@ def main() -> None:
           f"{'best front point':>24}")
     for s, d in run.designs.items():
         hi = "-" if d.gamma_hi is None else f"{d.gamma_hi:.5f}"
+        lo = "-" if d.gamma_lo is None else f"{d.gamma_lo:.5f}"
         f = run.fronts.get(s)
         pts = [p for p in (f.points if f else ()) if p.certified]
         best = min(pts, key=lambda p: p.gamma_hi) if pts else None
         bp = "-" if best is None else f"{best.gamma_hi:.5f} @ {best.mass:g} kg"
-        print(f"{s:>8} {d.gamma:>9.5f} {d.gamma_lo:>10.5f} {hi:>10} {d.payload_mass:>7.2f} "
+        print(f"{s:>8} {d.gamma:>9.5f} {lo:>10} {hi:>10} {d.payload_mass:>7.2f} "
               f"{d.origin:>16} {d.synthesis_time:>9.1f} {d.certification_time:>10.1f} "
               f"{(f.time_s if f else 0.0):>9.1f} {sims[s]:>6.2f} {bp:>24}")
     print(f"total: wall {wall:.1f} s, CPU (this process + workers) {cpu:.1f} s")

@@ -14,13 +14,13 @@ from lmi_codesign.models import build_elmo
 def main() -> None:
     threadpool_limits(1)   # small dense matrices: one BLAS thread is much faster
     model = build_elmo(variant="calibrated", modes=2)
-    co = CodesignOptions(starts=1, time_limit=10.0, polish_iter=5, polish_time=5.0,
-                         pareto_masses=0, certify_time=30.0)
+    co = CodesignOptions(starts=1, max_iter=40, rounds=2, polish_iter=5, pareto_masses=0,
+                         reduced_hz=(30.0,))
     d1 = design_strategy("I", model, codesign=co, progress=print)
     d2 = design_strategy("II", model, codesign=co, warm=d1, progress=print)
     for d in (d1, d2):
         sim = simulate(d, ScenarioOptions(magnitude=0.5))
-        print(f"strategy {d.strategy}: gamma_perf in [{d.gamma_lo}, {d.gamma_hi}] "
+        print(f"strategy {d.strategy}: gamma_perf in [{d.gamma_lo:.6g}, {d.gamma_hi:.6g}] "
               f"(certified {d.certified}), Mt = {d.payload_mass:.2f} kg, "
               f"max misalignment {sim.max_misalignment_mm:.2f} mm, "
               f"pointing {sim.max_pointing_deg:.4f} deg")

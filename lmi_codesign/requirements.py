@@ -113,7 +113,9 @@ def as_weight(weight: Any, size: int, label: str) -> System | None:
             pass
     if isinstance(weight, System):
         if weight.n_inputs == 1 and weight.n_outputs == 1 and size != 1:
-            weight = append(*[weight.rename(state_prefix=f"{i}.") for i in range(size)])
+            weight = append(*[weight.rename({n: f"{i}.{n}" for n in weight.inputs},
+                                            {n: f"{i}.{n}" for n in weight.outputs},
+                                            state_prefix=f"{i}.") for i in range(size)])
         if (weight.n_inputs, weight.n_outputs) != (size, size):
             raise StructureError(f"{label}: expected a SISO or {size} x {size} weight, found "
                                  f"{weight.n_outputs} x {weight.n_inputs}")

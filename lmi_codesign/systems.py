@@ -25,6 +25,7 @@ from .errors import ChannelError, DimensionError
 
 __all__ = [
     "System",
+    "drop_unread_states",
     "connect",
     "series",
     "feedback",
@@ -473,3 +474,34 @@ def __getattr__(name: str):
 
         return getattr(plants, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def drop_unread_states(sys: System, among: Sequence[int]) -> System:
+    """Remove the states among ``among`` that no other state and no output reads, exactly.
+
+    A state ``i`` with ``A[j, i] = 0`` for every ``j != i`` and ``C[:, i] = 0`` (exact zeros of
+    the float data) influences nothing: deleting its row and column leaves every other state's
+    equation and every output unchanged, so the reduced system has the *same* transfer function
+    and no rounding is involved. Removing one state can make another unread (a chain of
+    integrators), so the test is repeated. Typical use: the integrator of a PI block whose
+    integral gain is exactly 0 -- it integrates its input, is read by nothing, and is not part
+    of a minimal realization of that controller (whose implementation then has no such state).
+    Only the listed states are candidates (e.g. controller states: an unread *plant* mode with
+    a non-negative eigenvalue would make the real interconnection unstable).
+    """
+    keep = list(range(sys.n_states))
+    cand = set(int(i) for i in among)
+    changed = True
+    while changed:
+        changed = False
+        for i in list(keep):
+            if i not in cand:
+                continue
+            others = [j for j in keep if j != i]
+            if not np.any(sys.A[others, i]) and not np.any(sys.C[:, i]):
+                keep.remove(i)
+                changed = True
+    if len(keep) == sys.n_states:
+        return sys
+    return System(sys.A[np.ix_(keep, keep)], sys.B[keep, :], sys.C[:, keep], sys.D, sys.inputs,
+                  sys.outputs, [sys.states[i] for i in keep], sys.name)

@@ -6,7 +6,8 @@ then independent of the machine load and of the executor). The checks are the pr
 pipeline promises for any run (``lmi_codesign.elmo.codesign`` module docstring), not values:
 
 * a richer strategy is never worse than the simpler one it contains (II vs I, III vs I), in
-  floating point and for the certified upper bounds;
+  floating point and -- exactly -- for the certified upper bounds (the exact embedding of the
+  simpler design is the same closed loop, see ``lmi_codesign.elmo.design``);
 * a Pareto front nests like the strategies (II's point at a mass is never above I's);
 * after :func:`adopt_pareto`, the co-design is never worse than a certified point of its
   own front (up to the ``W_Delta`` term of the single formulation and the certification
@@ -17,8 +18,8 @@ pipeline promises for any run (``lmi_codesign.elmo.codesign`` module docstring),
 import numpy as np
 import pytest
 
-from lmi_codesign.elmo.codesign import (CodesignOptions, adopt_pareto, design_strategy,
-                                        pareto_front)
+from lmi_codesign.elmo.codesign import CodesignOptions, design_strategy
+from lmi_codesign.elmo.pareto import adopt_pareto, pareto_front
 from lmi_codesign.elmo.search import perturbed_start, start_points
 from lmi_codesign.elmo.strategies import strategy_config
 from lmi_codesign.errors import InputFormatError, StructureError
@@ -31,11 +32,10 @@ def model():
     return build_elmo(variant="tabulated", modes=2)
 
 
-# iteration-limited budgets: the time limits are safety stops only
-FAST = CodesignOptions(starts=1, seed=3, time_limit=240.0, max_iter=25, rounds=2,
-                       polish_iter=2, polish_time=60.0, polish_candidates=1,
-                       pareto_masses=2, pareto_time=60.0, certify_rtol=1e-4,
-                       certify_time=60.0)
+# iteration budgets decide; the time limits are safety stops only
+FAST = CodesignOptions(starts=1, seed=3, max_iter=25, rounds=2, polish_iter=2,
+                       polish_candidates=1, pareto_masses=2, pareto_iter=20, certify_rtol=1e-4,
+                       reduced_hz=(30.0,))
 
 
 @pytest.fixture(scope="module")
@@ -60,7 +60,7 @@ def test_random_starts_are_seeded_per_start_and_keep_the_rigid_body_signs(model)
         ratio = x[nz] / init[nz]
         assert np.all((ratio >= 1 / 4 - 1e-12) & (ratio <= 4 + 1e-12)) or \
             np.any(x[nz] == s.upper[nz]) or np.any(x[nz] == s.lower[nz])
-    # the mass delta keeps its initial value (60 kg)
+    # the mass delta keeps its initial value (60 kg, delta = 0)
     i = s.parameter_names.index("payload_mass.delta")
     assert perturbed_start(s, np.random.default_rng(0))[i] == init[i]
 
@@ -69,10 +69,10 @@ def test_nesting_II_contains_I_float_and_certified(designs):
     d1, d2 = designs
     assert d1.certified and d2.certified
     # the embedded I design is one of II's candidates (same transfer functions, so the same
-    # gamma up to rounding) and its certified embedding is II's fallback (same closed loops,
-    # certified again to the certification tolerance)
+    # gamma up to rounding); when II's own best does not certify below I's bound, the exact
+    # embedding (the same closed loops, hence the same certificates) is kept
     assert d2.gamma <= d1.gamma * (1 + 1e-9)
-    assert d2.gamma_hi <= d1.gamma_hi * (1 + FAST.certify_rtol)
+    assert d2.gamma_hi <= d1.gamma_hi
     assert d2.warm_start == "I"
 
 
@@ -110,20 +110,44 @@ def test_a_weak_codesign_adopts_its_better_front_point(model, designs):
 
 
 def test_serial_and_process_executors_give_the_same_design(model):
-    co = CodesignOptions(starts=1, seed=1, time_limit=240.0, max_iter=15, rounds=2,
-                         polish_iter=1, polish_time=60.0, polish_candidates=2,
-                         pareto_masses=0, certify_rtol=1e-4)
+    co = CodesignOptions(starts=1, seed=1, max_iter=15, rounds=2, polish_iter=1,
+                         polish_candidates=2, pareto_masses=0, certify_rtol=1e-4,
+                         reduced_hz=(30.0,))
     a = design_strategy("I", model, codesign=co)
     b = design_strategy("I", model, codesign=CodesignOptions(
         **{**co.__dict__, "executor": ExecutorSpec("processes", workers=2)}))
     np.testing.assert_array_equal(a.theta, b.theta)
-    assert a.gamma == b.gamma
+    assert a.gamma == b.gamma and a.gamma_hi == b.gamma_hi
     assert [r["iterations"] for r in a.starts] == [r["iterations"] for r in b.starts]
+
+
+@pytest.mark.slow
+def test_the_same_run_beside_a_cpu_hog_gives_the_same_design(model):
+    """Budgets are iterations, not seconds: a busy machine changes nothing (issue: load-
+    independent results). The second run shares the machine with a process burning a core."""
+    import subprocess
+    import sys
+
+    co = CodesignOptions(starts=1, seed=2, max_iter=15, rounds=2, polish_iter=2,
+                         polish_candidates=1, pareto_masses=0, certify_rtol=1e-4,
+                         reduced_hz=(30.0,))
+    a = design_strategy("II", model, codesign=co)
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        b = design_strategy("II", model, codesign=co)
+    finally:
+        hog.kill()
+        hog.wait()
+    np.testing.assert_array_equal(a.theta, b.theta)
+    assert a.gamma_hi == b.gamma_hi
+    assert all("safety stop" not in r["status"] for r in a.starts + b.starts)
 
 
 def test_bad_search_options_raise_named_errors():
     with pytest.raises(StructureError, match="rounds"):
         CodesignOptions(rounds=0)
+    with pytest.raises(StructureError, match="safety_time"):
+        CodesignOptions(safety_time=0.0)
     with pytest.raises(StructureError, match="round_tol"):
         CodesignOptions(round_tol=0.0)
     with pytest.raises(InputFormatError, match="executor"):
@@ -142,24 +166,26 @@ def test_codesign_all_guarantees_on_all_four_strategies(model):
     # the whole co-design (quick budgets): minutes of CPU, hence slow
     from lmi_codesign.elmo.codesign import codesign_all
 
-    co = CodesignOptions(starts=1, seed=0, time_limit=8.0, max_iter=30, polish_iter=3,
-                         polish_time=5.0, pareto_masses=2, pareto_time=3.0, certify_rtol=1e-4)
+    co = CodesignOptions(starts=1, seed=0, max_iter=30, rounds=2, polish_iter=3,
+                         pareto_masses=2, pareto_iter=15, certify_rtol=1e-4,
+                         reduced_hz=(30.0,))
     run = codesign_all(model, codesign=co)
     D, F = run.designs, run.fronts
     tol = 1 + 1e-9
     assert D["II"].gamma <= D["I"].gamma * tol and D["III"].gamma <= D["I"].gamma * tol
-    # IV contains III and II up to the integral nudge of the embedded PI(y) (a small change
-    # of the closed loops), so the float nesting is checked with a loose tolerance only
-    assert D["IV"].gamma <= min(D["II"].gamma, D["III"].gamma) * 1.05
-    for rich, simple in (("II", "I"), ("III", "I")):
-        assert D[rich].gamma_hi <= D[simple].gamma_hi * (1 + co.certify_rtol)
-    if D["IV"].certified and D["III"].certified:
-        assert D["IV"].gamma_hi <= D["III"].gamma_hi * (1 + co.certify_rtol)
+    assert D["IV"].gamma <= min(D["II"].gamma, D["III"].gamma) * tol
     for s, d in D.items():
-        # IV's hub channel (slow shared-PI pole) may not certify yet: then [lo, None]
-        assert d.certified or (s == "IV" and d.gamma_hi is None), s
-        if not d.certified:
-            continue
+        assert d.certified, s
+        assert d.indices["limits_met"], s
+    # certified nesting, exact (the fallback is the exact embedding: the same closed loops)
+    for rich, simple in (("II", "I"), ("III", "I"), ("IV", "II"), ("IV", "III")):
+        assert D[rich].gamma_hi <= D[simple].gamma_hi, (rich, simple)
+    for rich, simple in (("II", "I"), ("III", "I"), ("IV", "II"), ("IV", "III")):
+        for p in F[rich].points:
+            q = F[simple].point(p.mass)
+            if p.certified and q is not None and q.certified:
+                assert p.gamma_hi <= q.gamma_hi, (rich, simple, p.mass)
+    for s, d in D.items():
         w = d.config.options.mass_weight
         for p in F[s].points:
             if p.certified:

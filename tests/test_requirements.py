@@ -219,3 +219,15 @@ def test_config_file_builds_every_block_and_requirement_type():
                                             "position": ["pP"]}]}, plant)
     with pytest.raises(InputFormatError, match="unknown block type"):
         config_from_dict({"blocks": [{"type": "lqr", "name": "x"}]}, plant)
+
+
+def test_siso_weight_repeats_on_a_mimo_channel():
+    """A SISO weight on an n-signal channel is repeated on the diagonal (its copies get their
+    own signal and state names; found when the piezo roll-off weighted 3 voltages)."""
+    from lmi_codesign.requirements import as_weight, highpass_weight
+
+    W = highpass_weight(10.0)
+    W3 = as_weight(W, 3, "test")
+    assert (W3.n_inputs, W3.n_outputs, W3.n_states) == (3, 3, 3)
+    G = W3.evaluate(2.0j)
+    np.testing.assert_allclose(G, W.evaluate(2.0j)[0, 0] * np.eye(3), rtol=1e-14)

@@ -18,14 +18,25 @@ from __future__ import annotations
 
 import numpy as np
 
+from typing import Sequence
+
 from ..errors import ModelError
 from ..systems import System
 
 __all__ = ["modal_truncation"]
 
 
-def modal_truncation(sys: System, keep_states: tuple[str, ...], max_hz: float) -> System:
+def modal_truncation(sys: System, keep_states: tuple[str, ...], max_hz: float, *,
+                     peak_channel: tuple[Sequence[str], Sequence[str]] | None = None,
+                     peak_rtol: float = 0.1) -> System:
     """Keep the modes of the flexible part with natural frequency ``<= max_hz``.
+
+    With ``peak_channel = (inputs, outputs)``, a mode above ``max_hz`` is kept too when its
+    resonance peak in that block, ``||c_k b_k|| / |Re lambda_k|`` (residue over damping), is at
+    least ``peak_rtol`` times the largest one: for the piezo loops of ELMO (voltages to
+    charges) the local patch modes near 1-3.5 kHz dominate the loop at high frequency (their
+    peaks are 30-60 times those of the low modes), and a search model without them produces
+    designs that fail the piezo roll-off on the full model.
 
     Parameters
     ----------
@@ -51,12 +62,13 @@ def modal_truncation(sys: System, keep_states: tuple[str, ...], max_hz: float) -
     Aff = A[np.ix_(iff, iff)]
     lam, V = np.linalg.eig(Aff)
     Vinv = np.linalg.inv(V)
+    keep_peak = _peak_modes(sys, iff, lam, V, Vinv, peak_channel, peak_rtol)
     basis: dict[bool, tuple[list, list]] = {True: ([], []), False: ([], [])}
     for k in np.argsort(np.abs(lam)):
         l = lam[k]
         if l.imag < 0:
             continue
-        cols, rows = basis[bool(abs(l) / (2 * np.pi) <= max_hz)]
+        cols, rows = basis[bool(abs(l) / (2 * np.pi) <= max_hz or k in keep_peak)]
         if abs(l.imag) > 1e-12 * max(abs(l), 1.0):
             cols += [V[:, k].real, V[:, k].imag]
             rows += [2 * Vinv[k].real, -2 * Vinv[k].imag]
@@ -86,3 +98,19 @@ def modal_truncation(sys: System, keep_states: tuple[str, ...], max_hz: float) -
     Dr = sys.D + sys.C[:, iff] @ Td @ Xd
     states = [f"mode[{i}]" for i in range(r)] + list(keep_states)
     return System(Ar, Br, Cr, Dr, sys.inputs, sys.outputs, states, f"{sys.name}_reduced")
+
+
+def _peak_modes(sys: System, iff: list[int], lam: np.ndarray, V: np.ndarray, Vinv: np.ndarray,
+                channel: tuple[Sequence[str], Sequence[str]] | None, rtol: float) -> set[int]:
+    """Indices of the modes whose resonance peak in ``channel`` is >= ``rtol`` x the largest."""
+    if channel is None:
+        return set()
+    iu, io = sys.input_index(channel[0]), sys.output_index(channel[1])
+    B = sys.B[np.ix_(iff, iu)]
+    C = sys.C[np.ix_(io, iff)]
+    peaks = np.zeros(lam.size)
+    for k in range(lam.size):
+        R = np.outer(C @ V[:, k], Vinv[k] @ B)
+        peaks[k] = np.linalg.norm(R, 2) / max(abs(lam[k].real), 1e-300)
+    top = float(peaks.max()) if peaks.size else 0.0
+    return {k for k in range(lam.size) if top > 0 and peaks[k] >= rtol * top}

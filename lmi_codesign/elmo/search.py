@@ -2,18 +2,26 @@
 
 Every function here that runs an optimization is a *job*: a pure function of its arguments
 (the random starts carry their own seeds, see :func:`start_points`), so the jobs can run on any
-executor of :mod:`lmi_codesign.parallel` and give the same results in the same order. Each job
-gets a fixed time share (not "what is left of the strategy's budget"), so that its result does
-not depend on which jobs ran before it; the time limits are safety stops, and a run that hits
-one is reported (``status``) because its result then depends on the machine's speed.
+executor of :mod:`lmi_codesign.parallel` and give the same results in the same order.
+
+Budgets. A job's work is bounded by iteration counts (``SearchSpec.max_iter`` iterations per
+local run, at most ``SearchSpec.rounds`` runs), never by the clock, so its result does not
+depend on the machine or its load. ``SearchSpec.safety_time`` is only a safety stop: a job that
+reaches it reports ``"safety stop (time)"`` in its status, because its result then depends on
+the machine's speed.
 
 Why the local runs are *restarted* (:func:`search_job`): the nonsmooth optimizer
 (:func:`lmi_codesign.synthesis.nonsmooth.minimize`) builds a quasi-Newton / modified-Newton
 metric along its path; on these stiff, lightly damped loops the metric can become poor and the
 run stops ("iteration cap", "no descent") far from a local minimum. A fresh run from the end
-point starts with a new metric; rounds continue while they decrease gamma by more than a
-relative ``round_tol`` (iterated local search; the restart never accepts an increase, since
-every step of the optimizer is a descent step).
+point starts with a new metric; rounds continue while they decrease gamma_perf by more than a
+relative ``round_tol`` (iterated local search; a restart never accepts an increase, since every
+step of the optimizer is a descent step).
+
+Hard limits. Each round minimizes ``max(soft channels, g * hard channels)`` with ``g`` the soft
+level (gamma_perf) of the round's start point (:meth:`~.strategies.StrategyConfig.problem`):
+from a start that meets the limits, every descent step keeps them met, and the fixed point of
+the update is "minimize gamma_perf subject to the limits".
 """
 
 from __future__ import annotations
@@ -26,20 +34,25 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from .evaluate import channel_values, score
+
 __all__ = ["SearchSpec", "StartOutcome", "search_job", "polish_job", "start_points",
-           "perturbed_start"]
+           "perturbed_start", "distinct"]
 
 log = logging.getLogger(__name__)
+
+#: Status of a run stopped by its safety time limit.
+SAFETY_STOP = "safety stop (time)"
 
 
 @dataclass(frozen=True)
 class SearchSpec:
-    """Budget of one job: iterations per local run, restarts, time share, stability margin."""
+    """Budget of one job: iterations per local run, rounds, safety time, stability margin."""
 
     max_iter: int
     rounds: int
     round_tol: float
-    time_limit: float
+    safety_time: float
     margin: float
 
 
@@ -47,9 +60,9 @@ class SearchSpec:
 class StartOutcome:
     """Result of one start (picklable): full-model candidates and one summary row.
 
-    ``candidates`` holds ``(gamma_full, theta)`` for the start point and the end of every
-    round (floating-point gamma on the full model, ``inf`` if unstable there or too close to
-    the imaginary axis, see :func:`~.codesign.checked_gamma`).
+    ``candidates`` holds ``(score, theta)`` for the start point and the end of every round
+    (score on the full model: gamma_perf if the hard limits are met, ``inf`` otherwise or if
+    unstable there, :func:`~.evaluate.score`).
     """
 
     kind: str
@@ -58,53 +71,77 @@ class StartOutcome:
     error: str | None = None
 
 
-def _local(problem, theta0, max_iter: int, time_limit: float, solver: Callable):
+def _local(problem, theta0, max_iter: int, time_left: float, solver: Callable):
     from ..synthesis.nonsmooth import NonsmoothOptions
 
-    opts = NonsmoothOptions(max_iter=max_iter, time_limit=max(time_limit, 1e-3))
+    opts = NonsmoothOptions(max_iter=max_iter, time_limit=max(time_left, 1e-3))
     return solver(problem, theta0, opts, raise_unstable=False)
 
 
-def search_job(search_problem, full_problem, theta0: np.ndarray, kind: str, spec: SearchSpec,
+class _Problems:
+    """The search problems of one configuration, by hard-limit scale (built once each)."""
+
+    def __init__(self, config) -> None:
+        self.config = config
+        self.hard = bool(config.hard_channels)
+        self._cache: dict[float, object] = {}
+
+    def get(self, scale: float):
+        key = float(scale) if self.hard else 1.0
+        if key not in self._cache:
+            self._cache[key] = self.config.problem(hard_scale=key)
+        return self._cache[key]
+
+    def soft_level(self, theta) -> float:
+        """gamma_perf of ``theta`` on this (search) model, the scale of the hard channels."""
+        if not self.hard:
+            return 1.0
+        split = self.config.split(channel_values(self.get(1.0), theta))
+        g = split["gamma_perf"]
+        return max(g, 1.0) if math.isfinite(g) else 1.0
+
+
+def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: SearchSpec,
                solver: Callable | None = None) -> StartOutcome:
-    """Restarted local runs from ``theta0`` on ``search_problem``, candidates on the full model.
+    """Restarted local runs from ``theta0`` on the search model, candidates on the full model.
 
-    Rounds of :func:`~lmi_codesign.synthesis.nonsmooth.minimize` (``spec.max_iter``
-    iterations each) from the previous round's end point, while a round decreases the search
-    gamma by more than ``spec.round_tol`` (relative), within ``spec.time_limit`` seconds.
-    A numerical failure of the optimizer (singular matrix at a bad random point) ends the job
-    with ``error`` set; the candidates found so far are kept.
+    Rounds of :func:`~lmi_codesign.synthesis.nonsmooth.minimize` (``spec.max_iter`` iterations
+    each, the hard channels scaled by the round's start gamma_perf, see the module docstring)
+    from the previous round's end point, while a round decreases the search objective by more
+    than ``spec.round_tol`` (relative). A numerical failure of the optimizer (singular matrix at
+    a bad random point) ends the job with ``error`` set; the candidates found so far are kept.
     """
-    from .codesign import checked_gamma
-
     if solver is None:
         from ..synthesis.nonsmooth import minimize as solver
     t0 = time.monotonic()
-    deadline = t0 + spec.time_limit
+    deadline = t0 + spec.safety_time
+    problems = _Problems(search_config)
+    full = full_config.problem()
     x = np.asarray(theta0, float)
-    cands = [(checked_gamma(full_problem, x, spec.margin), x)]
+    cands = [(score(full_config, x, spec.margin, problem=full), x)]
     g_prev, status, iters, rounds, g_search, error = math.inf, "", 0, 0, math.inf, None
     for _ in range(max(spec.rounds, 1)):
         left = deadline - time.monotonic()
         if left <= 0:
-            status = "time limit"
+            status = SAFETY_STOP
             break
         try:
-            r = _local(search_problem, x, spec.max_iter, left, solver)
+            prob = problems.get(problems.soft_level(x))
+            r = _local(prob, x, spec.max_iter, left, solver)
         except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
             error = f"{type(exc).__name__}: {exc}"
             log.warning("ELMO start %s failed: %s", kind, error)
             break
         rounds += 1
         iters += int(r.iterations)
-        status = r.status
+        status = SAFETY_STOP if r.status == "time limit" else r.status
         if not r.stable or not math.isfinite(r.gamma):
             break
         x = np.asarray(r.theta, float)
         g_search = float(r.gamma)
-        cands.append((checked_gamma(full_problem, x, spec.margin), x))
+        cands.append((score(full_config, x, spec.margin, problem=full), x))
         if not g_search < g_prev * (1.0 - spec.round_tol) or r.iterations == 0 \
-                or r.status == "time limit":
+                or status == SAFETY_STOP:
             break
         g_prev = g_search
     g_full = min(c[0] for c in cands[1:]) if len(cands) > 1 else math.inf
@@ -116,25 +153,26 @@ def search_job(search_problem, full_problem, theta0: np.ndarray, kind: str, spec
     return StartOutcome(kind, tuple(cands), row, error)
 
 
-def polish_job(full_problem, theta0: np.ndarray, gamma0: float, max_iter: int,
-               time_limit: float, margin: float, solver: Callable | None = None
+def polish_job(full_config, theta0: np.ndarray, score0: float, max_iter: int,
+               safety_time: float, margin: float, solver: Callable | None = None
                ) -> tuple[float, np.ndarray, dict]:
     """A short local run on the full model from a candidate; never returns a worse one."""
-    from .codesign import checked_gamma
-
     if solver is None:
         from ..synthesis.nonsmooth import minimize as solver
     t0 = time.monotonic()
+    problems = _Problems(full_config)
     try:
-        r = _local(full_problem, theta0, max_iter, time_limit, solver)
+        r = _local(problems.get(problems.soft_level(theta0)), theta0, max_iter, safety_time,
+                   solver)
     except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
-        return gamma0, np.asarray(theta0, float), {"error": str(exc)}
-    g = checked_gamma(full_problem, r.theta, margin) if r.stable else math.inf
-    info = {"from": _num(gamma0), "to": _num(g), "iterations": int(r.iterations),
-            "status": r.status, "time_s": time.monotonic() - t0}
-    if g <= gamma0:
+        return score0, np.asarray(theta0, float), {"error": str(exc)}
+    g = score(full_config, r.theta, margin, problem=problems.get(1.0)) if r.stable else math.inf
+    info = {"from": _num(score0), "to": _num(g), "iterations": int(r.iterations),
+            "status": SAFETY_STOP if r.status == "time limit" else r.status,
+            "time_s": time.monotonic() - t0}
+    if g <= score0:
         return g, np.asarray(r.theta, float), info
-    return gamma0, np.asarray(theta0, float), info
+    return score0, np.asarray(theta0, float), info
 
 
 def perturbed_start(structure, rng: np.random.Generator, spread: float = 4.0) -> np.ndarray:

@@ -1,20 +1,23 @@
 """Time simulation of the paper's scenario: a thermal torque at the mast tip.
 
 The paper (Perez et al. 2016, Sec. 3.4) applies "a thermal torque induced by solar radiation"
-at the mast tip but gives neither its profile nor its magnitude. We use a documented profile:
+at the mast tip and discusses the commands "even when the perturbation is not active", so the
+perturbation switches on and off; it gives neither the profile nor the magnitude. We use a
+documented profile (every value an option of :class:`ScenarioOptions`):
 
-* **eclipse-entry step**: the torque rises from 0 to ``magnitude`` with a smooth ramp of
-  ``rise_time`` seconds (``T(t) = magnitude * min(t / rise_time, 1)``, the thermal transient
-  when entering the Earth's shadow, much faster than the attitude loop), then stays constant
-  (a quasi-static thermal moment). Default magnitude **0.5 N m**, rise 10 s, 600 s
-  simulated. Both are options.
+* a **thermal pulse**: the torque is 0 until ``t_on`` = 10 s, rises linearly to ``magnitude``
+  in ``ramp`` = 10 s (the transient of entering the Earth's shadow, fast against the attitude
+  loop, slow against the structure), holds for ``hold`` = 300 s (a quasi-static thermal
+  moment), falls back to 0 in ``ramp`` seconds, and the response is followed until
+  ``duration`` = 900 s. Default magnitude **0.5 N m**.
 
 Outputs (physical units): payload misalignment ``y`` [mm] (tip displacement relative to the
 hub line of sight) against the 17 mm budget; hub pointing error ``theta`` [deg] against
 0.08 deg; hub torque [N m]; piezo voltages [V]. The closed loop is the *full* model with the
-tuned controller and the co-designed payload mass. The static misalignment (the final value
-of the step response) equals ``magnitude`` times the closed-loop DC gain ``T_tip -> y``, which
-:func:`static_misalignment` computes from the state space (and the tests check).
+tuned controller and the co-designed payload mass. The system is linear, so every peak scales
+with the magnitude: :meth:`SimulationResult.to_dict` also gives the peaks per N m and the torque
+at which each budget is reached. The static misalignment (the plateau of the pulse) equals
+``magnitude`` times the closed-loop DC gain ``T_tip -> y`` (:func:`static_misalignment`).
 """
 
 from __future__ import annotations
@@ -37,25 +40,41 @@ POINTING_BUDGET_DEG = 0.08
 
 @dataclass(frozen=True)
 class ScenarioOptions:
-    """The tip thermal-torque scenario (module docstring)."""
+    """The tip thermal-torque pulse (module docstring); times in s, magnitude in N m."""
 
     magnitude: float = 0.5
-    rise_time: float = 10.0
-    duration: float = 600.0
+    t_on: float = 10.0
+    ramp: float = 10.0
+    hold: float = 300.0
+    duration: float = 900.0
     dt: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("magnitude", "rise_time", "duration", "dt"):
-            v = float(getattr(self, name))
-            if not (np.isfinite(v) and v > 0):
-                raise StructureError(f"scenario: {name} must be positive and finite, found "
-                                     f"{getattr(self, name)!r}")
+        for name in ("magnitude", "t_on", "ramp", "hold", "duration", "dt"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    np.isfinite(v) and (v >= 0 if name == "t_on" else v > 0)):
+                kind = "non-negative" if name == "t_on" else "positive"
+                raise StructureError(f"scenario: {name} must be {kind} "
+                                     f"and finite, found {v!r}")
+            object.__setattr__(self, name, float(v))
         if self.dt >= self.duration:
             raise StructureError(f"scenario: dt = {self.dt} must be below the duration "
                                  f"{self.duration}")
+        if self.t_off + self.ramp > self.duration:
+            raise StructureError(f"scenario: the pulse ends at {self.t_off + self.ramp:g} s, "
+                                 f"after the simulated duration {self.duration:g} s")
+
+    @property
+    def t_off(self) -> float:
+        """Start of the fall of the pulse [s]."""
+        return self.t_on + self.ramp + self.hold
 
     def torque(self, t: np.ndarray) -> np.ndarray:
-        return self.magnitude * np.minimum(np.asarray(t, float) / self.rise_time, 1.0)
+        t = np.asarray(t, float)
+        up = np.clip((t - self.t_on) / self.ramp, 0.0, 1.0)
+        down = np.clip((t - self.t_off) / self.ramp, 0.0, 1.0)
+        return self.magnitude * (up - down)
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,13 +106,33 @@ class SimulationResult:
     def pointing_ok(self) -> bool:
         return self.max_pointing_deg <= POINTING_BUDGET_DEG
 
+    @property
+    def magnitude(self) -> float:
+        return float(np.max(np.abs(self.torque_tip)))
+
+    @property
+    def max_hub_torque(self) -> float:
+        return float(np.max(np.abs(self.hub_torque)))
+
+    @property
+    def max_voltage(self) -> float:
+        return float(np.max(np.abs(self.voltages))) if self.voltages.size else 0.0
+
     def to_dict(self) -> dict:
-        return {"max_misalignment_mm": self.max_misalignment_mm,
+        """Peaks at the simulated magnitude, per N m, and the torque reaching each budget."""
+        m = self.magnitude
+        mis, pnt = self.max_misalignment_mm / m, self.max_pointing_deg / m
+        return {"magnitude_Nm": m,
+                "max_misalignment_mm": self.max_misalignment_mm,
                 "static_misalignment_mm": self.static_misalignment_mm,
                 "max_pointing_deg": self.max_pointing_deg,
-                "max_hub_torque_Nm": float(np.max(np.abs(self.hub_torque))),
-                "max_voltage_V": (float(np.max(np.abs(self.voltages))) if self.voltages.size
-                                  else 0.0),
+                "max_hub_torque_Nm": self.max_hub_torque,
+                "max_voltage_V": self.max_voltage,
+                "misalignment_mm_per_Nm": mis, "pointing_deg_per_Nm": pnt,
+                "voltage_V_per_Nm": self.max_voltage / m,
+                "torque_at_misalignment_budget_Nm": (MISALIGNMENT_BUDGET_MM / mis if mis > 0
+                                                     else None),
+                "torque_at_pointing_budget_Nm": POINTING_BUDGET_DEG / pnt if pnt > 0 else None,
                 "misalignment_ok": self.misalignment_ok, "pointing_ok": self.pointing_ok}
 
 

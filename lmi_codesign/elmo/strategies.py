@@ -14,27 +14,45 @@ Strategies (controls <- measurements):
 Each configuration also tunes the payload-mass parameter ``delta`` (the augmented controller
 ``K = diag(C(s), delta I)`` of the paper's Fig. 1) unless the mass is fixed.
 
-Requirements (all normalized so that 1 means met; the tuning objective is their max,
-the paper's gamma_perf):
+Requirements (formulation v2; every channel normalized so that 1 means met; the equations,
+defaults and the choices the paper leaves open are listed in the documentation's ELMO
+formulation page):
 
 * ``hub`` -- SOTAS template on the hub acceleration sensitivity (paper eq. 2):
   ``W_z S`` from an angular-acceleration perturbation ``a_dist_hub`` (added to the measured hub
   acceleration) to ``theta_ddot + 2 xi w theta_dot + w^2 theta``, ``w = 2 pi 0.173`` rad/s.
   The template damping ``xi`` is not given by the paper; default **0.7** (a well-damped
-  second-order closed loop; ELMO.md uses the same value for its lower bound).
+  second-order closed loop).
 * ``tip`` -- the same template transported to the payload (paper eq. 3), ``phi_GP^+ W_zG``
   applied to the tip's transverse motion in the hub frame: ``a_P = L theta_ddot + y''``,
   ``v_P = L theta_dot + y'``, ``p_P = L theta + y`` with ``L`` the mast length (the tip's lever
   arm about G, ``phi_GP = L``) and ``y`` the misalignment. For a rigid spacecraft this channel
-  equals the hub channel, so any excess measures the mast's flexible motion.
+  equals the hub channel, so any excess measures the mast's flexible motion (optional:
+  ``tip_template``).
+* ``tip_disturbance`` (optional, off by default) -- paper eq. 4: a lateral force perturbation at
+  the mast tip (``Fy_tip``, normalized like an acceleration perturbation of the tip), the tip's
+  template ``W_zP`` mapped to G by ``phi_PG = 1 / L``.
 * ``max_payload_mass`` -- the paper's ``W_Delta`` channel ``w_Delta (1 - delta)`` (eq. 5) with
-  the mass normalized over [60, 70] kg (``delta = 0`` is 65 kg); default ``w_Delta = 1``,
-  the paper's ``min(1 - Delta) <= 1``.
+  the mass normalized as the paper states it: ``delta = 0`` at the nominal 60 kg, ``delta = 1``
+  at 70 kg (:mod:`lmi_codesign.models.elmo`); with ``w_Delta = 1`` it is 1 at 60 kg and 0 at
+  70 kg, so it never exceeds 1 in the design range and no performance can hide behind it.
 * ``rolloff`` -- controller roll-off ``|| W_C K S ||`` from hub-angle noise to the hub torque
   (paper's ``W_C``, against spill-over of neglected modes): the gain from angle noise to
   torque must fall below ``rolloff_gain`` (in units of ``J_G w^2``, the rigid-body stiffness
-  of the template) above ``rolloff_hz``. The piezo loops are collocated (charge -> voltage on
-  the same patch) and get no roll-off channel.
+  of the template) above ``rolloff_hz``.
+* ``piezo_rolloff`` (strategies III, IV) -- the same on the piezo loops, from charge noise on
+  every ``gc_i`` to every voltage: below ``piezo_rolloff_gain / C_S`` above
+  ``piezo_rolloff_hz``.
+* ``voltage[i]`` (III, IV) -- **actuator limits, hard**: the voltage of patch ``i`` produced by
+  the design disturbance, a tip torque ``T_tip`` of ``disturbance_torque`` N m, must stay below
+  ``voltage_limit`` V: ``|| T_tip -> v_i || disturbance_torque / voltage_limit <= 1``;
+  ``torque`` (optional) likewise for the hub torque and ``torque_limit``.
+
+gamma_perf (the paper's index, the tuning objective) is the max over the *soft* channels
+(templates, roll-offs, mass term); ``gamma_performance`` is the same without the mass term.
+The *hard* channels (voltage, torque) are constraints: a design is admissible only if each is
+``<= 1``; in the search they enter the max multiplied by the current soft level, which
+converges to "minimize gamma_perf subject to the limits" (:func:`StrategyConfig.problem`).
 
 Signal units of the design plants (scaled so that all tuned gains are of order one; the
 closed-loop norms do not depend on this choice): hub torque in units of ``TORQUE_UNIT`` = 1e4
@@ -56,14 +74,17 @@ import numpy as np
 
 from ..errors import ChannelError, StructureError
 from ..plants import Plant
-from ..requirements import ControllerRollOff, ParameterMaximization, SotasTemplate, highpass_weight
+from ..models.channels import make_plant
+from ..requirements import (ControllerRollOff, HinfBound, ParameterMaximization, SotasTemplate,
+                            highpass_weight)
 from ..systems import System
-from ..tunable import PD, PID, ControllerStructure, PlantParameterBlock
+from ..tunable import PD, PID, ControllerStructure, PlantParameterBlock, StaticGain
 from ..tunable.multi import SharedPI
+from .reduce import modal_truncation
 
 __all__ = ["STRATEGY_NAMES", "PAPER_TABLE2", "ElmoDesignOptions", "StrategyConfig",
            "strategy_config", "augmented_system", "TORQUE_UNIT", "Y_UNIT", "CHARGE_UNIT",
-           "embed_theta"]
+           "embed_theta", "is_hard", "VOLTAGE_LIMIT", "DISTURBANCE_TORQUE", "MASS_CHANNEL"]
 
 STRATEGY_NAMES = ("I", "II", "III", "IV")
 
@@ -74,6 +95,16 @@ PAPER_TABLE2 = {"I": (1.3797, 60.82), "II": (2.4231, 60.0), "III": (1.0088, 63.9
 TORQUE_UNIT = 1.0e4   # N m per design-plant unit of T_hub
 Y_UNIT = 1.0e-3       # m per design-plant unit of y_tip (mm)
 CHARGE_UNIT = 1.0e-9  # C per design-plant unit of gc_i (nC)
+
+
+#: Default voltage limit of a piezo patch [V]: the paper's patches are 2 mm thick PZT. Soft PZT
+#: has a coercive field of about 1 kV/mm and starts to depole under reverse fields of a few
+#: hundred V/mm; a bipolar drive of +-0.2 kV/mm (+-400 V on 2 mm) keeps a safety factor of
+#: 1.5-2.5 on depolarization (e.g. the manufacturers' ratings of -100/+400 V for patches of
+#: 0.5 mm, scaled to 2 mm and made symmetric).
+VOLTAGE_LIMIT = 400.0
+#: Default thermal torque at the mast tip [N m] (the paper's scenario gives no magnitude).
+DISTURBANCE_TORQUE = 0.5
 
 
 @dataclass(frozen=True)
@@ -87,7 +118,10 @@ class ElmoDesignOptions:
     xi : float
         Template damping ratio [0.7, our choice; the paper gives none].
     tip_template : bool
-        Include the template transported to the tip [True].
+        Include the template transported to the tip (paper eq. 3) [True].
+    tip_disturbance : bool
+        Include the paper's eq. 4 channel (disturbance entering at the mast tip, weighted at
+        the hub) [False].
     mass_weight : float
         ``w_Delta`` of the mass-maximization channel [1.0, paper eq. 5].
     tune_mass : bool
@@ -102,6 +136,29 @@ class ElmoDesignOptions:
     rolloff_gain : float
         High-frequency limit of the angle-noise-to-torque gain, in units of ``J_G w^2``
         [10].
+    piezo_rolloff : bool
+        Roll-off channel on the piezo loops (III, IV) [True].
+    piezo_rolloff_hz : float
+        Its corner frequency [20 Hz, above the modes the patches damp].
+    piezo_rolloff_gain : float
+        High-frequency limit of the charge-noise-to-voltage gain in units of ``1 / C_S``
+        (the patch's blocked capacitance) [1].
+    voltage_limit : float or None
+        Hard limit of every patch voltage [V] for the design disturbance [400 V, see
+        :data:`VOLTAGE_LIMIT`]; None: no voltage channel.
+    torque_limit : float or None
+        Hard limit of the hub torque [N m] for the design disturbance [None: no channel].
+    disturbance_torque : float
+        Magnitude of the design disturbance of the limits, a torque at the mast tip [N m]
+        [0.5, :data:`DISTURBANCE_TORQUE`].
+    piezo_integral : bool or None
+        Strategy IV's ``PI(y)`` on the patch voltages keeps its integral part [None: only
+        without a voltage limit]. With integral action on ``y`` the closed loop has ``y = 0`` at
+        DC, so the patches alone cancel the quasi-static bending of the design torque, which
+        takes ``|y_static| / sum_i |a_i|`` volts on some patch (``a_i`` the static tip authority
+        of patch ``i``): about 2 kV for 0.5 N m on the calibrated model, far above any PZT
+        rating (:func:`lmi_codesign.elmo.floors.integral_voltage_floor` proves the value).
+        Under a voltage limit IV therefore uses the proportional part ``P(y)`` only.
     pid_tau, pd_tau : float
         Derivative filter time constants [s] (fixed) [0.2 s and 0.05 s].
     min_integral : float
@@ -114,28 +171,71 @@ class ElmoDesignOptions:
     bandwidth_hz: float = 0.173
     xi: float = 0.7
     tip_template: bool = True
+    tip_disturbance: bool = False
     mass_weight: float = 1.0
     tune_mass: bool = True
     payload_mass: float = 60.0
     rolloff: bool = True
     rolloff_hz: float = 2.0
     rolloff_gain: float = 10.0
+    piezo_rolloff: bool = True
+    piezo_rolloff_hz: float = 20.0
+    piezo_rolloff_gain: float = 1.0
+    voltage_limit: float | None = VOLTAGE_LIMIT
+    torque_limit: float | None = None
+    disturbance_torque: float = DISTURBANCE_TORQUE
+    piezo_integral: bool | None = None
     pid_tau: float = 0.2
     pd_tau: float = 0.05
     min_integral: float = 0.01
 
     def __post_init__(self) -> None:
         for name in ("bandwidth_hz", "xi", "mass_weight", "rolloff_hz", "rolloff_gain",
-                     "pid_tau", "pd_tau", "payload_mass", "min_integral"):
-            v = float(getattr(self, name))
-            if not (np.isfinite(v) and v > 0):
+                     "pid_tau", "pd_tau", "payload_mass", "min_integral", "piezo_rolloff_hz",
+                     "piezo_rolloff_gain", "disturbance_torque"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v > 0):
                 raise StructureError(f"ELMO design options: {name} must be positive and finite,"
-                                     f" found {getattr(self, name)!r}")
-            object.__setattr__(self, name, v)
+                                     f" found {v!r}")
+            object.__setattr__(self, name, float(v))
+        for name in ("voltage_limit", "torque_limit"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v > 0):
+                raise StructureError(f"ELMO design options: {name} must be None or positive "
+                                     f"and finite, found {v!r}")
+            object.__setattr__(self, name, float(v))
+        if self.piezo_integral is not None and not isinstance(self.piezo_integral, bool):
+            raise StructureError(f"ELMO design options: piezo_integral must be None, True or "
+                                 f"False, found {self.piezo_integral!r}")
+        for name in ("tip_template", "tip_disturbance", "tune_mass", "rolloff",
+                     "piezo_rolloff"):
+            if not isinstance(getattr(self, name), bool):
+                raise StructureError(f"ELMO design options: {name} must be True or False, "
+                                     f"found {getattr(self, name)!r}")
 
     @property
     def omega(self) -> float:
         return 2.0 * np.pi * self.bandwidth_hz
+
+    @property
+    def integral_on_y(self) -> bool:
+        """Whether strategy IV's ``PI(y)`` keeps its integral part (see ``piezo_integral``)."""
+        return self.voltage_limit is None if self.piezo_integral is None else self.piezo_integral
+
+
+#: Requirement names whose channels are hard limits (constraints), not part of gamma_perf.
+HARD_PREFIXES = ("voltage", "torque")
+#: The mass-maximization channel (in gamma_perf, not in gamma_performance).
+MASS_CHANNEL = "max_payload_mass"
+
+
+def is_hard(channel: str) -> bool:
+    """True for the actuator-limit channels (constraints ``<= 1``, not part of gamma_perf)."""
+    return channel.startswith(HARD_PREFIXES)
 
 
 def _derivatives(sys: System, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -215,11 +315,16 @@ def _blocks(strategy: str, n: int, options: ElmoDesignOptions, J: float,
         for k in range(n):
             blocks.append(PD(f"pd_gc{k + 1}", (f"gc{k + 1}",), (f"v{k + 1}",), tau=options.pd_tau,
                              scale={"kp": 1.0, "kd": 1.0}))
-    if strategy == "IV":
+    if strategy == "IV" and options.integral_on_y:
         # v_i = PI_i(s) y for every segment: one shared integrator (N separate PI blocks on the
         # same y would leave N - 1 uncontrollable integrator modes at s = 0, see SharedPI)
         blocks.append(SharedPI("pi_y", ("y_tip",), tuple(f"v{k + 1}" for k in range(n)),
                                scale=1.0))
+    elif strategy == "IV":
+        # the proportional part of PI(y) only: with integral action the patches must cancel
+        # the static misalignment, which needs kilovolts (see ElmoDesignOptions.piezo_integral)
+        blocks.append(StaticGain("p_y", ("y_tip",), tuple(f"v{k + 1}" for k in range(n)),
+                                 scale=1.0))
     return blocks
 
 
@@ -238,6 +343,8 @@ class StrategyConfig:
     requirements : tuple of Requirement
     fixed_parameters : dict
         ``{"payload_mass": kg}`` when the mass is not tuned.
+    reduced_hz : float or None
+        The flexible modes kept by the design plant (None: the full model).
     """
 
     strategy: str
@@ -249,11 +356,33 @@ class StrategyConfig:
     fixed_parameters: dict = field(default_factory=dict)
     reduced_hz: float | None = None
 
-    def problem(self):
-        """The :class:`~lmi_codesign.synthesis.problem.TuningProblem` of this configuration."""
+    @property
+    def channel_names(self) -> tuple[str, ...]:
+        """Requirement (channel) names, in the order of :meth:`problem`'s channels."""
+        return tuple(r.name for r in self.requirements)
+
+    @property
+    def hard_channels(self) -> tuple[str, ...]:
+        return tuple(n for n in self.channel_names if is_hard(n))
+
+    def problem(self, hard_scale: float = 1.0):
+        """The :class:`~lmi_codesign.synthesis.problem.TuningProblem` of this configuration.
+
+        ``hard_scale`` multiplies the hard (actuator-limit) channels, so that the objective is
+        ``max(soft channels, hard_scale * hard channels)``. With ``hard_scale`` equal to the
+        current soft level ``g``, a point that meets the limits has objective ``g``, and every
+        descent step from it keeps the limits met while it lowers the soft level: updating the
+        scale between local runs (:mod:`.search`) minimizes gamma_perf subject to the limits.
+        The certified channels always use ``hard_scale = 1``.
+        """
         from ..synthesis.problem import TuningProblem
 
-        return TuningProblem(self.plant, self.structure, self.requirements,
+        g = float(hard_scale)
+        if not (math.isfinite(g) and g > 0):
+            raise StructureError(f"ELMO: hard_scale must be positive and finite, found {g!r}")
+        reqs = tuple(replace(r, bound=r.bound / g) if is_hard(r.name) and g != 1.0 else r
+                     for r in self.requirements)
+        return TuningProblem(self.plant, self.structure, reqs,
                              fixed_parameters=self.fixed_parameters or None,
                              name=f"elmo-{self.strategy}")
 
@@ -262,6 +391,10 @@ class StrategyConfig:
         return strategy_config(self.strategy, self.model,
                                replace(self.options, tune_mass=False, payload_mass=float(mass)),
                                reduced_hz=self.reduced_hz)
+
+    def reduced(self, hz: float | None) -> "StrategyConfig":
+        """The same configuration on a search model keeping the modes up to ``hz`` Hz."""
+        return strategy_config(self.strategy, self.model, self.options, reduced_hz=hz)
 
     def full(self) -> "StrategyConfig":
         """The same configuration on the full model (for evaluation and certification)."""
@@ -273,6 +406,22 @@ class StrategyConfig:
             return float(self.options.payload_mass)
         i = self.structure.parameter_names.index("payload_mass.delta")
         return float(self.model.parameter.to_value(float(theta[i])))
+
+    def split(self, values: Sequence[float]) -> dict:
+        """Channel values (in :attr:`channel_names` order) -> the reported indices.
+
+        Returns ``{"channels": {name: value}, "gamma_perf": max over the soft channels (the
+        paper's index, with the mass term), "gamma_performance": the same without the mass term,
+        "hard": max over the hard channels (0 without any), "admissible": hard <= 1}``.
+        """
+        vals = dict(zip(self.channel_names, (float(v) for v in values)))
+        soft = [v for n, v in vals.items() if not is_hard(n)]
+        perf = [v for n, v in vals.items() if not is_hard(n) and n != MASS_CHANNEL]
+        hard = [v for n, v in vals.items() if is_hard(n)]
+        h = max(hard, default=0.0)
+        return {"channels": vals, "gamma_perf": max(soft, default=0.0),
+                "gamma_performance": max(perf, default=0.0), "hard": h,
+                "admissible": h <= 1.0}
 
 
 def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = None, *,
@@ -305,16 +454,14 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
         raise StructureError(f"ELMO: payload mass {opts.payload_mass} kg is outside the model's "
                              f"range [{lo}, {hi}] kg")
     n = model.segments
+    piezo = strategy in ("III", "IV")
     sys = augmented_system(model, opts)
     if reduced_hz is not None:
-        from .reduce import modal_truncation
-
-        sys = modal_truncation(sys, model.rigid_states, reduced_hz)
+        loop = (model.voltages, model.charges) if piezo else None
+        sys = modal_truncation(sys, model.rigid_states, reduced_hz, peak_channel=loop)
     u, y = _strategy_signals(strategy, n)
     z = ["theta_ddot", "theta_dot", "tip_acc", "tip_vel", "tip_pos"]
-    w = ["a_dist_hub"]
-    from ..models import make_plant
-
+    w = ["a_dist_hub", "T_tip"] + (["Fy_tip"] if opts.tip_disturbance else [])
     plant = make_plant(sys, w=w, u=u, z=z, y=y, parameters=(model.parameter,),
                        name=f"elmo-{strategy}", metadata={"strategy": strategy,
                                                           "variant": model.config.variant})
@@ -322,32 +469,61 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
     blocks = _blocks(strategy, n, opts, J, rigid_gains=True,
                      mast_length=float(model.config.mast_length))
     fixed = {}
+    param = model.parameter
     if opts.tune_mass:
-        d0 = float(np.clip(model.parameter.to_delta(opts.payload_mass), -1.0, 1.0))
-        blocks.append(PlantParameterBlock(model.parameter, initial=d0))
+        d_lo, d_hi = param.to_delta(lo), param.to_delta(hi)
+        d0 = float(np.clip(param.to_delta(opts.payload_mass), d_lo, d_hi))
+        blocks.append(PlantParameterBlock(param, initial=d0, bounds=(d_lo, d_hi)))
     else:
         fixed = {"payload_mass": opts.payload_mass}
     structure = ControllerStructure(blocks)
+    kin = reduced_hz is None
     hub = SotasTemplate(("theta_ddot",), ("theta_dot",), ("theta",), ("a_dist_hub",),
-                        opts.omega, opts.xi, check_kinematics=reduced_hz is None, name="hub")
+                        opts.omega, opts.xi, check_kinematics=kin, name="hub")
     reqs: list = [hub]
+    L = model.config.mast_length
     if opts.tip_template:
-        L = model.config.mast_length
         reqs.append(hub.transported_to([[L]], ("tip_acc",), ("tip_vel",), ("tip_pos",),
                                        name="tip"))
+    if opts.tip_disturbance:
+        reqs.append(SotasTemplate.transported_from([[1.0 / L]], ("tip_acc",), ("tip_vel",),
+                                                   ("tip_pos",), ("Fy_tip",), opts.omega,
+                                                   opts.xi, check_kinematics=kin,
+                                                   name="tip_disturbance"))
     if opts.tune_mass:
         reqs.append(ParameterMaximization("payload_mass", weight=opts.mass_weight,
-                                          name="max_payload_mass"))
+                                          name=MASS_CHANNEL))
     if opts.rolloff:
         kref = J * opts.omega ** 2 / TORQUE_UNIT * opts.rolloff_gain
-        W = highpass_weight(2 * np.pi * opts.rolloff_hz, low_gain=0.1, high_gain=10.0)
-        # |W(j inf)| = 10: W / (10 kref) bounds |K S| by kref at high frequency (10 kref at
-        # the corner, 100 kref at low frequency)
-        Wn = System(W.A, W.B, W.C / (10.0 * kref), W.D / (10.0 * kref))
-        reqs.append(ControllerRollOff(Wn, inputs=("theta",), outputs=("T_hub",),
-                                      name="rolloff"))
+        reqs.append(ControllerRollOff(_rolloff_weight(opts.rolloff_hz, kref),
+                                      inputs=("theta",), outputs=("T_hub",), name="rolloff"))
+    if piezo and opts.piezo_rolloff:
+        c_s = float(model.config.patch(0).blocked_capacitance)
+        kref_v = opts.piezo_rolloff_gain * CHARGE_UNIT / c_s            # V per design unit
+        reqs.append(ControllerRollOff(_rolloff_weight(opts.piezo_rolloff_hz, kref_v),
+                                      inputs=tuple(f"gc{k + 1}" for k in range(n)),
+                                      outputs=tuple(f"v{k + 1}" for k in range(n)),
+                                      name="piezo_rolloff"))
+    t0 = opts.disturbance_torque
+    if piezo and opts.voltage_limit is not None:
+        for k in range(n):
+            reqs.append(HinfBound(("T_tip",), (f"v{k + 1}",), bound=opts.voltage_limit / t0,
+                                  name=f"voltage[{k + 1}]"))
+    if opts.torque_limit is not None:
+        reqs.append(HinfBound(("T_tip",), ("T_hub",),
+                              bound=opts.torque_limit / (t0 * TORQUE_UNIT), name="torque"))
     return StrategyConfig(strategy, model, opts, plant, structure, tuple(reqs), fixed,
                           reduced_hz)
+
+
+def _rolloff_weight(hz: float, kref: float) -> System:
+    """``W / (10 kref)`` with the high-pass ``W`` of :func:`highpass_weight` at ``hz``.
+
+    ``|W(j inf)| = 10``: ``|| W K S / (10 kref) || <= 1`` bounds ``|K S|`` by ``kref`` well
+    above the corner (by ``10 kref`` at the corner and ``100 kref`` at low frequency).
+    """
+    W = highpass_weight(2 * np.pi * hz, low_gain=0.1, high_gain=10.0)
+    return System(W.A, W.B, W.C / (10.0 * kref), W.D / (10.0 * kref))
 
 
 def _strategy_signals(strategy: str, n: int) -> tuple[list[str], list[str]]:

@@ -1,0 +1,111 @@
+"""Options of the ELMO co-design run (one frozen object; every default in one place)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import StructureError
+
+__all__ = ["CodesignOptions"]
+
+
+@dataclass(frozen=True)
+class CodesignOptions:
+    """Options of the co-design run (work budgets in iterations; times are safety stops).
+
+    Parameters
+    ----------
+    starts : int
+        Random starts per strategy, besides the warm and rigid-body starts [3].
+    seed : int
+        Seed of the random starts [0].
+    max_iter : int
+        Iterations of one local run [150].
+    rounds : int
+        Local runs per start, each restarted from the previous end point while it decreases
+        the objective by more than ``round_tol`` (relative) [4] (:mod:`.search`).
+    round_tol : float
+        [1e-4].
+    polish_iter : int
+        Iterations of the refinement on the full model [20].
+    polish_candidates : int
+        Distinct best candidates polished on the full model [2].
+    reduced_hz : float, None, or a tuple of them
+        Search models: the flexible modes kept [Hz] (None = the full model, slow). Every start
+        runs on every search model, and every candidate is re-evaluated on the full model,
+        which decides [(30, 100)]. The Pareto re-tuning uses the first model only.
+    certify_rtol : float
+        Target tightness of each certified interval [1e-5].
+    certify_fallbacks : int
+        When the selected design cannot be certified, how many next-best distinct candidates
+        are certified in turn (the first certified one is kept) [2].
+    stability_margin : float
+        Candidates whose closed-loop spectral abscissa exceeds ``-stability_margin`` [rad/s]
+        are rejected [1e-4]: near-marginal loops (an almost cancelled pole at 0, e.g. an
+        integral gain driven to 0) have finite norms but cannot be certified.
+    pareto_masses : int
+        Number of masses of the trade-off grid over the mass range (0 disables) [4].
+    pareto_iter : int
+        Iterations per local run of a Pareto point's search [60].
+    target : float
+        gamma_performance target of the largest admissible mass [1.05].
+    safety_time : float
+        Safety stop of one search job (a start, a polish, a Pareto point) [s] [600]; a job that
+        reaches it says so in its status, since its result then depends on the machine.
+    certify_time : float
+        Safety stop of one certification [s] [120].
+    executor : str, ExecutorSpec or dask Client
+        Where the starts, polishes and Pareto masses run
+        (:func:`lmi_codesign.parallel.resolve_executor`: "serial", "processes", a Dask
+        scheduler address or Client) ["serial"]. Every job is seeded and budgeted in
+        iterations, so the executors give the same designs.
+    """
+
+    starts: int = 3
+    seed: int = 0
+    max_iter: int = 150
+    rounds: int = 4
+    round_tol: float = 1e-4
+    polish_iter: int = 20
+    polish_candidates: int = 2
+    reduced_hz: float | None | tuple = (30.0, 100.0)
+    certify_rtol: float = 1e-5
+    certify_fallbacks: int = 2
+    stability_margin: float = 1e-4
+    pareto_masses: int = 4
+    pareto_iter: int = 60
+    target: float = 1.05
+    safety_time: float = 600.0
+    certify_time: float = 120.0
+    executor: Any = "serial"
+
+    def __post_init__(self) -> None:
+        from ..parallel import resolve_executor
+
+        resolve_executor(self.executor)  # raises InputFormatError for a bad executor
+        ints = {"starts": 0, "max_iter": 1, "polish_iter": 0, "pareto_masses": 0,
+                "certify_fallbacks": 0, "rounds": 1, "polish_candidates": 0, "pareto_iter": 1,
+                "seed": 0}
+        for name, lo in ints.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or int(v) != v or v < lo:
+                raise StructureError(f"co-design options: {name} must be an integer >= {lo}, "
+                                     f"found {v!r}")
+            object.__setattr__(self, name, int(v))
+        if self.pareto_masses == 1:
+            raise StructureError("co-design options: pareto_masses must be 0 or >= 2, found 1")
+        for name in ("certify_rtol", "certify_time", "safety_time", "target",
+                     "stability_margin", "round_tol"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v > 0):
+                raise StructureError(f"co-design options: {name} must be positive and finite, "
+                                     f"found {v!r}")
+        hz = self.reduced_hz if isinstance(self.reduced_hz, (tuple, list)) else (self.reduced_hz,)
+        if not hz or any(h is not None and (isinstance(h, bool) or not isinstance(h, (int, float))
+                                            or not h > 0 or not math.isfinite(h)) for h in hz):
+            raise StructureError(f"co-design options: reduced_hz must be a positive frequency, "
+                                 f"None, or a non-empty tuple of them, found {self.reduced_hz!r}")
+        object.__setattr__(self, "reduced_hz", tuple(None if h is None else float(h) for h in hz))

@@ -1,0 +1,349 @@
+"""Ball-arithmetic proofs of performance limits (the solver-free core of :mod:`.limits`).
+
+Everything here is shared by the prover (:mod:`.limits`) and the independent verifier
+(:mod:`.verify_limits`); it imports only numpy, python-flint and :mod:`.exact`. Plant data are
+float64 matrices taken as *exact* rationals; every derived quantity is a complex ball matrix
+(``acb_mat``) that contains the exact value.
+
+The plant at one point
+----------------------
+:func:`plant_point` encloses the frequency response blocks ``P11, P12, P21`` of a plant
+
+* at a finite frequency ``omega >= 0``: ``P(j omega) = C (j omega I - A)^{-1} B + D`` with
+  python-flint's verified solver (a matrix ``j omega I - A`` that cannot be proven nonsingular,
+  e.g. a pole on the imaginary axis, raises :class:`PointError`);
+* at ``omega = inf``: the feedthrough ``D``;
+* for the *DC floor* (``omega = 0`` with integral loops ``y_I -> u_I``): the steady state of
+  the plant in which the integrated measurements are held at zero. With the Rosenbrock matrix
+  ``R = [[A, B2_I], [C2_I, D22_II]]`` proven nonsingular, ``(x, u_I)`` are the unique solution of
+  ``R (x, u_I) = -(B1 w + B2_F u_F, D21_I w + D22_IF u_F)`` and the constrained plant maps
+  ``(w, u_F) -> (z, y_F)`` (``F``: the remaining, free controls and measurements).
+
+Controls whose columns of ``B2, D12`` (and ``D22_I``) are exactly zero, and measurements whose
+rows of ``C2, D21`` (and ``D22_FI``) are exactly zero, are dropped: they change neither the range
+of ``P12`` nor the row space of ``P21``.
+
+The bounds
+----------
+For every controller the closed loop at the point is ``T = P11 + P12 Q P21`` for some complex
+``Q`` (:mod:`.limits` gives the argument). :func:`parrott_bound` encloses, for one channel
+``(z_j, w_j)``, ``||Pi_L P11_j v|| / ||v||`` with the exact orthogonal projector
+``Pi_L = I - P12_j (P12_j^H P12_j)^{-1} P12_j^H`` onto ``range(P12_j)^perp`` (side "left"), or
+``||u^H P11_j Pi_R|| / ||u||`` with ``Pi_R = I - P21_j^H (P21_j P21_j^H)^{-1} P21_j`` (side
+"right"). Since ``Pi_L P12_j = 0`` and ``||Pi_L|| <= 1``, ``||T_j|| >= ||Pi_L T_j|| =
+||Pi_L P11_j||`` for every ``Q``; the enclosure's lower end is therefore a proven lower bound.
+
+:func:`dual_bound` checks a dual certificate of the several-channel problem
+``min_Q max_j ||P11_j + P12_j Q P21_j||``: float matrices ``Z_j`` are projected *in ball
+arithmetic* onto ``sum_j P12_j^H Z_j P21_j^H = 0`` (the projection solves the linear system of
+``Y -> sum_j P12_j^H P12_j Y P21_j P21_j^H``, proven nonsingular), and then
+``max_j ||T_j|| >= Re sum_j tr(Z_j^H P11_j) / sum_j ||Z_j||_*`` for every ``Q``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+from flint import acb, acb_mat, arb
+
+from . import exact
+
+__all__ = ["LIMIT_FORMAT", "PointError", "Point", "plant_point", "parrott_bound", "dual_bound",
+           "nuclear_upper", "to_acb", "acb_to_numpy"]
+
+#: Format identifier of limit certificates.
+LIMIT_FORMAT = "lmi_codesign.limit-certificate/1"
+
+
+class PointError(ValueError):
+    """The plant cannot be evaluated (proven finite) at the requested point."""
+
+
+@dataclass(frozen=True, eq=False)
+class Point:
+    """Ball enclosures of ``P11`` (all z x all w), ``P12`` (z x kept u), ``P21`` (kept y x w)."""
+
+    P11: acb_mat
+    P12: acb_mat
+    P21: acb_mat
+    u_kept: tuple[int, ...]
+    y_kept: tuple[int, ...]
+
+
+# ---------------------------------------------------------------------- ball helpers
+def to_acb(a: np.ndarray) -> acb_mat:
+    """Exact complex ball matrix of a float or complex array (at the current precision)."""
+    a = np.asarray(a)
+    r, c = a.shape
+    if r * c == 0:
+        return acb_mat(r, c)
+    if np.iscomplexobj(a):
+        return acb_mat([[acb(float(x.real), float(x.imag)) for x in row] for row in a])
+    return acb_mat(exact.arb_matrix(np.asarray(a, dtype=float)))
+
+
+def acb_to_numpy(m: acb_mat) -> np.ndarray:
+    """Midpoints of a complex ball matrix as a numpy array (for floating-point work only)."""
+    r, c = m.nrows(), m.ncols()
+    out = np.zeros((r, c), dtype=complex)
+    for i in range(r):
+        for j in range(c):
+            e = m[i, j]
+            out[i, j] = complex(float(e.real.mid()), float(e.imag.mid()))
+    return out
+
+
+def _sub(m: acb_mat, rows: Sequence[int] | None, cols: Sequence[int] | None) -> acb_mat:
+    rows = range(m.nrows()) if rows is None else rows
+    cols = range(m.ncols()) if cols is None else cols
+    rows, cols = list(rows), list(cols)
+    out = acb_mat(len(rows), len(cols))
+    for a, i in enumerate(rows):
+        for b, j in enumerate(cols):
+            out[a, b] = m[i, j]
+    return out
+
+
+def _herm(m: acb_mat) -> acb_mat:
+    return m.conjugate().transpose()
+
+
+def _eye(n: int) -> acb_mat:
+    out = acb_mat(n, n)
+    for i in range(n):
+        out[i, i] = 1
+    return out
+
+
+def _norm2(entries) -> arb:
+    total = arb(0)
+    for e in entries:
+        total += abs(e) ** 2
+    return total.sqrt()
+
+
+def _mul(a: acb_mat, b: acb_mat) -> acb_mat:
+    if a.ncols() == 0:
+        return acb_mat(a.nrows(), b.ncols())
+    return a * b
+
+
+# ---------------------------------------------------------------------- the plant at a point
+def _nonzero_cols(*mats: np.ndarray) -> list[int]:
+    stacked = np.vstack([np.asarray(m, dtype=float) for m in mats])
+    return [k for k in range(stacked.shape[1]) if np.any(stacked[:, k] != 0)]
+
+
+def _nonzero_rows(*mats: np.ndarray) -> list[int]:
+    stacked = np.hstack([np.asarray(m, dtype=float) for m in mats])
+    return [k for k in range(stacked.shape[0]) if np.any(stacked[k] != 0)]
+
+
+def plant_point(plant: Mapping[str, np.ndarray], omega: float,
+                integral: tuple[Sequence[int], Sequence[int]] | None = None) -> Point:
+    """Enclose ``P11, P12, P21`` at ``omega`` (rad/s, ``inf`` allowed) or the DC floor.
+
+    ``plant`` holds the float blocks ``A, B1, B2, C1, C2, D11, D12, D21, D22``. ``integral``
+    (only with ``omega = 0``) is ``(y indices, u indices)`` of the integral loops. Runs at the
+    current python-flint precision. Raises :class:`PointError` when a matrix that must be
+    inverted cannot be proven nonsingular.
+    """
+    A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
+    C1, C2 = plant["C1"], plant["C2"]
+    D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
+    n, nu, ny = A.shape[0], B2.shape[1], C2.shape[0]
+    if integral is not None:
+        return _dc_floor_point(plant, integral)
+    if math.isnan(omega) or omega < 0:
+        raise PointError(f"expected a frequency >= 0 or inf, found {omega!r}")
+    if math.isinf(omega) or n == 0:
+        P = to_acb(np.block([[D11, D12], [D21, D22]]))
+    else:
+        lhs = -to_acb(A)
+        jw = acb(0, arb(exact.to_fmpq(omega)))
+        for i in range(n):
+            lhs[i, i] = lhs[i, i] + jw
+        try:
+            X = lhs.solve(to_acb(np.hstack([B1, B2])))
+        except ZeroDivisionError as exc:
+            raise PointError(f"j*{omega!r} I - A cannot be proven nonsingular (a pole on or too "
+                             "near the imaginary axis at this frequency)") from exc
+        P = to_acb(np.vstack([C1, C2])) * X + to_acb(np.block([[D11, D12], [D21, D22]]))
+    nz, nw = C1.shape[0], B1.shape[1]
+    uk = _nonzero_cols(B2, D12)
+    yk = _nonzero_rows(C2, D21)
+    return Point(_sub(P, range(nz), range(nw)), _sub(P, range(nz), [nw + k for k in uk]),
+                 _sub(P, [nz + k for k in yk], range(nw)), tuple(uk), tuple(yk))
+
+
+def _dc_floor_point(plant: Mapping[str, np.ndarray],
+                    integral: tuple[Sequence[int], Sequence[int]]) -> Point:
+    A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
+    C1, C2 = plant["C1"], plant["C2"]
+    D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
+    yI, uI = list(integral[0]), list(integral[1])
+    n, nu, ny = A.shape[0], B2.shape[1], C2.shape[0]
+    if len(yI) != len(uI) or not yI or len(set(yI)) != len(yI) or len(set(uI)) != len(uI):
+        raise PointError(f"integral loops: expected as many distinct measurements as distinct "
+                         f"controls (at least one), found y {yI} and u {uI}")
+    uF = [k for k in range(nu) if k not in uI]
+    yF = [k for k in range(ny) if k not in yI]
+    R = np.block([[A, B2[:, uI]], [C2[yI], D22[np.ix_(yI, uI)]]])
+    rhs = -np.block([[B1, B2[:, uF]], [D21[yI], D22[np.ix_(yI, uF)]]])
+    try:
+        X = to_acb(R).solve(to_acb(rhs))
+    except ZeroDivisionError as exc:
+        raise PointError("the DC floor needs the matrix [[A, B2_I], [C2_I, D22_II]] to be "
+                         "nonsingular (a unique steady state with the integrated measurements "
+                         "at zero); it could not be proven nonsingular") from exc
+    out_c = np.block([[C1, D12[:, uI]], [C2[yF], D22[np.ix_(yF, uI)]]])
+    out_d = np.block([[D11, D12[:, uF]], [D21[yF], D22[np.ix_(yF, uF)]]])
+    G = to_acb(out_c) * X + to_acb(out_d)
+    nz, nw = C1.shape[0], B1.shape[1]
+    # a free control acts on nothing when its columns of B2, D12 and D22_I are exactly zero;
+    # a free measurement sees nothing when its rows of C2, D21 and D22_FI are exactly zero
+    uk = [uF[i] for i in _nonzero_cols(B2[:, uF], D12[:, uF], D22[np.ix_(yI, uF)])]
+    yk = [yF[i] for i in _nonzero_rows(C2[yF], D21[yF], D22[np.ix_(yF, uI)])]
+    cu = [nw + uF.index(k) for k in uk]
+    ry = [nz + yF.index(k) for k in yk]
+    return Point(_sub(G, range(nz), range(nw)), _sub(G, range(nz), cu), _sub(G, ry, range(nw)),
+                 tuple(uk), tuple(yk))
+
+
+# ---------------------------------------------------------------------- Parrott
+def _projector(M: acb_mat) -> acb_mat:
+    """``I - M (M^H M)^{-1} M^H`` (exact projector onto range(M)^perp; M of full column rank)."""
+    m = M.nrows()
+    if M.ncols() == 0:
+        return _eye(m)
+    MH = _herm(M)
+    try:
+        K = (MH * M).solve(MH)
+    except ZeroDivisionError as exc:
+        raise PointError("the control or measurement block is not proven of full rank at "
+                         "this point (no exact projector)") from exc
+    return _eye(m) - M * K
+
+
+def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
+                  vector: np.ndarray) -> arb:
+    """Ball whose lower end is a proven lower bound of ``min_Q ||T_j||`` (module docstring).
+
+    ``side`` "left" uses ``v`` (``len(w)`` entries) in ``||Pi_L P11_j v|| / ||v||``; "right"
+    uses ``u`` (``len(z)`` entries) in ``||u^H P11_j Pi_R|| / ||u||``.
+    """
+    P11 = _sub(point.P11, z, w)
+    vec = np.asarray(vector, dtype=complex).reshape(-1)
+    if side == "left":
+        if vec.size != len(w):
+            raise ValueError(f"parrott_bound: expected a vector of {len(w)} entries, found "
+                             f"{vec.size}")
+        Pi = _projector(_sub(point.P12, z, None))
+        v = to_acb(vec.reshape(-1, 1))
+        Mv = Pi * (P11 * v) if len(w) else acb_mat(len(z), 1)
+        num = _norm2(Mv.entries())
+    elif side == "right":
+        if vec.size != len(z):
+            raise ValueError(f"parrott_bound: expected a vector of {len(z)} entries, found "
+                             f"{vec.size}")
+        Pi = _projector(_herm(_sub(point.P21, None, w)))
+        v = to_acb(vec.reshape(1, -1))
+        uM = (v.conjugate() * P11) * Pi if len(z) else acb_mat(1, len(w))
+        num = _norm2(uM.entries())
+    else:
+        raise ValueError(f"parrott_bound: side must be 'left' or 'right', found {side!r}")
+    den = _norm2(v.entries())
+    if not den > 0:
+        raise ValueError("parrott_bound: the vector must be nonzero")
+    return num / den
+
+
+# ---------------------------------------------------------------------- dual certificate
+def nuclear_upper(Z: acb_mat) -> arb:
+    """A proven upper bound (as an exact ball) of the nuclear norm of the matrix inside ``Z``.
+
+    With the float SVD ``U S V^H`` of the midpoint: ``||Z||_* <= sum_i s_i ||u_i|| ||v_i|| +
+    sqrt(min(r, c)) ||Z - U S V^H||_F`` (triangle inequality; ``||E||_* <= sqrt(rank) ||E||_F``).
+    """
+    r, c = Z.nrows(), Z.ncols()
+    if r * c == 0:
+        return arb(0)
+    mid = acb_to_numpy(Z)
+    U, s, Vh = np.linalg.svd(mid, full_matrices=False)
+    Ub, Vb = to_acb(U), to_acb(Vh.conj().T)
+    Sb = to_acb(np.diag(s).astype(complex))
+    E = Z - Ub * Sb * _herm(Vb)
+    total = arb(0)
+    for i in range(len(s)):
+        total += arb(float(s[i])) * _norm2(_sub(Ub, None, [i]).entries()) * _norm2(
+            _sub(Vb, None, [i]).entries())
+    total += arb(min(r, c)).sqrt() * _norm2(E.entries())
+    return arb(total.upper())
+
+
+def dual_bound(point: Point, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
+               Z: Sequence[np.ndarray]) -> arb:
+    """Ball whose lower end is a proven lower bound of ``min_Q max_j ||T_j||``.
+
+    ``channels`` are ``(z indices, w indices)``; ``Z[j]`` is a complex float matrix of shape
+    ``(len(z_j), len(w_j))``. Raises :class:`PointError` if the projection's system cannot be
+    proven nonsingular, ``ValueError`` for wrong shapes.
+    """
+    if len(Z) != len(channels):
+        raise ValueError(f"dual_bound: expected {len(channels)} dual matrices, found {len(Z)}")
+    nu, ny = point.P12.ncols(), point.P21.nrows()
+    P11s, P12s, P21s, Zs = [], [], [], []
+    for (z, w), Zj in zip(channels, Z):
+        Zj = np.asarray(Zj, dtype=complex)
+        if Zj.shape != (len(z), len(w)):
+            raise ValueError(f"dual_bound: expected a {len(z)}x{len(w)} dual matrix, found "
+                             f"{Zj.shape}")
+        P11s.append(_sub(point.P11, z, w))
+        P12s.append(_sub(point.P12, z, None))
+        P21s.append(_sub(point.P21, None, w))
+        Zs.append(to_acb(Zj))
+    if nu and ny:
+        R = acb_mat(nu, ny)
+        As, Bs = [], []
+        for P12, P21, Zj in zip(P12s, P21s, Zs):
+            if Zj.nrows() and Zj.ncols():
+                R = R + _herm(P12) * Zj * _herm(P21)
+            As.append(_mul(_herm(P12), P12))
+            Bs.append(_mul(P21, _herm(P21)))
+        N = nu * ny
+        big = acb_mat(N, N)
+        for a in range(nu):
+            for b in range(ny):
+                for c in range(nu):
+                    for d in range(ny):
+                        acc = acb(0)
+                        for Aj, Bj in zip(As, Bs):
+                            acc += Aj[a, c] * Bj[d, b]
+                        big[a * ny + b, c * ny + d] = acc
+        rv = acb_mat(N, 1)
+        for a in range(nu):
+            for b in range(ny):
+                rv[a * ny + b, 0] = R[a, b]
+        try:
+            yv = big.solve(rv)
+        except ZeroDivisionError as exc:
+            raise PointError("the dual projection's system (sum_j P12_j^H P12_j Y P21_j "
+                             "P21_j^H) cannot be proven nonsingular at this point") from exc
+        Y = acb_mat(nu, ny)
+        for a in range(nu):
+            for b in range(ny):
+                Y[a, b] = yv[a * ny + b, 0]
+        Zs = [Zj - _mul(_mul(P12, Y), P21) for P12, P21, Zj in zip(P12s, P21s, Zs)]
+    num = arb(0)
+    for P11, Zj in zip(P11s, Zs):
+        for e, p in zip(Zj.entries(), P11.entries()):
+            num += (e.conjugate() * p).real
+    den = arb(0)
+    for Zj in Zs:
+        den += nuclear_upper(Zj)
+    if not (den > 0 and num.lower() > 0):
+        return arb(0)
+    return arb(num.lower()) / den

@@ -1,0 +1,219 @@
+"""Floating-point search for the frequency of a performance limit (candidates only).
+
+Nothing computed here is a proof: :mod:`.limits` proves the best candidates in ball arithmetic
+(:mod:`.limits_exact`). The search evaluates the single-channel Parrott value (closed form, a
+float SVD) on a frequency grid, refines around the best local maxima, and, for several
+channels sharing one loop, solves the dual convex program (cvxpy + Clarabel) at a few
+frequencies. Every loop is bounded by a count (grid size, refinement steps, number of convex
+solves), never by wall-clock time.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+import scipy.linalg as sla
+
+log = logging.getLogger(__name__)
+
+__all__ = ["FloatPoint", "float_point", "parrott_float", "dual_float", "frequency_grid",
+           "golden_refine", "Candidate"]
+
+
+@dataclass(frozen=True, eq=False)
+class FloatPoint:
+    """Float ``P11`` (z x w), ``P12`` (z x kept u), ``P21`` (kept y x w) at one point."""
+
+    P11: np.ndarray
+    P12: np.ndarray
+    P21: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Candidate:
+    """A float estimate of the bound at one point, with the data its proof needs."""
+
+    value: float
+    frequency: float
+    kind: str                      # "parrott" | "dual"
+    dc_floor: bool = False
+    channel: int = 0
+    side: str = "left"
+    vector: np.ndarray | None = None
+    Z: tuple[np.ndarray, ...] = ()
+    per_channel: tuple[float, ...] = ()
+
+
+def _keep_cols(*mats: np.ndarray) -> list[int]:
+    s = np.vstack(mats)
+    return [k for k in range(s.shape[1]) if np.any(s[:, k] != 0)]
+
+
+def _keep_rows(*mats: np.ndarray) -> list[int]:
+    s = np.hstack(mats)
+    return [k for k in range(s.shape[0]) if np.any(s[k] != 0)]
+
+
+def float_point(plant: Mapping[str, np.ndarray], omega: float,
+                integral: tuple[Sequence[int], Sequence[int]] | None = None
+                ) -> FloatPoint | None:
+    """The blocks at ``omega`` (``inf``: feedthrough; ``integral``: the DC floor), or None
+    when the plant is not finite there (singular or non-finite solve)."""
+    A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
+    C1, C2 = plant["C1"], plant["C2"]
+    D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
+    nz, nw, n = C1.shape[0], B1.shape[1], A.shape[0]
+    if integral is not None:
+        yI, uI = list(integral[0]), list(integral[1])
+        uF = [k for k in range(B2.shape[1]) if k not in uI]
+        yF = [k for k in range(C2.shape[0]) if k not in yI]
+        R = np.block([[A, B2[:, uI]], [C2[yI], D22[np.ix_(yI, uI)]]])
+        rhs = -np.block([[B1, B2[:, uF]], [D21[yI], D22[np.ix_(yI, uF)]]])
+        try:
+            if np.linalg.cond(R) > 1e14:
+                return None
+            X = np.linalg.solve(R, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        G = (np.block([[C1, D12[:, uI]], [C2[yF], D22[np.ix_(yF, uI)]]]) @ X
+             + np.block([[D11, D12[:, uF]], [D21[yF], D22[np.ix_(yF, uF)]]]))
+        uk = _keep_cols(B2[:, uF], D12[:, uF], D22[np.ix_(yI, uF)])
+        yk = _keep_rows(C2[yF], D21[yF], D22[np.ix_(yF, uI)])
+        return FloatPoint(G[:nz, :nw].astype(complex), G[:nz, [nw + k for k in uk]],
+                          G[[nz + k for k in yk], :nw])
+    if math.isinf(omega) or n == 0:
+        P = np.block([[D11, D12], [D21, D22]]).astype(complex)
+    else:
+        try:
+            X = np.linalg.solve(1j * omega * np.eye(n) - A, np.hstack([B1, B2]))
+        except np.linalg.LinAlgError:
+            return None
+        P = np.vstack([C1, C2]) @ X + np.block([[D11, D12], [D21, D22]])
+    if not np.all(np.isfinite(P)):
+        return None
+    uk, yk = _keep_cols(B2, D12), _keep_rows(C2, D21)
+    return FloatPoint(P[:nz, :nw], P[:nz, [nw + k for k in uk]], P[[nz + k for k in yk], :nw])
+
+
+def _complement(M: np.ndarray, rtol: float) -> np.ndarray:
+    """Orthonormal basis of ``range(M)^perp`` (numerical rank with relative tolerance)."""
+    if M.shape[1] == 0:
+        return np.eye(M.shape[0], dtype=complex)
+    U, s, _ = np.linalg.svd(M, full_matrices=True)
+    r = int(np.sum(s > rtol * max(s[0], 1e-300))) if s.size else 0
+    return U[:, r:]
+
+
+def parrott_float(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: float
+                  ) -> tuple[float, str, np.ndarray | None]:
+    """``(value, side, vector)`` of the single-channel Parrott value at a point."""
+    P11 = pt.P11[np.ix_(z, w)]
+    best: tuple[float, str, np.ndarray | None] = (0.0, "left", None)
+    Ul = _complement(pt.P12[list(z)], rtol)
+    if Ul.shape[1]:
+        _, s, vh = np.linalg.svd(Ul.conj().T @ P11)
+        if s.size and s[0] > best[0]:
+            best = (float(s[0]), "left", vh[0].conj())
+    Vr = _complement(pt.P21[:, list(w)].conj().T, rtol)
+    if Vr.shape[1]:
+        u, s, _ = np.linalg.svd(P11 @ Vr)
+        if s.size and s[0] > best[0]:
+            best = (float(s[0]), "right", u[:, 0])
+    return best
+
+
+def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[int]]]
+               ) -> tuple[float, tuple[np.ndarray, ...]] | None:
+    """Float optimum and dual matrices ``Z_j`` of the several-channel problem (cvxpy +
+    Clarabel): maximize ``Re sum tr(Z_j^H P11_j)`` over ``sum ||Z_j||_* <= 1`` and
+    ``sum_j P12_j^H Z_j P21_j^H = 0``. None when the solver fails."""
+    import cvxpy as cp
+
+    s11 = max(float(np.abs(pt.P11).max()), 1e-300)
+    s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, 1e-300)
+    s21 = max(float(np.abs(pt.P21).max()) if pt.P21.size else 1.0, 1e-300)
+    Zs, obj, nuc, lin = [], 0, 0, 0
+    for z, w in channels:
+        Zj = cp.Variable((len(z), len(w)), complex=True)
+        Zs.append(Zj)
+        obj = obj + cp.real(cp.sum(cp.multiply(np.conj(pt.P11[np.ix_(z, w)]) / s11, Zj)))
+        nuc = nuc + cp.normNuc(Zj)
+        if pt.P12.shape[1] and pt.P21.shape[0]:
+            P12 = pt.P12[list(z)] / s12
+            P21 = pt.P21[:, list(w)] / s21
+            lin = lin + P12.conj().T @ Zj @ P21.conj().T
+    cons = [nuc <= 1]
+    if pt.P12.shape[1] and pt.P21.shape[0]:
+        cons.append(lin == 0)
+    prob = cp.Problem(cp.Maximize(obj), cons)
+    try:
+        prob.solve(solver="CLARABEL")
+    except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
+        log.debug("dual solve failed: %s", exc)
+        return None
+    if prob.status not in ("optimal", "optimal_inaccurate") or any(Z.value is None for Z in Zs):
+        return None
+    return float(prob.value) * s11, tuple(np.asarray(Z.value, dtype=complex) for Z in Zs)
+
+
+def _zero_frequencies(A, B, C, D) -> list[float]:
+    """Imaginary parts of the finite invariant zeros of a square system (empty otherwise)."""
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    if m != p or m == 0 or n == 0:
+        return []
+    M = np.block([[A, B], [C, D]])
+    N = np.zeros_like(M)
+    N[:n, :n] = np.eye(n)
+    try:
+        ev = sla.eigvals(M, N)
+    except (np.linalg.LinAlgError, ValueError):
+        return []
+    ev = ev[np.isfinite(ev)]
+    return [abs(float(e.imag)) for e in ev if abs(e.imag) > 0 and abs(e.real) < 0.3 * abs(e)]
+
+
+def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
+                   span: tuple[float, float] | None = None) -> np.ndarray:
+    """Log-spaced grid covering the plant's dynamics, plus its lightly damped pole and zero
+    frequencies (sorted, positive, finite)."""
+    A = plant["A"]
+    ev = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    mags = np.abs(ev[np.abs(ev) > 1e-9 * max(1.0, float(np.abs(ev).max(initial=0.0)))])
+    extra = [abs(float(e.imag)) for e in ev if abs(e.imag) > 0 and abs(e.real) < 0.3 * abs(e)]
+    extra += _zero_frequencies(A, plant["B2"], plant["C1"], plant["D12"])
+    extra += _zero_frequencies(A, plant["B1"], plant["C2"], plant["D21"])
+    if span is not None:
+        lo, hi = span
+    elif mags.size:
+        lo, hi = float(mags.min()) / 20.0, float(mags.max()) * 20.0
+    else:
+        lo, hi = 1e-3, 1e3
+    grid = np.geomspace(lo, hi, max(int(points), 2))
+    extra = [x for x in extra if lo <= x <= hi]
+    return np.unique(np.concatenate([grid, np.asarray(extra, dtype=float)]))
+
+
+def golden_refine(f: Callable[[float], float], a: float, b: float, steps: int
+                  ) -> tuple[float, float]:
+    """Golden-section search for a maximum of ``f`` on ``[a, b]`` in ``log(omega)``;
+    ``steps`` evaluations; returns ``(omega, value)`` of the best point seen."""
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    la, lb = math.log(a), math.log(b)
+    x1, x2 = lb - g * (lb - la), la + g * (lb - la)
+    f1, f2 = f(math.exp(x1)), f(math.exp(x2))
+    best = max((f1, x1), (f2, x2))
+    for _ in range(max(0, steps - 2)):
+        if f1 >= f2:
+            lb, x2, f2 = x2, x1, f1
+            x1 = lb - g * (lb - la)
+            f1 = f(math.exp(x1))
+        else:
+            la, x1, f1 = x1, x2, f2
+            x2 = la + g * (lb - la)
+            f2 = f(math.exp(x2))
+        best = max(best, (f1, x1), (f2, x2))
+    return math.exp(best[1]), best[0]

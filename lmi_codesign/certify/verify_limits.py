@@ -1,0 +1,350 @@
+"""Independent verifier of ``lmi_codesign.limit-certificate/1`` files (performance limits).
+
+A limit certificate claims that *every* internally stabilizing controller of its plant (or,
+for a DC floor, every one with an integrator on the listed loops) gives
+``max_j ||T_j||_inf >= gamma_lo_any_controller``, where ``T_j`` is the ``(z_j, w_j)`` block of
+the closed loop ``F_l(P, K)``. This module re-derives the proof from the file alone. It imports
+only the standard library, numpy, python-flint (through :mod:`.exact` and :mod:`.limits_exact`)
+and the file format helpers (:mod:`.format`); no solver and no synthesis code. Checks, in order:
+
+1. the document is strict JSON (duplicate keys, NaN/Infinity literals and non-canonical numbers
+   make it unreadable) and its SHA-256 digest matches;
+2. the plant, the channels (index sets into ``z`` and ``w``), the integral loops and the proof
+   data are well formed; the claims name exactly the file's channels, the method agrees with
+   the proof (``feedthrough`` iff the frequency is infinite, ``dc-floor`` iff integral loops
+   are listed, then at frequency 0), ``assumption`` is the sentence the loops imply, and
+   ``gamma_lo_decimal`` equals the proven hex value;
+3. the plant is evaluated at the frequency in ball arithmetic
+   (:func:`.limits_exact.plant_point`), and the proof (a Parrott vector or dual matrices) is
+   re-checked (:func:`.limits_exact.parrott_bound`, :func:`.limits_exact.dual_bound`): the
+   claimed bound must lie certainly below the enclosure.
+
+``metadata`` is outside the claims (not checked, but covered by the digest).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from flint import arb
+
+from . import exact
+from . import format as fmt
+from . import limits_exact as lx
+
+__all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
+           "assumption_text", "METHODS"]
+
+#: Methods a limit certificate may name.
+METHODS = ("parrott", "dual", "feedthrough", "dc-floor")
+_PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
+
+
+@dataclass(frozen=True)
+class LimitVerification:
+    """Outcome of verifying a limit certificate.
+
+    Attributes
+    ----------
+    verified : bool
+    reason : str
+        Why it was rejected, or a one-line summary.
+    checks : tuple of (str, bool)
+    gamma_lo : float or None
+        The claimed bound (proven when ``verified``).
+    frequency : float or None
+    method : str or None
+    time_s : float
+    """
+
+    verified: bool
+    reason: str
+    checks: tuple[tuple[str, bool], ...]
+    gamma_lo: float | None = None
+    frequency: float | None = None
+    method: str | None = None
+    time_s: float = 0.0
+
+
+class _Rejected(Exception):
+    pass
+
+
+def assumption_text(loops: list[tuple[str, str]]) -> str:
+    """The controllers a bound holds for (the ``claims.assumption`` sentence)."""
+    if not loops:
+        return "every internally stabilizing controller"
+    pairs = ", ".join(f"{y} -> {u}" for y, u in loops)
+    return ("every internally stabilizing controller with an integrator on each loop "
+            f"{pairs} (integrator input the measurement, its state driving only that control)")
+
+
+# ---------------------------------------------------------------------- strict reading
+def _pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in items:
+        if k in out:
+            raise ValueError(f"duplicate key {k!r}")
+        out[k] = v
+    return out
+
+
+def _no_constants(name: str) -> Any:
+    raise ValueError(f"the JSON literal {name} is not allowed in a certificate")
+
+
+def loads_limit(text: str, where: str = "certificate") -> dict[str, Any]:
+    """Parse a limit certificate strictly (duplicate keys and NaN/Infinity are unreadable)."""
+    try:
+        doc = json.loads(text, object_pairs_hook=_pairs, parse_constant=_no_constants)
+    except (ValueError, RecursionError) as exc:
+        raise fmt.UnreadableCertificate(f"{where}: not valid JSON ({exc})") from exc
+    if not isinstance(doc, dict) or doc.get("format") != lx.LIMIT_FORMAT:
+        found = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+        raise fmt.UnreadableCertificate(f"{where}: expected format {lx.LIMIT_FORMAT!r}, found "
+                                        f"{found!r}")
+    return doc
+
+
+def _get(d: Any, key: str, where: str) -> Any:
+    if not isinstance(d, dict) or key not in d:
+        raise fmt.UnreadableCertificate(f"{where}: missing field {key!r}")
+    return d[key]
+
+
+def _plant(doc: dict) -> dict[str, Any]:
+    p = _get(doc, "plant", "certificate")
+    out: dict[str, Any] = {k: fmt.decode_matrix(_get(p, k, "plant"), f"plant.{k}")
+                           for k in _PLANT_KEYS}
+    n = out["A"].shape[0]
+    nw, nu = out["B1"].shape[1], out["B2"].shape[1]
+    nz, ny = out["C1"].shape[0], out["C2"].shape[0]
+    want = {"A": (n, n), "B1": (n, nw), "B2": (n, nu), "C1": (nz, n), "C2": (ny, n),
+            "D11": (nz, nw), "D12": (nz, nu), "D21": (ny, nw), "D22": (ny, nu)}
+    for k, shape in want.items():
+        if out[k].shape != shape:
+            raise fmt.UnreadableCertificate(f"plant.{k}: expected shape {shape}, found "
+                                            f"{out[k].shape}")
+    for k, count in (("w", nw), ("u", nu), ("z", nz), ("y", ny)):
+        out[k] = fmt.decode_names(_get(p, k, "plant"), count, f"plant.{k}")
+    return out
+
+
+def _indices(v: Any, size: int, where: str) -> tuple[int, ...]:
+    if (not isinstance(v, list) or not v or not all(isinstance(i, int) and not isinstance(i, bool)
+                                                    and 0 <= i < size for i in v)
+            or len(set(v)) != len(v)):
+        raise fmt.UnreadableCertificate(f"{where}: expected a non-empty list of distinct "
+                                        f"indices in [0, {size}), found {v!r}")
+    return tuple(v)
+
+
+def _channels(doc: dict, plant: dict) -> list[tuple[str, tuple[int, ...], tuple[int, ...]]]:
+    raw = _get(doc, "channels", "certificate")
+    if not isinstance(raw, list) or not raw:
+        raise fmt.UnreadableCertificate("channels: expected a non-empty list")
+    out = []
+    for i, ch in enumerate(raw):
+        name = _get(ch, "name", f"channels[{i}]")
+        if not isinstance(name, str) or set(ch) != {"name", "z", "w"}:
+            raise fmt.UnreadableCertificate(f"channels[{i}]: expected an object with exactly "
+                                            "'name' (a string), 'z' and 'w'")
+        out.append((name, _indices(ch["z"], len(plant["z"]), f"channels[{i}].z"),
+                    _indices(ch["w"], len(plant["w"]), f"channels[{i}].w")))
+    names = [c[0] for c in out]
+    if len(set(names)) != len(names):
+        raise fmt.UnreadableCertificate(f"channels: names {names} are not distinct")
+    return out
+
+
+def _loops(doc: dict, plant: dict) -> list[tuple[str, str]]:
+    raw = _get(doc, "integral_loops", "certificate")
+    if not isinstance(raw, list):
+        raise fmt.UnreadableCertificate("integral_loops: expected a list")
+    out = []
+    for i, lp in enumerate(raw):
+        if not isinstance(lp, dict) or set(lp) != {"y", "u"}:
+            raise fmt.UnreadableCertificate(f"integral_loops[{i}]: expected an object with "
+                                            "exactly 'y' and 'u'")
+        y, u = lp["y"], lp["u"]
+        if y not in plant["y"] or u not in plant["u"]:
+            raise fmt.UnreadableCertificate(f"integral_loops[{i}]: {y!r} -> {u!r} is not a "
+                                            f"plant measurement -> control pair (y = "
+                                            f"{list(plant['y'])}, u = {list(plant['u'])})")
+        out.append((y, u))
+    if len({y for y, _ in out}) != len(out) or len({u for _, u in out}) != len(out):
+        raise fmt.UnreadableCertificate("integral_loops: measurements and controls must be "
+                                        "distinct")
+    return out
+
+
+def _complex_vector(d: Any, size: int, where: str) -> np.ndarray:
+    if not isinstance(d, dict) or set(d) != {"real", "imag"}:
+        raise fmt.UnreadableCertificate(f"{where}: expected an object with exactly 'real' and "
+                                        "'imag'")
+    re, im = d["real"], d["imag"]
+    if not (isinstance(re, list) and isinstance(im, list) and len(re) == len(im) == size):
+        raise fmt.UnreadableCertificate(f"{where}: expected {size} entries each")
+    return (np.array([fmt.decode_float(x, f"{where}.real") for x in re])
+            + 1j * np.array([fmt.decode_float(x, f"{where}.imag") for x in im]))
+
+
+def _complex_matrix(d: Any, shape: tuple[int, int], where: str) -> np.ndarray:
+    if not isinstance(d, dict) or set(d) != {"real", "imag"}:
+        raise fmt.UnreadableCertificate(f"{where}: expected an object with exactly 'real' and "
+                                        "'imag'")
+    re = fmt.decode_matrix(d["real"], f"{where}.real")
+    im = fmt.decode_matrix(d["imag"], f"{where}.imag")
+    if re.shape != shape or im.shape != shape:
+        raise fmt.UnreadableCertificate(f"{where}: expected {shape[0]}x{shape[1]} matrices, "
+                                        f"found {re.shape} and {im.shape}")
+    return re + 1j * im
+
+
+# ---------------------------------------------------------------------- verification
+def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
+                          ) -> LimitVerification:
+    """Verify a parsed limit certificate (module docstring); raises ``UnreadableCertificate``
+    for a malformed document, returns a :class:`LimitVerification` otherwise."""
+    t0 = time.perf_counter()
+    checks: list[tuple[str, bool]] = []
+    seen: dict[str, Any] = {}
+
+    def result(ok: bool, msg: str) -> LimitVerification:
+        return LimitVerification(ok, msg, tuple(checks), seen.get("gamma"), seen.get("omega"),
+                                 seen.get("method"), time.perf_counter() - t0)
+
+    if doc.get("format") != lx.LIMIT_FORMAT:
+        raise fmt.UnreadableCertificate(f"expected format {lx.LIMIT_FORMAT!r}, found "
+                                        f"{doc.get('format')!r}")
+    expected = {"format", "claims", "plant", "channels", "integral_loops", "proof", "metadata",
+                "digest"}
+    if set(doc) != expected:
+        raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
+                                        f"{sorted(expected)}, found {sorted(doc)}")
+    ok = fmt.digest_matches(doc)
+    checks.append(("digest", ok))
+    if not ok:
+        return result(False, "modified after issue: the SHA-256 digest does not match the "
+                             "content")
+    claims = _get(doc, "claims", "certificate")
+    want_claims = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "frequency",
+                   "method", "channels", "assumption"}
+    if not isinstance(claims, dict) or set(claims) != want_claims:
+        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(want_claims)}")
+    gamma = fmt.decode_float(claims["gamma_lo_any_controller"], "claims.gamma_lo_any_controller")
+    omega = fmt.decode_float(claims["frequency"], "claims.frequency", allow_inf=True)
+    method = claims["method"]
+    seen.update(gamma=gamma, omega=omega, method=method if isinstance(method, str) else None)
+    plant = _plant(doc)
+    channels = _channels(doc, plant)
+    loops = _loops(doc, plant)
+    proof = _get(doc, "proof", "certificate")
+    kind = _get(proof, "kind", "proof")
+    if kind == "parrott":
+        if set(proof) != {"kind", "channel", "side", "vector"}:
+            raise fmt.UnreadableCertificate("proof: a Parrott proof has exactly 'kind', "
+                                            "'channel', 'side' and 'vector'")
+        k, side = proof["channel"], proof["side"]
+        if not (isinstance(k, int) and not isinstance(k, bool) and 0 <= k < len(channels)):
+            raise fmt.UnreadableCertificate(f"proof.channel: expected an index in [0, "
+                                            f"{len(channels)}), found {k!r}")
+        if side not in ("left", "right"):
+            raise fmt.UnreadableCertificate(f"proof.side: expected 'left' or 'right', found "
+                                            f"{side!r}")
+        size = len(channels[k][2]) if side == "left" else len(channels[k][1])
+        vec = _complex_vector(proof["vector"], size, "proof.vector")
+    elif kind == "dual":
+        if set(proof) != {"kind", "Z"}:
+            raise fmt.UnreadableCertificate("proof: a dual proof has exactly 'kind' and 'Z'")
+        Zraw = proof["Z"]
+        if not isinstance(Zraw, list) or len(Zraw) != len(channels):
+            raise fmt.UnreadableCertificate(f"proof.Z: expected {len(channels)} matrices (one "
+                                            "per channel)")
+        Zs = [_complex_matrix(zr, (len(c[1]), len(c[2])), f"proof.Z[{i}]")
+              for i, (zr, c) in enumerate(zip(Zraw, channels))]
+    else:
+        raise fmt.UnreadableCertificate(f"proof.kind: expected 'parrott' or 'dual', found "
+                                        f"{kind!r}")
+    try:
+        # 2. claims consistent with the data and the proof
+        problems = []
+        if claims["certified"] is not True:
+            problems.append(f"certified is {claims['certified']!r}")
+        if not (math.isfinite(gamma) and gamma > 0):
+            problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
+        dec = claims["gamma_lo_decimal"]
+        if not (isinstance(dec, float) and dec == gamma):
+            problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
+        if claims["channels"] != [c[0] for c in channels]:
+            problems.append(f"claims.channels {claims['channels']!r} are not the file's "
+                            f"channels {[c[0] for c in channels]!r}")
+        if omega < 0:
+            problems.append(f"frequency {omega!r} is negative")
+        if method not in METHODS:
+            problems.append(f"method {method!r} is not one of {list(METHODS)}")
+        elif loops and (method != "dc-floor" or omega != 0):
+            problems.append("integral loops are listed, so the method must be 'dc-floor' at "
+                            "frequency 0")
+        elif method == "dc-floor" and not loops:
+            problems.append("method 'dc-floor' needs integral loops")
+        elif (method == "feedthrough") != math.isinf(omega):
+            problems.append("method 'feedthrough' goes with an infinite frequency and only "
+                            "with it")
+        elif method in ("parrott", "dual") and method != kind:
+            problems.append(f"method {method!r} with a {kind!r} proof")
+        if claims["assumption"] != assumption_text(loops):
+            problems.append(f"assumption {claims['assumption']!r} is not "
+                            f"{assumption_text(loops)!r}")
+        checks.append(("claims consistent", not problems))
+        if problems:
+            raise _Rejected("inconsistent claims: " + "; ".join(problems))
+        # 3. the bound, re-derived in ball arithmetic
+        integral = None
+        if loops:
+            integral = ([plant["y"].index(y) for y, _ in loops],
+                        [plant["u"].index(u) for _, u in loops])
+        below = False
+        why = ""
+        for bits in (prec, 2 * prec):
+            with exact.working_precision(bits):
+                try:
+                    point = lx.plant_point(plant, omega, integral)
+                    if kind == "parrott":
+                        _, z, w = channels[k]
+                        ball = lx.parrott_bound(point, z, w, side, vec)
+                    else:
+                        ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], Zs)
+                except lx.PointError as exc:
+                    why = str(exc)
+                    continue
+                below = bool(arb(exact.to_fmpq(gamma)) <= ball)
+                why = (f"the enclosure {ball.str(5, radius=False)} is not certainly >= "
+                       f"{gamma!r}")
+            if below:
+                break
+        checks.append((f"{kind} bound >= gamma_lo at the frequency", below))
+        if not below:
+            raise _Rejected(f"gamma_lo_any_controller = {gamma!r} is not proven: {why}")
+    except _Rejected as exc:
+        return result(False, str(exc))
+    where = "infinite frequency" if math.isinf(omega) else f"omega = {omega!r} rad/s"
+    return result(True, f"verified: max over channels {[c[0] for c in channels]} of "
+                        f"||T_j||_inf >= {gamma!r} for {assumption_text(loops)} ({method} "
+                        f"bound at {where})")
+
+
+def verify_limit_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC) -> LimitVerification:
+    """Read and verify a limit certificate file (``UnreadableCertificate`` if unreadable)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise fmt.UnreadableCertificate(f"{path}: cannot read ({exc})") from exc
+    return verify_limit_document(loads_limit(text, str(path)), prec=prec)

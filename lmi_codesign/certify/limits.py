@@ -267,10 +267,13 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
         if not multi or pt is None or solves[0] >= opts.max_convex_solves:
             return 0.0
         solves[0] += 1
-        res = ls.dual_float(pt, [(z, w) for _, z, w in chans])
+        # disturbances entering along fewer directions than there are measurements: impose
+        # the (stronger, exact) merged constraint, whose system is then nonsingular
+        merged = pt.E is not None and 0 < pt.E.shape[0] < pt.P21.shape[0]
+        res = ls.dual_float(pt, [(z, w) for _, z, w in chans], merged)
         if res is None:
             return 0.0
-        cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1],
+        cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1], merged=merged,
                                   per_channel=tuple(p[0] for p in per)))
         return res[0]
 
@@ -341,7 +344,7 @@ def _prove(data, chans, c: ls.Candidate, integral, prec: int) -> float | None:
                     _, z, w = chans[c.channel]
                     ball = lx.parrott_bound(pt, z, w, c.side, c.vector)
                 else:
-                    ball = lx.dual_bound(pt, [(z, w) for _, z, w in chans], c.Z)
+                    ball = lx.dual_bound(pt, [(z, w) for _, z, w in chans], c.Z, c.merged)
             except lx.PointError as exc:
                 log.debug("proof at %r failed: %s", c.frequency, exc)
                 continue
@@ -365,7 +368,7 @@ def _document(plant: Plant, data, chans, loops, c: ls.Candidate, gamma: float,
         proof = {"kind": "parrott", "channel": c.channel, "side": c.side,
                  "vector": _cvec(c.vector)}
     else:
-        proof = {"kind": "dual", "Z": [_cmat(Z) for Z in c.Z]}
+        proof = {"kind": "dual", "merged": c.merged, "Z": [_cmat(Z) for Z in c.Z]}
     use_loops = loops if c.dc_floor else []
     doc = {
         "format": LIMIT_FORMAT,

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
-from flint import acb, acb_mat, arb
+from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 
 from . import exact
 
@@ -71,6 +71,8 @@ class Point:
     P21: acb_mat
     u_kept: tuple[int, ...]
     y_kept: tuple[int, ...]
+    E: acb_mat | None = None       # exact merge of disturbances: P21 = L E (see merge_columns)
+    L: acb_mat | None = None
 
 
 # ---------------------------------------------------------------------- ball helpers
@@ -132,6 +134,36 @@ def _mul(a: acb_mat, b: acb_mat) -> acb_mat:
 
 
 # ---------------------------------------------------------------------- the plant at a point
+def merge_columns(W: np.ndarray) -> tuple[list[int], fmpq_mat]:
+    """Exact factorization ``W = W[:, basis] E`` by proportional columns.
+
+    A column that is zero gets a zero column of ``E``; a column that is an exact rational
+    multiple ``c`` of an earlier basis column ``b`` gets ``E[b, k] = c``; every other column
+    joins the basis. Used on ``[B1; D21]``: then ``P21 = P21[:, basis] E`` at every point.
+    """
+    W = np.asarray(W, dtype=float)
+    cols = [[exact.to_fmpq(x) for x in W[:, k]] for k in range(W.shape[1])]
+    basis: list[int] = []
+    coef: list[tuple[int, int, fmpq]] = []
+    for k, col in enumerate(cols):
+        if not any(col):
+            continue
+        for bi, b in enumerate(basis):
+            ref = cols[b]
+            i0 = next(i for i, x in enumerate(ref) if x != 0)
+            c = col[i0] / ref[i0]
+            if all(x == c * y for x, y in zip(col, ref)):
+                coef.append((bi, k, c))
+                break
+        else:
+            coef.append((len(basis), k, fmpq(1)))
+            basis.append(k)
+    E = fmpq_mat(len(basis), W.shape[1])
+    for bi, k, c in coef:
+        E[bi, k] = c
+    return basis, E
+
+
 def _nonzero_cols(*mats: np.ndarray) -> list[int]:
     stacked = np.vstack([np.asarray(m, dtype=float) for m in mats])
     return [k for k in range(stacked.shape[1]) if np.any(stacked[:, k] != 0)]
@@ -173,10 +205,15 @@ def plant_point(plant: Mapping[str, np.ndarray], omega: float,
                              "near the imaginary axis at this frequency)") from exc
         P = to_acb(np.vstack([C1, C2])) * X + to_acb(np.block([[D11, D12], [D21, D22]]))
     nz, nw = C1.shape[0], B1.shape[1]
-    uk = _nonzero_cols(B2, D12)
-    yk = _nonzero_rows(C2, D21)
+    if math.isinf(omega) or n == 0:   # only the feedthrough acts
+        uk, yk = _nonzero_cols(D12), _nonzero_rows(D21)
+        basis, E = merge_columns(D21)
+    else:
+        uk, yk = _nonzero_cols(B2, D12), _nonzero_rows(C2, D21)
+        basis, E = merge_columns(np.vstack([B1, D21]))
+    P21 = _sub(P, [nz + k for k in yk], range(nw))
     return Point(_sub(P, range(nz), range(nw)), _sub(P, range(nz), [nw + k for k in uk]),
-                 _sub(P, [nz + k for k in yk], range(nw)), tuple(uk), tuple(yk))
+                 P21, tuple(uk), tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis))
 
 
 def _dc_floor_point(plant: Mapping[str, np.ndarray],
@@ -209,8 +246,11 @@ def _dc_floor_point(plant: Mapping[str, np.ndarray],
     yk = [yF[i] for i in _nonzero_rows(C2[yF], D21[yF], D22[np.ix_(yF, uI)])]
     cu = [nw + uF.index(k) for k in uk]
     ry = [nz + yF.index(k) for k in yk]
-    return Point(_sub(G, range(nz), range(nw)), _sub(G, range(nz), cu), _sub(G, ry, range(nw)),
-                 tuple(uk), tuple(yk))
+    # each column of G21 is one fixed linear map of the same column of [B1; D21]
+    basis, E = merge_columns(np.vstack([B1, D21]))
+    P21 = _sub(G, ry, range(nw))
+    return Point(_sub(G, range(nz), range(nw)), _sub(G, range(nz), cu), P21, tuple(uk),
+                 tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis))
 
 
 # ---------------------------------------------------------------------- Parrott
@@ -245,16 +285,22 @@ def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
         v = to_acb(vec.reshape(-1, 1))
         Mv = Pi * (P11 * v) if len(w) else acb_mat(len(z), 1)
         num = _norm2(Mv.entries())
-    elif side == "right":
+    elif side in ("right", "right-merged"):
         if vec.size != len(z):
             raise ValueError(f"parrott_bound: expected a vector of {len(z)} entries, found "
                              f"{vec.size}")
-        Pi = _projector(_herm(_sub(point.P21, None, w)))
+        if side == "right":
+            Pi = _projector(_herm(_sub(point.P21, None, w)))
+        else:   # P21_j = L E_j: null(E_j) lies in null(P21_j); E_j's nonzero rows are exact
+            Ej = _sub(point.E, None, w)
+            rows = [i for i in range(Ej.nrows()) if any(Ej[i, k] != 0 for k in range(len(w)))]
+            Pi = _projector(_herm(_sub(Ej, rows, None)))
         v = to_acb(vec.reshape(1, -1))
         uM = (v.conjugate() * P11) * Pi if len(z) else acb_mat(1, len(w))
         num = _norm2(uM.entries())
     else:
-        raise ValueError(f"parrott_bound: side must be 'left' or 'right', found {side!r}")
+        raise ValueError(f"parrott_bound: side must be 'left', 'right' or 'right-merged', "
+                         f"found {side!r}")
     den = _norm2(v.entries())
     if not den > 0:
         raise ValueError("parrott_bound: the vector must be nonzero")
@@ -285,16 +331,24 @@ def nuclear_upper(Z: acb_mat) -> arb:
 
 
 def dual_bound(point: Point, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
-               Z: Sequence[np.ndarray]) -> arb:
+               Z: Sequence[np.ndarray], merged: bool = False) -> arb:
     """Ball whose lower end is a proven lower bound of ``min_Q max_j ||T_j||``.
 
     ``channels`` are ``(z indices, w indices)``; ``Z[j]`` is a complex float matrix of shape
-    ``(len(z_j), len(w_j))``. Raises :class:`PointError` if the projection's system cannot be
-    proven nonsingular, ``ValueError`` for wrong shapes.
+    ``(len(z_j), len(w_j))``. With ``merged``, the stronger constraint
+    ``sum_j P12_j^H Z_j E_j^H = 0`` is imposed instead (``P21_j = L E_j`` exactly, so it implies
+    the original one; it has fewer equations when disturbances enter along common
+    directions). Raises :class:`PointError` if the projection's system cannot be proven
+    nonsingular, ``ValueError`` for wrong shapes.
     """
     if len(Z) != len(channels):
         raise ValueError(f"dual_bound: expected {len(channels)} dual matrices, found {len(Z)}")
     nu, ny = point.P12.ncols(), point.P21.nrows()
+    right = point.P21
+    if merged:
+        if point.E is None:
+            raise ValueError("dual_bound: this point has no disturbance merge")
+        right, ny = point.E, (point.E.nrows() if ny else 0)
     P11s, P12s, P21s, Zs = [], [], [], []
     for (z, w), Zj in zip(channels, Z):
         Zj = np.asarray(Zj, dtype=complex)
@@ -303,7 +357,7 @@ def dual_bound(point: Point, channels: Sequence[tuple[Sequence[int], Sequence[in
                              f"{Zj.shape}")
         P11s.append(_sub(point.P11, z, w))
         P12s.append(_sub(point.P12, z, None))
-        P21s.append(_sub(point.P21, None, w))
+        P21s.append(_sub(right, None, w))
         Zs.append(to_acb(Zj))
     if nu and ny:
         R = acb_mat(nu, ny)

@@ -18,6 +18,8 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from .limits_exact import merge_columns
+
 log = logging.getLogger(__name__)
 
 __all__ = ["FloatPoint", "float_point", "parrott_float", "dual_float", "frequency_grid",
@@ -31,6 +33,7 @@ class FloatPoint:
     P11: np.ndarray
     P12: np.ndarray
     P21: np.ndarray
+    E: np.ndarray | None = None     # P21 = P21[:, basis] E (limits_exact.merge_columns)
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +48,7 @@ class Candidate:
     side: str = "left"
     vector: np.ndarray | None = None
     Z: tuple[np.ndarray, ...] = ()
+    merged: bool = False
     per_channel: tuple[float, ...] = ()
 
 
@@ -84,7 +88,7 @@ def float_point(plant: Mapping[str, np.ndarray], omega: float,
         uk = _keep_cols(B2[:, uF], D12[:, uF], D22[np.ix_(yI, uF)])
         yk = _keep_rows(C2[yF], D21[yF], D22[np.ix_(yF, uI)])
         return FloatPoint(G[:nz, :nw].astype(complex), G[:nz, [nw + k for k in uk]],
-                          G[[nz + k for k in yk], :nw])
+                          G[[nz + k for k in yk], :nw], _merge(np.vstack([B1, D21])))
     if math.isinf(omega) or n == 0:
         P = np.block([[D11, D12], [D21, D22]]).astype(complex)
     else:
@@ -95,8 +99,17 @@ def float_point(plant: Mapping[str, np.ndarray], omega: float,
         P = np.vstack([C1, C2]) @ X + np.block([[D11, D12], [D21, D22]])
     if not np.all(np.isfinite(P)):
         return None
-    uk, yk = _keep_cols(B2, D12), _keep_rows(C2, D21)
-    return FloatPoint(P[:nz, :nw], P[:nz, [nw + k for k in uk]], P[[nz + k for k in yk], :nw])
+    if math.isinf(omega) or n == 0:
+        uk, yk, E = _keep_cols(D12), _keep_rows(D21), _merge(D21)
+    else:
+        uk, yk, E = _keep_cols(B2, D12), _keep_rows(C2, D21), _merge(np.vstack([B1, D21]))
+    return FloatPoint(P[:nz, :nw], P[:nz, [nw + k for k in uk]], P[[nz + k for k in yk], :nw], E)
+
+
+def _merge(W: np.ndarray) -> np.ndarray:
+    _, E = merge_columns(W)
+    return np.array([[float(E[i, j]) for j in range(E.ncols())] for i in range(E.nrows())],
+                    dtype=complex).reshape(E.nrows(), E.ncols())
 
 
 def _complement(M: np.ndarray, rtol: float) -> np.ndarray:
@@ -118,16 +131,22 @@ def parrott_float(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: floa
         _, s, vh = np.linalg.svd(Ul.conj().T @ P11)
         if s.size and s[0] > best[0]:
             best = (float(s[0]), "left", vh[0].conj())
-    Vr = _complement(pt.P21[:, list(w)].conj().T, rtol)
+    P21 = pt.P21[:, list(w)]
+    side = "right"
+    if P21.shape[0] and np.linalg.matrix_rank(P21, tol=rtol * max(np.abs(P21).max(), 1e-300)
+                                              ) < P21.shape[0] and pt.E is not None:
+        Ej = pt.E[:, list(w)]           # rank-deficient P21: the exact merge of disturbances
+        P21, side = Ej[np.any(Ej != 0, axis=1)], "right-merged"
+    Vr = _complement(P21.conj().T, rtol)
     if Vr.shape[1]:
         u, s, _ = np.linalg.svd(P11 @ Vr)
         if s.size and s[0] > best[0]:
-            best = (float(s[0]), "right", u[:, 0])
+            best = (float(s[0]), side, u[:, 0])
     return best
 
 
-def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[int]]]
-               ) -> tuple[float, tuple[np.ndarray, ...]] | None:
+def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
+               merged: bool = False) -> tuple[float, tuple[np.ndarray, ...]] | None:
     """Float optimum and dual matrices ``Z_j`` of the several-channel problem (cvxpy +
     Clarabel): maximize ``Re sum tr(Z_j^H P11_j)`` over ``sum ||Z_j||_* <= 1`` and
     ``sum_j P12_j^H Z_j P21_j^H = 0``. None when the solver fails."""
@@ -135,19 +154,22 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
 
     s11 = max(float(np.abs(pt.P11).max()), 1e-300)
     s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, 1e-300)
-    s21 = max(float(np.abs(pt.P21).max()) if pt.P21.size else 1.0, 1e-300)
+    right = pt.E if merged else pt.P21
+    if merged and not pt.P21.shape[0]:
+        right = pt.P21
+    s21 = max(float(np.abs(right).max()) if right.size else 1.0, 1e-300)
     Zs, obj, nuc, lin = [], 0, 0, 0
     for z, w in channels:
         Zj = cp.Variable((len(z), len(w)), complex=True)
         Zs.append(Zj)
         obj = obj + cp.real(cp.sum(cp.multiply(np.conj(pt.P11[np.ix_(z, w)]) / s11, Zj)))
         nuc = nuc + cp.normNuc(Zj)
-        if pt.P12.shape[1] and pt.P21.shape[0]:
+        if pt.P12.shape[1] and right.shape[0]:
             P12 = pt.P12[list(z)] / s12
-            P21 = pt.P21[:, list(w)] / s21
+            P21 = right[:, list(w)] / s21
             lin = lin + P12.conj().T @ Zj @ P21.conj().T
     cons = [nuc <= 1]
-    if pt.P12.shape[1] and pt.P21.shape[0]:
+    if pt.P12.shape[1] and right.shape[0]:
         cons.append(lin == 0)
     prob = cp.Problem(cp.Maximize(obj), cons)
     try:

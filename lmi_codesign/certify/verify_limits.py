@@ -255,14 +255,16 @@ def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
         if not (isinstance(k, int) and not isinstance(k, bool) and 0 <= k < len(channels)):
             raise fmt.UnreadableCertificate(f"proof.channel: expected an index in [0, "
                                             f"{len(channels)}), found {k!r}")
-        if side not in ("left", "right"):
-            raise fmt.UnreadableCertificate(f"proof.side: expected 'left' or 'right', found "
-                                            f"{side!r}")
+        if side not in ("left", "right", "right-merged"):
+            raise fmt.UnreadableCertificate(f"proof.side: expected 'left', 'right' or "
+                                            f"'right-merged', found {side!r}")
         size = len(channels[k][2]) if side == "left" else len(channels[k][1])
         vec = _complex_vector(proof["vector"], size, "proof.vector")
     elif kind == "dual":
-        if set(proof) != {"kind", "Z"}:
-            raise fmt.UnreadableCertificate("proof: a dual proof has exactly 'kind' and 'Z'")
+        if set(proof) != {"kind", "merged", "Z"} or not isinstance(proof["merged"], bool):
+            raise fmt.UnreadableCertificate("proof: a dual proof has exactly 'kind', 'merged' "
+                                            "(a boolean) and 'Z'")
+        merged = proof["merged"]
         Zraw = proof["Z"]
         if not isinstance(Zraw, list) or len(Zraw) != len(channels):
             raise fmt.UnreadableCertificate(f"proof.Z: expected {len(channels)} matrices (one "
@@ -320,7 +322,8 @@ def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
                         _, z, w = channels[k]
                         ball = lx.parrott_bound(point, z, w, side, vec)
                     else:
-                        ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], Zs)
+                        ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], Zs,
+                                             merged)
                 except lx.PointError as exc:
                     why = str(exc)
                     continue

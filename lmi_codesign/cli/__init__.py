@@ -22,7 +22,7 @@ from ..errors import InputFormatError, LmiCodesignError
 __all__ = ["main", "COMMANDS"]
 
 #: Sub-command modules, in the order shown by ``--help``.
-COMMANDS = ("certify", "verify", "model", "tune", "elmo", "compare")
+COMMANDS = ("certify", "verify", "limits", "model", "tune", "elmo", "compare")
 
 
 def build_parser() -> argparse.ArgumentParser:

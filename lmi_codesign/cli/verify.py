@@ -49,7 +49,11 @@ def run(args: argparse.Namespace) -> int:
         if args.controller:
             controller_blocks = kb(read_controller(args.controller, plant))
     try:
-        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT))
+        from ..certify.limits_exact import LIMIT_FORMAT
+
+        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT))
+        if doc["format"] == LIMIT_FORMAT:
+            return _limit(args)
         if doc["format"] == fmt.ROBUST_FORMAT:
             if args.plant:
                 print("lmi-codesign verify: bad input: --plant/--controller apply to "
@@ -65,6 +69,36 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({"verified": report.verified, "reason": report.reason,
                           "gamma_lo": report.gamma_lo, "gamma_hi": report.gamma_hi,
                           "stable": report.stable, "time_s": report.time_s,
+                          "checks": [[name, ok] for name, ok in report.checks]}))
+    if report.verified:
+        if not args.json:
+            print(report.reason)
+        return 0
+    print(f"lmi-codesign verify: rejected: {report.reason}", file=sys.stderr)
+    return 1
+
+
+def _limit(args: argparse.Namespace) -> int:
+    """Verify a ``lmi_codesign.limit-certificate/1`` file (strict reading, own verifier)."""
+    from ..certify.format import UnreadableCertificate
+    from ..certify.verify_limits import verify_limit_file
+
+    if args.plant:
+        print("lmi-codesign verify: bad input: --plant/--controller apply to controller "
+              "certificates, not to limit certificates", file=sys.stderr)
+        return 2
+    try:
+        report = verify_limit_file(args.certificate)
+    except UnreadableCertificate as exc:
+        print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps({"verified": report.verified, "reason": report.reason,
+                          "gamma_lo_any_controller": report.gamma_lo,
+                          "frequency": (None if report.frequency is None else
+                                        "inf" if report.frequency == float("inf")
+                                        else report.frequency),
+                          "method": report.method, "time_s": report.time_s,
                           "checks": [[name, ok] for name, ok in report.checks]}))
     if report.verified:
         if not args.json:

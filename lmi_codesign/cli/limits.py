@@ -1,0 +1,100 @@
+"""``lmi-codesign limits (PLANT | --compleib NAME) [--channels ...] [--json] [-o CERT]``.
+
+Proves a lower bound of the closed-loop H-infinity norm that holds for *every* stabilizing
+controller (:func:`lmi_codesign.certify.limits.performance_limit`) and writes its certificate
+(``lmi_codesign.limit-certificate/1``, checked by ``lmi-codesign verify``). ``--channels`` gives
+several channels sharing the loop as ``NAME=z1,z2:w1,w2`` (the bound is then on the largest
+channel norm); ``--integral y:u`` adds the DC floor of a loop that every admissible controller
+integrates. JSON keys: ``gamma_lo_any_controller``, ``frequency``, ``certificate``, ``method``
+(and the rest of :meth:`PerformanceLimit.to_dict`). Exit codes: 0 proven, 1 not proven, 2 bad
+input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+__all__ = ["register", "run"]
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "limits", help="prove the best gamma any controller can reach (a lower bound)",
+        description="Prove a lower bound of the closed-loop H-infinity norm valid for every "
+                    "stabilizing controller of any order and structure (Parrott / dual bound at "
+                    "one frequency, proven in ball arithmetic). Exit: 0 proven, 1 not proven, "
+                    "2 bad input.")
+    p.add_argument("plant", nargs="?", help="plant file (.json or .mat, as 'certify' reads)")
+    p.add_argument("--compleib", metavar="NAME", help="a shipped COMPleib problem (e.g. AC15)")
+    p.add_argument("--channels", nargs="+", metavar="NAME=Z:W",
+                   help="channels sharing the loop, each NAME=z1,z2:w1,w2 (signal names); "
+                        "default one channel from every w to every z")
+    p.add_argument("--integral", nargs="+", metavar="Y:U", default=(),
+                   help="loops integrated by every admissible controller (adds the DC floor)")
+    p.add_argument("--grid", type=int, default=None, metavar="N",
+                   help="frequency grid points (default 120)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("-o", "--output", metavar="CERT.json", help="write the certificate")
+    p.set_defaults(func=run)
+
+
+def _channels(specs):
+    from ..errors import InputFormatError
+
+    if not specs:
+        return None
+    out = []
+    for s in specs:
+        name, sep, rest = s.partition("=")
+        zs, sep2, ws = rest.partition(":")
+        if not (sep and sep2 and name and zs and ws):
+            raise InputFormatError(f"limits: --channels expects NAME=z1,z2:w1,w2, found {s!r}")
+        out.append((name, zs.split(","), ws.split(",")))
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..errors import InputFormatError
+
+    if bool(args.plant) == bool(args.compleib):
+        raise InputFormatError("limits: give either a PLANT file or --compleib NAME")
+    loops = []
+    for s in args.integral:
+        y, sep, u = s.partition(":")
+        if not (sep and y and u):
+            raise InputFormatError(f"limits: --integral expects Y:U, found {s!r}")
+        loops.append((y, u))
+    if args.grid is not None and args.grid < 2:
+        raise InputFormatError(f"limits: --grid must be >= 2, found {args.grid}")
+    channels = _channels(args.channels)
+    if args.compleib:
+        from .. import compleib
+
+        plant = compleib.load(args.compleib)
+    else:
+        from ..io import read_plant
+
+        plant = read_plant(args.plant)
+    from ..certify.limits import LimitOptions, performance_limit
+
+    opts = LimitOptions() if args.grid is None else LimitOptions(grid_points=args.grid)
+    res = performance_limit(plant, channels, opts, integral_loops=loops or None)
+    if args.output and res.certified:
+        res.write(args.output)
+    if args.json:
+        out = res.to_dict()
+        out["certificate"] = args.output if (args.output and res.certified) else None
+        print(json.dumps(out))
+    elif res.certified:
+        f = res.frequency
+        where = "infinite frequency" if math.isinf(f) else f"omega = {f:.6g} rad/s"
+        print(f"{plant.name}: every controller has gamma >= {res.gamma_lo_any_controller:.8g} "
+              f"({res.method} bound at {where}; {res.assumption})"
+              + (f"; certificate {args.output}" if args.output else ""))
+    if not res.certified:
+        print(f"lmi-codesign limits: not proven: {res.reason}", file=sys.stderr)
+        return 1
+    return 0

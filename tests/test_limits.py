@@ -1,0 +1,142 @@
+"""Performance limits for every controller: analytic cases, COMPleib consistency, ELMO."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lmi_codesign import compleib
+from lmi_codesign.certify import certify
+from lmi_codesign.certify.example import example_ac15
+from lmi_codesign.certify.limits import LimitOptions, performance_limit
+from lmi_codesign.certify.verify_limits import verify_limit_document, verify_limit_file
+from lmi_codesign.errors import ChannelError, StructureError
+from lmi_codesign.plants import Plant
+from lmi_codesign.synthesis.fullorder import feedthrough_bound
+
+SOF = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "sof.json"
+
+
+def _static(D11, D12, D21, **names) -> Plant:
+    D11, D12, D21 = (np.atleast_2d(np.asarray(m, float)) for m in (D11, D12, D21))
+    nz, nw = D11.shape
+    return Plant.from_matrices(np.zeros((0, 0)), np.zeros((0, nw)), np.zeros((0, D12.shape[1])),
+                               np.zeros((nz, 0)), np.zeros((D21.shape[0], 0)), D11, D12, D21,
+                               None, **names)
+
+
+def test_parrott_closed_form_static():
+    # min_x ||[[3 + x, 1], [2, 0.5]]|| = max(||[2, 0.5]||, ||[1, 0.5]||) (Parrott 1978):
+    # the row and the column that x cannot touch
+    p = _static([[3, 1], [2, 0.5]], [[1], [0]], [[1, 0]])
+    r = performance_limit(p)
+    exact_value = math.sqrt(4.25)
+    assert r.certified, r.reason
+    assert r.gamma_lo_any_controller <= exact_value
+    assert r.gamma_lo_any_controller == pytest.approx(exact_value, rel=1e-12)
+    assert verify_limit_document(r.certificate).verified
+
+
+def test_no_control_bound_is_the_norm():
+    # P11 = 1/(s+1), no control action on z: every controller leaves ||T|| = ||P11|| = 1 (DC)
+    p = Plant.from_matrices([[-1.0]], [[1.0]], [[0.0]], [[1.0]], [[1.0]])
+    r = performance_limit(p)
+    assert r.certified and r.frequency == 0.0
+    assert r.gamma_lo_any_controller == pytest.approx(1.0, rel=1e-12)
+    assert r.gamma_lo_any_controller <= 1.0
+
+
+def test_dual_bound_tight_two_channels():
+    # T1 = 3 + q, T2 = 1 - q share q: min_q max(|3 + q|, |1 - q|) = (3 + 1)/2 = 2 (analytic);
+    # each channel alone can be made 0, so only the joint (dual) bound sees 2
+    p = _static(np.diag([3.0, 1.0]), [[1.0], [-1.0]], [[1.0, 1.0]])
+    chans = [("one", ["z[0]"], ["w[0]"]), ("two", ["z[1]"], ["w[1]"])]
+    r = performance_limit(p, chans)
+    assert r.certified, r.reason
+    assert r.method in ("dual", "feedthrough")
+    assert r.certificate["proof"]["kind"] == "dual"
+    assert r.gamma_lo_any_controller <= 2.0
+    assert r.gamma_lo_any_controller == pytest.approx(2.0, rel=1e-7)
+
+
+def test_dc_floor_double_integrator():
+    # theta'' = u + d, y = theta, z = u. With an integrator on theta the steady state has
+    # theta = 0, so u = -d: |T(0)| = 1 for every such controller (analytic); without the
+    # integral assumption no frequency gives a positive bound
+    A = [[0.0, 1.0], [0.0, 0.0]]
+    p = Plant.from_matrices(A, [[0.0], [1.0]], [[0.0], [1.0]], [[0.0, 0.0]], [[1.0, 0.0]],
+                            [[0.0]], [[1.0]], [[0.0]])
+    free = performance_limit(p)
+    assert not free.certified and free.gamma_lo_any_controller == 0.0
+    r = performance_limit(p, integral_loops=[("y[0]", "u[0]")])
+    assert r.certified and r.method == "dc-floor" and r.frequency == 0.0
+    assert "integrator" in r.assumption
+    assert r.gamma_lo_any_controller == pytest.approx(1.0, rel=1e-12)
+    assert r.gamma_lo_any_controller <= 1.0
+    assert r.certificate["integral_loops"] == [{"y": "y[0]", "u": "u[0]"}]
+
+
+def test_bad_input_named_errors():
+    p = compleib.load("AC15")
+    with pytest.raises(ChannelError, match="w\\[9\\]"):
+        performance_limit(p, [("a", ["z[0]"], ["w[9]"])])
+    with pytest.raises(ChannelError, match="integral loop"):
+        performance_limit(p, integral_loops=[("nope", "u[0]")])
+    with pytest.raises(ValueError, match="grid_points"):
+        LimitOptions(grid_points=1)
+    with pytest.raises(StructureError, match="Plant"):
+        performance_limit("AC15")
+
+
+def test_ac15_example_controller_respects_the_limit(tmp_path):
+    plant, K = example_ac15()
+    cert = certify(plant, K)
+    assert cert.certified
+    r = performance_limit(plant)
+    assert r.certified
+    # it bounds every controller, the certified example included
+    assert r.gamma_lo_any_controller <= cert.gamma_hi
+    r.write(tmp_path / "lim.json")
+    assert verify_limit_file(tmp_path / "lim.json").verified
+
+
+@pytest.mark.parametrize("name", compleib.names())
+def test_compleib_limit_below_certified_sof(name):
+    """Below our certified SOF gamma (benchmarks/results/sof.json, certified intervals of a
+    3-start nonsmooth run), above the feedthrough bound, and verified."""
+    sof = {row["problem"]: row for row in json.loads(SOF.read_text())}
+    p = compleib.load(name)
+    r = performance_limit(p)
+    ff = feedthrough_bound(p.D11, p.D12, p.D21)
+    row = sof[name]
+    if row["certified"]:
+        assert r.gamma_lo_any_controller <= row["gamma_hi"]
+    if r.certified:
+        assert r.gamma_lo_any_controller >= ff * (1 - 1e-9)
+        assert verify_limit_document(json.loads(json.dumps(r.certificate))).verified
+    else:
+        assert ff == 0.0      # nothing to prove only where the feedthrough bound is 0 too
+    assert r.time_s < 5.0     # the bench asserts < 1 s on a quiet machine
+
+
+def test_elmo_strategy_one_hub_tip():
+    from lmi_codesign.certify.limits_problem import combined_plant, problem_limit
+    from lmi_codesign.elmo.strategies import ElmoDesignOptions, strategy_config
+    from lmi_codesign.models import build_elmo
+
+    elmo_model_calibrated = build_elmo(variant="calibrated")
+    pr = strategy_config("I", elmo_model_calibrated, ElmoDesignOptions(tune_mass=False)).problem()
+    r = problem_limit(pr, ["hub", "tip"])
+    assert r.certified and r.gamma_lo_any_controller > 2.0      # well above 1 (hub torque only)
+    floor = problem_limit(pr, ["tip"], LimitOptions(frequencies=False, include_infinity=False))
+    assert floor.certified and floor.method == "dc-floor"
+    assert floor.gamma_lo_any_controller > 1.9
+    plant, cmap = combined_plant(pr, ["hub", "tip"])
+    assert [c[0] for c in cmap] == ["hub", "tip"]
+    tuned = strategy_config("I", elmo_model_calibrated).problem()
+    with pytest.raises(StructureError, match="tuned"):
+        combined_plant(tuned)

@@ -82,9 +82,12 @@ class Comparison:
     rows: tuple[ComparisonRow, ...]
     gamma_full: float | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
+    #: what ``gamma_full`` (the gap reference) is, e.g. the proven limit or the full-order value
+    gap_reference: str = "full-order LMI value"
 
     def to_dict(self) -> dict[str, Any]:
-        return {"plant": self.plant, "gamma_full": self.gamma_full, "notes": list(self.notes),
+        return {"plant": self.plant, "gamma_full": self.gamma_full,
+                "gap_reference": self.gap_reference, "notes": list(self.notes),
                 "rows": [dict(asdict(r), flagged=r.flagged) for r in self.rows]}
 
     def to_json(self) -> str:
@@ -103,9 +106,10 @@ class Comparison:
         """A fixed-width text table for the terminal."""
         head = (f"{'tool':<14} {'reported':>12} {'gamma_lo':>14} {'gamma_hi':>14} "
                 f"{'agreement':<13} {'rel.diff':>9} {'stable':<7} {'gap':>8}  source")
-        lines = [f"plant {self.plant}" + (f"   gamma_full = {self.gamma_full:.6g}"
+        lines = [f"plant {self.plant}" + (f"   gap reference = {self.gamma_full:.6g} "
+                                          f"({self.gap_reference})"
                                           if self.gamma_full is not None else
-                                          "   gamma_full: not available"), head,
+                                          "   gap reference: not available"), head,
                  "-" * len(head)]
         for r in self.rows:
             lines.append(
@@ -203,7 +207,7 @@ def _agreement(reported: float | None, lo: float | None, hi: float | None, certi
 
 def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None = None,
             report_rtol: float = 1e-4, certify: Callable[..., Any] | None = None,
-            **certify_opts: Any) -> Comparison:
+            gap_reference: str = "full-order LMI value", **certify_opts: Any) -> Comparison:
     """Certify each design on ``plant`` and compare with what its tool reported.
 
     Parameters
@@ -214,6 +218,9 @@ def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None
     gamma_full : float, optional
         The full-order optimum (a lower bound for every controller); gaps are
         ``gamma_hi / gamma_full - 1``.
+    gap_reference : str
+        What ``gamma_full`` is (the CLI passes the larger of the proven limit of
+        :mod:`lmi_codesign.certify.limits` and the full-order value, and says which).
     report_rtol : float
         Relative rounding allowed on reported values (tools print 4-6 digits).
     certify : callable, optional
@@ -239,4 +246,4 @@ def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None
     if any(r.flagged for r in rows):
         notes.append("! contradicted: the certificate proves the reported gamma wrong "
                      "(below the proven lower bound, or the loop is not stable)")
-    return Comparison(plant.name, tuple(rows), gamma_full, tuple(notes))
+    return Comparison(plant.name, tuple(rows), gamma_full, tuple(notes), gap_reference)

@@ -36,7 +36,7 @@ from ..systems import System
 from ..tunable.blocks import PI, PID
 from .limits import LimitOptions, PerformanceLimit, performance_limit
 
-__all__ = ["combined_plant", "integral_loops", "problem_limit"]
+__all__ = ["combined_plant", "integral_loops", "problem_limit", "gap_reference"]
 
 
 def _reach(A: np.ndarray, seeds: np.ndarray) -> np.ndarray:
@@ -191,3 +191,20 @@ def problem_limit(problem: TuningProblem, channels: Sequence[str] | None = None,
     plant, cmap = combined_plant(problem, channels)
     loops = integral_loops(problem) if dc_floor else []
     return performance_limit(plant, cmap, options, integral_loops=loops or None)
+
+
+def gap_reference(limit: PerformanceLimit | None, gamma_full: float | None
+                  ) -> tuple[float | None, str]:
+    """The larger of the proven limit and the full-order LMI value, and which one it is.
+
+    Both are lower bounds of the norm a controller of the compared class can reach (the limit
+    for every controller under its ``assumption``, ``gamma_full`` for controllers of order
+    ``<= n``), so gaps ``gamma / reference - 1`` are taken from the larger one. Returns
+    ``(None, "none")`` when neither is available.
+    """
+    lim = limit.gamma_lo_any_controller if (limit is not None and limit.certified) else None
+    if lim is None and gamma_full is None:
+        return None, "none"
+    if gamma_full is None or (lim is not None and lim >= gamma_full):
+        return lim, "limit (proven for every controller)"
+    return float(gamma_full), "full-order LMI value"

@@ -23,7 +23,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "optional 'gamma' (reported) and 'tool'; TOOL=FILE sets the tool name; "
                         "a SynthesisResult JSON from 'lmi-codesign tune -o' is accepted too")
     p.add_argument("--no-gap", action="store_true",
-                   help="skip the full-order lower bound (gap column)")
+                   help="skip the gap reference (the larger of the proven limit for every "
+                        "controller and the full-order lower bound)")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     p.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     p.set_defaults(func=run)
@@ -58,10 +59,13 @@ def run(args: argparse.Namespace) -> int:
 
         plant = read_plant(args.plant)
     designs = [_load_design(s, plant) for s in args.designs]
-    gamma_full = None
+    gamma_ref, kind = None, "none"
     if not args.no_gap:
-        gamma_full = _gamma_full(plant)
-    result = compare(plant, designs, gamma_full=gamma_full)
+        from ..certify.limits import performance_limit
+        from ..certify.limits_problem import gap_reference
+
+        gamma_ref, kind = gap_reference(performance_limit(plant), _gamma_full(plant))
+    result = compare(plant, designs, gamma_full=gamma_ref, gap_reference=kind)
     if args.csv:
         args.csv.write_text(result.to_csv())
     print(result.to_json() if args.json else result.table())

@@ -126,6 +126,7 @@ def run(args: argparse.Namespace) -> int:
         result.write(args.output)
     if args.controller_out:
         result.write_controller(args.controller_out)
+    ref, kind = _gap_reference(problem, result)
     if args.json:
         d = result.to_dict()
         keys = ("gamma_lo", "gamma_hi", "certified", "gamma", "stable", "controller", "time_s",
@@ -136,7 +137,28 @@ def run(args: argparse.Namespace) -> int:
         for k in ("gamma_full", "gap", "phase_iterations"):
             if k in d["extra"]:
                 out[k] = d["extra"][k]
+        out["gap_reference"], out["gap_reference_kind"] = ref, kind
+        out["gap_to_reference"] = (result.gamma_hi / ref - 1 if (ref and result.certified)
+                                   else None)
         print(json.dumps(out))
     else:
         print(result.summary())
+        if ref:
+            gap = (f"; gap {result.gamma_hi / ref - 1:.3g}" if result.certified else "")
+            print(f"gap reference: {ref:.6g} ({kind}){gap}")
     return 0 if result.certified and result.stable else 1
+
+
+def _gap_reference(problem, result):
+    """The larger of the proven limit and the full-order value (when the method gave one)."""
+    import logging
+
+    from ..certify.limits_problem import gap_reference, problem_limit
+    from ..errors import LmiCodesignError
+
+    try:
+        lim = problem_limit(problem)
+    except LmiCodesignError as exc:   # e.g. a tuned plant parameter or an open-loop channel
+        logging.getLogger(__name__).info("no performance limit: %s", exc)
+        lim = None
+    return gap_reference(lim, result.extra.get("gamma_full"))

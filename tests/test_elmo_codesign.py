@@ -13,7 +13,7 @@ import pytest
 
 from lmi_codesign.elmo import ElmoDesignOptions, embed_theta, strategy_config
 from lmi_codesign.elmo.design import StrategyDesign, certified_indices, ChannelBound
-from lmi_codesign.elmo.evaluate import evaluate_design
+from lmi_codesign.elmo.evaluate import channel_values, evaluate_design
 from lmi_codesign.elmo.options import CodesignOptions
 from lmi_codesign.elmo.simulation import ScenarioOptions, simulate, tip_torque_loop
 from lmi_codesign.errors import LmiCodesignError, StructureError
@@ -86,10 +86,12 @@ def test_split_separates_the_mass_term_and_the_hard_limits(model):
     th = embed_theta(strategy_config("I", model), strategy_config("I", model).structure.initial(),
                      cfg)
     th[cfg.structure.parameter_names.index("pd_gc1.kp")] = 0.1
-    e1 = cfg.problem().evaluate(th, gradients=False).values
-    e3 = cfg.problem(hard_scale=3.0).evaluate(th, gradients=False).values
+    e1 = channel_values(cfg.problem(), th)
+    e3 = channel_values(cfg.problem(hard_scale=3.0), th)
+    # (floating-point estimates: a peak missed by the level-set iteration is recovered at the
+    # closed-loop pole frequencies, within ~1e-4 of the true peak)
     for n, a, b in zip(names, e1, e3):
-        assert b == pytest.approx(3.0 * a if n.startswith("voltage") else a, rel=1e-9), n
+        assert b == pytest.approx(3.0 * a if n.startswith("voltage") else a, rel=1e-3), n
 
 
 def test_mass_channel_is_one_at_the_nominal_mass_and_the_delta_range_is_the_design_range(model):

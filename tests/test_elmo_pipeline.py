@@ -1,31 +1,34 @@
 """ELMO co-design end to end on a reduced model (2 FE modes per segment, --quick budgets).
 
-One module-scoped run of ``lmi-codesign elmo`` (all four strategies, 2 Pareto masses) feeds
-every test. The checks are properties that must hold for any correct run: every design's
-channel closed loops are stable on the model the certificates are about, every certified
-interval is verified by the independent verifier, the nesting of the certified bounds
-(II contains I, IV contains III), and the report's sections.
+One module-scoped run of ``lmi-codesign elmo`` (all four strategies) feeds every test. The
+checks are properties that must hold for any correct run: every design certified and stable on
+the model the certificates are about, every certificate (designs and limits) verified by the
+independent verifier, the exact nesting of the certified bounds, every reported estimate inside
+its proven interval, the limits below the designs, the voltages within their limit, the
+report's sections, and the exit status.
 """
 
 import argparse
 import json
 
-import numpy as np
 import pytest
 
 from lmi_codesign.certify.verify import verify_file
-from lmi_codesign.cli.elmo import _check, run_elmo
+from lmi_codesign.cli import main
+from lmi_codesign.cli.elmo import EXIT_MISSING, _check, run_elmo
 from lmi_codesign.elmo.report import SECTIONS
 from lmi_codesign.errors import LmiCodesignError
 
-# one co-design run of all four strategies: ~60 s CPU, minutes of wall time on a busy machine
+# one co-design run of all four strategies: minutes of CPU, hence slow
 pytestmark = pytest.mark.slow
 
 
 def _args(out, **kw):
-    base = dict(strategy=None, variant="tabulated", starts=0, seed=0, out=str(out),
-                time_limit=8.0, xi=0.7, target=1.05, pareto_masses=2, torque=0.5, quick=True,
-                modes=2, full_order="off", robust_range="auto")
+    base = dict(strategy=None, variant="tabulated", damping_model="assembled", starts=0,
+                seed=0, max_iter=150, modes=2, out=str(out), search_hz="30", xi=0.7,
+                target=1.05, pareto_masses=0, limit_masses="60,65,70", robust_range="off",
+                torque=0.5, voltage_limit="400", torque_limit="none", tip_disturbance=False,
+                no_tip_template=False, executor="serial", workers=1, quick=True)
     base.update(kw)
     return argparse.Namespace(**base)
 
@@ -33,103 +36,91 @@ def _args(out, **kw):
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("elmo_report")
-    summary = run_elmo(_args(out), say=lambda msg: None)
-    return out, summary
+    summary, missing = run_elmo(_args(out), say=lambda msg: None)
+    return out, summary, missing
 
 
-# strategy IV's hub channel (a slow shared-PI pole in a stiff loop) is certified through the
-# modal route of the certifier (lmi_codesign.certify.modal; fixture tests/data/elmo_iv_loops.json)
 @pytest.mark.parametrize("strategy", ["I", "II", "III", "IV"])
-def test_every_strategy_certified_and_stable(run, strategy):
-    out, summary = run
-    assert set(summary["strategies"]) == {"I", "II", "III", "IV"}
+def test_every_strategy_certified_stable_and_inside_its_limit(run, strategy):
+    out, summary, missing = run
     r = summary["strategies"][strategy]
     assert r["certified"], (strategy, r["design"]["channels"])
-    assert r["gamma_lo"] <= r["gamma_hi"]
+    lo, hi = r["gamma_performance"]
+    assert lo <= hi
+    assert lo <= r["estimate"] <= hi          # the displayed estimate is inside its interval
     for ch in r["design"]["channels"]:
         assert ch["stable"] in (True, None) and ch["certified"], (strategy, ch)
+    lim = r["performance_limit"]
+    assert lim["certified"] and lim["gamma_lo_any_controller"] <= hi
+    assert r["gamma_perf"][1] >= hi           # the mass term can only add
+    assert not missing
 
 
-def test_nesting_II_below_I(run):
+def test_nesting_is_exact_for_every_containment(run):
     S = run[1]["strategies"]
-    assert S["II"]["gamma_hi"] <= S["I"]["gamma_hi"]
+    for rich, simple in (("II", "I"), ("III", "I"), ("IV", "II"), ("IV", "III")):
+        assert S[rich]["gamma_perf"][1] <= S[simple]["gamma_perf"][1], (rich, simple)
+    assert all(c["status"] == "proven" for c in run[1]["claims"])
 
 
-def test_nesting_IV_below_III(run):
+def test_voltages_within_their_limit_and_claims_labelled(run):
     S = run[1]["strategies"]
-    assert S["IV"]["gamma_hi"] is not None and S["III"]["gamma_hi"] is not None
-    assert S["IV"]["gamma_hi"] <= S["III"]["gamma_hi"]
+    for s in ("III", "IV"):
+        assert S[s]["limits_met"] and S[s]["voltage_limit_V"] == 400.0
+        assert S[s]["max_voltage_V"] <= 400.0
+        assert S[s]["integral_voltage_floor"] is None or s == "IV"
+    assert S["IV"]["integral_voltage_floor"]["exceeds_limit"]
+    for s, r in S.items():
+        assert {c["status"] for c in r["claims"]} <= {"proven", "searched"}
+        assert any(c["status"] == "searched" for c in r["claims"])
 
 
-def test_uncertified_results_are_reported_as_lower_bounds_only(run):
-    # whatever could not be proven is reported as [gamma_lo, None], never as a guess
-    for s, r in run[1]["strategies"].items():
-        assert r["gamma_lo"] is not None and np.isfinite(r["gamma_lo"]), s
-        if not r["certified"]:
-            assert r["gamma_hi"] is None, s
-
-
-def test_report_sections_and_certificates_verify(run):
-    out, summary = run
+def test_report_sections_and_every_certificate_verifies(run):
+    out, summary, _ = run
     md = (out / "report.md").read_text()
     for sec in SECTIONS:
         assert f"## {sec}" in md, sec
-    assert (out / "report.html").exists()
+    assert md.index("## Verdict") < md.index("## Table 2")
+    html = (out / "report.html").read_text()
+    assert "<table>" in html and "<th>" in html and "<li>" in html and "`" not in html
     on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["model"]["damping_model"] == "assembled"
     for s, r in on_disk["strategies"].items():
-        assert r["certificate"] is not None, s
-        files = r["certificates"]
-        # one certificate per certified channel, each verified independently
+        files = dict(r["certificates"])
         assert set(files) == {c["name"] for c in r["design"]["channels"] if c["certified"]}
+        files.update({f"limit {x['mass_kg']}": x["certificate"] for x in r["limits_by_mass"]})
         for name, rel in files.items():
             rep = verify_file(out / rel)
             assert rep.verified, (s, name, rep.reason)
-            assert rep.gamma_hi == pytest.approx(next(
-                c["gamma_hi"] for c in r["design"]["channels"] if c["name"] == name), rel=1e-12)
-        for key in ("gamma_lo", "gamma_hi", "payload_mass", "max_payload_mass_at_target",
-                    "misalignment_mm", "pointing_deg", "specs_met", "gamma_full",
-                    "max_hub_torque_Nm", "max_voltage_V"):
-            assert key in r
-        assert r["max_hub_torque_Nm"] > 0
-        # I and II drive no patch (III and IV may, unless they kept an embedded design)
-        assert r["max_voltage_V"] >= 0.0 and (s not in ("I", "II") or r["max_voltage_V"] == 0.0)
-    for p in on_disk["strategies"]["I"]["pareto"]["points"]:
-        assert p["certified"] and p["gamma_hi"] is not None
-    assert any(f.suffix == ".pdf" for f in (out / "figures").iterdir())
 
 
-def test_robust_mass_certificates_verify(run):
-    # every certified design gets a robust certificate over [Mt, Mt + 0.25] kg (--quick)
-    from lmi_codesign.certify.verify_robust import verify_robust_file
+def test_missing_certificates_give_exit_status_3(tmp_path, monkeypatch):
+    # a run whose limit cannot be proven (no evaluation of the frequency search allowed)
+    import lmi_codesign.elmo.pipeline as pipeline
 
-    out, summary = run
-    for s, r in summary["strategies"].items():
-        rb = r["robust"]
-        assert rb is not None, s
-        assert rb["mass_lo"] == pytest.approx(r["payload_mass"]) or rb["mass_hi"] == 70.0
-        if rb["certified"]:
-            rep = verify_robust_file(out / rb["certificate"])
-            assert rep.verified, (s, rep.reason)
-            # the interval contains the design mass: the robust bound is above the proven
-            # norms of the design's performance channels there
-            perf = [c["gamma_lo"] for c in r["design"]["channels"]
-                    if c["name"] in rb["channels"] and c["gamma_lo"] is not None]
-            assert rb["gamma_hi"] >= max(perf) * (1 - 1e-12)
-            assert rb["gamma_lo"] <= rb["gamma_hi"]
+    real = pipeline._limit_job
 
+    def unproven(model, strategy, design, masses, evaluations):
+        lims, dt = real(model, strategy, design, masses, evaluations)
+        return [type(x)(x.strategy, x.mass, 0.0, x.scope, None, None, 1, 0.0) for x in lims], dt
 
-def test_simulation_static_value_matches_design(run):
-    _, summary = run
-    for s, r in summary["strategies"].items():
-        assert np.isfinite(r["misalignment_mm"]) and r["misalignment_mm"] >= abs(
-            r["static_misalignment_mm"]) * (1 - 1e-9)
+    monkeypatch.setattr(pipeline, "_limit_job", unproven)
+    code = main(["elmo", "--quick", "--modes", "2", "--variant", "tabulated", "--strategy",
+                 "I", "--executor", "serial", "--limit-masses", "60", "--out",
+                 str(tmp_path / "r")])
+    assert code == EXIT_MISSING
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert "Promised but not obtained" in md and "limit at 60 kg not proven" in md
 
 
 @pytest.mark.parametrize("kw, match", [({"starts": -1}, "--starts"),
-                                       ({"time_limit": 0.0}, "--time-limit"),
+                                       ({"max_iter": 0}, "--max-iter"),
                                        ({"pareto_masses": 1}, "--pareto-masses"),
                                        ({"modes": 0}, "--modes"),
                                        ({"robust_range": "55:61"}, "--robust-range"),
+                                       ({"limit_masses": "60,80"}, "--limit-masses"),
+                                       ({"voltage_limit": "-3"}, "--voltage-limit"),
+                                       ({"torque": 0.0}, "--torque"),
                                        ({"search_hz": "30,-5"}, "--search-hz"),
                                        ({"search_hz": "30,abc"}, "--search-hz")])
 def test_bad_cli_options(tmp_path, kw, match):

@@ -11,7 +11,8 @@ import pytest
 
 from lmi_codesign.certify.robust import RobustOptions
 from lmi_codesign.certify.verify_robust import verify_robust_document
-from lmi_codesign.elmo.codesign import CodesignOptions, certify_design, design_strategy
+from lmi_codesign.elmo.codesign import CodesignOptions, design_strategy
+from lmi_codesign.elmo.design import certify_design
 from lmi_codesign.elmo.robust import mass_channel_plants, robust_mass_certificate
 from lmi_codesign.elmo.strategies import embed_theta
 from lmi_codesign.errors import StructureError
@@ -21,8 +22,8 @@ from lmi_codesign.models import build_elmo
 @pytest.fixture(scope="module")
 def design():
     model = build_elmo(variant="calibrated", modes=2)
-    co = CodesignOptions(starts=0, time_limit=6.0, max_iter=25, polish_iter=2, polish_time=3.0,
-                         pareto_masses=0, certify_rtol=1e-4)
+    co = CodesignOptions(starts=0, max_iter=25, rounds=2, polish_iter=2, pareto_masses=0,
+                         certify_rtol=1e-4, reduced_hz=(30.0,))
     return design_strategy("I", model, codesign=co)
 
 
@@ -62,13 +63,11 @@ def test_robust_interval_certificate_is_sound_and_verifies(design):
 
 
 def test_cli_robust_range_is_checked():
-    from lmi_codesign.cli.elmo import _robust_range
+    from lmi_codesign.cli.elmo import _range
 
-    assert _robust_range("off", 60.0, (60.0, 70.0)) is None
-    assert _robust_range("auto", 60.0, (60.0, 70.0)) == (60.0, 61.0)
-    assert _robust_range("auto", 70.0, (60.0, 70.0)) == (69.0, 70.0)
-    assert _robust_range("62:64.5", 60.0, (60.0, 70.0)) == (62.0, 64.5)
-    for bad in ("59:61", "65:64", "abc", "60"):
+    assert _range("off") is None
+    assert _range("62:64.5") == (62.0, 64.5)
+    assert _range("60:70") == (60.0, 70.0)
+    for bad in ("59:61", "65:64", "abc", "60", "auto"):
         with pytest.raises(StructureError, match="--robust-range"):
-            _robust_range(bad, 60.0, (60.0, 70.0))
-
+            _range(bad)

@@ -267,15 +267,21 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
         if not multi or pt is None or solves[0] >= opts.max_convex_solves:
             return 0.0
         solves[0] += 1
-        # disturbances entering along fewer directions than there are measurements: impose
-        # the (stronger, exact) merged constraint, whose system is then nonsingular
-        merged = pt.E is not None and 0 < pt.E.shape[0] < pt.P21.shape[0]
-        res = ls.dual_float(pt, [(z, w) for _, z, w in chans], merged)
-        if res is None:
-            return 0.0
-        cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1], merged=merged,
-                                  per_channel=tuple(p[0] for p in per)))
-        return res[0]
+        # with disturbances merged along common exact directions (E), the merged constraint
+        # is equivalent to the original one when the directions are at most as many as the
+        # measurements (and stronger otherwise), and its projection system keeps the exact
+        # structure of the channels (the plain one can be nearly singular: ELMO's hub
+        # perturbation reaches the misalignment 1e-12 times less than the hub angle, so its
+        # direction and the angle-noise direction are almost parallel); both are candidates
+        best = 0.0
+        for merged in ((True, False) if pt.E is not None and pt.E.shape[0] > 0 else (False,)):
+            res = ls.dual_float(pt, [(z, w) for _, z, w in chans], merged)
+            if res is None:
+                continue
+            cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1], merged=merged,
+                                      per_channel=tuple(p[0] for p in per)))
+            best = max(best, res[0])
+        return best
 
     points: list[float] = []
     if opts.frequencies:

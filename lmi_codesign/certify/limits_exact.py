@@ -330,6 +330,16 @@ def nuclear_upper(Z: acb_mat) -> arb:
     return arb(total.upper())
 
 
+def _zero_col(M: acb_mat, j: int) -> bool:
+    """Column ``j`` of the ball matrix is exactly zero (every entry the exact ball 0)."""
+    return all(M[i, j] == 0 for i in range(M.nrows()))
+
+
+def _zero_row(M: acb_mat, i: int) -> bool:
+    """Row ``i`` of the ball matrix is exactly zero."""
+    return all(M[i, j] == 0 for j in range(M.ncols()))
+
+
 def dual_bound(point: Point, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
                Z: Sequence[np.ndarray], merged: bool = False) -> arb:
     """Ball whose lower end is a proven lower bound of ``min_Q max_j ||T_j||``.
@@ -367,29 +377,33 @@ def dual_bound(point: Point, channels: Sequence[tuple[Sequence[int], Sequence[in
                 R = R + _herm(P12) * Zj * _herm(P21)
             As.append(_mul(_herm(P12), P12))
             Bs.append(_mul(P21, _herm(P21)))
-        N = nu * ny
+        # unknowns Y[a, b] that no channel couples (for every j, column a of P12_j or row b of
+        # P21_j is exactly zero) meet structurally zero equations (R[a, b] = 0 too): they are
+        # dropped, so a controller entry that reaches no channel does not make the system
+        # singular (ELMO: the hub torque against the tip-torque direction, which only the
+        # voltage channels see)
+        pairs = [(a, b) for a in range(nu) for b in range(ny)
+                 if any(not _zero_col(P12, a) and not _zero_row(P21, b)
+                        for P12, P21 in zip(P12s, P21s))]
+        N = len(pairs)
         big = acb_mat(N, N)
-        for a in range(nu):
-            for b in range(ny):
-                for c in range(nu):
-                    for d in range(ny):
-                        acc = acb(0)
-                        for Aj, Bj in zip(As, Bs):
-                            acc += Aj[a, c] * Bj[d, b]
-                        big[a * ny + b, c * ny + d] = acc
+        for i, (a, b) in enumerate(pairs):
+            for k, (c, d) in enumerate(pairs):
+                acc = acb(0)
+                for Aj, Bj in zip(As, Bs):
+                    acc += Aj[a, c] * Bj[d, b]
+                big[i, k] = acc
         rv = acb_mat(N, 1)
-        for a in range(nu):
-            for b in range(ny):
-                rv[a * ny + b, 0] = R[a, b]
+        for i, (a, b) in enumerate(pairs):
+            rv[i, 0] = R[a, b]
         try:
-            yv = big.solve(rv)
+            yv = big.solve(rv) if N else acb_mat(0, 1)
         except ZeroDivisionError as exc:
             raise PointError("the dual projection's system (sum_j P12_j^H P12_j Y P21_j "
                              "P21_j^H) cannot be proven nonsingular at this point") from exc
         Y = acb_mat(nu, ny)
-        for a in range(nu):
-            for b in range(ny):
-                Y[a, b] = yv[a * ny + b, 0]
+        for i, (a, b) in enumerate(pairs):
+            Y[a, b] = yv[i, 0]
         Zs = [Zj - _mul(_mul(P12, Y), P21) for P12, P21, Zj in zip(P12s, P21s, Zs)]
     num = arb(0)
     for P11, Zj in zip(P11s, Zs):

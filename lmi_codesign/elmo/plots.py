@@ -1,21 +1,28 @@
 """Figures of the ELMO co-design (matplotlib, Agg backend; PNG and PDF).
 
-* :func:`plot_template` -- singular values of the template-weighted channels' *unweighted*
-  acceleration sensitivity with the template ``1/|W_z|`` as in the paper's Fig. 5 (the
-  admissible region lies below the template curve, shaded);
-* :func:`plot_time` -- the tip-torque scenario: misalignment and pointing (Fig. 6), hub torque
-  and piezo voltages (Fig. 7);
-* :func:`plot_pareto` -- certified gamma_perf vs payload mass per strategy.
+* :func:`plot_template` -- the acceleration sensitivity of the hub and tip channels (the
+  template-weighted channels divided by ``|W_z|``) below the SOTAS template ``1/|W_z|``, the
+  bandwidth, and the binding frequency (paper Fig. 5);
+* :func:`plot_time` -- the tip-torque pulse: misalignment and pointing against their budgets
+  (Fig. 6), hub torque and patch voltages against the voltage limit (Fig. 7);
+* :func:`plot_pareto` -- certified gamma_performance vs payload mass per strategy, with the
+  certified limit of performance beneath, the robust band where computed, and the paper's
+  points.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 
+from .strategies import PAPER_TABLE2
+
 __all__ = ["plot_template", "plot_time", "plot_pareto"]
+
+_STYLES = ("-", "--", "-.", ":")
+_COLORS = {"I": "C0", "II": "C1", "III": "C2", "IV": "C3"}
 
 
 def _plt():
@@ -36,88 +43,157 @@ def _save(fig, path: Path) -> list[str]:
     return out
 
 
-def plot_template(design, path: Path) -> list[str]:
-    """Weighted channel singular values and the unit level (gamma = 1), per channel."""
+def plot_template(design, path: Path, row: Mapping | None = None) -> list[str]:
+    """Acceleration sensitivities of the templated channels under ``1 / |W_z|``."""
     plt = _plt()
     problem = design.config.problem()
-    w = np.logspace(-2, 2.5, 600)
-    fig, ax = plt.subplots(figsize=(7, 4))
     opts = design.config.options
+    w = np.logspace(-3, 2.5, 700)
     wz = np.abs(((1j * w) ** 2 + 2 * opts.xi * opts.omega * 1j * w + opts.omega ** 2)
                 / (1j * w) ** 2)
-    for ch, cl in zip(problem.channels, problem.closed_loops(design.theta)):
-        if cl.n_states == 0 or ch.name not in ("hub", "tip"):
+    f = w / (2 * np.pi)
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    ax.fill_between(f, 1e-5, 1 / wz, color="gold", alpha=0.3,
+                    label="template 1/|W_z| (admissible below)")
+    ax.loglog(f, 1 / wz, color="goldenrod", lw=1.0)
+    curves = []
+    for k, (ch, cl) in enumerate(zip(problem.channels, problem.closed_loops(design.theta))):
+        if cl.n_states == 0 or ch.name not in ("hub", "tip", "tip_disturbance"):
             continue
-        s = np.linalg.svd(cl.freqresp(w), compute_uv=False)[:, 0]
-        ax.loglog(w / (2 * np.pi), s / wz, label=f"|S| ({ch.name})")
-    ax.fill_between(w / (2 * np.pi), 1e-4, 1 / wz, color="gold", alpha=0.3,
-                    label="template 1/|W_z|")
-    ax.loglog(w / (2 * np.pi), design.gamma / wz, "k--", lw=0.8,
-              label=f"gamma_perf/|W_z| ({design.gamma:.3g})")
-    ax.axvline(opts.bandwidth_hz, color="grey", lw=0.6)
+        s = np.linalg.svd(cl.freqresp(w), compute_uv=False)[:, 0] / wz
+        same = any(np.allclose(s, c, rtol=1e-3) for c in curves)
+        curves.append(s)
+        ax.loglog(f, s, _STYLES[k % 4], lw=1.6 if k == 0 else 1.2,
+                  label=f"|S| {ch.name}" + (" (coincides with the curve above)" if same else ""))
+    ax.axvline(opts.bandwidth_hz, color="grey", lw=0.8, ls=":")
+    ax.text(opts.bandwidth_hz * 1.05, 2e-3, f"bandwidth {opts.bandwidth_hz:g} Hz",
+            rotation=90, fontsize=7, color="grey")
+    chans = [c for c in design.channels if c.name in ("hub", "tip") and c.gamma_hi]
+    if chans:
+        top = max(chans, key=lambda c: c.gamma_hi)
+        fb = top.peak_frequency / (2 * np.pi)
+        if np.isfinite(fb) and fb > 0:
+            wb = 2 * np.pi * fb
+            wzb = abs(((1j * wb) ** 2 + 2 * opts.xi * opts.omega * 1j * wb + opts.omega ** 2)
+                      / (1j * wb) ** 2)
+            ax.plot([fb], [top.gamma_hi / wzb], "kv", ms=7,
+                    label=f"binding: {top.name}, gamma = {top.gamma_hi:.4g} at {fb:.3g} Hz")
+    perf = None if row is None else row["gamma_performance"][1]
+    if perf:
+        ax.loglog(f, perf / wz, "k--", lw=0.7, label=f"gamma_performance/|W_z| ({perf:.4g})")
+    ax.set_xlim(f[0], f[-1])
     ax.set_ylim(1e-3, 1e2)
     ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel("acceleration sensitivity")
+    ax.set_ylabel("magnitude (abs)")
     ax.set_title(f"Strategy {design.strategy}: acceleration sensitivity and SOTAS template")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="lower right")
     ax.grid(True, which="both", lw=0.3)
     names = _save(fig, path)
     plt.close(fig)
     return names
 
 
-def plot_time(sims: Mapping[str, object], path_pointing: Path, path_commands: Path
-              ) -> list[str]:
+def _bounded_axis(ax, data: list[np.ndarray], budget: float | None) -> None:
+    peak = max((float(np.max(np.abs(d))) for d in data if d.size), default=0.0)
+    top = 1.25 * peak if peak > 0 else 1.0
+    if budget is not None and budget < 3 * top:
+        top = max(top, 1.1 * budget)
+    ax.set_ylim(-top, top)
+
+
+def plot_time(sims: Mapping[str, object], path_pointing: Path, path_commands: Path,
+              voltage_limit: float | None = None) -> list[str]:
     """Figs. 6 and 7 of the paper for all strategies."""
     from .simulation import MISALIGNMENT_BUDGET_MM, POINTING_BUDGET_DEG
 
     plt = _plt()
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    for s, r in sims.items():
-        a1.plot(r.t, r.misalignment_mm, label=s)
-        a2.plot(r.t, r.pointing_deg, label=s)
-    for a, b in ((a1, MISALIGNMENT_BUDGET_MM), (a2, POINTING_BUDGET_DEG)):
-        a.axhline(b, color="r", ls="--", lw=0.8)
-        a.axhline(-b, color="r", ls="--", lw=0.8)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6), sharex=True)
+    for k, (s, r) in enumerate(sims.items()):
+        a1.plot(r.t, r.misalignment_mm, _STYLES[k % 4], color=_COLORS.get(s), label=s)
+        a2.plot(r.t, r.pointing_deg, _STYLES[k % 4], color=_COLORS.get(s), label=s)
+    for a, b, unit, data in ((a1, MISALIGNMENT_BUDGET_MM, "mm",
+                              [r.misalignment_mm for r in sims.values()]),
+                             (a2, POINTING_BUDGET_DEG, "deg",
+                              [r.pointing_deg for r in sims.values()])):
+        _bounded_axis(a, data, b)
+        lo, hi = a.get_ylim()
+        if b <= hi:
+            a.axhline(b, color="r", ls="--", lw=0.8, label=f"budget +-{b:g} {unit}")
+            a.axhline(-b, color="r", ls="--", lw=0.8)
+        else:
+            a.text(0.01, 0.92, f"budget +-{b:g} {unit}: far above the responses",
+                   transform=a.transAxes, fontsize=7, color="r")
         a.grid(True, lw=0.3)
-        a.legend(fontsize=7)
-    a1.set_ylabel("payload misalignment [mm]")
-    a2.set_ylabel("hub pointing error [deg]")
+        a.legend(fontsize=7, loc="upper right")
+    mag = next(iter(sims.values())).magnitude
+    a1.set_title(f"Tip thermal torque pulse of {mag:g} N m: payload misalignment")
+    a1.set_ylabel("misalignment [mm]")
+    a2.set_title("hub pointing error")
+    a2.set_ylabel("pointing [deg]")
     a2.set_xlabel("time [s]")
+    fig.tight_layout()
     names = _save(fig, path_pointing)
     plt.close(fig)
-    fig, axes = plt.subplots(1 + len(sims), 1, figsize=(7, 2 + 1.6 * len(sims)), sharex=True)
-    for s, r in sims.items():
-        axes[0].plot(r.t, r.hub_torque, label=s)
+    piezo = [(s, r) for s, r in sims.items() if r.voltages.shape[1]]
+    fig, axes = plt.subplots(1 + len(piezo), 1, figsize=(7.5, 2.4 + 2.0 * len(piezo)),
+                             sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    for k, (s, r) in enumerate(sims.items()):
+        axes[0].plot(r.t, r.hub_torque, _STYLES[k % 4], color=_COLORS.get(s), label=s)
+    _bounded_axis(axes[0], [r.hub_torque for r in sims.values()], None)
     axes[0].set_ylabel("hub torque [N m]")
-    axes[0].legend(fontsize=7)
-    for a, (s, r) in zip(axes[1:], sims.items()):
+    axes[0].set_title("hub torque")
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[0].grid(True, lw=0.3)
+    for a, (s, r) in zip(axes[1:], piezo):
         for i in range(r.voltages.shape[1]):
-            a.plot(r.t, r.voltages[:, i], label=f"v{i + 1}")
-        a.set_ylabel(f"{s}: piezo [V]")
-        if r.voltages.shape[1]:
-            a.legend(fontsize=7)
+            a.plot(r.t, r.voltages[:, i], _STYLES[i % 4], label=f"patch of segment {i + 1}")
+        _bounded_axis(a, [r.voltages], voltage_limit)
+        if voltage_limit is not None and voltage_limit <= a.get_ylim()[1]:
+            a.axhline(voltage_limit, color="r", ls="--", lw=0.8,
+                      label=f"limit +-{voltage_limit:g} V")
+            a.axhline(-voltage_limit, color="r", ls="--", lw=0.8)
+        a.set_ylabel("voltage [V]")
+        a.set_title(f"strategy {s}: patch voltages"
+                    + ("" if voltage_limit is None or voltage_limit <= a.get_ylim()[1]
+                       else f" (limit +-{voltage_limit:g} V far above)"))
+        a.legend(fontsize=7, loc="upper right")
         a.grid(True, lw=0.3)
     axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
     names += _save(fig, path_commands)
     plt.close(fig)
     return names
 
 
-def plot_pareto(fronts: Mapping[str, object], path: Path, target: float) -> list[str]:
-    """Certified gamma_perf (upper bound) vs payload mass per strategy."""
+def plot_pareto(fronts: Mapping[str, object], path: Path, summary: Mapping) -> list[str]:
+    """Certified gamma_performance vs payload mass, with limits, robust bands, the paper."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for s, f in fronts.items():
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    S = summary["strategies"]
+    for k, (s, f) in enumerate(fronts.items()):
+        c = _COLORS.get(s)
         m = [p.mass for p in f.points]
         g = [p.gamma_hi if p.gamma_hi is not None else np.nan for p in f.points]
-        ax.plot(m, g, "o-", label=s)
-    ax.axhline(target, color="r", ls="--", lw=0.8, label=f"target {target}")
+        ax.plot(m, g, "o" + _STYLES[k % 4], color=c, label=f"{s}: certified design")
+        lims = [(x["mass_kg"], x["gamma_lo_any_controller"]) for x in
+                S.get(s, {}).get("limits_by_mass", []) if x["certified"]]
+        if lims:
+            ax.plot(*zip(*lims), "^:", color=c, ms=4, lw=0.8, label=f"{s}: limit (proven)")
+        rb = S.get(s, {}).get("robust")
+        if rb and rb["certified"]:
+            ax.fill_between(rb["range_kg"], [rb["gamma_lo"]] * 2, [rb["gamma_hi"]] * 2,
+                            color=c, alpha=0.15, label=f"{s}: robust band (one controller)")
+        paper = PAPER_TABLE2[s]
+        ax.plot([paper[1]], [paper[0]], "x", color=c, ms=8,
+                label=f"{s}: paper ({paper[0]}, {paper[1]} kg)")
+    ax.axhline(summary["target"], color="r", ls="--", lw=0.8,
+               label=f"target {summary['target']:g}")
     ax.set_xlabel("payload mass Mt [kg]")
-    ax.set_ylabel("certified gamma_perf (upper bound)")
-    ax.set_yscale("log")
-    ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=7)
+    ax.set_ylabel("gamma_performance")
+    ax.set_title("Certified performance vs payload mass")
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=6, ncol=2, loc="upper left")
     names = _save(fig, path)
     plt.close(fig)
     return names

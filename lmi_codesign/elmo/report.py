@@ -1,160 +1,123 @@
-"""The ELMO report folder: Markdown + HTML, figures, certificates, ``summary.json``.
+"""The ELMO report folder: ``report.md`` / ``report.html``, figures, certificates, summary.
 
-Sections (each a level-2 heading, checked by the tests): ``Configuration``, ``Table 2``,
-``Lower bound``, ``Nesting``, ``Payload mass``, ``Simulation``, ``Figures``, ``Certificates``,
-``Timing``, ``Notes``.
+:func:`write_report` writes, from an :class:`~.pipeline.ElmoRun`:
+
+* ``certificates/``: one certificate per channel of each design, the limits of performance,
+  the robust certificates -- every file accepted by ``lmi-codesign verify FILE``;
+* ``figures/``: templates, time responses, Pareto front (PNG and PDF);
+* ``summary.json``: every figure at full precision (:mod:`.summary`);
+* ``report.md`` and ``report.html`` (rendered with Python-Markdown): the verdict first, then
+  the sections listed in :data:`SECTIONS`.
 """
 
 from __future__ import annotations
 
-import html
 import json
 import math
 import time
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 
 from .simulation import MISALIGNMENT_BUDGET_MM, POINTING_BUDGET_DEG
 from .strategies import PAPER_TABLE2
+from .summary import build_summary
 
-__all__ = ["SECTIONS", "hub_zero_bound", "write_report"]
+__all__ = ["SECTIONS", "write_report", "fmt"]
 
-SECTIONS = ("Configuration", "Table 2", "Lower bound", "Nesting", "Payload mass", "Simulation",
-            "Figures", "Certificates", "Timing", "Notes")
-
-
-def hub_zero_bound(model, options, mass: float) -> tuple[float, float]:
-    """Zero-interpolation estimate: ``|W_z(j w0)|`` at the hub channel's first zero ``w0``.
-
-    The hub torque -> hub angle channel has a lightly damped zero ``z0`` (anti-resonance)
-    inside the template band. Since ``S = 1/(1 + G K / s^2)`` and ``G(z0) = 0``, ``S(z0) = 1``
-    for *every* controller without a pole at ``z0``; ``z0`` is within ``Re z0 / |z0|`` (modal
-    damping, 0.5 %) of the axis, so ``|W_z S|`` near ``j |z0|`` is approximately
-    ``|W_z(j |z0|)|``. This is an estimate (not a proof: ``z0`` is not on the axis); the
-    full-order gamma is the rigorous lower bound. Returns ``(f0 [Hz], |W_z(j w0)|)``.
-    """
-    from ..systems import System
-
-    sys = model.closed_system(mass)
-    i, j = sys.output_index(["theta_ddot"])[0], sys.input_index(["T_hub"])[0]
-    A, b, c, d = sys.A, sys.B[:, [j]], sys.C[[i]], sys.D[[i]][:, [j]]
-    # zeros of the SISO channel: eigenvalues of A - b d^{-1} c
-    z = np.linalg.eigvals(A - b @ c / d[0, 0])
-    z = z[(np.abs(z) > 1e-6) & (z.imag > 0)]
-    w0 = float(np.min(np.abs(z)))
-    w, xi = options.omega, options.xi
-    s = 1j * w0
-    val = abs((s * s + 2 * xi * w * s + w * w) / (s * s))
-    _ = System
-    return w0 / (2 * np.pi), float(val)
+SECTIONS = ("Verdict", "Table 2", "Formulation", "Limits of performance", "Nesting",
+            "Payload mass", "Simulation", "Claims", "Figures", "Certificates", "Timing")
 
 
-def _fmt(x, nd=4):
+def fmt(x, digits: int = 4, unit: str = "") -> str:
+    """A number for people: significant digits, a unit, words for missing values."""
     if x is None:
-        return "-"
-    if isinstance(x, float) and (math.isinf(x) or math.isnan(x)):
-        return str(x)
-    return f"{x:.{nd}f}" if isinstance(x, float) else str(x)
+        return "not computed"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, str):
+        return x
+    x = float(x)
+    if math.isnan(x):
+        return "not available"
+    if math.isinf(x):
+        return "infinite"
+    s = f"{x:.{digits}g}"
+    return f"{s} {unit}".strip()
 
 
-def write_report(out: Path, *, model, designs: Mapping, sims: Mapping, fronts: Mapping,
-                 options, codesign, timings: Mapping, gamma_full: Mapping | None = None,
-                 robust: Mapping | None = None, run_info: Mapping | None = None) -> dict:
-    """Write the report folder and return the summary dictionary (also ``summary.json``)."""
+def _iv(pair, digits: int = 6) -> str:
+    lo, hi = pair
+    if lo is None and hi is None:
+        return "not certified"
+    if hi is None:
+        return f">= {fmt(lo, digits)} (upper bound not certified)"
+    return f"[{fmt(lo, digits)}, {fmt(hi, digits)}]"
+
+
+def _write_certificates(run, out: Path) -> tuple[dict, dict]:
+    certs: dict = {}
+    for s, d in run.designs.items():
+        files = {}
+        for ch in d.channels:
+            if ch.certificate is not None and ch.certified:
+                name = ch.name.replace("[", "").replace("]", "")
+                p = out / "certificates" / f"strategy_{s}_{name}.json"
+                ch.certificate.write(p)
+                files[ch.name] = str(p.relative_to(out))
+        certs[s] = files
+    limit_files = {}
+    for s, lims in run.limits.items():
+        for lim in lims:
+            if lim.certified:
+                p = out / "certificates" / f"strategy_{s}_limit_{lim.mass:g}kg.json"
+                lim.limit.write(p)
+                limit_files[(s, lim.mass)] = str(p.relative_to(out))
+    return certs, limit_files
+
+
+def _robust_rows(run, out: Path) -> dict:
+    rows = {}
+    for s, rc in run.robust.items():
+        lo, hi = rc.value_range
+        row = {"range_kg": [lo, hi], "gamma_lo": rc.gamma_lo, "gamma_hi": rc.gamma_hi,
+               "certified": rc.certified, "pieces": sum(len(c.pieces) for c in rc.channels),
+               "time_s": run.timings.get(s, {}).get("robust"),
+               "status": "certified" if rc.certified else "; ".join(
+                   f"{c.name}: {c.reason}" for c in rc.channels if not c.certified),
+               "certificate": None}
+        if rc.certified:
+            p = out / "certificates" / f"strategy_{s}_robust_mass.json"
+            rc.write(p)
+            row["certificate"] = str(p.relative_to(out))
+        rows[s] = row
+    return rows
+
+
+def write_report(out: Path, run) -> dict:
+    """Write the report folder of ``run`` and return the summary (also ``summary.json``)."""
     from .plots import plot_pareto, plot_template, plot_time
 
     out = Path(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "certificates").mkdir(parents=True, exist_ok=True)
-    gamma_full = dict(gamma_full or {})
-    robust = dict(robust or {})
+    certs, limit_files = _write_certificates(run, out)
+    summary = build_summary(run, certs, limit_files, _robust_rows(run, out))
     figs: dict[str, list[str]] = {}
-    for s, d in designs.items():
-        figs[f"template_{s}"] = plot_template(d, out / "figures" / f"template_{s}")
-    if sims:
-        figs["time"] = plot_time(sims, out / "figures" / "time_pointing",
-                                 out / "figures" / "time_commands")
-    if fronts:
-        figs["pareto"] = plot_pareto(fronts, out / "figures" / "pareto", codesign.target)
-    certs = {}
-    for s, d in designs.items():
-        files = {}
-        for ch in d.channels:
-            cert = getattr(ch, "certificate", None)
-            if cert is not None and ch.certified:
-                p = out / "certificates" / f"strategy_{s}_{ch.name}.json"
-                cert.write(p)
-                files[ch.name] = str(p.relative_to(out))
-        if files:
-            # the binding channel (largest certified upper bound) carries gamma_perf's bound
-            top = max((c for c in d.channels if c.name in files), key=lambda c: c.gamma_hi)
-            certs[s] = files[top.name]
-            certs[f"{s}:all"] = files
-    robust_rows = {s: _robust_row(rc, out, s) for s, rc in robust.items() if rc is not None}
-    f0, lb = hub_zero_bound(model, options, options.payload_mass)
-    summary: dict = {"variant": model.config.variant, "segments": model.segments,
-                     "xi": options.xi, "bandwidth_hz": options.bandwidth_hz,
-                     "target": codesign.target, "hub_zero_hz": f0,
-                     "zero_interpolation_estimate": lb, "strategies": {},
-                     "paper_table2": {k: {"gamma_perf": v[0], "max_Mt": v[1]}
-                                      for k, v in PAPER_TABLE2.items()},
-                     "run": dict(run_info or {})}
-    for s, d in designs.items():
-        sim = sims.get(s)
-        peaks = {} if sim is None else sim.to_dict()
-        fr = fronts.get(s)
-        summary["strategies"][s] = {
-            "gamma": d.gamma, "gamma_lo": d.gamma_lo, "gamma_hi": d.gamma_hi,
-            "certified": d.certified, "payload_mass": d.payload_mass,
-            "max_payload_mass_at_target": None if fr is None else fr.max_mass_at_target,
-            "misalignment_mm": None if sim is None else sim.max_misalignment_mm,
-            "static_misalignment_mm": None if sim is None else sim.static_misalignment_mm,
-            "pointing_deg": None if sim is None else sim.max_pointing_deg,
-            "max_hub_torque_Nm": peaks.get("max_hub_torque_Nm"),
-            "max_voltage_V": peaks.get("max_voltage_V"),
-            "specs_met": None if sim is None else bool(
-                sim.misalignment_ok and sim.pointing_ok and d.certified
-                and d.gamma_hi is not None and d.gamma_hi <= codesign.target),
-            "certificate": certs.get(s), "certificates": certs.get(f"{s}:all"),
-            "gamma_full": (gamma_full.get(s) or {}).get("gamma_full"),
-            "full_order": gamma_full.get(s),
-            "robust": robust_rows.get(s), "pareto": None if fr is None else fr.to_dict(),
-            "design": d.to_dict(), "timing": dict(timings.get(s, {})),
-        }
+    for s, d in run.designs.items():
+        figs[f"template_{s}"] = plot_template(d, out / "figures" / f"template_{s}",
+                                              summary["strategies"][s])
+    if run.simulations:
+        figs["time"] = plot_time(run.simulations, out / "figures" / "time_pointing",
+                                 out / "figures" / "time_commands",
+                                 run.options.design.voltage_limit)
+    if run.fronts:
+        figs["pareto"] = plot_pareto(run.fronts, out / "figures" / "pareto", summary)
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=_json_default))
-    md = _markdown(summary, designs, figs)
+    md = markdown_report(summary, figs)
     (out / "report.md").write_text(md)
-    (out / "report.html").write_text(_html(md))
+    (out / "report.html").write_text(html_report(md))
     return summary
-
-
-def _robust_cell(rb: dict | None) -> str:
-    if not rb:
-        return "-"
-    hi = _fmt(rb["gamma_hi"]) if rb["certified"] else "not certified"
-    return f"[{_fmt(rb['gamma_lo'])}, {hi}] for [{rb['mass_lo']:.2f}, {rb['mass_hi']:.2f}]"
-
-
-def _robust_row(rc, out: Path, strategy: str) -> dict:
-    """Summary of a robust mass-interval certificate; writes its file when certified."""
-    lo, hi = rc.value_range
-    row = {"mass_lo": lo, "mass_hi": hi, "gamma_lo": rc.gamma_lo, "gamma_hi": rc.gamma_hi,
-           "certified": rc.certified,
-           "pieces": sum(len(c.pieces) for c in rc.channels),
-           "time_s": sum(c.time_s for c in rc.channels),
-           "status": "certified" if rc.certified else "; ".join(
-               f"{c.name}: {c.reason}" for c in rc.channels if not c.certified),
-           "channels": {c.name: {"gamma_lo": c.gamma_lo, "gamma_hi": c.gamma_hi,
-                                 "pieces": len(c.pieces), "certified": c.certified}
-                        for c in rc.channels},
-           "certificate": None}
-    if rc.certified:
-        p = out / "certificates" / f"strategy_{strategy}_robust_mass.json"
-        rc.write(p)
-        row["certificate"] = str(p.relative_to(out))
-    return row
 
 
 def _json_default(x):
@@ -162,171 +125,260 @@ def _json_default(x):
         return x.item()
     if isinstance(x, np.ndarray):
         return x.tolist()
+    if isinstance(x, tuple):
+        return list(x)
     return str(x)
 
 
-def _markdown(summary: dict, designs: Mapping, figs: Mapping) -> str:
-    S = summary["strategies"]
-    L = [f"# ELMO co-design report ({summary['variant']} model)", "",
-         f"Generated {time.strftime('%Y-%m-%d %H:%M:%S')} by `lmi-codesign elmo`.", "",
-         "## Configuration", "",
-         f"- model: ELMO, {summary['segments']} segments, variant `{summary['variant']}`",
-         f"- SOTAS template: bandwidth {summary['bandwidth_hz']} Hz, damping xi = "
-         f"{summary['xi']} (the paper gives no xi), on the hub acceleration sensitivity and "
-         "transported to the tip; W_Delta mass maximization over [60, 70] kg; roll-off on "
-         "the hub torque.",
-         f"- run: {json.dumps(summary['run'])}", "",
-         "## Table 2", "",
-         "Ours: gamma_perf as a certified interval [gamma_lo, gamma_hi] (proven on the full "
-         "model, float64 data taken as exact), the co-designed mass (single formulation), the "
-         "certified interval of sup gamma_perf over a mass interval (robust certificate, see "
-         "Payload mass), and the largest grid mass whose certified gamma_perf <= "
-         f"{summary['target']}.", "",
-         "| Strategy | paper gamma_perf | paper max Mt | our gamma_perf (certified) | our Mt "
-         "(co-design) | robust: every Mt in [lo, hi] kg | max Mt at target | gamma_full | "
-         "specs met |",
+# ---------------------------------------------------------------------- markdown
+def _verdict(S: dict, summary: dict) -> list[str]:
+    target = summary["target"]
+    L = ["## Verdict", "",
+         "Per strategy: the certified performance index of the design found (gamma_performance:"
+         " the SOTAS templates and roll-offs, the mass term excluded; proven on the full model),"
+         " the certified limit beneath it (no controller with the strategy's actuators and "
+         "sensors, of any order, does better), and whether the specifications are met.", "",
+         "| Strategy | design: gamma_performance | limit: every controller | gap | "
+         "payload Mt | template met | 17 mm / 0.08 deg | actuator limits |",
+         "|---|---|---|---|---|---|---|---|"]
+    for s, r in S.items():
+        lim = r["performance_limit"]
+        lim_txt = "not computed" if lim is None else (
+            f">= {fmt(lim['gamma_lo_any_controller'], 5)}"
+            + (" (within the limits)" if lim["scope"] != "any controller" else "")
+            if lim["certified"] else "not proven")
+        sim, sp = r["simulation"], r["specs"]
+        spec_txt = "not simulated" if sim is None else (
+            f"{'yes' if sp['misalignment'] else 'no'} / {'yes' if sp['pointing'] else 'no'}")
+        act = "none" if r["voltage_limit_V"] is None else (
+            f"{'met' if r['limits_met'] else 'NOT met'} ({fmt(r['max_voltage_V'], 3, 'V')} peak "
+            f"in the simulation, limit {fmt(r['voltage_limit_V'], 3, 'V')})")
+        L.append(f"| {s} | {_iv(r['gamma_performance'], 5)} | {lim_txt} | "
+                 f"{fmt(r['gap'], 3)} | {fmt(r['payload_mass'], 4, 'kg')} | "
+                 f"{fmt(sp['template'])} | {spec_txt} | {act} |")
+    L.append("")
+    for s, r in S.items():
+        words = []
+        perf = r["gamma_performance"][1]
+        lim = r["performance_limit"]
+        if perf is not None:
+            words.append(f"the design found is certified at {fmt(perf, 5)}")
+        if lim is not None and lim["certified"]:
+            L_ = lim["gamma_lo_any_controller"]
+            words.append(f"no controller can go below {fmt(L_, 5)}"
+                         + (" without exceeding the voltage limit" if lim["scope"] !=
+                            "any controller" else ""))
+            words.append("the template (<= 1) is proven unreachable" if L_ > 1 else
+                         "meeting the template is not excluded by the limit")
+            words.append(f"the target {fmt(target)} is proven unreachable" if L_ > target
+                         else f"the target {fmt(target)} is not excluded")
+        sim = r["simulation"]
+        if sim is not None:
+            words.append(f"peak misalignment {fmt(sim['max_misalignment_mm'], 3, 'mm')} and "
+                         f"pointing {fmt(sim['max_pointing_deg'], 3, 'deg')} for a "
+                         f"{fmt(sim['magnitude_Nm'], 3, 'N m')} tip torque (floating-point "
+                         f"simulation; the 17 mm budget is reached at "
+                         f"{fmt(sim['torque_at_misalignment_budget_Nm'], 3, 'N m')})")
+        L.append(f"- **{s}**: " + "; ".join(words) + ".")
+    L.append("")
+    if summary["missing"]:
+        L.append("**Promised but not obtained:** " + "; ".join(summary["missing"]) + ".")
+    else:
+        L.append("Everything this run promised was proven (every design, limit and robust "
+                 "certificate requested); the searched statements are listed under Claims.")
+    L.append("")
+    return L
+
+
+def _table2(S: dict, summary: dict) -> list[str]:
+    L = ["## Table 2", "",
+         "Ours beside the paper's Table 2. gamma_performance excludes the mass term "
+         "W_Delta (1 - delta), which is 1 at the nominal 60 kg and 0 at 70 kg (listed "
+         "separately); the paper's gamma_perf includes it. Intervals are proven.", "",
+         "| Strategy | paper gamma_perf | paper max Mt | ours: gamma_performance | mass term | "
+         "limit at 60 kg | Mt (co-design) | max Mt at target (grid) | peak voltage |",
          "|---|---|---|---|---|---|---|---|---|"]
     for s, r in S.items():
-        p = summary["paper_table2"][s]
-        L.append(f"| {s} | {p['gamma_perf']} | {p['max_Mt']} kg | "
-                 f"[{_fmt(r['gamma_lo'])}, {_fmt(r['gamma_hi'])}] | "
-                 f"{_fmt(r['payload_mass'], 2)} kg | {_robust_cell(r.get('robust'))} | "
-                 f"{_fmt(r['max_payload_mass_at_target'], 2)}"
-                 f" | {_fmt(r['gamma_full'])} | {r['specs_met']} |")
-    L += ["", "## Lower bound", "",
-          f"The hub channel (torque -> angle) has a lightly damped zero at "
-          f"{summary['hub_zero_hz']:.4f} Hz, inside the 0.173 Hz band. The acceleration "
-          "sensitivity equals 1 at that zero for every controller (zero interpolation), so "
-          f"gamma_perf >= |W_z(j w0)| = {summary['zero_interpolation_estimate']:.3f} "
-          "approximately (the zero is 0.5 % off the axis: an estimate, not a proof). This is "
-          "why the paper's gamma_perf = 1.3797 for strategy I cannot be reached with the "
-          "paper's data under this reading of S_q; the paper's model or S_q must differ in "
-          "ways its text does not state. We do not tune the formulation to match it.", "",
-          "Full-order bound (`lmi_codesign.elmo.gap`): gamma_full is a lower bound of "
-          "gamma_perf for *every* controller of the strategy's signals (any order, any "
-          "structure), the largest defensible lower bound of the full-order H-infinity optimum "
-          "over the hub and tip channels. On these channels the disturbance does not reach the "
-          "measurements (D21 = 0) and D11 = 1, so the feedthrough (Parrott) bound gives "
-          "gamma_full >= 1; the elimination-LMI values (about 1.01-1.06) are not used, because "
-          "the problems are singular and the solver's optimum depends on the realization "
-          "(`summary.json` -> full_order). The gap gamma_hi / gamma_full - 1 is therefore an "
-          "upper bound of the distance to the best possible controller, not an estimate of it.",
-          ""]
+        p = PAPER_TABLE2[s]
+        lim = r["performance_limit"]
+        L.append(f"| {s} | {p[0]} | {p[1]} kg | {_iv(r['gamma_performance'])} | "
+                 f"{fmt(r['mass_term'], 3)} | "
+                 f"{fmt(lim['gamma_lo_any_controller'], 5) if lim and lim['certified'] else '-'}"
+                 f" | {fmt(r['payload_mass'], 4, 'kg')} | "
+                 f"{fmt(r['max_payload_mass_at_target'], 4, 'kg') if r['pareto'] else '-'} | "
+                 f"{fmt(r['max_voltage_V'], 3, 'V')} |")
+    L.append("")
+    return L
+
+
+def _formulation(summary: dict) -> list[str]:
+    m, f = summary["model"], summary["formulation"]
+    zero = m["hub_zeros"][0] if m["hub_zeros"] else None
+    L = ["## Formulation", "",
+         "Every channel, weight and default is in the documentation's ELMO formulation page; "
+         "the choices the paper leaves open, as used here:", "",
+         f"- model: {m['variant']} mast EI (factor {fmt(m['ei_factor'], 5)}), "
+         f"{m['segments']} segments, {m['n_states']} states; payload delta = 0 at the nominal "
+         f"{fmt(m['nominal_mass_kg'], 3, 'kg')}, design range "
+         f"{fmt(m['mass_range_kg'][0], 3)}-{fmt(m['mass_range_kg'][1], 3, 'kg')}",
+         f"- damping: ratio {fmt(m['damping'], 3)} on the "
+         + ("assembled free-floating modes" if m["damping_model"] == "assembled" else
+            "clamped segment modes")
+         + f"; first mode {fmt(m['first_mode_hz'], 4, 'Hz')} with "
+         f"{fmt(100 * m['first_mode_damping'], 3)} % damping"
+         + (f"; hub-channel zero at {fmt(zero['frequency_hz'], 4, 'Hz')} "
+            f"({fmt(100 * zero['damping'], 3)} %)" if zero else ""),
+         f"- SOTAS template: bandwidth {fmt(f['bandwidth_hz'], 3, 'Hz')}, xi = "
+         f"{fmt(f['xi'], 3)} (not given by the paper); tip template "
+         f"{'on' if f['tip_template'] else 'off'}; eq. 4 tip-disturbance channel "
+         f"{'on' if f['tip_disturbance'] else 'off'}",
+         f"- roll-off: hub torque above {fmt(f['rolloff_hz'], 3, 'Hz')}"
+         + (f"; piezo loops above {fmt(f['piezo_rolloff_hz'], 3, 'Hz')}" if f["piezo_rolloff"]
+            else ""),
+         f"- actuator limits (hard): patch voltage "
+         f"{fmt(f['voltage_limit'], 3, 'V') if f['voltage_limit'] else 'none'}, hub torque "
+         f"{fmt(f['torque_limit'], 3, 'N m') if f['torque_limit'] else 'none'}, for the "
+         f"design disturbances at the level of a {fmt(f['disturbance_torque'], 3, 'N m')} "
+         "tip torque",
+         f"- gamma_perf target: {fmt(summary['target'])}", ""]
+    return L
+
+
+def _limits(S: dict) -> list[str]:
+    L = ["## Limits of performance", "",
+         "A certified limit is a lower bound of gamma_performance for *every* controller that "
+         "uses the strategy's actuators and sensors (any order and structure), proven at one "
+         "frequency in ball arithmetic; the certificate is re-checked by `lmi-codesign verify`."
+         " For III and IV the bound holds for the controllers that meet the voltage limits: "
+         "without them the patches could, with unlimited voltage, bring the templates down to "
+         "the feedthrough value 1.", "",
+         "| Strategy | Mt [kg] | limit | scope | frequency [rad/s] | method | certificate |",
+         "|---|---|---|---|---|---|---|"]
     for s, r in S.items():
-        fo = r.get("full_order")
-        if fo:
-            L.append(f"- {s}: gamma_full = {_fmt(fo['gamma_full'])}, gap gamma_hi/gamma_full - 1"
-                     f" = {_fmt(fo['gap'])} (trustworthy: {fo['trustworthy']}; {fo['reason']})")
-        else:
-            L.append(f"- {s}: full-order bound not computed in this run")
-    L += ["",
-          "## Nesting", "",
-          "II contains I (PD(y) = 0), III contains I (piezo gains = 0) and IV contains II and "
-          "III (PD(y) = PI(y) = 0, or piezo gains = 0): each strategy is seeded with the "
-          "designs nested in it (I -> II, III; II, III -> IV), and an embedded design is kept "
-          "when the richer search does not improve the certified bound.", ""]
-    for a, b in (("I", "II"), ("III", "IV")):
-        if a in S and b in S and S[a]["gamma_hi"] is not None and S[b]["gamma_hi"] is not None:
-            ok = S[b]["gamma_hi"] <= S[a]["gamma_hi"]
-            L.append(f"- gamma_hi({b}) = {S[b]['gamma_hi']:.6g} <= gamma_hi({a}) = "
-                     f"{S[a]['gamma_hi']:.6g}: {ok}"
-                     + (" (embedded design kept)" if designs[b].fallback else ""))
-    L += ["", "## Payload mass", "",
-          "Single formulation: the mass delta is tuned in the augmented controller against "
-          "W_Delta (1 - delta). Trade-off: the controller re-tuned at fixed masses, each "
-          "certified.", "",
-          "Robustness over a mass interval: the design's controller (tuned at its co-designed "
-          "mass) is certified for *every* mass of the interval by a verified covering: on each "
-          "piece the payload-mass LFR is re-centred, D-scaled and a robust bounded-real "
-          "inequality proven in ball arithmetic (`lmi_codesign.certify.robust`, theorem in "
-          "`lmi_codesign.certify.robust_exact`); the lower end is the proven norm at the worst "
-          "sampled mass. Each Pareto point is proven at its own mass.", ""]
+        for lim in r["limits_by_mass"]:
+            L.append(f"| {s} | {fmt(lim['mass_kg'], 3)} | "
+                     f"{fmt(lim['gamma_lo_any_controller'], 6) if lim['certified'] else 'not proven'}"
+                     f" | {lim['scope']} | {fmt(lim['frequency'], 4)} | {lim['method'] or '-'} | "
+                     f"`{lim['certificate'] or '-'}` |")
+        fl = r["integral_voltage_floor"]
+        if fl:
+            L.append(f"| {s} | {fmt(fl['payload_mass_kg'], 3)} | voltage floor "
+                     f"{fmt(fl['volts_per_Nm'], 4, 'V/(N m)')} | integral action on y | DC | "
+                     "exact | `summary.json` |")
+    L.append("")
+    return L
+
+
+def _nesting(summary: dict) -> list[str]:
+    L = ["## Nesting", "",
+         "II contains I (PD(y) = 0), III contains I (piezo gains 0), IV contains II and III. "
+         "Each strategy starts from the designs nested in it and keeps the exact embedding "
+         "when its own search does not certify lower (the embedding is the same closed loop, "
+         "so the certified bounds nest exactly).", ""]
+    L += [f"- {c['statement']} ({c['status']})" for c in summary["claims"]]
+    L.append("")
+    return L
+
+
+def _payload(S: dict, summary: dict) -> list[str]:
+    L = ["## Payload mass", "",
+         "Single formulation: the mass delta is tuned against W_Delta (1 - delta) (co-designed "
+         "Mt). Trade-off: the controller re-tuned at fixed masses, each point certified "
+         f"(searched: a point proves its own mass). Target {fmt(summary['target'])}.", ""]
     for s, r in S.items():
         fr = r["pareto"]
         if fr:
-            pts = ", ".join(f"{p['mass']:.2f} kg: [{_fmt(p['gamma_lo'])}, {_fmt(p['gamma_hi'])}]"
+            pts = ", ".join(f"{fmt(p['mass'], 3, 'kg')}: {_iv((p['gamma_lo'], p['gamma_hi']), 5)}"
                             for p in fr["points"])
-            L.append(f"- {s}: Pareto (re-tuned per mass) {pts}")
-        rb = r.get("robust")
+            L.append(f"- {s}: {pts}")
+        rb = r["robust"]
         if rb:
-            L.append(f"  - robust, every Mt in [{rb['mass_lo']:.2f}, {rb['mass_hi']:.2f}] kg: "
-                     f"sup gamma_perf in [{_fmt(rb['gamma_lo'])}, {_fmt(rb['gamma_hi'])}] "
-                     f"({rb['pieces']} pieces, {rb['time_s']:.0f} s; {rb['status']})"
-                     + (f", certificate `{rb['certificate']}`" if rb.get("certificate") else ""))
-        else:
-            L.append("  - robust mass-interval certificate not computed in this run")
-    L += ["", "## Simulation", "",
-          "Thermal torque at the mast tip entering eclipse (profile in "
-          "`lmi_codesign.elmo.simulation`): budgets 17 mm misalignment, 0.08 deg pointing. "
-          "The paper gives no piezo voltage limit and the formulation puts no weight on the "
-          "voltages (the piezo loops have no roll-off channel), so the peak voltage is "
-          "reported, not checked: compare it with the patches' rating (typically a few hundred "
-          "volts for PZT). III's PD on the patch charge holds a static voltage proportional to "
-          "the static strain, and IV's PI(y) cancels the static tip deflection, which at "
-          "0.2-0.6 um/V per patch takes kilovolts per millimetre.", "",
-          "| Strategy | max misalignment [mm] | static [mm] | <= 17 mm | max pointing [deg] | "
-          "<= 0.08 deg | max hub torque [N m] | max piezo voltage [V] |",
-          "|---|---|---|---|---|---|---|---|"]
+            L.append(f"  - robust, every Mt in [{fmt(rb['range_kg'][0], 4)}, "
+                     f"{fmt(rb['range_kg'][1], 4, 'kg')}]: "
+                     + (f"sup gamma_perf in {_iv((rb['gamma_lo'], rb['gamma_hi']), 5)}, "
+                        f"{rb['pieces']} pieces, certificate `{rb['certificate']}`"
+                        if rb["certified"] else f"not certified ({rb['status']})"))
+    L.append("")
+    return L
+
+
+def _simulation(S: dict) -> list[str]:
+    L = ["## Simulation", "",
+         "Thermal torque pulse at the mast tip (on at 10 s, 10 s ramps, 300 s plateau; profile "
+         "and magnitude are options, see `lmi_codesign.elmo.simulation`), full model, "
+         "floating-point simulation. The response is linear: the per-N m figures and the "
+         f"torque that reaches each budget ({MISALIGNMENT_BUDGET_MM:g} mm misalignment, "
+         f"{POINTING_BUDGET_DEG:g} deg pointing) follow.", "",
+         "| Strategy | peak misalignment | static | per N m | budget reached at | peak "
+         "pointing | per N m | budget reached at | peak hub torque | peak voltage |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     for s, r in S.items():
-        if r["misalignment_mm"] is None:
+        x = r["simulation"]
+        if x is None:
             continue
-        L.append(f"| {s} | {r['misalignment_mm']:.3f} | {r['static_misalignment_mm']:.3f} | "
-                 f"{r['misalignment_mm'] <= MISALIGNMENT_BUDGET_MM} | {r['pointing_deg']:.5f} "
-                 f"| {r['pointing_deg'] <= POINTING_BUDGET_DEG} | {r['max_hub_torque_Nm']:.3f} "
-                 f"| {r['max_voltage_V']:.0f} |")
-    L += ["", "## Figures", ""]
-    for k, names in figs.items():
-        png = [n for n in names if n.endswith(".png")]
-        for n in png:
-            L.append(f"![{k}](figures/{n})")
-    L += ["", "## Certificates", "",
-          "One JSON certificate per channel closed loop of each design (full model); the "
-          "listed file is the binding channel's, whose upper bound is gamma_perf's. Check with "
-          "`lmi-codesign verify FILE`.", ""]
+        L.append(f"| {s} | {fmt(x['max_misalignment_mm'], 3, 'mm')} | "
+                 f"{fmt(x['static_misalignment_mm'], 3, 'mm')} | "
+                 f"{fmt(x['misalignment_mm_per_Nm'], 3, 'mm')} | "
+                 f"{fmt(x['torque_at_misalignment_budget_Nm'], 3, 'N m')} | "
+                 f"{fmt(x['max_pointing_deg'], 3, 'deg')} | {fmt(x['pointing_deg_per_Nm'], 3, 'deg')}"
+                 f" | {fmt(x['torque_at_pointing_budget_Nm'], 3, 'N m')} | "
+                 f"{fmt(x['max_hub_torque_Nm'], 3, 'N m')} | {fmt(x['max_voltage_V'], 3, 'V')} |")
+    L.append("")
+    return L
+
+
+def markdown_report(summary: dict, figs: dict) -> str:
+    """The report in Markdown (the sections of :data:`SECTIONS`, verdict first)."""
+    S = summary["strategies"]
+    m = summary["model"]
+    L = [f"# ELMO co-design report ({m['variant']} model)", "",
+         f"Generated {time.strftime('%Y-%m-%d %H:%M')} by `lmi-codesign elmo` "
+         f"({fmt(summary['run']['total_time_s'], 3, 's')}).", ""]
+    L += _verdict(S, summary)
+    L += _table2(S, summary)
+    L += _formulation(summary)
+    L += _limits(S)
+    L += _nesting(summary)
+    L += _payload(S, summary)
+    L += _simulation(S)
+    L += ["## Claims", "",
+          "Proven: a certificate re-checked by `lmi-codesign verify`, or an exact computation "
+          "on the model's data. Searched: true of the design found by local search (or of a "
+          "floating-point computation), not a statement about every design.", ""]
     for s, r in S.items():
-        L.append(f"- {s}: `{r['certificate']}`")
-    L += ["", "## Timing", "", "| Strategy | synthesis [s] | certification [s] | simulation [s]"
-          " | Pareto [s] | robust [s] | states |", "|---|---|---|---|---|---|---|"]
+        L.append(f"**Strategy {s}**")
+        L.append("")
+        L += [f"- *{c['status']}*: {c['statement']}" for c in r["claims"]]
+        L.append("")
+    L += ["## Figures", ""]
+    for k, names in figs.items():
+        L += [f"![{k}](figures/{n})" for n in names if n.endswith(".png")]
+    L += ["", "## Certificates", "",
+          "Every file below is accepted by `lmi-codesign verify FILE` (no solver involved).", ""]
+    for s, r in S.items():
+        files = [f"`{v}`" for v in r["certificates"].values()]
+        files += [f"`{x['certificate']}`" for x in r["limits_by_mass"] if x["certificate"]]
+        if r["robust"] and r["robust"]["certificate"]:
+            files.append(f"`{r['robust']['certificate']}`")
+        L.append(f"- {s}: " + (", ".join(files) if files else "none"))
+    L += ["", "## Timing", "",
+          "| Strategy | search [s] | certification [s] | limits [s] | Pareto [s] | robust [s] "
+          "| simulation [s] |", "|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         t = r["timing"]
-        L.append(f"| {s} | {_fmt(t.get('synthesis'), 1)} | {_fmt(t.get('certification'), 1)} | "
-                 f"{_fmt(t.get('simulation'), 2)} | {_fmt(t.get('pareto'), 1)} | "
-                 f"{_fmt(t.get('robust'), 1)} | {t.get('states', '-')} |")
-    L += ["", "## Notes", "",
-          "- The search runs on a modal truncation; every candidate is re-evaluated and the "
-          "result certified on the full model.",
-          "- Floating-point norms are cross-checked at every closed-loop pole frequency "
-          "(`checked_gamma`); only the certified interval is a proof.", ""]
+        L.append(f"| {s} | {fmt(t.get('synthesis'), 3)} | {fmt(t.get('certification'), 3)} | "
+                 f"{fmt(t.get('limits'), 3)} | {fmt(t.get('pareto'), 3)} | "
+                 f"{fmt(t.get('robust'), 3)} | {fmt(t.get('simulation'), 2)} |")
+    L.append("")
     return "\n".join(L)
 
 
-def _html(md: str) -> str:
-    body = []
-    for line in md.splitlines():
-        if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
-        elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("!["):
-            src = line[line.index("(") + 1:-1]
-            body.append(f'<img src="{html.escape(src)}" style="max-width:100%">')
-        elif line.startswith("|"):
-            if set(line) <= set("|-"):
-                continue
-            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
-            body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
-        elif line.strip():
-            body.append(f"<p>{html.escape(line)}</p>")
-    out, in_table = [], False
-    for b in body:
-        if b.startswith("<tr>") and not in_table:
-            out.append("<table border=1>")
-            in_table = True
-        if not b.startswith("<tr>") and in_table:
-            out.append("</table>")
-            in_table = False
-        out.append(b)
-    if in_table:
-        out.append("</table>")
-    return "<html><head><meta charset='utf-8'><title>ELMO report</title></head><body>" + \
-        "\n".join(out) + "</body></html>"
+def html_report(md: str) -> str:
+    """The Markdown report rendered as HTML (Python-Markdown with tables)."""
+    import markdown
+
+    body = markdown.markdown(md, extensions=["tables"])
+    return ("<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>ELMO report</title>"
+            "<style>body{font-family:sans-serif;max-width:75em;margin:auto}"
+            "table{border-collapse:collapse}td,th{border:1px solid #999;padding:2px 6px}"
+            "img{max-width:100%}</style></head><body>\n" + body + "\n</body></html>\n")

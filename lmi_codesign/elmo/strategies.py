@@ -44,9 +44,14 @@ formulation page):
   every ``gc_i`` to every voltage: below ``piezo_rolloff_gain / C_S`` above
   ``piezo_rolloff_hz``.
 * ``voltage[i]`` (III, IV) -- **actuator limits, hard**: the voltage of patch ``i`` produced by
-  the design disturbance, a tip torque ``T_tip`` of ``disturbance_torque`` N m, must stay below
-  ``voltage_limit`` V: ``|| T_tip -> v_i || disturbance_torque / voltage_limit <= 1``;
-  ``torque`` (optional) likewise for the hub torque and ``torque_limit``.
+  the design disturbances must stay below ``voltage_limit`` V. The disturbances are the two
+  that enter the design, at the level of the design torque ``T0 = disturbance_torque``: the
+  template's hub acceleration perturbation ``a_dist_hub`` of size ``T0 / J_G`` (the rigid-body
+  angular acceleration of that torque) and the thermal torque ``T_tip`` of size ``T0``, one
+  channel each: ``voltage_hub[i]``: ``|| a_dist_hub -> v_i || (T0 / J_G) / voltage_limit <= 1``
+  and ``voltage[i]``: ``|| T_tip -> v_i || T0 / voltage_limit <= 1``; ``torque_hub`` and
+  ``torque`` (optional) likewise for the hub torque and ``torque_limit``. Without the first
+  kind a controller could answer the template's perturbation with unlimited voltage.
 
 gamma_perf (the paper's index, the tuning objective) is the max over the *soft* channels
 (templates, roll-offs, mass term); ``gamma_performance`` is the same without the mass term.
@@ -504,14 +509,24 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
                                       inputs=tuple(f"gc{k + 1}" for k in range(n)),
                                       outputs=tuple(f"v{k + 1}" for k in range(n)),
                                       name="piezo_rolloff"))
+    # the design disturbances of the limits, both at the level of the design torque T0: the
+    # template's hub acceleration perturbation as the rigid-body acceleration T0 / J_G, and the
+    # thermal torque T0 at the tip
+    # (one channel per disturbance, normalized on the output side: the disturbance columns stay
+    # the plant's own, which lets the certified limits merge them exactly across channels)
     t0 = opts.disturbance_torque
+    dists = (("a_dist_hub", t0 / J, "_hub"), ("T_tip", t0, ""))
     if piezo and opts.voltage_limit is not None:
-        for k in range(n):
-            reqs.append(HinfBound(("T_tip",), (f"v{k + 1}",), bound=opts.voltage_limit / t0,
-                                  name=f"voltage[{k + 1}]"))
+        for w_name, level, tag in dists:
+            for k in range(n):
+                reqs.append(HinfBound((w_name,), (f"v{k + 1}",),
+                                      bound=opts.voltage_limit / level,
+                                      name=f"voltage{tag}[{k + 1}]"))
     if opts.torque_limit is not None:
-        reqs.append(HinfBound(("T_tip",), ("T_hub",),
-                              bound=opts.torque_limit / (t0 * TORQUE_UNIT), name="torque"))
+        for w_name, level, tag in dists:
+            reqs.append(HinfBound((w_name,), ("T_hub",),
+                                  bound=opts.torque_limit / (level * TORQUE_UNIT),
+                                  name=f"torque{tag}"))
     return StrategyConfig(strategy, model, opts, plant, structure, tuple(reqs), fixed,
                           reduced_hz)
 

@@ -1,8 +1,8 @@
-"""The ELMO model: check values of ELMO.md / TITOP.md, analytic rigid-body and beam results.
+"""The ELMO model: check values of the documentation's ELMO and TITOP pages, analytic rigid-body and beam results.
 
 Reference values come from (a) closed-form mechanics evaluated here (rigid mass matrix, beam
-compliance with the patch zones), (b) the check values of the project references ``ELMO.md`` and
-``TITOP.md`` (an independent FE model, 10 elements per segment), quoted with their digits.
+compliance with the patch zones), (b) the check values of the documentation (``docs/elmo.rst`` and
+``docs/titop.rst``, Check values) (an independent FE model, 10 elements per segment), quoted with their digits.
 
 Numerical tolerance of DC gains: they are computed through the assembled realization, whose A
 matrix is strongly non-normal (condition number ~1e10 for ELMO: the payload and the static
@@ -58,7 +58,7 @@ def analytic_mass_matrix(n, mt, patches=False):
 
 def test_rigid_mass_matrix_matches_titop_check_matrix(bare):
     M = bare.rigid_mass_matrix(60.0)
-    check = np.array([[568.2, 0, -68.2], [0, 568.2, 780.8], [-68.2, 780.8, 9625.4]])  # TITOP.md 6
+    check = np.array([[568.2, 0, -68.2], [0, 568.2, 780.8], [-68.2, 780.8, 9625.4]])  # docs/titop.rst
     np.testing.assert_allclose(M, check, atol=0.05)
     np.testing.assert_allclose(M, analytic_mass_matrix(3, 60.0), rtol=RTOL_DC, atol=1e-6)
 
@@ -77,15 +77,15 @@ def test_rigid_mass_matrix_with_patches_is_analytic_and_equals_inverse_dc_dynami
 
 def test_first_mode_antiresonance_and_mass_sensitivity_match_elmo_check_values(bare):
     f = bare.flexible_frequencies(60.0)
-    assert f[0] == pytest.approx(0.4351, abs=5e-5)                      # TITOP.md 6, ELMO.md
+    assert f[0] == pytest.approx(0.4351, abs=5e-5)                      # docs/titop.rst, docs/elmo.rst
     assert bare.flexible_frequencies(70.0)[0] / f[0] - 1 == pytest.approx(-0.014, abs=5e-4)
     acc = bare.acceleration_system(60.0).subsystem(["T_hub"], ["theta_ddot"])
     zeros = np.linalg.eigvals(acc.A - acc.B @ acc.C / acc.D[0, 0])
     z1 = np.min(np.abs(zeros[zeros.imag > 0])) / (2 * np.pi)
-    assert z1 == pytest.approx(0.0860, abs=5e-5)                          # ELMO.md
+    assert z1 == pytest.approx(0.0860, abs=5e-5)                          # docs/elmo.rst
     assert acc.D[0, 0] == pytest.approx(1 / 250, rel=5e-3)               # high-frequency 1/J_h
     clamped = build_elmo(hub="clamped", **BARE).flexible_frequencies(60.0)[0]
-    assert clamped == pytest.approx(0.081, abs=5e-4)                      # ELMO.md
+    assert clamped == pytest.approx(0.081, abs=5e-4)                      # docs/elmo.rst
 
 
 @pytest.mark.parametrize("variant", ["tabulated", "calibrated"])
@@ -96,13 +96,13 @@ def test_truncation_with_static_augmentation_keeps_first_frequency(variant):
         assert abs(f[0] / full[0] - 1) < 1e-3
         assert abs(f[1] / full[1] - 1) < 1e-3
     plain = build_elmo(variant=variant, modes=2, static_augmentation=False).flexible_frequencies()
-    assert plain[0] / full[0] - 1 > 0.05          # TITOP.md sec. 1: +7.2 % without it
+    assert plain[0] / full[0] - 1 > 0.05          # docs/titop.rst: +7.2 % without it
 
 
 def test_calibration_solves_for_the_paper_first_mode():
     cal = build_elmo(variant="calibrated", **BARE)
     assert cal.flexible_frequencies()[0] == pytest.approx(0.62, rel=1e-6)
-    assert cal.ei_factor == pytest.approx(2.03, abs=0.005)                # ELMO.md flag 2
+    assert cal.ei_factor == pytest.approx(2.03, abs=0.005)                # docs/elmo.rst
     acc = cal.acceleration_system().subsystem(["T_hub"], ["theta_ddot"])
     zeros = np.linalg.eigvals(acc.A - acc.B @ acc.C / acc.D[0, 0])
     assert np.min(np.abs(zeros[zeros.imag > 0])) / (2 * np.pi) == pytest.approx(0.1225, abs=5e-5)
@@ -115,7 +115,7 @@ def test_tip_misalignment_compliance_bare_mast_is_l3_over_3ei():
     model = build_elmo(hub="clamped", **BARE)
     Lm = 3 * Ls
     c = model.acceleration_system().subsystem(["Fy_tip"], ["y_tip"]).dcgain()[0, 0]
-    assert c == pytest.approx(6.2350e-2, abs=5e-6)                      # TITOP.md sec. 3
+    assert c == pytest.approx(6.2350e-2, abs=5e-6)                      # docs/titop.rst
     assert c == pytest.approx(Lm**3 / (3 * mast_section().EI), rel=RTOL_DC)
 
 
@@ -135,7 +135,7 @@ def test_tip_misalignment_compliance_with_patch_zones_is_analytic():
 def test_piezo_static_authority_matches_check_values_and_beam_theory(tab):
     s = summarize(tab)
     auth = np.array(s.patch["tip_authority"])
-    np.testing.assert_allclose(np.abs(auth) * 1e6, [0.63, 0.42, 0.21], atol=0.006)  # TITOP.md 2
+    np.testing.assert_allclose(np.abs(auth) * 1e6, [0.63, 0.42, 0.21], atol=0.006)  # docs/titop.rst
     p = PiezoPatch(0.0)
     rot = p.actuation_gain * p.length / (mast_section().EI + p.section_increment()[1])
     lever = np.array([3 * Ls - (k * Ls + p.length / 2) for k in range(3)])

@@ -78,7 +78,7 @@ def test_mechanical_feedthrough_is_symmetric_and_modes_are_damped_as_asked():
     idx_o = s.output_index(sig("s", "a", "Q") + sig("s", "W", "P"))
     idx_i = s.input_index(sig("s", "W", "Q") + sig("s", "a", "P"))
     Dm = s.D[np.ix_(idx_o, idx_i)]
-    np.testing.assert_allclose(Dm, Dm.T, atol=1e-12)       # reciprocity (TITOP.md sec. 1)
+    np.testing.assert_allclose(Dm, Dm.T, atol=1e-12)       # reciprocity (docs/titop.rst)
     lam = s.poles()
     np.testing.assert_allclose(-lam.real / np.abs(lam), 0.02, rtol=1e-10)
 

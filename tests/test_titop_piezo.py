@@ -1,7 +1,7 @@
 """Piezo-actuated TITOP segment: patch data, v -> Q collocation, static authority, errors.
 
 Reference values: laminar-piezo formulas evaluated by hand from the ELMO table (Perez et al.
-2016) and the check values of TITOP.md sec. 2 (independent FE model of the project lead).
+2016) and the check values of docs/titop.rst (independent FE model of the project lead).
 """
 
 import numpy as np
@@ -32,7 +32,7 @@ def test_patch_constants_match_hand_values_and_titop_check_values():
     assert PATCH.actuation_gain == pytest.approx(G_A, rel=1e-12)
     assert PATCH.free_capacitance == pytest.approx(C_T, rel=1e-12)
     assert PATCH.blocked_capacitance == pytest.approx(C_S, rel=1e-12)
-    # TITOP.md sec. 2: g_a = -1.61e-2 N m/V, C_T = 19.1 nF, C_S = 17.7(3) nF, k31^2 = 0.071
+    # docs/titop.rst: g_a = -1.61e-2 N m/V, C_T = 19.1 nF, C_S = 17.7(3) nF, k31^2 = 0.071
     assert PATCH.actuation_gain == pytest.approx(-1.61e-2, abs=5e-5)
     assert PATCH.free_capacitance == pytest.approx(19.1e-9, abs=0.05e-9)
     assert PATCH.blocked_capacitance == pytest.approx(1.773e-8, abs=0.0005e-8)
@@ -54,11 +54,11 @@ def test_dc_capacitance_is_blocked_plus_strain_term(stiff):
 def test_dc_capacitance_and_first_pole_zero_pair_match_titop_check_values():
     s = sys_of(segment(stiff=True), modes=None, damping=0.0)
     sub = s.subsystem(["s.v1"], ["s.Q1"])
-    assert sub.dcgain()[0, 0] == pytest.approx(1.856e-8, abs=0.0005e-8)   # TITOP.md sec. 2
+    assert sub.dcgain()[0, 0] == pytest.approx(1.856e-8, abs=0.0005e-8)   # docs/titop.rst
     poles = np.sort(np.abs(sub.poles().imag))[::2] / (2 * np.pi)
     zeros = np.linalg.eigvals(sub.A - sub.B @ sub.C / sub.D[0, 0])
     zeros = np.sort(np.abs(zeros.imag))[::2] / (2 * np.pi)
-    assert poles[0] == pytest.approx(4.163, abs=5e-4)                      # TITOP.md sec. 2
+    assert poles[0] == pytest.approx(4.163, abs=5e-4)                      # docs/titop.rst
     assert zeros[0] == pytest.approx(4.166, abs=5e-4)
 
 

@@ -10,7 +10,7 @@ rigid inertia are exact). The attitude states are kept exactly; the residual als
 derivative, so ``theta_ddot`` stays the derivative of ``theta_dot``.
 
 Designs found on the reduced plant are always re-evaluated and certified on the full plant:
-the reduction only makes the search cheap (``ELMO.md``: piezo designs that look good on a
+the reduction only makes the search cheap (:doc:`/elmo`: piezo designs that look good on a
 truncated model can fail on the full model).
 """
 

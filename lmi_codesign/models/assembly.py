@@ -2,7 +2,7 @@
 
 The blocks (hub, TITOP segments, payload, any named :class:`System`) are stacked as
 ``x' = A x + B u, y = C x + D u`` and closed with ``u = H y + G w``, where ``H`` holds the port
-connections and ``G`` maps the external inputs (``TITOP.md`` sec. 3):
+connections and ``G`` maps the external inputs (:doc:`/titop`):
 
 .. math::
 
@@ -11,12 +11,12 @@ connections and ``G`` maps the external inputs (``TITOP.md`` sec. 3):
 
 A port connection of a parent's downstream port to a child's upstream port, with the child's
 frame turned by ``alpha``, imposes ``a_child = R(alpha)' a_parent`` and
-``W_parent = R(alpha) W_child`` (``TITOP.md`` sec. 0). The loop is well posed when the hub mass
+``W_parent = R(alpha) W_child`` (:doc:`/titop`). The loop is well posed when the hub mass
 and the segments' residual masses are positive definite; the builder checks it.
 
 Any tree of blocks can be assembled (several appendages on one hub); :func:`build_chain` is the
 common series case. :meth:`Assembly.relative_displacement` gives the strain-only displacement of
-a point relative to the root frame (``TITOP.md`` sec. 3, tip misalignment), summing the
+a point relative to the root frame (:doc:`/titop`, tip misalignment), summing the
 deflection outputs of the blocks on the path from the root.
 """
 

@@ -3,7 +3,7 @@
 Reference: J. A. Perez, C. Pittet, D. Alazard, T. Loquen, "Integrated control/structure design
 of a large space structure using structured H-infinity control", IFAC-PapersOnLine 49(17),
 2016, doi:10.1016/j.ifacol.2016.09.052 (its Table 1 gives the data below). Data flags and check
-values: ``ELMO.md`` and ``TITOP.md`` of the project references.
+values: the documentation's :doc:`/elmo` and :doc:`/titop` pages.
 
 Model: a rigid hub (500 kg, 250 kg m^2, centre of mass G) carries at ``P = (0, 1)`` m a straight
 mast of ``N`` identical segments (4.060 m, 2.737 kg, tube 141 mm x 9.53 mm, E = 1.13 GPa)
@@ -14,16 +14,16 @@ Data choices (each is also listed by :meth:`ElmoModel.summary`):
 
 * **N = 3** segments by default: not stated by the paper; N = 3 gives I_G = 9625 kg m^2 at
   60 kg (paper: 9800, -1.8 %) and 0.08 deg over the 12.18 m mast is 17.0 mm, the paper's tip
-  budget (``ELMO.md`` flag 1).
+  budget (:doc:`/elmo`).
 * **Mast section**: thin-wall tube of the table, ``I = pi (D^4 - d^4) / 64 = 8.549e-6 m^4``,
   ``EI = 9.66e3 N m^2``, ``EA = 4.45e6 N``, ``rho A = 2.737 / 4.060 kg/m``.
 * **Variants**: ``"tabulated"`` uses that EI; ``"calibrated"`` scales the mast EI by the factor
   that puts the first free-floating flexible mode at 0.62 Hz (the paper's figure). The factor is
   *solved for* (Brent's method on the monolithic FE model, hub free, payload at
-  ``calibration_mass`` = 60 kg), not hard-coded; it is about 2.0 for N = 3 (``ELMO.md`` flag 2).
-* **eps33^T = 1.59e-8 F/m**, not the paper's 1.59e-12 F/m (non-physical, ``ELMO.md`` flag 3).
+  ``calibration_mass`` = 60 kg), not hard-coded; it is about 2.0 for N = 3 (:doc:`/elmo`).
+* **eps33^T = 1.59e-8 F/m**, not the paper's 1.59e-12 F/m (non-physical, :doc:`/elmo`).
 * **Patch offset z_p = 71.5 mm** (outer tube surface + t_p/2, neutral-axis shift ignored),
-  so ``g_a = -1.61e-2 N m/V``; configurable (``ELMO.md`` flag 5).
+  so ``g_a = -1.61e-2 N m/V``; configurable (:doc:`/elmo`).
 * **Patch structure**: the patch's own stiffness ``E_p b_p t_p z_p^2`` (1.5e4 N m^2, more than
   the mast's EI, over 80 mm) and mass (36.5 g) are modelled by default, as the electromechanical
   law behind ``C_S`` requires; this reproduces the reference piezo checks (``Q/v(0) = 1.856e-8
@@ -39,7 +39,7 @@ Data choices (each is also listed by :meth:`ElmoModel.summary`):
   1 patch shape), which keeps the first three assembled frequencies within 1e-5 of the full
   FE model (the first two within 1e-6) with 16 states per segment instead of 66; ``modes =
   None`` keeps all FE modes.
-* **Misalignment spec**: 0.08 deg and 17 mm (the paper's "5 arcsec" is a typo, ``ELMO.md``
+* **Misalignment spec**: 0.08 deg and 17 mm (the paper's "5 arcsec" is a typo, :doc:`/elmo`
   flag 4).
 * **Payload**: point mass at the mast tip (J_t = 0). LFR normalization as the paper states it
   (Sec. 2.3: "value 0 indicating the nominal value", payload "expected around 60 kg", range
@@ -70,7 +70,7 @@ Outputs:
 * ``ax_hub``, ``ay_hub``: translational acceleration of G.
 * ``y_tip``: tip misalignment, the lateral strain-only displacement of the tip relative to the
   hub line of sight (the hub x axis through P), ``sum_i dy_i + (N - i) L dphi_i``
-  (``TITOP.md`` sec. 3); no rigid-body motion enters it.
+  (:doc:`/titop`); no rigid-body motion enters it.
 * ``ax_tip``, ``ay_tip``, ``atheta_tip``: absolute acceleration of the mast tip.
 * ``gc1`` ... ``gcN``: bridged charges ``Q - C_S v`` [C] (no feedthrough);
   ``Q1`` ... ``QN``: total charges [C] (with ``C_S v``).
@@ -149,7 +149,7 @@ def _charges(n: int) -> tuple[str, ...]:
     return tuple(f"gc{i + 1}" for i in range(n))
 
 
-#: Controls and measurements of the paper's strategies I-IV (``TITOP.md`` sec. 3), as
+#: Controls and measurements of the paper's strategies I-IV (:doc:`/titop`), as
 #: functions of the number of segments.
 STRATEGIES = {
     "I": lambda n: (("T_hub",), ("theta",)),
@@ -448,7 +448,7 @@ def _assemble(config: ElmoConfig, ei_factor: float, *, lfr: bool, payload_mass: 
 
 
 def _inverse_dynamics(config: ElmoConfig, ei_factor: float, payload_mass: float) -> System:
-    """``a_G -> W_G``: the wrench needed at G to impose the hub acceleration (``TITOP.md`` 3)."""
+    """``a_G -> W_G``: the wrench needed at G to impose the hub acceleration (:doc:`/titop`)."""
     N = config.segments
     segs = [titop_segment(config.segment(k, ei_factor), config.options, f"seg{k + 1}")
             for k in range(N)]
@@ -486,7 +486,7 @@ class ElmoModel:
         nominal mass ``(lo + hi) / 2``).
     parameter : PlantParameter
         ``payload_mass``: nominal 65 kg, scale 5 kg, channels ``w_mass_[xy]``/``z_mass_[xy]``
-        (``delta`` repeated twice, ``TITOP.md`` sec. 3).
+        (``delta`` repeated twice, :doc:`/titop`).
     ei_factor : float
         Mast EI factor (1 for ``tabulated``).
     """

@@ -2,7 +2,7 @@
 
 Every figure is computed from the model (or, where said, from the monolithic FE model of the
 same data); the paper's figures (0.62 Hz, 9800 kg m^2) are listed beside ours with the reason
-for each difference (``ELMO.md``, data flags).
+for each difference (:doc:`/elmo`).
 """
 
 from __future__ import annotations

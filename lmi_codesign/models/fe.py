@@ -5,7 +5,7 @@ transverse displacement and rotation (counter-clockwise). An element of length `
 linear bar interpolation for ``u`` and Hermite cubics for ``(v, phi)``, with the standard
 stiffness and *consistent* mass matrices (e.g. M. Géradin, D. Rixen, *Mechanical Vibrations*,
 Wiley, 3rd ed. 2015, sec. 5.3; the same matrices appear in D. Alazard's
-``TwoPort_NElementsBeamTyRz.m``, see ``TITOP.md`` sec. 1):
+``TwoPort_NElementsBeamTyRz.m``, see :doc:`/titop`):
 
 .. math::
 
@@ -248,7 +248,7 @@ class FrameModel:
 
     Every node has global DOFs ``(x, y, theta)``. A rigid body is a node carrying
     ``diag(m, m, J)`` at its centre of mass; other nodes can be rigidly linked to it
-    (``u_node = tau(r) u_body``, ``TITOP.md`` sec. 0). Beams are meshes placed from a start node
+    (``u_node = tau(r) u_body``, :doc:`/titop`). Beams are meshes placed from a start node
     at an angle; consecutive beams sharing a node are welded (continuous).
 
     This is the *reference* model for validating TITOP assemblies: it assembles the physical

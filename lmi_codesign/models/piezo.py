@@ -2,7 +2,7 @@
 
 Standard laminar-piezo theory (poling direction 3, strain direction 1, ``E_3 = v / t_p``;
 IEEE Std 176-1987 notation), written for a patch bonded on a beam at the distance ``z_p`` from
-the neutral axis (``TITOP.md`` sec. 2; D. Alazard and co-workers' piezo TITOP, J. A. Perez et
+the neutral axis (:doc:`/titop`; D. Alazard and co-workers' piezo TITOP, J. A. Perez et
 al., IFAC-PapersOnLine 49(17), 2016, arXiv:1602.07591, derive the same quantities from an FE
 model of the patch):
 
@@ -50,12 +50,12 @@ class PiezoPatch:
     eps33 : float
         Permittivity at constant stress ``eps33^T`` [F/m]. Default **1.59e-8 F/m**, not the
         paper's 1.59e-12 F/m: that value is below the vacuum permittivity and gives
-        ``k31^2 = 708``, hence a negative blocked capacitance (``ELMO.md``, data flag 3);
+        ``k31^2 = 708``, hence a negative blocked capacitance (:doc:`/elmo`);
         1.59e-8 F/m (``eps_r ~ 1800``, typical PZT) gives ``k31^2 = 0.071``.
     offset : float
         ``z_p``, signed distance from the beam's neutral axis to the patch mid-plane [m].
         Default 71.5 mm: the outer surface of the 141 mm ELMO tube plus half the patch
-        thickness, ignoring the neutral-axis shift caused by the patch itself (``TITOP.md``
+        thickness, ignoring the neutral-axis shift caused by the patch itself (:doc:`/titop`
         sec. 2: that shift would bring ``g_a`` from -1.61e-2 to about -0.96e-2 N m/V).
     density : float
         Patch density [kg/m^3] (ELMO: 7600), used only when the patch mass is modelled.
@@ -97,7 +97,7 @@ class PiezoPatch:
                 f"piezo patch: coupling k31^2 = d31^2 E_p / eps33 = {self.k31_squared:.4g} >= 1, "
                 f"so the blocked capacitance would be non-positive (eps33 = {self.eps33:.3g} F/m; "
                 f"vacuum permittivity is {EPSILON_0:.3g} F/m). The ELMO paper's 1.59e-12 F/m is "
-                f"such a value; 1.59e-8 F/m is the physical one (ELMO.md, data flag 3)")
+                f"such a value; 1.59e-8 F/m is the physical one (see the ELMO page of the documentation)")
 
     @property
     def end(self) -> float:

@@ -1,7 +1,7 @@
 """Substructure blocks with mechanical ports (accelerations down, loads up).
 
 A *port* is a point of a block where it connects to another block, in the planar TITOP
-convention (``TITOP.md`` sec. 0): the acceleration vector ``a = [x'', y'', theta'']`` travels
+convention (:doc:`/titop`): the acceleration vector ``a = [x'', y'', theta'']`` travels
 from the parent to the child and the wrench ``W = [F_x, F_y, T_z]`` from the child to the parent.
 
 * An **upstream** port (``P`` of a beam segment, the attachment of a payload) connects the block

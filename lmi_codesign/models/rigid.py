@@ -1,6 +1,6 @@
 """Rigid blocks of a planar multibody chain: kinematic transport, hub, payload, attitude states.
 
-Conventions are those of ``TITOP.md`` sec. 0 and 3: port vectors ``a = [x'', y'', theta'']``
+Conventions are those of :doc:`/titop` and 3: port vectors ``a = [x'', y'', theta'']``
 and ``W = [F_x, F_y, T_z]``; for ``r`` the vector from Y to X,
 
 .. math::
@@ -12,7 +12,7 @@ and ``W = [F_x, F_y, T_z]``; for ``r`` the vector from Y to X,
   ``a_G = (D_G^h)^{-1} (W_ext,G + sum_k tau_{P_k G}' W_{k/h,P_k})``, ``a_{P_k} = tau_{P_k G} a_G``.
 * The **payload** is a leaf, modelled by its *inverse* dynamics,
   ``W_{pl/N,Q} = -D_Q^{pl} a_Q + W_ext`` with ``D_Q^{pl} = tau_CQ' diag(M, M, J) tau_CQ``; its mass
-  can be an LFR parameter ``M = M0 + dM delta``, ``|delta| <= 1`` (``TITOP.md`` sec. 3):
+  can be an LFR parameter ``M = M0 + dM delta``, ``|delta| <= 1`` (:doc:`/titop`):
   ``z = sqrt(dM) E a_Q``, ``W = -D^{pl}(M0) a_Q - sqrt(dM) E' w``, ``w = delta z``, with
   ``E = [I_2 0] tau_CQ``; closing ``w = delta I_2 z`` gives ``-D^{pl}(M0 + dM delta)``.
 * The **attitude integrator** turns the hub angular acceleration into angle and rate states:

@@ -2,7 +2,7 @@
 
 A segment B is clamped-at-P / free-at-Q: it receives the acceleration ``a_P`` of its parent A
 and the wrench ``W_{C/B,Q}`` its child C applies at Q, and returns the acceleration ``a_Q`` and
-the wrench ``W_{B/A,P}`` it applies on A (``TITOP.md`` sec. 1; D. Alazard, J. A. Perez, C.
+the wrench ``W_{B/A,P}`` it applies on A (:doc:`/titop`; D. Alazard, J. A. Perez, C.
 Cumer, T. Loquen, "Two-input two-output port model for mechanical systems", AIAA SciTech 2015,
 doi:10.2514/6.2015-1778; the state-space matrices follow Alazard's public
 ``TwoPort_NElementsBeamTyRz.m``, written here with the axial direction as well).
@@ -18,7 +18,7 @@ Bampton, AIAA J. 6(7), 1968):
 3. Optional truncation to the first ``n`` modes with *static augmentation*: the attachment
    vectors ``K_qq^{-1} S_Q'`` (and ``K_qq^{-1} b_q`` for the patches) are added and the small
    eigenproblem is re-solved on the enlarged basis (Ritz vectors used as modes). Q is a free
-   interface, so without them the assembled frequencies are too high (``TITOP.md`` sec. 1).
+   interface, so without them the assembled frequencies are too high (:doc:`/titop`).
 
 Equations, with modal damping ``Z = diag(xi)``:
 
@@ -30,13 +30,13 @@ Equations, with modal damping ``Z = diag(xi)``:
     W_{B/A,P} = -M_{PP} a_P - L_P^T\\ddot\\eta + \\tau_{QP}^T W_{C/B,Q},\\quad
     Q = \\Phi_v^T\\eta + C_S v .
 
-State space (``TITOP.md`` sec. 1, in scaled modal coordinates): the state is
+State space (:doc:`/titop`, in scaled modal coordinates): the state is
 ``x = [Omega eta; eta']`` so that ``A = [[0, Omega], [-Omega, -2 Z Omega]]``; this is the same
-system as ``TITOP.md``'s ``x = [eta; eta']`` realization, with an A matrix whose norm is
+system as the :doc:`/titop` page's ``x = [eta; eta']`` realization, with an A matrix whose norm is
 ``max(omega)`` instead of ``max(omega)^2`` (better conditioned when the modes span decades).
 
 Note on the charge row: ``Q`` is a displacement-level output (charge follows strain), so its
-feedthrough is ``[0, 0, C_S]``. ``TITOP.md`` sec. 2 lists ``[Phi_v' Phi_Q', -Phi_v' L_P, C_S]``,
+feedthrough is ``[0, 0, C_S]``. :doc:`/titop` lists ``[Phi_v' Phi_Q', -Phi_v' L_P, C_S]``,
 which would be the feedthrough of ``Phi_v' eta''`` (an acceleration-level quantity) and
 contradicts its own ``Q = Phi_v' eta + C_S v``; the form used here is checked against the
 monolithic FE charge in the tests.
@@ -168,10 +168,10 @@ class TitopOptions:
         Number of clamped-at-P modes kept; ``None`` keeps all FE modes (exact CMS).
     static_augmentation : bool
         When truncating, add the static attachment vectors at Q (3) and the static patch
-        shapes (one per patch) to the basis and re-solve (``TITOP.md`` sec. 1). Default True.
+        shapes (one per patch) to the basis and re-solve (:doc:`/titop`). Default True.
     damping : float
         Modal damping ratio of every clamped mode, ``0 <= xi < 1``. Not given by the paper;
-        default 0.005 (a typical value for a deployable mast, as ``TITOP.md`` suggests).
+        default 0.005 (a typical value for a deployable mast, as :doc:`/titop` suggests).
     """
 
     modes: int | None = None
@@ -189,7 +189,7 @@ class TitopOptions:
 
 @dataclass(frozen=True, eq=False)
 class ClampedModes:
-    """Clamped-at-P modal data of a segment (``TITOP.md`` sec. 1).
+    """Clamped-at-P modal data of a segment (:doc:`/titop`).
 
     Attributes
     ----------
@@ -329,7 +329,7 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
     (modal velocity). Ports: ``P`` (upstream), ``Q``
     (downstream, with the ``d_Q`` deflection outputs).
 
-    Properties (``TITOP.md`` sec. 1, checked in the tests): at DC the wrench at P is
+    Properties (:doc:`/titop`, checked in the tests): at DC the wrench at P is
     ``-M_PP a_P + tau_QP' W_Q`` whatever the truncation, so rigid masses of assemblies are
     exact; with all modes the static compliance at Q is exact, and with static augmentation it
     stays exact under truncation.

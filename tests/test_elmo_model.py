@@ -351,3 +351,12 @@ def test_summary_lists_modes_damping_and_hub_zero():
     assert s["first_mode_damping"] == pytest.approx(0.005, rel=1e-6)
     assert s["hub_zeros"][0]["frequency_hz"] == pytest.approx(0.1225, abs=2e-3)  # ELMO check
     assert 0 < s["hub_zeros"][0]["damping"] < 0.005
+
+
+def test_assembled_damping_on_a_long_chain():
+    """Five segments: the assembled modal mass is ill-conditioned (cond ~ 1e10), the damping
+    matrix is built without inverting it and still gives the ratio on every mode."""
+    from lmi_codesign.models.damping import modal_frequencies_and_damping
+
+    _, z = modal_frequencies_and_damping(build_elmo(segments=5).acceleration_system(60.0).A)
+    np.testing.assert_allclose(z, 0.005, rtol=1e-6)

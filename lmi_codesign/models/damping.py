@@ -17,9 +17,9 @@ interface accelerations couple the segments through the hub and the payload). A 
 force ``f`` enters each segment's modal equation with the identity (the ``modal_force`` ports
 of :func:`~lmi_codesign.models.titop.titop_segment`), so from the undamped assembly
 
-* ``M_a^{-1}`` is the block of ``B`` from ``f`` to the modal accelerations, and
-* ``E = M_a^{-1} K_a`` is minus the block of ``A`` from ``Omega eta`` to ``eta''`` times
-  ``Omega`` (the TITOP states are ``[Omega eta; eta']``).
+* ``M_a^{-1}`` is the block of ``B`` from ``f`` to the modal accelerations (and the block of
+  ``A`` from ``Omega eta`` to ``eta''`` is ``-M_a^{-1} Omega``, which is checked: the TITOP
+  states are ``[Omega eta; eta']``).
 
 With the mass-normalized eigenvectors ``K_a V = M_a V Lambda``, ``V' M_a V = I``, the viscous
 damping matrix
@@ -39,7 +39,6 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
-import scipy.linalg as sla
 
 from ..errors import ModelError
 from ..systems import System
@@ -54,28 +53,32 @@ _STRUCTURE_RTOL = 1e-8
 
 @dataclass(frozen=True, eq=False)
 class AssembledModes:
-    """The assembled modal mass and stiffness of an undamped TITOP chain.
+    """The assembled modes of an undamped TITOP chain, in the segments' modal coordinates.
 
     Attributes
     ----------
-    M, K : (n, n) arrays
-        ``M_a`` and ``K_a = diag(Omega^2)`` in the segments' modal coordinates.
     omega : (n,) array
         Assembled natural frequencies [rad/s], ascending.
-    V : (n, n) array
-        Mass-normalized mode shapes (``V' M V = I``).
+    W : (n, n) array
+        Orthonormal eigenvectors of ``S = Omega M_a^{-1} Omega`` (``S W = W diag(omega^2)``).
+    component_omega : (n,) array
+        The component (clamped) frequencies ``Omega``.
     """
 
-    M: np.ndarray
-    K: np.ndarray
     omega: np.ndarray
-    V: np.ndarray
+    W: np.ndarray
+    component_omega: np.ndarray
 
 
 def assembled_modes(system: System, displacement_states: Sequence[str],
                     rate_states: Sequence[str], forces: Sequence[str],
                     omega: Sequence[float]) -> AssembledModes:
-    """Assembled modal mass and stiffness from an undamped assembly (module docstring).
+    """Assembled modes from an undamped assembly (module docstring), without any inversion.
+
+    ``M_a^{-1}`` is read off ``B`` (modal forces to modal accelerations), and with
+    ``K_a = Omega^2`` the assembled eigenproblem ``M_a^{-1} K_a v = lambda v`` is the symmetric
+    ``S w = lambda w``, ``S = Omega M_a^{-1} Omega``, ``w = Omega v`` (``M_a`` itself is
+    ill-conditioned for long chains: ``cond ~ 1e10`` at 5 segments).
 
     Parameters
     ----------
@@ -91,8 +94,8 @@ def assembled_modes(system: System, displacement_states: Sequence[str],
     Raises
     ------
     ModelError
-        If the assembly does not have the undamped second-order structure (a damping term or a
-        stiffness coupling where there should be none).
+        If the assembly does not have the undamped second-order structure (a damping term, or
+        a stiffness block that is not ``M_a^{-1} Omega^2``).
     """
     pos = {s: k for k, s in enumerate(system.states)}
     ix = [pos[s] for s in displacement_states]
@@ -101,36 +104,36 @@ def assembled_modes(system: System, displacement_states: Sequence[str],
     Om = np.asarray(omega, dtype=float)
     A, B = system.A, system.B
     scale = max(float(np.abs(A).max()), 1e-300)
-    A12, A22 = A[np.ix_(ix, iv)], A[np.ix_(iv, iv)]
+    Minv = B[np.ix_(iv, jf)]
+    Minv = 0.5 * (Minv + Minv.T)
+    # structure: d(Omega eta)/dt = Omega eta', and eta'' = -M_a^{-1} Omega^2 eta
+    #            = -(M_a^{-1} Omega) (Omega eta), no damping term
     if (np.abs(A[np.ix_(ix, ix)]).max() > _STRUCTURE_RTOL * scale
-            or np.abs(A12 - np.diag(Om)).max() > _STRUCTURE_RTOL * scale
-            or np.abs(A22).max() > _STRUCTURE_RTOL * scale):
+            or np.abs(A[np.ix_(ix, iv)] - np.diag(Om)).max() > _STRUCTURE_RTOL * scale
+            or np.abs(A[np.ix_(iv, iv)]).max() > _STRUCTURE_RTOL * scale
+            or np.abs(A[np.ix_(iv, ix)] + Minv * Om[None, :]).max() > _STRUCTURE_RTOL * scale):
         raise ModelError("assembled damping: the assembly is not an undamped second-order "
                          "system in the segments' modal coordinates (build it with zero "
-                         "component damping)")
-    E = -A[np.ix_(iv, ix)] * Om[None, :]
-    Minv = B[np.ix_(iv, jf)]
-    M = np.linalg.inv(0.5 * (Minv + Minv.T))
-    M = 0.5 * (M + M.T)
-    K = M @ E
-    Kd = np.diag(Om**2)
-    if np.abs(K - Kd).max() > 1e-6 * float(np.max(Om**2)):
-        raise ModelError(f"assembled damping: M_a E differs from diag(Omega^2) by "
-                         f"{np.abs(K - Kd).max():.3g} (the modal forces do not enter like the "
-                         "modal stiffness)")
-    lam, V = sla.eigh(Kd, M)
+                         "component damping and the modal-force ports)")
+    S = Om[:, None] * Minv * Om[None, :]
+    lam, W = np.linalg.eigh(0.5 * (S + S.T))
     if np.any(lam <= 0):
         raise ModelError(f"assembled damping: non-positive assembled eigenvalue {lam.min():.3g}")
-    return AssembledModes(M, Kd, np.sqrt(lam), V)
+    return AssembledModes(np.sqrt(lam), W, Om)
 
 
 def damping_matrix(modes: AssembledModes, ratio: float | Sequence[float]) -> np.ndarray:
-    """``C_a = 2 M_a V diag(xi omega) V' M_a``: ratio ``xi`` on every assembled mode."""
+    """``C_a = 2 M_a V diag(xi omega) V' M_a`` with mass-normalized ``V``: ratio ``xi`` on
+    every assembled mode.
+
+    In the variables of :func:`assembled_modes`, ``M_a v_k = Omega w_k / omega_k``, so
+    ``C_a = Omega W diag(2 xi / omega) W' Omega`` (no inverse of ``M_a``).
+    """
     xi = np.broadcast_to(np.asarray(ratio, dtype=float), modes.omega.shape)
     if np.any(~np.isfinite(xi)) or np.any(xi < 0) or np.any(xi >= 1):
         raise ModelError(f"assembled damping: ratios must be in [0, 1), found {ratio!r}")
-    MV = modes.M @ modes.V
-    C = MV @ np.diag(2.0 * xi * modes.omega) @ MV.T
+    OW = modes.component_omega[:, None] * modes.W
+    C = OW @ np.diag(2.0 * xi / modes.omega) @ OW.T
     return 0.5 * (C + C.T)
 
 

@@ -239,6 +239,12 @@ def hinf_norm(sys: System, rtol: float = 1e-10, max_iter: int = 100) -> HinfNorm
         if freqs.size > 1:
             trial += list(0.5 * (freqs[:-1] + freqs[1:]))
             trial += list(np.sqrt(freqs[:-1] * freqs[1:]))
+        if freqs.size % 2:
+            # an odd count: sigma(0) is above the level, or a crossing was lost (a tiny
+            # eigenvalue of a stiff Hamiltonian computed off the axis: seen on ELMO loops with
+            # a 1e-6 rad/s pole, where the crossing at 1e-4 rad/s was missed and the level-set
+            # iteration stopped at 4.0 below a peak of 78.8): search the first interval too
+            trial += list(freqs[0] * np.logspace(-6.0, -0.25, 24))
         improved = False
         for w in trial:
             s = ev.smax(w)

@@ -25,6 +25,7 @@ import time
 from dataclasses import dataclass, replace
 from typing import Sequence
 
+from ..certify.limits import LimitOptions
 from ..certify.limits_problem import problem_limit
 from .strategies import MASS_CHANNEL, ElmoDesignOptions, is_hard, strategy_config
 
@@ -112,9 +113,18 @@ def strategy_limit(model, strategy: str, options: ElmoDesignOptions | None = Non
     if hard:
         chans = templates + hard
         scale, tried = max(float(start_scale), 1.0), []
+        narrow = None
         while count < evaluations + 1:
-            lim = problem_limit(cfg.problem(hard_scale=scale), channels=chans)
+            lim = problem_limit(cfg.problem(hard_scale=scale), channels=chans, options=narrow)
             count += 1
+            if narrow is None and lim.certified and lim.frequency and \
+                    0 < lim.frequency < math.inf:
+                # the binding frequency moves little with the scale: the next evaluations
+                # search near it only (any frequency gives a valid bound)
+                w = float(lim.frequency)
+                narrow = LimitOptions(grid_points=9, frequency_range=(0.8 * w, 1.25 * w),
+                                      refine_points=1, refine_steps=12, max_convex_solves=6,
+                                      include_dc=False, include_infinity=False)
             value = _proven(lim)
             tried.append((scale, value))
             if value > scale and value > out[0]:

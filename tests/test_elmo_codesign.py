@@ -181,3 +181,20 @@ def test_bad_options_raise_named_errors(model):
 
     with pytest.raises(LmiCodesignError, match="--starts"):
         _check(argparse.Namespace(starts=-1, pareto_masses=2))
+
+
+def test_mass_copies_equal_the_single_mass_problems(model):
+    """One problem with the channels at 60 and 70 kg: each copy is the fixed-mass problem's
+    channel (same closed loop), so the robust co-design optimizes the worst of them."""
+    opts = ElmoDesignOptions(tune_mass=False, robust_masses=(60.0, 70.0))
+    multi = strategy_config("II", model, opts)
+    th = multi.structure.initial()
+    vals = dict(zip(multi.channel_names, channel_values(multi.problem(), th)))
+    for m in (60.0, 70.0):
+        single = strategy_config("II", model, ElmoDesignOptions(tune_mass=False,
+                                                                payload_mass=m))
+        ref = dict(zip(single.channel_names, channel_values(single.problem(), th)))
+        for name, v in ref.items():
+            assert vals[f"{name}@{m:g}kg"] == pytest.approx(v, rel=1e-9), (name, m)
+    with pytest.raises(StructureError, match="robust_masses"):
+        ElmoDesignOptions(robust_masses=(60.0,))            # tune_mass must be False

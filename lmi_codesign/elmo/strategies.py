@@ -164,6 +164,10 @@ class ElmoDesignOptions:
         of patch ``i``): about 2 kV for 0.5 N m on the calibrated model, far above any PZT
         rating (:func:`lmi_codesign.elmo.floors.integral_voltage_floor` proves the value).
         Under a voltage limit IV therefore uses the proportional part ``P(y)`` only.
+    robust_masses : tuple of float
+        Tune one controller for several payload masses at once [()]: every channel is copied
+        with the mass closed at each of these values (:mod:`.multimass`; requires
+        ``tune_mass=False``); the channel names get ``"@<m>kg"``.
     pid_tau, pd_tau : float
         Derivative filter time constants [s] (fixed) [0.2 s and 0.05 s].
     min_integral : float
@@ -190,6 +194,7 @@ class ElmoDesignOptions:
     torque_limit: float | None = None
     disturbance_torque: float = DISTURBANCE_TORQUE
     piezo_integral: bool | None = None
+    robust_masses: tuple = ()
     pid_tau: float = 0.2
     pd_tau: float = 0.05
     min_integral: float = 0.01
@@ -213,6 +218,13 @@ class ElmoDesignOptions:
                 raise StructureError(f"ELMO design options: {name} must be None or positive "
                                      f"and finite, found {v!r}")
             object.__setattr__(self, name, float(v))
+        masses = tuple(float(m) for m in self.robust_masses)
+        if masses and (self.tune_mass or any(not (math.isfinite(m) and m > 0) for m in masses)
+                       or len(set(masses)) != len(masses)):
+            raise StructureError(f"ELMO design options: robust_masses must be distinct positive "
+                                 f"masses with tune_mass=False, found {self.robust_masses!r} "
+                                 f"(tune_mass={self.tune_mass})")
+        object.__setattr__(self, "robust_masses", masses)
         if self.piezo_integral is not None and not isinstance(self.piezo_integral, bool):
             raise StructureError(f"ELMO design options: piezo_integral must be None, True or "
                                  f"False, found {self.piezo_integral!r}")
@@ -527,6 +539,14 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
             reqs.append(HinfBound((w_name,), ("T_hub",),
                                   bound=opts.torque_limit / (level * TORQUE_UNIT),
                                   name=f"torque{tag}"))
+    if opts.robust_masses:
+        from .multimass import MassCopy
+
+        for m in opts.robust_masses:
+            if not lo <= m <= hi:
+                raise StructureError(f"ELMO: robust mass {m} kg is outside the model's range "
+                                     f"[{lo}, {hi}] kg")
+        reqs = [MassCopy(r, plant, param.name, m) for m in opts.robust_masses for r in reqs]
     return StrategyConfig(strategy, model, opts, plant, structure, tuple(reqs), fixed,
                           reduced_hz)
 

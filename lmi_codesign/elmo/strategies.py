@@ -482,7 +482,10 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
     plant = make_plant(sys, w=w, u=u, z=z, y=y, parameters=(model.parameter,),
                        name=f"elmo-{strategy}", metadata={"strategy": strategy,
                                                           "variant": model.config.variant})
-    J = float(model.rigid_mass_matrix(opts.payload_mass)[2, 2])
+    # the inertia at the *nominal* mass scales the start gains and the weights, so that the
+    # requirements are the same physical bounds at every payload mass (Pareto points, mass
+    # copies and robust certificates compare like with like)
+    J = float(model.rigid_mass_matrix(model.config.nominal_mass)[2, 2])
     blocks = _blocks(strategy, n, opts, J, rigid_gains=True,
                      mast_length=float(model.config.mast_length))
     fixed = {}

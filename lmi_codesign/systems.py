@@ -3,7 +3,7 @@
 :class:`System` is a plain continuous-time state space ``x' = A x + B u, y = C x + D u`` whose
 inputs, outputs and states have names (unique within each list). Plants with channel groups
 and plant parameters are in :mod:`lmi_codesign.plants` (:class:`~lmi_codesign.plants.Plant`,
-:class:`~lmi_codesign.plants.PlantParameter`; also importable from here).
+:class:`~lmi_codesign.plants.PlantParameter`), which builds on this module.
 
 Interconnections keep the names: :func:`connect` closes any static or dynamic system around a
 system by matching signal names, which is both the lower LFT (a controller from ``y`` to ``u``)
@@ -462,18 +462,6 @@ def feedback(sys: System, block: System, sign: float = -1.0, name: str = "") -> 
                      sys.name)
     renamed = signed.rename(outputs={n: f"{n}__loop" for n in signed.outputs})
     return connect(widened, renamed, keep_outputs=list(sys.outputs), name=name or sys.name)
-
-
-# ====================================================================== plants
-
-
-def __getattr__(name: str):
-    # Plant and PlantParameter live in lmi_codesign.plants (which imports this module)
-    if name in ("Plant", "PlantParameter", "GROUPS_IN", "GROUPS_OUT"):
-        from . import plants
-
-        return getattr(plants, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def drop_unread_states(sys: System, among: Sequence[int]) -> System:

@@ -102,7 +102,7 @@ def test_docs_build(tmp_path: Path):
                  "examples", "testing", "install"):
         assert (tmp_path / "html" / f"{page}.html").exists(), page
     api = (tmp_path / "html" / "api.html").read_text()
-    for obj in ("lmi_codesign.certify.verify.verify_file", "lmi_codesign.systems.Plant",
+    for obj in ("lmi_codesign.certify.verify.verify_file", "lmi_codesign.plants.Plant",
                 "lmi_codesign.testing.assert_certified"):
         assert f'id="{obj}"' in api, f"{obj} missing from the API reference"
     cli = (tmp_path / "html" / "cli.html").read_text()

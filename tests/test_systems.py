@@ -138,11 +138,9 @@ def test_validation_messages():
         Plant(sysm, ("w",), (), ("z",), ("y",))
 
 
-def test_plant_types_still_importable_from_systems():
-    # Plant and PlantParameter moved to lmi_codesign.plants; the old import path keeps working
-    import lmi_codesign.plants as plants
+def test_plant_types_live_in_plants_only():
+    # no back-compatibility shim: systems is the lower layer and does not know about plants
     import lmi_codesign.systems as systems
 
-    assert systems.Plant is plants.Plant and systems.PlantParameter is plants.PlantParameter
     with pytest.raises(AttributeError):
-        systems.NoSuchName  # noqa: B018
+        systems.Plant  # noqa: B018

@@ -34,7 +34,6 @@ augmented controller against the ``W_Delta`` channel) gives ``payload_mass``; th
 from __future__ import annotations
 
 import logging
-import math
 import time
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..certify import exact
+from ..models.elmo_build import assemble
 from .strategies import DISTURBANCE_TORQUE, VOLTAGE_LIMIT
 
 __all__ = ["VoltageFloor", "integral_voltage_floor"]
@@ -92,11 +93,9 @@ def integral_voltage_floor(model, payload_mass: float | None = None, *,
     nominal mass), without the attitude integrator: its state matrix is nonsingular (all
     modes flexible), and the gains are computed in exact rational arithmetic.
     """
-    from ..models.elmo import _assemble
-
     cfg = model.config
     m = cfg.nominal_mass if payload_mass is None else float(payload_mass)
-    clamped = _assemble(cfg, model.ei_factor, lfr=False, payload_mass=m, hub="clamped")
+    clamped = assemble(cfg, model.ei_factor, lfr=False, payload_mass=m, hub="clamped")
     keep = [i for i, s in enumerate(clamped.states) if s not in model.rigid_states]
     flex = type(clamped)(clamped.A[np.ix_(keep, keep)], clamped.B[keep], clamped.C[:, keep],
                          clamped.D, clamped.inputs, clamped.outputs,

@@ -29,7 +29,7 @@ from scipy.linalg import expm
 
 from ..errors import StructureError
 from ..systems import System, connect
-from .strategies import CHARGE_UNIT, TORQUE_UNIT, Y_UNIT, augmented_system
+from .strategies import TORQUE_UNIT, augmented_system
 
 __all__ = ["ScenarioOptions", "SimulationResult", "tip_torque_loop", "simulate",
            "static_misalignment", "MISALIGNMENT_BUDGET_MM", "POINTING_BUDGET_DEG"]

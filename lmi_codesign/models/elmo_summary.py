@@ -12,8 +12,10 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from .damping import modal_frequencies_and_damping
-from .elmo import (ATTACHMENT, EPS33_PAPER, PAPER, SEGMENT_LENGTH, SEGMENT_MASS, ElmoModel,
-                   _assemble, elmo_fe_model, mast_section)
+from .elmo import ElmoModel
+from .elmo_build import assemble, elmo_fe_model
+from .elmo_config import (ATTACHMENT, EPS33_PAPER, PAPER, SEGMENT_LENGTH, SEGMENT_MASS,
+                          mast_section)
 
 __all__ = ["ElmoSummary", "summarize"]
 
@@ -135,7 +137,7 @@ def summarize(model: ElmoModel) -> ElmoSummary:
     zf, zz = (_zeros(acc, "T_hub", "theta_ddot") if cfg.hub == "free"
               else (np.zeros(0), np.zeros(0)))
     M = model.rigid_mass_matrix(m)
-    clamped = _assemble(cfg, model.ei_factor, lfr=False, payload_mass=m, hub="clamped")
+    clamped = assemble(cfg, model.ei_factor, lfr=False, payload_mass=m, hub="clamped")
     keep = [i for i, s in enumerate(clamped.states) if not s.startswith("att.")]
     flex = clamped.subsystem(["Fy_tip"] + list(model.voltages),
                              ["y_tip"] + list(model.charges) +

@@ -138,7 +138,7 @@ class TuningProblem:
     plant : Plant
     structure : ControllerStructure
     requirements : sequence of Requirement, optional
-        Default: one :class:`~lmi_codesign.requirements.HinfBound` on all ``w -> z`` of the
+        Default: one :class:`~lmi_codesign.requirements.base.HinfBound` on all ``w -> z`` of the
         plant (the standard problem).
     fixed_parameters : mapping, optional
         Physical values at which untuned plant parameters are closed (nominal by default).

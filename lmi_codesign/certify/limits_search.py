@@ -149,7 +149,13 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
                merged: bool = False) -> tuple[float, tuple[np.ndarray, ...]] | None:
     """Float optimum and dual matrices ``Z_j`` of the several-channel problem (cvxpy +
     Clarabel): maximize ``Re sum tr(Z_j^H P11_j)`` over ``sum ||Z_j||_* <= 1`` and
-    ``sum_j P12_j^H Z_j P21_j^H = 0``. None when the solver fails."""
+    ``sum_j P12_j^H Z_j P21_j^H = 0``. None when the solver fails.
+
+    The program has the same shape at every frequency of a search: it is compiled once per
+    shape with the data as cvxpy parameters (DPP; ``vec(A Z B) = (B^T kron A) vec(Z)`` keeps
+    every product parameter-times-variable) and re-solved with new values, which cuts the
+    compile time that dominated (0.2 s per solve on the ELMO problems).
+    """
     import cvxpy as cp
 
     s11 = max(float(np.abs(pt.P11).max()), 1e-300)
@@ -158,20 +164,15 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
     if merged and not pt.P21.shape[0]:
         right = pt.P21
     s21 = max(float(np.abs(right).max()) if right.size else 1.0, 1e-300)
-    Zs, obj, nuc, lin = [], 0, 0, 0
-    for z, w in channels:
-        Zj = cp.Variable((len(z), len(w)), complex=True)
-        Zs.append(Zj)
-        obj = obj + cp.real(cp.sum(cp.multiply(np.conj(pt.P11[np.ix_(z, w)]) / s11, Zj)))
-        nuc = nuc + cp.normNuc(Zj)
-        if pt.P12.shape[1] and right.shape[0]:
-            P12 = pt.P12[list(z)] / s12
-            P21 = right[:, list(w)] / s21
-            lin = lin + P12.conj().T @ Zj @ P21.conj().T
-    cons = [nuc <= 1]
-    if pt.P12.shape[1] and right.shape[0]:
-        cons.append(lin == 0)
-    prob = cp.Problem(cp.Maximize(obj), cons)
+    nu, nr = pt.P12.shape[1], right.shape[0]
+    shapes = tuple((len(z), len(w)) for z, w in channels)
+    prob, params, Zs = _dual_program(shapes, nu, nr)
+    for (z, w), (c, K) in zip(channels, params):
+        c.value = np.conj(pt.P11[np.ix_(z, w)]).reshape(-1, order="F") / s11
+        if K is not None:
+            A = pt.P12[list(z)].conj().T / s12               # nu x |z|
+            B = right[:, list(w)].conj().T / s21              # |w| x nr
+            K.value = np.kron(B.T, A)                         # vec(A Z B) = (B^T kron A) vec Z
     try:
         prob.solve(solver="CLARABEL")
     except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
@@ -180,6 +181,39 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
     if prob.status not in ("optimal", "optimal_inaccurate") or any(Z.value is None for Z in Zs):
         return None
     return float(prob.value) * s11, tuple(np.asarray(Z.value, dtype=complex) for Z in Zs)
+
+
+#: Compiled dual programs by shape (channels' (|z|, |w|), nu, number of right rows).
+_PROGRAMS: dict = {}
+
+
+def _dual_program(shapes: tuple, nu: int, nr: int):
+    """The parametrized dual program of one shape, built once (see :func:`dual_float`)."""
+    key = (shapes, nu, nr)
+    if key in _PROGRAMS:
+        return _PROGRAMS[key]
+    import cvxpy as cp
+
+    Zs, params, obj, nuc, lin = [], [], 0, 0, 0
+    for nz, nw in shapes:
+        Zj = cp.Variable((nz, nw), complex=True)
+        c = cp.Parameter(nz * nw, complex=True)
+        K = cp.Parameter((nu * nr, nz * nw), complex=True) if nu and nr else None
+        Zs.append(Zj)
+        params.append((c, K))
+        vz = cp.vec(Zj, order="F")
+        obj = obj + cp.real(c @ vz)
+        nuc = nuc + cp.normNuc(Zj)
+        if K is not None:
+            lin = lin + K @ vz
+    cons = [nuc <= 1]
+    if nu and nr:
+        cons.append(lin == 0)
+    prob = cp.Problem(cp.Maximize(obj), cons)
+    if len(_PROGRAMS) > 64:
+        _PROGRAMS.clear()
+    _PROGRAMS[key] = (prob, params, Zs)
+    return _PROGRAMS[key]
 
 
 def _zero_frequencies(A, B, C, D) -> list[float]:

@@ -171,15 +171,20 @@ def plot_pareto(fronts: Mapping[str, object], path: Path, summary: Mapping) -> l
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     S = summary["strategies"]
+    limits: dict = {}     # identical limit curves (I and II share their actuators) drawn once
+    for s in fronts:
+        lims = tuple((x["mass_kg"], x["gamma_lo_any_controller"]) for x in
+                     S.get(s, {}).get("limits_by_mass", []) if x["certified"])
+        if lims:
+            limits.setdefault(lims, []).append(s)
+    for lims, owners in limits.items():
+        ax.plot(*zip(*lims), "^:", color=_COLORS.get(owners[0]), ms=4, lw=0.8,
+                label=f"{', '.join(owners)}: limit (proven)")
     for k, (s, f) in enumerate(fronts.items()):
         c = _COLORS.get(s)
         m = [p.mass for p in f.points]
         g = [p.gamma_hi if p.gamma_hi is not None else np.nan for p in f.points]
         ax.plot(m, g, "o" + _STYLES[k % 4], color=c, label=f"{s}: certified design")
-        lims = [(x["mass_kg"], x["gamma_lo_any_controller"]) for x in
-                S.get(s, {}).get("limits_by_mass", []) if x["certified"]]
-        if lims:
-            ax.plot(*zip(*lims), "^:", color=c, ms=4, lw=0.8, label=f"{s}: limit (proven)")
         rb = S.get(s, {}).get("robust")
         if rb and rb["certified"]:
             ax.fill_between(rb["range_kg"], [rb["gamma_lo"]] * 2, [rb["gamma_hi"]] * 2,

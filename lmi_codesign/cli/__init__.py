@@ -29,7 +29,7 @@ from ..errors import InputFormatError, LmiCodesignError
 __all__ = ["main", "COMMANDS", "EXIT_BROKEN_PIPE"]
 
 #: Sub-command modules, in the order shown by ``--help``.
-COMMANDS = ("certify", "verify", "model", "tune", "elmo", "compare")
+COMMANDS = ("certify", "verify", "limits", "model", "tune", "elmo", "compare")
 #: Exit code when the reader of the output pipe closed it (128 + SIGPIPE).
 EXIT_BROKEN_PIPE = 141
 

@@ -2,7 +2,7 @@
 
 A segment B is clamped-at-P / free-at-Q: it receives the acceleration ``a_P`` of its parent A
 and the wrench ``W_{C/B,Q}`` its child C applies at Q, and returns the acceleration ``a_Q`` and
-the wrench ``W_{B/A,P}`` it applies on A (``TITOP.md`` sec. 1; D. Alazard, J. A. Perez, C.
+the wrench ``W_{B/A,P}`` it applies on A (:doc:`/titop`; D. Alazard, J. A. Perez, C.
 Cumer, T. Loquen, "Two-input two-output port model for mechanical systems", AIAA SciTech 2015,
 doi:10.2514/6.2015-1778; the state-space matrices follow Alazard's public
 ``TwoPort_NElementsBeamTyRz.m``, written here with the axial direction as well).
@@ -18,7 +18,7 @@ Bampton, AIAA J. 6(7), 1968):
 3. Optional truncation to the first ``n`` modes with *static augmentation*: the attachment
    vectors ``K_qq^{-1} S_Q'`` (and ``K_qq^{-1} b_q`` for the patches) are added and the small
    eigenproblem is re-solved on the enlarged basis (Ritz vectors used as modes). Q is a free
-   interface, so without them the assembled frequencies are too high (``TITOP.md`` sec. 1).
+   interface, so without them the assembled frequencies are too high (:doc:`/titop`).
 
 Equations, with modal damping ``Z = diag(xi)``:
 
@@ -30,13 +30,13 @@ Equations, with modal damping ``Z = diag(xi)``:
     W_{B/A,P} = -M_{PP} a_P - L_P^T\\ddot\\eta + \\tau_{QP}^T W_{C/B,Q},\\quad
     Q = \\Phi_v^T\\eta + C_S v .
 
-State space (``TITOP.md`` sec. 1, in scaled modal coordinates): the state is
+State space (:doc:`/titop`, in scaled modal coordinates): the state is
 ``x = [Omega eta; eta']`` so that ``A = [[0, Omega], [-Omega, -2 Z Omega]]``; this is the same
-system as ``TITOP.md``'s ``x = [eta; eta']`` realization, with an A matrix whose norm is
+system as the :doc:`/titop` page's ``x = [eta; eta']`` realization, with an A matrix whose norm is
 ``max(omega)`` instead of ``max(omega)^2`` (better conditioned when the modes span decades).
 
 Note on the charge row: ``Q`` is a displacement-level output (charge follows strain), so its
-feedthrough is ``[0, 0, C_S]``. ``TITOP.md`` sec. 2 lists ``[Phi_v' Phi_Q', -Phi_v' L_P, C_S]``,
+feedthrough is ``[0, 0, C_S]``. :doc:`/titop` lists ``[Phi_v' Phi_Q', -Phi_v' L_P, C_S]``,
 which would be the feedthrough of ``Phi_v' eta''`` (an acceleration-level quantity) and
 contradicts its own ``Q = Phi_v' eta + C_S v``; the form used here is checked against the
 monolithic FE charge in the tests.
@@ -168,10 +168,10 @@ class TitopOptions:
         Number of clamped-at-P modes kept; ``None`` keeps all FE modes (exact CMS).
     static_augmentation : bool
         When truncating, add the static attachment vectors at Q (3) and the static patch
-        shapes (one per patch) to the basis and re-solve (``TITOP.md`` sec. 1). Default True.
+        shapes (one per patch) to the basis and re-solve (:doc:`/titop`). Default True.
     damping : float
         Modal damping ratio of every clamped mode, ``0 <= xi < 1``. Not given by the paper;
-        default 0.005 (a typical value for a deployable mast, as ``TITOP.md`` suggests).
+        default 0.005 (a typical value for a deployable mast, as :doc:`/titop` suggests).
     """
 
     modes: int | None = None
@@ -189,7 +189,7 @@ class TitopOptions:
 
 @dataclass(frozen=True, eq=False)
 class ClampedModes:
-    """Clamped-at-P modal data of a segment (``TITOP.md`` sec. 1).
+    """Clamped-at-P modal data of a segment (:doc:`/titop`).
 
     Attributes
     ----------
@@ -305,7 +305,7 @@ def clamped_modes(segment: BeamSegment, options: TitopOptions = TitopOptions()) 
 
 
 def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
-                  name: str = "seg") -> Substructure:
+                  name: str = "seg", *, modal_force: bool = False) -> Substructure:
     """The (actuated) TITOP model of a beam segment as a :class:`Substructure`.
 
     Signals (``k`` = 1..n_patches; components ``[x]``, ``[y]``, ``[t]`` in the segment frame):
@@ -317,13 +317,19 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
       (bridged charge ``Q - C_S v = Phi_v' eta``: no feedthrough, for charge feedback without
       an algebraic loop), ``{name}.d_Q[.]`` (strain-only displacement of Q relative to the
       clamp frame at P, ``Phi_Q eta``).
+    * with ``modal_force=True`` also inputs ``{name}.f{i}`` (a generalized force on modal
+      coordinate ``i``, entering the modal equation beside ``Phi_Q' W_Q - L_P a_P``) and outputs
+      ``{name}.rate{i}`` (the modal velocity ``eta_i'``): the ports through which an assembly
+      closes a damping law on the *assembled* modes (:func:`lmi_codesign.models.damping.
+      assembled_damping`). The force reaches ``a_Q`` and ``W_P`` through ``eta''`` like every
+      other modal load, so the accelerations stay the derivatives of the velocities.
 
     States ``{name}.weta{i}`` (``omega_i eta_i``: modal displacement scaled by the mode's
     frequency, so that the realization stays well conditioned) and ``{name}.eta{i}_dot``
     (modal velocity). Ports: ``P`` (upstream), ``Q``
     (downstream, with the ``d_Q`` deflection outputs).
 
-    Properties (``TITOP.md`` sec. 1, checked in the tests): at DC the wrench at P is
+    Properties (:doc:`/titop`, checked in the tests): at DC the wrench at P is
     ``-M_PP a_P + tau_QP' W_Q`` whatever the truncation, so rigid masses of assemblies are
     exact; with all modes the static compliance at Q is exact, and with static augmentation it
     stays exact under truncation.
@@ -338,36 +344,40 @@ def titop_segment(segment: BeamSegment, options: TitopOptions = TitopOptions(),
     ZOm = np.diag(2.0 * options.damping * w)
     Z0 = np.zeros((n, n))
     A = np.block([[Z0, Om], [-Om, -ZOm]])
-    Bacc = np.hstack([md.Phi_Q.T, -md.L_P, md.Phi_v])          # rows of eta''
-    B = np.vstack([np.zeros((n, 6 + npz)), Bacc])
+    nf = n if modal_force else 0
+    Bacc = np.hstack([md.Phi_Q.T, -md.L_P, md.Phi_v, np.eye(n)[:, :nf]])   # rows of eta''
+    nu = 6 + npz + nf
+    B = np.vstack([np.zeros((n, nu)), Bacc])
     Cacc = np.hstack([-Om, -ZOm])                               # eta'' = Cacc x + Bacc u
     Ceta = np.hstack([np.diag(1.0 / w), Z0])                    # eta = Ceta x
     C = np.vstack([md.Phi_Q @ Cacc,
                    -md.L_P.T @ Cacc,
                    md.Phi_v.T @ Ceta,
                    md.Phi_v.T @ Ceta,
-                   md.Phi_Q @ Ceta])
+                   md.Phi_Q @ Ceta,
+                   np.hstack([Z0, np.eye(n)])[:nf]])
     tau = md.tau_QP
-    Dfeed = np.zeros((6, 6 + npz))
+    Dfeed = np.zeros((6, nu))
     Dfeed[:3, 3:6] = tau
     Dfeed[3:6, :3] = tau.T
     Dfeed[3:6, 3:6] = -md.M_PP
     D = np.vstack([Dfeed + np.vstack([md.Phi_Q, -md.L_P.T]) @ Bacc,
-                   np.hstack([np.zeros((npz, 6)), np.diag(md.C_S)]),
-                   np.zeros((npz, 6 + npz)),
-                   np.zeros((3, 6 + npz))])
+                   np.hstack([np.zeros((npz, 6)), np.diag(md.C_S), np.zeros((npz, nf))]),
+                   np.zeros((npz, nu)),
+                   np.zeros((3 + nf, nu))])
     WQ, aP = port_signals(name, "W", "Q"), port_signals(name, "a", "P")
     aQ, WP = port_signals(name, "a", "Q"), port_signals(name, "W", "P")
     dQ = port_signals(name, "d", "Q")
     v = [f"{name}.v{k + 1}" for k in range(npz)]
-    inputs = list(WQ) + list(aP) + v
+    inputs = list(WQ) + list(aP) + v + [f"{name}.f{i + 1}" for i in range(nf)]
     outputs = (list(aQ) + list(WP) + [f"{name}.Q{k + 1}" for k in range(npz)]
-               + [f"{name}.gc{k + 1}" for k in range(npz)] + list(dQ))
+               + [f"{name}.gc{k + 1}" for k in range(npz)] + list(dQ)
+               + [f"{name}.rate{i + 1}" for i in range(nf)])
     states = [f"{name}.weta{i + 1}" for i in range(n)] + [f"{name}.eta{i + 1}_dot"
                                                           for i in range(n)]
     system = System(A, B, C, D, inputs, outputs, states, name)
     ports = (Port("P", UPSTREAM, aP, WP, (0.0, 0.0)),
              Port("Q", DOWNSTREAM, aQ, WQ, (segment.length, 0.0), deflection=dQ))
     meta = {"length": segment.length, "modal": md, "options": options, "segment": segment,
-            "voltages": tuple(v), "axes": AXES}
+            "voltages": tuple(v), "axes": AXES, "modal_force": bool(modal_force)}
     return Substructure(system, ports, kind="segment", metadata=meta)

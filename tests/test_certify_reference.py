@@ -17,7 +17,9 @@ power to refute is itself tested on every fourth tight certificate: ``gamma_lo (
 an upper bound and ``gamma_hi (1 + 1e-6)`` as a lower bound must both be refuted. Each family
 prints its row (certified, stability only, unstable proven, unknown, false, undecided, time)
 and must certify at least :data:`MIN_RATE` of its loops that the reference calls stable.
-Marked slow (about 8 minutes of CPU on this project's 2-core machine; CI runs it).
+Marked slow; CI runs it. Measured here: 290 s of CPU (certification 199 s, reference 88 s),
+22 minutes of wall time on the 2-core machine under a load of about 6; 0 false certificates,
+1,806 of the 1,873 stable loops certified (96.4 %), 0 undecided checks out of 5,703.
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ from _hp_reference import FAMILIES, check_lower, check_upper, generate, stabilit
 
 LOOPS_PER_FAMILY = 340
 #: Certification rate required among the loops the reference calls stable, per family
-#: (measured on 40 loops per family: 38/38 lightly damped, 38/38 badly scaled, 38/38 near
-#: axis, 33/39 defective, 35/35 large D, 38/38 MIMO; the defective family's proofs fail where
-#: the Jordan blocks make the Riccati candidate too ill-conditioned, which is honest).
+#: (measured: 311/311 lightly damped, 314/316 badly scaled, 310/310 near axis, 248/313
+#: defective, 310/310 large D, 313/313 MIMO; the defective family's bounds fail where the
+#: Jordan blocks make the Riccati candidate too ill-conditioned -- their stability is then
+#: still proven, exactly -- which is honest).
 MIN_RATE = {"lightly_damped": 0.95, "badly_scaled": 0.95, "near_axis": 0.95,
             "defective": 0.75, "large_D": 0.95, "mimo": 0.95}
 #: At most this fraction of the checks may fall in the reference's undecided band.

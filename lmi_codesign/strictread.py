@@ -221,7 +221,8 @@ def _finite(arr: np.ndarray, where: str, error: Type[InputFormatError],
     big = np.abs(arr) > max_magnitude
     if big.any():
         i, j = (int(k) for k in np.argwhere(big)[0])
-        raise error(f"{where}: entry [{i}][{j}] = {float(arr[i, j])!r} exceeds {max_magnitude:g} in "
+        raise error(f"{where}: entry [{i}][{j}] = {float(arr[i, j])!r} exceeds "
+                    f"{max_magnitude:g} in "
                     "magnitude (products of the data must stay finite in float64); rescale "
                     "the model's units")
     return arr

@@ -45,14 +45,17 @@ covered too) but sound.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
-from flint import fmpq, fmpq_mat
+import numpy as np
+from flint import arb_mat, fmpq, fmpq_mat
 
-from .exact import to_fmpq
+from .exact import DEFAULT_PREC, arb_matrix, positive_definite, to_fmpq, working_precision
 
 __all__ = ["submatrix", "hstack", "vstack", "diagonal", "recentered", "scaled_system",
-           "closed_at"]
+           "closed_at", "lag_basis", "skew_from_upper", "multiplier_system",
+           "multiplier_supply", "multiplier_matrix", "multiplier_holds"]
 
 Exact = tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat]
 
@@ -157,3 +160,187 @@ def closed_at(M: Exact, k: int, delta: float) -> Exact:
     """The exact closed loop ``w -> z`` at the parameter value ``delta`` (float, exact)."""
     Ac, _, Bw, _, _, _, Cz, _, Dzw = recentered(M, k, to_fmpq(delta))
     return Ac, Bw, Cz, Dzw
+
+
+# ---------------------------------------------------------------------- D-G multipliers
+def lag_basis(poles: Sequence[float], order: int, k: int) -> Exact:
+    """Exact realization of the multiplier basis ``psi(s) (x) I_k`` (input ``k``).
+
+    ``psi(s) = [1, g_1, g_1^2, ..., g_1^N, g_2, ..., g_m^N]^T`` with the lags
+    ``g_i = p_i / (s + p_i)`` of the positive poles ``p_i`` (floats taken as exact) and
+    ``N = order``: a chain of ``N`` first-order lags per pole, outputs ``[u; xi_1; ...]``.
+    Returns ``(A, B, C, D)`` with ``q = k (1 + N m)`` outputs and ``k N m`` states; ``order = 0``
+    (or no pole) gives the static ``psi = I_k`` (constant D-G scalings).
+    """
+    if isinstance(order, bool) or int(order) != order or order < 0:
+        raise ValueError(f"lag_basis: expected an integer order >= 0, found {order!r}")
+    ps = [to_fmpq(p) for p in poles] if order else []
+    if any(not p > 0 for p in ps):
+        raise ValueError(f"lag_basis: expected positive poles, found {list(poles)}")
+    if not (isinstance(k, int) and k > 0):
+        raise ValueError(f"lag_basis: expected k >= 1, found {k!r}")
+    ns = k * int(order) * len(ps)
+    A, B = fmpq_mat(ns, ns), fmpq_mat(ns, k)
+    C, D = fmpq_mat(k + ns, ns), fmpq_mat(k + ns, k)
+    for i in range(k):
+        D[i, i] = 1
+    s = 0
+    for p in ps:
+        for j in range(int(order)):
+            for i in range(k):
+                row = s + j * k + i
+                A[row, row] = -p
+                if j == 0:
+                    B[row, i] = p
+                else:
+                    A[row, row - k] = p
+                C[k + row, row] = 1
+        s += int(order) * k
+    return A, B, C, D
+
+
+def skew_from_upper(values: Sequence[float], q: int) -> fmpq_mat:
+    """The exactly skew-symmetric ``q x q`` matrix with the given strict upper triangle.
+
+    ``values`` lists ``Y[i, j]``, ``i < j``, row by row (``q (q - 1) / 2`` floats, exact).
+    """
+    if len(values) != q * (q - 1) // 2:
+        raise ValueError(f"skew_from_upper: expected {q * (q - 1) // 2} entries, found "
+                         f"{len(values)}")
+    Y = fmpq_mat(q, q)
+    it = iter(values)
+    for i in range(q):
+        for j in range(i + 1, q):
+            v = to_fmpq(next(it))
+            Y[i, j] = v
+            Y[j, i] = -v
+    return Y
+
+
+def multiplier_system(M: Exact, k: int, lo: float, hi: float, poles: Sequence[float],
+                      order: int) -> tuple[fmpq_mat, fmpq_mat, fmpq_mat, int, int, int]:
+    """Exact augmented loop of the D-G multiplier test on ``delta in [lo, hi]``.
+
+    The loop re-centred at ``c = (lo + hi) / 2`` (:func:`recentered`) with ``r = (hi - lo) / 2``
+    and ``z_r = r z_delta``, so that ``w_hat = d z_r`` with ``|d| <= 1``, is put in series with
+    two copies of the basis :func:`lag_basis`: ``zeta = psi z_r`` and ``omega = psi w_hat``.
+    State ``(x, xi_zeta, xi_omega)``, input ``v = (w_hat, w)``.
+
+    Returns ``(A_a, B_a, C_o, n_lead, q, m)``: the rows of ``C_o`` (acting on
+    ``(x_a, v)``) are ``zeta`` (``q``), ``omega`` (``q``), ``z`` and ``w`` (``m``, the identity
+    on the performance input); ``n_lead`` is the number of states of ``(x, xi_zeta)``.
+    """
+    if not lo <= hi:
+        raise ValueError(f"multiplier_system: expected lo <= hi, found [{lo}, {hi}]")
+    a, b = to_fmpq(lo), to_fmpq(hi)
+    c, r = (a + b) / 2, (b - a) / 2
+    Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = recentered(M, k, c)
+    Ap, Bp, Cp, Dp = lag_basis(poles, order, k)
+    n, ns, q, m, p = Ac.nrows(), Ap.nrows(), Cp.nrows(), Bw.ncols(), Cz.nrows()
+    Z = fmpq_mat
+    A_a = vstack([hstack([Ac, Z(n, ns), Z(n, ns)]),
+                  hstack([Bp * Cd * r, Ap, Z(ns, ns)]),
+                  hstack([Z(ns, n), Z(ns, ns), Ap])])
+    B_a = vstack([hstack([Bh, Bw]),
+                  hstack([Bp * Ddd * r, Bp * Ddw * r]),
+                  hstack([Bp, Z(ns, m)])])
+    C_o = vstack([hstack([Dp * Cd * r, Cp, Z(q, ns), Dp * Ddd * r, Dp * Ddw * r]),
+                  hstack([Z(q, n), Z(q, ns), Cp, Dp, Z(q, m)]),
+                  hstack([Cz, Z(p, ns), Z(p, ns), Dzh, Dzw]),
+                  hstack([Z(m, n + 2 * ns + k), _eye(m)])])
+    return A_a, B_a, C_o, n + ns, q, m
+
+
+def multiplier_supply(X: fmpq_mat, Y: fmpq_mat, p: int, m: int, gamma: float) -> fmpq_mat:
+    """Exact supply matrix ``diag([[X, Y], [Y^T, -X]], I_p, -gamma^2 I_m)`` on ``C_o``'s rows."""
+    q = X.nrows()
+    g = to_fmpq(gamma)
+    Pi = fmpq_mat(2 * q + p + m, 2 * q + p + m)
+    for i in range(q):
+        for j in range(q):
+            Pi[i, j] = X[i, j]
+            Pi[q + i, q + j] = -X[i, j]
+            Pi[i, q + j] = Y[i, j]
+            Pi[q + j, i] = Y[i, j]
+    for i in range(p):
+        Pi[2 * q + i, 2 * q + i] = 1
+    for i in range(m):
+        Pi[2 * q + p + i, 2 * q + p + i] = -g * g
+    return Pi
+
+
+def multiplier_matrix(A_a: fmpq_mat, B_a: fmpq_mat, C_o: fmpq_mat, Pi: fmpq_mat,
+                      P: arb_mat) -> arb_mat:
+    """Enclosure of ``L(P) = [[A^T P + P A, P B], [B^T P, 0]] + C_o^T Pi C_o``."""
+    n, nv = A_a.nrows(), B_a.ncols()
+    S = arb_mat(C_o.transpose() * Pi * C_o)
+    Aa, Ba = arb_mat(A_a), arb_mat(B_a)
+    AtP = Aa.transpose() * P
+    PB = P * Ba
+    out = arb_mat(n + nv, n + nv)
+    for i in range(n + nv):
+        for j in range(n + nv):
+            v = S[i, j]
+            if i < n and j < n:
+                v = v + AtP[i, j] + AtP[j, i]
+            elif i < n:
+                v = v + PB[i, j - n]
+            elif j < n:
+                v = v + PB[j, i - n]
+            out[i, j] = v
+    return out
+
+
+def multiplier_holds(M: Exact, k: int, lo: float, hi: float, poles: Sequence[float],
+                     order: int, X: fmpq_mat, Y: fmpq_mat, gamma: float, P,
+                     prec: int = DEFAULT_PREC, congruence=None) -> tuple[bool, bool, bool]:
+    """Prove the D-G multiplier inequality of one piece; returns ``(X > 0, P_0 > 0, L < 0)``.
+
+    ``P`` is an exactly symmetric float or rational matrix on the augmented state of
+    :func:`multiplier_system`; ``P_0`` its leading ``(x, xi_zeta)`` block; ``L`` the matrix
+    of :func:`multiplier_matrix` with the supply :func:`multiplier_supply` at level
+    ``gamma``. All three ``True`` prove, for every ``delta`` in ``[lo, hi]``, that the loop is
+    well posed and stable and that its ``w -> z`` norm is ``<= gamma`` (theorem in the module
+    docstring). ``congruence`` (optional float ``G`` of the augmented state's size) is a hint
+    for the definiteness tests of ``P_0`` and ``L`` (:func:`.exact.positive_definite`).
+    """
+    A_a, B_a, C_o, n0, q, m = multiplier_system(M, k, lo, hi, poles, order)
+    n = A_a.nrows()
+    p = C_o.nrows() - 2 * q - m
+    if (X.nrows(), X.ncols(), Y.nrows(), Y.ncols()) != (q, q, q, q):
+        raise ValueError(f"multiplier_holds: expected {q}x{q} multipliers X and Y")
+    if X != X.transpose() or Y != -Y.transpose():
+        raise ValueError("multiplier_holds: X must be symmetric and Y skew-symmetric")
+    if isinstance(P, fmpq_mat):
+        shape, symmetric = (P.nrows(), P.ncols()), P == P.transpose()
+    else:
+        P = np.asarray(P, dtype=float)
+        shape, symmetric = P.shape, bool(np.array_equal(P, P.T))
+    if shape != (n, n) or not symmetric:
+        raise ValueError(f"multiplier_holds: expected an exactly symmetric {n}x{n} P, found "
+                         f"shape {shape}")
+    if not (math.isfinite(gamma) and gamma > 0):
+        raise ValueError(f"multiplier_holds: expected a finite gamma > 0, found {gamma}")
+    G0 = GL = None
+    if congruence is not None:
+        G = np.asarray(congruence, dtype=float)
+        if G.shape != (n, n):
+            raise ValueError(f"multiplier_holds: expected a {n}x{n} congruence")
+        G0 = G[:n0, :n0]
+        GL = np.eye(n + B_a.ncols())
+        GL[:n, :n] = G
+    with working_precision(prec):
+        x_pos = positive_definite(arb_mat(X))
+        if not x_pos:
+            return False, False, False
+        Pa = arb_matrix(P)
+        P0 = arb_mat(n0, n0)
+        for i in range(n0):
+            for j in range(n0):
+                P0[i, j] = Pa[i, j]
+        p_pos = positive_definite(P0, congruence=G0)
+        if not p_pos:
+            return True, False, False
+        L = multiplier_matrix(A_a, B_a, C_o, multiplier_supply(X, Y, p, m, gamma), Pa)
+        neg = positive_definite(-L, congruence=GL)
+    return True, True, neg

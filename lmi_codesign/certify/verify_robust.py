@@ -11,11 +11,15 @@ the certificate. The checks, in order:
 3. **the covering** -- the pieces of every channel are contiguous (each ends exactly where the
    next begins) and cover the claimed ``[delta_lo, delta_hi]`` inside the parameter's declared
    range ``[-1, 1]``;
-4. **the upper bound** -- on every piece, ``P > 0`` and the bounded-real matrix of the exact
-   scaled, re-centred loop at level 1 is ``< 0`` (ball arithmetic, with the piece's optional
-   congruence hint, see :func:`.exact.brl_holds`); by the theorem of
-   :mod:`.robust_exact` this proves stability and ``||T_j(delta)||_inf <= gamma_piece`` for every
-   ``delta`` of the piece; the claimed ``gamma_hi`` must be the largest piece bound;
+4. **the upper bound** -- on every piece, by its ``method``: ``"d-scaling"`` (the default when
+   the field is absent): ``P > 0`` and the bounded-real matrix of the exact scaled, re-centred
+   loop at level 1 is ``< 0`` (:func:`.exact.brl_holds`); ``"dg-multiplier"``: ``X > 0``, the
+   leading block ``P_0 > 0`` and the multiplier matrix ``L(P; X, Y, gamma) < 0`` of the exact
+   augmented loop (:func:`.robust_exact.multiplier_holds`; ``Y`` is rebuilt exactly skew from
+   its upper triangle). Ball arithmetic, with the piece's optional congruence hint. By the
+   theorems of :mod:`.robust_exact` this proves stability and
+   ``||T_j(delta)||_inf <= gamma_piece`` for every ``delta`` of the piece; the claimed
+   ``gamma_hi`` must be the largest piece bound;
 5. **the lower bound** -- at each sample ``delta`` of the interval, a ball enclosing
    ``||T_j(delta, j omega) v|| / ||v||`` lies above the sample's bound; the claimed
    ``gamma_lo`` must not exceed the largest of them.
@@ -59,6 +63,43 @@ def _proves(data, P, prec: int, congruence=None) -> tuple[bool, bool]:
         if pos and neg:
             break
     return pos, neg
+
+
+def _multiplier(p: dict, pw: str, k: int):
+    """``(poles, order, X, Y)`` of a D-G piece (exact; shapes checked)."""
+    mult = _get(p, "multiplier", pw)
+    if not isinstance(mult, dict) or mult.get("basis") != "lag":
+        raise fmt.UnreadableCertificate(f"{pw}.multiplier: expected an object with basis 'lag'")
+    order = _get(mult, "order", f"{pw}.multiplier")
+    if isinstance(order, bool) or not isinstance(order, int) or not 0 <= order <= 6:
+        raise fmt.UnreadableCertificate(f"{pw}.multiplier.order: expected an integer in 0..6, "
+                                        f"found {order!r}")
+    raw = _get(mult, "poles", f"{pw}.multiplier")
+    if not isinstance(raw, list) or len(raw) > 8:
+        raise fmt.UnreadableCertificate(f"{pw}.multiplier.poles: expected a list of at most 8")
+    poles = _vector(mult, "poles", f"{pw}.multiplier", len(raw))
+    if not np.all(poles > 0):
+        raise _Rejected(f"{pw}: the basis poles must be positive")
+    q = k * (1 + order * len(poles)) if order else k
+    X = fmt.decode_matrix(_get(mult, "X", f"{pw}.multiplier"), f"{pw}.multiplier.X")
+    if X.shape != (q, q) or not np.array_equal(X, X.T):
+        raise fmt.UnreadableCertificate(f"{pw}.multiplier.X: expected a symmetric {q}x{q} "
+                                        "matrix")
+    y = _vector(mult, "Y_upper", f"{pw}.multiplier", q * (q - 1) // 2)
+    return (tuple(float(v) for v in poles), order, exact.fmpq_matrix(X),
+            rx.skew_from_upper(list(y), q))
+
+
+def _proves_multiplier(M, k, ends, mult, gamma, P, prec: int, congruence=None
+                       ) -> tuple[bool, bool]:
+    poles, order, X, Y = mult
+    ok = (False, False, False)
+    for bits in (prec, 2 * prec):
+        ok = rx.multiplier_holds(M, k, ends[0], ends[1], poles, order, X, Y, gamma, P,
+                                 prec=bits, congruence=congruence)
+        if all(ok):
+            break
+    return ok[0] and ok[1], ok[2]
 
 
 def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
@@ -133,15 +174,26 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
             for i, p in enumerate(pieces):
                 pw = f"{where}.pieces[{i}]"
                 g = _f(p, "gamma", pw)
-                t = _vector(p, "scaling", pw, k)
-                if not (g > 0 and np.all(t > 0)):
-                    raise _Rejected(f"channel {name} piece {i}: gamma and the scalings must be "
-                                    "positive")
+                method = p.get("method", "d-scaling") if isinstance(p, dict) else None
+                if method not in ("d-scaling", "dg-multiplier"):
+                    raise fmt.UnreadableCertificate(f"{pw}.method: expected 'd-scaling' or "
+                                                    f"'dg-multiplier', found {method!r}")
+                if method == "d-scaling":
+                    t = _vector(p, "scaling", pw, k)
+                    if not (g > 0 and np.all(t > 0)):
+                        raise _Rejected(f"channel {name} piece {i}: gamma and the scalings "
+                                        "must be positive")
+                else:
+                    mult = _multiplier(p, pw, k)
+                    if not g > 0:
+                        raise _Rejected(f"channel {name} piece {i}: gamma must be positive")
                 terms_raw = _get(p, "P_terms", pw)
                 if not isinstance(terms_raw, list) or not terms_raw:
                     raise fmt.UnreadableCertificate(f"{pw}.P_terms: expected a non-empty list")
                 terms = [fmt.decode_matrix(x, f"{pw}.P_terms") for x in terms_raw]
                 n = M[0].nrows()
+                if method == "dg-multiplier":
+                    n += 2 * k * mult[1] * len(mult[0])   # the two basis copies
                 if any(x.shape != (n, n) for x in terms):
                     raise fmt.UnreadableCertificate(f"{pw}.P_terms: expected {n}x{n} matrices")
                 G = p.get("congruence") if isinstance(p, dict) else None
@@ -155,11 +207,16 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                 if not sym:
                     raise _Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
                 try:
-                    data = rx.scaled_system(M, k, ends[i][0], ends[i][1], list(t), g)
+                    if method == "d-scaling":
+                        data = rx.scaled_system(M, k, ends[i][0], ends[i][1], list(t), g)
+                        pos, neg = _proves(data, P, prec, G)
+                    else:
+                        pos, neg = _proves_multiplier(M, k, ends[i], mult, g, P, prec, G)
                 except ZeroDivisionError as exc:
                     raise _Rejected(f"channel {name} piece {i}: loop not well posed at the "
                                     "piece centre") from exc
-                pos, neg = _proves(data, P, prec, G)
+                except ValueError as exc:
+                    raise _Rejected(f"channel {name} piece {i}: {exc}") from exc
                 checks.append((f"{name}: piece {i} [{ends[i][0]!r}, {ends[i][1]!r}] "
                                f"gamma <= {g!r}", pos and neg))
                 if not (pos and neg):

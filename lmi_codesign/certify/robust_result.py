@@ -1,0 +1,336 @@
+"""Options and results of the robust (parameter-interval) certificates, and their file.
+
+The certificate document written by :meth:`RobustCertificate.to_dict` is the format
+``lmi_codesign.robust-certificate/1`` checked by :mod:`.verify_robust`. Each piece carries the
+method of its proof: ``"d-scaling"`` (constant D-scaled bounded-real inequality,
+:func:`.robust_exact.scaled_system`; a piece without a ``method`` field is one) or
+``"dg-multiplier"`` (dynamic D-G multiplier inequality, :func:`.robust_exact.multiplier_holds`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import CertificationError, StructureError
+from . import format as fmt
+
+__all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
+           "ROBUST_FORMAT", "METHODS"]
+
+#: Format identifier of robust certificate files.
+ROBUST_FORMAT = fmt.ROBUST_FORMAT
+#: Piece methods.
+METHODS = ("dg-multiplier", "d-scaling")
+
+
+@dataclass(frozen=True)
+class RobustOptions:
+    """Options of the robust covering.
+
+    Parameters
+    ----------
+    method : {"dg-multiplier", "d-scaling"}
+        Proof of each piece: dynamic D-G multipliers for the real repeated parameter
+        (default; pieces fall back to the D-scaling where no multiplier is proven) or the
+        constant D-scaling alone (the first method, kept for comparison).
+    orders : tuple of int
+        Multiplier orders tried in turn on a piece (the lags per basis pole) [(1, 2)].
+    max_cuts : int
+        Frequency cuts of the multiplier search per order and piece [8].
+    max_pieces : int
+        The narrowest piece is ``1 / max_pieces`` of the interval [256].
+    split_tol : float
+        A piece is split while its (grid) robust bound exceeds the largest sampled nominal norm
+        on it by more than this fraction [0.02].
+    grid : int
+        Log-spaced frequencies of the scaling search, besides the closed-loop pole
+        frequencies [300].
+    certify_rtol : float
+        Target tightness of each piece's certificate [1e-6].
+    time_limit : float or None
+        Seconds per channel (search + proofs) [300]; pieces left when it runs out are reported
+        as not certified.
+    """
+
+    method: str = "dg-multiplier"
+    orders: tuple = (1, 2)
+    max_cuts: int = 8
+    max_pieces: int = 256
+    split_tol: float = 0.02
+    grid: int = 300
+    certify_rtol: float = 1e-6
+    time_limit: float | None = 300.0
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise StructureError(f"robust options: method must be one of {list(METHODS)}, "
+                                 f"found {self.method!r}")
+        orders = tuple(self.orders) if isinstance(self.orders, (tuple, list)) else None
+        if not orders or any(isinstance(o, bool) or not isinstance(o, int) or not 0 <= o <= 6
+                             for o in orders):
+            raise StructureError(f"robust options: orders must be a non-empty tuple of integers "
+                                 f"in 0..6, found {self.orders!r}")
+        object.__setattr__(self, "orders", orders)
+        if isinstance(self.max_cuts, bool) or not isinstance(self.max_cuts, int) \
+                or self.max_cuts < 0:
+            raise StructureError(f"robust options: max_cuts must be an integer >= 0, found "
+                                 f"{self.max_cuts!r}")
+        if isinstance(self.max_pieces, bool) or int(self.max_pieces) != self.max_pieces \
+                or self.max_pieces < 1:
+            raise StructureError(f"robust options: max_pieces must be an integer >= 1, found "
+                                 f"{self.max_pieces!r}")
+        if isinstance(self.grid, bool) or int(self.grid) != self.grid or self.grid < 10:
+            raise StructureError(f"robust options: grid must be an integer >= 10, found "
+                                 f"{self.grid!r}")
+        for name in ("split_tol", "certify_rtol"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise StructureError(f"robust options: {name} must be positive, found {v!r}")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise StructureError(f"robust options: time_limit must be positive or None, found "
+                                 f"{self.time_limit!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class RobustPiece:
+    """One piece ``[lo, hi]`` (normalized ``delta``) of the covering.
+
+    ``gamma`` is the proven bound on the piece (None when not certified); ``P_terms`` prove it
+    (``P = sum(P_terms)`` exactly), with ``congruence`` the optional hint of the definiteness
+    tests. ``method`` says which inequality: ``"d-scaling"`` (``scaling`` holds ``T``;
+    :func:`.robust_exact.scaled_system` at level 1, :func:`.exact.brl_holds`) or
+    ``"dg-multiplier"`` (``poles``, ``order``, ``X``, ``Y_upper``;
+    :func:`.robust_exact.multiplier_holds` at level ``gamma``).
+    """
+
+    lo: float
+    hi: float
+    scaling: tuple[float, ...]
+    gamma: float | None
+    certified: bool
+    reason: str
+    gamma_estimate: float = math.nan
+    P_terms: tuple = ()
+    time_s: float = 0.0
+    congruence: np.ndarray | None = field(default=None, repr=False)
+    method: str = "d-scaling"
+    poles: tuple = ()
+    order: int = 0
+    X: np.ndarray | None = field(default=None, repr=False)
+    Y_upper: tuple = field(default=(), repr=False)
+
+    def to_dict(self) -> dict:
+        out = {"delta_lo": self.lo, "delta_hi": self.hi, "method": self.method,
+               "gamma": self.gamma, "certified": self.certified, "reason": self.reason,
+               "gamma_estimate": None if math.isnan(self.gamma_estimate) else
+               self.gamma_estimate, "time_s": self.time_s}
+        if self.method == "d-scaling":
+            out["scaling"] = list(self.scaling)
+        else:
+            out.update(poles=list(self.poles), order=self.order)
+        return out
+
+    def document(self) -> dict:
+        """The piece as written in the certificate file (certified pieces only)."""
+        doc = {"delta_lo": fmt.encode_float(self.lo), "delta_hi": fmt.encode_float(self.hi),
+               "method": self.method, "gamma": fmt.encode_float(self.gamma),
+               "P_terms": [fmt.encode_matrix(x) for x in self.P_terms]}
+        if self.method == "d-scaling":
+            doc["scaling"] = fmt.encode_vector(self.scaling)
+        else:
+            doc["multiplier"] = {"basis": "lag", "poles": fmt.encode_vector(self.poles),
+                                 "order": int(self.order), "X": fmt.encode_matrix(self.X),
+                                 "Y_upper": fmt.encode_vector(self.Y_upper)}
+        if self.congruence is not None:
+            doc["congruence"] = fmt.encode_matrix(self.congruence)
+        return doc
+
+
+@dataclass(frozen=True, eq=False)
+class LowerSample:
+    """A proven ``gamma_lo <= ||T(delta)||_inf`` at one parameter value."""
+
+    delta: float
+    gamma_lo: float
+    omega: float
+    v: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class RobustChannel:
+    """The robust bound of one channel over the parameter interval.
+
+    Attributes
+    ----------
+    name : str
+    lo, hi : float
+        The interval of normalized ``delta`` covered.
+    pieces : tuple of RobustPiece
+    samples : tuple of LowerSample
+    gamma_lo : float or None
+        Proven lower bound of ``sup_delta ||T(delta)||_inf`` (max of the samples).
+    gamma_hi : float or None
+        Proven bound for every ``delta`` in ``[lo, hi]`` (None unless all pieces certified).
+    plant : dict
+        The LFR plant blocks (first ``k`` ``w``/``z`` are the parameter channel).
+    k : int
+        Size of the parameter channel (``delta`` repeated ``k`` times).
+    """
+
+    name: str
+    lo: float
+    hi: float
+    pieces: tuple
+    samples: tuple
+    gamma_lo: float | None
+    gamma_hi: float | None
+    certified: bool
+    reason: str
+    time_s: float
+    plant: dict = field(repr=False, default_factory=dict)
+    k: int = 1
+
+    @property
+    def orders(self) -> tuple[int, ...]:
+        """Multiplier orders of the certified D-G pieces (sorted, distinct)."""
+        return tuple(sorted({p.order for p in self.pieces if p.method == "dg-multiplier"
+                             and p.certified}))
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "delta_lo": self.lo, "delta_hi": self.hi,
+                "gamma_lo": self.gamma_lo, "gamma_hi": self.gamma_hi,
+                "certified": self.certified, "reason": self.reason, "time_s": self.time_s,
+                "multiplier_orders": list(self.orders),
+                "pieces": [p.to_dict() for p in self.pieces]}
+
+
+
+
+@dataclass(frozen=True, eq=False)
+class RobustCertificate:
+    """Robust certified bounds of several channels over one parameter interval.
+
+    ``gamma_hi`` bounds every channel at every parameter value of ``[value_lo, value_hi]``;
+    ``gamma_lo`` is a proven lower bound of the worst channel's norm over the interval.
+    """
+
+    parameter: dict
+    channels: tuple
+    controller: dict
+    name: str = ""
+    metadata: dict = field(default_factory=dict)
+
+    @property
+    def certified(self) -> bool:
+        return bool(self.channels) and all(c.certified for c in self.channels)
+
+    @property
+    def gamma_hi(self) -> float | None:
+        return max(c.gamma_hi for c in self.channels) if self.certified else None
+
+    @property
+    def gamma_lo(self) -> float | None:
+        los = [c.gamma_lo for c in self.channels if c.gamma_lo is not None]
+        return max(los) if los else None
+
+    @property
+    def value_range(self) -> tuple[float, float]:
+        p = self.parameter
+        lo = min(c.lo for c in self.channels)
+        hi = max(c.hi for c in self.channels)
+        return p["nominal"] + p["scale"] * lo, p["nominal"] + p["scale"] * hi
+
+    def to_dict(self) -> dict[str, Any]:
+        """The sealed certificate document (raises if a channel is not certified)."""
+        if not self.certified:
+            bad = [c.name for c in self.channels if not c.certified]
+            raise CertificationError(f"robust certificate {self.name!r}: channels {bad} not "
+                                     "certified; no certificate can be written")
+        chans = []
+        for c in self.channels:
+            pb = c.plant
+            plant = {x: fmt.encode_matrix(pb[x]) for x in
+                     ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")}
+            plant.update({x: list(pb[x]) for x in ("w", "u", "z", "y")})
+            plant["name"] = str(pb.get("name", ""))
+            chans.append({
+                "name": c.name, "plant": plant, "parameter_channels": c.k,
+                "gamma_hi": fmt.encode_float(c.gamma_hi),
+                "gamma_lo": fmt.encode_float(c.gamma_lo if c.gamma_lo is not None else 0.0),
+                "pieces": [p.document() for p in c.pieces],
+                "lower_bounds": [{"delta": fmt.encode_float(s.delta),
+                                  "gamma": fmt.encode_float(s.gamma_lo),
+                                  "omega": fmt.encode_float(s.omega),
+                                  "v_real": fmt.encode_vector(np.real(s.v)),
+                                  "v_imag": fmt.encode_vector(np.imag(s.v))}
+                                 for s in c.samples],
+            })
+        lo, hi = min(c.lo for c in self.channels), max(c.hi for c in self.channels)
+        doc = {
+            "format": ROBUST_FORMAT,
+            "name": self.name,
+            "parameter": {"name": self.parameter["name"],
+                          "nominal": fmt.encode_float(self.parameter["nominal"]),
+                          "scale": fmt.encode_float(self.parameter["scale"]),
+                          "unit": self.parameter.get("unit", "")},
+            "claims": {"certified": True, "stable": True,
+                       "delta_lo": fmt.encode_float(lo), "delta_hi": fmt.encode_float(hi),
+                       "gamma_hi": fmt.encode_float(self.gamma_hi),
+                       "gamma_lo": fmt.encode_float(self.gamma_lo or 0.0),
+                       "value_range_decimal": [repr(v) for v in self.value_range],
+                       "gamma_hi_decimal": repr(self.gamma_hi),
+                       "statement": "for every parameter value nominal + scale * delta, delta "
+                                    "in [delta_lo, delta_hi]: the closed loop is stable and "
+                                    "every channel norm is <= gamma_hi; gamma_lo <= the "
+                                    "largest channel norm at some delta in the interval"},
+            "controller": {x: fmt.encode_matrix(self.controller[x]) for x in "abcd"}
+            | {"inputs": list(self.controller["inputs"]),
+               "outputs": list(self.controller["outputs"]),
+               "name": str(self.controller.get("name", ""))},
+            "channels": chans,
+            "inequality": "per piece: d-scaling: P > 0 and BRL(scaled_system(piece), P, 1) < 0; "
+                          "dg-multiplier: X > 0, P_0 > 0 and L(P; X, Y, gamma) < 0 "
+                          "(lmi_codesign.certify.robust_exact.multiplier_holds)",
+            "metadata": dict(self.metadata),
+        }
+        return fmt.seal(doc)
+
+    def write(self, path: str | Path) -> Path:
+        """Write the certificate file; returns its path."""
+        path = Path(path)
+        path.write_text(json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n",
+                        encoding="utf-8")
+        return path
+
+    def to_summary(self) -> dict:
+        """JSON-ready summary (no matrices)."""
+        return {"parameter": self.parameter["name"], "value_range": list(self.value_range),
+                "gamma_lo": self.gamma_lo, "gamma_hi": self.gamma_hi,
+                "certified": self.certified,
+                "channels": [c.to_dict() for c in self.channels]}
+
+
+
+    def bounds(self, names=None) -> tuple[float | None, float | None]:
+        """``(gamma_lo, gamma_hi)`` over the channels ``names`` (all when None).
+
+        ``gamma_hi`` is None unless every one of them is certified; ``gamma_lo`` is the
+        largest proven lower bound among them (None when there is none).
+        """
+        chans = [c for c in self.channels if names is None or c.name in names]
+        if not chans:
+            return None, None
+        hi = max(c.gamma_hi for c in chans) if all(c.certified for c in chans) else None
+        los = [c.gamma_lo for c in chans if c.gamma_lo is not None]
+        return (max(los) if los else None), hi
+
+    @property
+    def orders(self) -> tuple[int, ...]:
+        """Multiplier orders used by the certified D-G pieces of all channels."""
+        return tuple(sorted({o for c in self.channels for o in c.orders}))

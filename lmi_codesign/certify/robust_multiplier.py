@@ -395,10 +395,20 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     omegas = _grid(wk[0], 400)
     # performance normalization by a power of two near the largest sampled response
     Hs = sysw.freqresp(omegas) if sysw.n_states else np.broadcast_to(D, (omegas.size,) + D.shape)
-    s = _pow2(max(float(np.max(np.abs(Hs[:, k:, :]))), 1e-12))
+    # performance normalization (powers of two, exact): z / s so that gamma ~ 1, and the
+    # balance w -> w / alpha, z -> alpha z between the parameter and performance channels
+    # (the inequality in the scaled signals is the true one times alpha^2 / s^2)
+    s = _pow2(max(float(np.max(np.abs(Hs[:, k:, k:]))), 1e-12))
+    a_dw = r * float(np.max(np.abs(Hs[:, :k, k:])))
+    a_zd = float(np.max(np.abs(Hs[:, k:, :k]))) / s
+    alpha = _pow2(math.sqrt(a_dw / a_zd)) if a_dw > 0 and a_zd > 0 else 1.0
+    alpha = min(max(alpha, 2.0 ** -40), 2.0 ** 40)
     basis = lag_basis_float(poles, order, k)
-    wk_s = (wk[0], wk[1], np.vstack([wk[2][:k], wk[2][k:] / s]),
-            np.vstack([wk[3][:k], wk[3][k:] / s]))
+    cz, cw = alpha / s, 1.0 / alpha
+    Dw = np.vstack([wk[3][:k], wk[3][k:] * cz])
+    Dw[:, k:] *= cw
+    wk_s = (wk[0], np.hstack([wk[1][:, :k], wk[1][:, k:] * cw]),
+            np.vstack([wk[2][:k], wk[2][k:] * cz]), Dw)
     sys_s = System(*wk_s)
     A_a, B_a, C_o, q, p = _augmented(wk_s, k, r, basis, m)
     deadline = None if time_limit is None else t0 + time_limit
@@ -440,7 +450,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     Ga[:G.shape[0], :G.shape[1]] = G
     Wa = np.eye(n_a)
     Wa[:W.shape[0], :W.shape[1]] = W
-    s2 = s * s
+    s2 = (s / alpha) ** 2
     Xt = s2 * X
     Xt = np.triu(Xt) + np.triu(Xt, 1).T
     iu = np.triu_indices(q, 1)
@@ -449,7 +459,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     Yq = rx.skew_from_upper(y_up, q)
     for bump in (1e-6, 1e-5, 1e-4, 1e-3):
         gamma = float(np.nextafter(s * math.sqrt(g2) * (1.0 + bump), math.inf))
-        Pi = _supply(X, Y, p, m, gamma / s)
+        Pi = _supply(X, Y, p, m, gamma / s)   # in the scaled signals, gamma_s = gamma / s
         Q, S, R = _kyp_parts(A_a, B_a, C_o, Pi)
         if np.max(np.linalg.eigvalsh(R)) >= 0:
             reason = "the inequality fails at infinite frequency"

@@ -44,7 +44,7 @@ from .robust_result import (ROBUST_FORMAT, LowerSample, RobustCertificate, Robus
                             RobustOptions, RobustPiece)
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
-           "certify_robust", "lfr_blocks", "ROBUST_FORMAT"]
+           "certify_robust", "lfr_blocks", "parameter_loops", "ROBUST_FORMAT"]
 
 log = logging.getLogger(__name__)
 
@@ -78,6 +78,42 @@ def lfr_blocks(plant: Plant, parameter: str) -> tuple[dict[str, Any], int]:
 
 
 
+def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
+                    controller: System, parameter: str):
+    """Exact closed loops of the channel plants with the parameter channel left open.
+
+    Returns ``(par, kb, loops, p)``: the parameter's description (name, nominal, scale, unit),
+    the controller blocks, one ``(name, M, M_float, k, blocks)`` per channel (``M`` exact,
+    parameter channel first) and the :class:`~lmi_codesign.plants.PlantParameter`.
+    """
+    items = list(plants.items()) if isinstance(plants, Mapping) else list(plants)
+    if not items:
+        raise ChannelError("robust certificate: expected at least one channel plant")
+    kb = controller_blocks(controller)
+    par = p0 = None
+    loops = []
+    for cname, plant in items:
+        blocks, k = lfr_blocks(plant, parameter)
+        p = plant.parameter(parameter)
+        if par is None:
+            par = {"name": p.name, "nominal": float(p.nominal), "scale": float(p.scale),
+                   "unit": p.unit}
+            p0 = p
+        elif (p.nominal, p.scale) != (par["nominal"], par["scale"]):
+            raise ChannelError(f"robust certificate: parameter {parameter!r} differs between "
+                               "channel plants")
+        K = exact.expand_controller(kb["a"], kb["b"], kb["c"], kb["d"], kb["inputs"],
+                                    kb["outputs"], blocks["y"], blocks["u"])
+        try:
+            M = exact.closed_loop_exact(blocks, K)
+        except ZeroDivisionError as exc:
+            raise CertificationError(f"robust certificate {cname}: the loop is not well posed")\
+                from exc
+        Mf = tuple(exact.fmpq_to_float(X) for X in M)
+        loops.append((cname, M, Mf, k, blocks))
+    return par, kb, loops, p0
+
+
 def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    controller: System, parameter: str, value_range: tuple[float, float], *,
                    options: RobustOptions | None = None, name: str = "",
@@ -104,35 +140,12 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     """
     opts = options or RobustOptions()
     say = progress or (lambda msg: log.info(msg))
-    items = list(plants.items()) if isinstance(plants, Mapping) else list(plants)
-    if not items:
-        raise ChannelError("robust certificate: expected at least one channel plant")
-    kb = controller_blocks(controller)
-    par = None
-    loops = []
-    for cname, plant in items:
-        blocks, k = lfr_blocks(plant, parameter)
-        p = plant.parameter(parameter)
-        if par is None:
-            par = {"name": p.name, "nominal": float(p.nominal), "scale": float(p.scale),
-                   "unit": p.unit}
-            lo, hi = (float(v) for v in value_range)
-            if not lo <= hi:
-                raise ChannelError(f"robust certificate: expected value_range lo <= hi, found "
-                                   f"{value_range}")
-            d_lo, d_hi = p.to_delta(lo), p.to_delta(hi)
-        elif (p.nominal, p.scale) != (par["nominal"], par["scale"]):
-            raise ChannelError(f"robust certificate: parameter {parameter!r} differs between "
-                               "channel plants")
-        K = exact.expand_controller(kb["a"], kb["b"], kb["c"], kb["d"], kb["inputs"],
-                                    kb["outputs"], blocks["y"], blocks["u"])
-        try:
-            M = exact.closed_loop_exact(blocks, K)
-        except ZeroDivisionError as exc:
-            raise CertificationError(f"robust certificate {cname}: the loop is not well posed")\
-                from exc
-        Mf = tuple(exact.fmpq_to_float(X) for X in M)
-        loops.append((cname, M, Mf, k, blocks))
+    par, kb, loops, p = parameter_loops(plants, controller, parameter)
+    lo, hi = (float(v) for v in value_range)
+    if not lo <= hi:
+        raise ChannelError(f"robust certificate: expected value_range lo <= hi, found "
+                           f"{value_range}")
+    d_lo, d_hi = p.to_delta(lo), p.to_delta(hi)
     # the level below which no channel needs refining: the largest sampled nominal norm
     samplers = [Nominal(Mf, k) for _, _, Mf, k, _ in loops]
     norms = [f(d) for f in samplers for d in np.linspace(d_lo, d_hi, 5)]

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
-from flint import arb
+from flint import arb, fmpq
 
 from ..lmi.solve import solve_detailed
 from . import exact
@@ -378,37 +378,36 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     if A.shape[0] and float(np.max(np.linalg.eigvals(A).real)) >= 0:
         return MultiplierCandidate(False, "closed loop unstable at the piece centre")
     m = B.shape[1] - k
-    try:
-        work = ModalCandidates(A, B, C, D, data, 1.0, prec) if A.shape[0] else None
-    except ValueError as exc:
-        work = None
-        log.info("multiplier: no modal work coordinates (%s); using the original ones", exc)
-    if work is not None:
-        W, G = work.W, work.congruence
-        wk = (work.A, work.B, work.C, work.D)
-    else:
-        n = A.shape[0]
-        W, G, wk = np.eye(n), np.eye(n), approx
     from ..systems import System
 
-    sysw = System(*wk)
-    omegas = _grid(wk[0], 400)
-    # performance normalization by a power of two near the largest sampled response
-    Hs = sysw.freqresp(omegas) if sysw.n_states else np.broadcast_to(D, (omegas.size,) + D.shape)
+    omegas = _grid(A, 400)
+    Hs = System(*approx).freqresp(omegas) if A.shape[0] else \
+        np.broadcast_to(D, (omegas.size,) + D.shape)
     # performance normalization (powers of two, exact): z / s so that gamma ~ 1, and the
-    # balance w -> w / alpha, z -> alpha z between the parameter and performance channels
-    # (the inequality in the scaled signals is the true one times alpha^2 / s^2)
+    # balance w -> w / alpha, z -> alpha z between the parameter and performance channels;
+    # the inequality in the scaled signals is the true one times alpha^2 / s^2
     s = _pow2(max(float(np.max(np.abs(Hs[:, k:, k:]))), 1e-12))
     a_dw = r * float(np.max(np.abs(Hs[:, :k, k:])))
     a_zd = float(np.max(np.abs(Hs[:, k:, :k]))) / s
     alpha = _pow2(math.sqrt(a_dw / a_zd)) if a_dw > 0 and a_zd > 0 else 1.0
     alpha = min(max(alpha, 2.0 ** -40), 2.0 ** 40)
+    cz, cw = exact.to_fmpq(alpha / s), exact.to_fmpq(1.0 / alpha)
+    cols = rx.diagonal([fmpq(1)] * k + [cw] * m)
+    rows = rx.diagonal([fmpq(1)] * k + [cz] * (D.shape[0] - k))
+    data_s = (data[0], data[1] * cols, rows * data[2], rows * data[3] * cols)
+    approx_s = tuple(exact.fmpq_to_float(X) for X in data_s)
+    try:
+        work = ModalCandidates(*approx_s, data_s, 1.0, prec) if A.shape[0] else None
+    except ValueError as exc:
+        work = None
+        log.info("multiplier: no modal work coordinates (%s); using the original ones", exc)
+    if work is not None:
+        W, G = work.W, work.congruence
+        wk_s = (work.A, work.B, work.C, work.D)
+    else:
+        n = A.shape[0]
+        W, G, wk_s = np.eye(n), np.eye(n), approx_s
     basis = lag_basis_float(poles, order, k)
-    cz, cw = alpha / s, 1.0 / alpha
-    Dw = np.vstack([wk[3][:k], wk[3][k:] * cz])
-    Dw[:, k:] *= cw
-    wk_s = (wk[0], np.hstack([wk[1][:, :k], wk[1][:, k:] * cw]),
-            np.vstack([wk[2][:k], wk[2][k:] * cz]), Dw)
     sys_s = System(*wk_s)
     A_a, B_a, C_o, q, p = _augmented(wk_s, k, r, basis, m)
     deadline = None if time_limit is None else t0 + time_limit

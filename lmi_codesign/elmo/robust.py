@@ -1,30 +1,52 @@
-"""Robust certification of an ELMO design over a payload-mass interval.
+"""Robust certification of an ELMO design over a payload-mass interval, and its max payload mass.
 
 A design is tuned at one mass (the co-designed value, or a Pareto grid mass); this module proves
-its performance channels for **every** mass of an interval (default: the model's whole range,
-[60, 70] kg) with :func:`lmi_codesign.certify.robust.certify_robust`: the channel plants keep
-the payload-mass LFR channel open (the model's exact LFR in the mass, see
+its channels for **every** mass of an interval (default: the model's whole range, [60, 70] kg)
+with :func:`lmi_codesign.certify.robust.certify_robust`: the channel plants keep the
+payload-mass LFR channel open (the model's exact LFR in the mass, see
 :mod:`lmi_codesign.models.elmo`), the controller ``C(s)`` is the design's without the mass
-``delta`` block, and a verified covering of the interval by D-scaled robust bounded-real
-inequalities bounds each channel. The result is a certified interval for
-``sup_Mt gamma_perf(Mt)`` (the mass-maximization channel ``W_Delta``, which only measures
-where the tuned ``delta`` sits, is not part of it).
+``delta`` block, and each channel is bounded by D-G multiplier certificates for the real
+repeated mass parameter (docs' robust page). The result is a certified interval for
+``sup_Mt gamma_perf(Mt)``; the mass-maximization channel ``W_Delta`` (which only measures where
+the tuned ``delta`` sits) is not part of it, and channels that are hard limits (names starting
+with ``voltage`` or ``torque``) are certified too but reported apart from the performance.
+
+Entry points for the pipeline: :func:`robust_mass_report` (certificate over a range, verified,
+written, summarized: ``summary.json``'s ``robust``) and :func:`max_payload_mass` (the largest
+``M*`` such that one certificate proves gamma_perf ``<= target`` on ``[60, M*]``:
+``max_payload_mass_certified``).
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
-from typing import Callable
+import json
+import math
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable, Sequence
 
 from ..certify.robust import RobustCertificate, RobustOptions, certify_robust
-from ..errors import StructureError
+from ..certify.robust_max import MaxParameterResult, certified_max_parameter
+from ..certify.verify_robust import verify_robust_document
+from ..errors import CertificationError, StructureError
 from ..plants import Plant
+from ..systems import System
 from .strategies import strategy_config
 
-__all__ = ["robust_mass_certificate", "mass_channel_plants"]
+__all__ = ["robust_mass_certificate", "mass_channel_plants", "RobustMassReport",
+           "robust_mass_report", "MaxMassReport", "max_payload_mass", "is_limit_channel",
+           "LIMIT_PREFIXES"]
 
 #: Requirements that are not closed-loop performance channels of the mass.
 _NOT_PERFORMANCE = ("max_payload_mass",)
+#: Channel names that are hard limits (actuator voltages, hub torque), not performance.
+LIMIT_PREFIXES = ("voltage", "torque")
+
+
+def is_limit_channel(name: str) -> bool:
+    """True for a hard-limit channel (``voltage[1]``, ``torque``, ...)."""
+    return str(name).startswith(LIMIT_PREFIXES)
 
 
 def mass_channel_plants(design) -> dict[str, Plant]:
@@ -75,12 +97,174 @@ def robust_mass_certificate(design, mass_range: tuple[float, float] | None = Non
     cfg = design.config
     rng = mass_range or tuple(cfg.model.config.mass_range)
     param = cfg.model.parameter
-    K = design.controller
-    keep_in = [n for n in K.inputs if n not in param.outputs]
-    keep_out = [n for n in K.outputs if n not in param.inputs]
-    C = K.subsystem(keep_in, keep_out, name=f"C_{design.strategy}")
+    C = _controller(design)
     plants = mass_channel_plants(design)
     return certify_robust(plants, C, param.name, rng, options=options,
                           name=f"ELMO strategy {design.strategy}: payload mass "
                                f"[{rng[0]}, {rng[1]}] kg",
                           progress=progress)
+
+
+def _controller(design) -> System:
+    """The design's controller without the mass ``delta`` block."""
+    param = design.config.model.parameter
+    K = design.controller
+    keep_in = [n for n in K.inputs if n not in param.outputs]
+    keep_out = [n for n in K.outputs if n not in param.inputs]
+    return K.subsystem(keep_in, keep_out, name=f"C_{design.strategy}")
+
+
+def _write_verified(rc: RobustCertificate, path: str | Path) -> Path:
+    """Verify the certificate document independently, then write it (raises if rejected)."""
+    doc = rc.to_dict()
+    rep = verify_robust_document(doc)
+    if not rep.verified:
+        raise CertificationError(f"robust certificate {rc.name!r} rejected by the verifier: "
+                                 f"{rep.reason}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    return path
+
+
+@dataclass(frozen=True, eq=False)
+class RobustMassReport:
+    """A strategy's robust certificate over a payload-mass range, summarized.
+
+    ``gamma_lo``/``gamma_hi`` bound ``sup_Mt`` of the performance channels (hard-limit
+    channels apart in ``limits``); ``certificate`` is the file path, written only after the
+    independent verifier accepted the document.
+    """
+
+    strategy: str
+    range_kg: tuple
+    gamma_lo: float | None
+    gamma_hi: float | None
+    pieces: int
+    multiplier_orders: tuple
+    certificate: str | None
+    time_s: float
+    cpu_s: float
+    status: str
+    channels: dict = field(default_factory=dict)
+    limits: dict = field(default_factory=dict)
+    verify_s: float = math.nan
+    result: RobustCertificate | None = field(default=None, repr=False)
+
+    @property
+    def certified(self) -> bool:
+        return self.status == "certified"
+
+    def to_dict(self) -> dict:
+        return {"range_kg": list(self.range_kg), "gamma_lo": self.gamma_lo,
+                "gamma_hi": self.gamma_hi, "pieces": self.pieces,
+                "multiplier_order": list(self.multiplier_orders),
+                "certificate": self.certificate, "time_s": self.time_s, "cpu_s": self.cpu_s,
+                "verify_s": None if math.isnan(self.verify_s) else self.verify_s,
+                "status": self.status, "channels": dict(self.channels),
+                "limits": dict(self.limits)}
+
+
+def _channel_rows(rc: RobustCertificate, limit: bool) -> dict:
+    return {c.name: {"gamma_lo": c.gamma_lo, "gamma_hi": c.gamma_hi, "pieces": len(c.pieces),
+                     "multiplier_order": list(c.orders), "certified": c.certified}
+            for c in rc.channels if is_limit_channel(c.name) == limit}
+
+
+def robust_mass_report(design, mass_range: tuple[float, float] | None = None, *,
+                       path: str | Path | None = None, options: RobustOptions | None = None,
+                       progress: Callable[[str], None] | None = None) -> RobustMassReport:
+    """:func:`robust_mass_certificate`, verified and (with ``path``) written, summarized.
+
+    Parameters
+    ----------
+    design : StrategyDesign
+    mass_range : (float, float), optional
+        Masses [kg]; default the model's range ([60, 70] kg).
+    path : str or Path, optional
+        Where to write the certificate (only when certified and verified).
+    options : RobustOptions, optional
+    progress : callable, optional
+
+    Returns
+    -------
+    RobustMassReport
+    """
+    t0, c0 = time.monotonic(), time.process_time()
+    rc = robust_mass_certificate(design, mass_range, options=options, progress=progress)
+    t_issue, c_issue = time.monotonic() - t0, time.process_time() - c0
+    perf = [c.name for c in rc.channels if not is_limit_channel(c.name)]
+    g_lo, g_hi = rc.bounds(perf)
+    file, t_ver = None, math.nan
+    if rc.certified:
+        status = "certified"
+        if path is not None:
+            tv = time.monotonic()
+            file = str(_write_verified(rc, path))
+            t_ver = time.monotonic() - tv
+    else:
+        status = "not certified: " + "; ".join(f"{c.name}: {c.reason}" for c in rc.channels
+                                               if not c.certified)
+    lo, hi = rc.value_range
+    return RobustMassReport(design.strategy, (lo, hi), g_lo, g_hi,
+                            sum(len(c.pieces) for c in rc.channels), rc.orders, file, t_issue,
+                            c_issue, status, _channel_rows(rc, False), _channel_rows(rc, True),
+                            t_ver, rc)
+
+
+@dataclass(frozen=True, eq=False)
+class MaxMassReport:
+    """The certified max payload mass of a strategy at a target (``summary.json``'s
+    ``max_payload_mass_certified``)."""
+
+    strategy: str
+    target: float
+    mass_kg: float | None
+    bracket: tuple
+    bad_status: str
+    certificate: str | None
+    status: str
+    time_s: float
+    cpu_s: float
+    steps: tuple = ()
+    result: MaxParameterResult | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict:
+        return {"target": self.target, "mass_kg": self.mass_kg, "bracket": list(self.bracket),
+                "bad_status": self.bad_status, "certificate": self.certificate,
+                "status": self.status, "time_s": self.time_s, "cpu_s": self.cpu_s,
+                "steps": list(self.steps)}
+
+
+def max_payload_mass(design, target: float, *, start: float | None = None,
+                     limit: float | None = None, channels: Sequence[str] | None = None,
+                     steps: int = 6, path: str | Path | None = None,
+                     options: RobustOptions | None = None,
+                     progress: Callable[[str], None] | None = None) -> MaxMassReport:
+    """Largest ``M*`` with every performance channel ``<= target`` on ``[start, M*]`` kg.
+
+    One robust certificate over ``[start, M*]`` proves it
+    (:func:`lmi_codesign.certify.robust_max.certified_max_parameter`: bisection on ``M*``,
+    each candidate proven or refuted by a proven lower bound; the bracket
+    ``[M*_proven, first refuted/failed]`` is reported). ``start`` defaults to the model's
+    lower mass (60 kg), ``limit`` to its upper one (70 kg), ``channels`` to the performance
+    channels (hard limits excluded). With ``path`` the certificate of ``M*`` is written after
+    the independent verifier accepted it.
+    """
+    cfg = design.config
+    lo_m, hi_m = (float(v) for v in cfg.model.config.mass_range)
+    plants = mass_channel_plants(design)
+    names = list(channels) if channels is not None else \
+        [n for n in plants if not is_limit_channel(n)]
+    res = certified_max_parameter(plants, _controller(design), cfg.model.parameter.name,
+                                  lo_m if start is None else float(start), float(target),
+                                  limit=hi_m if limit is None else float(limit), channels=names,
+                                  steps=steps, options=options,
+                                  name=f"ELMO strategy {design.strategy}: max payload mass at "
+                                       f"target {target:g}", progress=progress)
+    file = None
+    if res.certificate is not None and path is not None:
+        file = str(_write_verified(res.certificate, path))
+    return MaxMassReport(design.strategy, float(target), res.value, (res.value, res.bad),
+                         res.bad_status, file, res.status, res.time_s, res.cpu_s, res.steps,
+                         res)

@@ -12,8 +12,10 @@ import pytest
 from lmi_codesign.certify.robust import RobustOptions
 from lmi_codesign.certify.verify_robust import verify_robust_document
 from lmi_codesign.elmo.codesign import CodesignOptions, certify_design, design_strategy
-from lmi_codesign.elmo.robust import mass_channel_plants, robust_mass_certificate
-from lmi_codesign.elmo.strategies import embed_theta
+from lmi_codesign.elmo.robust import (_channel_rows, is_limit_channel, mass_channel_plants,
+                                      max_payload_mass, robust_mass_certificate,
+                                      robust_mass_report)
+from lmi_codesign.elmo.strategies import ElmoDesignOptions, embed_theta
 from lmi_codesign.errors import StructureError
 from lmi_codesign.models import build_elmo
 
@@ -23,7 +25,9 @@ def design():
     model = build_elmo(variant="calibrated", modes=2)
     co = CodesignOptions(starts=0, time_limit=6.0, max_iter=25, polish_iter=2, polish_time=3.0,
                          pareto_masses=0, certify_rtol=1e-4)
-    return design_strategy("I", model, codesign=co)
+    # designed at the nominal 60 kg (the mass fixed): the robust range is [60, 70] kg
+    return design_strategy("I", model, codesign=co,
+                           options=ElmoDesignOptions(tune_mass=False, payload_mass=60.0))
 
 
 def test_mass_channels_are_open_and_weights_unchanged(design):
@@ -47,7 +51,8 @@ def test_mass_channels_are_open_and_weights_unchanged(design):
 
 def test_robust_interval_certificate_is_sound_and_verifies(design):
     lo, hi = design.payload_mass, design.payload_mass + 0.25
-    rc = robust_mass_certificate(design, (lo, hi), options=RobustOptions(time_limit=120))
+    rc = robust_mass_certificate(design, (lo, hi), options=RobustOptions(time_limit=120,
+                                                                         method="d-scaling"))
     assert rc.certified, [c.reason for c in rc.channels]
     assert rc.gamma_lo <= rc.gamma_hi
     rep = verify_robust_document(rc.to_dict())
@@ -72,3 +77,58 @@ def test_cli_robust_range_is_checked():
         with pytest.raises(StructureError, match="--robust-range"):
             _robust_range(bad, 60.0, (60.0, 70.0))
 
+
+
+def test_whole_mass_range_by_multipliers_is_sound_and_written_verified(design, tmp_path):
+    from lmi_codesign.certify.verify_robust import verify_robust_file
+
+    rep = robust_mass_report(design, (60.0, 70.0), path=tmp_path / "robust.json")
+    assert rep.certified, rep.status
+    assert rep.range_kg == (60.0, 70.0)
+    assert rep.multiplier_orders and rep.pieces <= 6   # one piece per channel, measured
+    assert rep.gamma_lo <= rep.gamma_hi
+    assert verify_robust_file(rep.certificate).verified
+    d = rep.to_dict()
+    assert set(d) >= {"range_kg", "gamma_lo", "gamma_hi", "pieces", "multiplier_order",
+                      "certificate", "time_s", "status"}
+    assert set(d["channels"]) == {"hub", "tip", "rolloff"} and d["limits"] == {}
+    # independent pointwise proofs at masses inside the range stay below the range's bound
+    for mass in (65.0, 70.0):
+        cfg = design.config.with_mass(mass)
+        bounds, _ = certify_design(cfg, embed_theta(design.config, design.theta, cfg),
+                                   rtol=1e-5)
+        perf = [b for b in bounds if b.name in ("hub", "tip", "rolloff")]
+        assert all(b.certified for b in perf)
+        assert max(b.gamma_lo for b in perf) <= rep.gamma_hi
+
+
+@pytest.mark.slow
+def test_max_payload_mass_is_bracketed_and_certified(design, tmp_path):
+    from lmi_codesign.certify.verify_robust import verify_robust_file
+
+    rep = robust_mass_report(design, (60.0, 70.0))
+    # a target between the bound at 60 kg and the range's bound: M* strictly inside
+    at60 = robust_mass_report(design, (60.0, 60.0))
+    target = 0.5 * (at60.gamma_hi + rep.gamma_lo)
+    mm = max_payload_mass(design, target, steps=4, path=tmp_path / "max.json")
+    assert mm.mass_kg is not None and 60.0 <= mm.mass_kg < 70.0
+    assert mm.bracket[1] is not None and mm.bracket[1] > mm.mass_kg
+    assert mm.result.certificate.gamma_hi <= target
+    assert verify_robust_file(mm.certificate).verified
+    assert mm.to_dict()["target"] == target
+
+
+def test_limit_channels_are_reported_apart():
+    assert is_limit_channel("voltage[1]") and is_limit_channel("torque")
+    assert not is_limit_channel("hub") and not is_limit_channel("rolloff")
+
+    class _C:
+        def __init__(self, name):
+            self.name, self.gamma_lo, self.gamma_hi, self.certified = name, 0.5, 0.7, True
+            self.pieces, self.orders = (1,), (1,)
+
+    class _RC:
+        channels = (_C("hub"), _C("voltage[2]"))
+
+    assert set(_channel_rows(_RC(), False)) == {"hub"}
+    assert set(_channel_rows(_RC(), True)) == {"voltage[2]"}

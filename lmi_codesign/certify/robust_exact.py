@@ -41,6 +41,35 @@ J. C. Doyle, K. Glover, *Robust and Optimal Control*, 1996, Ch. 11: the main loo
 and constant D-scalings; the dissipation form: C. Scherer, "LPV control and full block multipliers",
 Automatica 37, 2001); for a real repeated scalar it is conservative (complex ``delta`` is
 covered too) but sound.
+
+Theorem 2 (dynamic D-G multipliers; :func:`multiplier_holds`). With ``r = (hi - lo) / 2`` write
+``z_r = r z_delta`` so that ``w_hat = d z_r``, ``d = (delta - c) / r`` in ``[-1, 1]``. Let
+``psi`` be a stable filter with feedthrough ``[I; 0]`` (:func:`lag_basis`), ``zeta = psi z_r``
+and ``omega = psi w_hat`` with zero initial filter states, and let ``L(P)`` be the matrix of
+the quadratic form, in ``(x_a, w_hat, w)`` with ``x_a = (x, xi_zeta, xi_omega)``,
+
+    ``2 x_a^T P x_a' + zeta^T X zeta - omega^T X omega + 2 zeta^T Y omega + |z|^2
+    - gamma^2 |w|^2``
+
+(:func:`multiplier_matrix`). If ``X > 0``, ``Y = -Y^T``, ``L(P) < 0`` and the leading block
+``P_0`` of ``P`` on ``(x, xi_zeta)`` is ``> 0``, then for every ``delta`` in ``[lo, hi]`` the
+loop is well posed and stable and its ``w -> z`` norm is ``<= gamma``. Proof. (i) A constant
+real ``d`` commutes with the filter: ``omega(t) = d zeta(t)`` at every time, so the multiplier
+terms equal ``(1 - d^2) zeta^T X zeta + 2 d zeta^T Y zeta = (1 - d^2) zeta^T X zeta >= 0``
+(``Y`` skew): a pointwise, "hard" quadratic constraint. (ii) Well-posedness: a ``w_hat != 0``
+solving the loop at ``x_a = 0, w = 0`` would make the form ``>= 0`` there (the constraint and
+``|z|^2``), contradicting ``L < 0``. (iii) The set ``S_d = {xi_omega = d xi_zeta}`` is invariant
+under the loop; on it the state is ``(x, xi_zeta)`` with matrix ``A_d`` and the form restricted
+to ``w = 0`` gives ``A_d^T P_d + P_d A_d < 0`` with ``P_d = E_d^T P E_d``. Then ``A_d`` has no
+eigenvalue ``j w`` (``v^* (A^T P + P A) v = 0`` there), ``A_d`` depends continuously on ``d``,
+and ``A_0`` is Hurwitz because ``P_0 > 0`` (Lyapunov): ``A_d`` is Hurwitz for every ``d``, hence
+``P_d > 0``. (iv) From zero initial states, ``d/dt V + |z|^2 - gamma^2 |w|^2 <= 0`` with
+``V >= 0`` on ``S_d``: ``||z||_2 <= gamma ||w||_2``. The frequency-domain view is the
+multiplier ``psi^* [[X, Y], [Y^T, -X]] psi`` of D-G scalings for a real repeated scalar
+(M. K. H. Fan, A. L. Tits, J. C. Doyle, IEEE TAC 36(1), 1991) in the factorized form of the
+IQC framework (A. Megretski, A. Rantzer, IEEE TAC 42(6), 1997); the time-domain argument with
+an invariant subspace replaces their homotopy argument and needs no positivity of ``P`` on the
+``xi_omega`` states.
 """
 
 from __future__ import annotations

@@ -148,7 +148,9 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     d_lo, d_hi = p.to_delta(lo), p.to_delta(hi)
     # the level below which no channel needs refining: the largest sampled nominal norm
     samplers = [Nominal(Mf, k) for _, _, Mf, k, _ in loops]
-    norms = [f(d) for f in samplers for d in np.linspace(d_lo, d_hi, 5)]
+    for f in samplers:   # where the sup over the interval is (for the lower bound)
+        f.refine(d_lo, d_hi)
+    norms = [v[0] for f in samplers for v in f.samples.values()]
     level = max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
     channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks, level, f)
                 for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]

@@ -44,6 +44,34 @@ class Nominal:
         self.Mf, self.k = Mf, k
         self.samples: dict[float, tuple[float, float, np.ndarray]] = {}
 
+    def refine(self, lo: float, hi: float, grid: int = 9, steps: int = 12) -> None:
+        """Sample ``[lo, hi]`` on a grid, then golden-section steps around the largest norm.
+
+        Only picks where the proven lower bound is evaluated (a sampled norm is no proof);
+        ``grid + steps`` norm evaluations at most.
+        """
+        if hi <= lo:
+            self(lo)
+            return
+        xs = np.linspace(lo, hi, grid)
+        vals = [self(x) for x in xs]
+        if not all(math.isfinite(v) for v in vals):
+            return
+        i = int(np.argmax(vals))
+        a, b = xs[max(i - 1, 0)], xs[min(i + 1, grid - 1)]
+        g = (math.sqrt(5.0) - 1.0) / 2.0
+        c, d = b - g * (b - a), a + g * (b - a)
+        fc, fd = self(c), self(d)
+        for _ in range(steps):
+            if fc >= fd:
+                b, d, fd = d, c, fc
+                c = b - g * (b - a)
+                fc = self(c)
+            else:
+                a, c, fc = c, d, fd
+                d = a + g * (b - a)
+                fd = self(d)
+
     def __call__(self, delta: float) -> float:
         delta = float(delta)
         if delta not in self.samples:

@@ -204,3 +204,18 @@ def test_bad_inputs_get_named_errors():
     with pytest.raises(ChannelError, match="channels"):
         certified_max_parameter({"x": _first_order_rising()}, _static(-0.5), "v", 1.0, 1.0,
                                 channels=["nope"])
+
+
+def test_d_scaling_pieces_without_method_field_still_verify():
+    # files of the first version have no "method": their pieces are constant D-scalings
+    rc = certify_robust({"q": _oscillator(zeta=0.2)}, _K, "k", (0.95, 1.05),
+                        options=RobustOptions(method="d-scaling"))
+    doc = rc.to_dict()
+    assert all(p["method"] == "d-scaling" for p in doc["channels"][0]["pieces"])
+
+    def drop(d):
+        for p in d["channels"][0]["pieces"]:
+            del p["method"]
+
+    rep = verify_robust_document(_resealed(doc, drop))
+    assert rep.verified, rep.reason

@@ -38,11 +38,13 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 from flint import arb, fmpq
 
 from ..lmi.solve import solve_detailed
+from ..systems import System
 from . import exact
 from . import robust_exact as rx
 from .modal import ModalCandidates
@@ -162,8 +164,6 @@ class _GridSDP:
     _cache: dict = {}
 
     def __init__(self, rows: int, d: int, q: int, mu: float) -> None:
-        import cvxpy as cp
-
         nv = q * (q + 1) // 2 + q * (q - 1) // 2 + 1
         self.rows, self.d, self.q, self.nv = rows, d, q, nv
         self.th = cp.Variable(nv)
@@ -272,7 +272,6 @@ def _augmented(work, k: int, r: float, basis, m: int):
 
 
 def _supply(X, Y, p: int, m: int, gamma: float) -> np.ndarray:
-    q = X.shape[0]
     return sla.block_diag(np.block([[X, Y], [Y.T, -X]]), np.eye(p), -gamma ** 2 * np.eye(m))
 
 
@@ -346,7 +345,7 @@ def _grid(A: np.ndarray, count: int, lo_hz: float | None = None) -> np.ndarray:
     hi = float(mags.max()) * 10.0 if mags.size else 1e3
     pts = [np.logspace(np.log10(lo), np.log10(hi), count), [0.0]]
     for z in lam[lam.imag > 0]:
-        w, zeta = abs(z), -z.real / abs(z)
+        zeta = -z.real / abs(z)
         if zeta < 0.2:
             pts.append(abs(z.imag) * (1.0 + zeta * np.linspace(-4.0, 4.0, 17)))
     return np.unique(np.concatenate(pts))
@@ -378,8 +377,6 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     if A.shape[0] and float(np.max(np.linalg.eigvals(A).real)) >= 0:
         return MultiplierCandidate(False, "closed loop unstable at the piece centre")
     m = B.shape[1] - k
-    from ..systems import System
-
     omegas = _grid(A, 400)
     Hs = System(*approx).freqresp(omegas) if A.shape[0] else \
         np.broadcast_to(D, (omegas.size,) + D.shape)
@@ -413,7 +410,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     deadline = None if time_limit is None else t0 + time_limit
     cuts = 0
     reason = "no multiplier found"
-    theta = None
+    theta, kept, new = None, np.zeros(0), np.zeros(0)
     while True:
         H = sys_s.freqresp(omegas) if sys_s.n_states else np.broadcast_to(
             wk_s[3].astype(complex), (omegas.size,) + wk_s[3].shape)
@@ -443,7 +440,8 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
                                        poles, order, cuts=cuts, frequencies=n_act)
         omegas = np.unique(np.concatenate([omegas, _cut_points(new)]))
     gamma_grid = s * math.sqrt(g2)
-    # level, multiplier and storage in true units: L(s^2 P; s^2 X, s^2 Y, gamma) = s^2 L_s
+    # level, multiplier and storage in true units: with f = (s / alpha)^2,
+    # L(f P; f X, f Y, gamma) = f L_scaled(P; X, Y, gamma / s)
     n_a = A_a.shape[0]
     Ga = np.eye(n_a)
     Ga[:G.shape[0], :G.shape[1]] = G

@@ -219,3 +219,12 @@ def test_d_scaling_pieces_without_method_field_still_verify():
 
     rep = verify_robust_document(_resealed(doc, drop))
     assert rep.verified, rep.reason
+
+
+def test_constant_multipliers_do_not_hold_a_scalar_lightly_damped_loop():
+    # order 0 is the constant D-G scaling: for a scalar loop G cancels and D too, so the whole
+    # range is not proven (one piece allowed; the D-scaling fallback fails as well), while
+    # order 1 holds it (test above)
+    rc = certify_robust({"q": _oscillator()}, _K, "k", (0.9, 1.2),
+                        options=RobustOptions(orders=(0,), max_pieces=1))
+    assert not rc.certified

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
@@ -163,8 +164,10 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
             continue
         ref = max(nominal(a), nominal(c), nominal(b))
         bar = max((1.0 + opts.split_tol) * ref, level)
-        piece = None
-        if opts.method == "dg-multiplier":
+        piece, why = None, ""
+        if opts.method == "dg-multiplier" and b > a:
+            # (a single parameter value needs no multiplier: the D-scaled test is then the
+            # bounded-real lemma of the loop at that value, and tighter)
             piece, why = _multiplier_piece(M, k, a, b, parts, opts, deadline, ref, level)
             if piece is not None and piece.gamma > bar and can_split:
                 stack[:0] = [(a, c), (c, b)]
@@ -182,6 +185,8 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
                 continue
             if piece.certified:
                 t_prev = np.asarray(piece.scaling)
+            elif why:
+                piece = replace(piece, reason=f"{why}; D-scaling: {piece.reason}")
         pieces.append(piece)
         say(f"    {name}: delta in [{a:+.5f}, {b:+.5f}] -> gamma <= {piece.gamma} "
             f"({piece.reason})")

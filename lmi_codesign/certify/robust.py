@@ -117,6 +117,7 @@ def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
 def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    controller: System, parameter: str, value_range: tuple[float, float], *,
                    options: RobustOptions | None = None, name: str = "",
+                   limit_channels: Sequence[str] = (),
                    progress: Callable[[str], None] | None = None) -> RobustCertificate:
     """Prove channel bounds of ``controller`` for every parameter value in ``value_range``.
 
@@ -131,6 +132,10 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     value_range : (float, float)
         Physical interval, inside the parameter's declared range.
     options : RobustOptions, optional
+    limit_channels : sequence of str
+        Channels that are hard limits (e.g. actuator voltages): they get their own binding
+        level (the largest sampled norm among them) instead of the performance channels', so
+        that a loose bound on a limit is refined even when the performance is much larger.
     progress : callable, optional
         Receives one line per piece.
 
@@ -150,9 +155,20 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     samplers = [Nominal(Mf, k) for _, _, Mf, k, _ in loops]
     for f in samplers:   # where the sup over the interval is (for the lower bound)
         f.refine(d_lo, d_hi)
-    norms = [v[0] for f in samplers for v in f.samples.values()]
-    level = max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
-    channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks, level, f)
+    limits = set(limit_channels)
+    unknown = limits - {c[0] for c in loops}
+    if unknown:
+        raise ChannelError(f"robust certificate: limit channels {sorted(unknown)} are not "
+                           f"among the channel plants {[c[0] for c in loops]}")
+
+    def level_of(group: bool) -> float:
+        norms = [v[0] for (cname, *_), f in zip(loops, samplers) if (cname in limits) == group
+                 for v in f.samples.values()]
+        return max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
+
+    levels = {False: level_of(False), True: level_of(True)}
+    channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,
+                               levels[cname in limits], f)
                 for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]
     meta = {"method": ("verified covering by D-G multiplier inequalities (constant "
                        "D-scaling where none is proven)" if opts.method == "dg-multiplier" else

@@ -3,9 +3,10 @@
 Left to right (depth first), each piece ``[a, b]`` is proven with the D-G multiplier test of
 :mod:`.robust_multiplier` (orders tried in turn), or, where that fails or with
 ``method="d-scaling"``, with the constant D-scaling of :mod:`.robust_dscale`. A piece is split
-in two only when it cannot be proven, or when its bound exceeds both the sampled nominal
-norms on it by more than ``split_tol`` and the level that matters (the largest nominal norm
-over all channels) -- as long as the halves are at least ``(hi - lo) / max_pieces`` wide. The
+in two only when it cannot be proven (down to a width of ``(hi - lo) / max_pieces``), or when
+its bound exceeds both the sampled nominal norms on it by more than ``split_tol`` and the level
+that matters (the largest nominal norm over the channels of its group: performance or limits)
+-- down to ``(hi - lo) / tight_pieces`` only. The
 lower bound is an enclosure of ``||T(delta*, j w) v|| / ||v||`` at the sampled parameter value
 with the largest norm. Nothing here is a proof until the piece's inequality is proven in ball
 arithmetic (inside the piece certifiers).
@@ -143,6 +144,8 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
     t0 = time.monotonic()
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
     min_width = (hi - lo) / opts.max_pieces
+    # the first method (D-scaling alone) keeps its rule: tightness down to max_pieces
+    tight_width = min_width if opts.method == "d-scaling" else (hi - lo) / opts.tight_pieces
     stack = [(lo, hi)]
     pieces: list[RobustPiece] = []
     t_prev = None
@@ -150,6 +153,7 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
         a, b = stack.pop(0)
         c = 0.5 * (a + b)
         can_split = 0.5 * (b - a) >= min_width * (1 - 1e-12)
+        can_tighten = can_split and 0.5 * (b - a) >= tight_width * (1 - 1e-12)
         if deadline is not None and time.monotonic() > deadline:
             pieces.append(RobustPiece(a, b, (), None, False, "time limit reached"))
             continue
@@ -169,14 +173,14 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
             # (a single parameter value needs no multiplier: the D-scaled test is then the
             # bounded-real lemma of the loop at that value, and tighter)
             piece, why = _multiplier_piece(M, k, a, b, parts, opts, deadline, ref, level)
-            if piece is not None and piece.gamma > bar and can_split:
+            if piece is not None and piece.gamma > bar and can_tighten:
                 stack[:0] = [(a, c), (c, b)]
                 continue
         if piece is None:
             # the constant D-scaling: the method itself, or where no multiplier is proven
             # (a channel far below the binding level needs no tight bound)
             t, g = _dscaled_piece(M, k, a, b, parts, opts, deadline, t_prev)
-            if can_split and (not math.isfinite(g) or g > bar):
+            if can_split and not math.isfinite(g) or can_tighten and g > bar:
                 stack[:0] = [(a, c), (c, b)]
                 continue
             piece = certify_dscaled_piece(M, k, a, b, parts, t, g, opts, deadline)

@@ -45,6 +45,12 @@ class RobustOptions:
         Frequency cuts of the multiplier search per order and piece [8].
     max_pieces : int
         The narrowest piece is ``1 / max_pieces`` of the interval [256].
+    tight_pieces : int
+        A proven piece is split for tightness (``split_tol``) only while it is wider than
+        ``1 / tight_pieces`` of the interval [8]; pieces that cannot be proven are split down
+        to ``1 / max_pieces``. Bounds the work on a channel whose multiplier stays loose (e.g.
+        a static peak, where a rational G-scaling vanishes). ``method="d-scaling"`` keeps the
+        first rule (tightness down to ``1 / max_pieces``).
     split_tol : float
         A piece is split while its (grid) robust bound exceeds the largest sampled nominal norm
         on it by more than this fraction [0.02].
@@ -62,6 +68,7 @@ class RobustOptions:
     orders: tuple = (1, 2)
     max_cuts: int = 8
     max_pieces: int = 256
+    tight_pieces: int = 8
     split_tol: float = 0.02
     grid: int = 300
     certify_rtol: float = 1e-6
@@ -85,6 +92,10 @@ class RobustOptions:
                 or self.max_pieces < 1:
             raise StructureError(f"robust options: max_pieces must be an integer >= 1, found "
                                  f"{self.max_pieces!r}")
+        if isinstance(self.tight_pieces, bool) or not isinstance(self.tight_pieces, int) \
+                or self.tight_pieces < 1:
+            raise StructureError(f"robust options: tight_pieces must be an integer >= 1, found "
+                                 f"{self.tight_pieces!r}")
         if isinstance(self.grid, bool) or int(self.grid) != self.grid or self.grid < 10:
             raise StructureError(f"robust options: grid must be an integer >= 10, found "
                                  f"{self.grid!r}")

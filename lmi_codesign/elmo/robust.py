@@ -100,6 +100,7 @@ def robust_mass_certificate(design, mass_range: tuple[float, float] | None = Non
     C = _controller(design)
     plants = mass_channel_plants(design)
     return certify_robust(plants, C, param.name, rng, options=options,
+                          limit_channels=[n for n in plants if is_limit_channel(n)],
                           name=f"ELMO strategy {design.strategy}: payload mass "
                                f"[{rng[0]}, {rng[1]}] kg",
                           progress=progress)

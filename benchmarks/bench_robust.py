@@ -67,11 +67,17 @@ def _run(design, rng, method):
 
 
 def _row(s, label, rng, rc, cpu, wall, v_cpu, note) -> str:
+    from lmi_codesign.elmo.robust import is_limit_channel
+
     pieces = "/".join(str(len(c.pieces)) for c in rc.channels)
     orders = ",".join(str(o) for o in rc.orders) or "-"
-    hi = rc.gamma_hi if rc.gamma_hi is not None else float("nan")
+    lo, hi = rc.bounds([c.name for c in rc.channels if not is_limit_channel(c.name)])
+    lims = [c.name for c in rc.channels if is_limit_channel(c.name)]
+    lim = "-" if not lims else (f"{rc.bounds(lims)[1]:.4f}" if rc.bounds(lims)[1] is not None
+                                else "n/c")
+    hi = float("nan") if hi is None else hi
     return (f"| {s} | {label} | [{rng[0]:g}, {rng[1]:g}] | {pieces} | {orders} | "
-            f"{rc.gamma_lo:.5f} | {hi:.5f} | {cpu:.1f} | {wall:.1f} | {v_cpu:.2f} | {note} |")
+            f"{lo:.5f} | {hi:.5f} | {lim} | {cpu:.1f} | {wall:.1f} | {v_cpu:.2f} | {note} |")
 
 
 def main() -> None:
@@ -95,9 +101,10 @@ def main() -> None:
     new_rng = tuple(float(v) for v in model.config.mass_range)
     old_rng = new_rng if args.full_old else tuple(float(v) for v in args.old_range.split(":"))
     print(f"ELMO {args.variant}: {model.system.n_states} model states; designs at {mass:g} kg")
-    print("\n| strategy | method | range [kg] | pieces hub/tip/rolloff | orders | gamma_lo | "
-          "gamma_hi | issue CPU [s] | issue wall [s] | verify CPU [s] | note |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("\n| strategy | method | range [kg] | pieces per channel | orders | perf gamma_lo | "
+          "perf gamma_hi | limits gamma_hi | issue CPU [s] | issue wall [s] | verify CPU [s] | "
+          "note |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     per = {}
     for s in args.strategies.split(","):
         d = _design(s, model, data["strategies"][s], mass)
@@ -109,9 +116,9 @@ def main() -> None:
             print(_row(s, "D-scaling (old)", old_rng, *old), flush=True)
             w_new = (new_rng[1] - new_rng[0]) / max(sum(len(c.pieces) for c in new[0].channels), 1)
             w_old = (old_rng[1] - old_rng[0]) / max(sum(len(c.pieces) for c in old[0].channels), 1)
-            print(f"|   | ratio | | mean piece width new/old = {w_new / w_old:.1f} | | | | "
-                  f"CPU per kg old/new = {(old[1] / (old_rng[1] - old_rng[0])) / (new[1] / (new_rng[1] - new_rng[0])):.1f} | | | |",
-                  flush=True)
+            cpu_kg = (old[1] / (old_rng[1] - old_rng[0])) / (new[1] / (new_rng[1] - new_rng[0]))
+            print(f"|   | ratio | | mean piece width new/old = {w_new / w_old:.1f} | | | | | "
+                  f"CPU per kg old/new = {cpu_kg:.1f} | | | |", flush=True)
     if args.max_mass:
         target = args.target or float(data["strategies"]["I"]["gamma_perf_certified_60kg"][1])
         print(f"\ncertified max payload mass at target {target:.6g} (one certificate over "
@@ -120,7 +127,7 @@ def main() -> None:
               "CPU [s] | wall [s] |")
         print("|---|---|---|---|---|---|---|")
         for s, (d, _) in per.items():
-            mm = max_payload_mass(d, target)
+            mm = max_payload_mass(d, target)   # performance channels only (limits excluded)
             bad = "-" if mm.bracket[1] is None else f"{mm.bracket[1]:.4f} ({mm.bad_status})"
             val = "none" if mm.mass_kg is None else f"{mm.mass_kg:.4f}"
             print(f"| {s} | {val} | {bad} | {mm.status} | {len(mm.steps)} | {mm.cpu_s:.1f} | "

@@ -117,7 +117,7 @@ def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
 def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    controller: System, parameter: str, value_range: tuple[float, float], *,
                    options: RobustOptions | None = None, name: str = "",
-                   limit_channels: Sequence[str] = (),
+                   limit_channels: Sequence[str] | Mapping[str, float] = (),
                    progress: Callable[[str], None] | None = None) -> RobustCertificate:
     """Prove channel bounds of ``controller`` for every parameter value in ``value_range``.
 
@@ -132,10 +132,12 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     value_range : (float, float)
         Physical interval, inside the parameter's declared range.
     options : RobustOptions, optional
-    limit_channels : sequence of str
+    limit_channels : sequence of str, or mapping of str to float
         Channels that are hard limits (e.g. actuator voltages): they get their own binding
         level (the largest sampled norm among them) instead of the performance channels', so
         that a loose bound on a limit is refined even when the performance is much larger.
+        A mapping also gives each limit's own level (e.g. 1 for a channel normalized by its
+        limit): bounds below it are not refined for tightness.
     progress : callable, optional
         Receives one line per piece.
 
@@ -155,6 +157,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     samplers = [Nominal(Mf, k) for _, _, Mf, k, _ in loops]
     for f in samplers:   # where the sup over the interval is (for the lower bound)
         f.refine(d_lo, d_hi)
+    floors = dict(limit_channels) if isinstance(limit_channels, Mapping) else {}
     limits = set(limit_channels)
     unknown = limits - {c[0] for c in loops}
     if unknown:
@@ -166,7 +169,8 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                  for v in f.samples.values()]
         return max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
 
-    levels = {False: level_of(False), True: level_of(True)}
+    levels = {False: level_of(False),
+              True: max([level_of(True)] + [float(v) for v in floors.values()])}
     channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,
                                levels[cname in limits], f)
                 for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]

@@ -36,12 +36,15 @@ from .strategies import strategy_config
 
 __all__ = ["robust_mass_certificate", "mass_channel_plants", "RobustMassReport",
            "robust_mass_report", "MaxMassReport", "max_payload_mass", "is_limit_channel",
-           "LIMIT_PREFIXES"]
+           "LIMIT_PREFIXES", "LIMIT_LEVEL"]
 
 #: Requirements that are not closed-loop performance channels of the mass.
 _NOT_PERFORMANCE = ("max_payload_mass",)
 #: Channel names that are hard limits (actuator voltages, hub torque), not performance.
 LIMIT_PREFIXES = ("voltage", "torque")
+#: The limit channels are normalized by their limit: 1 means at the limit, and a bound below
+#: it is not refined for tightness.
+LIMIT_LEVEL = 1.0
 
 
 def is_limit_channel(name: str) -> bool:
@@ -100,7 +103,7 @@ def robust_mass_certificate(design, mass_range: tuple[float, float] | None = Non
     C = _controller(design)
     plants = mass_channel_plants(design)
     return certify_robust(plants, C, param.name, rng, options=options,
-                          limit_channels=[n for n in plants if is_limit_channel(n)],
+                          limit_channels={n: LIMIT_LEVEL for n in plants if is_limit_channel(n)},
                           name=f"ELMO strategy {design.strategy}: payload mass "
                                f"[{rng[0]}, {rng[1]}] kg",
                           progress=progress)

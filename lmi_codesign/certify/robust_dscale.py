@@ -119,7 +119,7 @@ def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - 
         lo, hi = hi, hi * 1.5
     else:
         return math.inf
-    if lo == g0 and hi <= g0 * (1.0 + 2e-4):
+    if lo == g0 and hi <= g0 * (1.0 + 2e-4) and rtol >= 1e-4:
         return hi   # the grid level (a lower estimate) works up to 2e-4
     for _ in range(max_iter):
         if hi / lo - 1.0 < rtol:
@@ -157,7 +157,11 @@ def certify_dscaled_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> Robus
     if not math.isfinite(g_grid):
         return done(None, False, "no D-scaling makes the parameter loop small on this piece "
                                  "(robust stability not shown)")
-    gamma = _level_for(parts, r, t, g_grid)
+    # a single parameter value (r = 0) is the bounded-real lemma of one loop: as tight as an
+    # ordinary certificate (the max-parameter search compares it with a pointwise bound)
+    point = r == 0
+    gamma = _level_for(parts, r, t, g_grid, rtol=max(opts.certify_rtol, 1e-8) if point
+                       else 1e-4)
     if not math.isfinite(gamma):
         return done(None, False, "robust stability not shown (scaled norm stays >= 1)")
     # only "scaled norm <= 1" matters (gamma is set above), not the tightness of that bound
@@ -165,7 +169,7 @@ def certify_dscaled_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> Robus
                            time_limit=None if deadline is None
                            else max(deadline - time.monotonic(), 1.0))
     last = "not attempted"
-    for bump in (1e-5, 1e-4, 1e-3):
+    for bump in ((1e-7, 1e-6, 1e-5, 1e-4, 1e-3) if point else (1e-5, 1e-4, 1e-3)):
         g_try = float(np.nextafter(gamma * (1.0 + bump), math.inf))
         data = rx.scaled_system(M, k, a, b, t, g_try)
         approx = System(*(exact.fmpq_to_float(X) for X in data))

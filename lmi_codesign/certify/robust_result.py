@@ -51,9 +51,11 @@ class RobustOptions:
         to ``1 / max_pieces``. Bounds the work on a channel whose multiplier stays loose (e.g.
         a static peak, where a rational G-scaling vanishes). ``method="d-scaling"`` keeps the
         first rule (tightness down to ``1 / max_pieces``).
-    split_tol : float
-        A piece is split while its (grid) robust bound exceeds the largest sampled nominal norm
-        on it by more than this fraction [0.02].
+    split_tol : float, optional
+        A piece is split while its proven bound exceeds the largest sampled nominal norm on it
+        by more than this fraction [0.005 with multipliers (measured on ELMO: the tip channel's
+        1.7 % gap over [60, 70] kg becomes 0.2 % with 3 pieces), 0.02 for the D-scaling, its
+        first default].
     grid : int
         Log-spaced frequencies of the scaling search, besides the closed-loop pole
         frequencies [300].
@@ -69,7 +71,7 @@ class RobustOptions:
     max_cuts: int = 8
     max_pieces: int = 256
     tight_pieces: int = 8
-    split_tol: float = 0.02
+    split_tol: float | None = None
     grid: int = 300
     certify_rtol: float = 1e-6
     time_limit: float | None = 300.0
@@ -99,6 +101,9 @@ class RobustOptions:
         if isinstance(self.grid, bool) or int(self.grid) != self.grid or self.grid < 10:
             raise StructureError(f"robust options: grid must be an integer >= 10, found "
                                  f"{self.grid!r}")
+        if self.split_tol is None:
+            object.__setattr__(self, "split_tol", 0.005 if self.method == "dg-multiplier"
+                               else 0.02)
         for name in ("split_tol", "certify_rtol"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):

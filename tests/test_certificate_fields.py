@@ -237,5 +237,10 @@ def test_robust_certificate_with_a_dynamic_controller_verifies():
     K = System([[-10.0]], [[1.0]], [[-5.0]], [[0.0]], ["y"], ["u"], name="K_lag")
     rc = certify_robust({"ch": plant}, K, "a", (1.0, 3.0))
     doc = rc.to_dict()
-    assert doc["channels"][0]["pieces"][0]["P_terms"][0]["rows"] == 2
+    piece = doc["channels"][0]["pieces"][0]
+    n = 2                                        # plant + controller states
+    if piece.get("method") == "dg-multiplier":   # plus two copies of the multiplier basis
+        m = piece["multiplier"]
+        n += 2 * doc["channels"][0]["parameter_channels"] * m["order"] * len(m["poles"])
+    assert piece["P_terms"][0]["rows"] == n
     assert verify_robust_document(doc).verified

@@ -68,7 +68,8 @@ from ..errors import InputFormatError
 
 __all__ = [
     "FORMAT", "ROBUST_FORMAT", "BRL_INEQUALITY", "LOWER_STATEMENT", "ROBUST_STATEMENT",
-    "ROBUST_INEQUALITY", "UnreadableCertificate", "encode_float", "decode_float", "decimal",
+    "ROBUST_INEQUALITY", "ROBUST_INEQUALITY_DSCALING", "UnreadableCertificate", "encode_float",
+    "decode_float", "decimal",
     "encode_matrix", "decode_matrix", "encode_vector", "encode_rational_matrix",
     "decode_rational_matrix", "decode_names", "decode_label", "members", "canonical_bytes",
     "compute_digest", "seal", "check_digest_member", "digest_matches", "loads", "load",
@@ -90,8 +91,13 @@ ROBUST_STATEMENT = ("for every parameter value nominal + scale * delta, delta in
                     "delta_hi]: the closed loop is stable and every channel norm is <= gamma_hi; "
                     "gamma_lo <= the largest channel norm at some delta in the interval")
 #: The inequality of each piece of a robust certificate (stored and checked).
-ROBUST_INEQUALITY = ("robust bounded-real: P > 0 and BRL(scaled_system(piece), P, 1) < 0 "
+ROBUST_INEQUALITY = ("per piece: d-scaling: P > 0 and BRL(scaled_system(piece), P, 1) < 0; "
+                     "dg-multiplier: X > 0, P_0 > 0 and L(P; X, Y, gamma) < 0 "
                      "(lmi_codesign.certify.robust_exact)")
+#: The text of files written before the D-G multiplier pieces (D-scaled pieces only); still
+#: accepted for files whose pieces are all D-scaled.
+ROBUST_INEQUALITY_DSCALING = ("robust bounded-real: P > 0 and BRL(scaled_system(piece), P, 1) "
+                              "< 0 (lmi_codesign.certify.robust_exact)")
 
 _HEX = re.compile(r"^-?0x[01]\.[0-9a-f]+p[+-][0-9]+$")
 _DIGEST = re.compile(r"^[0-9a-f]{64}$")

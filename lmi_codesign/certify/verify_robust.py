@@ -13,11 +13,14 @@ the certificate. The checks, in order:
 3. **the covering** -- the pieces of every channel are contiguous (each ends exactly where the
    next begins) and cover the claimed ``[delta_lo, delta_hi]`` inside the parameter's declared
    range ``[-1, 1]``;
-4. **the upper bound** -- on every piece, ``P > 0`` and the bounded-real matrix of the exact
-   scaled, re-centred loop at level 1 is ``< 0`` (ball arithmetic, with the piece's optional
-   congruence hint, see :func:`.exact.brl_holds`); by the theorem of
-   :mod:`.robust_exact` this proves stability and ``||T_j(delta)||_inf <= gamma_piece`` for every
-   ``delta`` of the piece;
+4. **the upper bound** -- on every piece, by its ``method``: ``"d-scaling"`` (the default when
+   the field is absent): ``P > 0`` and the bounded-real matrix of the exact scaled, re-centred
+   loop at level 1 is ``< 0`` (:func:`.exact.brl_holds`); ``"dg-multiplier"``: ``X > 0``, the
+   leading block ``P_0 > 0`` and the multiplier matrix ``L(P; X, Y, gamma) < 0`` of the exact
+   augmented loop (:func:`.robust_exact.multiplier_holds`; ``Y`` is rebuilt exactly skew from
+   its upper triangle). Ball arithmetic, with the piece's optional congruence hint. By the
+   theorems of :mod:`.robust_exact` this proves stability and
+   ``||T_j(delta)||_inf <= gamma_piece`` for every ``delta`` of the piece;
 5. **the lower bound** -- at each sample ``delta`` of the interval, a ball enclosing
    ``||T_j(delta, j omega) v|| / ||v||`` lies above the sample's bound; the claimed
    ``gamma_lo`` must be the largest of them;
@@ -74,11 +77,58 @@ def _proves(data, P, prec: int, congruence=None) -> tuple[bool, bool]:
     return pos, neg
 
 
+def _multiplier(mult: Any, where: str, k: int) -> tuple:
+    """``(poles, order, X, Y)`` of a D-G piece (exact; shapes checked)."""
+    fmt.members(mult, where, ("basis", "poles", "order", "X", "Y_upper"))
+    if mult["basis"] != "lag":
+        raise fmt.UnreadableCertificate(f"{where}.basis: expected 'lag', found "
+                                        f"{mult['basis']!r}")
+    order = mult["order"]
+    if isinstance(order, bool) or not isinstance(order, int) or not 0 <= order <= 6:
+        raise fmt.UnreadableCertificate(f"{where}.order: expected an integer in 0..6, found "
+                                        f"{order!r}")
+    raw = mult["poles"]
+    if not isinstance(raw, list) or len(raw) > 8:
+        raise fmt.UnreadableCertificate(f"{where}.poles: expected a list of at most 8 numbers")
+    poles = _vector(mult, "poles", where, len(raw))
+    q = k * (1 + order * len(poles)) if order else k
+    X = fmt.decode_matrix(mult["X"], f"{where}.X")
+    if X.shape != (q, q):
+        raise fmt.UnreadableCertificate(f"{where}.X: expected a {q}x{q} matrix")
+    y = _vector(mult, "Y_upper", where, q * (q - 1) // 2)
+    return tuple(float(v) for v in poles), order, X, y
+
+
+def _proves_multiplier(M, k: int, ends, mult, gamma: float, P, prec: int, congruence=None
+                       ) -> tuple[bool, bool]:
+    """The D-G multiplier inequality of a piece (:func:`.robust_exact.multiplier_holds`)."""
+    poles, order, X, y = mult
+    Xq, Y = exact.fmpq_matrix(X), rx.skew_from_upper(list(y), X.shape[0])
+    ok = (False, False, False)
+    for bits in (prec, 2 * prec):
+        ok = rx.multiplier_holds(M, k, ends[0], ends[1], poles, order, Xq, Y, gamma, P,
+                                 prec=bits, congruence=congruence)
+        if all(ok):
+            break
+    return ok[0] and ok[1], ok[2]
+
+
 def _piece(p: Any, where: str, k: int, n: int) -> dict[str, Any]:
-    fmt.members(p, where, ("delta_lo", "delta_hi", "scaling", "gamma", "P_terms"),
-                ("congruence",))
+    method = p.get("method", "d-scaling") if isinstance(p, dict) else None
+    if method not in ("d-scaling", "dg-multiplier"):
+        raise fmt.UnreadableCertificate(f"{where}.method: expected 'd-scaling' or "
+                                        f"'dg-multiplier', found {method!r}")
+    proof = ("scaling",) if method == "d-scaling" else ("method", "multiplier")
+    fmt.members(p, where, ("delta_lo", "delta_hi", "gamma", "P_terms") + proof,
+                ("congruence", "method"))
     out = {"lo": _f(p, "delta_lo", where), "hi": _f(p, "delta_hi", where),
-           "gamma": _f(p, "gamma", where), "scaling": _vector(p, "scaling", where, k)}
+           "gamma": _f(p, "gamma", where), "method": method}
+    if method == "d-scaling":
+        out["scaling"] = _vector(p, "scaling", where, k)
+    else:
+        out["multiplier"] = _multiplier(p["multiplier"], f"{where}.multiplier", k)
+        poles, order = out["multiplier"][:2]
+        n = n + 2 * k * order * len(poles)        # the two copies of the basis states
     terms_raw = p["P_terms"]
     if not isinstance(terms_raw, list) or not terms_raw:
         raise fmt.UnreadableCertificate(f"{where}.P_terms: expected a non-empty list")
@@ -223,7 +273,10 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
             raise _Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r},"
                             f" delta in [{d_lo!r}, {d_hi!r}] (must lie in [-1, 1]), gamma_lo="
                             f"{lo!r}, gamma_hi={hi!r}")
-        if doc["inequality"] != fmt.ROBUST_INEQUALITY:
+        dscaled_only = all(p["method"] == "d-scaling" for ch in d["channels"]
+                           for p in ch["pieces"])
+        if doc["inequality"] != fmt.ROBUST_INEQUALITY and not (
+                dscaled_only and doc["inequality"] == fmt.ROBUST_INEQUALITY_DSCALING):
             checks.append(("claims consistent", False))
             raise _Rejected("the stated inequality is not the one that is proven")
         checks.append(("claims consistent", True))
@@ -246,10 +299,18 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                                 f"interval [{d_lo!r}, {d_hi!r}] contiguously")
             chan_max = 0.0
             for i, p in enumerate(ch["pieces"]):
-                g, t = p["gamma"], p["scaling"]
-                if not (g > 0 and np.all(t > 0)):
-                    raise _Rejected(f"channel {name} piece {i}: gamma and the scalings must be "
-                                    "positive")
+                g = p["gamma"]
+                if p["method"] == "d-scaling":
+                    if not (g > 0 and np.all(p["scaling"] > 0)):
+                        raise _Rejected(f"channel {name} piece {i}: gamma and the scalings "
+                                        "must be positive")
+                else:
+                    poles, order, X, y = p["multiplier"]
+                    if not (g > 0 and all(v > 0 for v in poles)):
+                        raise _Rejected(f"channel {name} piece {i}: gamma and the basis poles "
+                                        "must be positive")
+                    if not np.array_equal(X, X.T):
+                        raise _Rejected(f"channel {name} piece {i}: X is not exactly symmetric")
                 terms = p["terms"]
                 P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
                 sym = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
@@ -257,11 +318,17 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                 if not sym:
                     raise _Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
                 try:
-                    data = rx.scaled_system(M, k, p["lo"], p["hi"], list(t), g)
+                    if p["method"] == "d-scaling":
+                        data = rx.scaled_system(M, k, p["lo"], p["hi"], list(p["scaling"]), g)
+                        pos, neg = _proves(data, P, prec, p["G"])
+                    else:
+                        pos, neg = _proves_multiplier(M, k, (p["lo"], p["hi"]), p["multiplier"],
+                                                      g, P, prec, p["G"])
                 except ZeroDivisionError as exc:
                     raise _Rejected(f"channel {name} piece {i}: loop not well posed at the "
                                     "piece centre") from exc
-                pos, neg = _proves(data, P, prec, p["G"])
+                except ValueError as exc:
+                    raise _Rejected(f"channel {name} piece {i}: {exc}") from exc
                 checks.append((f"{name}: piece {i} [{p['lo']!r}, {p['hi']!r}] "
                                f"gamma <= {g!r}", pos and neg))
                 if not (pos and neg):

@@ -26,7 +26,8 @@ pytestmark = pytest.mark.slow
 def _args(out, **kw):
     base = dict(strategy=None, variant="tabulated", damping_model="assembled", starts=0,
                 seed=0, max_iter=150, modes=2, out=str(out), search_hz="30", xi=0.7,
-                target=1.05, pareto_masses=0, limit_masses="60,65,70", robust_range="off",
+                target=1.05, pareto_masses=0, limit_masses="60,65,70", robust_range="60:70",
+                max_mass_target=None, robust_codesign="off",
                 torque=0.5, voltage_limit="400", torque_limit="none", tip_disturbance=False,
                 no_tip_template=False, executor="serial", workers=1, quick=True)
     base.update(kw)
@@ -94,6 +95,27 @@ def test_report_sections_and_every_certificate_verifies(run):
             assert rep.verified, (s, name, rep.reason)
 
 
+def test_robust_certificates_and_max_mass_verify(run):
+    """--quick certifies every design over [60, 65] kg (one certificate each) and M*."""
+    from lmi_codesign.certify.verify_robust import verify_robust_file
+
+    out, summary, _ = run
+    for s, r in summary["strategies"].items():
+        rb = r["robust"]
+        assert rb["certified"] and rb["range_kg"] == [60.0, 65.0], (s, rb["status"])
+        assert rb["gamma_lo"] <= rb["gamma_hi"]
+        # the interval contains 60 kg: its bound is above the design's proven norms there
+        assert rb["gamma_hi"] >= r["gamma_performance"][0] * (1 - 1e-9)
+        rep = verify_robust_file(out / rb["certificate"])
+        assert rep.verified, (s, rep.reason)
+        mm = r["max_payload_mass_certified"]
+        assert mm["target"] == pytest.approx(
+            summary["strategies"]["I"]["gamma_performance"][1] * (1 + 1e-4))
+        if mm["mass_kg"] is not None:
+            assert 60.0 <= mm["mass_kg"] <= 65.0
+            assert verify_robust_file(out / mm["certificate"]).verified
+
+
 def test_missing_certificates_give_exit_status_3(tmp_path, monkeypatch):
     # a run whose limit cannot be proven (no evaluation of the frequency search allowed)
     import lmi_codesign.elmo.pipeline as pipeline
@@ -106,8 +128,8 @@ def test_missing_certificates_give_exit_status_3(tmp_path, monkeypatch):
 
     monkeypatch.setattr(pipeline, "_limit_job", unproven)
     code = main(["elmo", "--quick", "--modes", "2", "--variant", "tabulated", "--strategy",
-                 "I", "--executor", "serial", "--limit-masses", "60", "--out",
-                 str(tmp_path / "r")])
+                 "I", "--executor", "serial", "--limit-masses", "60", "--robust-range", "off",
+                 "--out", str(tmp_path / "r")])
     assert code == EXIT_MISSING
     md = (tmp_path / "r" / "report.md").read_text()
     assert "Promised but not obtained" in md and "limit at 60 kg not proven" in md
@@ -118,6 +140,8 @@ def test_missing_certificates_give_exit_status_3(tmp_path, monkeypatch):
                                        ({"pareto_masses": 1}, "--pareto-masses"),
                                        ({"modes": 0}, "--modes"),
                                        ({"robust_range": "55:61"}, "--robust-range"),
+                                       ({"robust_codesign": "50,60"}, "--robust-codesign"),
+                                       ({"max_mass_target": -1.0}, "--max-mass-target"),
                                        ({"limit_masses": "60,80"}, "--limit-masses"),
                                        ({"voltage_limit": "-3"}, "--voltage-limit"),
                                        ({"torque": 0.0}, "--torque"),

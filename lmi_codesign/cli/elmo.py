@@ -126,9 +126,16 @@ def register(subparsers) -> None:
                         "(default 3)")
     p.add_argument("--limit-masses", default="60,65,70", metavar="KG[,KG...]|off",
                    help="masses of the certified limits of performance (default 60,65,70)")
-    p.add_argument("--robust-range", default="off", metavar="LO:HI|off",
+    p.add_argument("--robust-range", default="60:70", metavar="LO:HI|off",
                    help="payload masses [kg] over which each design is certified for every "
-                        "mass (default off)")
+                        "mass, and the range of the certified max payload mass M* (default "
+                        "60:70; --quick: 60:65)")
+    p.add_argument("--max-mass-target", type=float, default=None, metavar="GAMMA",
+                   help="target of the certified max payload mass M* (default: strategy I's "
+                        "certified gamma_performance at 60 kg)")
+    p.add_argument("--robust-codesign", default="off", metavar="KG[,KG...]|off",
+                   help="also tune one controller per strategy for these masses at once (e.g. "
+                        "60,65,70) and certify it over the robust range (default off)")
     p.add_argument("--torque", type=float, default=0.5,
                    help="tip thermal torque [N m]: the simulated pulse and the design level of "
                         "the actuator limits (default 0.5)")
@@ -169,6 +176,10 @@ def _check(args) -> None:
     _frequencies(getattr(args, "search_hz", "30"))
     _masses(getattr(args, "limit_masses", "off"), "--limit-masses")
     _range(getattr(args, "robust_range", "off"))
+    _masses(getattr(args, "robust_codesign", "off"), "--robust-codesign")
+    mt = getattr(args, "max_mass_target", None)
+    if mt is not None and not (math.isfinite(mt) and mt > 0):
+        raise StructureError(f"--max-mass-target must be positive and finite, found {mt}")
     _optional_positive(getattr(args, "voltage_limit", "none"), "--voltage-limit")
     _optional_positive(getattr(args, "torque_limit", "none"), "--torque-limit")
     out = Path(getattr(args, "out", "elmo_report"))
@@ -197,13 +208,19 @@ def build_options(args):
                          pareto_masses=args.pareto_masses, target=args.target,
                          executor=executor)
     masses = _masses(args.limit_masses, "--limit-masses")
+    rng = _range(args.robust_range)
     if args.quick:
         co = quick_codesign(co)
         masses = masses[:1]
+        if rng is not None and args.robust_range == "60:70":
+            rng = (60.0, 65.0)
     return RunOptions(variant=args.variant, strategies=tuple(args.strategy or
                                                              ("I", "II", "III", "IV")),
                       modes=args.modes, damping_model=args.damping_model, design=design,
-                      codesign=co, limit_masses=masses, robust_range=_range(args.robust_range),
+                      codesign=co, limit_masses=masses, robust_range=rng,
+                      max_mass_target=getattr(args, "max_mass_target", None),
+                      robust_codesign_masses=_masses(getattr(args, "robust_codesign", "off"),
+                                                     "--robust-codesign"),
                       scenario=ScenarioOptions(magnitude=args.torque))
 
 

@@ -48,9 +48,21 @@ class RunOptions:
     limit_evaluations : int
         Limit computations of the scale search of the hard channels, per mass [4].
     robust_range : (float, float) or None
-        Masses [kg] over which each design is certified robustly [None: not computed here].
+        Masses [kg] over which each design is certified robustly, by one certificate of
+        D-G multipliers where it holds (:mod:`lmi_codesign.certify.robust`) [(60, 70)];
+        None: no robust certificate.
     robust_time : float
         Safety stop of one robust certificate [s] [600].
+    max_mass : bool
+        Certify each strategy's largest payload mass ``M*`` at the target below (one robust
+        certificate over [60, M*]) [True].
+    max_mass_target : float or None
+        The target of ``M*`` (gamma_performance) [None: strategy I's certified
+        gamma_performance at 60 kg, plus the certificates' relative tolerance 1e-4].
+    robust_codesign_masses : tuple of float
+        A robust co-design per strategy: one controller tuned for these masses at once,
+        started from the nominal design, then certified over ``robust_range`` like it [()]:
+        none).
     scenario : ScenarioOptions
         The tip thermal-torque pulse of the simulation.
     """
@@ -63,8 +75,11 @@ class RunOptions:
     codesign: CodesignOptions = field(default_factory=CodesignOptions)
     limit_masses: tuple = (60.0, 65.0, 70.0)
     limit_evaluations: int = 4
-    robust_range: tuple | None = None
+    robust_range: tuple | None = (60.0, 70.0)
     robust_time: float = 600.0
+    max_mass: bool = True
+    max_mass_target: float | None = None
+    robust_codesign_masses: tuple = ()
     scenario: ScenarioOptions = field(default_factory=ScenarioOptions)
 
     def __post_init__(self) -> None:
@@ -91,6 +106,9 @@ class ElmoRun:
     limits: dict
     floors: dict
     robust: dict
+    max_mass: dict
+    robust_designs: dict
+    robust_codesign: dict
     simulations: dict
     timings: dict
     missing: tuple
@@ -111,16 +129,32 @@ def _limit_job(model, strategy: str, design: ElmoDesignOptions, masses: tuple,
 
 
 def _robust_job(design, rng, time_limit):
-    """One strategy's robust mass certificate (a job for the executors)."""
+    """One design's robust mass certificate over ``rng`` (a job for the executors)."""
     from threadpoolctl import threadpool_limits
 
     from ..certify.robust import RobustOptions
-    from .robust import robust_mass_certificate
+    from .robust import robust_mass_report
 
     threadpool_limits(limits=1, user_api="blas")
-    t = time.monotonic()
-    rc = robust_mass_certificate(design, rng, options=RobustOptions(time_limit=time_limit))
-    return rc, time.monotonic() - t
+    return robust_mass_report(design, rng, options=RobustOptions(time_limit=time_limit))
+
+
+def _max_mass_job(design, target, rng, time_limit):
+    """One strategy's certified max payload mass at ``target`` (a job for the executors)."""
+    from threadpoolctl import threadpool_limits
+
+    from ..certify.robust import RobustOptions
+    from .robust import max_payload_mass
+
+    threadpool_limits(limits=1, user_api="blas")
+    return max_payload_mass(design, target, start=rng[0], limit=rng[1],
+                            options=RobustOptions(time_limit=time_limit))
+
+
+def _lean(design):
+    """The design without its channel certificates (exact data not needed by a job)."""
+    return replace(design, channels=tuple(replace(c, certificate=None) for c in
+                                          design.channels))
 
 
 def run(options: RunOptions | None = None, *,
@@ -168,26 +202,8 @@ def run(options: RunOptions | None = None, *,
         floors["IV"] = integral_voltage_floor(model, disturbance_torque=opts.design
                                               .disturbance_torque,
                                               voltage_limit=opts.design.voltage_limit)
-    robust: dict = {}
-    if opts.robust_range is not None:
-        todo = [s for s, d in designs.items() if d.certified]
-        say(f"robust certificates over [{opts.robust_range[0]:g}, {opts.robust_range[1]:g}] "
-            f"kg: strategies {todo}")
-        jobs = [(replace(designs[s], channels=()), opts.robust_range, opts.robust_time)
-                for s in todo]
-
-        def report(i, out) -> None:
-            rc, dt = out
-            say(f"  {todo[i]}: robust certificate {'obtained' if rc.certified else 'NOT obtained'}"
-                f" ({dt:.0f} s)")
-
-        for s, (rc, dt) in zip(todo, run_jobs(_robust_job, jobs, co.executor, report)):
-            robust[s] = rc
-            timings[s]["robust"] = dt
-            if not rc.certified:
-                missing.append(f"strategy {s}: robust certificate over "
-                               f"[{opts.robust_range[0]:g}, {opts.robust_range[1]:g}] kg not "
-                               "obtained")
+    robust, max_mass, robust_designs, robust_cd = _robust_stage(opts, model, designs, co,
+                                                                 timings, missing, say)
     sims = {}
     for s, d in designs.items():
         ts = time.monotonic()
@@ -196,8 +212,68 @@ def run(options: RunOptions | None = None, *,
         except StructureError as exc:   # unstable closed loop: reported, not fatal
             say(f"  {s}: simulation skipped ({exc})")
         timings[s]["simulation"] = time.monotonic() - ts
-    return ElmoRun(opts, model, designs, fronts, limits, floors, robust, sims, timings,
-                   tuple(missing), time.monotonic() - t0)
+    return ElmoRun(opts, model, designs, fronts, limits, floors, robust, max_mass,
+                   robust_designs, robust_cd, sims, timings, tuple(missing),
+                   time.monotonic() - t0)
+
+
+def _robust_stage(opts: RunOptions, model, designs: dict, co, timings: dict, missing: list,
+                  say) -> tuple[dict, dict, dict, dict]:
+    """Robust certificates, certified max masses and the robust co-designs (module doc)."""
+    from ..parallel import run_jobs
+    from .codesign import design_strategy
+
+    robust: dict = {}
+    max_mass: dict = {}
+    robust_designs: dict = {}
+    robust_cd: dict = {}
+    rng = opts.robust_range
+    if rng is None:
+        return robust, max_mass, robust_designs, robust_cd
+    todo = [s for s, d in designs.items() if d.certified]
+    span = f"[{rng[0]:g}, {rng[1]:g}] kg"
+    say(f"robust certificates over {span}: strategies {todo}")
+
+    def report(i, rep) -> None:
+        say(f"  {todo[i]}: every Mt in {span}: "
+            + (f"sup gamma_performance in [{rep.gamma_lo:.6g}, {rep.gamma_hi:.6g}] "
+               f"({rep.pieces} pieces, multiplier orders {list(rep.multiplier_orders)}, "
+               f"{rep.time_s:.0f} s)" if rep.certified else f"NOT certified ({rep.status})"))
+
+    jobs = [(_lean(designs[s]), rng, opts.robust_time) for s in todo]
+    for s, rep in zip(todo, run_jobs(_robust_job, jobs, co.executor, report)):
+        robust[s] = rep
+        timings[s]["robust"] = rep.time_s
+        if not rep.certified:
+            missing.append(f"strategy {s}: robust certificate over {span} not obtained")
+    if opts.max_mass and "I" in designs and designs["I"].certified:
+        target = opts.max_mass_target
+        if target is None:
+            target = designs["I"].performance_hi * (1.0 + 1e-4)
+        say(f"certified max payload mass at gamma_performance <= {target:.6g}")
+        jobs = [(_lean(designs[s]), target, rng, opts.robust_time) for s in todo]
+        for s, rep in zip(todo, run_jobs(_max_mass_job, jobs, co.executor)):
+            max_mass[s] = rep
+            timings[s]["max_mass"] = rep.time_s
+            say(f"  {s}: M* = " + (f"{rep.mass_kg:.4g} kg" if rep.mass_kg is not None else
+                                   "none") + f" ({rep.status})")
+    if opts.robust_codesign_masses:
+        masses = tuple(opts.robust_codesign_masses)
+        ropts = replace(opts.design, tune_mass=False, payload_mass=masses[0],
+                        robust_masses=masses)
+        rco = replace(co, starts=0, pareto_masses=0)
+        say(f"robust co-design: one controller per strategy for {list(masses)} kg")
+        for s in todo:
+            d = design_strategy(s, model, options=ropts, codesign=rco, warm=designs[s],
+                                progress=say)
+            robust_designs[s] = d
+            if d.certified:
+                rep = _robust_job(_lean(d), rng, opts.robust_time)
+                robust_cd[s] = rep
+                say(f"  {s}: robust co-design over {span}: "
+                    + (f"[{rep.gamma_lo:.6g}, {rep.gamma_hi:.6g}]" if rep.certified else
+                       f"not certified ({rep.status})"))
+    return robust, max_mass, robust_designs, robust_cd
 
 
 def quick_codesign(codesign: CodesignOptions) -> CodesignOptions:

@@ -76,21 +76,40 @@ def _write_certificates(run, out: Path) -> tuple[dict, dict]:
     return certs, limit_files
 
 
+def _robust_row(rep, out: Path, name: str) -> dict:
+    """A robust report's row, its certificate written (after the verifier accepted it)."""
+    from .robust import write_verified
+
+    row = rep.to_dict()
+    row["certified"] = rep.certified
+    if rep.certified and rep.result is not None:
+        p = write_verified(rep.result, out / "certificates" / name)
+        row["certificate"] = str(p.relative_to(out))
+    return row
+
+
 def _robust_rows(run, out: Path) -> dict:
-    rows = {}
-    for s, rc in run.robust.items():
-        lo, hi = rc.value_range
-        row = {"range_kg": [lo, hi], "gamma_lo": rc.gamma_lo, "gamma_hi": rc.gamma_hi,
-               "certified": rc.certified, "pieces": sum(len(c.pieces) for c in rc.channels),
-               "time_s": run.timings.get(s, {}).get("robust"),
-               "status": "certified" if rc.certified else "; ".join(
-                   f"{c.name}: {c.reason}" for c in rc.channels if not c.certified),
-               "certificate": None}
-        if rc.certified:
-            p = out / "certificates" / f"strategy_{s}_robust_mass.json"
-            rc.write(p)
+    """``{strategy: {"robust", "max_payload_mass_certified", "robust_codesign"}}``."""
+    from .robust import write_verified
+
+    rows: dict = {s: {} for s in run.designs}
+    for s, rep in run.robust.items():
+        rows[s]["robust"] = _robust_row(rep, out, f"strategy_{s}_robust_mass.json")
+    for s, rep in run.max_mass.items():
+        row = rep.to_dict()
+        cert = getattr(rep.result, "certificate", None)
+        if cert is not None and cert.certified:
+            p = write_verified(cert, out / "certificates" / f"strategy_{s}_max_mass.json")
             row["certificate"] = str(p.relative_to(out))
-        rows[s] = row
+        rows[s]["max_payload_mass_certified"] = row
+    for s, d in run.robust_designs.items():
+        rep = run.robust_codesign.get(s)
+        rows[s]["robust_codesign"] = {
+            "masses_kg": list(d.config.options.robust_masses),
+            "gamma_performance_grid": [d.performance_lo, d.performance_hi],
+            "certified": d.certified, "values": dict(d.values),
+            "robust": None if rep is None else _robust_row(
+                rep, out, f"strategy_{s}_robust_codesign_mass.json")}
     return rows
 
 
@@ -139,7 +158,7 @@ def _verdict(S: dict, summary: dict) -> list[str]:
          " the certified limit beneath it (no controller with the strategy's actuators and "
          "sensors, of any order, does better), and whether the specifications are met.", "",
          "| Strategy | design: gamma_performance | limit: every controller | gap | "
-         "payload Mt | template met | 17 mm / 0.08 deg | actuator limits |",
+         "payload: M* (proven) | template met | 17 mm / 0.08 deg | actuator limits |",
          "|---|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         lim = r["performance_limit"]
@@ -154,7 +173,7 @@ def _verdict(S: dict, summary: dict) -> list[str]:
             f"{'met' if r['limits_met'] else 'NOT met'} ({fmt(r['max_voltage_V'], 3, 'V')} peak "
             f"in the simulation, limit {fmt(r['voltage_limit_V'], 3, 'V')})")
         L.append(f"| {s} | {_iv(r['gamma_performance'], 5)} | {lim_txt} | "
-                 f"{fmt(r['gap'], 3)} | {fmt(r['payload_mass'], 4, 'kg')} | "
+                 f"{fmt(r['gap'], 3)} | {_mstar(r.get('max_payload_mass_certified'))} | "
                  f"{fmt(sp['template'])} | {spec_txt} | {act} |")
     L.append("")
     for s, r in S.items():
@@ -172,6 +191,15 @@ def _verdict(S: dict, summary: dict) -> list[str]:
                          "meeting the template is not excluded by the limit")
             words.append(f"the target {fmt(target)} is proven unreachable" if L_ > target
                          else f"the target {fmt(target)} is not excluded")
+        rb = r.get("robust")
+        if rb and rb["certified"]:
+            words.append(f"for every payload mass of [{fmt(rb['range_kg'][0], 4)}, "
+                         f"{fmt(rb['range_kg'][1], 4, 'kg')}] its gamma_performance is at most "
+                         f"{fmt(rb['gamma_hi'], 5)} (one robust certificate)")
+        mm = r.get("max_payload_mass_certified")
+        if mm and mm["mass_kg"] is not None:
+            words.append(f"it carries up to {fmt(mm['mass_kg'], 4, 'kg')} at the baseline's "
+                         "performance (proven)")
         sim = r["simulation"]
         if sim is not None:
             words.append(f"peak misalignment {fmt(sim['max_misalignment_mm'], 3, 'mm')} and "
@@ -196,16 +224,18 @@ def _table2(S: dict, summary: dict) -> list[str]:
          "W_Delta (1 - delta), which is 1 at the nominal 60 kg and 0 at 70 kg (listed "
          "separately); the paper's gamma_perf includes it. Intervals are proven.", "",
          "| Strategy | paper gamma_perf | paper max Mt | ours: gamma_performance | mass term | "
-         "limit at 60 kg | Mt (co-design) | max Mt at target (grid) | peak voltage |",
-         "|---|---|---|---|---|---|---|---|---|"]
+         "limit at 60 kg | Mt (co-design) | M* (proven) | robust over the range | peak "
+         "voltage |", "|---|---|---|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         p = PAPER_TABLE2[s]
         lim = r["performance_limit"]
+        lim_txt = (fmt(lim["gamma_lo_any_controller"], 5) if lim and lim["certified"]
+                   else "-")
+        rb = r.get("robust")
+        rb_txt = _iv((rb["gamma_lo"], rb["gamma_hi"]), 5) if rb and rb["certified"] else "-"
         L.append(f"| {s} | {p[0]} | {p[1]} kg | {_iv(r['gamma_performance'])} | "
-                 f"{fmt(r['mass_term'], 3)} | "
-                 f"{fmt(lim['gamma_lo_any_controller'], 5) if lim and lim['certified'] else '-'}"
-                 f" | {fmt(r['payload_mass'], 4, 'kg')} | "
-                 f"{fmt(r['max_payload_mass_at_target'], 4, 'kg') if r['pareto'] else '-'} | "
+                 f"{fmt(r['mass_term'], 3)} | {lim_txt} | {fmt(r['payload_mass'], 4, 'kg')} | "
+                 f"{_mstar(r.get('max_payload_mass_certified'))} | {rb_txt} | "
                  f"{fmt(r['max_voltage_V'], 3, 'V')} |")
     L.append("")
     return L
@@ -256,9 +286,9 @@ def _limits(S: dict) -> list[str]:
          "|---|---|---|---|---|---|---|"]
     for s, r in S.items():
         for lim in r["limits_by_mass"]:
-            L.append(f"| {s} | {fmt(lim['mass_kg'], 3)} | "
-                     f"{fmt(lim['gamma_lo_any_controller'], 6) if lim['certified'] else 'not proven'}"
-                     f" | {lim['scope']} | {fmt(lim['frequency'], 4)} | {lim['method'] or '-'} | "
+            value = fmt(lim["gamma_lo_any_controller"], 6) if lim["certified"] else "not proven"
+            L.append(f"| {s} | {fmt(lim['mass_kg'], 3)} | {value} | {lim['scope']} | "
+                     f"{fmt(lim['frequency'], 4)} | {lim['method'] or '-'} | "
                      f"`{lim['certificate'] or '-'}` |")
         fl = r["integral_voltage_floor"]
         if fl:
@@ -280,24 +310,54 @@ def _nesting(summary: dict) -> list[str]:
     return L
 
 
+def _robust_text(rb: dict) -> str:
+    if not rb:
+        return "not computed"
+    span = f"[{fmt(rb['range_kg'][0], 4)}, {fmt(rb['range_kg'][1], 4, 'kg')}]"
+    if not rb["certified"]:
+        return f"every Mt in {span}: not certified ({rb['status']})"
+    return (f"every Mt in {span}: sup gamma_performance in "
+            f"{_iv((rb['gamma_lo'], rb['gamma_hi']), 5)} ({rb['pieces']} pieces, multiplier "
+            f"orders {rb.get('multiplier_orders')}, `{rb['certificate']}`)")
+
+
+def _mstar(mm: dict | None) -> str:
+    if not mm:
+        return "not computed"
+    if mm["mass_kg"] is None:
+        return f"none (not even {fmt(mm['bracket'][1], 4, 'kg')})"
+    return fmt(mm["mass_kg"], 4, "kg")
+
+
 def _payload(S: dict, summary: dict) -> list[str]:
+    tgt = next((r["max_payload_mass_certified"]["target"] for r in S.values()
+                if r.get("max_payload_mass_certified")), None)
     L = ["## Payload mass", "",
-         "Single formulation: the mass delta is tuned against W_Delta (1 - delta) (co-designed "
-         "Mt). Trade-off: the controller re-tuned at fixed masses, each point certified "
-         f"(searched: a point proves its own mass). Target {fmt(summary['target'])}.", ""]
+         "Three answers, from weakest to strongest. *Co-design*: the mass delta is tuned "
+         "against W_Delta (1 - delta) (the single formulation of the paper). *Trade-off*: the "
+         "controller re-tuned at fixed masses, each point certified at its own mass. "
+         "*Robust*: the design's one controller certified for every mass of the range by one "
+         "certificate (D-G multipliers for the real payload parameter), and M*, the largest "
+         "mass such that one certificate proves gamma_performance <= target on [60 kg, M*]"
+         + (f" (target {fmt(tgt, 6)}: strategy I's certified gamma_performance at 60 kg)"
+            if tgt else "") + ".", "",
+         "| Strategy | paper max Mt | co-designed Mt | robust band of the design | M* (proven) "
+         "| robust co-design |", "|---|---|---|---|---|---|"]
+    for s, r in S.items():
+        rc = r.get("robust_codesign")
+        rc_txt = "not computed" if not rc else (
+            _robust_text(rc["robust"]) if rc.get("robust") else
+            f"grid {_iv(rc['gamma_performance_grid'], 5)} (robust certificate not computed)")
+        L.append(f"| {s} | {PAPER_TABLE2[s][1]} kg | {fmt(r['payload_mass'], 4, 'kg')} | "
+                 f"{_robust_text(r['robust'])} | {_mstar(r.get('max_payload_mass_certified'))}"
+                 f" | {rc_txt} |")
+    L.append("")
     for s, r in S.items():
         fr = r["pareto"]
         if fr:
             pts = ", ".join(f"{fmt(p['mass'], 3, 'kg')}: {_iv((p['gamma_lo'], p['gamma_hi']), 5)}"
                             for p in fr["points"])
-            L.append(f"- {s}: {pts}")
-        rb = r["robust"]
-        if rb:
-            L.append(f"  - robust, every Mt in [{fmt(rb['range_kg'][0], 4)}, "
-                     f"{fmt(rb['range_kg'][1], 4, 'kg')}]: "
-                     + (f"sup gamma_perf in {_iv((rb['gamma_lo'], rb['gamma_hi']), 5)}, "
-                        f"{rb['pieces']} pieces, certificate `{rb['certificate']}`"
-                        if rb["certified"] else f"not certified ({rb['status']})"))
+            L.append(f"- {s} trade-off (re-tuned per mass): {pts}")
     L.append("")
     return L
 
@@ -320,8 +380,9 @@ def _simulation(S: dict) -> list[str]:
                  f"{fmt(x['static_misalignment_mm'], 3, 'mm')} | "
                  f"{fmt(x['misalignment_mm_per_Nm'], 3, 'mm')} | "
                  f"{fmt(x['torque_at_misalignment_budget_Nm'], 3, 'N m')} | "
-                 f"{fmt(x['max_pointing_deg'], 3, 'deg')} | {fmt(x['pointing_deg_per_Nm'], 3, 'deg')}"
-                 f" | {fmt(x['torque_at_pointing_budget_Nm'], 3, 'N m')} | "
+                 f"{fmt(x['max_pointing_deg'], 3, 'deg')} | "
+                 f"{fmt(x['pointing_deg_per_Nm'], 3, 'deg')} | "
+                 f"{fmt(x['torque_at_pointing_budget_Nm'], 3, 'N m')} | "
                  f"{fmt(x['max_hub_torque_Nm'], 3, 'N m')} | {fmt(x['max_voltage_V'], 3, 'V')} |")
     L.append("")
     return L
@@ -358,8 +419,12 @@ def markdown_report(summary: dict, figs: dict) -> str:
     for s, r in S.items():
         files = [f"`{v}`" for v in r["certificates"].values()]
         files += [f"`{x['certificate']}`" for x in r["limits_by_mass"] if x["certificate"]]
-        if r["robust"] and r["robust"]["certificate"]:
-            files.append(f"`{r['robust']['certificate']}`")
+        for key in ("robust", "max_payload_mass_certified"):
+            if r.get(key) and r[key].get("certificate"):
+                files.append(f"`{r[key]['certificate']}`")
+        rc = r.get("robust_codesign")
+        if rc and rc.get("robust") and rc["robust"].get("certificate"):
+            files.append(f"`{rc['robust']['certificate']}`")
         L.append(f"- {s}: " + (", ".join(files) if files else "none"))
     L += ["", "## Timing", "",
           "| Strategy | search [s] | certification [s] | limits [s] | Pareto [s] | robust [s] "

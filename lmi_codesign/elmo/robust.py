@@ -36,7 +36,7 @@ from .strategies import strategy_config
 
 __all__ = ["robust_mass_certificate", "mass_channel_plants", "RobustMassReport",
            "robust_mass_report", "MaxMassReport", "max_payload_mass", "is_limit_channel",
-           "LIMIT_PREFIXES", "LIMIT_LEVEL"]
+           "LIMIT_PREFIXES", "LIMIT_LEVEL", "write_verified"]
 
 #: Requirements that are not closed-loop performance channels of the mass.
 _NOT_PERFORMANCE = ("max_payload_mass",)
@@ -59,7 +59,9 @@ def mass_channel_plants(design) -> dict[str, Plant]:
     only the mass is turned from a fixed value or a tuned gain into the LFR parameter.
     """
     cfg = design.config
-    open_cfg = strategy_config(cfg.strategy, cfg.model, replace(cfg.options, tune_mass=True))
+    # (a robust co-design's copies at several masses are one channel each here: the LFR)
+    open_cfg = strategy_config(cfg.strategy, cfg.model,
+                               replace(cfg.options, tune_mass=True, robust_masses=()))
     problem = open_cfg.problem()
     param = cfg.model.parameter
     out = {}
@@ -118,7 +120,7 @@ def _controller(design) -> System:
     return K.subsystem(keep_in, keep_out, name=f"C_{design.strategy}")
 
 
-def _write_verified(rc: RobustCertificate, path: str | Path) -> Path:
+def write_verified(rc: RobustCertificate, path: str | Path) -> Path:
     """Verify the certificate document independently, then write it (raises if rejected)."""
     doc = rc.to_dict()
     rep = verify_robust_document(doc)
@@ -204,7 +206,7 @@ def robust_mass_report(design, mass_range: tuple[float, float] | None = None, *,
         status = "certified"
         if path is not None:
             tv = time.monotonic()
-            file = str(_write_verified(rc, path))
+            file = str(write_verified(rc, path))
             t_ver = time.monotonic() - tv
     else:
         status = "not certified: " + "; ".join(f"{c.name}: {c.reason}" for c in rc.channels
@@ -268,7 +270,7 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
                                        f"target {target:g}", progress=progress)
     file = None
     if res.certificate is not None and path is not None:
-        file = str(_write_verified(res.certificate, path))
+        file = str(write_verified(res.certificate, path))
     return MaxMassReport(design.strategy, float(target), res.value, (res.value, res.bad),
                          res.bad_status, file, res.status, res.time_s, res.cpu_s, res.steps,
                          res)

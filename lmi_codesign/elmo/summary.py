@@ -183,7 +183,10 @@ def build_summary(run, certs: Mapping, limit_files: Mapping, robust_rows: Mappin
             "simulation": simd, "specs": specs,
             "max_payload_mass_at_target": None if fr is None else fr.max_mass_at_target,
             "pareto": None if fr is None else fr.to_dict(),
-            "robust": robust_rows.get(s),
+            "robust": robust_rows.get(s, {}).get("robust"),
+            "max_payload_mass_certified": robust_rows.get(s, {}).get(
+                "max_payload_mass_certified"),
+            "robust_codesign": robust_rows.get(s, {}).get("robust_codesign"),
             "certificates": certs.get(s, {}),
             "claims": strategy_claims(s, d, lim60, floor, target,
                                       limit_files.get((s, opts.design.payload_mass))),

@@ -318,7 +318,7 @@ def _robust_text(rb: dict) -> str:
         return f"every Mt in {span}: not certified ({rb['status']})"
     return (f"every Mt in {span}: sup gamma_performance in "
             f"{_iv((rb['gamma_lo'], rb['gamma_hi']), 5)} ({rb['pieces']} pieces, multiplier "
-            f"orders {rb.get('multiplier_orders')}, `{rb['certificate']}`)")
+            f"orders {rb.get('multiplier_order')}, `{rb['certificate']}`)")
 
 
 def _mstar(mm: dict | None) -> str:

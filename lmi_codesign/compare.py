@@ -35,6 +35,7 @@ import numpy as np
 
 from .errors import InputFormatError
 from .io import controller_from_dict, load_fields
+from .jsonvalues import json_default
 from .plants import Plant
 from .systems import System
 
@@ -91,7 +92,7 @@ class Comparison:
                 "rows": [dict(asdict(r), flagged=r.flagged) for r in self.rows]}
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=1, default=_json_default)
+        return json.dumps(self.to_dict(), indent=1, default=json_default)
 
     def to_csv(self) -> str:
         buf = io.StringIO()
@@ -125,12 +126,6 @@ def _fmt(x: float | None, digits: int = 6) -> str:
     if x is None or (isinstance(x, float) and math.isnan(x)):
         return "-"
     return f"{x:.{digits}g}"
-
-
-def _json_default(o: Any) -> Any:
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    raise TypeError(type(o).__name__)
 
 
 def pid_controller(Kp: float, Ki: float = 0.0, Kd: float = 0.0, Tf: float = 0.0, *,

@@ -195,7 +195,6 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                 raise InputFormatError(f"{where}: missing fields {missing} of the HIFOO plant "
                                        "structure (A, B1, B2, C1, C2, D11, D12, D21, [D22])")
             mats = {k: _matrix(fields, k, where) for k in need}
-            n = mats["A"].shape[0]
             opt = {}
             for k in ("D11", "D12", "D21", "D22"):
                 opt[k] = _matrix(fields, k, where) if k in keys else None
@@ -208,7 +207,6 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                               "D22": (ny, nu)}.items():
                 if opt[k] is not None and opt[k].size == 0 and r * c:
                     opt[k] = None
-            del n
             plant = Plant.from_matrices(
                 mats["A"], mats["B1"], mats[B2], mats["C1"], mats[C2], opt["D11"], opt["D12"],
                 opt["D21"], opt["D22"], w=_names(fields, "w", where),

@@ -39,6 +39,7 @@ import numpy as np
 from flint import fmpq_mat
 
 from ..errors import DimensionError
+from ..jsonvalues import json_number
 from ..norms import hinf_norm
 from ..systems import System
 from . import exact
@@ -216,20 +217,10 @@ class GammaBound:
     def to_dict(self) -> dict:
         """JSON-ready summary (numbers as floats; no matrices)."""
         return {"certified": self.certified, "stable": self.stable, "gamma_lo": self.gamma_lo,
-                "gamma_hi": self.gamma_hi, "peak_frequency": _jsonable(self.peak_frequency),
+                "gamma_hi": self.gamma_hi, "peak_frequency": json_number(self.peak_frequency),
                 "tightness": self.tightness, "method": self.method, "time_s": self.time_s,
                 "reason": self.reason, "stability_proof": self.stability_proof,
-                "gamma_estimate": _jsonable(self.gamma_hat), "time_limited": self.time_limited}
-
-
-def _jsonable(x: float) -> float | str | None:
-    if x is None:
-        return None
-    if math.isnan(x):
-        return None
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    return float(x)
+                "gamma_estimate": json_number(self.gamma_hat), "time_limited": self.time_limited}
 
 
 def certify_system(cl: System, *, target_rtol: float = 1e-6, time_limit: float | None = None,

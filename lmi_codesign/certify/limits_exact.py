@@ -186,7 +186,7 @@ def plant_point(plant: Mapping[str, np.ndarray], omega: float,
     A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
     C1, C2 = plant["C1"], plant["C2"]
     D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
-    n, nu, ny = A.shape[0], B2.shape[1], C2.shape[0]
+    n = A.shape[0]
     if integral is not None:
         return _dc_floor_point(plant, integral)
     if math.isnan(omega) or omega < 0:
@@ -222,7 +222,7 @@ def _dc_floor_point(plant: Mapping[str, np.ndarray],
     C1, C2 = plant["C1"], plant["C2"]
     D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
     yI, uI = list(integral[0]), list(integral[1])
-    n, nu, ny = A.shape[0], B2.shape[1], C2.shape[0]
+    nu, ny = B2.shape[1], C2.shape[0]
     if len(yI) != len(uI) or not yI or len(set(yI)) != len(yI) or len(set(uI)) != len(uI):
         raise PointError(f"integral loops: expected as many distinct measurements as distinct "
                          f"controls (at least one), found y {yI} and u {uI}")

@@ -46,10 +46,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _finite(x: float | None) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
 def _check(args: argparse.Namespace) -> None:
     """Fail fast: the options and the output path, before any file is read."""
     from ..errors import InputFormatError
@@ -86,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
     from ..certify.certificate import certify
     from ..certify.report import summary
     from ..io import read_controller, read_plant
+    from ..jsonvalues import json_number
 
     if args.example:
         from ..certify.example import example_ac15
@@ -111,8 +108,9 @@ def run(args: argparse.Namespace) -> int:
         path = str(cert.write(args.output or f"{stem}.cert.json"))
     b = cert.bound
     if args.json:
-        out = {"certified": b.certified, "stable": b.stable, "gamma_lo": _finite(b.gamma_lo),
-               "gamma_hi": _finite(b.gamma_hi), "peak_frequency": _finite(b.peak_frequency),
+        out = {"certified": b.certified, "stable": b.stable,
+               "gamma_lo": json_number(b.gamma_lo), "gamma_hi": json_number(b.gamma_hi),
+               "peak_frequency": json_number(b.peak_frequency),
                "peak_at_infinity": bool(b.peak_frequency == math.inf),
                "certificate": path, "tightness": b.tightness, "method": b.method,
                "time_s": b.time_s, "reason": b.reason, "stability_proof": b.stability_proof,

@@ -28,22 +28,15 @@ from typing import Sequence
 
 import numpy as np
 
+from ..jsonvalues import json_number
 from ..systems import System, drop_unread_states
 from .evaluate import Evaluation, evaluate_design, score
 from .strategies import MASS_CHANNEL, StrategyConfig, is_hard
 
 __all__ = ["ChannelBound", "StrategyDesign", "certify_design", "certified_indices",
-           "stable_embedding", "num"]
+           "stable_embedding"]
 
 log = logging.getLogger(__name__)
-
-
-def num(x):
-    """A JSON-ready float: None for None/NaN, the string "inf" for infinity."""
-    if x is None:
-        return None
-    x = float(x)
-    return None if math.isnan(x) else ("inf" if math.isinf(x) else x)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,7 +61,7 @@ class ChannelBound:
     def to_dict(self) -> dict:
         return {"name": self.name, "gamma_lo": self.gamma_lo, "gamma_hi": self.gamma_hi,
                 "certified": self.certified, "stable": self.stable, "hard": self.hard,
-                "estimate": num(self.estimate), "peak_frequency": num(self.peak_frequency),
+                "estimate": json_number(self.estimate), "peak_frequency": json_number(self.peak_frequency),
                 "time_s": self.time_s, "reason": self.reason}
 
 
@@ -250,9 +243,9 @@ class StrategyDesign:
     def to_dict(self) -> dict:
         ev = self.evaluation
         return {"strategy": self.strategy, **{k: v for k, v in self.indices.items()},
-                "estimate": {"gamma_perf": num(ev.gamma_perf),
-                             "gamma_performance": num(ev.gamma_performance),
-                             "hard": num(ev.hard), "channels": {k: num(v) for k, v in
+                "estimate": {"gamma_perf": json_number(ev.gamma_perf),
+                             "gamma_performance": json_number(ev.gamma_performance),
+                             "hard": json_number(ev.hard), "channels": {k: json_number(v) for k, v in
                                                                 ev.channels.items()}},
                 "payload_mass": self.payload_mass, "values": dict(self.values),
                 "channels": [c.to_dict() for c in self.channels], "starts": list(self.starts),

@@ -18,7 +18,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .design import StrategyDesign, certified_indices, certify_design, num, stable_embedding
+from ..jsonvalues import json_number as num
+from .design import StrategyDesign, certified_indices, certify_design, stable_embedding
 from .evaluate import score
 from .options import CodesignOptions
 from .search import SearchSpec, distinct, polish_job, search_job

@@ -17,8 +17,8 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
 
+from ..jsonvalues import json_default
 from .simulation import MISALIGNMENT_BUDGET_MM, POINTING_BUDGET_DEG
 from .strategies import PAPER_TABLE2
 from .summary import build_summary
@@ -132,21 +132,11 @@ def write_report(out: Path, run) -> dict:
                                  run.options.design.voltage_limit)
     if run.fronts:
         figs["pareto"] = plot_pareto(run.fronts, out / "figures" / "pareto", summary)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=_json_default))
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=json_default))
     md = markdown_report(summary, figs)
     (out / "report.md").write_text(md)
     (out / "report.html").write_text(html_report(md))
     return summary
-
-
-def _json_default(x):
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, tuple):
-        return list(x)
-    return str(x)
 
 
 # ---------------------------------------------------------------------- markdown

@@ -34,6 +34,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..jsonvalues import json_number
 from .evaluate import channel_values, score
 
 __all__ = ["SearchSpec", "StartOutcome", "search_job", "polish_job", "start_points",
@@ -145,8 +146,8 @@ def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: 
             break
         g_prev = g_search
     g_full = min(c[0] for c in cands[1:]) if len(cands) > 1 else math.inf
-    row = {"start": kind, "gamma_search": _num(g_search), "gamma_full": _num(g_full),
-           "gamma_start": _num(cands[0][0]), "status": status if error is None else "failed",
+    row = {"start": kind, "gamma_search": json_number(g_search), "gamma_full": json_number(g_full),
+           "gamma_start": json_number(cands[0][0]), "status": status if error is None else "failed",
            "rounds": rounds, "iterations": iters, "time_s": time.monotonic() - t0}
     if error is not None:
         row["error"] = error
@@ -167,7 +168,7 @@ def polish_job(full_config, theta0: np.ndarray, score0: float, max_iter: int,
     except (np.linalg.LinAlgError, ValueError, ArithmeticError) as exc:
         return score0, np.asarray(theta0, float), {"error": str(exc)}
     g = score(full_config, r.theta, margin, problem=problems.get(1.0)) if r.stable else math.inf
-    info = {"from": _num(score0), "to": _num(g), "iterations": int(r.iterations),
+    info = {"from": json_number(score0), "to": json_number(g), "iterations": int(r.iterations),
             "status": SAFETY_STOP if r.status == "time limit" else r.status,
             "time_s": time.monotonic() - t0}
     if g <= score0:
@@ -216,9 +217,3 @@ def distinct(cands: Sequence[tuple[float, np.ndarray]], rtol: float = 1e-9
         out.append((g, th))
     return out
 
-
-def _num(x):
-    if x is None:
-        return None
-    x = float(x)
-    return None if math.isnan(x) else ("inf" if math.isinf(x) else x)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Mapping
 
-from .design import num
+from ..jsonvalues import json_number as num
 from .strategies import PAPER_TABLE2
 
 __all__ = ["build_summary", "strategy_claims", "nesting_claims", "PAIRS"]

@@ -14,6 +14,7 @@ import json
 import pytest
 
 from lmi_codesign.certify.verify import verify_file
+from lmi_codesign.certify.verify_limits import verify_limit_file
 from lmi_codesign.cli import main
 from lmi_codesign.cli.elmo import EXIT_MISSING, _check, run_elmo
 from lmi_codesign.elmo.report import SECTIONS
@@ -89,10 +90,12 @@ def test_report_sections_and_every_certificate_verifies(run):
     for s, r in on_disk["strategies"].items():
         files = dict(r["certificates"])
         assert set(files) == {c["name"] for c in r["design"]["channels"] if c["certified"]}
-        files.update({f"limit {x['mass_kg']}": x["certificate"] for x in r["limits_by_mass"]})
         for name, rel in files.items():
             rep = verify_file(out / rel)
             assert rep.verified, (s, name, rep.reason)
+        for x in r["limits_by_mass"]:
+            rep = verify_limit_file(out / x["certificate"])
+            assert rep.verified, (s, x["mass_kg"], rep.reason)
 
 
 def test_robust_certificates_and_max_mass_verify(run):

@@ -1,31 +1,61 @@
 """A warm-started H-infinity norm for the optimizer's inner loop.
 
-The same two-step level-set algorithm as :func:`lmi_codesign.norms.hinf_norm` (Bruinsma &
-Steinbuch, Systems & Control Letters 14(4), 1990), arranged for many calls on slowly changing
-closed loops: the peak frequencies of the previous iterate seed the lower bound, every batch of
-trial frequencies is evaluated with one stacked solve, and the final peak is polished by a short
-zoom. It returns the same fields as :class:`lmi_codesign.norms.HinfNorm` (a subset). The value
-is a floating-point estimate (always an evaluated singular value, so never above the true norm
-by more than rounding); the tests compare it with :func:`lmi_codesign.norms.hinf_norm`.
+The level-set algorithm of :func:`lmi_codesign.norms.hinf_norm` (Bruinsma & Steinbuch,
+Systems & Control Letters 14(4), 1990), arranged for many calls on slowly changing closed
+loops so that a call costs about one Hamiltonian eigenvalue problem:
+
+1. **one eigendecomposition** ``A = V diag(lambda) V^-1`` of the (balanced) state matrix gives
+   the stability test and, when ``V`` is well conditioned (``cond_1(V) <= COND_MAX``), the
+   modal form ``G(j w) = C_m diag(1 / (j w - lambda)) B_m + D``: a response costs
+   ``O(n m p)`` instead of a complex solve, and so do its frequency derivatives
+   ``G' = C_m diag(-j r^2) B_m``, ``G'' = C_m diag(-2 r^3) B_m`` (``r = 1/(j w - lambda)``).
+   With an ill-conditioned (nearly defective) ``V`` the responses come from solves with the
+   shifted state matrix instead (:class:`ResponseEvaluator`);
+2. **candidates**: the peak frequencies of the previous iterate (``warm``), the lightly damped
+   poles' frequencies, DC and infinity; the best one is **polished** by a safeguarded Newton
+   iteration on ``d sigma / d w = 0`` with the exact first and second derivatives of the
+   largest singular value (second-order perturbation of the Gram eigenvalue
+   ``sigma^2``, :func:`sigma_derivatives`), which converges in a few steps where a derivative
+   free search needs tens of evaluations;
+3. **the Hamiltonian test** at ``(1 + 2 rtol)`` times the best value: no imaginary eigenvalue
+   ends the call (the usual case with a good warm start: one ``2n x 2n`` eigenvalue problem);
+   otherwise the crossings' midpoints (the Bruinsma-Steinbuch step) raise the lower bound,
+   the new best point is polished and the test repeats.
+
+The value is a floating-point estimate (an evaluated singular value: the final one is
+recomputed with a direct solve, so it is never above the true norm by more than rounding);
+``benchmarks/bench_norm_speed.py`` compares it with :func:`lmi_codesign.norms.hinf_norm` and
+SLICOT AB13DD, the tests with the reference norm and dense sweeps. The evaluator is kept on the
+result so that the peak search of the optimizer (:meth:`~.problem.TuningProblem.evaluate`)
+reuses the eigendecomposition.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 import scipy.linalg as sla
+from scipy.linalg import lapack
 
-from ..norms import D_MARGIN, _imag_frequencies, _start_frequencies
-from ._freq import refine_peak, responses, sigma_max_batch
+from ..norms import D_MARGIN
 
-__all__ = ["FastNorm", "hinf_fast"]
+__all__ = ["FastNorm", "hinf_fast", "ResponseEvaluator", "make_evaluator", "sigma_derivatives",
+           "COND_MAX"]
+
+#: Largest 1-norm condition number of the eigenvector basis for which responses are evaluated
+#: in modal form (relative rounding of a response about ``COND_MAX * eps``).
+COND_MAX = 1e6
 
 
 @dataclass(frozen=True, eq=False)
 class FastNorm:
-    """Value, peak frequency, singular vectors and stability of :func:`hinf_fast`."""
+    """Value, peak frequency, singular vectors and stability of :func:`hinf_fast`.
+
+    ``evaluator`` (None when unstable or static) evaluates the responses of the balanced
+    realization; ``hamiltonians`` counts the Hamiltonian eigenvalue problems solved.
+    """
 
     value: float
     peak_frequency: float
@@ -34,65 +64,356 @@ class FastNorm:
     stable: bool
     spectral_abscissa: float
     iterations: int
+    hamiltonians: int = 0
+    evaluator: "ResponseEvaluator | None" = field(default=None, repr=False)
+
+
+def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
+                      ) -> tuple[float, float, float, np.ndarray, np.ndarray]:
+    """``(sigma, sigma', sigma'', u, v)`` of the largest singular value of ``G(t)``.
+
+    ``G1``, ``G2`` are the first and second derivatives of ``G`` (``p x m``). From the
+    eigenvalue ``lambda = sigma^2`` of ``G^H G`` (simple), with ``E = U^H G' V`` in the full
+    singular bases: ``sigma' = Re E_11`` and
+
+    .. math::  \\sigma'' = \\mathrm{Re}(u^H G'' v) + \\frac{(\\mathrm{Im} E_{11})^2}{\\sigma}
+               + \\sum_{k \\ge 2} \\frac{\\sigma (|E_{k1}|^2 + |E_{1k}|^2)
+               + 2 \\sigma_k \\mathrm{Re}(E_{k1} E_{1k})}{\\sigma^2 - \\sigma_k^2}
+
+    (``sigma_k = 0`` beyond the rank, a missing ``E_{k1}`` or ``E_{1k}`` counts as 0): the
+    second-order perturbation of a simple eigenvalue of a Hermitian matrix, carried to
+    ``sigma = sqrt(lambda)``. Returns ``sigma'' = -inf`` when ``sigma_1`` is (numerically)
+    repeated.
+    """
+    if G.shape[0] == 1 or G.shape[1] == 1:
+        # a row or a column: sigma = ||g||, sigma' = Re(g^H g')/sigma,
+        # sigma'' = (||g'||^2 + Re(g^H g''))/sigma - sigma'^2/sigma
+        g, g1, g2 = G.reshape(-1), G1.reshape(-1), G2.reshape(-1)
+        s1 = float(np.sqrt(np.sum(g.real ** 2 + g.imag ** 2)))
+        if s1 <= 0.0:
+            return 0.0, 0.0, 0.0, np.ones(G.shape[0], complex), np.ones(G.shape[1], complex)
+        d1 = float(np.vdot(g, g1).real) / s1
+        d2 = (float(np.vdot(g1, g1).real) + float(np.vdot(g, g2).real)) / s1 - d1 * d1 / s1
+        if G.shape[0] == 1:
+            u, v = np.ones(1, complex), g.conj() / s1
+        else:
+            u, v = g / s1, np.ones(1, complex)
+        return s1, d1, d2, u, v
+    U, s, Vh = np.linalg.svd(G)
+    u, v = U[:, 0], Vh[0].conj()
+    s1 = float(s[0]) if s.size else 0.0
+    if s1 <= 0.0:
+        return 0.0, 0.0, 0.0, u, v
+    E = U.conj().T @ G1 @ Vh.conj().T
+    d1 = float(E[0, 0].real)
+    d2 = float((u.conj() @ G2 @ v).real) + float(E[0, 0].imag) ** 2 / s1
+    p, m = G.shape
+    k_max = max(p, m)
+    sk = np.zeros(k_max)
+    sk[:s.size] = s
+    col = np.zeros(k_max, complex)      # E_k1
+    row = np.zeros(k_max, complex)      # E_1k
+    col[:p] = E[:, 0]
+    row[:m] = E[0, :]
+    den = s1 * s1 - sk[1:] ** 2
+    if np.any(den <= 1e-12 * s1 * s1):
+        return s1, d1, -np.inf, u, v
+    num = s1 * (np.abs(col[1:]) ** 2 + np.abs(row[1:]) ** 2) \
+        + 2.0 * sk[1:] * (col[1:] * row[1:]).real
+    d2 += float(np.sum(num / den))
+    return s1, d1, d2, u, v
+
+
+class ResponseEvaluator:
+    """Frequency responses of a stable ``(A, B, C, D)`` and their frequency derivatives.
+
+    Modal form when the eigenvector basis is well conditioned, else solves with
+    ``j w I - A`` (see the module docstring). ``lam`` are the eigenvalues of ``A``.
+    """
+
+    def __init__(self, A, B, C, D, lam: np.ndarray, V: np.ndarray | None) -> None:
+        self.A, self.B, self.C, self.D = A, B, C, D
+        self.n = A.shape[0]
+        self.lam = lam
+        self.modal = False
+        self._bbt = self._ctc = None
+        if V is not None and self.n:
+            try:
+                Vinv = np.linalg.inv(V)
+            except np.linalg.LinAlgError:
+                Vinv = None
+            if Vinv is not None:
+                cond = np.abs(V).sum(axis=0).max() * np.abs(Vinv).sum(axis=0).max()
+                if np.isfinite(cond) and cond <= COND_MAX:
+                    self.modal = True
+                    self.Bm = Vinv @ B
+                    self.Cm = C @ V
+
+    # ---------------------------------------------------------------- responses
+    def responses(self, ws: np.ndarray) -> np.ndarray:
+        """``G(j w)`` for every ``w`` (shape ``(N, p, m)``; ``w = inf`` gives ``D``)."""
+        ws = np.asarray(ws, float).reshape(-1)
+        out = np.empty((ws.size,) + self.D.shape, complex)
+        out[:] = self.D
+        fin = np.isfinite(ws)
+        if self.n == 0 or not fin.any():
+            return out
+        w = ws[fin]
+        if self.modal:
+            R = 1.0 / (1j * w[:, None] - self.lam[None, :])
+            out[fin] += (self.Cm[None, :, :] * R[:, None, :]) @ self.Bm
+        else:
+            M = (1j * w)[:, None, None] * np.eye(self.n)[None] - self.A[None]
+            X = np.linalg.solve(M, np.broadcast_to(self.B.astype(complex),
+                                                   (w.size,) + self.B.shape))
+            out[fin] += self.C[None] @ X
+        return out
+
+    def smax(self, ws: np.ndarray) -> np.ndarray:
+        """Largest singular value of ``G(j w)`` for every ``w`` (via the smaller Gram
+        matrix: a closed form for 1 and 2 columns or rows)."""
+        G = self.responses(ws)
+        return _smax_stack(G)
+
+    def derivatives(self, w: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``G, dG/dw, d^2G/dw^2`` at the finite frequency ``w``."""
+        if self.modal:
+            r = 1.0 / (1j * w - self.lam)
+            G = (self.Cm * r) @ self.Bm + self.D
+            G1 = (self.Cm * (-1j * r * r)) @ self.Bm
+            G2 = (self.Cm * (-2.0 * r * r * r)) @ self.Bm
+            return G, G1, G2
+        lu = sla.lu_factor(1j * w * np.eye(self.n) - self.A)
+        X1 = sla.lu_solve(lu, self.B.astype(complex))
+        X2 = sla.lu_solve(lu, X1)
+        X3 = sla.lu_solve(lu, X2)
+        return self.C @ X1 + self.D, -1j * (self.C @ X2), -2.0 * (self.C @ X3)
+
+    def direct(self, w: float) -> np.ndarray:
+        """``G(j w)`` by a direct solve (an honest evaluation whatever the basis)."""
+        if self.n == 0 or not np.isfinite(w):
+            return self.D.astype(complex)
+        X = np.linalg.solve(1j * w * np.eye(self.n) - self.A, self.B.astype(complex))
+        return self.C @ X + self.D
+
+    # ---------------------------------------------------------------- peaks
+    def polish(self, w0: float, s0: float, xtol: float = 1e-10, max_iter: int = 25
+               ) -> tuple[float, float]:
+        """Local maximization of ``sigma_max(G(j w))`` from ``w0 > 0`` (value ``s0``).
+
+        Newton steps on ``sigma' = 0`` with the exact ``sigma''`` (:func:`sigma_derivatives`),
+        uphill steps of 1 % where the model is not concave; a step is accepted only if
+        ``sigma`` does not decrease (halved otherwise), and the iteration stops when the step
+        or the model's predicted gain is at rounding level. One evaluation of ``G, G', G''``
+        per trial point. Returns the best point evaluated.
+        """
+        if not (np.isfinite(w0) and w0 > 0) or self.n == 0:
+            return w0, s0
+        w = float(w0)
+        s, d1, d2, _, _ = sigma_derivatives(*self.derivatives(w))
+        if s < s0:          # rounding: keep the caller's value as the one to beat
+            s = float(s0)
+        for _ in range(max_iter):
+            if d1 == 0.0:
+                break
+            if d2 < 0 and np.isfinite(d2):
+                step = -d1 / d2
+                if 0.5 * d1 * step <= 1e-15 * s:
+                    break
+            else:
+                step = np.sign(d1) * 1e-2 * w
+            step = float(np.clip(step, -0.5 * w, 0.5 * w))
+            for _ in range(30):
+                if abs(step) <= xtol * w:
+                    return w, s
+                st, e1, e2, _, _ = sigma_derivatives(*self.derivatives(w + step))
+                if st >= s:
+                    w, s, d1, d2 = w + step, st, e1, e2
+                    break
+                step *= 0.5
+            else:
+                break
+        return w, s
+
+    def local_peaks(self, edges: Sequence[float], level: float, grid: int = 32
+                    ) -> list[tuple[float, float]]:
+        """Local maxima of ``sigma_max`` above ``level`` on the intervals between ``edges``.
+
+        Each interval is sampled on a logarithmic grid (``0`` included for the first one; all
+        intervals in one batch) and every interior local maximum of the samples above
+        ``level`` is polished (:meth:`polish`); a sample at ``0`` is a stationary point by
+        symmetry and kept as it is. A maximum at an interval's end is skipped: the edge is
+        then a spurious crossing (candidates are accepted generously) and the peak lies in
+        the neighbouring interval.
+        """
+        grids = []
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            if not hi > lo:
+                continue
+            grids.append(np.geomspace(lo, hi, grid) if lo > 0 else np.concatenate(
+                [[0.0], np.geomspace(hi * 1e-5, hi, grid - 1)]))
+        if not grids:
+            return []
+        s_all = self.smax(np.concatenate(grids))
+        out: list[tuple[float, float]] = []
+        for k, ws in enumerate(grids):
+            s = s_all[k * grid:(k + 1) * grid]
+            if s.max() <= level:
+                continue
+            inner = (s[1:-1] > level) & (s[1:-1] >= s[:-2]) & (s[1:-1] >= s[2:])
+            if ws[0] == 0.0 and s[0] > level and s[0] >= s[1]:
+                out.append((0.0, float(s[0])))
+            for i in np.flatnonzero(inner) + 1:
+                out.append(self.polish(float(ws[i]), float(s[i])))
+        return out
+
+    # ---------------------------------------------------------------- Hamiltonian
+    def crossings(self, gamma: float, rel: float = 1e-7) -> np.ndarray:
+        """Frequencies ``w >= 0`` where a singular value of ``G(j w)`` crosses ``gamma``
+        (imaginary eigenvalues of the Hamiltonian, ``gamma > sigma_max(D)``), accepted
+        generously: a false candidate costs one evaluation, a missed one an underestimate
+        (the rounding allowance of :func:`lmi_codesign.norms._imag_frequencies`)."""
+        A, B, C, D = self.A, self.B, self.C, self.D
+        if not np.any(D):
+            if self._bbt is None:
+                self._bbt, self._ctc = B @ B.T, C.T @ C
+            n = self.n
+            H = np.empty((2 * n, 2 * n))
+            H[:n, :n] = A
+            H[:n, n:] = self._bbt / gamma
+            H[n:, :n] = self._ctc / -gamma
+            H[n:, n:] = -A.T
+        else:
+            m, p = B.shape[1], C.shape[0]
+            R = D.T @ D - gamma**2 * np.eye(m)
+            S = D @ D.T - gamma**2 * np.eye(p)
+            RiDtC = np.linalg.solve(R, D.T @ C)
+            RiBt = np.linalg.solve(R, B.T)
+            H = np.block([[A - B @ RiDtC, -gamma * B @ RiBt],
+                          [gamma * C.T @ np.linalg.solve(S, C), -A.T + C.T @ D @ RiBt]])
+        wr, wi, _, _, info = lapack.dgeev(H, compute_vl=0, compute_vr=0)
+        ev = wr + 1j * wi if info == 0 else np.linalg.eigvals(H)
+        if ev.size == 0:
+            return np.zeros(0)
+        aev = np.abs(ev)
+        scale = max(1.0, float(aev.max()))
+        hnorm = max(scale, float(np.abs(H).max()))
+        rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(aev, 1e-300))
+        mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(aev, 1e-3 * scale), rounding)
+        w = np.abs(ev[mask].imag)
+        return np.unique(np.round(w, 14)) if w.size else w
+
+
+def _smax_stack(G: np.ndarray) -> np.ndarray:
+    """Largest singular value of each matrix of the stack ``G`` (shape ``(N, p, m)``)."""
+    N, p, m = G.shape
+    if p == 0 or m == 0:
+        return np.zeros(N)
+    if p == 1 or m == 1:
+        return np.sqrt(np.sum(G.real ** 2 + G.imag ** 2, axis=(1, 2)))
+    Gh = np.conj(np.swapaxes(G, 1, 2))
+    gram = Gh @ G if m <= p else G @ Gh
+    if gram.shape[1] == 2:
+        a, d, b = gram[:, 0, 0].real, gram[:, 1, 1].real, gram[:, 0, 1]
+        half = 0.5 * (a - d)
+        top = 0.5 * (a + d) + np.sqrt(half * half + b.real ** 2 + b.imag ** 2)
+        return np.sqrt(np.maximum(top, 0.0))
+    return np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
+
+
+def _balance(A, B, C):
+    """Diagonal similarity ``S^-1 A S`` (LAPACK ``dgebal``, scaling only), applied to B, C."""
+    Ab, _, _, scale, info = lapack.dgebal(A, scale=1, permute=0)
+    if info != 0:
+        return A, B, C
+    return Ab, B / scale[:, None], C * scale[None, :]
+
+
+def _eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and (unit) right eigenvectors of a real matrix (LAPACK ``dgeev``)."""
+    wr, wi, _, vr, info = lapack.dgeev(A, compute_vl=0, compute_vr=1)
+    if info != 0:
+        return np.linalg.eig(A)
+    lam = wr + 1j * wi
+    V = vr.astype(complex)
+    idx = np.flatnonzero(wi > 0)
+    if idx.size:
+        re, im = vr[:, idx], vr[:, idx + 1]
+        V[:, idx] = re + 1j * im
+        V[:, idx + 1] = re - 1j * im
+    return lam, V
+
+
+def _start_frequencies(lam: np.ndarray, count: int = 12) -> np.ndarray:
+    """DC and, for the ``count`` least damped poles, ``|Im lambda|`` and ``|lambda|``."""
+    mag = np.abs(lam)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        damping = np.where(mag > 0, np.abs(lam.real) / mag, 1.0)
+    sel = np.argsort(damping, kind="stable")[:count]
+    return np.concatenate([[0.0], np.abs(lam[sel].imag), mag[sel]])
+
+
+def make_evaluator(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray
+                   ) -> ResponseEvaluator:
+    """A :class:`ResponseEvaluator` of the balanced realization of ``(A, B, C, D)``."""
+    if A.shape[0] == 0:
+        return ResponseEvaluator(A, B, C, D, np.zeros(0, complex), None)
+    A, B, C = _balance(A, B, C)
+    lam, V = _eig(A)
+    return ResponseEvaluator(A, B, C, D, lam, V)
 
 
 def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
               rtol: float = 1e-9, warm: Sequence[float] = (), max_iter: int = 60,
               polish: bool = True) -> FastNorm:
-    """H-infinity norm of ``(A, B, C, D)`` with warm-start frequencies ``warm``; ``polish``
-    refines the peak frequency by a local maximization (for accurate gradients)."""
+    """H-infinity norm of ``(A, B, C, D)`` with warm-start frequencies ``warm`` (module
+    docstring); ``polish`` refines the peak frequency by the Newton iteration (accurate peak
+    frequencies for the gradients; without it the value is still within ``~2 rtol``)."""
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     empty = np.zeros(0, complex)
     if n:
-        poles = np.linalg.eigvals(A)
-        alpha = float(np.max(poles.real))
+        A, B, C = _balance(A, B, C)
+        lam, V = _eig(A)
+        alpha = float(np.max(lam.real))
         if not alpha < 0:
             return FastNorm(np.inf, np.nan, empty, empty, False, alpha, 0)
     else:
-        poles, alpha = np.zeros(0, complex), -np.inf
+        lam, V, alpha = np.zeros(0, complex), None, -np.inf
     if m == 0 or p == 0:
         return FastNorm(0.0, 0.0, np.zeros(p, complex), np.zeros(m, complex), True, alpha, 0)
-    if n:
-        _, (scale, _) = sla.matrix_balance(A, permute=False, separate=True)
-        A = A * scale[None, :] / scale[:, None]
-        B = B / scale[:, None]
-        C = C * scale[None, :]
-    cands = np.array([np.inf] + [float(w) for w in warm if np.isfinite(w) and w >= 0]
-                     + (_start_frequencies(poles) if n else []))
-    vals = _smax(A, B, C, D, cands)
+    ev = ResponseEvaluator(A, B, C, D, lam, V)
+    cands = np.concatenate([[np.inf], [float(w) for w in warm if np.isfinite(w) and w >= 0],
+                            _start_frequencies(lam) if n else []])
+    vals = ev.smax(cands)
     dnorm = float(vals[0])                       # cands[0] = inf: sigma_max(D)
     k = int(np.argmax(vals))
     best, best_w = float(vals[k]), float(cands[k])
-    it = 0
+    if polish and n:
+        best_w, best = ev.polish(best_w, best)
+    it = ham = 0
     while n and it < max_iter and best > 0:
         it += 1
-        freqs = _imag_frequencies(A, B, C, D, max((1.0 + 2.0 * rtol) * best,
-                                                  (1.0 + D_MARGIN) * dnorm))
+        ham += 1
+        freqs = ev.crossings(max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm))
         if freqs.size == 0:
             break
-        trial = list(freqs)
+        trial = freqs
         if freqs.size > 1:
-            trial += list(0.5 * (freqs[:-1] + freqs[1:]))
-            trial += list(np.sqrt(freqs[:-1] * freqs[1:]))
-        trial = np.array(trial)
-        tv = _smax(A, B, C, D, trial)
+            trial = np.concatenate([freqs, 0.5 * (freqs[:-1] + freqs[1:]),
+                                    np.sqrt(freqs[:-1] * freqs[1:])])
+        tv = ev.smax(trial)
         k = int(np.argmax(tv))
         if tv[k] > best * (1 + rtol):
             best, best_w = float(tv[k]), float(trial[k])
+            if polish:
+                best_w, best = ev.polish(best_w, best)
         else:
             if tv[k] > best:
                 best, best_w = float(tv[k]), float(trial[k])
             break
-    if n and polish and np.isfinite(best_w) and best_w > 0:
-        w2, s2 = refine_peak(A, B, C, D, best_w * (1 - 1e-3), best_w, best_w * (1 + 1e-3),
-                             s_mid=best, xtol=1e-9)
-        if s2 > best:
-            best, best_w = s2, w2
-    G = responses(A, B, C, D, np.array([best_w]))[0]
+    G = ev.direct(best_w)
     U, s, Vh = np.linalg.svd(G)
-    return FastNorm(float(max(best, s[0])), best_w, U[:, 0], Vh[0].conj(), True, alpha, it)
-
-
-def _smax(A, B, C, D, ws: np.ndarray) -> np.ndarray:
-    return sigma_max_batch(A, B, C, D, ws)
-
+    value = float(s[0])
+    if not ev.modal:
+        value = max(value, best)
+    return FastNorm(value, best_w, U[:, 0], Vh[0].conj(), True, alpha, it, ham, ev)

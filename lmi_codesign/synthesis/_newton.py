@@ -9,10 +9,16 @@ gradients ``g_i`` and Hessians ``H_i`` (:meth:`TuningProblem.peak_hessian`):
 the SQP model of a minimax problem with the Lagrangian Hessian ``W`` (Han, "Variable metric
 methods for minimizing a class of nondifferentiable functions", Math. Programming 20, 1981),
 made positive definite by taking absolute eigenvalues (floored), as in modified Newton
-methods. The multipliers ``lambda`` are those of the model itself: the QP is solved with the
-previous metric, ``W`` is formed from its multipliers, and the QP is solved again, until no
-peak without a Hessian gets weight (at most ``rounds`` times). The step is then accepted by an
-Armijo backtracking line search on the exact objective.
+methods, plus a Levenberg-Marquardt damping ``mu * max|eig(W)| * I`` (Moré, "The
+Levenberg-Marquardt algorithm: implementation and theory", Lecture Notes in Math. 630, 1978)
+adapted from the line search's outcome: divided by 4 after a full step, multiplied by 4 per
+halving the step needed. Without the damping, the nearly flat directions of ``W`` (floored
+eigenvalues) give steps hundreds of times too long near a nonsmooth minimizer, and each
+iteration spends 15-25 objective evaluations halving them. The multipliers ``lambda`` are
+those of the model itself: the QP is solved with the previous metric, ``W`` is formed from
+its multipliers, and the QP is solved again, until no peak without a Hessian gets weight (at
+most ``rounds`` times). The step is then accepted by an Armijo backtracking line search on
+the exact objective.
 """
 
 from __future__ import annotations
@@ -26,15 +32,20 @@ from ._qp import direction
 __all__ = ["newton_descent", "modified_inverse"]
 
 
-def modified_inverse(W: np.ndarray, floor: float) -> np.ndarray | None:
-    """Inverse of ``V |Lambda| V^T`` with eigenvalues floored at ``floor * max |eig|``."""
+#: Range of the relative Levenberg-Marquardt damping of the model Hessian.
+MU_MIN, MU_MAX = 1e-10, 1e4
+
+
+def modified_inverse(W: np.ndarray, floor: float, mu: float = 0.0) -> np.ndarray | None:
+    """Inverse of ``V (|Lambda| + mu max|Lambda| I) V^T``, eigenvalues floored at
+    ``floor * max |eig|``."""
     if not np.all(np.isfinite(W)):
         return None
     ev, V = np.linalg.eigh(0.5 * (W + W.T))
     top = float(np.max(np.abs(ev))) if ev.size else 0.0
     if top == 0.0:
         return None
-    ev = np.maximum(np.abs(ev), floor * top)
+    ev = np.maximum(np.abs(ev), floor * top) + mu * top
     return (V / ev) @ V.T
 
 
@@ -59,6 +70,7 @@ def newton_descent(value: Callable[[np.ndarray], float],
     f, bundle, _ = bundle_at(x)
     run.evaluations += 1
     H = H0
+    mu = MU_MIN
     while True:
         if run.out_of_budget(max_iter, deadline):
             break
@@ -73,7 +85,7 @@ def newton_descent(value: Callable[[np.ndarray], float],
             for i in new:
                 hess[i] = hessian_of(x, bundle[i])
             W = sum(lam[i] * hess[i] for i in act)
-            Hn = modified_inverse(W, opts.hessian_floor)
+            Hn = modified_inverse(W, opts.hessian_floor, mu)
             if Hn is None:
                 break
             d2, pred2, lam2 = direction(x, f, bundle, Hn, lb, ub, opts.qp_eps)
@@ -86,8 +98,12 @@ def newton_descent(value: Callable[[np.ndarray], float],
         t, fnew, ev = _backtrack(value, x, f, d, pred, lb, ub, opts)
         run.evaluations += ev
         if t == 0.0:
+            if mu < MU_MAX and hess:
+                mu = MU_MAX           # one retry with a (nearly) gradient step
+                continue
             run.status = "no descent"
             break
+        mu = float(np.clip(mu * 4.0 ** (ev - 2) if ev > 1 else mu / 4.0, MU_MIN, MU_MAX))
         x = np.clip(x + t * d, lb, ub)
         f, bundle, _ = bundle_at(x)
         run.evaluations += 1

@@ -9,9 +9,12 @@ of ``G``) and a metric ``B = H^{-1}``, the step solves
 Without active bounds its dual is the simplex QP
 ``min_lambda 1/2 lambda^T G^T H G lambda - c^T lambda`` with ``d = -H G lambda`` (the min-``H``-norm
 element of the convex hull of the gradients shifted by their gaps; Kiwiel, "Methods of descent
-for nondifferentiable optimization", 1985). OSQP (Stellato et al., Math. Prog. Comp. 12, 2020)
-solves both forms; its "solved inaccurate" status is accepted here because a step is only ever
-used after the line search or the trust-region test on the exact objective.
+for nondifferentiable optimization", 1985). The simplex QP (a handful of bundle
+elements) is solved exactly by a primal active-set method (:func:`simplex_qp`: Nocedal &
+Wright, *Numerical Optimization*, 2nd ed., Algorithm 16.3), OSQP (Stellato et al., Math.
+Prog. Comp. 12, 2020) being the fallback and the solver of the box-constrained primal form;
+OSQP's "solved inaccurate" status is accepted because a step is only ever used after the line
+search on the exact objective.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import logging
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["solve_qp", "direction", "bounded_step"]
+__all__ = ["solve_qp", "simplex_qp", "direction", "bounded_step"]
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +98,67 @@ def _clarabel(P, q, A, lo, hi, eps):
     return x, y
 
 
+def simplex_qp(Q: np.ndarray, q: np.ndarray, max_iter: int | None = None
+               ) -> np.ndarray | None:
+    """``argmin 1/2 l^T Q l + q^T l`` over the unit simplex (``l >= 0``, ``sum l = 1``).
+
+    Primal active-set method from the best vertex: the equality-constrained subproblem on the
+    free set (a small KKT solve), a step to the first blocking bound when its solution leaves
+    the simplex, otherwise the free set grows by the index with the most negative multiplier.
+    ``Q`` is regularized by ``1e-12 * max(diag Q)`` (the gradients may be dependent). Returns
+    None when the iteration cap (``4 m + 10``) is reached or a KKT system is singular, so that
+    the caller falls back to a general solver.
+    """
+    m = q.size
+    if m == 1:
+        return np.ones(1)
+    Q = 0.5 * (Q + Q.T)
+    scale = max(float(np.max(np.abs(np.diag(Q)))), 1e-300)
+    Q = Q + 1e-12 * scale * np.eye(m)
+    lam = np.zeros(m)
+    k = int(np.argmin(0.5 * np.diag(Q) + q))
+    lam[k] = 1.0
+    free = [k]
+    tol = 1e-12 * max(scale, float(np.max(np.abs(q))), 1e-300)
+    for _ in range(max_iter or 4 * m + 10):
+        F = np.array(free)
+        nf = F.size
+        K = np.zeros((nf + 1, nf + 1))
+        K[:nf, :nf] = Q[np.ix_(F, F)]
+        K[:nf, nf] = K[nf, :nf] = 1.0
+        rhs = np.concatenate([-q[F], [1.0]])
+        try:
+            sol = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        target = sol[:nf]
+        if np.all(target >= 0):
+            lam = np.zeros(m)
+            lam[F] = target
+            mult = Q @ lam + q + sol[nf]          # multipliers of the bounds l_j >= 0
+            mult[F] = 0.0
+            j = int(np.argmin(mult))
+            if mult[j] >= -tol:
+                return lam
+            free.append(j)
+            continue
+        # step from the current point toward the target until a free weight reaches 0
+        cur = lam[F]
+        dirn = target - cur
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = np.where(dirn < 0, -cur / dirn, np.inf)
+        i = int(np.argmin(ratios))
+        a = float(np.clip(ratios[i], 0.0, 1.0))
+        lam = np.zeros(m)
+        lam[F] = np.maximum(cur + a * dirn, 0.0)
+        lam[F[i]] = 0.0
+        free.pop(i)
+        if not free:
+            return None
+        lam /= lam.sum()
+    return None
+
+
 def direction(x, f, bundle, H, lb, ub, eps) -> tuple[np.ndarray, float, np.ndarray]:
     """Step ``d``, predicted model change ``max_i(c_i + g_i^T d)`` (<= 0) and the convex
     weights ``lambda`` of the bundle elements (the QP multipliers), for the inverse metric
@@ -109,9 +173,11 @@ def direction(x, f, bundle, H, lb, ub, eps) -> tuple[np.ndarray, float, np.ndarr
         Q = G.T @ H @ G
         Q = 0.5 * (Q + Q.T)
         s = max(1.0, float(np.max(np.abs(np.diag(Q)))))
-        sol = solve_qp(Q / s, -c / s, np.vstack([np.ones((1, m)), np.eye(m)]),
-                       np.concatenate([[1.0], np.zeros(m)]), np.concatenate([[1.0], np.ones(m)]),
-                       eps)
+        sol = simplex_qp(Q / s, -c / s)
+        if sol is None:
+            sol = solve_qp(Q / s, -c / s, np.vstack([np.ones((1, m)), np.eye(m)]),
+                           np.concatenate([[1.0], np.zeros(m)]),
+                           np.concatenate([[1.0], np.ones(m)]), eps)
         if sol is None:
             lam[int(np.argmax(c))] = 1.0
         else:

@@ -45,13 +45,13 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ChannelError, StructureError
-from ..norms import D_MARGIN, hamiltonian_crossings, hinf_norm
+from ..norms import D_MARGIN, hinf_norm
 from ..plants import Plant
 from ..requirements import Channel, HinfBound, Requirement
 from ..systems import System
 from ..tunable.structure import ControllerStructure
-from ._freq import local_peaks
-from ._hinf import hinf_fast
+from ._hinf import hinf_fast, make_evaluator
+from ._second_order import channel_jacobian, peak_hessian_exact
 from .channels import ChannelModel, _Closed, design_plant
 
 __all__ = ["TuningProblem", "Evaluation", "ChannelEvaluation", "Peak", "ChannelModel",
@@ -202,6 +202,8 @@ class TuningProblem:
                 log.warning("block %r takes part in no channel: its parameters have no effect",
                             blk.name)
         self.fast_norm = bool(fast_norm)
+        self._nonaffine = frozenset(b for b, blk in enumerate(structure.blocks)
+                                    if blk.affine() is None)
         self._cache_key: bytes | None = None
         self._cache: tuple | None = None
         self._warm: list | None = None
@@ -290,7 +292,8 @@ class TuningProblem:
         peak_tol : float, optional
             Also return every local peak (of every channel, and every singular value) whose
             value is at least ``(1 - peak_tol) * objective``; they are located with the
-            Hamiltonian level set at that level (:func:`lmi_codesign.norms.hamiltonian_crossings`).
+            Hamiltonian level set at that level
+            (:meth:`lmi_codesign.synthesis._hinf.ResponseEvaluator.crossings`).
         """
         t, closed, norms = self._norms(theta)
         f = max(h.value for h in norms)
@@ -345,7 +348,7 @@ class TuningProblem:
         The super-level set ``{omega: sigma_max > level}`` is a union of intervals bounded by
         the Hamiltonian crossings; each interval is sampled on a grid and every local maximum of
         the samples is refined (an interval may hold several peaks), see
-        :func:`lmi_codesign.synthesis._freq.local_peaks`.
+        :meth:`lmi_codesign.synthesis._hinf.ResponseEvaluator.local_peaks`.
         """
         out: list[Peak] = []
         if not (h.stable and h.value > level):
@@ -355,15 +358,18 @@ class TuningProblem:
         nx = cl.A.shape[0]
         dn = float(np.linalg.norm(cl.D, 2)) if cl.D.size else 0.0
         lev = max(level, dn * (1 + D_MARGIN))
+        ev = getattr(h, "evaluator", None)
         if nx and lev < h.value * (1 - 1e-12):
+            if ev is None:
+                ev = make_evaluator(cl.A, cl.B, cl.C, cl.D)
             try:
-                freqs = np.sort(hamiltonian_crossings(cl.system(ch), lev))
+                freqs = np.sort(ev.crossings(lev))
             except (ValueError, np.linalg.LinAlgError):
                 freqs = np.zeros(0)
             edges = [0.0] + [float(x) for x in freqs if x > 0]
             if np.isfinite(wp) and wp >= edges[-1]:
                 edges.append(2.0 * wp + 1.0)     # a peak beyond the last crossing (rounding)
-            for w, _ in local_peaks(cl.A, cl.B, cl.C, cl.D, edges, lev):
+            for w, _ in ev.local_peaks(edges, lev):
                 if not any(_same_frequency(w, wc) for wc in cands):
                     cands.append(w)
         for k, w in enumerate(cands):
@@ -386,7 +392,7 @@ class TuningProblem:
                                                  self.n_parameters)
 
     def peak_hessian(self, theta: Sequence[float], peak: Peak, *, rel_step: float = 1e-6,
-                     freq_step: float = 1e-5) -> np.ndarray:
+                     freq_step: float = 1e-5, exact: bool = True) -> np.ndarray:
         r"""Hessian of the peak function ``f(theta) = max_w sigma(T(j w, theta))`` near ``peak``.
 
         With ``phi(w, theta) = sigma_k(T(j w, theta))`` and the peak frequency following theta
@@ -395,16 +401,59 @@ class TuningProblem:
         .. math::  \nabla^2 f = \nabla^2_{\theta\theta}\phi
                    - \frac{\nabla_\theta \phi_w\, \nabla_\theta \phi_w^T}{\phi_{ww}}
 
-        (the second term is positive semidefinite at a maximum, ``phi_ww < 0``). The first term
-        is a forward difference of the exact fixed-frequency gradient (steps
-        ``rel_step * max(1, |theta_i|)``, each block's realization and Jacobian recomputed),
-        the frequency terms central differences with relative step ``freq_step``; at ``w = 0``
+        (the second term is positive semidefinite at a maximum, ``phi_ww < 0``); at ``w = 0``
         and ``w = inf`` the frequency term vanishes (``phi`` is even in ``w``, or constant).
+        ``exact`` (default): the second derivatives of :mod:`._second_order` (one LU per
+        peak; blocks that are not affine in their parameters add a forward difference of
+        their Jacobian, step ``rel_step * max(1, |theta_i|)``). Where the singular value is
+        repeated, and with ``exact=False``: forward differences of the exact fixed-frequency
+        gradient (each block's realization and Jacobian recomputed) and central differences
+        in frequency (relative step ``freq_step``).
         """
         t = self.structure.check_theta(theta)
         st = self.structure
         mats = st.block_matrices(t)
         jacs = st.block_jacobians(t)
+        if exact:
+            H = self._peak_hessian_exact(t, mats, jacs, peak, rel_step)
+            if H is not None:
+                return H
+        return self._peak_hessian_fd(t, mats, jacs, peak, rel_step, freq_step)
+
+    def _peak_hessian_exact(self, t, mats, jacs, peak: Peak, rel_step: float):
+        st = self.structure
+        j = peak.channel
+        ch = self.channels[j]
+        asm = ch.assembly
+        M = asm.matrix(mats)
+        cl = ch.closed(M)
+        if ch.has_d22:
+            Dyr = np.linalg.solve(np.eye(ch.D22.shape[0]) - ch.D22 @ M, ch.D22)
+        else:
+            Dyr = np.zeros(ch.D22.shape)
+        JM = channel_jacobian(asm, jacs, st.slices, self.n_parameters)
+        nonaff = [(b, r, c) for b, r, c in zip(asm.blocks, asm.rows, asm.cols)
+                  if b in self._nonaffine]
+        extra = None
+        if nonaff:
+            def extra(G: np.ndarray) -> np.ndarray:
+                p = self.n_parameters
+                Hx = np.zeros((p, p))
+                for b, r, c in nonaff:
+                    sl, blk = st.slices[b], st.blocks[b]
+                    Gb = G[np.ix_(r, c)]
+                    for i in range(sl.start, sl.stop):
+                        h = rel_step * max(1.0, abs(t[i]))
+                        t2 = t.copy()
+                        t2[i] += h
+                        dJ = (blk.jacobian(t2[sl]) - jacs[b]) / h
+                        Hx[sl, i] = np.tensordot(dJ, Gb, axes=([1, 2], [0, 1]))
+                return Hx
+        return peak_hessian_exact(cl, Dyr, JM, peak.frequency, peak.index, extra)
+
+    def _peak_hessian_fd(self, t, mats, jacs, peak: Peak, rel_step: float, freq_step: float
+                         ) -> np.ndarray:
+        st = self.structure
         j, w, k = peak.channel, peak.frequency, peak.index
         blocks = set(self.channels[j].assembly.blocks)
         _, g0 = self._fixed_frequency(j, mats, jacs, w, k)

@@ -4,11 +4,14 @@ Without ``--structure`` the controller is a full static gain (``--order 0``, sta
 feedback) or a full state-space controller of ``--order K`` states, and the requirement is the
 plant's ``w -> z`` norm. ``--structure FILE`` (TOML or JSON, see
 :mod:`lmi_codesign.synthesis.config`) gives blocks, requirements and fixed plant parameters.
-One progress line per start goes to stderr; the result (certified interval) to stdout, or one
-JSON object with ``--json`` (its ``best_start`` is the start number as the progress lines print
-it, 1-based). Every option, the output paths' suffixes and folders and the controller order
-(at most the plant's state count: a full-order H-infinity controller needs no more) are checked
-before any work starts. Exit codes: 0 certified, 1 not certified (or no stabilizing start),
+One progress line per start and per phase goes to stderr (``--verbose``: also one per iteration
+and per LMI step); the result (certified interval) to stdout, or one JSON object with
+``--json`` (its ``best_start`` is the start number as the progress lines print it, 1-based).
+Iteration budgets decide every run; ``--time-limit`` is a safety stop, and a run it ends says
+so (a line on stderr and the result's ``status``). Every option, the output paths' suffixes
+and folders and the controller order (at most the plant's state count: a full-order
+H-infinity controller needs no more) are checked before any work starts. Exit codes: 0
+certified, 1 not certified (or no stabilizing start),
 2 bad input.
 """
 
@@ -48,9 +51,11 @@ def register(subparsers) -> None:
                    help="synthesis method: nonsmooth, lmi or alternate (default: the "
                         "registered default; nonsmooth when the LMI path is not installed)")
     p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
-                   help="total synthesis time, shared equally by the starts")
+                   help="wall-clock safety stop of the synthesis, shared equally by the starts "
+                        "(the iteration budgets decide a run; a run this stops is reported, "
+                        "its result then depends on the machine's load)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N",
-                   help="iteration cap of each start (default 500)")
+                   help="iteration budget of each start and nonsmooth phase (default 200)")
     p.add_argument("--executor", "--scheduler", dest="executor", default="serial",
                    help="where starts run: serial, processes, or a Dask scheduler address "
                         "tcp://HOST:PORT (--scheduler is the same option)")
@@ -60,6 +65,9 @@ def register(subparsers) -> None:
     p.add_argument("--controller-out", metavar="K.mat|K.json",
                    help="write the tuned controller (HIFOO a, b, c, d)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--verbose", dest="progress_verbose", action="store_true",
+                   help="progress lines for every iteration and LMI step, not only one per "
+                        "start and phase")
     p.set_defaults(func=run)
 
 
@@ -172,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
     if args.max_iter is not None:
         ns = replace(ns, max_iter=args.max_iter)
     opts = TuneOptions(starts=args.starts, seed=args.seed, time_limit=args.time_limit,
-                       nonsmooth=ns, certify=not args.no_certify, executor=args.executor)
+                       nonsmooth=ns, certify=not args.no_certify, executor=args.executor,
+                       verbose=bool(getattr(args, "progress_verbose", False)))
 
     def progress(line: str) -> None:
         if not args.quiet:
@@ -181,6 +190,11 @@ def run(args: argparse.Namespace) -> int:
     progress(f"tune {problem.name}: method {method}, {problem.n_parameters} parameters, "
              f"{len(problem.channels)} channel(s), {args.starts} starts, seed {args.seed}")
     result = run_method(method, problem, opts, progress)
+    stops = result.extra.get("safety_stops") or []
+    if stops:
+        print(f"tune {problem.name}: the --time-limit safety stop ended {len(stops)} phase(s) "
+              f"({', '.join(stops)}): the result depends on this machine's speed and load "
+              f"(status: {result.status})", file=sys.stderr, flush=True)
     if args.output:
         result.write(args.output)
     if args.controller_out:

@@ -12,7 +12,7 @@ Inequalities in System and Control Theory", SIAM 1994, section 7.5.1; Zhou, Doyl
 
 :func:`brl_analysis` solves ``min gamma`` over ``(P, gamma)`` with the strict inequalities
 replaced by margins (``<= -margin I``, ``P >= margin I``) on a balanced and gain-normalized
-realization (ALGORITHMS.md section 2: conditioning decides success more than the solver). The
+realization (conditioning decides success more than the solver). The
 scaling is a Gramian-balanced realization (Moore 1981) and a power-of-two gain; it is undone in
 floating point, which is harmless because the answer is verified afterwards anyway.
 The matrix is built symmetric on purpose (cvxpy's ``>>`` constrains only the symmetric part).

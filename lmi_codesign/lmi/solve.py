@@ -4,8 +4,9 @@ Solver statuses are mapped onto :class:`SolveStatus`. Only :attr:`SolveStatus.OP
 a solve (:attr:`SolveStatus.accepted`): ``OPTIMAL_INACCURATE`` ("solved to reduced accuracy") is
 never accepted as progress nor as a proof, and neither is any solver answer on its own -- a
 certificate is issued only by :mod:`lmi_codesign.certify` after exact/rigorous verification.
-(Clarabel reports "optimal" on badly scaled problems whose answer is wrong by 40x, ALGORITHMS.md
-section 6: scale before solving and verify after.)
+(Clarabel reports "optimal" on badly scaled problems whose answer is wrong by 40x: scale before
+solving and verify after.) cvxpy's "solution may be inaccurate" warning is not printed: the
+status it announces is mapped to ``OPTIMAL_INACCURATE`` and refused like any other failure.
 
 Supported solvers: ``CLARABEL`` (default), ``SCS``, ``CVXOPT`` and ``MOSEK`` where installed.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 import enum
 import logging
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -127,7 +129,9 @@ def solve_detailed(problem: cp.Problem, solver: str = "CLARABEL", *,
         opts.setdefault(_TIME_LIMIT_OPTION[name], float(time_limit))
     t0 = time.perf_counter()
     try:
-        problem.solve(solver=name, verbose=verbose, **opts)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            problem.solve(solver=name, verbose=verbose, **opts)
     except cp.error.SolverError as exc:
         log.debug("solver %s failed: %s", name, exc)
         return SolveOutcome(SolveStatus.SOLVER_ERROR, name, time.perf_counter() - t0, str(exc))

@@ -16,8 +16,8 @@ Methods are looked up by name through a small registry, which the CLI uses for
 A method is a callable ``fn(problem, options, progress) -> SynthesisResult`` (``options`` a
 :class:`~.multistart.TuneOptions`, whose ``extra`` mapping carries method-specific settings;
 ``progress`` a callable receiving one line at a time, or None). Register one with
-:func:`register_method`. The LMI path lives in ``lmi_codesign.synthesis.alternate``, which is
-imported on the first lookup of a name that is not registered yet (so that this package does
+:func:`register_method`. The LMI-path methods live in ``lmi_codesign.synthesis.methods``, which
+is imported on the first lookup of a name that is not registered yet (so that this package does
 not import cvxpy) and registers ``"lmi"`` and ``"alternate"`` there, typically with::
 
     from . import register_method
@@ -46,7 +46,7 @@ KNOWN_METHODS = ("nonsmooth", "lmi", "alternate")
 
 _METHODS: dict[str, Callable] = {}
 _DEFAULT: list[str] = []
-_OPTIONAL_MODULES = ("lmi_codesign.synthesis.alternate",)
+_OPTIONAL_MODULES = ("lmi_codesign.synthesis.methods",)
 
 
 def register_method(name: str, fn: Callable, *, default: bool = False) -> None:

@@ -267,6 +267,27 @@ class ResponseEvaluator:
                 out.append(self.polish(float(ws[i]), float(s[i])))
         return out
 
+    def grid_peaks(self, level: float, points: int = 64) -> list[tuple[float, float]]:
+        """Local maxima of ``sigma_max`` above ``level`` on a grid: DC, the lightly damped
+        poles' frequencies and a logarithmic grid from a tenth of the slowest pole to ten times
+        the fastest; interior maxima polished. A heuristic (no guarantee of completeness) for
+        levels at or below ``sigma_max(D)``, where the Hamiltonian test does not apply."""
+        if self.n == 0:
+            return []
+        mag = np.abs(self.lam)
+        pos = mag[mag > 0]
+        lo, hi = (0.1 * pos.min(), 10.0 * pos.max()) if pos.size else (1e-3, 1e3)
+        ws = np.unique(np.concatenate([[0.0], np.geomspace(lo, hi, points),
+                                       _start_frequencies(self.lam)]))
+        s = self.smax(ws)
+        out: list[tuple[float, float]] = []
+        if s[0] > level and s[0] >= s[1]:
+            out.append((0.0, float(s[0])))
+        inner = (s[1:-1] > level) & (s[1:-1] >= s[:-2]) & (s[1:-1] >= s[2:])
+        for i in np.flatnonzero(inner) + 1:
+            out.append(self.polish(float(ws[i]), float(s[i])))
+        return out
+
     # ---------------------------------------------------------------- Hamiltonian
     def crossings(self, gamma: float, rel: float = 1e-7) -> np.ndarray:
         """Frequencies ``w >= 0`` where a singular value of ``G(j w)`` crosses ``gamma``

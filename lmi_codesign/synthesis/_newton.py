@@ -34,6 +34,8 @@ __all__ = ["newton_descent", "modified_inverse"]
 
 #: Range of the relative Levenberg-Marquardt damping of the model Hessian.
 MU_MIN, MU_MAX = 1e-10, 1e4
+#: Consecutive full steps after which the line search may extrapolate.
+EXTRAPOLATE_AFTER = 5
 
 
 def modified_inverse(W: np.ndarray, floor: float, mu: float = 0.0) -> np.ndarray | None:
@@ -49,12 +51,28 @@ def modified_inverse(W: np.ndarray, floor: float, mu: float = 0.0) -> np.ndarray
     return (V / ev) @ V.T
 
 
-def _backtrack(value, x, f, d, pred, lb, ub, opts) -> tuple[float, float, int]:
+def _backtrack(value, x, f, d, pred, lb, ub, opts, extrapolate: bool = False
+               ) -> tuple[float, float, int]:
+    """Armijo backtracking from ``t = 1``; with ``extrapolate`` (the previous steps were full
+    steps), after a full step whose decrease matches the model (ratio above 0.9) the step is
+    doubled while the objective keeps decreasing (at most ``opts.max_extrapolations``
+    times): in the flat valleys of nearly singular Hessians
+    (high-gain asymptotes, degenerate minima) the local model's step is much too short and
+    the iteration otherwise converges linearly with a rate close to 1."""
     t = 1.0
     for k in range(opts.max_backtracks):
         ft = value(np.clip(x + t * d, lb, ub))
         if ft <= f + opts.armijo * t * pred:
-            return t, ft, k + 1
+            ev = k + 1
+            if extrapolate and k == 0 and (f - ft) >= 0.9 * (-pred):
+                for _ in range(opts.max_extrapolations):
+                    t2 = 2.0 * t
+                    f2 = value(np.clip(x + t2 * d, lb, ub))
+                    ev += 1
+                    if not f2 < ft:
+                        break
+                    t, ft = t2, f2
+            return t, ft, ev
         t *= 0.5
     return 0.0, f, opts.max_backtracks
 
@@ -71,6 +89,7 @@ def newton_descent(value: Callable[[np.ndarray], float],
     run.evaluations += 1
     H = H0
     mu = MU_MIN
+    full = 0
     while True:
         if run.out_of_budget(max_iter, deadline):
             break
@@ -95,7 +114,8 @@ def newton_descent(value: Callable[[np.ndarray], float],
         if not (pred < -opts.stationarity_tol * max(1.0, abs(f))) or not np.any(d):
             run.status = "stationary"
             break
-        t, fnew, ev = _backtrack(value, x, f, d, pred, lb, ub, opts)
+        t, fnew, ev = _backtrack(value, x, f, d, pred, lb, ub, opts,
+                                 extrapolate=full >= EXTRAPOLATE_AFTER)
         run.evaluations += ev
         if t == 0.0:
             if mu < MU_MAX and hess:
@@ -103,7 +123,8 @@ def newton_descent(value: Callable[[np.ndarray], float],
                 continue
             run.status = "no descent"
             break
-        mu = float(np.clip(mu * 4.0 ** (ev - 2) if ev > 1 else mu / 4.0, MU_MIN, MU_MAX))
+        mu = float(np.clip(mu / 4.0 if t >= 1.0 else mu * 4.0 ** (ev - 1), MU_MIN, MU_MAX))
+        full = full + 1 if t >= 1.0 else 0
         x = np.clip(x + t * d, lb, ub)
         f, bundle, _ = bundle_at(x)
         run.evaluations += 1

@@ -10,7 +10,7 @@ controller matrix, affine in the tunable vector ``theta``,
 
 and every requirement channel ``j`` by a plant ``P_j`` (``w_j -> z_j``) with the same
 controller-facing signals. When ``[B_K; D_K] D22 = 0`` the closed loop of each channel is affine
-in ``K`` (ALGORITHMS.md section 1; Gahinet & Apkarian, IJRNC 4(4), 1994, eq. (2.2)):
+in ``K`` (Gahinet & Apkarian, IJRNC 4(4), 1994, eq. (2.2)):
 
 .. math::
 
@@ -38,9 +38,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import DimensionError, StructureError
-from ..norms import hinf_norm
 from ..plants import Plant
 from ..systems import System
+from ._hinf import hinf_fast
 
 __all__ = [
     "AffineChannel",
@@ -273,8 +273,9 @@ class AffineLftProblem:
         return [System(*ch.loop(theta), name=ch.name) for ch in self.channels]
 
     def norms(self, theta: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
-        """Per-channel H-infinity norms of the problem (``inf`` when unstable)."""
-        return np.array([hinf_norm(s, rtol=rtol).value for s in self.closed_loops(theta)])
+        """Per-channel H-infinity norms of the problem (``inf`` when unstable): the optimizer's
+        norm (:func:`lmi_codesign.synthesis._hinf.hinf_fast`)."""
+        return np.array([hinf_fast(*ch.loop(theta), rtol=rtol).value for ch in self.channels])
 
     def objective(self, theta: np.ndarray, rtol: float = 1e-9) -> float:
         """``max_j ||T_j(theta)||_inf`` of the problem (scaled z)."""
@@ -347,7 +348,8 @@ def brl_margin(A, B, C, D, P, gamma) -> tuple[float, float]:
     certification core proves anything).
     """
     L = brl_matrix(A, B, C, D, P, gamma)
-    return jacobi_max_eig(L), jacobi_max_eig(-np.asarray(P, float))
+    P = np.asarray(P, float)
+    return jacobi_max_eig(L), (jacobi_max_eig(-P) if P.size else -np.inf)
 
 
 def brl_passes(A, B, C, D, P, gamma) -> bool:
@@ -432,6 +434,8 @@ class Whitened:
 def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = 1e-3) -> Whitened:
     """The channel ``ch`` at controller matrix ``K`` in ``P``-adapted coordinates (see above)."""
     A, B, C, D = ch.closed_loop(K)
+    if P.size == 0:         # a static channel: nothing to whiten
+        return Whitened(A, B, C, D, ch.Bt, ch.Ct, ch.D21t, np.zeros((0, 0)), np.zeros((0, 0)))
     lam, V = np.linalg.eigh(0.5 * (P + P.T))
     lmax = float(lam[-1])
     d = np.sqrt(np.maximum(lam, 0.0) + tau * lmax)
@@ -445,7 +449,7 @@ def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = 1e-3) -> Whitened:
 def step_margin(w: Whitened, gamma: float, margin: float) -> float:
     """LMI margin for one channel: ``margin``, or half the start's slack when that is smaller."""
     lam = float(np.linalg.eigvalsh(brl_matrix(w.A, w.B, w.C, w.D, w.P, gamma))[-1])
-    lamp = float(np.linalg.eigvalsh(w.P)[0])
+    lamp = float(np.linalg.eigvalsh(w.P)[0]) if w.P.size else 1.0
     slack = min(-lam, lamp, 1.0)
     return float(min(margin, 0.5 * max(slack, 0.0)))
 

@@ -1,4 +1,4 @@
-"""Alternation of the LMI path and the nonsmooth optimizer; the ``"lmi"`` and ``"alternate"`` methods.
+"""Alternation of the LMI path and the nonsmooth optimizer (used by :mod:`.methods` and ELMO).
 
 The two local methods stall in different places: the nonsmooth optimizer (bundle/BFGS on
 ``max_j ||T_j||``, :mod:`.nonsmooth`) at kinks it cannot resolve, the convex-overbounding
@@ -35,53 +35,66 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ..errors import LmiCodesignError, SolverError, StabilizationError, StructureError
-from . import register_method
+from ..errors import SolverError, StabilizationError, StructureError
+from ._threads import one_blas_thread
 from .affine_lft import AffineChannel, AffineLftProblem
 from .convex_concave import ConvexConcaveOptions, LmiPathResult, convex_concave, prove_iterate
-from .nonsmooth import NonsmoothOptions, minimize, stabilize
+from .nonsmooth import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
 
 __all__ = ["AlternateOptions", "Handover", "AlternateResult", "lmi_problem", "alternate",
-           "run_alternate", "run_lmi"]
+           "alternate_solver"]
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
 class AlternateOptions:
-    """Options of :func:`alternate`.
+    """Options of :func:`alternate` (defaults in brackets).
+
+    Every default run is bounded by iteration counts: ``max_rounds`` rounds, each with an LMI
+    phase of at most ``lmi.max_iter`` steps (stopped after ``lmi.probe`` steps when none of
+    them beats the point handed over) and a nonsmooth phase of at most ``nonsmooth.max_iter``
+    iterations. ``time_limit`` is only a safety stop; a run it ends reports "time limit"
+    (its result then depends on the machine's speed and load).
 
     Attributes
     ----------
     mode : {"alternate", "lmi", "nonsmooth"}
-        Both phases, or one of them alone (the LMI path alone starts from a stabilized point).
+        Both phases, or one of them alone (the LMI path alone starts from a stabilized point)
+        ["alternate"].
     tol : float
-        A phase "improves" when it lowers gamma by more than ``tol`` relative.
+        A round "improves" when it lowers gamma by more than ``tol`` relative [1e-4].
     max_rounds : int
-        Cap on LMI + nonsmooth rounds.
+        Cap on LMI + nonsmooth rounds [4].
     time_limit : float or None
-        Wall-clock limit (seconds) for the whole alternation.
+        Wall-clock safety stop (seconds) for the whole alternation [None].
     lmi : ConvexConcaveOptions
+        The LMI phases [``max_iter=30, probe=3``].
     nonsmooth : NonsmoothOptions
+        The nonsmooth phases.
     parameter_search : bool
-        Move the parameters held fixed in the LMI phase (feedthrough) by a line search.
+        Move the parameters held fixed in the LMI phase (feedthrough) by a line search [True].
     line_search_evals : int
-        Objective evaluations per parameter line search.
+        Objective evaluations per parameter line search [25].
     first : {"nonsmooth", "lmi"}
         Which phase runs first in the "alternate" mode (the LMI path first starts from a
-        stabilized point).
+        stabilized point) ["nonsmooth"].
+    verbose : bool
+        One progress line per LMI step, not only per phase [False].
     """
 
     mode: str = "alternate"
     tol: float = 1e-4
-    max_rounds: int = 8
+    max_rounds: int = 4
     time_limit: float | None = None
-    lmi: ConvexConcaveOptions = field(default_factory=ConvexConcaveOptions)
+    lmi: ConvexConcaveOptions = field(default_factory=lambda: ConvexConcaveOptions(
+        max_iter=30, probe=3))
     nonsmooth: NonsmoothOptions = field(default_factory=NonsmoothOptions)
     parameter_search: bool = True
     line_search_evals: int = 25
     first: str = "nonsmooth"
+    verbose: bool = False
 
     def __post_init__(self) -> None:
         if self.mode not in ("alternate", "lmi", "nonsmooth"):
@@ -100,6 +113,12 @@ class AlternateOptions:
                                  f"found {self.first!r}")
         if int(self.line_search_evals) < 3:
             raise StructureError("alternate options: line_search_evals must be >= 3")
+        if not isinstance(self.lmi, ConvexConcaveOptions):
+            raise StructureError(f"alternate options: lmi must be ConvexConcaveOptions, found "
+                                 f"{type(self.lmi).__name__}")
+        if not isinstance(self.nonsmooth, NonsmoothOptions):
+            raise StructureError(f"alternate options: nonsmooth must be NonsmoothOptions, "
+                                 f"found {type(self.nonsmooth).__name__}")
 
 
 @dataclass(frozen=True)
@@ -137,6 +156,7 @@ class AlternateResult:
     fixed_in_lmi: tuple[str, ...] = ()
     lmi_gamma: float | None = None
     lmi_proven: bool | None = None
+    safety_stops: tuple[str, ...] = ()
 
 
 # ====================================================================== LMI data
@@ -198,22 +218,28 @@ def lmi_problem(problem: TuningProblem, theta: Sequence[float]
 
 # ====================================================================== phases
 def _lmi_phase(problem: TuningProblem, theta: np.ndarray, opts: ConvexConcaveOptions,
-               progress, round_: int
-               ) -> tuple[np.ndarray, float, LmiPathResult | None, str, AffineLftProblem]:
+               progress, round_: int, target: float | None, verbose: bool
+               ) -> tuple[np.ndarray, float, LmiPathResult | None, str, AffineLftProblem, int]:
+    """One LMI phase from ``theta``: the accepted iterate with the lowest norm (its own ``P``
+    and level are those of :func:`prove_iterate`), its objective, the path, its stop reason,
+    the LMI data and the index of the iterate kept."""
     aff, fixed = lmi_problem(problem, theta)
 
     def cb(d: dict) -> None:
-        if progress:
-            progress(f"  lmi       round {round_} step {d['iteration']:3d}: gamma "
+        if progress and verbose:
+            progress(f"    lmi round {round_} step {d['iteration']:3d}: gamma "
                      f"{d['gamma']:.9g}  ({d['step_time']:.3f} s, {d['status']})")
 
     try:
-        res = convex_concave(aff, theta, opts, callback=cb)
+        res = convex_concave(aff, theta, opts, callback=cb, target=target)
     except (SolverError, StabilizationError) as exc:
         log.info("LMI phase not run: %s", exc)
-        return theta, problem.objective(theta), None, f"not run: {exc}", aff
-    th = np.asarray(res.theta, float)
-    return th, problem.objective(th), res, res.stopped, aff
+        return theta, problem.objective(theta), None, f"not run: {exc}", aff, 0
+    acc = [it for it in res.iterates if it.accepted]
+    best = min(acc, key=lambda it: (it.norm if math.isfinite(it.norm) else math.inf,
+                                    -it.iteration))
+    th = np.asarray(best.theta, float)
+    return th, problem.objective(th), res, res.stopped, aff, best.iteration
 
 
 def _line_search(problem: TuningProblem, theta: np.ndarray, idx: Sequence[int], evals: int
@@ -243,10 +269,23 @@ def _line_search(problem: TuningProblem, theta: np.ndarray, idx: Sequence[int], 
     return th, used
 
 
+def _say(progress, line: str) -> None:
+    log.info(line)
+    if progress:
+        progress(line)
+
+
+@one_blas_thread
 def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
               options: AlternateOptions | None = None,
               progress: Callable[[str], None] | None = None) -> AlternateResult:
     """Alternate nonsmooth and LMI phases from ``theta0`` (module docstring).
+
+    Each round runs an LMI phase from the current point (stopped early when its first
+    ``lmi.probe`` steps do not beat that point), then -- only if the LMI phase or the
+    parameter line search moved the point -- a nonsmooth phase; the alternation ends when a
+    round improves gamma by less than ``tol`` (relative), after ``max_rounds`` rounds, or at
+    the safety time limit.
 
     Parameters
     ----------
@@ -255,7 +294,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
         Start (default: the structure's initial values). Need not be stabilizing.
     options : AlternateOptions
     progress : callable, optional
-        Receives one line per LMI step and per phase.
+        Receives one line per phase (and per LMI step with ``options.verbose``).
 
     Raises
     ------
@@ -272,14 +311,10 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
     fixed_names: tuple[str, ...] = ()
     lmi_gamma = None
     lmi_proven = None
+    safety = []
 
     def remaining() -> float | None:
         return None if deadline is None else max(1e-3, deadline - time.monotonic())
-
-    def say(line: str) -> None:
-        log.info(line)
-        if progress:
-            progress(line)
 
     def nonsmooth_phase(th: np.ndarray, rnd: int) -> np.ndarray:
         g_in = problem.objective(th)
@@ -289,12 +324,14 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
         r = minimize(problem, th, ns, raise_unstable=False)
         counts["nonsmooth"] += r.iterations
         counts["stabilization"] += r.stab_iterations
+        if r.status == "time limit":
+            safety.append(f"nonsmooth round {rnd}")
         out = np.asarray(r.theta, float) if r.stable and r.gamma <= g_in else th
         g_out = problem.objective(out)
         handovers.append(Handover(rnd, "nonsmooth", g_in, g_out, r.iterations, r.time_s,
                                   r.status))
-        say(f"  nonsmooth round {rnd}: gamma {g_in:.9g} -> {g_out:.9g}  ({r.iterations} "
-            f"iterations, {r.time_s:.2f} s, {r.status})")
+        _say(progress, f"  nonsmooth round {rnd}: gamma {g_in:.9g} -> {g_out:.9g}  "
+                       f"({r.iterations} iterations, {r.time_s:.2f} s, {r.status})")
         return out
 
     # ---- a stabilizing start
@@ -313,6 +350,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
         for rnd in range(1, opts.max_rounds + 1):
             if deadline is not None and time.monotonic() >= deadline:
                 status = "time limit"
+                safety.append(f"before round {rnd}")
                 break
             g_start = gamma
             # ---- LMI phase (parameters with feedthrough held, then line-searched)
@@ -320,24 +358,29 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
             lopts = opts.lmi if tl is None else replace(
                 opts.lmi, time_limit=min(tl, opts.lmi.time_limit or tl))
             t1 = time.monotonic()
+            target = gamma if (opts.mode == "alternate" or rnd > 1) else None
             try:
-                th, g, res, st, aff = _lmi_phase(problem, theta, lopts, progress, rnd)
+                th, g, res, st, aff, kept = _lmi_phase(problem, theta, lopts, progress, rnd,
+                                                       target, opts.verbose)
             except StructureError as exc:
-                say(f"  lmi       round {rnd}: not applicable ({exc})")
+                _say(progress, f"  lmi       round {rnd}: not applicable ({exc})")
                 status = f"lmi not applicable: {exc}"
                 break
             its = res.n_steps if res is not None else 0
             counts["lmi"] += its
-            if g <= gamma:
-                theta, gamma = th, g
-                lmi_gamma = res.gamma if res is not None else None
-                # the LMI path's own last certificate, proven in ball arithmetic
-                lmi_proven = (prove_iterate(aff, res.theta, res.P, res.gamma)
-                              if res is not None else None)
+            if st == "time_limit":
+                safety.append(f"lmi round {rnd}")
+            moved = False
+            if g < gamma:
+                theta, gamma, moved = th, g, True
+                it_kept = res.iterates[kept]
+                lmi_gamma = it_kept.gamma
+                # the LMI path's own certificate of the point kept, proven in ball arithmetic
+                lmi_proven = prove_iterate(aff, it_kept.theta, it_kept.P, it_kept.gamma)
             handovers.append(Handover(rnd, "lmi", g_start, gamma, its,
                                       time.monotonic() - t1, st))
-            say(f"  lmi       round {rnd}: gamma {g_start:.9g} -> {gamma:.9g}  ({its} steps, "
-                f"{time.monotonic() - t1:.2f} s, {st})")
+            _say(progress, f"  lmi       round {rnd}: gamma {g_start:.9g} -> {gamma:.9g}  "
+                           f"({its} steps, {time.monotonic() - t1:.2f} s, {st})")
             _, fixed = lmi_problem(problem, theta)
             fixed_names = tuple(problem.parameter_names[i] for i in fixed)
             if fixed and opts.parameter_search:
@@ -347,17 +390,18 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
                 counts["line_search"] += n_eval
                 g = problem.objective(th)
                 if g < gamma:
-                    theta, gamma = th, g
+                    theta, gamma, moved = th, g, True
                     lmi_gamma = lmi_proven = None
                 handovers.append(Handover(rnd, "parameter line search", g_in, gamma, n_eval,
                                           time.monotonic() - t2, f"{list(fixed_names)}"))
-                say(f"  line search round {rnd} on {list(fixed_names)}: gamma {g_in:.9g} -> "
-                    f"{gamma:.9g}")
-            lmi_gain = g_start - gamma
+                _say(progress, f"  line search round {rnd} on {list(fixed_names)}: gamma "
+                               f"{g_in:.9g} -> {gamma:.9g}")
             if opts.mode == "lmi":
-                if lmi_gain <= opts.tol * g_start:
+                if g_start - gamma <= opts.tol * g_start:
                     break
                 continue
+            if not moved:
+                break          # nothing changed: a nonsmooth phase would return at once
             # ---- nonsmooth phase
             g_mid = gamma
             theta = nonsmooth_phase(theta, rnd)
@@ -368,129 +412,60 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
                 break
         else:
             status = "round cap"
+    if safety and status == "converged":
+        status = "time limit"
     return AlternateResult(theta, float(gamma), tuple(handovers), counts,
-                           time.monotonic() - t0, status, fixed_names, lmi_gamma, lmi_proven)
+                           time.monotonic() - t0, status, fixed_names, lmi_gamma, lmi_proven,
+                           tuple(safety))
 
 
-# ====================================================================== methods
-def _gamma_full(problem: TuningProblem, extra: dict, options) -> None:
-    """Add ``gamma_full`` (None when not trustworthy) and its details to ``extra``."""
-    if not options.extra.get("gamma_full", True):
-        return
-    from .fullorder import gamma_full
+# ====================================================================== ELMO entry point
+def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = None,
+                     options: NonsmoothOptions | None = None, raise_unstable: bool = False, *,
+                     lmi_steps: int = 30, probe: int = 3, max_rounds: int = 3,
+                     progress: Callable[[str], None] | None = None) -> LocalResult:
+    """The alternation as a drop-in for :func:`.nonsmooth.minimize` (same call, same result).
 
-    try:
-        b = gamma_full(problem.channel_plants(),
-                       time_limit=options.extra.get("gamma_full_time_limit", 60.0))
-    except (LmiCodesignError, ValueError, np.linalg.LinAlgError) as exc:
-        extra["gamma_full"] = None
-        extra["gamma_full_reason"] = f"not computed: {exc}"
-        return
-    extra["gamma_full"] = b.value
-    extra["gamma_full_estimate"] = b.gamma
-    extra["gamma_full_trustworthy"] = b.trustworthy
-    extra["gamma_full_reason"] = b.reason
+    ``solver(problem, theta0, options, raise_unstable=False)`` with ``options`` the
+    :class:`NonsmoothOptions` of each nonsmooth phase (its ``max_iter`` is the per-phase
+    iteration budget, its ``time_limit`` the safety stop of the whole call); the LMI phases
+    take at most ``lmi_steps`` steps each (stopped after ``probe`` unproductive ones), for at
+    most ``max_rounds`` rounds. Bind the keywords with :func:`functools.partial` to change
+    the budget. Plant parameters with feedthrough (the ELMO payload mass) are held in the LMI
+    phases and line-searched after them (module docstring); a structure that is not affine
+    runs the nonsmooth phase alone (status says so). Deterministic: no wall-clock input
+    decides anything unless the safety stop binds (then ``status`` is "time limit").
 
-
-def _run(problem: TuningProblem, options, progress, mode: str):
-    from .multistart import run_starts, start_point
-    from .result import make_result
-
-    t0 = time.monotonic()
-    extra_opts = dict(options.extra)
-    lmi_opts = extra_opts.get("lmi_options") or ConvexConcaveOptions()
-    alt_total = options.time_limit
-    history = []
-    candidates = []  # (gamma, index, theta)
-    if mode == "alternate":
-        # the nonsmooth method's starts (same seeds), then alternation from the best ones
-        ns_opts = options if options.time_limit is None else replace(
-            options, time_limit=0.5 * options.time_limit)
-        starts = run_starts(problem, ns_opts, progress)
-        history = [r.to_dict() for r in starts]
-        ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
-                    key=lambda r: (r.gamma, r.index))
-        if not ok:
-            raise StabilizationError(f"problem {problem.name!r}: no start stabilized")
-        n_alt = int(extra_opts.get("alternate_starts", 1))
-        # from each selected start two chains: nonsmooth first (from its nonsmooth result,
-        # so never worse than the "nonsmooth" method) and LMI first (from the start itself:
-        # the LMI path often reaches another local minimum)
-        seeds = []
-        for r in ok[:max(1, n_alt)]:
-            seeds.append((r.index, np.asarray(r.theta, float), "nonsmooth"))
-            if extra_opts.get("lmi_first", True):
-                seeds.append((r.index, np.asarray(r.theta0, float), "lmi"))
-    else:
-        seeds = [(i, start_point(problem, i, options.seed, options.include_initial), "lmi")
-                 for i in range(options.starts)]
-    deadline = None if alt_total is None else t0 + alt_total
-    results = []
-    for k, (idx, th0, first) in enumerate(seeds):
-        tl = None if deadline is None else max(1e-3, (deadline - time.monotonic())
-                                               / max(1, len(seeds) - k))
-        aopts = AlternateOptions(mode="lmi" if mode == "lmi" else "alternate",
-                                 time_limit=tl, lmi=lmi_opts, nonsmooth=options.nonsmooth,
-                                 tol=float(extra_opts.get("tol", 1e-4)), first=first)
-        if progress:
-            progress(f"{mode} from start {idx + 1} ({first} phase first)")
-        try:
-            r = alternate(problem, th0, aopts, progress)
-        except StabilizationError as exc:
-            if progress:
-                progress(f"start {idx + 1}: {exc}")
-            continue
-        results.append((k, r))
-        candidates.append((r.gamma, k, r.theta))
-    if not results:
-        raise StabilizationError(f"problem {problem.name!r}: method {mode!r} found no "
-                                 f"stabilizing start ({len(seeds)} tried)")
-    best_gamma, best_k, best_theta = min(candidates, key=lambda c: (c[0], c[1]))
-    best = dict(results)[best_k]
-    best_idx = seeds[best_k][0]
-    extra: dict[str, Any] = {
-        "method": mode,
-        "first_phase": seeds[best_k][2],
-        "phase_iterations": dict(best.phase_iterations),
-        "handovers": [h.to_dict() for h in best.handovers],
-        "fixed_in_lmi": list(best.fixed_in_lmi),
-        "lmi_gamma": best.lmi_gamma,
-        "lmi_gamma_proven": best.lmi_proven,
-    }
-    _gamma_full(problem, extra, options)
-    if progress:
-        progress(f"best: start {best_idx + 1}, gamma = {best_gamma:.9g}; certifying "
-                 f"{len(problem.channels)} channel(s)")
-    res = make_result(problem, best_theta, method=mode, certify=options.certify,
-                      certify_rtol=options.certify_rtol,
-                      certify_time_limit=options.certify_time_limit,
-                      iterations=int(sum(best.phase_iterations.values())),
-                      time_s=time.monotonic() - t0, seed=options.seed, starts=options.starts,
-                      best_start=best_idx, history=history, status=best.status, extra=extra,
-                      progress=progress)
-    gf = extra.get("gamma_full")
-    if gf:
-        gap = res.gamma / gf - 1.0
-        res = replace(res, extra={**dict(res.extra), "gap": gap})
-    return res
-
-
-def run_alternate(problem: TuningProblem, options, progress=None):
-    """The ``"alternate"`` method: nonsmooth multistart, then alternation from the best start.
-
-    From the best start (``options.extra["alternate_starts"]`` starts) two chains run:
-    nonsmooth first from its nonsmooth result, and LMI first from the start itself
-    (``extra["lmi_first"]``, default True); the better one is kept. The first chain makes the
-    result never worse than the ``"nonsmooth"`` method with the same options and seeds
-    (without a time limit: with one, the multistart gets half of it).
+    Returns
+    -------
+    LocalResult
+        ``iterations`` counts nonsmooth iterations plus LMI steps; ``history`` the gamma after
+        each phase.
     """
-    return _run(problem, options, progress, "alternate")
-
-
-def run_lmi(problem: TuningProblem, options, progress=None):
-    """The ``"lmi"`` method: from each seeded start, stabilization then the LMI path alone."""
-    return _run(problem, options, progress, "lmi")
-
-
-register_method("lmi", run_lmi)
-register_method("alternate", run_alternate, default=True)
+    ns = options or NonsmoothOptions()
+    aopts = AlternateOptions(mode="alternate", max_rounds=max_rounds, time_limit=ns.time_limit,
+                             lmi=ConvexConcaveOptions(max_iter=max(1, int(lmi_steps)),
+                                                      probe=int(probe)),
+                             nonsmooth=replace(ns, time_limit=None))
+    t0 = time.monotonic()
+    try:
+        r = alternate(problem, theta0, aopts, progress)
+    except StabilizationError:
+        if raise_unstable:
+            raise
+        loc = minimize(problem, theta0, ns, raise_unstable=False)
+        return loc
+    ev = problem.evaluate(r.theta, gradients=False)
+    alpha = problem.stability(r.theta, gradients=False)[0]
+    iters = int(r.phase_iterations["nonsmooth"] + r.phase_iterations["lmi"])
+    phases = [h for h in r.handovers if h.phase in ("nonsmooth", "lmi")]
+    status = r.status if r.status != "converged" else (
+        f"converged ({phases[-1].phase}: {phases[-1].status})" if phases else "converged")
+    if r.status.startswith("lmi not applicable"):
+        status = f"nonsmooth only ({r.status})"
+    return LocalResult(np.asarray(r.theta, float), float(ev.objective), ev.values,
+                       bool(ev.stable and alpha < 0), iters,
+                       int(r.phase_iterations["stabilization"]),
+                       int(r.phase_iterations["line_search"]), status,
+                       time.monotonic() - t0, tuple(h.gamma_out for h in r.handovers),
+                       float(alpha))

@@ -3,7 +3,7 @@
 Restricting ``dP_j`` to any subspace keeps the convexified step of
 :mod:`.convex_concave` an inner approximation of the BRL (a subset of the dense step's feasible
 set: every solution still satisfies the exact BRL), so the iteration stays monotone and every
-iterate still carries its own ``P`` (ALGORITHMS.md section 2). What changes is the cost: with
+iterate still carries its own ``P``. What changes is the cost: with
 ``r`` basis matrices per channel, the step is an LMI in ``r + n_theta + 1`` scalars instead of
 ``n(n+1)/2 + n_theta + 1``, solved by :func:`.small_lmi.solve_small_lmi` at ``O(m N^3)`` per
 interior-point iteration (a conic solver would still factor the PSD cone's ``N(N+1)/2``-square block).
@@ -30,7 +30,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .affine_lft import AffineLftProblem, Whitened, brl_matrix, g_ratio, step_margin, whiten
-from .convex_concave import IterState, StepOutcome
+from .lmi_iterate import IterState, StepOutcome
 from .small_lmi import LmiBlock, solve_small_lmi
 
 __all__ = ["SubspaceStep", "sensitivity_basis", "active_basis"]

@@ -19,6 +19,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..errors import StabilizationError, StructureError
+from ._threads import one_blas_thread
 from .nonsmooth import NonsmoothOptions, minimize
 from .problem import TuningProblem
 from .result import SynthesisResult, make_result
@@ -41,8 +42,11 @@ class TuneOptions:
     include_initial : bool
         Start 0 is the structure's initial values (the others are random) [True].
     time_limit : float or None
-        Total synthesis time in seconds; each of the ``starts`` jobs gets an equal share
-        (so that a job's result does not depend on the executor) [None].
+        Wall-clock *safety stop* for the synthesis in seconds; each of the ``starts`` jobs
+        gets an equal share (so that a job's result does not depend on the executor) [None].
+        The iteration budgets (``nonsmooth.max_iter`` per start, the LMI step budgets) decide
+        a run; a run that the safety stop ends says so in its ``status`` (its result then
+        depends on the machine's speed and load).
     nonsmooth : NonsmoothOptions
         Options of each local run.
     certify : bool
@@ -55,6 +59,8 @@ class TuneOptions:
         Where the starts run (:func:`lmi_codesign.parallel.resolve_executor`) ["serial"].
     extra : mapping
         Method-specific options for registered methods (see :mod:`lmi_codesign.synthesis`).
+    verbose : bool
+        Progress lines for every LMI step, not only one per start and phase [False].
     """
 
     starts: int = 5
@@ -67,6 +73,7 @@ class TuneOptions:
     certify_time_limit: float | None = None
     executor: Any = "serial"
     extra: Mapping[str, Any] = field(default_factory=dict)
+    verbose: bool = False
 
     def __post_init__(self) -> None:
         if int(self.starts) != self.starts or self.starts < 1:
@@ -141,6 +148,7 @@ def start_point(problem: TuningProblem, index: int, seed: int,
     return s.random_start(np.random.default_rng([int(seed), int(index)]))
 
 
+@one_blas_thread
 def run_start(problem: TuningProblem, options: NonsmoothOptions, index: int, seed: int,
               include_initial: bool = True, trace_every: int = 1) -> StartResult:
     """One start: a pure function of its arguments (a job for any executor)."""
@@ -166,6 +174,9 @@ def run_starts(problem: TuningProblem, options: TuneOptions,
         line = res.summary(options.starts)
         log.info(line)
         if progress:
+            if options.verbose:
+                for k, v in enumerate(res.trace):
+                    progress(f"  start {res.index + 1} iteration {k}: gamma {v:.9g}")
             progress(line)
 
     return run_jobs(run_start, jobs, options.executor, report)
@@ -192,6 +203,8 @@ def tune(problem: TuningProblem, options: TuneOptions | None = None,
             f"{opts.job_options().time_limit}); statuses: "
             f"{sorted({r.status for r in results})}")
     best = min(ok, key=lambda r: (r.gamma, r.index))
+    safety = [f"start {r.index + 1}" for r in results if r.status == "time limit"]
+    status = (f"time limit (safety stop: {len(safety)} start(s))" if safety else best.status)
     if progress:
         progress(f"best: start {best.index + 1}, gamma = {best.gamma:.9g}; certifying "
                  f"{len(problem.channels)} channel(s)")
@@ -201,4 +214,4 @@ def tune(problem: TuningProblem, options: TuneOptions | None = None,
                        iterations=best.iterations + best.stab_iterations,
                        time_s=time.monotonic() - t0, seed=opts.seed, starts=opts.starts,
                        best_start=best.index, history=[r.to_dict() for r in results],
-                       status=best.status, progress=progress)
+                       status=status, extra={"safety_stops": safety}, progress=progress)

@@ -23,8 +23,8 @@ Two phases, from one start ``theta_0`` (ALGORITHMS.md section 4):
    extrapolation while it keeps decreasing) on the true ``f``.
 
 Stops: predicted decrease of the model below ``stationarity_tol`` (relative), relative decrease
-over ``window`` iterations below ``tol``, no descent after a metric reset, ``max_iter``, the time
-limit. A QP status other than OSQP's "solved"/"solved inaccurate" falls back to the
+over ``window`` iterations below ``tol``, no descent after a metric reset, the budgets
+``max_iter`` and ``max_evals``, and the wall-clock safety stop ``time_limit`` (reported). A QP status other than OSQP's "solved"/"solved inaccurate" falls back to the
 quasi-Newton direction of the top peak; a direction is only ever accepted through the line
 search on the exact objective.
 """
@@ -40,6 +40,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import StabilizationError, StructureError
+from ._threads import one_blas_thread
 from ._qp import direction as _direction
 from ._newton import newton_descent
 from .problem import Peak, TuningProblem
@@ -56,9 +57,13 @@ class NonsmoothOptions:
     Parameters
     ----------
     max_iter : int
-        Iteration cap of the H-infinity phase [500].
+        Iteration budget of the H-infinity phase [500].
+    max_evals : int or None
+        Budget of objective evaluations of the H-infinity phase (line searches included)
+        [None: bounded by ``max_iter`` and the line-search caps only].
     time_limit : float or None
-        Wall-clock limit in seconds for one start (both phases) [None].
+        Wall-clock *safety stop* in seconds for one start (both phases) [None]: the
+        budgets above decide a run; one that this stops reports "time limit".
     tol : float
         Stop when the relative decrease of ``f`` over ``window`` iterations is below ``tol``
         [1e-7].
@@ -96,6 +101,7 @@ class NonsmoothOptions:
     """
 
     max_iter: int = 500
+    max_evals: int | None = None
     time_limit: float | None = None
     tol: float = 1e-7
     window: int = 10
@@ -122,7 +128,8 @@ class NonsmoothOptions:
                   ("stab_margin", self.stab_margin >= 0), ("stab_tol", self.stab_tol >= 0),
                   ("stab_rescale", self.stab_rescale >= 0),
                   ("qp_eps", self.qp_eps > 0),
-                  ("time_limit", self.time_limit is None or self.time_limit > 0)]
+                  ("time_limit", self.time_limit is None or self.time_limit > 0),
+                  ("max_evals", self.max_evals is None or self.max_evals >= 1)]
         bad = [n for n, ok in checks if not ok]
         if bad:
             raise StructureError(f"nonsmooth options: invalid values for {bad}: "
@@ -149,7 +156,7 @@ class LocalResult:
         Objective evaluations (line searches included).
     status : str
         Why it stopped: "stationary", "tolerance", "no descent", "iteration cap",
-        "time limit", "not stabilized".
+        "evaluation cap", "time limit" (the safety stop), "not stabilized".
     time_s : float
     history : tuple of float
         ``f`` after each H-infinity iteration (the start first).
@@ -231,10 +238,15 @@ class _Run:
     status: str = ""
     history: list = field(default_factory=list)
 
+    max_evals: int | None = None
+
     def out_of_budget(self, max_iter: int, deadline: float | None) -> bool:
-        """True (with the status set) once the iteration cap or the deadline is reached."""
+        """True (with the status set) once the iteration or evaluation budget or the safety
+        deadline is reached."""
         if self.iterations >= max_iter:
             self.status = "iteration cap"
+        elif self.max_evals is not None and self.evaluations >= self.max_evals:
+            self.status = "evaluation cap"
         elif deadline is not None and time.monotonic() > deadline:
             self.status = "time limit"
         else:
@@ -251,7 +263,8 @@ def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]]
     line search (see the module docstring)."""
     x = np.clip(np.asarray(x0, float), lb, ub)
     f, bundle, g = bundle_at(x)
-    run = _Run(x, f, evaluations=1, history=[f])
+    run = _Run(x, f, evaluations=1, history=[f],
+               max_evals=opts.max_evals if label == "hinf" else None)
     p = x.size
     H, fresh, first = _initial_metric(x, g), True, True
     tol = opts.tol if tol is None else tol
@@ -334,6 +347,7 @@ def _line_search(value_grad, x, f, d, pred, lb, ub, opts, c2: float = 0.5
 
 
 # ====================================================================== the two phases
+@one_blas_thread
 def stabilize(problem: TuningProblem, theta0: Sequence[float],
               options: NonsmoothOptions | None = None, deadline: float | None = None
               ) -> tuple[np.ndarray, float, int]:
@@ -367,6 +381,7 @@ def stabilize(problem: TuningProblem, theta0: Sequence[float],
     return run.x, run.f, run.iterations
 
 
+@one_blas_thread
 def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
              options: NonsmoothOptions | None = None, *, raise_unstable: bool = True
              ) -> LocalResult:
@@ -426,7 +441,7 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
             val, g, key = item
             return problem.peak_hessian(x, Peak(key[1], key[2], val, g, key[3]))
 
-        run = _Run(x, math.inf)
+        run = _Run(x, math.inf, max_evals=opts.max_evals)
         g0 = problem.evaluate(x).gradient
         newton_descent(problem.objective, bundle_at, hessian_of, x, s.lower, s.upper,
                        _initial_metric(x, g0), opts, run, opts.max_iter, deadline, opts.tol)

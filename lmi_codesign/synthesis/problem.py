@@ -348,7 +348,13 @@ class TuningProblem:
         The super-level set ``{omega: sigma_max > level}`` is a union of intervals bounded by
         the Hamiltonian crossings; each interval is sampled on a grid and every local maximum of
         the samples is refined (an interval may hold several peaks), see
-        :meth:`lmi_codesign.synthesis._hinf.ResponseEvaluator.local_peaks`.
+        :meth:`lmi_codesign.synthesis._hinf.ResponseEvaluator.local_peaks`. The Hamiltonian
+        test needs a level above ``sigma_max(D)``: when the feedthrough itself is within the
+        tolerance, the peak at infinite frequency is a bundle element, and the finite peaks
+        between ``level`` and ``sigma_max(D)`` are searched on a grid over the poles'
+        frequencies (:meth:`~lmi_codesign.synthesis._hinf.ResponseEvaluator.grid_peaks`).
+        Without both, a function whose maximum switches between DC and infinity (AC4) had a
+        one-element bundle at each iterate and zigzagged for hundreds of iterations.
         """
         out: list[Peak] = []
         if not (h.stable and h.value > level):
@@ -357,26 +363,33 @@ class TuningProblem:
         cands = [wp]
         nx = cl.A.shape[0]
         dn = float(np.linalg.norm(cl.D, 2)) if cl.D.size else 0.0
+        if np.isfinite(wp) and dn >= level:
+            cands.append(np.inf)
         lev = max(level, dn * (1 + D_MARGIN))
         ev = getattr(h, "evaluator", None)
-        if nx and lev < h.value * (1 - 1e-12):
+        if nx:
             if ev is None:
                 ev = make_evaluator(cl.A, cl.B, cl.C, cl.D)
-            try:
-                freqs = np.sort(ev.crossings(lev))
-            except (ValueError, np.linalg.LinAlgError):
-                freqs = np.zeros(0)
-            edges = [0.0] + [float(x) for x in freqs if x > 0]
-            if np.isfinite(wp) and wp >= edges[-1]:
-                edges.append(2.0 * wp + 1.0)     # a peak beyond the last crossing (rounding)
-            for w, _ in ev.local_peaks(edges, lev):
+            found = []
+            if lev < h.value * (1 - 1e-12):
+                try:
+                    freqs = np.sort(ev.crossings(lev))
+                except (ValueError, np.linalg.LinAlgError):
+                    freqs = np.zeros(0)
+                edges = [0.0] + [float(x) for x in freqs if x > 0]
+                if np.isfinite(wp) and wp >= edges[-1]:
+                    edges.append(2.0 * wp + 1.0)     # a peak beyond the last crossing
+                found += ev.local_peaks(edges, lev)
+            if lev > level:
+                found += ev.grid_peaks(level)
+            for w, _ in found:
                 if not any(_same_frequency(w, wc) for wc in cands):
                     cands.append(w)
         for k, w in enumerate(cands):
             U, s, Vh = np.linalg.svd(self._sigma(cl, w))
             first = 1 if k == 0 else 0          # the top pair of the top peak is already in
             for i in range(first, s.size):
-                if s[i] < lev:
+                if s[i] < level:
                     break
                 out.append(self._peak(j, ch, cl, w, U[:, i], Vh[i].conj(), s[i], jac, i))
         return out

@@ -1,7 +1,7 @@
 """LMI-path steps searched on reduced channel models, certified on the full ones.
 
-The dense convexified step costs ``O(n^5..n^6)`` (ALGORITHMS.md section 2): ~10 s at 40 closed-loop
-states. Here each step of the convex-overbounding iteration (:class:`.convex_concave.DenseStep`)
+The dense convexified step costs ``O(n^6)``: ~10 s at 40 closed-loop states with a conic solver,
+4.5 s with the interior-point method of :mod:`.small_lmi`. Here each step of the convex-overbounding iteration (:class:`.convex_concave.DenseStep`)
 is taken on *reduced* channel models -- the plant part of every channel truncated to ``r``
 states by balanced truncation of its stable part (Moore, IEEE TAC 26(1), 1981; unstable modes
 are kept exactly) -- while the certificate of every iterate is computed on the *full* model:
@@ -23,8 +23,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from .affine_lft import AffineChannel, AffineLftProblem, riccati_certificate
-from .convex_concave import (DenseStep, IterState, StepOutcome, _initial_g,
-                             initial_certificates, verify_iterate)
+from .lmi_iterate import IterState, StepOutcome, initial_certificates, initial_g, verify_iterate
+from .lmi_step import DenseStep, HkmStep
 
 __all__ = ["truncate_channel", "ReducedModelStep"]
 
@@ -108,14 +108,17 @@ class ReducedModelStep:
     grow : float
         Factor applied to ``order`` after ``patience`` consecutive steps that did not lower the
         full-model level.
-    margin, solver, tau :
-        As in :class:`.convex_concave.DenseStep`.
+    margin, tau :
+        As in :class:`.lmi_step.DenseStep`.
+    solver : str
+        ``"HKM"`` (:class:`.lmi_step.HkmStep`) or a cvxpy solver name
+        (:class:`.lmi_step.DenseStep`) for the steps on the reduced models.
     eps : float
         Relative inflation of the full-model level: ``gamma = (1 + eps) max_j ||T_j||``.
     """
 
     def __init__(self, problem: AffineLftProblem, order: int = 16, grow: float = 1.5,
-                 patience: int = 2, margin: float = 1e-8, solver: str = "CLARABEL",
+                 patience: int = 2, margin: float = 1e-8, solver: str = "HKM",
                  tau: float = 1e-3, eps: float = 1e-4) -> None:
         self.problem = problem
         self.order = int(order)
@@ -152,14 +155,17 @@ class ReducedModelStep:
         pr = self.problem
         red = pr.with_channels(truncate_channel(ch, self.order) for ch in pr.channels)
         self._red = red.balanced(theta)
-        self._step = DenseStep(self._red, self.margin, self.solver, self.tau)
+        if str(self.solver).upper() == "HKM":
+            self._step = HkmStep(self._red, self.margin, self.tau)
+        else:
+            self._step = DenseStep(self._red, self.margin, self.solver, self.tau)
         self._reset(theta)
 
     def _reset(self, theta: np.ndarray) -> None:
         """Restart the reduced iteration at ``theta`` (Riccati certificates of the reduced loops)."""
         gamma, Ps, _ = initial_certificates(self._red, theta, 1e-3)
         self._state = IterState(np.array(theta, float), Ps, gamma,
-                                _initial_g(self._red, Ps, theta, self.tau), 0.0)
+                                initial_g(self._red, Ps, theta, self.tau), 0.0)
 
     def solve(self, state: IterState) -> StepOutcome:
         pr = self.problem

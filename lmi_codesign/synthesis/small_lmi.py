@@ -85,7 +85,9 @@ class LmiBlock:
 
 @dataclass(frozen=True, eq=False)
 class LmiSolveResult:
-    """``status``: "optimal", "max_iter", "infeasible_start", "stalled" or "failed".
+    """``status``: "optimal", "dual_stalled" (gap converged, dual residual above its tolerance
+    and no longer decreasing), "max_iter", "infeasible_start", "stalled" or "failed". ``x`` is
+    strictly feasible whatever the status (except "infeasible_start").
 
     ``Z`` are the dual matrices of the blocks (approximate multipliers: ``tr(F_b,i Z_b)``
     is the sensitivity of the optimal value to the block's coefficient ``i``).
@@ -209,6 +211,7 @@ def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
     def objective(z):
         return float(c @ z + 0.5 * z @ Q @ z)
 
+    rd_hist: list[float] = []
     for it in range(1, max_iter + 1):
         Ss = [L @ L.T for L in Ls]
         Sinv = []
@@ -226,6 +229,12 @@ def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
         rd_norm = float(np.linalg.norm(rd))
         if gap <= gap_tol and rd_norm <= res_tol * cnorm:
             status = "optimal"
+            break
+        rd_hist.append(rd_norm)
+        if gap <= gap_tol and len(rd_hist) > 5 and rd_norm > 0.9 * rd_hist[-6]:
+            # the gap has converged but the dual residual no longer decreases (rounding in
+            # the Schur complement): the primal point is feasible and as good as it gets
+            status = "dual_stalled"
             break
         mu = gap / nu
         # Schur complement M_ij = tr(F_i S^-1 F_j Z) = <L^-1 F_i R, L^-1 F_j R> with S = L L',

@@ -1,0 +1,156 @@
+"""The ``"alternate"`` and ``"lmi"`` tuning methods (registered for ``lmi-codesign tune``).
+
+``"alternate"`` (the default): the seeded nonsmooth multistart of :mod:`.multistart`, then the
+alternation of :mod:`.alternate` from the best start's result -- LMI phase first, stopped after
+a few steps when it does not beat that result (so a problem where the LMI path does not pay
+costs a handful of steps), nonsmooth phase after every LMI phase that moved the point. The
+result is never worse than the ``"nonsmooth"`` method with the same options and seeds.
+``"lmi"``: from every start, stabilization then the LMI path alone.
+
+Options come from :class:`.multistart.TuneOptions`; ``extra`` may hold ``alternate_starts``
+(alternate from the best k starts, default 1), ``lmi_first`` (also run an LMI-first chain
+from the best start's initial point, default False), ``lmi_options``
+(:class:`.convex_concave.ConvexConcaveOptions`), ``max_rounds``, ``tol``, ``gamma_full``
+(compute the full-order bound, default True) and ``gamma_full_time_limit``. Every budget is an
+iteration count; ``TuneOptions.time_limit`` is a safety stop, and a run it ends says so in
+``status`` and ``extra["safety_stops"]``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import LmiCodesignError, StabilizationError
+from . import register_method
+from .alternate import AlternateOptions, alternate
+from .fullorder import gamma_full
+from .multistart import run_starts, start_point
+from .problem import TuningProblem
+from .result import make_result
+
+__all__ = ["run_alternate", "run_lmi"]
+
+
+def _gamma_full(problem: TuningProblem, extra: dict, options) -> None:
+    """Add ``gamma_full`` (None when not trustworthy) and its details to ``extra``."""
+    if not options.extra.get("gamma_full", True):
+        return
+    try:
+        b = gamma_full(problem.channel_plants(),
+                       time_limit=options.extra.get("gamma_full_time_limit", 60.0))
+    except (LmiCodesignError, ValueError, np.linalg.LinAlgError) as exc:
+        extra["gamma_full"] = None
+        extra["gamma_full_reason"] = f"not computed: {exc}"
+        return
+    extra["gamma_full"] = b.value
+    extra["gamma_full_estimate"] = b.gamma
+    extra["gamma_full_trustworthy"] = b.trustworthy
+    extra["gamma_full_reason"] = b.reason
+
+
+def _run(problem: TuningProblem, options, progress, mode: str):
+    t0 = time.monotonic()
+    ex = dict(options.extra)
+    base = AlternateOptions()
+    lmi_opts = ex.get("lmi_options") or base.lmi
+    history: list[dict] = []
+    safety: list[str] = []
+    if mode == "alternate":
+        starts = run_starts(problem, options, progress)
+        history = [r.to_dict() for r in starts]
+        safety += [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
+        ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
+                    key=lambda r: (r.gamma, r.index))
+        if not ok:
+            raise StabilizationError(f"problem {problem.name!r}: none of the {options.starts} "
+                                     f"starts (seed {options.seed}) found stabilizing "
+                                     f"parameters; statuses: "
+                                     f"{sorted({r.status for r in starts})}")
+        seeds = []
+        for r in ok[:max(1, int(ex.get("alternate_starts", 1)))]:
+            # from the nonsmooth result: the rounds start with the LMI phase
+            seeds.append((r.index, np.asarray(r.theta, float), "lmi", "its nonsmooth result"))
+            if ex.get("lmi_first", False):
+                seeds.append((r.index, np.asarray(r.theta0, float), "lmi", "its start point"))
+        fallback = (ok[0].gamma, ok[0].index, np.asarray(ok[0].theta, float))
+    else:
+        seeds = [(i, start_point(problem, i, options.seed, options.include_initial), "lmi",
+                  "its start point") for i in range(options.starts)]
+        fallback = None
+    deadline = None if options.time_limit is None else t0 + options.time_limit
+    results = []
+    for k, (idx, th0, first, what) in enumerate(seeds):
+        tl = None if deadline is None else max(1e-3, (deadline - time.monotonic())
+                                               / max(1, len(seeds) - k))
+        aopts = AlternateOptions(mode="lmi" if mode == "lmi" else "alternate",
+                                 time_limit=tl, lmi=lmi_opts, nonsmooth=options.nonsmooth,
+                                 tol=float(ex.get("tol", base.tol)),
+                                 max_rounds=int(ex.get("max_rounds", base.max_rounds)),
+                                 first=first, verbose=bool(getattr(options, "verbose", False)))
+        if progress:
+            progress(f"{mode} from start {idx + 1} ({what})")
+        try:
+            r = alternate(problem, th0, aopts, progress)
+        except StabilizationError as exc:
+            if progress:
+                progress(f"start {idx + 1}: {exc}")
+            continue
+        safety += [f"start {idx + 1}: {s}" for s in r.safety_stops]
+        results.append((k, r))
+    if not results and fallback is None:
+        raise StabilizationError(f"problem {problem.name!r}: method {mode!r} found no "
+                                 f"stabilizing start ({len(seeds)} tried)")
+    cands = [(r.gamma, k, r.theta) for k, r in results]
+    if fallback is not None:
+        cands.append((fallback[0], len(seeds), fallback[2]))
+    best_gamma, best_k, best_theta = min(cands, key=lambda c: (c[0], c[1]))
+    best = dict(results).get(best_k)
+    best_idx = seeds[best_k][0] if best_k < len(seeds) else fallback[1]
+    extra: dict[str, Any] = {"method": mode, "safety_stops": list(safety)}
+    if best is not None:
+        extra.update({
+            "phase_iterations": dict(best.phase_iterations),
+            "handovers": [h.to_dict() for h in best.handovers],
+            "fixed_in_lmi": list(best.fixed_in_lmi),
+            "lmi_gamma": best.lmi_gamma,
+            "lmi_gamma_proven": best.lmi_proven,
+        })
+        status = best.status
+    else:
+        status = "converged"
+    if safety:
+        status = f"time limit (safety stop: {len(safety)} phase(s))"
+    _gamma_full(problem, extra, options)
+    if progress:
+        progress(f"best: start {best_idx + 1}, gamma = {best_gamma:.9g}; certifying "
+                 f"{len(problem.channels)} channel(s)")
+    iters = int(sum(best.phase_iterations.values())) if best is not None else 0
+    res = make_result(problem, best_theta, method=mode, certify=options.certify,
+                      certify_rtol=options.certify_rtol,
+                      certify_time_limit=options.certify_time_limit, iterations=iters,
+                      time_s=time.monotonic() - t0, seed=options.seed, starts=options.starts,
+                      best_start=best_idx, history=history, status=status, extra=extra,
+                      progress=progress)
+    gf = extra.get("gamma_full")
+    if gf:
+        res = replace(res, extra={**dict(res.extra), "gap": res.gamma / gf - 1.0})
+    return res
+
+
+def run_alternate(problem: TuningProblem, options, progress=None):
+    """The ``"alternate"`` method (module docstring)."""
+    return _run(problem, options, progress, "alternate")
+
+
+def run_lmi(problem: TuningProblem, options, progress=None):
+    """The ``"lmi"`` method: from each seeded start, stabilization then the LMI path alone."""
+    return _run(problem, options, progress, "lmi")
+
+
+register_method("lmi", run_lmi)
+register_method("alternate", run_alternate, default=True)

@@ -7,19 +7,24 @@ Three tables, each printed as it is measured (all numbers from this run):
    iterations for nonsmooth only, LMI only and alternated, from the same seeded starts. The
    alternation starts from the nonsmooth multistart's best point (as the ``"alternate"`` method
    does), so its extra time is the alternation only.
-2. ``steps`` -- the cost of one convexified step, dense ``dP`` (cvxpy + Clarabel) against the
-   fast formulations (reduced-model search, subspace), on lightly damped modal plants with an
-   order-2 controller, n = 10..60 closed-loop states; gamma after the step.
-3. ``equal`` -- time to equal final gamma at n = 40: the dense iteration runs for a time budget;
-   the reduced-model iteration runs until it reaches the dense final gamma within 1 %.
+2. ``steps`` -- the cost of one convexified step (CPU seconds, one core), dense ``dP`` solved
+   through cvxpy + Clarabel against the same dense step solved by the interior-point method of
+   ``small_lmi`` ("hkm"), the reduced-model search (dense HKM steps on order-16 balanced
+   truncations, full-model certificates) and the subspace step, on lightly damped modal plants
+   with an order-2 controller, n = 10..60 closed-loop states; gamma after the step.
+3. ``equal`` -- time to equal final gamma at n = 40: the dense Clarabel iteration runs for a
+   time budget; the others until they reach the dense final gamma within 1 % (or half the
+   budget).
 
 Usage::
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_lmi_path.py [compleib|steps|equal ...]
         [--starts 3] [--problems AC4,HE1] [--budget 600]
 
-BLAS threads: set ``OPENBLAS_NUM_THREADS=1`` on a shared 2-core machine (ALGORITHMS.md: threaded
-BLAS on small matrices is several times slower under load); Clarabel uses its own threads.
+BLAS threads: set ``OPENBLAS_NUM_THREADS=1`` on a shared 2-core machine (threaded BLAS on small
+matrices is several times slower under load; the optimizers pin one thread themselves);
+Clarabel uses its own threads. Times are CPU seconds (``time.process_time``) unless marked
+wall.
 """
 
 from __future__ import annotations
@@ -41,10 +46,10 @@ from lmi_codesign.errors import StabilizationError  # noqa: E402
 from lmi_codesign.synthesis import run_method  # noqa: E402
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate  # noqa: E402
 from lmi_codesign.synthesis.config import default_structure  # noqa: E402
-from lmi_codesign.synthesis.convex_concave import (ConvexConcaveOptions, DenseStep,  # noqa: E402
-                                                   IterState, _initial_g, convex_concave,
-                                                   initial_certificates)
+from lmi_codesign.synthesis.convex_concave import ConvexConcaveOptions, convex_concave  # noqa: E402
 from lmi_codesign.synthesis.fast_step import SubspaceStep  # noqa: E402
+from lmi_codesign.synthesis.lmi_iterate import IterState, initial_certificates, initial_g  # noqa: E402
+from lmi_codesign.synthesis.lmi_step import DenseStep, HkmStep  # noqa: E402
 from lmi_codesign.synthesis.fullorder import gamma_full  # noqa: E402
 from lmi_codesign.synthesis.multistart import TuneOptions, run_starts  # noqa: E402
 from lmi_codesign.synthesis.problem import TuningProblem  # noqa: E402
@@ -134,41 +139,45 @@ def table_compleib(names, starts: int, seed: int) -> None:
 def _state(problem, theta):
     sp = problem.balanced(theta, problem.objective(theta))
     g, Ps, _ = initial_certificates(sp, theta)
-    return sp, IterState(theta.copy(), Ps, g, _initial_g(sp, Ps, theta),
+    return sp, IterState(theta.copy(), Ps, g, initial_g(sp, Ps, theta),
                          1e-2 * g / (1 + np.linalg.norm(theta)) ** 2)
 
 
 def table_steps(sizes, dense_max: int) -> None:
     print("\n## Cost of one step from the same point (flexible modal plant, order-2 controller; "
-          "gamma = closed-loop norm after the step, 1 at the start; median time of 2 steps)")
-    print("| n | dense s | dense gamma | reduced s | reduced gamma | subspace s | subspace gamma "
-          "| dense / reduced |")
-    print("|---|---|---|---|---|---|---|---|")
+          "gamma = closed-loop norm after the step, 1 at the start; CPU s of the 2nd and 3rd "
+          "solves from the same state, averaged: the first one also builds the step)")
+    kinds = ("dense", "hkm", "reduced", "subspace")
+    print("| n | " + " | ".join(f"{k} s | {k} gamma" for k in kinds) + " | dense / hkm | "
+          "dense / reduced |")
+    print("|---|" + "---|---|" * len(kinds) + "---|---|")
     for n in sizes:
         modes = (n - 2) // 2
         aff = flex_affine(modes)
         th = np.zeros(aff.n_theta)
         row = {}
-        for kind in ("dense", "reduced", "subspace"):
+        for kind in kinds:
             if kind == "dense" and n > dense_max:
                 row[kind] = (None, None)
                 continue
             sp, st = _state(aff, th)
             step = {"dense": lambda: DenseStep(sp),
+                    "hkm": lambda: HkmStep(sp, fallback=False),
                     "reduced": lambda: ReducedModelStep(sp, order=16),
                     "subspace": lambda: SubspaceStep(sp)}[kind]()
             times, gam = [], None
-            for _ in range(2):
-                t0 = time.perf_counter()
+            for _ in range(3):
+                t0 = time.process_time()
                 out = step.solve(st)
-                times.append(time.perf_counter() - t0)
+                times.append(time.process_time() - t0)
                 # the closed-loop norm at the step's parameters (its certified level is >= it)
                 gam = sp.objective(out.theta) if out.ok else None
-            row[kind] = (float(np.median(times)), gam)
-        d, r, s = row["dense"], row["reduced"], row["subspace"]
-        ratio = d[0] / r[0] if d[0] and r[0] else None
-        print(f"| {n} | {_fmt(d[0], 3)} | {_fmt(d[1], 7)} | {_fmt(r[0], 3)} | {_fmt(r[1], 7)} | "
-              f"{_fmt(s[0], 3)} | {_fmt(s[1], 7)} | {_fmt(ratio, 3)} |", flush=True)
+            row[kind] = (float(np.mean(times[1:])), gam)
+        d, h, r = row["dense"], row["hkm"], row["reduced"]
+        cells = " | ".join(f"{_fmt(row[k][0], 3)} | {_fmt(row[k][1], 7)}" for k in kinds)
+        rh = d[0] / h[0] if d[0] and h[0] else None
+        rr = d[0] / r[0] if d[0] and r[0] else None
+        print(f"| {n} | {cells} | {_fmt(rh, 3)} | {_fmt(rr, 3)} |", flush=True)
 
 
 # ====================================================================== table 3
@@ -176,36 +185,66 @@ def table_equal(n: int, budget: float) -> None:
     modes = (n - 2) // 2
     aff = flex_affine(modes)
     th = np.zeros(aff.n_theta)
-    print(f"\n## Time to equal final gamma, n = {n}: dense for {budget:.0f} s, the fast steps "
-          f"for {budget / 2:.0f} s (or until stationary), same start")
+    print(f"\n## Time to equal final gamma, n = {n}: dense (cvxpy + Clarabel) for {budget:.0f} s "
+          f"CPU, the others until they reach its final gamma + 1 % (at most {budget / 2:.0f} s), "
+          "same start; CPU seconds")
     rows = []
-    for kind in ("dense", "reduced", "subspace"):
+    target = None
+    for kind, step, solver in (("dense", "dense", "CLARABEL"), ("hkm", "dense", "HKM"),
+                               ("reduced", "reduced", "HKM"), ("subspace", "subspace", "HKM")):
         trace = []
-        t0 = time.perf_counter()
+        c0 = time.process_time()
 
-        def cb(d, trace=trace, t0=t0):
-            trace.append((time.perf_counter() - t0, d["gamma"]))
+        def cb(d, trace=trace, c0=c0):
+            trace.append((time.process_time() - c0, d["gamma"]))
 
         tl = budget if kind == "dense" else 0.5 * budget
-        opts = ConvexConcaveOptions(step=kind, max_iter=100000, time_limit=tl)
-        res = convex_concave(aff, th, opts, callback=cb)
+        # time_limit is wall clock; the CPU budget is enforced through the callback's trace
+        opts = ConvexConcaveOptions(step=step, solver=solver, max_iter=100000, time_limit=4 * tl)
+        res = _run_cpu_budget(aff, th, opts, cb, trace, tl, target)
         rows.append((kind, res, trace))
         if kind == "dense":
             target = res.gamma * 1.01
-    print("| step | final gamma | steps | time s | median step s | time to dense final +1 % |")
+    print("| step | final gamma | steps | CPU s | median step CPU s | CPU s to dense final +1 % |")
     print("|---|---|---|---|---|---|")
-    t_dense = None
+    hits = {}
     for kind, res, trace in rows:
         hit = next((t for t, g in trace if g <= target), None)
-        if kind == "dense":
-            t_dense = hit
-        med = np.median([it.step_time for it in res.iterates[1:]]) if res.n_steps else math.nan
-        print(f"| {kind} | {res.gamma:.6g} | {res.n_steps} | {res.time_s:.1f} | {med:.3f} | "
-              f"{_fmt(hit, 4)} |")
-    red_hit = next((t for t, g in rows[1][2] if g <= target), None)
-    if t_dense and red_hit:
-        print(f"\nspeed-up at equal gamma (dense time / reduced time to reach dense final "
-              f"+1 %): {t_dense / red_hit:.1f}x")
+        hits[kind] = hit
+        steps = np.diff([0.0] + [t for t, _ in trace])
+        med = float(np.median(steps)) if steps.size else math.nan
+        print(f"| {kind} | {res.gamma:.6g} | {res.n_steps} | {trace[-1][0] if trace else 0:.1f} | "
+              f"{med:.3f} | {_fmt(hit, 4)} |")
+    for kind in ("hkm", "reduced", "subspace"):
+        if hits.get("dense") and hits.get(kind):
+            print(f"speed-up at equal gamma, dense / {kind}: {hits['dense'] / hits[kind]:.1f}x")
+
+
+def _run_cpu_budget(aff, th, opts, cb, trace, cpu_budget, target):
+    """``convex_concave`` stopped once ``cpu_budget`` CPU seconds are spent, or when the trace
+    reaches ``target`` (through an exception raised in the callback)."""
+
+    class _Stop(Exception):
+        pass
+
+    def guard(d):
+        cb(d)
+        t, g = trace[-1]
+        if t >= cpu_budget or (target is not None and g <= target):
+            raise _Stop
+
+    try:
+        res = convex_concave(aff, th, opts, callback=guard)
+    except _Stop:
+        res = None
+    if res is None:
+        g = trace[-1][1]
+
+        class _R:
+            gamma = g
+            n_steps = len(trace)
+        res = _R()
+    return res
 
 
 def main(argv=None) -> None:

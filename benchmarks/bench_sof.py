@@ -1,13 +1,23 @@
-"""Static output feedback on the 34 COMPleib development problems with the nonsmooth method.
+"""Static output feedback on the 34 COMPleib development problems with the default ``tune``.
 
-For every shipped problem: seeded multistart (``--starts``, ``--seed``) with a per-problem time
-limit, the best start certified per channel (:func:`lmi_codesign.certify.certify_system`).
-Prints a table and writes it (Markdown) plus the raw rows (JSON) to ``--out``.
+For every shipped problem: ``lmi-codesign tune --compleib NAME`` with the command line's
+defaults (method, starts, seed, budgets), run in this process through
+:func:`lmi_codesign.cli.main` -- the tuning, the certification of every channel and the gap
+reference included -- with CPU seconds (``time.process_time``) and wall seconds per problem.
+The start-up of a fresh ``lmi-codesign`` process (interpreter and imports, the same for every
+problem) is measured once and reported beside. Beside each problem:
 
-    python benchmarks/bench_sof.py --starts 3 --seed 1 --time-limit 20 --out benchmarks/results
+* ``before``: the gamma of ``benchmarks/results/sof_before.json`` (the nonsmooth method, 3 starts,
+  seed 1, a 30 s wall-clock limit per problem, as measured before the budgets of issue 12);
+* ``HIFOO``: HIFOO 3.5 measured on the same machine (``--hifoo FILE``: lines ``RESULT
+  <problem> <seed> <gamma> <cpu_s> <wall_s>``, one HIFOO run per seed with its default options
+  -- 3 random starts, BFGS then gradient sampling -- in GNU Octave 7 with the control package;
+  HIFOO itself is GPL and not part of this repository), the median over its seeds of gamma and
+  of the CPU seconds, and its best gamma.
 
-BLAS is limited to one thread (small dense matrices; several benchmark processes may share the
-machine), set before numpy is imported.
+Prints the table and writes it (Markdown) plus the raw rows (JSON) to ``--out``.
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_sof.py --hifoo benchmarks/results/hifoo_octave.txt
 """
 
 from __future__ import annotations
@@ -18,45 +28,72 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
+import io  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
+import resource  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from lmi_codesign import compleib  # noqa: E402
-from lmi_codesign.errors import StabilizationError  # noqa: E402
-from lmi_codesign.synthesis.config import default_structure  # noqa: E402
-from lmi_codesign.synthesis.multistart import TuneOptions, tune  # noqa: E402
-from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions  # noqa: E402
-from lmi_codesign.synthesis.problem import TuningProblem  # noqa: E402
+from lmi_codesign.cli import main as cli_main  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
 
 
-def run_problem(name: str, starts: int, seed: int, time_limit: float, cert_limit: float,
-                max_iter: int) -> dict:
+def read_hifoo(path: Path | None) -> dict:
+    """``{problem: {"gamma": median, "best": min, "cpu": median, "seeds": k}}``."""
+    if path is None or not path.exists():
+        return {}
+    runs: dict[str, list[tuple[float, float]]] = {}
+    for line in path.read_text().splitlines():
+        parts = line.split()
+        if len(parts) != 6 or parts[0] != "RESULT":
+            continue
+        g, c = float(parts[3]), float(parts[4])
+        if math.isfinite(g) and math.isfinite(c):
+            runs.setdefault(parts[1], []).append((g, c))
+    return {k: {"gamma": statistics.median(g for g, _ in v), "best": min(g for g, _ in v),
+                "cpu": statistics.median(c for _, c in v), "seeds": len(v)}
+            for k, v in runs.items()}
+
+
+def startup_cpu() -> tuple[float, float]:
+    """CPU and wall seconds of ``lmi-codesign --version`` plus the tune imports."""
+    code = ("import sys; from lmi_codesign.cli import main; import lmi_codesign.cli.tune, "
+            "lmi_codesign.synthesis.methods, lmi_codesign.certify")
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True)
+    w = time.perf_counter() - w0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), w
+
+
+def run_problem(name: str, args: list[str]) -> dict:
     plant = compleib.load(name)
-    prob = TuningProblem(plant, default_structure(plant, 0))
+    out, err = io.StringIO(), io.StringIO()
+    c0, w0 = time.process_time(), time.perf_counter()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = cli_main(["tune", "--compleib", name, "--json"] + args)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     row = {"problem": name, "n": plant.n_states, "nu": len(plant.u), "ny": len(plant.y),
-           "starts": starts, "seed": seed}
-    t0 = time.monotonic()
-    opts = TuneOptions(starts=starts, seed=seed, time_limit=time_limit,
-                       nonsmooth=NonsmoothOptions(max_iter=max_iter),
-                       certify_time_limit=cert_limit)
+           "exit": code, "cpu_s": cpu, "wall_s": wall,
+           "progress_lines": len(err.getvalue().splitlines())}
     try:
-        res = tune(prob, opts)
-    except StabilizationError as exc:
-        row.update(stabilized=0, gamma=None, gamma_lo=None, gamma_hi=None, certified=False,
-                   time_s=time.monotonic() - t0, note=str(exc)[:120])
+        d = json.loads(out.getvalue().strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        row.update(gamma=None, gamma_lo=None, gamma_hi=None, certified=False,
+                   note=err.getvalue().strip().splitlines()[-1][:100] if err.getvalue() else "")
         return row
-    cert_time = sum(c.time_s for c in res.channels)
-    row.update(stabilized=sum(1 for h in res.history if h["stable"]), gamma=res.gamma,
-               gamma_lo=res.gamma_lo, gamma_hi=res.gamma_hi, certified=res.certified,
-               time_s=res.time_s, cert_time_s=cert_time,
-               iterations=res.iterations, status=res.status,
-               note="" if res.certified else res.channels[0].reason[:80])
-    pub = compleib.PUBLISHED_SOF.get(name)
-    if pub:
-        row["hifoo"] = pub["HIFOO"]
-        row["ratio_hifoo"] = res.gamma / pub["HIFOO"]
+    row.update(gamma=d["gamma"], gamma_lo=d["gamma_lo"], gamma_hi=d["gamma_hi"],
+               certified=d["certified"], status=d["status"], iterations=d["iterations"],
+               starts=d["starts"], seed=d["seed"], method=d["method"],
+               phase_iterations=d.get("phase_iterations"), note="")
     return row
 
 
@@ -64,63 +101,86 @@ def fmt(x, digits=6):
     if x is None:
         return "-"
     if isinstance(x, float):
-        if not math.isfinite(x):
-            return "inf"
-        return f"{x:.{digits}g}"
+        return "inf" if not math.isfinite(x) else f"{x:.{digits}g}"
     return str(x)
 
 
-def table(rows: list[dict]) -> str:
-    head = ("| problem | n | nu | ny | stabilized | gamma | certified interval | time (s) | "
-            "cert (s) | HIFOO | ratio | note |")
+def table(rows: list[dict], hifoo: dict) -> str:
+    head = ("| problem | n | gamma (certified) | CPU s | wall s | before | vs before | "
+            "HIFOO median | HIFOO best | vs HIFOO best | HIFOO CPU s | CPU / HIFOO |")
     lines = [head, "|" + "---|" * 12]
     for r in rows:
-        iv = (f"[{fmt(r['gamma_lo'], 8)}, {fmt(r['gamma_hi'], 8)}]" if r.get("certified")
-              else ("not certified" if r.get("gamma") is not None else "not stabilized"))
+        g = r.get("gamma_hi") if r.get("certified") else r.get("gamma")
+        mark = "" if r.get("certified") else " (not certified)"
+        h = hifoo.get(r["problem"], {})
+        vb = g / r["before"] - 1 if (g and r.get("before")) else None
+        vh = g / h["best"] - 1 if (g and h) else None
+        ch = r["cpu_s"] / h["cpu"] if h else None
         lines.append(
-            f"| {r['problem']} | {r['n']} | {r['nu']} | {r['ny']} | "
-            f"{r['stabilized']}/{r['starts']} | {fmt(r['gamma'])} | {iv} | "
-            f"{r['time_s']:.1f} | {fmt(r.get('cert_time_s'), 2)} | {fmt(r.get('hifoo'))} | "
-            f"{fmt(r.get('ratio_hifoo'), 4)} | {r.get('note', '')} |")
+            f"| {r['problem']} | {r['n']} | {fmt(g, 8)}{mark} | {r['cpu_s']:.2f} | "
+            f"{r['wall_s']:.1f} | {fmt(r.get('before'))} | {fmt(vb, 2)} | "
+            f"{fmt(h.get('gamma'))} | {fmt(h.get('best'))} | {fmt(vh, 2)} | "
+            f"{fmt(h.get('cpu'), 3)} | {fmt(ch, 2)} |")
+    cpus = [r["cpu_s"] for r in rows]
     n_cert = sum(1 for r in rows if r.get("certified"))
-    n_unstab = [r["problem"] for r in rows if not r["stabilized"]]
-    lines.append("")
-    lines.append(f"{len(rows)} problems, {n_cert} certified; not stabilized: "
-                 f"{', '.join(n_unstab) if n_unstab else 'none'}; total time "
-                 f"{sum(r['time_s'] for r in rows):.0f} s")
+    worse = [r["problem"] for r in rows if r.get("before") and r.get("gamma_hi")
+             and r["gamma_hi"] > r["before"] * (1 + 1e-6)]
+    lines += ["", f"{len(rows)} problems, {n_cert} certified; CPU seconds per problem: median "
+                  f"{statistics.median(cpus):.2f}, mean {statistics.mean(cpus):.2f}, max "
+                  f"{max(cpus):.2f}, total {sum(cpus):.1f}",
+              f"worse than before by more than 1e-6 relative: {', '.join(worse) or 'none'}"]
+    both = [(r, hifoo[r["problem"]]) for r in rows if r["problem"] in hifoo]
+    if both:
+        ours = [r["cpu_s"] for r, _ in both]
+        theirs = [h["cpu"] for _, h in both]
+        better = sum(1 for r, h in both if (r.get("gamma_hi") or math.inf) <= h["gamma"])
+        within = sum(1 for r, h in both
+                     if (r.get("gamma_hi") or math.inf) <= h["best"] * 1.01)
+        lines.append(f"HIFOO measured on {len(both)} problems: CPU median ours "
+                     f"{statistics.median(ours):.2f} s vs HIFOO {statistics.median(theirs):.2f} s"
+                     f", total {sum(ours):.1f} s vs {sum(theirs):.1f} s; ours <= HIFOO's median "
+                     f"gamma on {better}, within 1 % of HIFOO's best on {within}")
     return "\n".join(lines)
 
 
-def main() -> None:
+def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--starts", type=int, default=3)
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--time-limit", type=float, default=20.0,
-                    help="synthesis seconds per problem (shared by its starts)")
-    ap.add_argument("--cert-time-limit", type=float, default=60.0,
-                    help="certification seconds per channel")
-    ap.add_argument("--max-iter", type=int, default=500)
     ap.add_argument("--problems", nargs="*", default=None)
-    ap.add_argument("--out", type=Path, default=Path("benchmarks/results"))
-    args = ap.parse_args()
-    names = args.problems or compleib.names()
+    ap.add_argument("--hifoo", type=Path, default=HERE / "results" / "hifoo_octave.txt")
+    ap.add_argument("--before", type=Path, default=HERE / "results" / "sof_before.json")
+    ap.add_argument("--tune-args", default="", help="extra options of 'tune' (default: none)")
+    ap.add_argument("--out", type=Path, default=HERE / "results")
+    a = ap.parse_args(argv)
+    names = a.problems or compleib.names()
+    hifoo = read_hifoo(a.hifoo)
+    before = {}
+    if a.before.exists():
+        before = {r["problem"]: r["gamma"] for r in json.loads(a.before.read_text())}
+    extra = a.tune_args.split()
+    s_cpu, s_wall = startup_cpu()
     rows = []
-    args.out.mkdir(parents=True, exist_ok=True)
+    a.out.mkdir(parents=True, exist_ok=True)
     for name in names:
-        r = run_problem(name, args.starts, args.seed, args.time_limit, args.cert_time_limit,
-                        args.max_iter)
+        r = run_problem(name, extra)
+        r["before"] = before.get(name)
         rows.append(r)
-        print(f"{name:7s} gamma={fmt(r['gamma'])} certified={r['certified']} "
-              f"[{fmt(r['gamma_lo'], 8)}, {fmt(r['gamma_hi'], 8)}] {r['time_s']:.1f}s "
-              f"stabilized {r['stabilized']}/{r['starts']}", flush=True)
-        (args.out / "sof.json").write_text(json.dumps(rows, indent=1))
-    text = table(rows)
+        print(f"{name:7s} gamma={fmt(r['gamma_hi'] or r['gamma'], 9)} certified={r['certified']}"
+              f" cpu={r['cpu_s']:.2f}s wall={r['wall_s']:.1f}s status={r.get('status')}",
+              flush=True)
+        (a.out / "sof.json").write_text(json.dumps(rows, indent=1))
+    text = table(rows, hifoo)
     print(text)
-    (args.out / "sof.md").write_text(
-        f"# Static output feedback on the COMPleib development set\n\n"
-        f"nonsmooth method, {args.starts} starts, seed {args.seed}, synthesis time limit "
-        f"{args.time_limit} s per problem, certification limit {args.cert_time_limit} s per "
-        f"channel, iteration cap {args.max_iter} per start.\n\n{text}\n")
+    print(f"start-up of a fresh process (interpreter, package, synthesis and certification "
+          f"imports): {s_cpu:.2f} s CPU, {s_wall:.2f} s wall, once per command")
+    (a.out / "sof.md").write_text(
+        "# Static output feedback on the COMPleib development set, default `tune`\n\n"
+        f"`lmi-codesign tune --compleib NAME {a.tune_args}` (the defaults: method, starts, "
+        "seed and iteration budgets of the command line), CPU seconds per problem for the "
+        "tuning, the certification of every channel and the gap reference, measured in one "
+        "process on a shared 2-core machine with one BLAS thread. Start-up of a fresh process "
+        f"(once per command, not included): {s_cpu:.2f} s CPU. HIFOO 3.5 measured on the same "
+        "machine (GNU Octave 7, control package, default options, one run per seed; median "
+        "over the seeds).\n\n" + text + "\n")
 
 
 if __name__ == "__main__":

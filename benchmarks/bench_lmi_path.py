@@ -10,7 +10,7 @@ Three tables, each printed as it is measured (all numbers from this run):
 2. ``steps`` -- the cost of one convexified step (CPU seconds, one core), dense ``dP`` solved
    through cvxpy + Clarabel against the same dense step solved by the interior-point method of
    ``small_lmi`` ("hkm"), the reduced-model search (dense HKM steps on order-16 balanced
-   truncations, full-model certificates) and the subspace step, on lightly damped modal plants
+   truncations, full-model certificates), on lightly damped modal plants
    with an order-2 controller, n = 10..60 closed-loop states; gamma after the step.
 3. ``equal`` -- time to equal final gamma at n = 40: the dense Clarabel iteration runs for a
    time budget; the others until they reach the dense final gamma within 1 % (or half the
@@ -47,7 +47,6 @@ from lmi_codesign.synthesis import run_method  # noqa: E402
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate  # noqa: E402
 from lmi_codesign.synthesis.config import default_structure  # noqa: E402
 from lmi_codesign.synthesis.convex_concave import ConvexConcaveOptions, convex_concave  # noqa: E402
-from lmi_codesign.synthesis.fast_step import SubspaceStep  # noqa: E402
 from lmi_codesign.synthesis.lmi_iterate import IterState, initial_certificates, initial_g  # noqa: E402
 from lmi_codesign.synthesis.lmi_step import DenseStep, HkmStep  # noqa: E402
 from lmi_codesign.synthesis.fullorder import gamma_full  # noqa: E402
@@ -147,7 +146,7 @@ def table_steps(sizes, dense_max: int) -> None:
     print("\n## Cost of one step from the same point (flexible modal plant, order-2 controller; "
           "gamma = closed-loop norm after the step, 1 at the start; CPU s of the 2nd and 3rd "
           "solves from the same state, averaged: the first one also builds the step)")
-    kinds = ("dense", "hkm", "reduced", "subspace")
+    kinds = ("dense", "hkm", "reduced")
     print("| n | " + " | ".join(f"{k} s | {k} gamma" for k in kinds) + " | dense / hkm | "
           "dense / reduced |")
     print("|---|" + "---|---|" * len(kinds) + "---|---|")
@@ -163,8 +162,7 @@ def table_steps(sizes, dense_max: int) -> None:
             sp, st = _state(aff, th)
             step = {"dense": lambda: DenseStep(sp),
                     "hkm": lambda: HkmStep(sp, fallback=False),
-                    "reduced": lambda: ReducedModelStep(sp, order=16),
-                    "subspace": lambda: SubspaceStep(sp)}[kind]()
+                    "reduced": lambda: ReducedModelStep(sp, order=16)}[kind]()
             times, gam = [], None
             for _ in range(3):
                 t0 = time.process_time()
@@ -191,7 +189,7 @@ def table_equal(n: int, budget: float) -> None:
     rows = []
     target = None
     for kind, step, solver in (("dense", "dense", "CLARABEL"), ("hkm", "dense", "HKM"),
-                               ("reduced", "reduced", "HKM"), ("subspace", "subspace", "HKM")):
+                               ("reduced", "reduced", "HKM")):
         trace = []
         c0 = time.process_time()
 
@@ -215,7 +213,7 @@ def table_equal(n: int, budget: float) -> None:
         med = float(np.median(steps)) if steps.size else math.nan
         print(f"| {kind} | {res.gamma:.6g} | {res.n_steps} | {trace[-1][0] if trace else 0:.1f} | "
               f"{med:.3f} | {_fmt(hit, 4)} |")
-    for kind in ("hkm", "reduced", "subspace"):
+    for kind in ("hkm", "reduced"):
         if hits.get("dense") and hits.get(kind):
             print(f"speed-up at equal gamma, dense / {kind}: {hits['dense'] / hits[kind]:.1f}x")
 

@@ -12,7 +12,8 @@ AB13DD (slycot, tol 1e-10; skipped if slycot is missing) -- best of ``REPEAT`` r
 then :func:`lmi_codesign.certify.certify_system` (target 1e-6) and the independent
 verification of its certificate, and prints one table. BLAS runs single-threaded
 (threadpoolctl) so that the times do not depend on other processes' load
-(ALGORITHMS.md section 6). Run: ``python benchmarks/bench_norm_certify.py [n ...]``.
+(threaded BLAS on small matrices is several times slower under load). Run:
+``python benchmarks/bench_norm_certify.py [n ...]``.
 """
 
 from __future__ import annotations

@@ -72,7 +72,6 @@ TARGETS = [
     ("lmi_codesign.synthesis.lmi_step", "step_blocks", "LMI: build step"),
     ("lmi_codesign.synthesis.lmi_step", "solve_small_lmi", "LMI: interior-point solver (HKM)"),
     ("lmi_codesign.synthesis.reduced_step", "ReducedModelStep.solve", "LMI: step algebra"),
-    ("lmi_codesign.synthesis.fast_step", "SubspaceStep.solve", "LMI: step algebra"),
     ("lmi_codesign.synthesis._status", "solve_detailed", "LMI: cvxpy compile"),
     ("lmi_codesign.synthesis.fullorder", "gamma_full", "full-order bound"),
     ("cvxpy.reductions.solvers.conic_solvers.clarabel_conif", "CLARABEL.solve_via_data",

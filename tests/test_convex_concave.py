@@ -38,11 +38,13 @@ def ac4():
     return tp, aff, th
 
 
-@pytest.mark.parametrize("step", ["dense", "subspace"])
-def test_monotone_and_certified_iterates(ac4, step):
+@pytest.mark.parametrize("solver", ["HKM", "CLARABEL"])
+def test_monotone_and_certified_iterates(ac4, solver):
+    """The dense step solved by the interior point of small_lmi (default) or through cvxpy."""
     tp, aff, th = ac4
-    res = convex_concave(aff, th, ConvexConcaveOptions(step=step, max_iter=25))
-    assert res.step == step
+    res = convex_concave(aff, th, ConvexConcaveOptions(step="dense", solver=solver,
+                                                       max_iter=25))
+    assert res.step == "dense"
     assert res.n_accepted >= 5
     _check_path(aff, res)
     # a real decrease from the start (AC4 from a stabilizing start: gamma drops by > 2x)

@@ -2,14 +2,14 @@
 finite differences (norm peaks, all active peaks, spectral abscissa, peak Hessians)."""
 
 import numpy as np
+from scipy.optimize import minimize_scalar
 import pytest
 
 from lmi_codesign import compleib
 from lmi_codesign.errors import StructureError
-from lmi_codesign.norms import hinf_norm
+from lmi_codesign.norms import hinf_norm, sigma_max
 from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.requirements import HinfBound, ParameterMaximization
-from lmi_codesign.synthesis._freq import refine_peak
 from lmi_codesign.synthesis._hinf import hinf_fast
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.systems import System, connect
@@ -109,8 +109,12 @@ def test_every_active_peak_has_the_gradient_of_its_local_maximum():
     assert len(peaks) >= 2 and len({round(pk.frequency, 3) for pk in peaks}) >= 2
 
     def local_max(x, w0):
+        # an independent local maximization (scipy's bounded Brent search on the log frequency)
         cl = prob.closed_loops(x)[0]
-        return refine_peak(cl.A, cl.B, cl.C, cl.D, 0.9 * w0, w0, 1.1 * w0, xtol=1e-12)[1]
+        r = minimize_scalar(lambda lw: -sigma_max(cl, float(np.exp(lw)))[0],
+                            bounds=(np.log(0.9 * w0), np.log(1.1 * w0)), method="bounded",
+                            options={"xatol": 1e-12})
+        return -r.fun
 
     for pk in peaks:
         if pk.frequency == 0:

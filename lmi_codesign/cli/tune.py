@@ -55,7 +55,7 @@ def register(subparsers) -> None:
                         "(the iteration budgets decide a run; a run this stops is reported, "
                         "its result then depends on the machine's load)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N",
-                   help="iteration budget of each start and nonsmooth phase (default 200)")
+                   help="iteration budget of each start and nonsmooth phase (default 500)")
     p.add_argument("--executor", "--scheduler", dest="executor", default="serial",
                    help="where starts run: serial, processes, or a Dask scheduler address "
                         "tcp://HOST:PORT (--scheduler is the same option)")

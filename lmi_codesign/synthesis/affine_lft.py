@@ -25,7 +25,7 @@ with ``Ã = diag(A, 0)``, ``B̃ = [[0, B2], [I, 0]]``, ``C̃ = [[0, I], [C2, 0]]
 :class:`AffineChannel` holds these matrices for one channel (in balanced state coordinates:
 a fixed diagonal similarity, recorded so that certificates map back), :class:`AffineLftProblem`
 the channels plus the parametrization and its bounds. The bounded-real matrix of section 1 and
-its floating-point check live here too, so that the dense step, the subspace step and the
+its floating-point check live here too, so that the dense step, the reduced-model step and the
 driver all test iterates the same way.
 """
 

@@ -43,7 +43,7 @@ from .nonsmooth import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
 
 __all__ = ["AlternateOptions", "Handover", "AlternateResult", "lmi_problem", "alternate",
-           "alternate_solver"]
+           "alternate_solver", "solver_options"]
 
 log = logging.getLogger(__name__)
 
@@ -123,7 +123,8 @@ class AlternateOptions:
 
 @dataclass(frozen=True)
 class Handover:
-    """One phase of the alternation: where it started and ended."""
+    """One phase of the alternation: where it started and ended (``time_s`` wall, ``cpu_s``
+    process CPU seconds)."""
 
     round: int
     phase: str
@@ -132,6 +133,7 @@ class Handover:
     iterations: int
     time_s: float
     status: str
+    cpu_s: float = float("nan")
 
     def to_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -318,6 +320,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
 
     def nonsmooth_phase(th: np.ndarray, rnd: int) -> np.ndarray:
         g_in = problem.objective(th)
+        c_in = time.process_time()
         tl = remaining()
         ns = opts.nonsmooth if tl is None else replace(
             opts.nonsmooth, time_limit=min(tl, opts.nonsmooth.time_limit or tl))
@@ -329,7 +332,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
         out = np.asarray(r.theta, float) if r.stable and r.gamma <= g_in else th
         g_out = problem.objective(out)
         handovers.append(Handover(rnd, "nonsmooth", g_in, g_out, r.iterations, r.time_s,
-                                  r.status))
+                                  r.status, time.process_time() - c_in))
         _say(progress, f"  nonsmooth round {rnd}: gamma {g_in:.9g} -> {g_out:.9g}  "
                        f"({r.iterations} iterations, {r.time_s:.2f} s, {r.status})")
         return out
@@ -358,6 +361,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
             lopts = opts.lmi if tl is None else replace(
                 opts.lmi, time_limit=min(tl, opts.lmi.time_limit or tl))
             t1 = time.monotonic()
+            c1 = time.process_time()
             target = gamma if (opts.mode == "alternate" or rnd > 1) else None
             try:
                 th, g, res, st, aff, kept = _lmi_phase(problem, theta, lopts, progress, rnd,
@@ -378,7 +382,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
                 # the LMI path's own certificate of the point kept, proven in ball arithmetic
                 lmi_proven = prove_iterate(aff, it_kept.theta, it_kept.P, it_kept.gamma)
             handovers.append(Handover(rnd, "lmi", g_start, gamma, its,
-                                      time.monotonic() - t1, st))
+                                      time.monotonic() - t1, st, time.process_time() - c1))
             _say(progress, f"  lmi       round {rnd}: gamma {g_start:.9g} -> {gamma:.9g}  "
                            f"({its} steps, {time.monotonic() - t1:.2f} s, {st})")
             _, fixed = lmi_problem(problem, theta)
@@ -386,6 +390,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
             if fixed and opts.parameter_search:
                 g_in = gamma
                 t2 = time.monotonic()
+                c2 = time.process_time()
                 th, n_eval = _line_search(problem, theta, fixed, opts.line_search_evals)
                 counts["line_search"] += n_eval
                 g = problem.objective(th)
@@ -393,7 +398,8 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
                     theta, gamma, moved = th, g, True
                     lmi_gamma = lmi_proven = None
                 handovers.append(Handover(rnd, "parameter line search", g_in, gamma, n_eval,
-                                          time.monotonic() - t2, f"{list(fixed_names)}"))
+                                          time.monotonic() - t2, f"{list(fixed_names)}",
+                                          time.process_time() - c2))
                 _say(progress, f"  line search round {rnd} on {list(fixed_names)}: gamma "
                                f"{g_in:.9g} -> {gamma:.9g}")
             if opts.mode == "lmi":
@@ -420,6 +426,16 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
 
 
 # ====================================================================== ELMO entry point
+def solver_options(options: NonsmoothOptions, *, lmi_steps: int = 30, probe: int = 3,
+                   max_rounds: int = 3) -> AlternateOptions:
+    """The :class:`AlternateOptions` that :func:`alternate_solver` runs with."""
+    return AlternateOptions(mode="alternate", max_rounds=max_rounds,
+                            time_limit=options.time_limit,
+                            lmi=ConvexConcaveOptions(max_iter=max(1, int(lmi_steps)),
+                                                     probe=int(probe)),
+                            nonsmooth=replace(options, time_limit=None))
+
+
 def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = None,
                      options: NonsmoothOptions | None = None, raise_unstable: bool = False, *,
                      lmi_steps: int = 30, probe: int = 3, max_rounds: int = 3,
@@ -443,10 +459,7 @@ def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = No
         each phase.
     """
     ns = options or NonsmoothOptions()
-    aopts = AlternateOptions(mode="alternate", max_rounds=max_rounds, time_limit=ns.time_limit,
-                             lmi=ConvexConcaveOptions(max_iter=max(1, int(lmi_steps)),
-                                                      probe=int(probe)),
-                             nonsmooth=replace(ns, time_limit=None))
+    aopts = solver_options(ns, lmi_steps=lmi_steps, probe=probe, max_rounds=max_rounds)
     t0 = time.monotonic()
     try:
         r = alternate(problem, theta0, aopts, progress)

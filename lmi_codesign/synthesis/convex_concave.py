@@ -46,7 +46,6 @@ from ._threads import one_blas_thread
 from .affine_lft import AffineLftProblem, riccati_certificate
 from .lmi_iterate import (IterState, StepBuilder, StepOutcome, initial_certificates, initial_g,
                           prove_iterate, verify_iterate)
-from .fast_step import SubspaceStep
 from .lmi_step import DenseStep, HkmStep
 from .reduced_step import ReducedModelStep
 
@@ -73,9 +72,8 @@ class ConvexConcaveOptions:
 
     Attributes
     ----------
-    step : {"auto", "dense", "subspace", "reduced"}
-        Step formulation: ``"dense"`` (full ``dP``, :mod:`.lmi_step`), ``"subspace"``
-        (:mod:`.fast_step`: ``dP`` in a few-matrix subspace) or ``"reduced"``
+    step : {"auto", "dense", "reduced"}
+        Step formulation: ``"dense"`` (full ``dP``, :mod:`.lmi_step`) or ``"reduced"``
         (:mod:`.reduced_step`: dense steps on reduced channel models, full-model
         certificates). ``"auto"``: dense up to ``reduce_above`` closed-loop states, reduced
         above.
@@ -121,8 +119,6 @@ class ConvexConcaveOptions:
         ``"HKM"``: the dense step solved by the interior-point method of :mod:`.small_lmi`
         (:class:`.lmi_step.HkmStep`, with a Clarabel fallback); any other name: the cvxpy
         form of the step (:class:`.lmi_step.DenseStep`) with that cvxpy solver.
-    subspace_rank : int
-        Low-rank part of the subspace step (see :mod:`.fast_step`).
     whiten_tau : float
         Regularization of the ``P_k``-adapted coordinates of each step
         (:class:`.affine_lft.Whitened`).
@@ -146,13 +142,12 @@ class ConvexConcaveOptions:
     max_rejects: int = 6
     restarts: int = 3
     solver: str = "HKM"
-    subspace_rank: int = 6
     whiten_tau: float = 1e-3
 
     def __post_init__(self) -> None:
-        if self.step not in ("auto", "dense", "subspace", "reduced"):
-            raise ValueError(f"ConvexConcaveOptions: step must be 'auto', 'dense', 'subspace' "
-                             f"or 'reduced', found {self.step!r}")
+        if self.step not in ("auto", "dense", "reduced"):
+            raise ValueError(f"ConvexConcaveOptions: step must be 'auto', 'dense' or "
+                             f"'reduced', found {self.step!r}")
         for name in ("max_iter", "patience", "max_rejects"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"ConvexConcaveOptions: {name} must be >= 1, found "
@@ -168,8 +163,6 @@ class ConvexConcaveOptions:
         if self.time_limit is not None and not self.time_limit > 0:
             raise ValueError(f"ConvexConcaveOptions: time_limit must be positive, found "
                              f"{self.time_limit}")
-        if self.subspace_rank < 0:
-            raise ValueError("ConvexConcaveOptions: subspace_rank must be >= 0")
         if int(self.probe) < 0:
             raise ValueError(f"ConvexConcaveOptions: probe must be >= 0, found {self.probe}")
 
@@ -316,12 +309,9 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
                 step_builder = HkmStep(sp, opts.margin, opts.whiten_tau)
             else:
                 step_builder = DenseStep(sp, opts.margin, opts.solver, opts.whiten_tau)
-        elif kind == "reduced":
+        else:
             step_builder = ReducedModelStep(sp, order=opts.reduced_order, margin=opts.margin,
                                             solver=opts.solver, tau=opts.whiten_tau)
-        else:
-            step_builder = SubspaceStep(sp, margin=opts.margin, rank=opts.subspace_rank,
-                                        tau=opts.whiten_tau)
     iterates = [LmiIterate(0, theta0.copy(), gamma / c, to_user(Ps), True, "start", 0.0,
                            top0)]
     history = [gamma]

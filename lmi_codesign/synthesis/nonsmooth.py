@@ -1,6 +1,6 @@
 """Nonsmooth local minimization of the largest normalized H-infinity norm (hinfstruct/HIFOO path).
 
-Two phases, from one start ``theta_0`` (ALGORITHMS.md section 4):
+Two phases, from one start ``theta_0``:
 
 1. **Stabilization** when the start does not stabilize every channel: minimize the spectral
    abscissa ``alpha(theta) = max_j max Re eig(A_cl,j(theta))`` until it is below

@@ -2,8 +2,9 @@
 
 For each channel plant ``P_j`` (``w_j -> z_j`` weighted and normalized, controls ``u`` and
 measurements ``y`` shared with the structure) the controller states are absorbed into the plant
-(ALGORITHMS.md section 1), so that the controller is the *static* realization matrix
-``M = [[A_K, B_K], [C_K, D_K]]`` closed around the augmented plant
+(the augmentation of Gahinet & Apkarian, IJRNC 4(4), 1994, eq. (2.2)), so that the controller
+is the *static* realization matrix ``M = [[A_K, B_K], [C_K, D_K]]`` closed around the augmented
+plant
 
 .. math::
 
@@ -229,7 +230,7 @@ class TuningProblem:
         return tuple(c.name for c in self.channels)
 
     def channel_plants(self) -> list[Plant]:
-        """The weighted channel plants ``P_j`` (INTERFACES.md)."""
+        """The weighted channel plants ``P_j`` (one per requirement channel)."""
         return [c.plant for c in self.channels]
 
     def channel(self, name: str) -> ChannelModel:

@@ -78,7 +78,7 @@ class ChannelResult:
 
 @dataclass(frozen=True, eq=False)
 class SynthesisResult:
-    """Result of a tuning run (INTERFACES.md, "Synthesis result").
+    """Result of a tuning run (format ``lmi_codesign.synthesis_result/1``, :meth:`to_dict`).
 
     Attributes
     ----------

@@ -21,9 +21,9 @@ and Mehrotra's predictor-corrector (as in SDPT3: Toh, Todd & Tütüncü, Optim. 
 
 so one iteration costs ``O(m N^3 + m^2 N^2)`` per ``N x N`` block. A general conic solver
 (Clarabel) instead factors a KKT matrix with a dense block the size of the PSD cone's triangle,
-``(N(N+1)/2)^2``, whatever ``m`` is: for ``N ~ 60`` and ``m ~ 50`` this method is one to two
-orders of magnitude cheaper per step, which is what makes the subspace step of
-:mod:`.fast_step` cheap.
+``(N(N+1)/2)^2``, whatever ``m`` is: for few unknowns and large blocks this method is one to two
+orders of magnitude cheaper per iteration; on the dense LMI-path step (:mod:`.lmi_step`) it is
+1.4-4 times faster than Clarabel through cvxpy (``benchmarks/bench_lmi_path.py``).
 
 The slack is recomputed from ``x`` at every iteration and every primal step keeps a Cholesky
 factor of ``-F_b(x)``, so the returned ``x`` is strictly feasible (in floating point); callers

@@ -46,7 +46,12 @@ HERE = Path(__file__).resolve().parent
 
 
 def read_hifoo(path: Path | None) -> dict:
-    """``{problem: {"gamma": median, "best": min, "cpu": median, "seeds": k}}``."""
+    """``{problem: {"gamma": median, "best": min, "cpu": median, "seeds": k, "unfinished": u}}``.
+
+    A run that did not finish (gamma ``nan``; its CPU field the limit it hit, e.g. ``600`` CPU
+    seconds, or ``900wall`` for a wall-clock stop) counts in the CPU median at that limit (a
+    lower bound) and not in the gamma statistics.
+    """
     if path is None or not path.exists():
         return {}
     runs: dict[str, list[tuple[float, float]]] = {}
@@ -54,12 +59,22 @@ def read_hifoo(path: Path | None) -> dict:
         parts = line.split()
         if len(parts) != 6 or parts[0] != "RESULT":
             continue
-        g, c = float(parts[3]), float(parts[4])
-        if math.isfinite(g) and math.isfinite(c):
-            runs.setdefault(parts[1], []).append((g, c))
-    return {k: {"gamma": statistics.median(g for g, _ in v), "best": min(g for g, _ in v),
-                "cpu": statistics.median(c for _, c in v), "seeds": len(v)}
-            for k, v in runs.items()}
+        cpu_txt = parts[4].replace("wall", "")
+        try:
+            g, c = float(parts[3]), float(cpu_txt)
+        except ValueError:
+            continue
+        runs.setdefault(parts[1], []).append((g, c))
+    out = {}
+    for k, v in runs.items():
+        done = [g for g, _ in v if math.isfinite(g)]
+        cpus = [c for _, c in v if math.isfinite(c)]
+        if not done:
+            continue
+        out[k] = {"gamma": statistics.median(done), "best": min(done),
+                  "cpu": statistics.median(cpus) if cpus else math.nan, "seeds": len(v),
+                  "unfinished": len(v) - len(done)}
+    return out
 
 
 def startup_cpu() -> tuple[float, float]:
@@ -116,11 +131,12 @@ def table(rows: list[dict], hifoo: dict) -> str:
         vb = g / r["before"] - 1 if (g and r.get("before")) else None
         vh = g / h["best"] - 1 if (g and h) else None
         ch = r["cpu_s"] / h["cpu"] if h else None
+        unf = f" ({h['unfinished']} unfinished)" if h.get("unfinished") else ""
         lines.append(
             f"| {r['problem']} | {r['n']} | {fmt(g, 8)}{mark} | {r['cpu_s']:.2f} | "
             f"{r['wall_s']:.1f} | {fmt(r.get('before'))} | {fmt(vb, 2)} | "
             f"{fmt(h.get('gamma'))} | {fmt(h.get('best'))} | {fmt(vh, 2)} | "
-            f"{fmt(h.get('cpu'), 3)} | {fmt(ch, 2)} |")
+            f"{fmt(h.get('cpu'), 3)}{unf} | {fmt(ch, 2)} |")
     cpus = [r["cpu_s"] for r in rows]
     n_cert = sum(1 for r in rows if r.get("certified"))
     worse = [r["problem"] for r in rows if r.get("before") and r.get("gamma_hi")

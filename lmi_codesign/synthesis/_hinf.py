@@ -22,8 +22,9 @@ loops so that a call costs about one Hamiltonian eigenvalue problem:
    otherwise the crossings' midpoints (the Bruinsma-Steinbuch step) raise the lower bound,
    the new best point is polished and the test repeats.
 
-The value is a floating-point estimate (an evaluated singular value: the final one is
-recomputed with a direct solve, so it is never above the true norm by more than rounding);
+The value is a floating-point estimate: an evaluated singular value (in the modal form, whose
+relative rounding is about ``COND_MAX * eps``, or by solves), so it is never above the true norm
+by more than rounding;
 ``benchmarks/bench_norm_speed.py`` compares it with :func:`lmi_codesign.norms.hinf_norm` and
 SLICOT AB13DD, the tests with the reference norm and dense sweeps. The evaluator is kept on the
 result so that the peak search of the optimizer (:meth:`~.problem.TuningProblem.evaluate`)
@@ -99,29 +100,31 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
         else:
             u, v = g / s1, np.ones(1, complex)
         return s1, d1, d2, u, v
-    U, s, Vh = np.linalg.svd(G)
-    u, v = U[:, 0], Vh[0].conj()
-    s1 = float(s[0]) if s.size else 0.0
-    if s1 <= 0.0:
-        return 0.0, 0.0, 0.0, u, v
-    E = U.conj().T @ G1 @ Vh.conj().T
-    d1 = float(E[0, 0].real)
-    d2 = float((u.conj() @ G2 @ v).real) + float(E[0, 0].imag) ** 2 / s1
     p, m = G.shape
-    k_max = max(p, m)
-    sk = np.zeros(k_max)
-    sk[:s.size] = s
-    col = np.zeros(k_max, complex)      # E_k1
-    row = np.zeros(k_max, complex)      # E_1k
-    col[:p] = E[:, 0]
-    row[:m] = E[0, :]
-    den = s1 * s1 - sk[1:] ** 2
-    if np.any(den <= 1e-12 * s1 * s1):
-        return s1, d1, -np.inf, u, v
-    num = s1 * (np.abs(col[1:]) ** 2 + np.abs(row[1:]) ** 2) \
-        + 2.0 * sk[1:] * (col[1:] * row[1:]).real
-    d2 += float(np.sum(num / den))
-    return s1, d1, d2, u, v
+    if m > p:          # work with the smaller Gram matrix: sigma(G) = sigma(G^H)
+        s1, d1, d2, u, v = sigma_derivatives(G.conj().T, G1.conj().T, G2.conj().T)
+        return s1, d1, d2, v, u
+    # lambda = sigma^2, the largest eigenvalue of M = G^H G (m x m); with its eigenvectors w_k:
+    # lambda' = 2 Re(Gv^H G'v), lambda'' = v^H M'' v + 2 sum_k |w_k^H M' v|^2 / (lambda - l_k)
+    Gh = G.conj().T
+    lam, W = np.linalg.eigh(Gh @ G)
+    l1 = float(lam[-1])
+    v = W[:, -1]
+    if l1 <= 0.0:
+        return 0.0, 0.0, 0.0, np.ones(p, complex) / np.sqrt(p), v
+    s1 = float(np.sqrt(l1))
+    Gv, G1v = G @ v, G1 @ v
+    lp = 2.0 * float(np.vdot(Gv, G1v).real)
+    lpp = 2.0 * float(np.vdot(Gv, G2 @ v).real) + 2.0 * float(np.vdot(G1v, G1v).real)
+    den = l1 - lam[:-1]
+    if den.size:
+        if np.any(den <= 1e-12 * l1):
+            return s1, lp / (2.0 * s1), -np.inf, Gv / s1, v
+        c = W[:, :-1].conj().T @ (G1.conj().T @ Gv + Gh @ G1v)
+        lpp += 2.0 * float(np.sum((c.real ** 2 + c.imag ** 2) / den))
+    d1 = lp / (2.0 * s1)
+    d2 = lpp / (2.0 * s1) - lp * lp / (4.0 * s1 ** 3)
+    return s1, d1, d2, Gv / s1, v
 
 
 class ResponseEvaluator:
@@ -197,22 +200,23 @@ class ResponseEvaluator:
         return self.C @ X + self.D
 
     # ---------------------------------------------------------------- peaks
-    def polish(self, w0: float, s0: float, xtol: float = 1e-10, max_iter: int = 25
-               ) -> tuple[float, float]:
+    def polish(self, w0: float, s0: float, xtol: float = 1e-10, max_iter: int = 25,
+               vectors: bool = False):
         """Local maximization of ``sigma_max(G(j w))`` from ``w0 > 0`` (value ``s0``).
 
         Newton steps on ``sigma' = 0`` with the exact ``sigma''`` (:func:`sigma_derivatives`),
         uphill steps of 1 % where the model is not concave; a step is accepted only if
         ``sigma`` does not decrease (halved otherwise), and the iteration stops when the step
         or the model's predicted gain is at rounding level. One evaluation of ``G, G', G''``
-        per trial point. Returns the best point evaluated.
+        per trial point. Returns the best point evaluated, ``(w, sigma)``, and with ``vectors``
+        its singular vectors ``(w, sigma, u, v)`` (None when no point was evaluated).
         """
         if not (np.isfinite(w0) and w0 > 0) or self.n == 0:
-            return w0, s0
+            return (w0, s0, None, None) if vectors else (w0, s0)
         w = float(w0)
-        s, d1, d2, _, _ = sigma_derivatives(*self.derivatives(w))
+        s, d1, d2, u, v = sigma_derivatives(*self.derivatives(w))
         if s < s0:          # rounding: keep the caller's value as the one to beat
-            s = float(s0)
+            s, u, v = float(s0), None, None
         for _ in range(max_iter):
             if d1 == 0.0:
                 break
@@ -225,15 +229,15 @@ class ResponseEvaluator:
             step = float(np.clip(step, -0.5 * w, 0.5 * w))
             for _ in range(30):
                 if abs(step) <= xtol * w:
-                    return w, s
-                st, e1, e2, _, _ = sigma_derivatives(*self.derivatives(w + step))
+                    return (w, s, u, v) if vectors else (w, s)
+                st, e1, e2, ut, vt = sigma_derivatives(*self.derivatives(w + step))
                 if st >= s:
-                    w, s, d1, d2 = w + step, st, e1, e2
+                    w, s, d1, d2, u, v = w + step, st, e1, e2, ut, vt
                     break
                 step *= 0.5
             else:
                 break
-        return w, s
+        return (w, s, u, v) if vectors else (w, s)
 
     def local_peaks(self, edges: Sequence[float], level: float, grid: int = 32
                     ) -> list[tuple[float, float]]:
@@ -405,12 +409,14 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
     ev = ResponseEvaluator(A, B, C, D, lam, V)
     cands = np.concatenate([[np.inf], [float(w) for w in warm if np.isfinite(w) and w >= 0],
                             _start_frequencies(lam) if n else []])
+    cands = np.unique(cands)                     # sorted: cands[-1] = inf
     vals = ev.smax(cands)
-    dnorm = float(vals[0])                       # cands[0] = inf: sigma_max(D)
+    dnorm = float(vals[-1])                      # sigma_max(D)
     k = int(np.argmax(vals))
     best, best_w = float(vals[k]), float(cands[k])
+    uv = None
     if polish and n:
-        best_w, best = ev.polish(best_w, best)
+        best_w, best, *uv = ev.polish(best_w, best, vectors=True)
     it = ham = 0
     while n and it < max_iter and best > 0:
         it += 1
@@ -426,12 +432,17 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
         k = int(np.argmax(tv))
         if tv[k] > best * (1 + rtol):
             best, best_w = float(tv[k]), float(trial[k])
+            uv = None
             if polish:
-                best_w, best = ev.polish(best_w, best)
+                best_w, best, *uv = ev.polish(best_w, best, vectors=True)
         else:
             if tv[k] > best:
-                best, best_w = float(tv[k]), float(trial[k])
+                best, best_w, uv = float(tv[k]), float(trial[k]), None
             break
+    if uv and uv[0] is not None:
+        # the polish's last point: its singular pair, evaluated in the modal form (rounding
+        # ~ COND_MAX * eps relative) or by solves
+        return FastNorm(float(best), best_w, uv[0], uv[1], True, alpha, it, ham, ev)
     G = ev.direct(best_w)
     U, s, Vh = np.linalg.svd(G)
     value = float(s[0])

@@ -286,6 +286,9 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
         bad = [problem.channels[j].name for j in np.flatnonzero(~np.isfinite(norms0))]
         raise StabilizationError(f"LMI path: the start does not stabilize channel(s) {bad}")
     top0 = float(np.max(norms0))
+    if not top0 > 0:
+        raise SolverError(f"LMI path: every channel's norm is {top0:g} at the start, nothing "
+                          "to lower")
     sp = problem.balanced(theta0, top0)  # scaled problem: objective 1 at theta0
     c = sp.z_scale / problem.z_scale
     s_ratio = [chs.state_scale / ch.state_scale for chs, ch in zip(sp.channels,

@@ -100,3 +100,23 @@ def test_feedthrough_peak_joins_the_bundle_ac4():
     assert np.inf in freqs and any(np.isfinite(f) for f in freqs)
     # the minimax value (HIFOO 3.5 in Octave: 0.9354670 for every seed, this machine)
     assert r.gamma == pytest.approx(0.935467, rel=2e-6)
+
+
+@pytest.mark.parametrize("name", ["missed_peak_elmo_I_tip", "missed_peak_elmo_III_tip",
+                                  "missed_peak_elmo_III_voltage_hub1"])
+def test_elmo_loops_with_a_very_slow_pole(name):
+    """The ELMO loops of ``test_norms_missed_peaks.py`` (a 1e-6 rad/s pole; the reference
+    norm once stopped far below the peak): the optimizer's norm, cold and warm-started at the
+    slow pole's frequency, is not below a dense logarithmic grid (its resolution near the
+    peak: 1e-3)."""
+    from pathlib import Path
+
+    from lmi_codesign.norms import sigma_max
+
+    d = np.load(Path(__file__).parent / "data" / "missed_peaks" / f"{name}.npz")
+    A, B, C, D = d["A"], d["B"], d["C"], d["D"]
+    sys = System(A, B, C, D)
+    grid = max(sigma_max(sys, x)[0] for x in np.logspace(-7, 4, 4000))
+    for warm in ((), (1e-6,)):
+        h = hinf_fast(A, B, C, D, rtol=1e-9, warm=warm)
+        assert h.value >= grid * (1 - 1e-3), warm

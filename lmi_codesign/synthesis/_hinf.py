@@ -428,6 +428,11 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
         if freqs.size > 1:
             trial = np.concatenate([freqs, 0.5 * (freqs[:-1] + freqs[1:]),
                                     np.sqrt(freqs[:-1] * freqs[1:])])
+        if freqs.size % 2:
+            # an odd count: sigma(0) is above the level, or a crossing was lost (a tiny
+            # eigenvalue of a stiff Hamiltonian computed off the axis, as on ELMO loops with
+            # a 1e-6 rad/s pole): the first interval is searched too, as in norms.hinf_norm
+            trial = np.concatenate([trial, freqs[0] * np.logspace(-6.0, -0.25, 24)])
         tv = ev.smax(trial)
         k = int(np.argmax(tv))
         if tv[k] > best * (1 + rtol):

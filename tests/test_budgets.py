@@ -106,3 +106,20 @@ def test_cli_progress_lines(capsys):
     assert sum("start 1/2" in line for line in default) == 1
     assert any("iteration" in line for line in verbose)
     assert len(verbose) > len(default) + 20
+
+
+def test_an_lmi_step_too_large_is_skipped_by_size():
+    """The LMI phase is skipped, before any work, when its step LMI has more unknowns than the
+    limit (a count, not a clock: the ELMO strategy III problems need about 2000)."""
+    from lmi_codesign.synthesis.alternate import AlternateOptions, alternate, lmi_problem
+    from lmi_codesign.synthesis.convex_concave import step_unknowns
+
+    tp = sof_problem("AC4")
+    th0 = tp.structure.initial()
+    aff, _ = lmi_problem(tp, th0)
+    m = step_unknowns(aff)
+    assert m == 4 * 5 // 2 + tp.n_parameters + 1        # one channel of 4 states
+    r = alternate(tp, th0, AlternateOptions(max_lmi_unknowns=m - 1))
+    lmi = [h for h in r.handovers if h.phase == "lmi"]
+    assert lmi and lmi[0].status.startswith("skipped") and lmi[0].iterations == 0
+    assert r.phase_iterations["lmi"] == 0

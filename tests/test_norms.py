@@ -122,7 +122,7 @@ def test_against_slycot_ab13dd(seed):
     ref = ab13dd(sys)
     if ref is None:
         pytest.skip("slycot not installed")
-    # AB13DD can underestimate (ALGORITHMS.md section 5): ours must not be below it
+    # AB13DD can underestimate (it returns an attained value): ours must not be below it
     assert hinf_norm(sys).value >= ref * (1 - 1e-9)
     assert hinf_norm(sys).value == pytest.approx(ref, rel=1e-8)
 

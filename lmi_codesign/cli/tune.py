@@ -11,8 +11,7 @@ Iteration budgets decide every run; ``--time-limit`` is a safety stop, and a run
 so (a line on stderr and the result's ``status``). Every option, the output paths' suffixes
 and folders and the controller order (at most the plant's state count: a full-order
 H-infinity controller needs no more) are checked before any work starts. Exit codes: 0
-certified, 1 not certified (or no stabilizing start),
-2 bad input.
+certified, 1 not certified (or no stabilizing start), 2 bad input.
 """
 
 from __future__ import annotations

@@ -38,7 +38,8 @@ from scipy.optimize import minimize_scalar
 from ..errors import SolverError, StabilizationError, StructureError
 from ._threads import one_blas_thread
 from .affine_lft import AffineChannel, AffineLftProblem
-from .convex_concave import ConvexConcaveOptions, LmiPathResult, convex_concave, prove_iterate
+from .convex_concave import (ConvexConcaveOptions, LmiPathResult, convex_concave, prove_iterate,
+                             step_unknowns)
 from .nonsmooth import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
 
@@ -82,6 +83,11 @@ class AlternateOptions:
         stabilized point) ["nonsmooth"].
     verbose : bool
         One progress line per LMI step, not only per phase [False].
+    max_lmi_unknowns : int or None
+        Skip the LMI phases when the step LMI has more unknowns than this
+        (:func:`.convex_concave.step_unknowns`; decided from the problem's size before any
+        work, so deterministic) [600: about 1 s per step on one core; ELMO strategy III's eight
+        channels need about 2000 and 7-25 s per step]. None: no limit.
     """
 
     mode: str = "alternate"
@@ -95,6 +101,7 @@ class AlternateOptions:
     line_search_evals: int = 25
     first: str = "nonsmooth"
     verbose: bool = False
+    max_lmi_unknowns: int | None = 600
 
     def __post_init__(self) -> None:
         if self.mode not in ("alternate", "lmi", "nonsmooth"):
@@ -113,6 +120,9 @@ class AlternateOptions:
                                  f"found {self.first!r}")
         if int(self.line_search_evals) < 3:
             raise StructureError("alternate options: line_search_evals must be >= 3")
+        if self.max_lmi_unknowns is not None and int(self.max_lmi_unknowns) < 1:
+            raise StructureError(f"alternate options: expected max_lmi_unknowns >= 1 or None, "
+                                 f"found {self.max_lmi_unknowns}")
         if not isinstance(self.lmi, ConvexConcaveOptions):
             raise StructureError(f"alternate options: lmi must be ConvexConcaveOptions, found "
                                  f"{type(self.lmi).__name__}")
@@ -220,12 +230,18 @@ def lmi_problem(problem: TuningProblem, theta: Sequence[float]
 
 # ====================================================================== phases
 def _lmi_phase(problem: TuningProblem, theta: np.ndarray, opts: ConvexConcaveOptions,
-               progress, round_: int, target: float | None, verbose: bool
+               progress, round_: int, target: float | None, verbose: bool,
+               max_unknowns: int | None = None
                ) -> tuple[np.ndarray, float, LmiPathResult | None, str, AffineLftProblem, int]:
     """One LMI phase from ``theta``: the accepted iterate with the lowest norm (its own ``P``
     and level are those of :func:`prove_iterate`), its objective, the path, its stop reason,
     the LMI data and the index of the iterate kept."""
     aff, fixed = lmi_problem(problem, theta)
+    if max_unknowns is not None:
+        m = step_unknowns(aff, opts)
+        if m > max_unknowns:
+            return (theta, problem.objective(theta), None,
+                    f"skipped: the step LMI has {m} unknowns (limit {max_unknowns})", aff, 0)
 
     def cb(d: dict) -> None:
         if progress and verbose:
@@ -365,7 +381,8 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
             target = gamma if (opts.mode == "alternate" or rnd > 1) else None
             try:
                 th, g, res, st, aff, kept = _lmi_phase(problem, theta, lopts, progress, rnd,
-                                                       target, opts.verbose)
+                                                       target, opts.verbose,
+                                                       opts.max_lmi_unknowns)
             except StructureError as exc:
                 _say(progress, f"  lmi       round {rnd}: not applicable ({exc})")
                 status = f"lmi not applicable: {exc}"
@@ -427,18 +444,21 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
 
 # ====================================================================== ELMO entry point
 def solver_options(options: NonsmoothOptions, *, lmi_steps: int = 30, probe: int = 3,
-                   max_rounds: int = 3) -> AlternateOptions:
+                   max_rounds: int = 3, max_lmi_unknowns: int | None = 600
+                   ) -> AlternateOptions:
     """The :class:`AlternateOptions` that :func:`alternate_solver` runs with."""
     return AlternateOptions(mode="alternate", max_rounds=max_rounds,
                             time_limit=options.time_limit,
                             lmi=ConvexConcaveOptions(max_iter=max(1, int(lmi_steps)),
                                                      probe=int(probe)),
-                            nonsmooth=replace(options, time_limit=None))
+                            nonsmooth=replace(options, time_limit=None),
+                            max_lmi_unknowns=max_lmi_unknowns)
 
 
 def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = None,
                      options: NonsmoothOptions | None = None, raise_unstable: bool = False, *,
                      lmi_steps: int = 30, probe: int = 3, max_rounds: int = 3,
+                     max_lmi_unknowns: int | None = 600,
                      progress: Callable[[str], None] | None = None) -> LocalResult:
     """The alternation as a drop-in for :func:`.nonsmooth.minimize` (same call, same result).
 
@@ -446,7 +466,9 @@ def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = No
     :class:`NonsmoothOptions` of each nonsmooth phase (its ``max_iter`` is the per-phase
     iteration budget, its ``time_limit`` the safety stop of the whole call); the LMI phases
     take at most ``lmi_steps`` steps each (stopped after ``probe`` unproductive ones), for at
-    most ``max_rounds`` rounds. Bind the keywords with :func:`functools.partial` to change
+    most ``max_rounds`` rounds, and are skipped when the step LMI would have more than
+    ``max_lmi_unknowns`` unknowns (ELMO strategy III's eight channels: about 2000). Bind the
+    keywords with :func:`functools.partial` to change
     the budget. Plant parameters with feedthrough (the ELMO payload mass) are held in the LMI
     phases and line-searched after them (module docstring); a structure that is not affine
     runs the nonsmooth phase alone (status says so). Deterministic: no wall-clock input
@@ -459,7 +481,8 @@ def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = No
         each phase.
     """
     ns = options or NonsmoothOptions()
-    aopts = solver_options(ns, lmi_steps=lmi_steps, probe=probe, max_rounds=max_rounds)
+    aopts = solver_options(ns, lmi_steps=lmi_steps, probe=probe, max_rounds=max_rounds,
+                           max_lmi_unknowns=max_lmi_unknowns)
     t0 = time.monotonic()
     try:
         r = alternate(problem, theta0, aopts, progress)

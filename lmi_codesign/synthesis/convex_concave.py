@@ -59,6 +59,7 @@ __all__ = [
     "StepOutcome",
     "DenseStep",
     "convex_concave",
+    "step_unknowns",
     "initial_certificates",
     "verify_iterate",
     "prove_iterate",
@@ -245,6 +246,28 @@ def _restart(sp: AffineLftProblem, state: IterState, opts: ConvexConcaveOptions)
     state.P, state.gamma = Ps, gamma
     state.g = initial_g(sp, Ps, state.theta, opts.whiten_tau)
     return True
+
+
+def step_unknowns(problem: AffineLftProblem, options: ConvexConcaveOptions | None = None
+                  ) -> int:
+    """Unknowns of the step LMI that :func:`convex_concave` would build for ``problem``.
+
+    ``sum_j r_j (r_j + 1) / 2 + n_theta + 1`` with ``r_j`` the order of channel ``j`` in the
+    step (the full closed-loop order for the dense step; at most the reduced order plus the
+    controller states for the reduced-model step). Each interior-point iteration of the step
+    costs about the square of this count times the blocks' sizes squared, so it decides the
+    cost of a step before any is taken.
+    """
+    opts = options or ConvexConcaveOptions()
+    kind = opts.step
+    if kind == "auto":
+        kind = "reduced" if max(ch.n for ch in problem.channels) > opts.reduce_above \
+            else "dense"
+    total = problem.n_theta + 1
+    for ch in problem.channels:
+        r = ch.n if kind == "dense" else min(ch.n, opts.reduced_order + ch.n_K)
+        total += r * (r + 1) // 2
+    return int(total)
 
 
 @one_blas_thread

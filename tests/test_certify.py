@@ -158,7 +158,7 @@ def test_slycot_ab13dd_cross_check(name):
         pytest.skip("slycot not installed")
     b = certify_system(cl)
     # AB13DD returns an attained value (<= the norm, up to its tolerance): never above gamma_hi;
-    # it can underestimate (ALGORITHMS.md section 5), so only a one-sided check
+    # it can underestimate on lightly damped systems (docs: theory, the H-infinity norm), so only a one-sided check
     assert ref <= b.gamma_hi * (1 + 1e-9)
     assert b.gamma_lo <= b.gamma_hi
 

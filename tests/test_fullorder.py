@@ -53,8 +53,8 @@ def test_lower_bound_below_structured(name, structured):
 
 
 def test_pas_coupled_value_is_not_reported():
-    """PAS is badly scaled and singular on both sides (ALGORITHMS.md: Clarabel says "optimal"
-    40x off): its coupled value is never the bound; only the feedthrough bound (0) remains."""
+    """PAS is badly scaled and singular on both sides (Clarabel reports "optimal"
+    with a value 40x off): its coupled value is never the bound; only the feedthrough bound (0) remains."""
     b = gamma_full(compleib.load("PAS"))
     assert b.details["method"] == "feedthrough" and b.gamma == 0.0
     assert "not trusted" in b.reason

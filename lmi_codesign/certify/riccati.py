@@ -9,7 +9,8 @@ For a stable ``G = (A, B, C, D)`` and ``gamma > ||G||_inf`` the bounded-real Ric
 has a stabilizing solution ``X >= 0`` (Zhou, Doyle, Glover, "Robust and Optimal Control",
 Corollary 13.24). That ``X`` makes the gamma-scaled bounded-real matrix of
 :mod:`lmi_codesign.certify.exact` only *semi*-definite, so rounding alone can break the strict
-inequality (ALGORITHMS.md section 6: "inflating gamma does not repair a solver's residual").
+inequality: inflating gamma does not repair a residual that is already at the boundary
+(docs: theory, "The KYP bounded-real lemma and its rigorous verification").
 We solve instead the regularized equation
 
 .. math::

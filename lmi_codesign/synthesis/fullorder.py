@@ -34,7 +34,7 @@ columns of ``[B2; D12]`` and rows of ``[C2, D21]`` (absorbed by the controller),
 factor on ``w`` and ``z`` (undone on ``gamma``).
 
 Trust: a solver status is not a proof (Clarabel returns "optimal" on PAS with an answer off by
-40x, ALGORITHMS.md section 6), so the bound is flagged *trustworthy* only when all of these hold:
+40x; see the test on PAS), so the bound is flagged *trustworthy* only when all of these hold:
 the solve is OPTIMAL; the returned ``(R, S)`` passes a floating-point check of the three LMIs at
 ``gamma (1 + rtol)`` (the value is attained, so it is not too low); a second solve on a
 differently scaled realization (balanced states only, else the raw data) is OPTIMAL too and

@@ -13,7 +13,7 @@ with ``k`` states, ``n_in`` inputs (signals the block reads) and ``n_out`` outpu
 drives). Every block gives ``M(theta)`` and its exact Jacobian ``dM/dtheta_i`` (an array of shape
 ``(p, k + n_out, k + n_in)``); blocks whose realization is affine in the parameters also give
 ``affine() = (M0, Ms)`` with ``M(theta) = M0 + sum_i theta_i Ms[i]`` (the form the LMI path and
-Gahinet-Apkarian style synthesis need, see ALGORITHMS.md section 1).
+Gahinet-Apkarian style synthesis need; docs: theory, "Plants, LFTs and closed loops").
 
 Parameter names are ``"<block>.<param>"`` so that they stay unique when blocks are stacked into a
 :class:`~lmi_codesign.tunable.structure.ControllerStructure`.
@@ -157,7 +157,7 @@ def resolve_bounds(block: str, local_names: Sequence[str],
 
 
 class TunableBlock:
-    """Base class of the tunable blocks (the protocol of INTERFACES.md, "Tuning problem").
+    """Base class of the tunable blocks (the protocol the tuning problem relies on).
 
     Subclasses set ``name``, ``inputs``, ``outputs``, ``n_states`` and ``parameters`` and
     implement :meth:`matrix` and :meth:`jacobian` (or, for affine blocks, derive from

@@ -1,4 +1,4 @@
-"""An independent exact reference for certified H-infinity intervals (not a test module).
+r"""An independent exact reference for certified H-infinity intervals (not a test module).
 
 The certifier proves ``||G||_inf <= gamma_hi`` with a bounded-real inequality (a Riccati
 candidate ``P`` checked by a ball-arithmetic congruence test) and ``gamma_lo`` by one verified

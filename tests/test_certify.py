@@ -244,3 +244,44 @@ def test_progress_callback_and_summary():
     assert b.certified and any("verified gamma_hi" in m for m in msgs)
     text = summary(b)
     assert "certified" in text and "rad/s" in text
+
+
+def _zero_output_loop(zeta: float = 1e-4) -> System:
+    """Lightly damped modes from 1e-2 to 1e2 rad/s with C = 0, D = 0 (the norm is exactly 0)."""
+    blocks = []
+    for w in np.logspace(-2, 2, 12):
+        blocks.append(np.array([[0.0, 1.0], [-w * w, -2.0 * zeta * w]]))
+    n = 2 * len(blocks)
+    A = np.zeros((n, n))
+    for i, b in enumerate(blocks):
+        A[2 * i:2 * i + 2, 2 * i:2 * i + 2] = b
+    rng = np.random.default_rng(5)
+    T = np.eye(n) + 0.1 * rng.normal(size=(n, n))      # not block diagonal any more
+    A = T @ A @ np.linalg.inv(T)
+    return System(A, rng.normal(size=(n, 2)), np.zeros((1, n)), np.zeros((1, 2)))
+
+
+def test_zero_output_is_certified_at_the_fallback_level_and_verifies(tmp_path):
+    # analytic case: C = 0 and D = 0 exactly, A Hurwitz, so ||G||_inf = 0; the certified
+    # interval is [0, 2^-40] and the certificate is re-checked by the verifier
+    from lmi_codesign.certify.certificate import system_certificate
+    from lmi_codesign.certify.verify import verify_file
+
+    cl = _zero_output_loop()
+    cert = system_certificate(cl, target_rtol=1e-4)
+    b = cert.bound
+    assert b.certified and b.stable and b.gamma_lo == 0.0 and b.gamma_hi == 2.0 ** -40
+    assert b.method == "lyapunov"
+    path = tmp_path / "zero.json"
+    cert.write(path)
+    rep = verify_file(path)
+    assert rep.verified, rep.reason
+
+
+def test_zero_output_of_an_unstable_loop_is_not_certified():
+    cl = _zero_output_loop()
+    A = cl.A.copy()
+    A[0, 0] += 1.0                                    # an eigenvalue in the right half plane
+    assert np.max(np.linalg.eigvals(A).real) > 0
+    b = certify_system(System(A, cl.B, cl.C, cl.D))
+    assert not b.certified and b.gamma_hi is None

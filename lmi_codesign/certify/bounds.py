@@ -32,7 +32,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -278,6 +278,11 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
     w_peak, v = float(est.peak_frequency), np.asarray(est.v)
     gamma_hat = float(est.value)
     gamma_lo = _lower_bound(data, w_peak, v, opts.prec)
+    if _zero_output(data):
+        got = _zero_gain(data, approx, opts)
+        if got is not None:
+            return replace(got, time_s=time.perf_counter() - t0, peak_frequency=w_peak,
+                           lower_vector=v)
     # the proven lower bound is a better estimate of the peak than a float norm below it (a
     # lightly damped peak's sigma_max is evaluated to a few 1e-6 only): inflate from it
     gamma_hat = max(gamma_hat, gamma_lo)
@@ -443,6 +448,56 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
                       gamma_hat=gamma_hat, lower_vector=lo_v, inflation=gamma_hi / gamma_hat - 1.0,
                       stability_proof="bounded-real inequality", attempts=state["attempts"],
                       prec=prec, exact_system=data, congruence=congruence, time_limited=timed)
+
+
+def _zero_output(data) -> bool:
+    """True when the exact ``C`` and ``D`` are zero: the transfer function is identically 0."""
+    C, D = data[2], data[3]
+    return all(C[i, j] == 0 for i in range(C.nrows()) for j in range(C.ncols())) and \
+        all(D[i, j] == 0 for i in range(D.nrows()) for j in range(D.ncols()))
+
+
+def _zero_gain(data, approx: System, opts: CertifyOptions) -> GammaBound | None:
+    """Certify a stable system with ``C = 0, D = 0`` at the level ``2^-40`` (:func:`fallback_scale`).
+
+    Its norm is 0, and the bounded-real inequality is homogeneous there: with ``C = 0, D = 0``
+    the matrix ``[[A^T P + P A, P B], [B^T P, -g^2 I]]`` is negative definite for ``P = t X``,
+    ``A^T X + X A = -I`` (Lyapunov), as soon as ``t ||X B||^2 < g^2`` (Schur complement, up to the
+    Lyapunov residual). So ``t`` is the power of two below ``g^2 / (2 ||X B||^2)`` (an exact
+    scaling of the float ``X``), and the exact test decides. The Riccati route at such a level
+    works with solutions of size ``g^2`` and fails on poorly conditioned loops (an ELMO voltage
+    channel whose piezo gains are exactly zero, found on the embedded design of a nested
+    strategy). Returns None when the test fails.
+    """
+    from scipy.linalg import solve_continuous_lyapunov
+
+    A, B = approx.A, approx.B
+    n = A.shape[0]
+    if n == 0 or not np.all(np.isfinite(A)) or np.max(np.linalg.eigvals(A).real) >= 0:
+        return None
+    g = fallback_scale(approx)
+    try:
+        X = solve_continuous_lyapunov(A.T, -np.eye(n))
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    X = 0.5 * (X + X.T)
+    c = float(np.linalg.norm(X @ B, 2) ** 2) if B.size else 0.0
+    t = 2.0 ** math.floor(math.log2(g * g / (2.0 * c))) if c > 0 else 1.0
+    P = X * t
+    if not np.all(np.isfinite(P)) or not np.any(P):
+        return None
+    for prec in (opts.prec, 2 * opts.prec):
+        pos, neg = exact.brl_holds(*data, P, g, prec=prec)
+        if pos and neg:
+            return GammaBound(True, True, 0.0, g, math.inf, "lyapunov", 0.0,
+                              "certified; C = 0 and D = 0 exactly (the norm is 0), a "
+                              "Lyapunov P scaled to the level",
+                              P_terms=(P,), gamma_hat=0.0, lower_vector=None,
+                              inflation=None, stability_proof="bounded-real inequality",
+                              attempts=1, prec=prec, exact_system=data)
+        if not pos:
+            break
+    return None
 
 
 def _lower_bound(data, w: float, v: np.ndarray, prec: int) -> float:

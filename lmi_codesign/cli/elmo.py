@@ -112,6 +112,10 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
     p.add_argument("--max-iter", type=int, default=150,
                    help="iterations of one local run: the search budget (default 150)")
+    p.add_argument("--method", default="alternate", choices=["alternate", "nonsmooth"],
+                   help="local method of every search: LMI path steps alternating with the "
+                        "nonsmooth optimizer, or the nonsmooth optimizer alone (default "
+                        "alternate)")
     p.add_argument("--modes", type=int, default=None,
                    help="FE modes per segment (default: the model's 4; smaller is faster)")
     p.add_argument("--out", default="elmo_report", help="report folder (default elmo_report)")
@@ -204,7 +208,7 @@ def build_options(args):
         torque_limit=_optional_positive(args.torque_limit, "--torque-limit"),
         tip_disturbance=bool(args.tip_disturbance), tip_template=not args.no_tip_template)
     co = CodesignOptions(starts=args.starts, seed=args.seed, max_iter=args.max_iter,
-                         reduced_hz=_frequencies(args.search_hz),
+                         method=args.method, reduced_hz=_frequencies(args.search_hz),
                          pareto_masses=args.pareto_masses, target=args.target,
                          executor=executor)
     masses = _masses(args.limit_masses, "--limit-masses")

@@ -58,12 +58,6 @@ LocalSolver = Callable[..., object]
 NESTED = {"I": (), "II": ("I",), "III": ("I",), "IV": ("II", "III")}
 
 
-def _default_solver() -> LocalSolver:
-    from ..synthesis.nonsmooth import minimize
-
-    return minimize
-
-
 def _warm_list(warm) -> list:
     if warm is None:
         return []
@@ -98,9 +92,9 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
         certified ones are the fallback that keeps the certified nesting.
     local_solver : callable, optional
         ``solver(problem, theta0, NonsmoothOptions, raise_unstable=False) -> result`` with
-        ``theta, gamma, stable, status, iterations`` (default
-        :func:`lmi_codesign.synthesis.nonsmooth.minimize`; module-level for a process or Dask
-        executor).
+        ``theta, gamma, stable, status, iterations`` (default: ``codesign.local_solver()``,
+        the method ``codesign.method`` names; module-level or a partial of one for a process or
+        Dask executor).
     progress : callable, optional
         Receives one line per start and per phase.
     """
@@ -108,7 +102,7 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
 
     co = codesign or CodesignOptions()
     opts = options or ElmoDesignOptions()
-    solver = local_solver or _default_solver()
+    solver = local_solver or co.local_solver()
     say = progress or (lambda msg: None)
     warms = _warm_list(warm)
     t0 = time.monotonic()
@@ -259,7 +253,7 @@ def codesign_all(model, strategies: Sequence[str] = ("I", "II", "III", "IV"), *,
                             local_solver=local_solver, progress=progress)
         if co.pareto_masses:
             fronts[s] = pareto_front(d, codesign=co, local_solver=local_solver or
-                                     _default_solver(), progress=progress,
+                                     co.local_solver(), progress=progress,
                                      nested=[fronts[n] for n in NESTED[s] if n in fronts])
             d = adopt_pareto(d, fronts[s], codesign=co, progress=progress)
         designs[s] = d

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+import functools
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from ..errors import StructureError
 
@@ -22,7 +23,24 @@ class CodesignOptions:
     seed : int
         Seed of the random starts [0].
     max_iter : int
-        Iterations of one local run [150].
+        Iterations of one local run [150] (with ``method="alternate"``: of each of its
+        nonsmooth phases).
+    method : {"alternate", "nonsmooth"}
+        The local method of every search, polish and Pareto run ["alternate"]: the alternation
+        of LMI path steps on the KYP bounded-real LMI (payload parameter held in the step,
+        line-searched between phases) with the nonsmooth optimizer
+        (:func:`lmi_codesign.synthesis.alternate.alternate_solver`), or the nonsmooth optimizer
+        alone (:func:`lmi_codesign.synthesis.nonsmooth.minimize`).
+    lmi_steps : int
+        LMI steps of one LMI phase [30].
+    lmi_probe : int
+        An LMI phase stops after this many steps when none beats the point handed over [3].
+    lmi_rounds : int
+        LMI/nonsmooth rounds of one alternation [3].
+    max_lmi_unknowns : int or None
+        LMI phases whose step LMI has more unknowns are skipped before any work (decided by the
+        problem's size, so deterministic) [600, about 1 s per step on one core; ELMO strategies
+        III and IV at 30 Hz have about 2300-2550]. None: never skipped.
     rounds : int
         Local runs per start, each restarted from the previous end point while it decreases
         the objective by more than ``round_tol`` (relative) [4] (:mod:`.search`).
@@ -66,6 +84,11 @@ class CodesignOptions:
     starts: int = 3
     seed: int = 0
     max_iter: int = 150
+    method: str = "alternate"
+    lmi_steps: int = 30
+    lmi_probe: int = 3
+    lmi_rounds: int = 3
+    max_lmi_unknowns: int | None = 600
     rounds: int = 4
     round_tol: float = 1e-4
     polish_iter: int = 20
@@ -87,7 +110,17 @@ class CodesignOptions:
         resolve_executor(self.executor)  # raises InputFormatError for a bad executor
         ints = {"starts": 0, "max_iter": 1, "polish_iter": 0, "pareto_masses": 0,
                 "certify_fallbacks": 0, "rounds": 1, "polish_candidates": 0, "pareto_iter": 1,
-                "seed": 0}
+                "seed": 0, "lmi_steps": 1, "lmi_probe": 1, "lmi_rounds": 1}
+        if self.method not in ("alternate", "nonsmooth"):
+            raise StructureError(f"co-design options: method must be 'alternate' or "
+                                 f"'nonsmooth', found {self.method!r}")
+        m = self.max_lmi_unknowns
+        if m is not None and (isinstance(m, bool) or not isinstance(m, (int, float))
+                              or int(m) != m or m < 1):
+            raise StructureError(f"co-design options: max_lmi_unknowns must be an integer >= 1 "
+                                 f"or None, found {m!r}")
+        if m is not None:
+            object.__setattr__(self, "max_lmi_unknowns", int(m))
         for name, lo in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or int(v) != v or v < lo:
@@ -109,3 +142,17 @@ class CodesignOptions:
             raise StructureError(f"co-design options: reduced_hz must be a positive frequency, "
                                  f"None, or a non-empty tuple of them, found {self.reduced_hz!r}")
         object.__setattr__(self, "reduced_hz", tuple(None if h is None else float(h) for h in hz))
+
+    def local_solver(self) -> Callable[..., Any]:
+        """The local method of ``method`` as ``solver(problem, theta0, NonsmoothOptions,
+        raise_unstable=False)``, picklable (a module-level function or a
+        :func:`functools.partial` of one) for the process and Dask executors."""
+        if self.method == "nonsmooth":
+            from ..synthesis.nonsmooth import minimize
+
+            return minimize
+        from ..synthesis.alternate import alternate_solver
+
+        return functools.partial(alternate_solver, lmi_steps=self.lmi_steps,
+                                 probe=self.lmi_probe, max_rounds=self.lmi_rounds,
+                                 max_lmi_unknowns=self.max_lmi_unknowns)

@@ -118,7 +118,7 @@ def pareto_job(strategy: str, model, options: ElmoDesignOptions, mass: float, se
     kept instead (``fallback``).
     """
     if solver is None:
-        from ..synthesis.nonsmooth import minimize as solver
+        solver = co.local_solver()
     t0 = time.monotonic()
     margin = co.stability_margin
     full = _fixed_mass(strategy, model, options, mass)

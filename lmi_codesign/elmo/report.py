@@ -26,7 +26,8 @@ from .summary import build_summary
 __all__ = ["SECTIONS", "write_report", "fmt"]
 
 SECTIONS = ("Verdict", "Table 2", "Formulation", "Limits of performance", "Nesting",
-            "Payload mass", "Simulation", "Claims", "Figures", "Certificates", "Timing")
+            "Payload mass", "Simulation", "Claims", "Figures", "Certificates", "Search method",
+            "Timing")
 
 
 def fmt(x, digits: int = 4, unit: str = "") -> str:
@@ -416,7 +417,8 @@ def markdown_report(summary: dict, figs: dict) -> str:
         if rc and rc.get("robust") and rc["robust"].get("certificate"):
             files.append(f"`{rc['robust']['certificate']}`")
         L.append(f"- {s}: " + (", ".join(files) if files else "none"))
-    L += ["", "## Timing", "",
+    L += [""] + _search_method(S, summary)
+    L += ["## Timing", "",
           "| Strategy | search [s] | certification [s] | limits [s] | Pareto [s] | robust [s] "
           "| simulation [s] |", "|---|---|---|---|---|---|---|"]
     for s, r in S.items():
@@ -426,6 +428,40 @@ def markdown_report(summary: dict, figs: dict) -> str:
                  f"{fmt(t.get('robust'), 3)} | {fmt(t.get('simulation'), 2)} |")
     L.append("")
     return "\n".join(L)
+
+
+def _phase_cell(t: dict | None) -> str:
+    if not t:
+        return "-"
+    txt = f"{t['calls']} calls, {t['improved']} improved"
+    if t["improved"]:
+        txt += f" (gamma -{fmt(t['gain'], 3)})"
+    if t.get("skipped"):
+        txt += f"; {t['skipped']} skipped: {t['skip_reason'].removeprefix('skipped: ')}"
+    return txt
+
+
+def _search_method(S: dict, summary: dict) -> list[str]:
+    run = summary["run"]
+    if run.get("method") == "nonsmooth":
+        return ["## Search method", "", "Every local run: the nonsmooth optimizer alone "
+                "(`--method nonsmooth`).", ""]
+    L = ["## Search method", "",
+         "Every local run of the starts (search models) alternates LMI path steps on the KYP "
+         "bounded-real LMI (payload parameter held in the step, line-searched after it; at most "
+         f"{run.get('lmi_steps')} steps per phase, stopped after {run.get('lmi_probe')} "
+         "unproductive ones) with the nonsmooth optimizer. LMI phases whose step LMI has more "
+         f"than {run.get('max_lmi_unknowns')} unknowns are skipped before any work (a size "
+         "rule, so the same on every machine). Which phase lowered the search gamma, summed "
+         "over the starts:", "",
+         "| Strategy | nonsmooth phases | LMI phases | parameter line search |",
+         "|---|---|---|---|"]
+    for s, r in S.items():
+        ph = r.get("search_phases") or {}
+        L.append(f"| {s} | {_phase_cell(ph.get('nonsmooth'))} | {_phase_cell(ph.get('lmi'))} "
+                 f"| {_phase_cell(ph.get('parameter line search'))} |")
+    L.append("")
+    return L
 
 
 def html_report(md: str) -> str:

@@ -102,6 +102,40 @@ class _Problems:
         return max(g, 1.0) if math.isfinite(g) else 1.0
 
 
+def add_phases(total: dict[str, dict], phases) -> None:
+    """Add one local run's phases (:attr:`LocalResult.phases`) to ``total``.
+
+    Per phase name: ``calls``, ``improved`` (calls that lowered gamma), ``gain`` (the summed
+    decrease of the search gamma), ``iterations``; for the LMI phase also ``skipped`` (calls
+    skipped before any work, e.g. the step LMI above ``max_lmi_unknowns``) and the last
+    skip reason.
+    """
+    for name, g_in, g_out, its, status in phases:
+        t = total.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
+        t["calls"] += 1
+        t["iterations"] += int(its)
+        if math.isfinite(g_in) and math.isfinite(g_out) and g_out < g_in:
+            t["improved"] += 1
+            t["gain"] += float(g_in - g_out)
+        if name == "lmi" and str(status).startswith("skipped"):
+            t["skipped"] = t.get("skipped", 0) + 1
+            t["skip_reason"] = str(status)
+
+
+def merge_phases(rows) -> dict[str, dict]:
+    """The phases of several search rows (:func:`add_phases` totals) summed."""
+    out: dict[str, dict] = {}
+    for row in rows:
+        for name, t in (row.get("phases") or {}).items():
+            o = out.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
+            for k in ("calls", "improved", "gain", "iterations"):
+                o[k] += t[k]
+            if "skipped" in t:
+                o["skipped"] = o.get("skipped", 0) + t["skipped"]
+                o["skip_reason"] = t["skip_reason"]
+    return out
+
+
 def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: SearchSpec,
                solver: Callable | None = None) -> StartOutcome:
     """Restarted local runs from ``theta0`` on the search model, candidates on the full model.
@@ -121,6 +155,7 @@ def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: 
     x = np.asarray(theta0, float)
     cands = [(score(full_config, x, spec.margin, problem=full), x)]
     g_prev, status, iters, rounds, g_search, error = math.inf, "", 0, 0, math.inf, None
+    phases: dict[str, dict] = {}
     for _ in range(max(spec.rounds, 1)):
         left = deadline - time.monotonic()
         if left <= 0:
@@ -135,6 +170,7 @@ def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: 
             break
         rounds += 1
         iters += int(r.iterations)
+        add_phases(phases, getattr(r, "phases", ()))
         status = SAFETY_STOP if r.status == "time limit" else r.status
         if not r.stable or not math.isfinite(r.gamma):
             break
@@ -149,6 +185,8 @@ def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: 
     row = {"start": kind, "gamma_search": json_number(g_search), "gamma_full": json_number(g_full),
            "gamma_start": json_number(cands[0][0]), "status": status if error is None else "failed",
            "rounds": rounds, "iterations": iters, "time_s": time.monotonic() - t0}
+    if phases:
+        row["phases"] = phases
     if error is not None:
         row["error"] = error
     return StartOutcome(kind, tuple(cands), row, error)

@@ -13,6 +13,7 @@ import math
 from typing import Mapping
 
 from ..jsonvalues import json_number as num
+from .search import merge_phases
 from .strategies import PAPER_TABLE2
 
 __all__ = ["build_summary", "strategy_claims", "nesting_claims", "PAIRS"]
@@ -145,6 +146,9 @@ def build_summary(run, certs: Mapping, limit_files: Mapping, robust_rows: Mappin
         "strategies": {}, "claims": nesting_claims(run.designs),
         "missing": list(run.missing),
         "run": {"starts": opts.codesign.starts, "seed": opts.codesign.seed,
+                "method": opts.codesign.method, "lmi_steps": opts.codesign.lmi_steps,
+                "lmi_probe": opts.codesign.lmi_probe, "lmi_rounds": opts.codesign.lmi_rounds,
+                "max_lmi_unknowns": opts.codesign.max_lmi_unknowns,
                 "search_hz": list(opts.codesign.reduced_hz), "max_iter": opts.codesign.max_iter,
                 "total_time_s": run.time_s},
     }
@@ -190,6 +194,7 @@ def build_summary(run, certs: Mapping, limit_files: Mapping, robust_rows: Mappin
             "certificates": certs.get(s, {}),
             "claims": strategy_claims(s, d, lim60, floor, target,
                                       limit_files.get((s, opts.design.payload_mass))),
+            "search_phases": merge_phases(d.starts),
             "design": d.to_dict(), "timing": dict(run.timings.get(s, {})),
         }
     return summary

@@ -504,4 +504,6 @@ def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = No
                        int(r.phase_iterations["stabilization"]),
                        int(r.phase_iterations["line_search"]), status,
                        time.monotonic() - t0, tuple(h.gamma_out for h in r.handovers),
-                       float(alpha))
+                       float(alpha),
+                       tuple((h.phase, float(h.gamma_in), float(h.gamma_out), int(h.iterations),
+                              str(h.status)) for h in r.handovers))

@@ -160,6 +160,10 @@ class LocalResult:
     time_s : float
     history : tuple of float
         ``f`` after each H-infinity iteration (the start first).
+    spectral_abscissa : float
+    phases : tuple of (str, float, float, int, str)
+        For a composite run (:func:`.alternate.alternate_solver`): per phase its name, gamma
+        in, gamma out, iterations or steps, and status; empty for a plain nonsmooth run.
     """
 
     theta: np.ndarray
@@ -173,6 +177,7 @@ class LocalResult:
     time_s: float
     history: tuple[float, ...] = field(default=())
     spectral_abscissa: float = math.nan
+    phases: tuple[tuple[str, float, float, int, str], ...] = field(default=())
 
 
 def _initial_metric(x: np.ndarray, g: np.ndarray | None, rel: float = 0.1) -> np.ndarray:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import logging
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -25,6 +26,10 @@ from typing import Any, Callable, Sequence
 from .errors import InputFormatError
 
 __all__ = ["ExecutorSpec", "run_jobs", "resolve_executor"]
+
+#: Start method of the local worker processes (see :func:`run_jobs`).
+_START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() \
+    else "spawn"
 
 log = logging.getLogger(__name__)
 
@@ -108,7 +113,11 @@ def run_jobs(fn: Callable[..., Any], jobs: Sequence[tuple], executor: Any = None
         return results
     if spec.kind == "processes":
         workers = min(spec.workers or os.cpu_count() or 1, len(jobs))
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # forkserver, not fork: a worker forked from a parent whose native thread pools are
+        # running (Clarabel's, after an LMI step in the parent) can deadlock in its first solve
+        # (measured: the ELMO alternation hung in a forked worker's Clarabel call)
+        with ProcessPoolExecutor(max_workers=workers,
+                                 mp_context=multiprocessing.get_context(_START_METHOD)) as pool:
             futures = {pool.submit(fn, *job): i for i, job in enumerate(jobs)}
             for fut in as_completed(futures):
                 i = futures[fut]

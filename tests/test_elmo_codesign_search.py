@@ -97,8 +97,9 @@ def test_pareto_fronts_nest_and_adoption_makes_the_codesign_consistent(model, de
 
 def test_a_weak_codesign_adopts_its_better_front_point(model, designs):
     d1, _ = designs
+    # one nonsmooth iteration, no LMI phase (which would converge it)
     weak_opts = CodesignOptions(starts=0, max_iter=1, rounds=1, polish_iter=0,
-                                certify_rtol=1e-4, pareto_masses=0)
+                                certify_rtol=1e-4, pareto_masses=0, method="nonsmooth")
     weak = design_strategy("I", model, codesign=weak_opts)
     assert weak.gamma_hi > d1.gamma_hi * (1 + 1e-6)   # one iteration: far from converged
     front = pareto_front(d1, codesign=FAST, masses=[60.0])
@@ -143,7 +144,39 @@ def test_the_same_run_beside_a_cpu_hog_gives_the_same_design(model):
     assert all("safety stop" not in r["status"] for r in a.starts + b.starts)
 
 
+def test_search_methods_alternation_records_its_phases_and_nonsmooth_has_none(model):
+    """``method="alternate"`` (default) runs LMI phases between nonsmooth phases and records
+    what each phase did in the start rows; ``method="nonsmooth"`` is the optimizer alone."""
+    import pickle
+
+    from lmi_codesign.synthesis.nonsmooth import minimize
+
+    co = CodesignOptions(starts=0, seed=1, max_iter=15, rounds=1, polish_iter=0,
+                         pareto_masses=0, certify_rtol=1e-4, reduced_hz=(30.0,))
+    assert co.method == "alternate"
+    pickle.loads(pickle.dumps(co.local_solver()))    # process / Dask executors
+    assert CodesignOptions(method="nonsmooth").local_solver() is minimize
+    alt = design_strategy("I", model, codesign=co)
+    ns = design_strategy("I", model, codesign=CodesignOptions(**{**co.__dict__,
+                                                                 "method": "nonsmooth"}))
+    ph = alt.starts[0]["phases"]
+    assert ph["nonsmooth"]["calls"] >= 1 and ph["lmi"]["calls"] >= 1
+    assert "phases" not in ns.starts[0]
+    # the alternation starts with the same nonsmooth phase and never returns a worse point
+    assert alt.starts[0]["gamma_search"] <= ns.starts[0]["gamma_search"] * (1 + 1e-9)
+    # an LMI phase above the size limit is skipped before any work, and says so
+    small = CodesignOptions(**{**co.__dict__, "max_lmi_unknowns": 1})
+    sk = design_strategy("I", model, codesign=small).starts[0]["phases"]["lmi"]
+    assert sk["skipped"] == sk["calls"] and "unknowns (limit 1)" in sk["skip_reason"]
+
+
 def test_bad_search_options_raise_named_errors():
+    with pytest.raises(StructureError, match="method"):
+        CodesignOptions(method="lmi")
+    with pytest.raises(StructureError, match="max_lmi_unknowns"):
+        CodesignOptions(max_lmi_unknowns=0)
+    with pytest.raises(StructureError, match="lmi_probe"):
+        CodesignOptions(lmi_probe=0)
     with pytest.raises(StructureError, match="rounds"):
         CodesignOptions(rounds=0)
     with pytest.raises(StructureError, match="safety_time"):

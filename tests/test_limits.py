@@ -124,7 +124,7 @@ def test_compleib_limit_below_certified_sof(name):
 
 
 def test_elmo_strategy_one_hub_tip():
-    from lmi_codesign.certify.limits_problem import combined_plant, problem_limit
+    from lmi_codesign.synthesis.limits_problem import combined_plant, problem_limit
     from lmi_codesign.elmo.strategies import ElmoDesignOptions, strategy_config
     from lmi_codesign.models import build_elmo
 

@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     gamma_ref, kind = None, "none"
     if not args.no_gap:
         from ..certify.limits import performance_limit
-        from ..certify.limits_problem import gap_reference
+        from ..synthesis.limits_problem import gap_reference
 
         gamma_ref, kind = gap_reference(performance_limit(plant), _gamma_full(plant))
     result = compare(plant, designs, gamma_full=gamma_ref, gap_reference=kind)

@@ -228,7 +228,7 @@ def _gap_reference(problem, result):
     """The larger of the proven limit and the full-order value (when the method gave one)."""
     import logging
 
-    from ..certify.limits_problem import gap_reference, problem_limit
+    from ..synthesis.limits_problem import gap_reference, problem_limit
     from ..errors import LmiCodesignError
 
     try:

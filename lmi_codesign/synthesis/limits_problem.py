@@ -31,10 +31,10 @@ import numpy as np
 
 from ..errors import StructureError
 from ..plants import Plant
-from ..synthesis.problem import TuningProblem
+from .problem import TuningProblem
 from ..systems import System
 from ..tunable.blocks import PI, PID
-from .limits import LimitOptions, PerformanceLimit, performance_limit
+from ..certify.limits import LimitOptions, PerformanceLimit, performance_limit
 
 __all__ = ["combined_plant", "integral_loops", "problem_limit", "gap_reference"]
 

@@ -21,17 +21,6 @@ import argparse
 import time
 
 
-def _cell(t: dict | None) -> str:
-    if not t:
-        return "-"
-    out = f"{t['calls']}/{t['improved']}"
-    if t["improved"]:
-        out += f" (-{t['gain']:.3g})"
-    if t.get("skipped"):
-        out += f", {t['skipped']} skipped"
-    return out
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variant", default="calibrated", choices=["calibrated", "tabulated"])
@@ -44,7 +33,7 @@ def main() -> None:
 
     threadpool_limits(1)
     from lmi_codesign.elmo.codesign import CodesignOptions, codesign_all
-    from lmi_codesign.elmo.search import merge_phases
+    from lmi_codesign.elmo.search import merge_phases, phase_text
     from lmi_codesign.models import build_elmo
 
     model = (build_elmo(variant=a.variant) if a.modes is None
@@ -72,8 +61,8 @@ def main() -> None:
         print(f"| {s} | {n.performance_hi:.6g} | {n.synthesis_time:.1f} | "
               f"{fn.time_s if fn else 0:.1f} | {al.performance_hi:.6g} | "
               f"{al.synthesis_time:.1f} | {fa.time_s if fa else 0:.1f} | {ratio:.6f} | "
-              f"{_cell(ph.get('nonsmooth'))} | {_cell(ph.get('lmi'))} | "
-              f"{_cell(ph.get('parameter line search'))} |")
+              f"{phase_text(ph.get('nonsmooth'))} | {phase_text(ph.get('lmi'))} | "
+              f"{phase_text(ph.get('parameter line search'))} |")
     print()
     for m in runs:
         print(f"{m}: {wall[m]:.1f} s wall, {cpu[m]:.1f} s CPU (whole co-design: search, polish, "

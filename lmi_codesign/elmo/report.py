@@ -19,6 +19,7 @@ from pathlib import Path
 
 
 from ..jsonvalues import json_default
+from .search import phase_text
 from .simulation import MISALIGNMENT_BUDGET_MM, POINTING_BUDGET_DEG
 from .strategies import PAPER_TABLE2
 from .summary import build_summary
@@ -430,17 +431,6 @@ def markdown_report(summary: dict, figs: dict) -> str:
     return "\n".join(L)
 
 
-def _phase_cell(t: dict | None) -> str:
-    if not t:
-        return "-"
-    txt = f"{t['calls']} calls, {t['improved']} improved"
-    if t["improved"]:
-        txt += f" (gamma -{fmt(t['gain'], 3)})"
-    if t.get("skipped"):
-        txt += f"; {t['skipped']} skipped: {t['skip_reason'].removeprefix('skipped: ')}"
-    return txt
-
-
 def _search_method(S: dict, summary: dict) -> list[str]:
     run = summary["run"]
     if run.get("method") == "nonsmooth":
@@ -458,8 +448,8 @@ def _search_method(S: dict, summary: dict) -> list[str]:
          "|---|---|---|---|"]
     for s, r in S.items():
         ph = r.get("search_phases") or {}
-        L.append(f"| {s} | {_phase_cell(ph.get('nonsmooth'))} | {_phase_cell(ph.get('lmi'))} "
-                 f"| {_phase_cell(ph.get('parameter line search'))} |")
+        L.append(f"| {s} | {phase_text(ph.get('nonsmooth'))} | {phase_text(ph.get('lmi'))} "
+                 f"| {phase_text(ph.get('parameter line search'))} |")
     L.append("")
     return L
 

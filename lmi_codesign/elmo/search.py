@@ -102,6 +102,11 @@ class _Problems:
         return max(g, 1.0) if math.isfinite(g) else 1.0
 
 
+#: A phase "improved" gamma when it lowered it by more than this (relative): below it is the
+#: rounding of one objective evaluated twice.
+IMPROVEMENT_RTOL = 1e-9
+
+
 def add_phases(total: dict[str, dict], phases) -> None:
     """Add one local run's phases (:attr:`LocalResult.phases`) to ``total``.
 
@@ -114,7 +119,8 @@ def add_phases(total: dict[str, dict], phases) -> None:
         t = total.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
         t["calls"] += 1
         t["iterations"] += int(its)
-        if math.isfinite(g_in) and math.isfinite(g_out) and g_out < g_in:
+        if math.isfinite(g_in) and math.isfinite(g_out) and \
+                g_out < g_in * (1.0 - IMPROVEMENT_RTOL):
             t["improved"] += 1
             t["gain"] += float(g_in - g_out)
         if name == "lmi" and str(status).startswith("skipped"):
@@ -134,6 +140,18 @@ def merge_phases(rows) -> dict[str, dict]:
                 o["skipped"] = o.get("skipped", 0) + t["skipped"]
                 o["skip_reason"] = t["skip_reason"]
     return out
+
+
+def phase_text(t: dict | None, fmt: Callable[[float], str] = lambda x: f"{x:.3g}") -> str:
+    """One phase's totals (:func:`add_phases`) in words: calls, improvements, skips."""
+    if not t:
+        return "-"
+    txt = f"{t['calls']} calls, {t['improved']} improved"
+    if t["improved"]:
+        txt += f" (gamma -{fmt(t['gain'])})"
+    if t.get("skipped"):
+        txt += f"; {t['skipped']} skipped: {t['skip_reason'].removeprefix('skipped: ')}"
+    return txt
 
 
 def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: SearchSpec,

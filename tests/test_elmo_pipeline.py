@@ -8,7 +8,6 @@ its proven interval, the limits below the designs, the voltages within their lim
 report's sections, and the exit status.
 """
 
-import argparse
 import json
 
 import pytest
@@ -25,14 +24,18 @@ pytestmark = pytest.mark.slow
 
 
 def _args(out, **kw):
-    base = dict(strategy=None, variant="tabulated", damping_model="assembled", starts=0,
-                seed=0, max_iter=150, modes=2, out=str(out), search_hz="30", xi=0.7,
-                target=1.05, pareto_masses=0, limit_masses="60,65,70", robust_range="60:70",
-                max_mass_target=None, robust_codesign="off",
-                torque=0.5, voltage_limit="400", torque_limit="none", tip_disturbance=False,
-                no_tip_template=False, executor="serial", workers=1, quick=True)
+    # the parser's own defaults (a new option is picked up), then the test's settings
+    from lmi_codesign.cli import build_parser
+
+    args = build_parser().parse_args(["elmo"])
+    base = dict(variant="tabulated", starts=0, modes=2, out=str(out), search_hz="30",
+                pareto_masses=0, robust_range="60:70", executor="serial", workers=1,
+                quick=True)
     base.update(kw)
-    return argparse.Namespace(**base)
+    for k, v in base.items():
+        assert hasattr(args, k), k
+        setattr(args, k, v)
+    return args
 
 
 @pytest.fixture(scope="module")

@@ -226,6 +226,7 @@ def test_verifier_process_loads_only_numpy_flint_and_verifier_modules(module):
     allowed = {"lmi_codesign", "lmi_codesign.errors", "lmi_codesign.strictread",
                "lmi_codesign.certify", "lmi_codesign.certify.exact",
                "lmi_codesign.certify.format", "lmi_codesign.certify.verify",
+               "lmi_codesign.certify.verify_data",
                "lmi_codesign.certify.verify_robust", "lmi_codesign.certify.robust_exact"}
     assert set(own) <= allowed, sorted(set(own) - allowed)
 

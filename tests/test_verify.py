@@ -278,7 +278,7 @@ def test_format_round_trips():
 
 # ------------------------------------------------------------------ independence
 ALLOWED = {"__future__", "time", "dataclasses", "pathlib", "typing", "numpy", "flint"}
-ALLOWED_LOCAL = {"exact", "format"}
+ALLOWED_LOCAL = {"exact", "format", "verify_data"}
 
 
 def test_verify_module_imports_only_allowed_modules():
@@ -296,6 +296,17 @@ def test_verify_module_imports_only_allowed_modules():
                     ast.dump(node)
     stdlib = {"__future__", "contextlib", "typing", "pathlib", "hashlib", "json", "math", "re",
               "numbers"}
+    # the plant/controller readers shared with the robust verifier: the same boundary
+    data_src = ast.parse((VERIFY_PY.parent / "verify_data.py").read_text())
+    for node in ast.walk(data_src):
+        if isinstance(node, ast.ImportFrom) and node.level:
+            assert node.level == 1 and node.module is None and \
+                {a.name for a in node.names} <= {"exact", "format"}, ast.dump(node)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            names = [node.module] if isinstance(node, ast.ImportFrom) else \
+                [a.name for a in node.names]
+            assert all(n.split(".")[0] in {"__future__", "typing", "numpy"} for n in names), \
+                names
     for dep in ("exact.py", "format.py", "../strictread.py"):
         src = ast.parse((VERIFY_PY.parent / dep).read_text())
         for node in ast.walk(src):

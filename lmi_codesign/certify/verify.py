@@ -47,11 +47,10 @@ from flint import arb, fmpq_mat
 
 from . import exact
 from . import format as fmt
+from .verify_data import PLANT_KEYS, Rejected, controller_data, plant_data, widened
 
 __all__ = ["VerificationReport", "verify_document", "verify_file"]
 
-_PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
-_PLANT_MEMBERS = _PLANT_KEYS + ("w", "u", "z", "y")
 _TOP = ("format", "claims", "plant", "controller", "closed_loop", "upper_bound", "lower_bound",
         "digest")
 _CLAIMS = ("certified", "stable", "gamma_lo", "gamma_hi", "peak_frequency", "gamma_lo_decimal",
@@ -89,74 +88,12 @@ class VerificationReport:
     time_s: float = 0.0
 
 
-class _Rejected(Exception):
-    pass
-
-
-def _get(d: Any, key: str, where: str) -> Any:
-    if not isinstance(d, dict) or key not in d:
-        raise fmt.UnreadableCertificate(f"{where}: missing field {key!r}")
-    return d[key]
-
-
-def _plant(doc: dict, where: str = "plant") -> dict[str, Any] | None:
-    p = _get(doc, "plant", "certificate" if where == "plant" else where.rsplit(".", 1)[0])
-    if p is None:
-        return None
-    fmt.members(p, where, _PLANT_MEMBERS, ("name",))
-    out: dict[str, Any] = {k: fmt.decode_matrix(p[k], f"{where}.{k}") for k in _PLANT_KEYS}
-    n = out["A"].shape[0]
-    nw, nu = out["B1"].shape[1], out["B2"].shape[1]
-    nz, ny = out["C1"].shape[0], out["C2"].shape[0]
-    want = {"A": (n, n), "B1": (n, nw), "B2": (n, nu), "C1": (nz, n), "C2": (ny, n),
-            "D11": (nz, nw), "D12": (nz, nu), "D21": (ny, nw), "D22": (ny, nu)}
-    for k, shape in want.items():
-        if out[k].shape != shape:
-            raise fmt.UnreadableCertificate(f"{where}.{k}: expected shape {shape}, found "
-                                            f"{out[k].shape}")
-    for k, count in (("w", nw), ("u", nu), ("z", nz), ("y", ny)):
-        out[k] = fmt.decode_names(p[k], count, f"{where}.{k}")
-    if "name" in p:
-        fmt.decode_label(p["name"], f"{where}.name")
-    return out
-
-
-def _controller(doc: dict) -> dict[str, Any] | None:
-    k = _get(doc, "controller", "certificate")
-    if k is None:
-        return None
-    fmt.members(k, "controller", ("a", "b", "c", "d", "inputs", "outputs"), ("name",))
-    out: dict[str, Any] = {x: fmt.decode_matrix(k[x], f"controller.{x}")
-                           for x in ("a", "b", "c", "d")}
-    nk, (nu, ny) = out["a"].shape[0], out["d"].shape
-    want = {"a": (nk, nk), "b": (nk, ny), "c": (nu, nk), "d": (nu, ny)}
-    for x, shape in want.items():
-        if out[x].shape != shape:
-            raise fmt.UnreadableCertificate(f"controller.{x}: expected shape {shape}, found "
-                                            f"{out[x].shape}")
-    out["inputs"] = fmt.decode_names(k["inputs"], ny, "controller.inputs")
-    out["outputs"] = fmt.decode_names(k["outputs"], nu, "controller.outputs")
-    if "name" in k:
-        fmt.decode_label(k["name"], "controller.name")
-    return out
-
-
 def _same_plant(mine: dict, theirs: Mapping[str, Any]) -> str | None:
-    for k in _PLANT_KEYS:
+    for k in PLANT_KEYS:
         a = np.asarray(theirs[k], dtype=float)
         if a.shape != mine[k].shape or not np.array_equal(a, mine[k]):
             return f"plant block {k} differs from the given plant"
     return None
-
-
-def _widened(k: Mapping[str, Any], plant: dict) -> tuple[np.ndarray, ...]:
-    try:
-        return exact.expand_controller(np.asarray(k["a"], float), np.asarray(k["b"], float),
-                                       np.asarray(k["c"], float), np.asarray(k["d"], float),
-                                       list(k["inputs"]), list(k["outputs"]), plant["y"],
-                                       plant["u"])
-    except ValueError as exc:
-        raise _Rejected(f"controller does not fit the plant: {exc}") from exc
 
 
 def _decode(doc: dict[str, Any]) -> dict[str, Any]:
@@ -223,7 +160,7 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
         raise fmt.UnreadableCertificate(f"metadata: expected a JSON object, found "
                                         f"{type(meta).__name__}")
     out["metadata"] = meta
-    out["plant"], out["controller"] = _plant(doc), _controller(doc)
+    out["plant"], out["controller"] = plant_data(doc), controller_data(doc)
     return out
 
 
@@ -316,39 +253,39 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
     try:
         # 2. the closed loop is the one of the plant and controller in the file
         if (mine_p is None) != (mine_k is None):
-            raise _Rejected("the file has a plant without a controller (or the reverse)")
+            raise Rejected("the file has a plant without a controller (or the reverse)")
         if mine_p is not None:
-            K = _widened(mine_k, mine_p)
+            K = widened(mine_k, mine_p)
             try:
                 derived = exact.closed_loop_exact(mine_p, K)
             except ZeroDivisionError as exc:
-                raise _Rejected("the plant/controller loop is not well posed") from exc
+                raise Rejected("the plant/controller loop is not well posed") from exc
             same = all(x == y for x, y in zip(derived, (A, B, C, D)))
             checks.append(("closed loop re-derived from plant and controller", same))
             if not same:
-                raise _Rejected("the stored closed loop is not the exact closed loop of the "
+                raise Rejected("the stored closed loop is not the exact closed loop of the "
                                 "stored plant and controller")
         if plant is not None or controller is not None:
             if mine_p is None:
-                raise _Rejected("the certificate has no plant/controller to compare with")
+                raise Rejected("the certificate has no plant/controller to compare with")
             if plant is not None:
                 diff = _same_plant(mine_p, plant)
                 checks.append(("plant equals the given plant", diff is None))
                 if diff:
-                    raise _Rejected(f"the certificate is about another plant: {diff}")
+                    raise Rejected(f"the certificate is about another plant: {diff}")
             if controller is not None:
-                theirs = _widened(controller, mine_p)
-                mine = _widened(mine_k, mine_p)
+                theirs = widened(controller, mine_p)
+                mine = widened(mine_k, mine_p)
                 same = all(a.shape == b.shape and np.array_equal(a, b)
                            for a, b in zip(theirs, mine))
                 checks.append(("controller equals the given controller", same))
                 if not same:
-                    raise _Rejected("the certificate is about another controller")
+                    raise Rejected("the certificate is about another controller")
         # 3. claims consistent, and every readable field the one the proven data give
         bad = _bound_fields(d, certified, stable)
         checks.append(("claims consistent with the proven data", not bad))
         if bad:
-            raise _Rejected("inconsistent claims: " + "; ".join(bad))
+            raise Rejected("inconsistent claims: " + "; ".join(bad))
         # 4. upper bound and stability
         terms = d["terms"]
         P: np.ndarray | fmpq_mat = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
@@ -356,7 +293,7 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
                      else P == P.transpose())
         if not symmetric:
             checks.append(("P symmetric", False))
-            raise _Rejected("P is not exactly symmetric")
+            raise Rejected("P is not exactly symmetric")
         pos = neg = False
         for bits in (prec, 2 * prec):
             pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits, congruence=d["G"])
@@ -365,15 +302,15 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
         checks.append(("P > 0", pos))
         checks.append(("bounded-real matrix < 0 at gamma_hi", pos and neg))
         if not pos:
-            raise _Rejected("P > 0 could not be proven: no proof of stability or of gamma_hi")
+            raise Rejected("P > 0 could not be proven: no proof of stability or of gamma_hi")
         if not neg:
-            raise _Rejected(f"the bounded-real inequality at gamma_hi = {hi!r} could not be "
+            raise Rejected(f"the bounded-real inequality at gamma_hi = {hi!r} could not be "
                             "proven: gamma_hi is not shown to bound the norm")
         # 5. lower bound
         if lo > 0:
             v, omega = d["v"], d["omega"]
             if not np.any(v):
-                raise _Rejected("gamma_lo > 0 needs a nonzero vector v")
+                raise Rejected("gamma_lo > 0 needs a nonzero vector v")
             below = False
             for bits in (prec, 2 * prec):
                 ball = exact.gain_lower_bound(A, B, C, D, omega, v, prec=bits)
@@ -383,11 +320,11 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
                     break
             checks.append(("gamma_lo <= ||G(j omega) v|| / ||v||", below))
             if not below:
-                raise _Rejected(f"gamma_lo = {lo!r} is not proven: ||G(j omega) v|| / ||v|| at "
+                raise Rejected(f"gamma_lo = {lo!r} is not proven: ||G(j omega) v|| / ||v|| at "
                                 f"omega = {omega!r} is not certainly >= gamma_lo")
         else:
             checks.append(("gamma_lo = 0 (trivial)", True))
-    except _Rejected as exc:
+    except Rejected as exc:
         return reject(str(exc))
     summary = (f"verified: closed loop stable and {lo!r} <= ||G||_inf <= {hi!r} "
                f"({n} states, {m} inputs, {p} outputs)")

@@ -43,7 +43,8 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import robust_exact as rx
-from .verify import VerificationReport, _controller, _plant, _Rejected, _widened
+from .verify import VerificationReport
+from .verify_data import Rejected, controller_data, plant_data, widened
 
 __all__ = ["ROBUST_FORMAT", "verify_robust_document", "verify_robust_file"]
 
@@ -155,7 +156,7 @@ def _channel(ch: Any, where: str, nk: int) -> dict[str, Any]:
     """One channel, decoded; ``nk``: the controller's order (the loop has plant + nk states)."""
     fmt.members(ch, where, _CHANNEL)
     out: dict[str, Any] = {"name": fmt.decode_label(ch["name"], f"{where}.name")}
-    plant = _plant(ch, f"{where}.plant")
+    plant = plant_data(ch, f"{where}.plant")
     if plant is None:
         raise fmt.UnreadableCertificate(f"{where}.plant: expected the plant's data")
     k = ch["parameter_channels"]
@@ -201,7 +202,7 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
                         "nominal": _f(par, "nominal", "parameter"),
                         "scale": _f(par, "scale", "parameter")}
     fmt.decode_label(doc["inequality"], "inequality")
-    out["controller"] = _controller(doc)
+    out["controller"] = controller_data(doc)
     if out["controller"] is None:
         raise fmt.UnreadableCertificate("controller: expected the controller's data")
     chans = doc["channels"]
@@ -270,7 +271,7 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
         if not (certified is True and stable is True and -1.0 <= d_lo <= d_hi <= 1.0
                 and 0.0 <= lo <= hi):
             checks.append(("claims consistent", False))
-            raise _Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r},"
+            raise Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r},"
                             f" delta in [{d_lo!r}, {d_hi!r}] (must lie in [-1, 1]), gamma_lo="
                             f"{lo!r}, gamma_hi={hi!r}")
         dscaled_only = all(p["method"] == "d-scaling" for ch in d["channels"]
@@ -278,15 +279,15 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
         if doc["inequality"] != fmt.ROBUST_INEQUALITY and not (
                 dscaled_only and doc["inequality"] == fmt.ROBUST_INEQUALITY_DSCALING):
             checks.append(("claims consistent", False))
-            raise _Rejected("the stated inequality is not the one that is proven")
+            raise Rejected("the stated inequality is not the one that is proven")
         checks.append(("claims consistent", True))
         piece_max, lower_max, n_pieces = 0.0, 0.0, 0
         for ch in d["channels"]:
             name, plant, k = ch["name"], ch["plant"], ch["k"]
             try:
-                M = exact.closed_loop_exact(plant, _widened(K, plant))
+                M = exact.closed_loop_exact(plant, widened(K, plant))
             except ZeroDivisionError as exc:
-                raise _Rejected(f"channel {name}: the plant/controller loop is not well "
+                raise Rejected(f"channel {name}: the plant/controller loop is not well "
                                 "posed") from exc
             checks.append((f"{name}: closed loop derived from plant and controller", True))
             ends = [(p["lo"], p["hi"]) for p in ch["pieces"]]
@@ -295,28 +296,28 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                       and all(ends[i][1] == ends[i + 1][0] for i in range(len(ends) - 1)))
             checks.append((f"{name}: pieces cover [{d_lo!r}, {d_hi!r}]", covers))
             if not covers:
-                raise _Rejected(f"channel {name}: the pieces {ends} do not cover the claimed "
+                raise Rejected(f"channel {name}: the pieces {ends} do not cover the claimed "
                                 f"interval [{d_lo!r}, {d_hi!r}] contiguously")
             chan_max = 0.0
             for i, p in enumerate(ch["pieces"]):
                 g = p["gamma"]
                 if p["method"] == "d-scaling":
                     if not (g > 0 and np.all(p["scaling"] > 0)):
-                        raise _Rejected(f"channel {name} piece {i}: gamma and the scalings "
+                        raise Rejected(f"channel {name} piece {i}: gamma and the scalings "
                                         "must be positive")
                 else:
                     poles, order, X, y = p["multiplier"]
                     if not (g > 0 and all(v > 0 for v in poles)):
-                        raise _Rejected(f"channel {name} piece {i}: gamma and the basis poles "
+                        raise Rejected(f"channel {name} piece {i}: gamma and the basis poles "
                                         "must be positive")
                     if not np.array_equal(X, X.T):
-                        raise _Rejected(f"channel {name} piece {i}: X is not exactly symmetric")
+                        raise Rejected(f"channel {name} piece {i}: X is not exactly symmetric")
                 terms = p["terms"]
                 P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
                 sym = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
                        else P == P.transpose())
                 if not sym:
-                    raise _Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
+                    raise Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
                 try:
                     if p["method"] == "d-scaling":
                         data = rx.scaled_system(M, k, p["lo"], p["hi"], list(p["scaling"]), g)
@@ -325,15 +326,15 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
                         pos, neg = _proves_multiplier(M, k, (p["lo"], p["hi"]), p["multiplier"],
                                                       g, P, prec, p["G"])
                 except ZeroDivisionError as exc:
-                    raise _Rejected(f"channel {name} piece {i}: loop not well posed at the "
+                    raise Rejected(f"channel {name} piece {i}: loop not well posed at the "
                                     "piece centre") from exc
                 except ValueError as exc:
-                    raise _Rejected(f"channel {name} piece {i}: {exc}") from exc
+                    raise Rejected(f"channel {name} piece {i}: {exc}") from exc
                 checks.append((f"{name}: piece {i} [{p['lo']!r}, {p['hi']!r}] "
                                f"gamma <= {g!r}", pos and neg))
                 if not (pos and neg):
                     why = "P > 0 not proven" if not pos else "inequality not proven"
-                    raise _Rejected(f"channel {name} piece {i}: the robust bounded-real "
+                    raise Rejected(f"channel {name} piece {i}: the robust bounded-real "
                                     f"inequality is not proven ({why})")
                 chan_max = max(chan_max, g)
                 n_pieces += 1
@@ -341,22 +342,22 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
             for i, s in enumerate(ch["samples"]):
                 dl, g_s, omega, v = s["delta"], s["gamma"], s["omega"], s["v"]
                 if not d_lo <= dl <= d_hi:
-                    raise _Rejected(f"channel {name}: lower-bound sample delta = {dl!r} is "
+                    raise Rejected(f"channel {name}: lower-bound sample delta = {dl!r} is "
                                     "outside the interval")
                 if not np.any(v) or omega < 0:
-                    raise _Rejected(f"channel {name}: lower-bound sample {i} needs a nonzero v "
+                    raise Rejected(f"channel {name}: lower-bound sample {i} needs a nonzero v "
                                     "and omega >= 0")
                 ball = exact.gain_lower_bound(*rx.closed_at(M, k, dl), omega, v, prec=prec)
                 with exact.working_precision(prec):
                     below = bool(arb(exact.to_fmpq(g_s)) <= ball)
                 checks.append((f"{name}: ||T({dl!r})|| >= {g_s!r}", below))
                 if not below:
-                    raise _Rejected(f"channel {name}: lower bound {g_s!r} at delta = {dl!r} is "
+                    raise Rejected(f"channel {name}: lower bound {g_s!r} at delta = {dl!r} is "
                                     "not proven")
                 chan_lower = max(chan_lower, g_s)
             if ch["gamma_hi"] != chan_max or ch["gamma_lo"] != chan_lower:
                 checks.append((f"{name}: channel bounds = proven bounds", False))
-                raise _Rejected(f"channel {name}: stated gamma_hi = {ch['gamma_hi']!r} and "
+                raise Rejected(f"channel {name}: stated gamma_hi = {ch['gamma_hi']!r} and "
                                 f"gamma_lo = {ch['gamma_lo']!r} are not its proven "
                                 f"{chan_max!r} (largest piece) and {chan_lower!r} (largest "
                                 "sample)")
@@ -364,8 +365,8 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
         bad = _claims_agree(d, piece_max, lower_max)
         checks.append(("claimed bounds = proven bounds", not bad))
         if bad:
-            raise _Rejected("inconsistent claims: " + "; ".join(bad))
-    except _Rejected as exc:
+            raise Rejected("inconsistent claims: " + "; ".join(bad))
+    except Rejected as exc:
         return reject(str(exc))
     par = d["parameter"]
     v_lo, v_hi = par["nominal"] + par["scale"] * d_lo, par["nominal"] + par["scale"] * d_hi

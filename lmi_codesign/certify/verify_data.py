@@ -1,0 +1,86 @@
+"""Reading the plant and controller members shared by the certificate verifiers.
+
+:mod:`.verify` (closed-loop certificates) and :mod:`.verify_robust` (robust certificates) read
+the same ``plant`` and ``controller`` members; both use these functions, which depend only on
+numpy, python-flint (through :mod:`.exact`) and the strict reader of :mod:`.format` -- the same
+trust boundary as the verifiers themselves. (:mod:`.verify_limits` reads a plant of another
+shape and keeps its own reader.)
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import exact
+from . import format as fmt
+
+__all__ = ["Rejected", "get_field", "plant_data", "controller_data", "widened", "PLANT_KEYS",
+           "PLANT_MEMBERS"]
+
+#: The matrices of a plant member, and all its members.
+PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
+PLANT_MEMBERS = PLANT_KEYS + ("w", "u", "z", "y")
+
+
+class Rejected(Exception):
+    """A certificate that was read but whose claims do not hold (the verifiers' verdict)."""
+
+
+def get_field(d: Any, key: str, where: str) -> Any:
+    if not isinstance(d, dict) or key not in d:
+        raise fmt.UnreadableCertificate(f"{where}: missing field {key!r}")
+    return d[key]
+
+
+def plant_data(doc: dict, where: str = "plant") -> dict[str, Any] | None:
+    p = get_field(doc, "plant", "certificate" if where == "plant" else where.rsplit(".", 1)[0])
+    if p is None:
+        return None
+    fmt.members(p, where, PLANT_MEMBERS, ("name",))
+    out: dict[str, Any] = {k: fmt.decode_matrix(p[k], f"{where}.{k}") for k in PLANT_KEYS}
+    n = out["A"].shape[0]
+    nw, nu = out["B1"].shape[1], out["B2"].shape[1]
+    nz, ny = out["C1"].shape[0], out["C2"].shape[0]
+    want = {"A": (n, n), "B1": (n, nw), "B2": (n, nu), "C1": (nz, n), "C2": (ny, n),
+            "D11": (nz, nw), "D12": (nz, nu), "D21": (ny, nw), "D22": (ny, nu)}
+    for k, shape in want.items():
+        if out[k].shape != shape:
+            raise fmt.UnreadableCertificate(f"{where}.{k}: expected shape {shape}, found "
+                                            f"{out[k].shape}")
+    for k, count in (("w", nw), ("u", nu), ("z", nz), ("y", ny)):
+        out[k] = fmt.decode_names(p[k], count, f"{where}.{k}")
+    if "name" in p:
+        fmt.decode_label(p["name"], f"{where}.name")
+    return out
+
+
+def controller_data(doc: dict) -> dict[str, Any] | None:
+    k = get_field(doc, "controller", "certificate")
+    if k is None:
+        return None
+    fmt.members(k, "controller", ("a", "b", "c", "d", "inputs", "outputs"), ("name",))
+    out: dict[str, Any] = {x: fmt.decode_matrix(k[x], f"controller.{x}")
+                           for x in ("a", "b", "c", "d")}
+    nk, (nu, ny) = out["a"].shape[0], out["d"].shape
+    want = {"a": (nk, nk), "b": (nk, ny), "c": (nu, nk), "d": (nu, ny)}
+    for x, shape in want.items():
+        if out[x].shape != shape:
+            raise fmt.UnreadableCertificate(f"controller.{x}: expected shape {shape}, found "
+                                            f"{out[x].shape}")
+    out["inputs"] = fmt.decode_names(k["inputs"], ny, "controller.inputs")
+    out["outputs"] = fmt.decode_names(k["outputs"], nu, "controller.outputs")
+    if "name" in k:
+        fmt.decode_label(k["name"], "controller.name")
+    return out
+
+
+def widened(k: Mapping[str, Any], plant: dict) -> tuple[np.ndarray, ...]:
+    try:
+        return exact.expand_controller(np.asarray(k["a"], float), np.asarray(k["b"], float),
+                                       np.asarray(k["c"], float), np.asarray(k["d"], float),
+                                       list(k["inputs"]), list(k["outputs"]), plant["y"],
+                                       plant["u"])
+    except ValueError as exc:
+        raise Rejected(f"controller does not fit the plant: {exc}") from exc

@@ -442,8 +442,8 @@ def _search_method(S: dict, summary: dict) -> list[str]:
          f"{run.get('lmi_steps')} steps per phase, stopped after {run.get('lmi_probe')} "
          "unproductive ones) with the nonsmooth optimizer. LMI phases whose step LMI has more "
          f"than {run.get('max_lmi_unknowns')} unknowns are skipped before any work (a size "
-         "rule, so the same on every machine). Which phase lowered the search gamma, summed "
-         "over the starts:", "",
+         "rule, so the same on every machine). Which phase lowered the search gamma (over all "
+         "the starts; the percentage is the largest decrease one call made):", "",
          "| Strategy | nonsmooth phases | LMI phases | parameter line search |",
          "|---|---|---|---|"]
     for s, r in S.items():

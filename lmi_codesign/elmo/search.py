@@ -111,7 +111,8 @@ def add_phases(total: dict[str, dict], phases) -> None:
     """Add one local run's phases (:attr:`LocalResult.phases`) to ``total``.
 
     Per phase name: ``calls``, ``improved`` (calls that lowered gamma), ``gain`` (the summed
-    decrease of the search gamma), ``iterations``; for the LMI phase also ``skipped`` (calls
+    decrease of the search gamma), ``max_rel_gain`` (the largest relative decrease of one call,
+    when one improved), ``iterations``; for the LMI phase also ``skipped`` (calls
     skipped before any work, e.g. the step LMI above ``max_lmi_unknowns``) and the last
     skip reason.
     """
@@ -123,6 +124,7 @@ def add_phases(total: dict[str, dict], phases) -> None:
                 g_out < g_in * (1.0 - IMPROVEMENT_RTOL):
             t["improved"] += 1
             t["gain"] += float(g_in - g_out)
+            t["max_rel_gain"] = max(t.get("max_rel_gain", 0.0), float(1.0 - g_out / g_in))
         if name == "lmi" and str(status).startswith("skipped"):
             t["skipped"] = t.get("skipped", 0) + 1
             t["skip_reason"] = str(status)
@@ -136,19 +138,21 @@ def merge_phases(rows) -> dict[str, dict]:
             o = out.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
             for k in ("calls", "improved", "gain", "iterations"):
                 o[k] += t[k]
+            if "max_rel_gain" in t:
+                o["max_rel_gain"] = max(o.get("max_rel_gain", 0.0), t["max_rel_gain"])
             if "skipped" in t:
                 o["skipped"] = o.get("skipped", 0) + t["skipped"]
                 o["skip_reason"] = t["skip_reason"]
     return out
 
 
-def phase_text(t: dict | None, fmt: Callable[[float], str] = lambda x: f"{x:.3g}") -> str:
+def phase_text(t: dict | None) -> str:
     """One phase's totals (:func:`add_phases`) in words: calls, improvements, skips."""
     if not t:
         return "-"
     txt = f"{t['calls']} calls, {t['improved']} improved"
-    if t["improved"]:
-        txt += f" (gamma -{fmt(t['gain'])})"
+    if t["improved"] and "max_rel_gain" in t:
+        txt += f" (by up to {100.0 * t['max_rel_gain']:.3g} %)"
     if t.get("skipped"):
         txt += f"; {t['skipped']} skipped: {t['skip_reason'].removeprefix('skipped: ')}"
     return txt

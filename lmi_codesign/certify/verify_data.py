@@ -1,10 +1,10 @@
 """Reading the plant and controller members shared by the certificate verifiers.
 
-:mod:`.verify` (closed-loop certificates) and :mod:`.verify_robust` (robust certificates) read
-the same ``plant`` and ``controller`` members; both use these functions, which depend only on
-numpy, python-flint (through :mod:`.exact`) and the strict reader of :mod:`.format` -- the same
-trust boundary as the verifiers themselves. (:mod:`.verify_limits` reads a plant of another
-shape and keeps its own reader.)
+:mod:`.verify` (closed-loop certificates), :mod:`.verify_robust` (robust certificates) and
+:mod:`.verify_limits` (limit certificates, plant only) read the same ``plant`` and
+``controller`` members; they use these functions, which depend only on numpy, python-flint
+(through :mod:`.exact`) and the strict reader of :mod:`.format` -- the same trust boundary as
+the verifiers themselves.
 """
 
 from __future__ import annotations

@@ -37,13 +37,13 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
+from .verify_data import plant_data
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
            "assumption_text", "METHODS"]
 
 #: Methods a limit certificate may name.
 METHODS = ("parrott", "dual", "feedthrough", "dc-floor")
-_PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
 
 
 @dataclass(frozen=True)
@@ -119,21 +119,11 @@ def _get(d: Any, key: str, where: str) -> Any:
 
 
 def _plant(doc: dict) -> dict[str, Any]:
-    p = _get(doc, "plant", "certificate")
-    out: dict[str, Any] = {k: fmt.decode_matrix(_get(p, k, "plant"), f"plant.{k}")
-                           for k in _PLANT_KEYS}
-    n = out["A"].shape[0]
-    nw, nu = out["B1"].shape[1], out["B2"].shape[1]
-    nz, ny = out["C1"].shape[0], out["C2"].shape[0]
-    want = {"A": (n, n), "B1": (n, nw), "B2": (n, nu), "C1": (nz, n), "C2": (ny, n),
-            "D11": (nz, nw), "D12": (nz, nu), "D21": (ny, nw), "D22": (ny, nu)}
-    for k, shape in want.items():
-        if out[k].shape != shape:
-            raise fmt.UnreadableCertificate(f"plant.{k}: expected shape {shape}, found "
-                                            f"{out[k].shape}")
-    for k, count in (("w", nw), ("u", nu), ("z", nz), ("y", ny)):
-        out[k] = fmt.decode_names(_get(p, k, "plant"), count, f"plant.{k}")
-    return out
+    p = plant_data(doc)
+    if p is None:
+        raise fmt.UnreadableCertificate("plant: a limit certificate must hold its plant, found "
+                                        "null")
+    return p
 
 
 def _indices(v: Any, size: int, where: str) -> tuple[int, ...]:

@@ -184,11 +184,15 @@ def plot_pareto(fronts: Mapping[str, object], path: Path, summary: Mapping) -> l
         c = _COLORS.get(s)
         m = [p.mass for p in f.points]
         g = [p.gamma_hi if p.gamma_hi is not None else np.nan for p in f.points]
-        ax.plot(m, g, "o" + _STYLES[k % 4], color=c, label=f"{s}: certified design")
+        # earlier strategies thicker: a nested design that coincides with its parent (III
+        # on I's curve) leaves the parent visible around it
+        ax.plot(m, g, "o" + _STYLES[k % 4], color=c, lw=3.2 - 0.6 * k, ms=7 - k,
+                label=f"{s}: certified design")
         rb = S.get(s, {}).get("robust")
         if rb and rb["certified"]:
-            ax.fill_between(rb["range_kg"], [rb["gamma_lo"]] * 2, [rb["gamma_hi"]] * 2,
-                            color=c, alpha=0.15, label=f"{s}: robust band (one controller)")
+            lo, hi = rb["range_kg"]
+            ax.hlines(rb["gamma_hi"], lo, hi, colors=c, linestyles="-.", lw=1.0, alpha=0.7,
+                      label=f"{s}: robust bound, every Mt in [{lo:g}, {hi:g}] (proven)")
         paper = PAPER_TABLE2[s]
         ax.plot([paper[1]], [paper[0]], "x", color=c, ms=8,
                 label=f"{s}: paper ({paper[0]}, {paper[1]} kg)")
@@ -198,7 +202,8 @@ def plot_pareto(fronts: Mapping[str, object], path: Path, summary: Mapping) -> l
     ax.set_ylabel("gamma_performance")
     ax.set_title("Certified performance vs payload mass")
     ax.grid(True, lw=0.3)
-    ax.legend(fontsize=6, ncol=2, loc="upper left")
+    # below the axes: inside, it covered the curves of I and III
+    ax.legend(fontsize=6, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     names = _save(fig, path)
     plt.close(fig)
     return names

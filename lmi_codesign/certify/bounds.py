@@ -32,7 +32,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -279,10 +279,9 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
     gamma_hat = float(est.value)
     gamma_lo = _lower_bound(data, w_peak, v, opts.prec)
     if _zero_output(data):
-        got = _zero_gain(data, approx, opts)
+        got = _zero_gain(data, approx, opts, w_peak, v, t0)
         if got is not None:
-            return replace(got, time_s=time.perf_counter() - t0, peak_frequency=w_peak,
-                           lower_vector=v)
+            return got
     # the proven lower bound is a better estimate of the peak than a float norm below it (a
     # lightly damped peak's sigma_max is evaluated to a few 1e-6 only): inflate from it
     gamma_hat = max(gamma_hat, gamma_lo)
@@ -457,7 +456,8 @@ def _zero_output(data) -> bool:
         all(D[i, j] == 0 for i in range(D.nrows()) for j in range(D.ncols()))
 
 
-def _zero_gain(data, approx: System, opts: CertifyOptions) -> GammaBound | None:
+def _zero_gain(data, approx: System, opts: CertifyOptions, w_peak: float, v: np.ndarray,
+               t0: float) -> GammaBound | None:
     """Certify a stable system with ``C = 0, D = 0`` at the level ``2^-40`` (:func:`fallback_scale`).
 
     Its norm is 0, and the bounded-real inequality is homogeneous there: with ``C = 0, D = 0``
@@ -467,13 +467,15 @@ def _zero_gain(data, approx: System, opts: CertifyOptions) -> GammaBound | None:
     scaling of the float ``X``), and the exact test decides. The Riccati route at such a level
     works with solutions of size ``g^2`` and fails on poorly conditioned loops (an ELMO voltage
     channel whose piezo gains are exactly zero, found on the embedded design of a nested
-    strategy). Returns None when the test fails.
+    strategy). ``approx`` is already known stable (floating point); ``w_peak`` and ``v`` are
+    the norm estimate's witness, reported with the zero lower bound. Returns None when the test
+    fails.
     """
     from scipy.linalg import solve_continuous_lyapunov
 
     A, B = approx.A, approx.B
     n = A.shape[0]
-    if n == 0 or not np.all(np.isfinite(A)) or np.max(np.linalg.eigvals(A).real) >= 0:
+    if n == 0 or not np.all(np.isfinite(A)):
         return None
     g = fallback_scale(approx)
     try:
@@ -489,10 +491,11 @@ def _zero_gain(data, approx: System, opts: CertifyOptions) -> GammaBound | None:
     for prec in (opts.prec, 2 * opts.prec):
         pos, neg = exact.brl_holds(*data, P, g, prec=prec)
         if pos and neg:
-            return GammaBound(True, True, 0.0, g, math.inf, "lyapunov", 0.0,
+            return GammaBound(True, True, 0.0, g, w_peak, "lyapunov",
+                              time.perf_counter() - t0,
                               "certified; C = 0 and D = 0 exactly (the norm is 0), a "
                               "Lyapunov P scaled to the level",
-                              P_terms=(P,), gamma_hat=0.0, lower_vector=None,
+                              P_terms=(P,), gamma_hat=0.0, lower_vector=v,
                               inflation=None, stability_proof="bounded-real inequality",
                               attempts=1, prec=prec, exact_system=data)
         if not pos:

@@ -107,6 +107,19 @@ class _Problems:
 IMPROVEMENT_RTOL = 1e-9
 
 
+def _merge_totals(total: dict[str, dict], name: str, t: dict) -> None:
+    """Add the totals ``t`` of phase ``name`` to ``total`` (sums; the largest relative gain;
+    the skips and the last skip reason when there are any)."""
+    o = total.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
+    for k in ("calls", "improved", "gain", "iterations"):
+        o[k] += t[k]
+    if "max_rel_gain" in t:
+        o["max_rel_gain"] = max(o.get("max_rel_gain", 0.0), t["max_rel_gain"])
+    if t.get("skipped"):
+        o["skipped"] = o.get("skipped", 0) + t["skipped"]
+        o["skip_reason"] = t["skip_reason"]
+
+
 def add_phases(total: dict[str, dict], phases) -> None:
     """Add one local run's phases (:attr:`LocalResult.phases`) to ``total``.
 
@@ -117,17 +130,14 @@ def add_phases(total: dict[str, dict], phases) -> None:
     skip reason.
     """
     for name, g_in, g_out, its, status in phases:
-        t = total.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
-        t["calls"] += 1
-        t["iterations"] += int(its)
+        one = {"calls": 1, "improved": 0, "gain": 0.0, "iterations": int(its)}
         if math.isfinite(g_in) and math.isfinite(g_out) and \
                 g_out < g_in * (1.0 - IMPROVEMENT_RTOL):
-            t["improved"] += 1
-            t["gain"] += float(g_in - g_out)
-            t["max_rel_gain"] = max(t.get("max_rel_gain", 0.0), float(1.0 - g_out / g_in))
+            one.update(improved=1, gain=float(g_in - g_out),
+                       max_rel_gain=float(1.0 - g_out / g_in))
         if name == "lmi" and str(status).startswith("skipped"):
-            t["skipped"] = t.get("skipped", 0) + 1
-            t["skip_reason"] = str(status)
+            one.update(skipped=1, skip_reason=str(status))
+        _merge_totals(total, name, one)
 
 
 def merge_phases(rows) -> dict[str, dict]:
@@ -135,14 +145,7 @@ def merge_phases(rows) -> dict[str, dict]:
     out: dict[str, dict] = {}
     for row in rows:
         for name, t in (row.get("phases") or {}).items():
-            o = out.setdefault(name, {"calls": 0, "improved": 0, "gain": 0.0, "iterations": 0})
-            for k in ("calls", "improved", "gain", "iterations"):
-                o[k] += t[k]
-            if "max_rel_gain" in t:
-                o["max_rel_gain"] = max(o.get("max_rel_gain", 0.0), t["max_rel_gain"])
-            if "skipped" in t:
-                o["skipped"] = o.get("skipped", 0) + t["skipped"]
-                o["skip_reason"] = t["skip_reason"]
+            _merge_totals(out, name, t)
     return out
 
 

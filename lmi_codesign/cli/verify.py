@@ -65,10 +65,16 @@ def run(args: argparse.Namespace) -> int:
     except UnreadableCertificate as exc:
         print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
         return 2
+    return _answer(args, report, {"gamma_lo": report.gamma_lo, "gamma_hi": report.gamma_hi,
+                                  "stable": report.stable})
+
+
+def _answer(args: argparse.Namespace, report, fields: dict) -> int:
+    """Print a verifier's verdict (JSON with ``fields`` after verdict and reason, or the reason)
+    and return the exit status: 0 verified, 1 rejected."""
     if args.json:
-        print(json.dumps({"verified": report.verified, "reason": report.reason,
-                          "gamma_lo": report.gamma_lo, "gamma_hi": report.gamma_hi,
-                          "stable": report.stable, "time_s": report.time_s,
+        print(json.dumps({"verified": report.verified, "reason": report.reason, **fields,
+                          "time_s": report.time_s,
                           "checks": [[name, ok] for name, ok in report.checks]}))
     if report.verified:
         if not args.json:
@@ -82,6 +88,7 @@ def _limit(args: argparse.Namespace) -> int:
     """Verify a ``lmi_codesign.limit-certificate/1`` file (strict reading, own verifier)."""
     from ..certify.format import UnreadableCertificate
     from ..certify.verify_limits import verify_limit_file
+    from ..jsonvalues import json_number
 
     if args.plant:
         print("lmi-codesign verify: bad input: --plant/--controller apply to controller "
@@ -92,17 +99,6 @@ def _limit(args: argparse.Namespace) -> int:
     except UnreadableCertificate as exc:
         print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
         return 2
-    if args.json:
-        print(json.dumps({"verified": report.verified, "reason": report.reason,
-                          "gamma_lo_any_controller": report.gamma_lo,
-                          "frequency": (None if report.frequency is None else
-                                        "inf" if report.frequency == float("inf")
-                                        else report.frequency),
-                          "method": report.method, "time_s": report.time_s,
-                          "checks": [[name, ok] for name, ok in report.checks]}))
-    if report.verified:
-        if not args.json:
-            print(report.reason)
-        return 0
-    print(f"lmi-codesign verify: rejected: {report.reason}", file=sys.stderr)
-    return 1
+    return _answer(args, report, {"gamma_lo_any_controller": report.gamma_lo,
+                                  "frequency": json_number(report.frequency),
+                                  "method": report.method})

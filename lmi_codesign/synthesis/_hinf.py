@@ -41,6 +41,9 @@ import scipy.linalg as sla
 from scipy.linalg import lapack
 
 from ..norms import D_MARGIN
+from ..tolerances import TINY
+from .tolerances import (CROSSING_RTOL, CROSSING_SCALE_SHARE, GRID_RANGE_NO_POLES, HINF_RTOL,
+                         LOCAL_GRID_FLOOR, POLISH_GAIN_TOL, POLISH_XTOL, SIGMA_GAP)
 
 __all__ = ["FastNorm", "hinf_fast", "ResponseEvaluator", "make_evaluator", "sigma_derivatives",
            "COND_MAX"]
@@ -118,7 +121,7 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
     lpp = 2.0 * float(np.vdot(Gv, G2 @ v).real) + 2.0 * float(np.vdot(G1v, G1v).real)
     den = l1 - lam[:-1]
     if den.size:
-        if np.any(den <= 1e-12 * l1):
+        if np.any(den <= SIGMA_GAP * l1):
             return s1, lp / (2.0 * s1), -np.inf, Gv / s1, v
         c = W[:, :-1].conj().T @ (G1.conj().T @ Gv + Gh @ G1v)
         lpp += 2.0 * float(np.sum((c.real ** 2 + c.imag ** 2) / den))
@@ -200,7 +203,7 @@ class ResponseEvaluator:
         return self.C @ X + self.D
 
     # ---------------------------------------------------------------- peaks
-    def polish(self, w0: float, s0: float, xtol: float = 1e-10, max_iter: int = 25,
+    def polish(self, w0: float, s0: float, xtol: float = POLISH_XTOL, max_iter: int = 25,
                vectors: bool = False):
         """Local maximization of ``sigma_max(G(j w))`` from ``w0 > 0`` (value ``s0``).
 
@@ -222,7 +225,7 @@ class ResponseEvaluator:
                 break
             if d2 < 0 and np.isfinite(d2):
                 step = -d1 / d2
-                if 0.5 * d1 * step <= 1e-15 * s:
+                if 0.5 * d1 * step <= POLISH_GAIN_TOL * s:
                     break
             else:
                 step = np.sign(d1) * 1e-2 * w
@@ -255,7 +258,7 @@ class ResponseEvaluator:
             if not hi > lo:
                 continue
             grids.append(np.geomspace(lo, hi, grid) if lo > 0 else np.concatenate(
-                [[0.0], np.geomspace(hi * 1e-5, hi, grid - 1)]))
+                [[0.0], np.geomspace(hi * LOCAL_GRID_FLOOR, hi, grid - 1)]))
         if not grids:
             return []
         s_all = self.smax(np.concatenate(grids))
@@ -280,7 +283,7 @@ class ResponseEvaluator:
             return []
         mag = np.abs(self.lam)
         pos = mag[mag > 0]
-        lo, hi = (0.1 * pos.min(), 10.0 * pos.max()) if pos.size else (1e-3, 1e3)
+        lo, hi = (0.1 * pos.min(), 10.0 * pos.max()) if pos.size else GRID_RANGE_NO_POLES
         ws = np.unique(np.concatenate([[0.0], np.geomspace(lo, hi, points),
                                        _start_frequencies(self.lam)]))
         s = self.smax(ws)
@@ -293,7 +296,7 @@ class ResponseEvaluator:
         return out
 
     # ---------------------------------------------------------------- Hamiltonian
-    def crossings(self, gamma: float, rel: float = 1e-7) -> np.ndarray:
+    def crossings(self, gamma: float, rel: float = CROSSING_RTOL) -> np.ndarray:
         """Frequencies ``w >= 0`` where a singular value of ``G(j w)`` crosses ``gamma``
         (imaginary eigenvalues of the Hamiltonian, ``gamma > sigma_max(D)``), accepted
         generously: a false candidate costs one evaluation, a missed one an underestimate
@@ -323,8 +326,9 @@ class ResponseEvaluator:
         aev = np.abs(ev)
         scale = max(1.0, float(aev.max()))
         hnorm = max(scale, float(np.abs(H).max()))
-        rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(aev, 1e-300))
-        mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(aev, 1e-3 * scale), rounding)
+        rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(aev, TINY))
+        mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(aev, CROSSING_SCALE_SHARE * scale),
+                                             rounding)
         w = np.abs(ev[mask].imag)
         return np.unique(np.round(w, 14)) if w.size else w
 
@@ -389,7 +393,7 @@ def make_evaluator(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray
 
 
 def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
-              rtol: float = 1e-9, warm: Sequence[float] = (), max_iter: int = 60,
+              rtol: float = HINF_RTOL, warm: Sequence[float] = (), max_iter: int = 60,
               polish: bool = True) -> FastNorm:
     """H-infinity norm of ``(A, B, C, D)`` with warm-start frequencies ``warm`` (module
     docstring); ``polish`` refines the peak frequency by the Newton iteration (accurate peak

@@ -28,12 +28,11 @@ from typing import Callable
 import numpy as np
 
 from ._qp import direction
+from .tolerances import MU_MAX, MU_MIN, NEWTON_ACTIVE_SHARE
 
 __all__ = ["newton_descent", "modified_inverse"]
 
 
-#: Range of the relative Levenberg-Marquardt damping of the model Hessian.
-MU_MIN, MU_MAX = 1e-10, 1e4
 #: Consecutive full steps after which the line search may extrapolate.
 EXTRAPOLATE_AFTER = 5
 
@@ -97,7 +96,7 @@ def newton_descent(value: Callable[[np.ndarray], float],
         hess: dict[int, np.ndarray] = {}
         for _ in range(rounds):
             top = float(lam.max())
-            act = [i for i, li in enumerate(lam) if li > 1e-3 * top]
+            act = [i for i, li in enumerate(lam) if li > NEWTON_ACTIVE_SHARE * top]
             new = [i for i in act if i not in hess]
             if not new:
                 break

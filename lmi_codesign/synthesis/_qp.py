@@ -23,6 +23,9 @@ import logging
 
 import numpy as np
 import scipy.sparse as sp
+from ..tolerances import TINY
+from .tolerances import (BOX_SLACK, CLARABEL_TOL_MIN, QP_EIG_FLOOR, QP_INFEASIBILITY_TOL,
+                         SIMPLEX_REG, SIMPLEX_TOL)
 
 __all__ = ["solve_qp", "simplex_qp", "direction", "bounded_step"]
 
@@ -38,7 +41,7 @@ def solve_qp(P, q, A, lo, hi, eps, duals=False):
     active upper bound).
     """
     lam, V = np.linalg.eigh(0.5 * (P + P.T))     # rounding can make G^T H G indefinite
-    lam = np.maximum(lam, 1e-12 * max(float(lam.max()), 1e-300))
+    lam = np.maximum(lam, QP_EIG_FLOOR * max(float(lam.max()), TINY))
     P = (V * lam) @ V.T
     sol = _osqp(P, q, A, lo, hi, eps)
     if sol is None:
@@ -55,7 +58,7 @@ def _osqp(P, q, A, lo, hi, eps):
         m = osqp.OSQP()
         m.setup(P=sp.csc_matrix(np.triu(P)), q=q, A=sp.csc_matrix(A), l=lo, u=hi,
                 verbose=False, eps_abs=eps, eps_rel=eps, polishing=True, max_iter=4000,
-                eps_prim_inf=1e-14, eps_dual_inf=1e-14)
+                eps_prim_inf=QP_INFEASIBILITY_TOL, eps_dual_inf=QP_INFEASIBILITY_TOL)
         res = m.solve(raise_error=False)
     except (ValueError, RuntimeError, osqp.OSQPException) as exc:   # setup/factorization
         log.debug("OSQP failed (%s)", exc)
@@ -76,7 +79,7 @@ def _clarabel(P, q, A, lo, hi, eps):
     b = np.concatenate([hi[up], -lo[dn]])
     st = clarabel.DefaultSettings()
     st.verbose = False
-    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = max(eps, 1e-10)
+    st.tol_gap_abs = st.tol_gap_rel = st.tol_feas = max(eps, CLARABEL_TOL_MIN)
     st.max_threads = 1
     try:
         solver = clarabel.DefaultSolver(sp.csc_matrix(np.triu(P)), np.asarray(q, float),
@@ -105,7 +108,7 @@ def simplex_qp(Q: np.ndarray, q: np.ndarray, max_iter: int | None = None
     Primal active-set method from the best vertex: the equality-constrained subproblem on the
     free set (a small KKT solve), a step to the first blocking bound when its solution leaves
     the simplex, otherwise the free set grows by the index with the most negative multiplier.
-    ``Q`` is regularized by ``1e-12 * max(diag Q)`` (the gradients may be dependent). Returns
+    ``Q`` is regularized by ``SIMPLEX_REG * max(diag Q)`` (the gradients may be dependent). Returns
     None when the iteration cap (``4 m + 10``) is reached or a KKT system is singular, so that
     the caller falls back to a general solver.
     """
@@ -113,13 +116,13 @@ def simplex_qp(Q: np.ndarray, q: np.ndarray, max_iter: int | None = None
     if m == 1:
         return np.ones(1)
     Q = 0.5 * (Q + Q.T)
-    scale = max(float(np.max(np.abs(np.diag(Q)))), 1e-300)
-    Q = Q + 1e-12 * scale * np.eye(m)
+    scale = max(float(np.max(np.abs(np.diag(Q)))), TINY)
+    Q = Q + SIMPLEX_REG * scale * np.eye(m)
     lam = np.zeros(m)
     k = int(np.argmin(0.5 * np.diag(Q) + q))
     lam[k] = 1.0
     free = [k]
-    tol = 1e-12 * max(scale, float(np.max(np.abs(q))), 1e-300)
+    tol = SIMPLEX_TOL * max(scale, float(np.max(np.abs(q))), TINY)
     for _ in range(max_iter or 4 * m + 10):
         F = np.array(free)
         nf = F.size
@@ -185,7 +188,7 @@ def direction(x, f, bundle, H, lb, ub, eps) -> tuple[np.ndarray, float, np.ndarr
             lam /= lam.sum()
     d = -H @ (G @ lam)
     lo, hi = lb - x, ub - x
-    if np.any(d < lo - 1e-15) or np.any(d > hi + 1e-15):
+    if np.any(d < lo - BOX_SLACK) or np.any(d > hi + BOX_SLACK):
         try:
             B = np.linalg.inv(H)
         except np.linalg.LinAlgError:
@@ -208,7 +211,7 @@ def bounded_step(G, c, B, lo, hi, eps) -> tuple[np.ndarray, np.ndarray] | None:
     width = np.maximum(np.abs(lo), np.abs(hi))
     fin = np.isfinite(width) & (width > 0)
     Dd = np.where(fin, width, 1.0)
-    gs = max(1e-300, float(np.max(np.linalg.norm(G, axis=0))))
+    gs = max(TINY, float(np.max(np.linalg.norm(G, axis=0))))
     Ge = (G * Dd[:, None]) / gs
     ce = c / gs
     Be = (Dd[:, None] * B * Dd[None, :]) / gs

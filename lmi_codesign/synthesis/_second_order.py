@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
+from .tolerances import HESSIAN_SIGMA_GAP
 
 __all__ = ["channel_jacobian", "sigma_bilinear", "peak_hessian_exact"]
 
@@ -69,7 +70,7 @@ def sigma_bilinear(U: np.ndarray, s: np.ndarray, Vh: np.ndarray, k: int, D1: np.
     keep = np.ones(L, bool)
     keep[k] = False
     den = sk * sk - sig[keep] ** 2
-    if np.any(np.abs(den) <= 1e-10 * sk * sk):
+    if np.any(np.abs(den) <= HESSIAN_SIGMA_GAP * sk * sk):
         return None
     c, r, sl = col[:, keep], row[:, keep], sig[keep]
     H = F.real + np.outer(ekk.imag, ekk.imag) / sk

@@ -41,6 +41,9 @@ from ..errors import DimensionError, StructureError
 from ..plants import Plant
 from ..systems import System
 from ._hinf import hinf_fast
+from ..tolerances import TINY
+from .tolerances import (HINF_RTOL, RICCATI_A_SHARE, RICCATI_BASE_FLOOR, RICCATI_REL_MARGIN,
+                         VERIFY_TOL, WHITEN_TAU)
 
 __all__ = [
     "AffineChannel",
@@ -272,12 +275,12 @@ class AffineLftProblem:
         """Closed loops (scaled coordinates and z) as :class:`System` objects."""
         return [System(*ch.loop(theta), name=ch.name) for ch in self.channels]
 
-    def norms(self, theta: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    def norms(self, theta: np.ndarray, rtol: float = HINF_RTOL) -> np.ndarray:
         """Per-channel H-infinity norms of the problem (``inf`` when unstable): the optimizer's
         norm (:func:`lmi_codesign.synthesis._hinf.hinf_fast`)."""
         return np.array([hinf_fast(*ch.loop(theta), rtol=rtol).value for ch in self.channels])
 
-    def objective(self, theta: np.ndarray, rtol: float = 1e-9) -> float:
+    def objective(self, theta: np.ndarray, rtol: float = HINF_RTOL) -> float:
         """``max_j ||T_j(theta)||_inf`` of the problem (scaled z)."""
         return float(np.max(self.norms(theta, rtol)))
 
@@ -334,12 +337,6 @@ def jacobi_max_eig(M: np.ndarray) -> float:
     return float(np.linalg.eigvalsh(M * s[:, None] * s[None, :])[-1])
 
 
-#: Floating-point threshold: a Jacobi-scaled matrix counts as definite when its extreme
-#: eigenvalue is beyond ``VERIFY_TOL`` times its dimension (rounding of eigvalsh and of the
-#: assembly is ~ N * 1e-16 on a matrix with unit diagonal).
-VERIFY_TOL = 1e-13
-
-
 def brl_margin(A, B, C, D, P, gamma) -> tuple[float, float]:
     """``(lambda_max(S L S), lambda_max(-S P S))`` with Jacobi scaling (floating point).
 
@@ -361,7 +358,7 @@ def brl_passes(A, B, C, D, P, gamma) -> bool:
     return lam < -VERIFY_TOL * N and lamp < -VERIFY_TOL * max(A.shape[0], 1)
 
 
-def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = 1e-6
+def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = RICCATI_REL_MARGIN
                         ) -> np.ndarray | None:
     """A ``P`` with the BRL matrix negative definite at ``gamma``, from a regularized Riccati.
 
@@ -381,7 +378,8 @@ def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = 1e-6
     if np.max(np.linalg.eigvalsh(R)) >= 0:
         return None
     Q0 = C.T @ C
-    base = max(float(np.linalg.norm(Q0, 2)), float(np.linalg.norm(A, 2)) * 1e-3, 1e-12)
+    base = max(float(np.linalg.norm(Q0, 2)), float(np.linalg.norm(A, 2)) * RICCATI_A_SHARE,
+               RICCATI_BASE_FLOOR)
     for k in range(8):
         eps = rel_margin * base * 10.0 ** (4 - 2 * k)
         try:
@@ -431,7 +429,7 @@ class Whitened:
         return 0.5 * (P + P.T)
 
 
-def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = 1e-3) -> Whitened:
+def whiten(ch, K: np.ndarray, P: np.ndarray, tau: float = WHITEN_TAU) -> Whitened:
     """The channel ``ch`` at controller matrix ``K`` in ``P``-adapted coordinates (see above)."""
     A, B, C, D = ch.closed_loop(K)
     if P.size == 0:         # a static channel: nothing to whiten
@@ -459,6 +457,6 @@ def g_ratio(ch, w: Whitened, dPw: np.ndarray, dtheta: np.ndarray) -> float:
     u = float(np.linalg.norm(w.Bt.T @ dPw))
     dK = ch.dK(dtheta)
     v = float(np.linalg.norm(dK @ w.V))
-    if u <= 1e-300 or v <= 1e-300:
+    if u <= TINY or v <= TINY:
         return float("nan")
     return u / v

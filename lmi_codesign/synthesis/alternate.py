@@ -42,6 +42,7 @@ from .convex_concave import (ConvexConcaveOptions, LmiPathResult, convex_concave
                              step_unknowns)
 from .nonsmooth import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
+from .tolerances import ALT_TOL, LINE_SEARCH_XATOL, MIN_TIME_LIMIT
 
 __all__ = ["AlternateOptions", "Handover", "AlternateResult", "lmi_problem", "alternate",
            "alternate_solver", "solver_options"]
@@ -91,7 +92,7 @@ class AlternateOptions:
     """
 
     mode: str = "alternate"
-    tol: float = 1e-4
+    tol: float = ALT_TOL
     max_rounds: int = 4
     time_limit: float | None = None
     lmi: ConvexConcaveOptions = field(default_factory=lambda: ConvexConcaveOptions(
@@ -279,7 +280,7 @@ def _line_search(problem: TuningProblem, theta: np.ndarray, idx: Sequence[int], 
             return val if math.isfinite(val) else 1e300
 
         r = minimize_scalar(f, bounds=(lo, hi), method="bounded",
-                            options={"maxiter": evals, "xatol": 1e-9 * (hi - lo)})
+                            options={"maxiter": evals, "xatol": LINE_SEARCH_XATOL * (hi - lo)})
         used += int(r.nfev)
         if r.fun < f0:
             th[i] = float(r.x)
@@ -332,7 +333,7 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
     safety = []
 
     def remaining() -> float | None:
-        return None if deadline is None else max(1e-3, deadline - time.monotonic())
+        return None if deadline is None else max(MIN_TIME_LIMIT, deadline - time.monotonic())
 
     def nonsmooth_phase(th: np.ndarray, rnd: int) -> np.ndarray:
         g_in = problem.objective(th)

@@ -48,6 +48,9 @@ from .lmi_iterate import (IterState, StepBuilder, StepOutcome, initial_certifica
                           prove_iterate, verify_iterate)
 from .lmi_step import DenseStep, HkmStep
 from .reduced_step import ReducedModelStep
+from .tolerances import (LEVEL_RTOL, LMI_MARGIN, PATH_EPS_INIT, PATH_PROX_MIN,
+                         PATH_RECENTER_EPS, PATH_RESTART_EPS_MIN, PATH_RTOL,
+                         PATH_VERIFY_BUMPS, WHITEN_TAU)
 
 log = logging.getLogger(__name__)
 
@@ -129,21 +132,21 @@ class ConvexConcaveOptions:
     reduce_above: int = 24
     reduced_order: int = 16
     max_iter: int = 200
-    rtol: float = 1e-4
+    rtol: float = PATH_RTOL
     patience: int = 3
     time_limit: float | None = None
-    eps_init: float = 1e-5
+    eps_init: float = PATH_EPS_INIT
     probe: int = 0
     prox: float = 1e-2
-    prox_min: float = 1e-6
+    prox_min: float = PATH_PROX_MIN
     prox_max: float = 1e6
-    margin: float = 1e-8
+    margin: float = LMI_MARGIN
     recenter: bool = False
-    recenter_eps: float = 1e-3
+    recenter_eps: float = PATH_RECENTER_EPS
     max_rejects: int = 6
     restarts: int = 3
     solver: str = "HKM"
-    whiten_tau: float = 1e-3
+    whiten_tau: float = WHITEN_TAU
 
     def __post_init__(self) -> None:
         if self.step not in ("auto", "dense", "reduced"):
@@ -236,7 +239,7 @@ def _update_g(g: float, ratio: float) -> float:
 def _restart(sp: AffineLftProblem, state: IterState, opts: ConvexConcaveOptions) -> bool:
     """Replace ``P`` by Riccati certificates at a level between ``||T||`` and ``gamma``."""
     top = sp.objective(state.theta)
-    e = float(np.clip(0.5 * (state.gamma / top - 1.0), 1e-8, opts.eps_init))
+    e = float(np.clip(0.5 * (state.gamma / top - 1.0), PATH_RESTART_EPS_MIN, opts.eps_init))
     try:
         gamma, Ps, _ = initial_certificates(sp, state.theta, e)
     except (SolverError, StabilizationError):
@@ -354,17 +357,17 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
         accepted = False
         status = out.status
         norm_new = float("nan")
-        if out.ok and out.gamma < state.gamma * (1.0 - 1e-12):
+        if out.ok and out.gamma < state.gamma * (1.0 - LEVEL_RTOL):
             th = np.clip(out.theta, sp.lower, sp.upper)
             gam = out.gamma
             # the LMI margin leaves room: verify at the step's gamma, else slightly above it
-            for bump in (0.0, 1e-9, 1e-7):
+            for bump in PATH_VERIFY_BUMPS:
                 g_try = min(gam * (1.0 + bump) + bump * state.gamma, state.gamma)
                 if verify_iterate(sp, th, out.P, g_try):
                     accepted = True
                     gam = g_try
                     break
-            if accepted and gam < state.gamma * (1.0 - 1e-12):
+            if accepted and gam < state.gamma * (1.0 - LEVEL_RTOL):
                 for j, ratio in enumerate(out.info.get("g_ratio", [])):
                     state.g[j] = _update_g(state.g[j], ratio)
                 state.theta, state.P, state.gamma = th, list(out.P), gam

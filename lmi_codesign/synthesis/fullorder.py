@@ -82,6 +82,9 @@ from ..errors import ChannelError
 from ..lmi.solve import solve_detailed
 from ..plants import Plant
 from .affine_lft import jacobi_max_eig
+from ..tolerances import TINY
+from .tolerances import (FEEDTHROUGH_ROUND_DOWN, FULL_AGREE_RTOL, FULL_MARGIN, FULL_RTOL,
+                         PSD_CHECK_TOL, REGULARITY_TOL)
 
 __all__ = ["FullOrderBound", "gamma_full", "gamma_full_channel", "ga_data", "feedthrough_bound",
            "regularity"]
@@ -185,8 +188,8 @@ def channel_scaling(data):
     ry = np.linalg.norm(np.hstack([C2, D21]), axis=1)
     ry[ry == 0] = 1.0
     C2, D21 = C2 / ry[:, None], D21 / ry[:, None]
-    a = 1.0 / max(float(np.linalg.norm(np.vstack([B1, D11, D21]))), 1e-300)
-    b = 1.0 / max(float(np.linalg.norm(np.hstack([C1, D11, D12]))), 1e-300)
+    a = 1.0 / max(float(np.linalg.norm(np.vstack([B1, D11, D21]))), TINY)
+    b = 1.0 / max(float(np.linalg.norm(np.hstack([C1, D11, D12]))), TINY)
     a, b = 2.0 ** round(math.log2(a)), 2.0 ** round(math.log2(b))
     return (A, a * B1, B2, b * C1, C2, a * b * D11, b * D12, a * D21), a * b
 
@@ -217,10 +220,10 @@ def feedthrough_bound(D11: np.ndarray, D12: np.ndarray, D21: np.ndarray) -> floa
         vals.append(float(np.linalg.norm(U2.T @ D11, 2)))
     if V2.shape[1]:
         vals.append(float(np.linalg.norm(D11 @ V2, 2)))
-    return max(vals) * (1.0 - 1e-10)
+    return max(vals) * (1.0 - FEEDTHROUGH_ROUND_DOWN)
 
 
-def regularity(raw, which: str, tol: float = 1e-6) -> str | None:
+def regularity(raw, which: str, tol: float = REGULARITY_TOL) -> str | None:
     """Why the ``which`` conditions are singular (None if regular).
 
     (X) needs ``D12`` of full column rank, (Y) ``D21`` of full row rank, with the smallest
@@ -353,7 +356,7 @@ def _attained(data, R, S, gamma, which: str = "full") -> bool:
     L3 = {"full": L3, "R": R, "S": S}[which]
     lam3 = float(np.linalg.eigvalsh(0.5 * (L3 + L3.T))[0]) if L3.shape[0] else 0.0
     scale3 = max(1.0, float(np.max(np.abs(np.diag(L3))))) if L3.shape[0] else 1.0
-    return ok and lam3 > -1e-8 * scale3
+    return ok and lam3 > -PSD_CHECK_TOL * scale3
 
 
 def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit):
@@ -379,7 +382,7 @@ def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit):
         if d is None or not math.isfinite(d):
             reasons.append(f"{mode} scaling: no dual value")
             d = g
-        elif abs(g - d) > agree_rtol * max(abs(g), 1e-300):
+        elif abs(g - d) > agree_rtol * max(abs(g), TINY):
             reasons.append(f"{mode} scaling: primal and dual values disagree ({g / c:.6g} vs "
                            f"{d / c:.6g})")
         lows.append(min(g, d) / c)
@@ -390,7 +393,7 @@ def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit):
     if len(ok) < 2:
         reasons.append("no second, differently scaled solve to cross-check ("
                        + ", ".join(f"{x[0]}: {x[4]}" for x in solves if x[2] is None) + ")")
-    elif abs(lows[1] - lows[0]) > agree_rtol * max(lows[0], 1e-300):
+    elif abs(lows[1] - lows[0]) > agree_rtol * max(lows[0], TINY):
         reasons.append(f"{ok[0][0]} and {ok[1][0]} scalings disagree ({lows[0]:.6g} vs "
                        f"{lows[1]:.6g})")
     value = max(0.0, min(lows) * (1.0 - rtol))
@@ -402,7 +405,8 @@ def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit):
 
 def gamma_full_channel(plant: Plant, *, u: Sequence[str] | None = None,
                        y: Sequence[str] | None = None, solver: str = "CLARABEL",
-                       rtol: float = 1e-5, agree_rtol: float = 1e-3, margin: float = 1e-9,
+                       rtol: float = FULL_RTOL, agree_rtol: float = FULL_AGREE_RTOL,
+                       margin: float = FULL_MARGIN,
                        time_limit: float | None = None
                        ) -> FullOrderBound:
     """Full-order optimum of one channel plant, or a lower bound of it (module docstring).

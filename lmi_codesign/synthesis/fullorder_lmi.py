@@ -41,6 +41,8 @@ import numpy as np
 from ..lmi.solve import solve_detailed
 from .affine_lft import jacobi_max_eig
 from .fullorder import _lmis, ga_data
+from ..tolerances import TINY
+from .tolerances import FINSLER_MARGIN, FULL_RTOL, PSD_CHECK_TOL
 
 __all__ = ["LmiSolution", "solve_conditions", "CONDITIONS"]
 
@@ -148,10 +150,11 @@ def _projected_check(data, which, R, S, gamma) -> bool:
         return False
     P = 0.5 * (L3 + L3.T) if which == "full" else (Rm if which == "X" else Sm)
     ev = np.linalg.eigvalsh(P)
-    return bool(ev[0] >= -1e-8 * max(float(ev[-1]), 1.0))
+    return bool(ev[0] >= -PSD_CHECK_TOL * max(float(ev[-1]), 1.0))
 
 
-def solve_conditions(data, which: str, *, margin: float = 1e-7, rtol: float = 1e-5,
+def solve_conditions(data, which: str, *, margin: float = FINSLER_MARGIN,
+                     rtol: float = FULL_RTOL,
                      time_limit: float | None = None, solver: str = "CLARABEL",
                      solver_options: dict | None = None) -> LmiSolution:
     """``min gamma`` subject to the ``which`` conditions (module docstring), Finsler form.
@@ -203,14 +206,14 @@ def solve_conditions(data, which: str, *, margin: float = 1e-7, rtol: float = 1e
     if duals:
         evs = [np.linalg.eigvalsh(Z) for Z in duals.values() if Z.size]
         top = max(float(e[-1]) for e in evs)
-        psd = min(float(e[0]) for e in evs) / max(top, 1e-300)
+        psd = min(float(e[0]) for e in evs) / max(top, TINY)
     dual = gap_inf = None
     if duals:
         zero = {"g": 0.0, "R": None if R is None else np.zeros((n, n)),
                 "S": None if S is None else np.zeros((n, n)), "s1": 0.0, "s2": 0.0}
         dual = _lagrangian(data, which, duals, zero)
         at = _lagrangian(data, which, duals, v)
-        gap_inf = (at - dual) / max(abs(v["g"]), 1e-300)
+        gap_inf = (at - dual) / max(abs(v["g"]), TINY)
     return LmiSolution(which, out.status.value, v["g"], dual, gap_inf,
                        None if psd == math.inf else psd, bool(attained), out.time_s,
                        values={"sigma1": v.get("s1"), "sigma2": v.get("s2"),

@@ -52,6 +52,8 @@ from .fullorder import (FullOrderBound, _blocks, channel_scaling, feedthrough_bo
                         regularity)
 from .fullorder_lmi import CONDITIONS, solve_conditions
 from .modal import real_modal_form
+from ..tolerances import TINY
+from .tolerances import DUAL_PSD_TOL, FULL_AGREE_RTOL, FULL_RTOL, MODAL_ZERO_TOL
 
 __all__ = ["feedthrough_bound", "modal_realization", "gamma_full_modal"]
 
@@ -95,7 +97,7 @@ def modal_realization(raw, mode: str = "balanced"):
     B1, B2, C1, C2 = B1 / t[:, None], B2 / t[:, None], C1 * t[None, :], C2 * t[None, :]
     if mode == "alt":
         lam = np.abs(np.linalg.eigvals(A))
-        lam = lam[lam > 1e-9 * max(lam.max(initial=0.0), 1e-300)]
+        lam = lam[lam > MODAL_ZERO_TOL * max(lam.max(initial=0.0), TINY)]
         alpha = 2.0 ** round(math.log2(math.sqrt(lam.min() * lam.max()))) if lam.size else 1.0
         if alpha == 1.0:
             alpha = 4.0  # the second realization must differ from the first
@@ -140,17 +142,17 @@ def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_o
         if sol.dual is None or not math.isfinite(sol.dual):
             reasons.append(f"{mode}: no dual value")
             continue
-        if sol.dual_psd is None or sol.dual_psd < -1e-6:
+        if sol.dual_psd is None or sol.dual_psd < -DUAL_PSD_TOL:
             reasons.append(f"{mode}: multipliers not PSD ({sol.dual_psd})")
         if abs(sol.dual_gap_infeasible or 0.0) > agree_rtol:
             reasons.append(f"{mode}: multipliers not dual feasible (gap share "
                            f"{sol.dual_gap_infeasible:.3g})")
-        if abs(g - sol.dual) > agree_rtol * max(abs(g), 1e-300):
+        if abs(g - sol.dual) > agree_rtol * max(abs(g), TINY):
             reasons.append(f"{mode}: primal and dual values disagree ({g / c:.6g} vs "
                            f"{sol.dual / c:.6g})")
         lows.append(min(g, sol.dual) / c)
     if cross_check and len(lows) == 2 and abs(lows[0] - lows[1]) > agree_rtol * max(
-            abs(lows[0]), 1e-300):
+            abs(lows[0]), TINY):
         reasons.append(f"realizations disagree ({lows[0]:.6g} vs {lows[1]:.6g})")
     if cross_check and len(lows) < 2 and not any("realization" in r for r in reasons):
         reasons.append("no second realization to cross-check")
@@ -166,8 +168,8 @@ def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_o
 
 def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
                      y: Sequence[str] | None = None, conditions: Sequence[str] = ("Y", "X"),
-                     time_limit: float | None = 60.0, rtol: float = 1e-5,
-                     agree_rtol: float = 1e-3, cross_check: bool = True,
+                     time_limit: float | None = 60.0, rtol: float = FULL_RTOL,
+                     agree_rtol: float = FULL_AGREE_RTOL, cross_check: bool = True,
                      threads: int | None = 1, attempt_singular: bool = False
                      ) -> FullOrderBound:
     """The largest trustworthy lower bound of ``gamma_full`` for one channel plant.

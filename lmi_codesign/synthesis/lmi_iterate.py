@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import SolverError, StabilizationError
 from .affine_lft import AffineLftProblem, brl_passes, riccati_certificate, whiten
+from .tolerances import G_RATIO_FLOOR, RICCATI_EPS_INIT, WHITEN_TAU
 
 __all__ = ["IterState", "StepOutcome", "StepBuilder", "verify_iterate", "prove_iterate",
            "initial_certificates", "initial_g"]
@@ -83,7 +84,8 @@ def prove_iterate(problem: AffineLftProblem, theta: np.ndarray, P: Sequence[np.n
     return True
 
 
-def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: float = 1e-3
+def initial_certificates(problem: AffineLftProblem, theta: np.ndarray,
+                         eps: float = RICCATI_EPS_INIT
                          ) -> tuple[float, list[np.ndarray], np.ndarray]:
     """``(gamma_0, [P_j], norms)`` at ``theta``: Riccati certificates at ``(1 + eps) max norm``.
 
@@ -117,7 +119,7 @@ def initial_certificates(problem: AffineLftProblem, theta: np.ndarray, eps: floa
 
 
 def initial_g(problem: AffineLftProblem, P: Sequence[np.ndarray], theta: np.ndarray,
-               tau: float = 1e-3) -> list[float]:
+               tau: float = WHITEN_TAU) -> list[float]:
     """``g_j = ||B̃_w|| / (||V_w|| max(1, ||K||))`` in whitened coordinates."""
     out = []
     for ch, Pj in zip(problem.channels, P):
@@ -126,7 +128,7 @@ def initial_g(problem: AffineLftProblem, P: Sequence[np.ndarray], theta: np.ndar
         w = whiten(ch, K, Pj, tau)
         u = float(np.linalg.norm(w.Bt, 2)) if w.Bt.size else 0.0
         v = (float(np.linalg.norm(w.V, 2)) if w.V.size else 0.0) * scale_K
-        out.append(max(u, 1e-12) / max(v, 1e-12))
+        out.append(max(u, G_RATIO_FLOOR) / max(v, G_RATIO_FLOOR))
     return out
 
 

@@ -29,6 +29,7 @@ from ._status import solve_problem
 from .affine_lft import AffineLftProblem, Whitened, brl_matrix, g_ratio, step_margin, whiten
 from .lmi_iterate import IterState, StepOutcome
 from .small_lmi import LmiBlock, solve_small_lmi
+from .tolerances import BOUND_INSET, HKM_STEP_GAP_TOL, LMI_MARGIN, WHITEN_TAU
 
 __all__ = ["symmetric_basis", "step_blocks", "solve_step", "HkmStep", "DenseStep"]
 
@@ -135,8 +136,8 @@ def solve_step(problem: AffineLftProblem, state: IterState, ws, bases, margin: f
     x0[ig] = state.gamma
     # parameters sitting on a bound start a hair inside it
     span = np.where(np.isfinite(hi[it:ig] - lo[it:ig]), hi[it:ig] - lo[it:ig], 1.0)
-    x0[it:ig] = np.where(lo[it:ig] >= 0, 1e-10 * span,
-                         np.where(hi[it:ig] <= 0, -1e-10 * span, 0.0))
+    x0[it:ig] = np.where(lo[it:ig] >= 0, BOUND_INSET * span,
+                         np.where(hi[it:ig] <= 0, -BOUND_INSET * span, 0.0))
     res = solve_small_lmi(c, Q, blocks, x0, lo, hi, gap_tol=gap_tol)
     return res, chans, it, ig
 
@@ -161,8 +162,9 @@ class HkmStep:
         even when the method stopped before its dual tolerance ("dual_stalled", "max_iter").
     """
 
-    def __init__(self, problem: AffineLftProblem, margin: float = 1e-8, tau: float = 1e-3,
-                 gap_tol: float = 1e-9, fallback: bool = True) -> None:
+    def __init__(self, problem: AffineLftProblem, margin: float = LMI_MARGIN,
+                 tau: float = WHITEN_TAU, gap_tol: float = HKM_STEP_GAP_TOL,
+                 fallback: bool = True) -> None:
         self.problem = problem
         self.margin = margin
         self.tau = tau
@@ -215,8 +217,8 @@ class DenseStep:
     the ``P_k``-whitened coordinates of :func:`whiten`.
     """
 
-    def __init__(self, problem: AffineLftProblem, margin: float = 1e-8,
-                 solver: str = "CLARABEL", tau: float = 1e-3) -> None:
+    def __init__(self, problem: AffineLftProblem, margin: float = LMI_MARGIN,
+                 solver: str = "CLARABEL", tau: float = WHITEN_TAU) -> None:
         self.problem = problem
         self.solver = solver
         self.margin = margin

@@ -32,6 +32,7 @@ from .fullorder import gamma_full
 from .multistart import run_starts, start_point
 from .problem import TuningProblem
 from .result import make_result
+from .tolerances import MIN_TIME_LIMIT
 
 __all__ = ["run_alternate", "run_lmi"]
 
@@ -85,7 +86,7 @@ def _run(problem: TuningProblem, options, progress, mode: str):
     deadline = None if options.time_limit is None else t0 + options.time_limit
     results = []
     for k, (idx, th0, first, what) in enumerate(seeds):
-        tl = None if deadline is None else max(1e-3, (deadline - time.monotonic())
+        tl = None if deadline is None else max(MIN_TIME_LIMIT, (deadline - time.monotonic())
                                                / max(1, len(seeds) - k))
         aopts = AlternateOptions(mode="lmi" if mode == "lmi" else "alternate",
                                  time_limit=tl, lmi=lmi_opts, nonsmooth=options.nonsmooth,

@@ -32,6 +32,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelError
+from ..tolerances import TINY
+from .tolerances import MODAL_MAX_RESIDUAL, MODAL_ZERO_TOL
 
 __all__ = ["ModalForm", "real_modal_form", "block_mask"]
 
@@ -78,7 +80,8 @@ def block_mask(M: np.ndarray, blocks) -> np.ndarray:
     return out
 
 
-def real_modal_form(A: np.ndarray, *, zero_tol: float = 1e-9, max_residual: float = 1e-9,
+def real_modal_form(A: np.ndarray, *, zero_tol: float = MODAL_ZERO_TOL,
+                    max_residual: float = MODAL_MAX_RESIDUAL,
                     max_cond: float = 1e8) -> ModalForm:
     """Real block-diagonal modal form of ``A`` (module docstring).
 
@@ -111,7 +114,7 @@ def real_modal_form(A: np.ndarray, *, zero_tol: float = 1e-9, max_residual: floa
     # Jordan block (~ sqrt(eps ||A||))
     rho = float(np.max(np.abs(np.linalg.eigvals(A))))
     norm1 = float(np.linalg.norm(A, 1))
-    thr = max(zero_tol * rho, 100.0 * np.sqrt(np.finfo(float).eps * norm1), 1e-300)
+    thr = max(zero_tol * rho, 100.0 * np.sqrt(np.finfo(float).eps * norm1), TINY)
     Ts, Z, k = sla.schur(A, output="real", sort=lambda re, im: abs(complex(re, im)) <= thr)
     A11, A12, A22 = Ts[:k, :k], Ts[:k, k:], Ts[k:, k:]
     X = (sla.solve_sylvester(A11, -A22, -A12) if k and k < n else np.zeros((k, n - k)))
@@ -150,7 +153,7 @@ def real_modal_form(A: np.ndarray, *, zero_tol: float = 1e-9, max_residual: floa
     Tinv = np.linalg.solve(T, np.eye(n))
     Am = Tinv @ A @ T
     Ab = block_mask(Am, blocks)
-    res = float(np.linalg.norm(Am - Ab) / max(np.linalg.norm(A), 1e-300))
+    res = float(np.linalg.norm(Am - Ab) / max(np.linalg.norm(A), TINY))
     if res > max_residual:
         raise ModelError(f"modal form: block-diagonal residual {res:.3g} exceeds "
                          f"{max_residual:.3g}")

@@ -23,6 +23,7 @@ from ._threads import one_blas_thread
 from .nonsmooth import NonsmoothOptions, minimize
 from .problem import TuningProblem
 from .result import SynthesisResult, make_result
+from .tolerances import CERTIFY_RTOL
 
 __all__ = ["TuneOptions", "StartResult", "start_point", "run_start", "run_starts", "tune"]
 
@@ -69,7 +70,7 @@ class TuneOptions:
     time_limit: float | None = None
     nonsmooth: NonsmoothOptions = field(default_factory=NonsmoothOptions)
     certify: bool = True
-    certify_rtol: float = 1e-6
+    certify_rtol: float = CERTIFY_RTOL
     certify_time_limit: float | None = None
     executor: Any = "serial"
     extra: Mapping[str, Any] = field(default_factory=dict)

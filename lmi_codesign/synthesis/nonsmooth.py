@@ -44,6 +44,9 @@ from ._threads import one_blas_thread
 from ._qp import direction as _direction
 from ._newton import newton_descent
 from .problem import Peak, TuningProblem
+from .tolerances import (ARMIJO, BFGS_CURVATURE_TOL, BRACKET_RTOL, BUNDLE_WEIGHT_FLOOR,
+                         HESSIAN_FLOOR, NS_STATIONARITY_TOL, NS_TOL, QP_EPS, STAB_ACTIVE_TOL,
+                         STAB_MARGIN)
 
 __all__ = ["NonsmoothOptions", "LocalResult", "minimize", "stabilize"]
 
@@ -103,20 +106,20 @@ class NonsmoothOptions:
     max_iter: int = 500
     max_evals: int | None = None
     time_limit: float | None = None
-    tol: float = 1e-7
+    tol: float = NS_TOL
     window: int = 10
-    stationarity_tol: float = 1e-9
+    stationarity_tol: float = NS_STATIONARITY_TOL
     peak_tol: float = 0.05
-    armijo: float = 1e-4
+    armijo: float = ARMIJO
     max_backtracks: int = 40
     max_extrapolations: int = 8
     stab_max_iter: int = 300
-    stab_margin: float = 1e-6
-    stab_tol: float = 1e-3
+    stab_margin: float = STAB_MARGIN
+    stab_tol: float = STAB_ACTIVE_TOL
     stab_rescale: int = 3
-    qp_eps: float = 1e-10
+    qp_eps: float = QP_EPS
     second_order: bool = True
-    hessian_floor: float = 1e-8
+    hessian_floor: float = HESSIAN_FLOOR
 
     def __post_init__(self) -> None:
         checks = [("max_iter", self.max_iter >= 0), ("window", self.window >= 1),
@@ -196,7 +199,7 @@ def _aggregate_change(old, lam, new, gtop_new) -> np.ndarray:
     nearest frequency or eigenvalue); unmatched elements use the new top gradient."""
     y = np.zeros_like(gtop_new)
     for li, (_, g_old, key) in zip(lam, old):
-        if li <= 1e-12:
+        if li <= BUNDLE_WEIGHT_FLOOR:
             continue
         best, dist = None, np.inf
         for _, g_new, key_new in new:
@@ -223,7 +226,7 @@ def _key_distance(a, b) -> float:
 
 def _bfgs(H, s, y, first: bool):
     sy = float(s @ y)
-    if not (sy > 1e-12 * np.linalg.norm(s) * np.linalg.norm(y)):
+    if not (sy > BFGS_CURVATURE_TOL * np.linalg.norm(s) * np.linalg.norm(y)):
         return H, False
     if first:
         H = (sy / float(y @ y)) * np.eye(len(s))
@@ -346,7 +349,7 @@ def _line_search(value_grad, x, f, d, pred, lb, ub, opts, c2: float = 0.5
             t = 0.5 * (lo + hi)
         else:
             t = min(2.0 * t, tmax)
-        if hi < np.inf and hi - lo <= 1e-14 * max(1.0, hi):
+        if hi < np.inf and hi - lo <= BRACKET_RTOL * max(1.0, hi):
             break
     return best_t, best_f, ev
 

@@ -54,6 +54,8 @@ from ..tunable.structure import ControllerStructure
 from ._hinf import hinf_fast, make_evaluator
 from ._second_order import channel_jacobian, peak_hessian_exact
 from .channels import ChannelModel, _Closed, design_plant
+from .tolerances import (CONJUGATE_TOL, DEFECTIVE_TOL, HESSIAN_FREQ_STEP, HESSIAN_REL_STEP,
+                         HINF_RTOL, LEVEL_RTOL, SAME_FREQ_ATOL, SAME_FREQ_RTOL)
 
 __all__ = ["TuningProblem", "Evaluation", "ChannelEvaluation", "Peak", "ChannelModel",
            "design_plant"]
@@ -124,10 +126,10 @@ class Evaluation:
         return [p.gradient for p in self.peaks]
 
 
-def _same_frequency(a: float, b: float, rtol: float = 1e-5) -> bool:
+def _same_frequency(a: float, b: float, rtol: float = SAME_FREQ_RTOL) -> bool:
     if not (np.isfinite(a) and np.isfinite(b)):
         return a == b
-    return abs(a - b) <= rtol * max(abs(a), abs(b)) + 1e-12
+    return abs(a - b) <= rtol * max(abs(a), abs(b)) + SAME_FREQ_ATOL
 
 
 # ====================================================================== the problem
@@ -160,7 +162,7 @@ class TuningProblem:
 
     def __init__(self, plant: Plant, structure: ControllerStructure,
                  requirements: Sequence[Requirement] | None = None, *,
-                 fixed_parameters: Mapping[str, float] | None = None, hinf_rtol: float = 1e-9,
+                 fixed_parameters: Mapping[str, float] | None = None, hinf_rtol: float = HINF_RTOL,
                  fast_norm: bool = True, name: str | None = None) -> None:
         if not isinstance(plant, Plant):
             raise StructureError(f"tuning problem: expected a Plant, found "
@@ -372,7 +374,7 @@ class TuningProblem:
             if ev is None:
                 ev = make_evaluator(cl.A, cl.B, cl.C, cl.D)
             found = []
-            if lev < h.value * (1 - 1e-12):
+            if lev < h.value * (1 - LEVEL_RTOL):
                 try:
                     freqs = np.sort(ev.crossings(lev))
                 except (ValueError, np.linalg.LinAlgError):
@@ -405,8 +407,9 @@ class TuningProblem:
         return float(s[k]), ch.assembly.gradient(G, jacs, self.structure.slices,
                                                  self.n_parameters)
 
-    def peak_hessian(self, theta: Sequence[float], peak: Peak, *, rel_step: float = 1e-6,
-                     freq_step: float = 1e-5, exact: bool = True) -> np.ndarray:
+    def peak_hessian(self, theta: Sequence[float], peak: Peak, *,
+                     rel_step: float = HESSIAN_REL_STEP,
+                     freq_step: float = HESSIAN_FREQ_STEP, exact: bool = True) -> np.ndarray:
         r"""Hessian of the peak function ``f(theta) = max_w sigma(T(j w, theta))`` near ``peak``.
 
         With ``phi(w, theta) = sigma_k(T(j w, theta))`` and the peak frequency following theta
@@ -527,11 +530,11 @@ class TuningProblem:
         for j, (ch, cl, lam, vl, vr) in enumerate(data):
             for i in np.nonzero(lam.real >= thr)[0]:
                 if lam[i].imag < 0 and np.any(np.isclose(lam, lam[i].conjugate(), rtol=0,
-                                                         atol=1e-12 * (1 + abs(lam[i])))):
+                                                         atol=CONJUGATE_TOL * (1 + abs(lam[i])))):
                     continue   # the conjugate gives the same real-part gradient
                 r, l = vr[:, i], vl[:, i]
                 c = np.vdot(l, r)
-                if abs(c) < 1e-14 * np.linalg.norm(l) * np.linalg.norm(r):
+                if abs(c) < DEFECTIVE_TOL * np.linalg.norm(l) * np.linalg.norm(r):
                     continue   # (nearly) defective eigenvalue: no usable derivative
                 p = cl.Br.conj().T @ l / np.conj(c)
                 q = cl.Cy @ r

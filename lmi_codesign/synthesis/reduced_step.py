@@ -25,6 +25,9 @@ import scipy.linalg as sla
 from .affine_lft import AffineChannel, AffineLftProblem, riccati_certificate
 from .lmi_iterate import IterState, StepOutcome, initial_certificates, initial_g, verify_iterate
 from .lmi_step import DenseStep, HkmStep
+from ..tolerances import TINY
+from .tolerances import (GRAMIAN_REG, LMI_MARGIN, REDUCED_LEVEL_EPS, RICCATI_EPS_INIT,
+                         STABLE_SPLIT_TOL, WHITEN_TAU)
 
 __all__ = ["truncate_channel", "ReducedModelStep"]
 
@@ -34,8 +37,8 @@ def _balanced_truncation(A, B, C, r: int) -> tuple[np.ndarray, np.ndarray, np.nd
     n = A.shape[0]
     Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
     Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
-    Wc = 0.5 * (Wc + Wc.T) + 1e-14 * np.trace(Wc) / max(n, 1) * np.eye(n)
-    Wo = 0.5 * (Wo + Wo.T) + 1e-14 * np.trace(Wo) / max(n, 1) * np.eye(n)
+    Wc = 0.5 * (Wc + Wc.T) + GRAMIAN_REG * np.trace(Wc) / max(n, 1) * np.eye(n)
+    Wo = 0.5 * (Wo + Wo.T) + GRAMIAN_REG * np.trace(Wo) / max(n, 1) * np.eye(n)
     Lc = np.linalg.cholesky(Wc)
     Lo = np.linalg.cholesky(Wo)
     U, s, Vt = np.linalg.svd(Lo.T @ Lc)
@@ -66,7 +69,7 @@ def truncate_channel(ch: AffineChannel, r: int) -> AffineChannel:
     B = np.hstack([B1, B2])
     C = np.vstack([C1, C2])
     # stable/unstable split: ordered real Schur form, then decouple with a Sylvester solve
-    T, Z, k = sla.schur(A, output="real", sort=lambda x, y: x < -1e-9 * np.hypot(x, y))
+    T, Z, k = sla.schur(A, output="real", sort=lambda x, y: x < -STABLE_SPLIT_TOL * np.hypot(x, y))
     if k == 0:
         return ch
     Bz, Cz = Z.T @ B, C @ Z
@@ -118,8 +121,8 @@ class ReducedModelStep:
     """
 
     def __init__(self, problem: AffineLftProblem, order: int = 16, grow: float = 1.5,
-                 patience: int = 2, margin: float = 1e-8, solver: str = "HKM",
-                 tau: float = 1e-3, eps: float = 1e-4) -> None:
+                 patience: int = 2, margin: float = LMI_MARGIN, solver: str = "HKM",
+                 tau: float = WHITEN_TAU, eps: float = REDUCED_LEVEL_EPS) -> None:
         self.problem = problem
         self.order = int(order)
         self.grow = float(grow)
@@ -163,7 +166,7 @@ class ReducedModelStep:
 
     def _reset(self, theta: np.ndarray) -> None:
         """Restart the reduced iteration at ``theta`` (Riccati certificates of the reduced loops)."""
-        gamma, Ps, _ = initial_certificates(self._red, theta, 1e-3)
+        gamma, Ps, _ = initial_certificates(self._red, theta, RICCATI_EPS_INIT)
         self._state = IterState(np.array(theta, float), Ps, gamma,
                                 initial_g(self._red, Ps, theta, self.tau), 0.0)
 
@@ -189,7 +192,7 @@ class ReducedModelStep:
             return StepOutcome(False, f"reduced_model_failed: {exc}")
         self._proposed = None
         rs = self._state
-        rs.rho = state.rho * (rs.gamma / max(state.gamma, 1e-300))
+        rs.rho = state.rho * (rs.gamma / max(state.gamma, TINY))
         out = self._step.solve(rs)
         self.last_info = {"order": self.order,
                           "reduced_states": [c.n for c in self._red.channels]}

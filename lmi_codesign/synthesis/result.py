@@ -29,6 +29,7 @@ from ..errors import CertificationError, DimensionError, InputFormatError
 from ..io import controller_to_dict, write_controller
 from ..systems import System
 from .problem import TuningProblem
+from .tolerances import CERTIFY_RTOL
 
 __all__ = ["ChannelResult", "SynthesisResult", "make_result", "RESULT_FORMAT"]
 
@@ -237,7 +238,7 @@ def _jsonable(v: Any) -> Any:
 
 
 def make_result(problem: TuningProblem, theta: Sequence[float], *, method: str,
-                certify: bool = True, certify_rtol: float = 1e-6,
+                certify: bool = True, certify_rtol: float = CERTIFY_RTOL,
                 certify_time_limit: float | None = None, iterations: int = 0,
                 time_s: float = 0.0, seed: int | None = None, starts: int = 1,
                 best_start: int | None = None, history: Sequence[Mapping[str, Any]] = (),

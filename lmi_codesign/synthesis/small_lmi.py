@@ -38,6 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from ..tolerances import TINY
+from .tolerances import IPM_GAP_TOL, IPM_MIN_BACKOFF, IPM_MIN_STEP, IPM_RES_TOL, IPM_SCHUR_REG
+
 __all__ = ["LmiBlock", "LmiSolveResult", "solve_small_lmi"]
 
 
@@ -126,7 +129,7 @@ def _max_step(Lc: np.ndarray, dX: np.ndarray) -> float:
     Li = _tri_inv(Lc)
     T = Li @ dX @ Li.T
     lam = float(np.linalg.eigvalsh(0.5 * (T + T.T))[0])
-    return 1e6 if lam >= -1e-300 else min(1e6, -1.0 / lam)
+    return 1e6 if lam >= -TINY else min(1e6, -1.0 / lam)
 
 
 def _schur_solver(M: np.ndarray):
@@ -138,9 +141,9 @@ def _schur_solver(M: np.ndarray):
     with small eigenvalues (which carry the last digits of dual feasibility).
     """
     m = M.shape[0]
-    d = np.sqrt(np.maximum(np.diag(M), 1e-300))
+    d = np.sqrt(np.maximum(np.diag(M), TINY))
     Ms = M / d[:, None] / d[None, :]
-    reg = 1e-15 * m
+    reg = IPM_SCHUR_REG * m
     cf = None
     for _ in range(6):
         try:
@@ -164,16 +167,19 @@ def _schur_solver(M: np.ndarray):
 
 def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
                     x0: np.ndarray, lo: np.ndarray | None = None, hi: np.ndarray | None = None,
-                    *, gap_tol: float = 1e-8, res_tol: float = 1e-7, max_iter: int = 80
+                    *, gap_tol: float = IPM_GAP_TOL, res_tol: float = IPM_RES_TOL,
+                    max_iter: int = 80
                     ) -> LmiSolveResult:
     """Minimize ``c'x + x'Qx/2`` over ``{F_b(x) <= 0, lo <= x <= hi}`` from a strictly feasible ``x0``.
 
     Parameters
     ----------
     gap_tol : float
-        Absolute tolerance on the complementarity gap ``sum_b tr(S_b Z_b) + s'z``.
+        Absolute tolerance on the complementarity gap ``sum_b tr(S_b Z_b) + s'z``
+        [:data:`~.tolerances.IPM_GAP_TOL`].
     res_tol : float
-        Tolerance on the dual residual, relative to ``1 + ||c||``.
+        Tolerance on the dual residual, relative to ``1 + ||c||``
+        [:data:`~.tolerances.IPM_RES_TOL`].
     max_iter : int
         Cap on interior-point iterations.
     """
@@ -303,7 +309,7 @@ def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
         gap_aff = sum(float(np.sum((S + ap * dS) * (Z + ad * dZ)))
                       for S, Z, dS, dZ in zip(Ss, Zs, dSs, dZs))
         gap_aff += float((sl + ap * dsl) @ (zl + ad * dzl))
-        sigma = float(np.clip((max(gap_aff, 0.0) / max(gap, 1e-300)) ** 3, 0.0, 1.0))
+        sigma = float(np.clip((max(gap_aff, 0.0) / max(gap, TINY)) ** 3, 0.0, 1.0))
         # corrector: second-order term sym(S^-1 dS_aff dZ_aff)
         corr_m = []
         for Si, dS, dZ in zip(Sinv, dSs, dZs):
@@ -313,12 +319,12 @@ def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
         dx, dSs, dZs, dsl, dzl = direction(sigma * mu, corr)
         ap, ad = steps(dSs, dZs, dsl, dzl)
         ap, ad = min(1.0, 0.95 * ap), min(1.0, 0.95 * ad)
-        if ap < 1e-12 and ad < 1e-12:
+        if ap < IPM_MIN_STEP and ad < IPM_MIN_STEP:
             status = "stalled"
             break
         # primal step with a feasibility guarantee: back off until every Cholesky succeeds
         a = ap
-        while a > 1e-14:
+        while a > IPM_MIN_BACKOFF:
             xn = x + a * dx
             sln = lin_slack(xn)
             Lsn = [_chol(-_value(b, xn)) for b in blocks] if np.all(sln > 0) else [None]

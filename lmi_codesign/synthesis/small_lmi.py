@@ -165,12 +165,186 @@ def _schur_solver(M: np.ndarray):
     return solve
 
 
+class _Box:
+    """The box ``lo <= x <= hi`` as linear slacks ``s = [x - lo; hi - x] >= 0`` (finite ends)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        self.lo, self.hi = lo, hi
+        self.ilo, self.ihi = np.flatnonzero(np.isfinite(lo)), np.flatnonzero(np.isfinite(hi))
+
+    def slack(self, z: np.ndarray) -> np.ndarray:
+        return np.concatenate([z[self.ilo] - self.lo[self.ilo], self.hi[self.ihi] - z[self.ihi]])
+
+
+def _initial_duals(c: np.ndarray, blocks: list[LmiBlock]) -> list[np.ndarray]:
+    """Initial duals ``Z = xi I`` with the scale used by SDPT3 (Toh, Todd, Tutuncu 1999, sec. 3)."""
+    Zs = []
+    for b in blocks:
+        fn = np.sqrt(np.einsum("kij,kij->k", b.Fs, b.Fs)) if b.Fs.shape[0] else np.zeros(1)
+        xi = max(10.0, np.sqrt(b.size),
+                 b.size * float(np.max((1.0 + np.abs(c[b.idx])) / (1.0 + fn)))
+                 if b.Fs.shape[0] else 0.0)
+        Zs.append(xi * np.eye(b.size))
+    return Zs
+
+
+def _dual_residual(c, Q, x, blocks, Zs, zl, box: _Box) -> np.ndarray:
+    """``r_d = c + Qx + A*(Z) + box part`` with ``A*(Z)_i = tr(F_i Z)``."""
+    rd = c + Q @ x
+    for b, Z in zip(blocks, Zs):
+        rd[b.idx] += b.adjoint(Z)
+    # box: constraint x - lo >= 0 enters as -(x - lo) <= 0, i.e. coefficient -1; hi: +1
+    ilo, ihi = box.ilo, box.ihi
+    rd[ilo] -= zl[:ilo.size]
+    rd[ihi] += zl[ilo.size:]
+    return rd
+
+
+def _stop_status(gap: float, rd_norm: float, rd_hist: list[float], gap_tol: float,
+                 res_tol: float, cnorm: float) -> str | None:
+    """The stopping test: "optimal", "dual_stalled" or None (go on); appends to ``rd_hist``."""
+    if gap <= gap_tol and rd_norm <= res_tol * cnorm:
+        return "optimal"
+    rd_hist.append(rd_norm)
+    if gap <= gap_tol and len(rd_hist) > 5 and rd_norm > 0.9 * rd_hist[-6]:
+        # the gap has converged but the dual residual no longer decreases (rounding in
+        # the Schur complement): the primal point is feasible and as good as it gets
+        return "dual_stalled"
+    return None
+
+
+def _schur_matrix(Q, blocks, Ls, Zs, dl, box: _Box) -> np.ndarray | None:
+    """``Q + M`` (module docstring) with the box terms; None when a ``Z`` does not factor.
+
+    ``M_ij = tr(F_i S^-1 F_j Z) = <L^-1 F_i R, L^-1 F_j R>`` with ``S = L L'``, ``Z = R R'`` (a
+    Gram matrix: symmetric positive semidefinite in floating point too).
+    """
+    M = Q.copy()
+    for b, L, Z in zip(blocks, Ls, Zs):
+        Rz = _chol(Z)
+        if Rz is None:
+            return None
+        M[np.ix_(b.idx, b.idx)] += b.congruence_gram(_tri_inv(L), Rz)
+    ilo, ihi = box.ilo, box.ihi
+    M[ilo, ilo] += dl[:ilo.size]
+    M[ihi, ihi] += dl[ilo.size:]
+    return 0.5 * (M + M.T)
+
+
+class _Newton:
+    """The HKM Newton system of one iteration: directions and step lengths."""
+
+    def __init__(self, blocks, Ls, Sinv, Zs, sl, zl, dl, rd, box: _Box, solveM) -> None:
+        self.blocks, self.Ls, self.Sinv, self.Zs = blocks, Ls, Sinv, Zs
+        self.sl, self.zl, self.dl, self.rd, self.box, self.solveM = sl, zl, dl, rd, box, solveM
+
+    def direction(self, sigma_mu: float, corr):
+        """Solve for (dx, dS, dZ, dsl, dzl) with target sigma_mu and corrector terms."""
+        blocks, Sinv, Zs, sl, zl = self.blocks, self.Sinv, self.Zs, self.sl, self.zl
+        ilo, ihi = self.box.ilo, self.box.ihi
+        # HKM: dZ = sigma_mu S^-1 - Z - sym(S^-1 dS Z) - corr, dS = -A(dx)
+        rhs = -self.rd.copy()
+        for bi, (b, Si, Z) in enumerate(zip(blocks, Sinv, Zs)):
+            R = sigma_mu * Si - Z
+            if corr is not None:
+                R = R - corr[0][bi]
+            rhs[b.idx] -= b.adjoint(R)
+        Rl = sigma_mu / sl - zl
+        if corr is not None:
+            Rl = Rl - corr[1]
+        rhs[ilo] += Rl[:ilo.size]
+        rhs[ihi] -= Rl[ilo.size:]
+        dx = self.solveM(rhs)
+        dSs, dZs = [], []
+        for bi, (b, Si, Z) in enumerate(zip(blocks, Sinv, Zs)):
+            dS = -b.apply(dx)
+            X = Si @ dS @ Z
+            dZ = sigma_mu * Si - Z - 0.5 * (X + X.T)
+            if corr is not None:
+                dZ = dZ - corr[0][bi]
+            dSs.append(dS)
+            dZs.append(0.5 * (dZ + dZ.T))
+        dsl = np.concatenate([dx[ilo], -dx[ihi]])
+        dzl = sigma_mu / sl - zl - self.dl * dsl
+        if corr is not None:
+            dzl = dzl - corr[1]
+        return dx, dSs, dZs, dsl, dzl
+
+    def steps(self, dSs, dZs, dsl, dzl) -> tuple[float, float]:
+        """Largest primal and dual step lengths (capped at ``1e6``) that keep positivity."""
+        sl, zl = self.sl, self.zl
+        ap, ad = 1e6, 1e6
+        for L, Z, dS, dZ in zip(self.Ls, self.Zs, dSs, dZs):
+            ap = min(ap, _max_step(L, dS))
+            Lz = _chol(Z)
+            if Lz is None:
+                return 0.0, 0.0
+            ad = min(ad, _max_step(Lz, dZ))
+        neg = dsl < 0
+        if np.any(neg):
+            ap = min(ap, float(np.min(-sl[neg] / dsl[neg])))
+        neg = dzl < 0
+        if np.any(neg):
+            ad = min(ad, float(np.min(-zl[neg] / dzl[neg])))
+        return ap, ad
+
+    def predictor_corrector(self, Ss, gap: float, mu: float):
+        """Mehrotra's predictor (affine scaling), centering ``sigma`` and corrector direction.
+
+        Returns ``(dx, dZs, dzl, ap, ad)``: the corrected direction and its damped step lengths.
+        """
+        dx, dSs, dZs, dsl, dzl = self.direction(0.0, None)
+        ap, ad = self.steps(dSs, dZs, dsl, dzl)
+        ap, ad = min(1.0, ap), min(1.0, ad)
+        sl, zl = self.sl, self.zl
+        gap_aff = sum(float(np.sum((S + ap * dS) * (Z + ad * dZ)))
+                      for S, Z, dS, dZ in zip(Ss, self.Zs, dSs, dZs))
+        gap_aff += float((sl + ap * dsl) @ (zl + ad * dzl))
+        sigma = float(np.clip((max(gap_aff, 0.0) / max(gap, TINY)) ** 3, 0.0, 1.0))
+        # corrector: second-order term sym(S^-1 dS_aff dZ_aff)
+        corr_m = []
+        for Si, dS, dZ in zip(self.Sinv, dSs, dZs):
+            X = Si @ dS @ dZ
+            corr_m.append(0.5 * (X + X.T))
+        corr = (corr_m, dsl * dzl / sl)
+        dx, dSs, dZs, dsl, dzl = self.direction(sigma * mu, corr)
+        ap, ad = self.steps(dSs, dZs, dsl, dzl)
+        ap, ad = min(1.0, 0.95 * ap), min(1.0, 0.95 * ad)
+        return dx, dZs, dzl, ap, ad
+
+
+def _primal_step(blocks, box: _Box, x, dx, ap: float):
+    """The primal step with a feasibility guarantee: backed off (halved) until every slack's
+    Cholesky factorization succeeds; ``(x, Ls, sl)`` or None (stalled)."""
+    a = ap
+    while a > IPM_MIN_BACKOFF:
+        xn = x + a * dx
+        sln = box.slack(xn)
+        Lsn = [_chol(-_value(b, xn)) for b in blocks] if np.all(sln > 0) else [None]
+        if all(L is not None for L in Lsn):
+            return xn, Lsn, sln
+        a *= 0.5
+    return None
+
+
+def _dual_step(Zs, zl, dZs, dzl, ad: float):
+    """The dual step, backed off if rounding broke positive definiteness; ``(Zs, zl)`` or None."""
+    for _ in range(30):
+        Zn = [0.5 * ((Z + ad * dZ) + (Z + ad * dZ).T) for Z, dZ in zip(Zs, dZs)]
+        zln = zl + ad * dzl
+        if np.all(zln > 0) and all(_chol(Z) is not None for Z in Zn):
+            return Zn, zln
+        ad *= 0.5
+    return None
+
+
 def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
                     x0: np.ndarray, lo: np.ndarray | None = None, hi: np.ndarray | None = None,
                     *, gap_tol: float = IPM_GAP_TOL, res_tol: float = IPM_RES_TOL,
                     max_iter: int = 80
                     ) -> LmiSolveResult:
-    """Minimize ``c'x + x'Qx/2`` over ``{F_b(x) <= 0, lo <= x <= hi}`` from a strictly feasible ``x0``.
+    """Minimize ``c'x + x'Qx/2`` over ``{F_b(x) <= 0, lo <= x <= hi}`` from a strictly feasible
+    ``x0``.
 
     Parameters
     ----------
@@ -189,25 +363,14 @@ def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
     lo = np.full(m, -np.inf) if lo is None else np.asarray(lo, float)
     hi = np.full(m, np.inf) if hi is None else np.asarray(hi, float)
     x = np.asarray(x0, float).copy()
-    ilo, ihi = np.flatnonzero(np.isfinite(lo)), np.flatnonzero(np.isfinite(hi))
-    # box as linear slacks: s = [x - lo; hi - x] >= 0 ; G dx for them: [+I; -I] rows
-    def lin_slack(z):
-        return np.concatenate([z[ilo] - lo[ilo], hi[ihi] - z[ihi]])
-
-    sl = lin_slack(x)
+    box = _Box(lo, hi)
+    sl = box.slack(x)
     Ls = [_chol(-_value(b, x)) for b in blocks]
     if any(L is None for L in Ls) or np.any(sl <= 0):
         return LmiSolveResult(x, "infeasible_start", 0, np.inf, np.inf, np.nan, ())
     nu = sum(b.size for b in blocks) + sl.size
     cnorm = 1.0 + float(np.linalg.norm(c))
-    # initial duals: Z = xi I with the scale used by SDPT3 (Toh, Todd, Tutuncu 1999, sec. 3)
-    Zs = []
-    for b in blocks:
-        fn = np.sqrt(np.einsum("kij,kij->k", b.Fs, b.Fs)) if b.Fs.shape[0] else np.zeros(1)
-        xi = max(10.0, np.sqrt(b.size),
-                 b.size * float(np.max((1.0 + np.abs(c[b.idx])) / (1.0 + fn)))
-                 if b.Fs.shape[0] else 0.0)
-        Zs.append(xi * np.eye(b.size))
+    Zs = _initial_duals(c, blocks)
     zl = np.full(sl.size, 10.0)
     status = "max_iter"
     it = 0
@@ -224,126 +387,31 @@ def solve_small_lmi(c: np.ndarray, Q: np.ndarray | None, blocks: list[LmiBlock],
         for L in Ls:
             Li = _tri_inv(L)
             Sinv.append(Li.T @ Li)
-        # dual residual r_d = c + Qx + A*(Z) + box part  (A*(Z)_i = tr(F_i Z))
-        rd = c + Q @ x
-        for b, Z in zip(blocks, Zs):
-            rd[b.idx] += b.adjoint(Z)
-        # box: constraint x - lo >= 0 enters as -(x - lo) <= 0, i.e. coefficient -1; hi: +1
-        rd[ilo] -= zl[:ilo.size]
-        rd[ihi] += zl[ilo.size:]
+        rd = _dual_residual(c, Q, x, blocks, Zs, zl, box)
         gap = sum(float(np.sum(S * Z)) for S, Z in zip(Ss, Zs)) + float(sl @ zl)
         rd_norm = float(np.linalg.norm(rd))
-        if gap <= gap_tol and rd_norm <= res_tol * cnorm:
-            status = "optimal"
-            break
-        rd_hist.append(rd_norm)
-        if gap <= gap_tol and len(rd_hist) > 5 and rd_norm > 0.9 * rd_hist[-6]:
-            # the gap has converged but the dual residual no longer decreases (rounding in
-            # the Schur complement): the primal point is feasible and as good as it gets
-            status = "dual_stalled"
+        stop = _stop_status(gap, rd_norm, rd_hist, gap_tol, res_tol, cnorm)
+        if stop is not None:
+            status = stop
             break
         mu = gap / nu
-        # Schur complement M_ij = tr(F_i S^-1 F_j Z) = <L^-1 F_i R, L^-1 F_j R> with S = L L',
-        # Z = R R' (a Gram matrix: symmetric positive semidefinite in floating point too)
-        M = Q.copy()
-        for b, L, Z in zip(blocks, Ls, Zs):
-            Rz = _chol(Z)
-            if Rz is None:
-                return LmiSolveResult(x, "failed", it, gap, rd_norm, objective(x), ())
-            M[np.ix_(b.idx, b.idx)] += b.congruence_gram(_tri_inv(L), Rz)
         dl = zl / sl
-        M[ilo, ilo] += dl[:ilo.size]
-        M[ihi, ihi] += dl[ilo.size:]
-        M = 0.5 * (M + M.T)
-        solveM = _schur_solver(M)
-        def direction(sigma_mu, corr):
-            """Solve for (dx, dS, dZ, dsl, dzl) with target sigma_mu and corrector terms."""
-            # HKM: dZ = sigma_mu S^-1 - Z - sym(S^-1 dS Z) - corr, dS = -A(dx)
-            rhs = -rd.copy()
-            for bi, (b, Si, Z) in enumerate(zip(blocks, Sinv, Zs)):
-                R = sigma_mu * Si - Z
-                if corr is not None:
-                    R = R - corr[0][bi]
-                rhs[b.idx] -= b.adjoint(R)
-            Rl = sigma_mu / sl - zl
-            if corr is not None:
-                Rl = Rl - corr[1]
-            rhs[ilo] += Rl[:ilo.size]
-            rhs[ihi] -= Rl[ilo.size:]
-            dx = solveM(rhs)
-            dSs, dZs = [], []
-            for bi, (b, Si, Z) in enumerate(zip(blocks, Sinv, Zs)):
-                dS = -b.apply(dx)
-                X = Si @ dS @ Z
-                dZ = sigma_mu * Si - Z - 0.5 * (X + X.T)
-                if corr is not None:
-                    dZ = dZ - corr[0][bi]
-                dSs.append(dS)
-                dZs.append(0.5 * (dZ + dZ.T))
-            dsl = np.concatenate([dx[ilo], -dx[ihi]])
-            dzl = sigma_mu / sl - zl - dl * dsl
-            if corr is not None:
-                dzl = dzl - corr[1]
-            return dx, dSs, dZs, dsl, dzl
-
-        def steps(dSs, dZs, dsl, dzl):
-            ap, ad = 1e6, 1e6
-            for L, Z, dS, dZ in zip(Ls, Zs, dSs, dZs):
-                ap = min(ap, _max_step(L, dS))
-                Lz = _chol(Z)
-                if Lz is None:
-                    return 0.0, 0.0
-                ad = min(ad, _max_step(Lz, dZ))
-            neg = dsl < 0
-            if np.any(neg):
-                ap = min(ap, float(np.min(-sl[neg] / dsl[neg])))
-            neg = dzl < 0
-            if np.any(neg):
-                ad = min(ad, float(np.min(-zl[neg] / dzl[neg])))
-            return ap, ad
-
-        # predictor (affine scaling)
-        dx, dSs, dZs, dsl, dzl = direction(0.0, None)
-        ap, ad = steps(dSs, dZs, dsl, dzl)
-        ap, ad = min(1.0, ap), min(1.0, ad)
-        gap_aff = sum(float(np.sum((S + ap * dS) * (Z + ad * dZ)))
-                      for S, Z, dS, dZ in zip(Ss, Zs, dSs, dZs))
-        gap_aff += float((sl + ap * dsl) @ (zl + ad * dzl))
-        sigma = float(np.clip((max(gap_aff, 0.0) / max(gap, TINY)) ** 3, 0.0, 1.0))
-        # corrector: second-order term sym(S^-1 dS_aff dZ_aff)
-        corr_m = []
-        for Si, dS, dZ in zip(Sinv, dSs, dZs):
-            X = Si @ dS @ dZ
-            corr_m.append(0.5 * (X + X.T))
-        corr = (corr_m, dsl * dzl / sl)
-        dx, dSs, dZs, dsl, dzl = direction(sigma * mu, corr)
-        ap, ad = steps(dSs, dZs, dsl, dzl)
-        ap, ad = min(1.0, 0.95 * ap), min(1.0, 0.95 * ad)
+        M = _schur_matrix(Q, blocks, Ls, Zs, dl, box)
+        if M is None:
+            return LmiSolveResult(x, "failed", it, gap, rd_norm, objective(x), ())
+        newton = _Newton(blocks, Ls, Sinv, Zs, sl, zl, dl, rd, box, _schur_solver(M))
+        dx, dZs, dzl, ap, ad = newton.predictor_corrector(Ss, gap, mu)
         if ap < IPM_MIN_STEP and ad < IPM_MIN_STEP:
             status = "stalled"
             break
-        # primal step with a feasibility guarantee: back off until every Cholesky succeeds
-        a = ap
-        while a > IPM_MIN_BACKOFF:
-            xn = x + a * dx
-            sln = lin_slack(xn)
-            Lsn = [_chol(-_value(b, xn)) for b in blocks] if np.all(sln > 0) else [None]
-            if all(L is not None for L in Lsn):
-                break
-            a *= 0.5
-        else:
+        primal = _primal_step(blocks, box, x, dx, ap)
+        if primal is None:
             status = "stalled"
             break
-        x, Ls, sl = xn, Lsn, sln
-        # dual step, backed off if rounding broke positive definiteness
-        for _ in range(30):
-            Zn = [0.5 * ((Z + ad * dZ) + (Z + ad * dZ).T) for Z, dZ in zip(Zs, dZs)]
-            zln = zl + ad * dzl
-            if np.all(zln > 0) and all(_chol(Z) is not None for Z in Zn):
-                break
-            ad *= 0.5
-        else:
+        x, Ls, sl = primal
+        dual = _dual_step(Zs, zl, dZs, dzl, ad)
+        if dual is None:
             status = "failed"
             break
-        Zs, zl = Zn, zln
+        Zs, zl = dual
     return LmiSolveResult(x, status, it, gap, rd_norm, objective(x), tuple(Zs))

@@ -251,6 +251,14 @@ def _restart(sp: AffineLftProblem, state: IterState, opts: ConvexConcaveOptions)
     return True
 
 
+def _step_kind(opts: ConvexConcaveOptions, channels) -> str:
+    """The step formulation: ``opts.step``, with "auto" decided by the channels' orders."""
+    kind = opts.step
+    if kind == "auto":
+        kind = "reduced" if max(ch.n for ch in channels) > opts.reduce_above else "dense"
+    return kind
+
+
 def step_unknowns(problem: AffineLftProblem, options: ConvexConcaveOptions | None = None
                   ) -> int:
     """Unknowns of the step LMI that :func:`convex_concave` would build for ``problem``.
@@ -262,15 +270,141 @@ def step_unknowns(problem: AffineLftProblem, options: ConvexConcaveOptions | Non
     cost of a step before any is taken.
     """
     opts = options or ConvexConcaveOptions()
-    kind = opts.step
-    if kind == "auto":
-        kind = "reduced" if max(ch.n for ch in problem.channels) > opts.reduce_above \
-            else "dense"
+    kind = _step_kind(opts, problem.channels)
     total = problem.n_theta + 1
     for ch in problem.channels:
         r = ch.n if kind == "dense" else min(ch.n, opts.reduced_order + ch.n_K)
         total += r * (r + 1) // 2
     return int(total)
+
+
+def _scaled_start(problem: AffineLftProblem, theta0) -> tuple[np.ndarray, float,
+                                                               AffineLftProblem]:
+    """The clipped start, its norm and the problem scaled to objective 1 there; refuses a
+    start that does not stabilize every channel or has nothing to lower."""
+    theta0 = np.clip(np.asarray(theta0, float), problem.lower, problem.upper)
+    norms0 = problem.norms(theta0)
+    if not np.all(np.isfinite(norms0)):
+        bad = [problem.channels[j].name for j in np.flatnonzero(~np.isfinite(norms0))]
+        raise StabilizationError(f"LMI path: the start does not stabilize channel(s) {bad}")
+    top0 = float(np.max(norms0))
+    if not top0 > 0:
+        raise SolverError(f"LMI path: every channel's norm is {top0:g} at the start, nothing "
+                          "to lower")
+    return theta0, top0, problem.balanced(theta0, top0)
+
+
+def _make_step(sp: AffineLftProblem, kind: str, opts: ConvexConcaveOptions) -> StepBuilder:
+    """The step builder of formulation ``kind`` on the scaled problem."""
+    if kind == "dense":
+        if opts.solver.upper() == "HKM":
+            return HkmStep(sp, opts.margin, opts.whiten_tau)
+        return DenseStep(sp, opts.margin, opts.solver, opts.whiten_tau)
+    return ReducedModelStep(sp, order=opts.reduced_order, margin=opts.margin,
+                            solver=opts.solver, tau=opts.whiten_tau)
+
+
+def _verified_level(sp: AffineLftProblem, state: IterState, out: StepOutcome
+                    ) -> tuple[np.ndarray, float] | None:
+    """The step's point (clipped to the bounds) and the lowest level at which its ``P`` passes
+    the floating-point check: the LMI margin leaves room, so the step's gamma is tried, then
+    slightly above it (:data:`~.tolerances.PATH_VERIFY_BUMPS`); None when none passes."""
+    th = np.clip(out.theta, sp.lower, sp.upper)
+    gam = out.gamma
+    for bump in PATH_VERIFY_BUMPS:
+        g_try = min(gam * (1.0 + bump) + bump * state.gamma, state.gamma)
+        if verify_iterate(sp, th, out.P, g_try):
+            return th, g_try
+    return None
+
+
+def _take_step(sp: AffineLftProblem, state: IterState, out: StepOutcome, th: np.ndarray,
+               gam: float, opts: ConvexConcaveOptions) -> float:
+    """Move ``state`` to the accepted step (``g`` adapted, ``P`` recentered with
+    ``opts.recenter``); the new norm when it was computed, else nan."""
+    norm_new = float("nan")
+    for j, ratio in enumerate(out.info.get("g_ratio", [])):
+        state.g[j] = _update_g(state.g[j], ratio)
+    state.theta, state.P, state.gamma = th, list(out.P), gam
+    if opts.recenter:
+        nrm = sp.norms(th)
+        norm_new = float(np.max(nrm))
+        lvl = (1.0 + opts.recenter_eps) * norm_new
+        if lvl < gam:
+            cand = [riccati_certificate(*ch.loop(th), lvl) for ch in sp.channels]
+            if all(P is not None for P in cand):
+                state.P, state.gamma = cand, lvl
+    return norm_new
+
+
+def _try_step(sp: AffineLftProblem, state: IterState, out: StepOutcome,
+              opts: ConvexConcaveOptions) -> tuple[bool, str, float]:
+    """The acceptance test of one step: ``(accepted, status, new norm or nan)``; an accepted
+    step has moved ``state``."""
+    if out.ok and out.gamma < state.gamma * (1.0 - LEVEL_RTOL):
+        found = _verified_level(sp, state, out)
+        if found is not None and found[1] < state.gamma * (1.0 - LEVEL_RTOL):
+            return True, out.status, _take_step(sp, state, out, found[0], found[1], opts)
+        return False, "check_failed", float("nan")
+    return False, ("no_decrease" if out.ok else out.status), float("nan")
+
+
+@dataclass
+class _Book:
+    """Bookkeeping of the path between steps: proximal weight, rejects, restarts, the accepted
+    levels since the last (re)start and the best accepted norm."""
+
+    rel_prox: float
+    history: list
+    rejects: int = 0
+    restarts: int = 0
+    best_norm: float = float("inf")
+
+    def record(self, accepted: bool, opts: ConvexConcaveOptions) -> None:
+        """Halve the proximal weight after an accepted step, raise it tenfold after a reject."""
+        if accepted:
+            self.rel_prox = max(opts.prox_min, self.rel_prox / 2.0)
+            self.rejects = 0
+        else:
+            self.rejects += 1
+            self.rel_prox = min(opts.prox_max, self.rel_prox * 10.0)
+
+    def stop(self, sp: AffineLftProblem, state: IterState, step_builder, accepted: bool,
+             norm: float, it: int, target: float | None, opts: ConvexConcaveOptions
+             ) -> str | None:
+        """The stopping test after step ``it``: why the path ends, or None to go on (after an
+        escalation of the step or a restart where those apply)."""
+        if accepted:
+            self.best_norm = min(self.best_norm, norm)
+        if target is not None and opts.probe and it >= opts.probe and \
+                not self.best_norm < target:
+            return "unproductive"
+        if accepted:
+            self.history.append(state.gamma)
+            if len(self.history) > opts.patience:
+                old = self.history[-1 - opts.patience]
+                if (old - state.gamma) <= opts.rtol * old:
+                    escalate = getattr(step_builder, "escalate", None)
+                    if escalate is not None and escalate():
+                        # a cheaper step stalled: refine it (e.g. a larger reduced model)
+                        self.history = [state.gamma]
+                        return None
+                    if self.restarts < opts.restarts and _restart(sp, state, opts):
+                        # small steps are often a stall of the overbound, not stationarity:
+                        # fresh Riccati P, G and proximal weight at the current point
+                        self.restarts += 1
+                        self.rel_prox = opts.prox
+                        self.history = [state.gamma]
+                        return None
+                    return "stationary"
+        elif self.rejects >= opts.max_rejects:
+            escalate = getattr(step_builder, "escalate", None)
+            if escalate is not None and escalate():
+                self.rejects = 0
+                self.rel_prox = opts.prox
+                return None
+            return "rejects"
+        return None
 
 
 @one_blas_thread
@@ -306,16 +440,7 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
     """
     opts = options or ConvexConcaveOptions()
     t_start = time.perf_counter()
-    theta0 = np.clip(np.asarray(theta0, float), problem.lower, problem.upper)
-    norms0 = problem.norms(theta0)
-    if not np.all(np.isfinite(norms0)):
-        bad = [problem.channels[j].name for j in np.flatnonzero(~np.isfinite(norms0))]
-        raise StabilizationError(f"LMI path: the start does not stabilize channel(s) {bad}")
-    top0 = float(np.max(norms0))
-    if not top0 > 0:
-        raise SolverError(f"LMI path: every channel's norm is {top0:g} at the start, nothing "
-                          "to lower")
-    sp = problem.balanced(theta0, top0)  # scaled problem: objective 1 at theta0
+    theta0, top0, sp = _scaled_start(problem, theta0)  # scaled problem: objective 1 at theta0
     c = sp.z_scale / problem.z_scale
     s_ratio = [chs.state_scale / ch.state_scale for chs, ch in zip(sp.channels,
                                                                    problem.channels)]
@@ -327,26 +452,12 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
     rho0 = opts.prox * gamma / (1.0 + float(np.linalg.norm(theta0))) ** 2
     state = IterState(theta0.copy(), Ps, gamma, initial_g(sp, Ps, theta0, opts.whiten_tau),
                       rho0)
-    rel_prox = opts.prox
-    kind = opts.step
-    if kind == "auto":
-        big = max(ch.n for ch in sp.channels) > opts.reduce_above
-        kind = "reduced" if big else "dense"
+    kind = _step_kind(opts, sp.channels)
     if step_builder is None:
-        if kind == "dense":
-            if opts.solver.upper() == "HKM":
-                step_builder = HkmStep(sp, opts.margin, opts.whiten_tau)
-            else:
-                step_builder = DenseStep(sp, opts.margin, opts.solver, opts.whiten_tau)
-        else:
-            step_builder = ReducedModelStep(sp, order=opts.reduced_order, margin=opts.margin,
-                                            solver=opts.solver, tau=opts.whiten_tau)
+        step_builder = _make_step(sp, kind, opts)
     iterates = [LmiIterate(0, theta0.copy(), gamma / c, to_user(Ps), True, "start", 0.0,
                            top0)]
-    history = [gamma]
-    rejects = 0
-    restarts = 0
-    best_norm = float("inf")
+    book = _Book(opts.prox, [gamma])
     stopped = "max_iter"
     for it in range(1, opts.max_iter + 1):
         if opts.time_limit is not None and time.perf_counter() - t_start > opts.time_limit:
@@ -354,42 +465,9 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
             break
         t0 = time.perf_counter()
         out = step_builder.solve(state)
-        accepted = False
-        status = out.status
-        norm_new = float("nan")
-        if out.ok and out.gamma < state.gamma * (1.0 - LEVEL_RTOL):
-            th = np.clip(out.theta, sp.lower, sp.upper)
-            gam = out.gamma
-            # the LMI margin leaves room: verify at the step's gamma, else slightly above it
-            for bump in PATH_VERIFY_BUMPS:
-                g_try = min(gam * (1.0 + bump) + bump * state.gamma, state.gamma)
-                if verify_iterate(sp, th, out.P, g_try):
-                    accepted = True
-                    gam = g_try
-                    break
-            if accepted and gam < state.gamma * (1.0 - LEVEL_RTOL):
-                for j, ratio in enumerate(out.info.get("g_ratio", [])):
-                    state.g[j] = _update_g(state.g[j], ratio)
-                state.theta, state.P, state.gamma = th, list(out.P), gam
-                if opts.recenter:
-                    nrm = sp.norms(th)
-                    norm_new = float(np.max(nrm))
-                    lvl = (1.0 + opts.recenter_eps) * norm_new
-                    if lvl < gam:
-                        cand = [riccati_certificate(*ch.loop(th), lvl) for ch in sp.channels]
-                        if all(P is not None for P in cand):
-                            state.P, state.gamma = cand, lvl
-                rel_prox = max(opts.prox_min, rel_prox / 2.0)
-                rejects = 0
-            else:
-                accepted = False
-                status = "check_failed" if out.ok else status
-        elif out.ok:
-            status = "no_decrease"
-        if not accepted:
-            rejects += 1
-            rel_prox = min(opts.prox_max, rel_prox * 10.0)
-        state.rho = rel_prox * state.gamma / (1.0 + float(np.linalg.norm(state.theta))) ** 2
+        accepted, status, norm_new = _try_step(sp, state, out, opts)
+        book.record(accepted, opts)
+        state.rho = book.rel_prox * state.gamma / (1.0 + float(np.linalg.norm(state.theta))) ** 2
         dt = time.perf_counter() - t0
         if not np.isfinite(norm_new) and accepted:
             norm_new = sp.objective(state.theta)
@@ -400,37 +478,9 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
             callback({"phase": "lmi", "iteration": it, "gamma": state.gamma / c,
                       "step_time": dt, "accepted": accepted, "status": status})
         log.info("LMI step %d: gamma %.8g (%s, %.3f s)", it, state.gamma / c, status, dt)
-        if accepted:
-            best_norm = min(best_norm, iterates[-1].norm)
-        if target is not None and opts.probe and it >= opts.probe and not best_norm < target:
-            stopped = "unproductive"
-            break
-        if accepted:
-            history.append(state.gamma)
-            if len(history) > opts.patience:
-                old = history[-1 - opts.patience]
-                if (old - state.gamma) <= opts.rtol * old:
-                    escalate = getattr(step_builder, "escalate", None)
-                    if escalate is not None and escalate():
-                        # a cheaper step stalled: refine it (e.g. a larger reduced model)
-                        history = [state.gamma]
-                        continue
-                    if restarts < opts.restarts and _restart(sp, state, opts):
-                        # small steps are often a stall of the overbound, not stationarity:
-                        # fresh Riccati P, G and proximal weight at the current point
-                        restarts += 1
-                        rel_prox = opts.prox
-                        history = [state.gamma]
-                        continue
-                    stopped = "stationary"
-                    break
-        elif rejects >= opts.max_rejects:
-            escalate = getattr(step_builder, "escalate", None)
-            if escalate is not None and escalate():
-                rejects = 0
-                rel_prox = opts.prox
-                continue
-            stopped = "rejects"
+        why = book.stop(sp, state, step_builder, accepted, iterates[-1].norm, it, target, opts)
+        if why is not None:
+            stopped = why
             break
     final_norm = iterates[-1].norm
     if not np.isfinite(final_norm):

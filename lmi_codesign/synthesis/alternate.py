@@ -294,6 +294,166 @@ def _say(progress, line: str) -> None:
         progress(line)
 
 
+class _Alternation:
+    """The state of one :func:`alternate` run: the current point, the phase counts, the
+    hand-overs and the safety stops; one method per phase."""
+
+    def __init__(self, problem: TuningProblem, opts: AlternateOptions, progress,
+                 theta: np.ndarray) -> None:
+        self.problem, self.opts, self.progress = problem, opts, progress
+        self.t0 = time.monotonic()
+        self.deadline = None if opts.time_limit is None else self.t0 + opts.time_limit
+        self.theta = theta
+        self.gamma = math.nan
+        self.status = "converged"
+        self.handovers: list[Handover] = []
+        self.counts = {"lmi": 0, "nonsmooth": 0, "stabilization": 0, "line_search": 0}
+        self.fixed_names: tuple[str, ...] = ()
+        self.lmi_gamma: float | None = None
+        self.lmi_proven: bool | None = None
+        self.safety: list[str] = []
+
+    def remaining(self) -> float | None:
+        """Seconds left before the safety stop (at least :data:`~.tolerances.MIN_TIME_LIMIT`)."""
+        return None if self.deadline is None else max(MIN_TIME_LIMIT,
+                                                      self.deadline - time.monotonic())
+
+    def nonsmooth_phase(self, th: np.ndarray, rnd: int) -> np.ndarray:
+        """A nonsmooth phase from ``th``; its point when stable and not worse, else ``th``."""
+        problem, opts = self.problem, self.opts
+        g_in = problem.objective(th)
+        c_in = time.process_time()
+        tl = self.remaining()
+        ns = opts.nonsmooth if tl is None else replace(
+            opts.nonsmooth, time_limit=min(tl, opts.nonsmooth.time_limit or tl))
+        r = minimize(problem, th, ns, raise_unstable=False)
+        self.counts["nonsmooth"] += r.iterations
+        self.counts["stabilization"] += r.stab_iterations
+        if r.status == "time limit":
+            self.safety.append(f"nonsmooth round {rnd}")
+        out = np.asarray(r.theta, float) if r.stable and r.gamma <= g_in else th
+        g_out = problem.objective(out)
+        self.handovers.append(Handover(rnd, "nonsmooth", g_in, g_out, r.iterations, r.time_s,
+                                       r.status, time.process_time() - c_in))
+        _say(self.progress, f"  nonsmooth round {rnd}: gamma {g_in:.9g} -> {g_out:.9g}  "
+                            f"({r.iterations} iterations, {r.time_s:.2f} s, {r.status})")
+        return out
+
+    def start(self) -> None:
+        """A stabilizing start: the first nonsmooth phase where it runs first, else the
+        stabilization phase when the start is not stabilizing."""
+        problem, opts = self.problem, self.opts
+        if opts.mode == "nonsmooth" or (opts.mode == "alternate" and opts.first == "nonsmooth"):
+            self.theta = self.nonsmooth_phase(self.theta, 0)
+        if not math.isfinite(problem.objective(self.theta)):
+            th, alpha, it = stabilize(problem, self.theta, opts.nonsmooth)
+            self.counts["stabilization"] += it
+            if not (alpha < 0 and math.isfinite(problem.objective(th))):
+                raise StabilizationError(f"problem {problem.name!r}: no stabilizing start "
+                                         f"(spectral abscissa {alpha:.6g} after {it} "
+                                         "iterations)")
+            self.theta = th
+        self.gamma = problem.objective(self.theta)
+
+    def lmi_phase(self, rnd: int) -> bool | None:
+        """The LMI phase of round ``rnd``: whether it moved the point; None when the LMI path
+        does not apply to the problem (``status`` says why)."""
+        problem, opts = self.problem, self.opts
+        g_start = self.gamma
+        tl = self.remaining()
+        lopts = opts.lmi if tl is None else replace(
+            opts.lmi, time_limit=min(tl, opts.lmi.time_limit or tl))
+        t1 = time.monotonic()
+        c1 = time.process_time()
+        target = self.gamma if (opts.mode == "alternate" or rnd > 1) else None
+        try:
+            th, g, res, st, aff, kept = _lmi_phase(problem, self.theta, lopts, self.progress,
+                                                   rnd, target, opts.verbose,
+                                                   opts.max_lmi_unknowns)
+        except StructureError as exc:
+            _say(self.progress, f"  lmi       round {rnd}: not applicable ({exc})")
+            self.status = f"lmi not applicable: {exc}"
+            return None
+        its = res.n_steps if res is not None else 0
+        self.counts["lmi"] += its
+        if st == "time_limit":
+            self.safety.append(f"lmi round {rnd}")
+        moved = False
+        if g < self.gamma:
+            self.theta, self.gamma, moved = th, g, True
+            it_kept = res.iterates[kept]
+            self.lmi_gamma = it_kept.gamma
+            # the LMI path's own certificate of the point kept, proven in ball arithmetic
+            self.lmi_proven = prove_iterate(aff, it_kept.theta, it_kept.P, it_kept.gamma)
+        self.handovers.append(Handover(rnd, "lmi", g_start, self.gamma, its,
+                                       time.monotonic() - t1, st, time.process_time() - c1))
+        _say(self.progress, f"  lmi       round {rnd}: gamma {g_start:.9g} -> "
+                            f"{self.gamma:.9g}  ({its} steps, {time.monotonic() - t1:.2f} s, "
+                            f"{st})")
+        return moved
+
+    def parameter_search(self, rnd: int) -> bool:
+        """The line search on the parameters held in the LMI phase: whether it moved them."""
+        problem, opts = self.problem, self.opts
+        _, fixed = lmi_problem(problem, self.theta)
+        self.fixed_names = tuple(problem.parameter_names[i] for i in fixed)
+        if not (fixed and opts.parameter_search):
+            return False
+        moved = False
+        g_in = self.gamma
+        t2 = time.monotonic()
+        c2 = time.process_time()
+        th, n_eval = _line_search(problem, self.theta, fixed, opts.line_search_evals)
+        self.counts["line_search"] += n_eval
+        g = problem.objective(th)
+        if g < self.gamma:
+            self.theta, self.gamma, moved = th, g, True
+            self.lmi_gamma = self.lmi_proven = None
+        self.handovers.append(Handover(rnd, "parameter line search", g_in, self.gamma, n_eval,
+                                       time.monotonic() - t2, f"{list(self.fixed_names)}",
+                                       time.process_time() - c2))
+        _say(self.progress, f"  line search round {rnd} on {list(self.fixed_names)}: gamma "
+                            f"{g_in:.9g} -> {self.gamma:.9g}")
+        return moved
+
+    def rounds(self) -> None:
+        """LMI (+ line search) and nonsmooth rounds until one improves by less than ``tol``."""
+        opts = self.opts
+        for rnd in range(1, opts.max_rounds + 1):
+            if self.deadline is not None and time.monotonic() >= self.deadline:
+                self.status = "time limit"
+                self.safety.append(f"before round {rnd}")
+                return
+            g_start = self.gamma
+            moved = self.lmi_phase(rnd)
+            if moved is None:
+                return
+            moved = self.parameter_search(rnd) or moved
+            if opts.mode == "lmi":
+                if g_start - self.gamma <= opts.tol * g_start:
+                    return
+                continue
+            if not moved:
+                return          # nothing changed: a nonsmooth phase would return at once
+            g_mid = self.gamma
+            self.theta = self.nonsmooth_phase(self.theta, rnd)
+            self.gamma = self.problem.objective(self.theta)
+            if self.gamma < g_mid:
+                self.lmi_gamma = self.lmi_proven = None
+            if g_start - self.gamma <= opts.tol * g_start:
+                return
+        self.status = "round cap"
+
+    def result(self) -> AlternateResult:
+        status = self.status
+        if self.safety and status == "converged":
+            status = "time limit"
+        return AlternateResult(self.theta, float(self.gamma), tuple(self.handovers),
+                               self.counts, time.monotonic() - self.t0, status,
+                               self.fixed_names, self.lmi_gamma, self.lmi_proven,
+                               tuple(self.safety))
+
+
 @one_blas_thread
 def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
               options: AlternateOptions | None = None,
@@ -321,126 +481,13 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
         When no stabilizing point is found.
     """
     opts = options or AlternateOptions()
-    t0 = time.monotonic()
-    deadline = None if opts.time_limit is None else t0 + opts.time_limit
     s = problem.structure
-    theta = s.initial() if theta0 is None else s.clip(theta0)
-    handovers: list[Handover] = []
-    counts = {"lmi": 0, "nonsmooth": 0, "stabilization": 0, "line_search": 0}
-    fixed_names: tuple[str, ...] = ()
-    lmi_gamma = None
-    lmi_proven = None
-    safety = []
-
-    def remaining() -> float | None:
-        return None if deadline is None else max(MIN_TIME_LIMIT, deadline - time.monotonic())
-
-    def nonsmooth_phase(th: np.ndarray, rnd: int) -> np.ndarray:
-        g_in = problem.objective(th)
-        c_in = time.process_time()
-        tl = remaining()
-        ns = opts.nonsmooth if tl is None else replace(
-            opts.nonsmooth, time_limit=min(tl, opts.nonsmooth.time_limit or tl))
-        r = minimize(problem, th, ns, raise_unstable=False)
-        counts["nonsmooth"] += r.iterations
-        counts["stabilization"] += r.stab_iterations
-        if r.status == "time limit":
-            safety.append(f"nonsmooth round {rnd}")
-        out = np.asarray(r.theta, float) if r.stable and r.gamma <= g_in else th
-        g_out = problem.objective(out)
-        handovers.append(Handover(rnd, "nonsmooth", g_in, g_out, r.iterations, r.time_s,
-                                  r.status, time.process_time() - c_in))
-        _say(progress, f"  nonsmooth round {rnd}: gamma {g_in:.9g} -> {g_out:.9g}  "
-                       f"({r.iterations} iterations, {r.time_s:.2f} s, {r.status})")
-        return out
-
-    # ---- a stabilizing start
-    if opts.mode == "nonsmooth" or (opts.mode == "alternate" and opts.first == "nonsmooth"):
-        theta = nonsmooth_phase(theta, 0)
-    if not math.isfinite(problem.objective(theta)):
-        th, alpha, it = stabilize(problem, theta, opts.nonsmooth)
-        counts["stabilization"] += it
-        if not (alpha < 0 and math.isfinite(problem.objective(th))):
-            raise StabilizationError(f"problem {problem.name!r}: no stabilizing start "
-                                     f"(spectral abscissa {alpha:.6g} after {it} iterations)")
-        theta = th
-    gamma = problem.objective(theta)
-    status = "converged"
+    run = _Alternation(problem, opts, progress,
+                       s.initial() if theta0 is None else s.clip(theta0))
+    run.start()
     if opts.mode != "nonsmooth":
-        for rnd in range(1, opts.max_rounds + 1):
-            if deadline is not None and time.monotonic() >= deadline:
-                status = "time limit"
-                safety.append(f"before round {rnd}")
-                break
-            g_start = gamma
-            # ---- LMI phase (parameters with feedthrough held, then line-searched)
-            tl = remaining()
-            lopts = opts.lmi if tl is None else replace(
-                opts.lmi, time_limit=min(tl, opts.lmi.time_limit or tl))
-            t1 = time.monotonic()
-            c1 = time.process_time()
-            target = gamma if (opts.mode == "alternate" or rnd > 1) else None
-            try:
-                th, g, res, st, aff, kept = _lmi_phase(problem, theta, lopts, progress, rnd,
-                                                       target, opts.verbose,
-                                                       opts.max_lmi_unknowns)
-            except StructureError as exc:
-                _say(progress, f"  lmi       round {rnd}: not applicable ({exc})")
-                status = f"lmi not applicable: {exc}"
-                break
-            its = res.n_steps if res is not None else 0
-            counts["lmi"] += its
-            if st == "time_limit":
-                safety.append(f"lmi round {rnd}")
-            moved = False
-            if g < gamma:
-                theta, gamma, moved = th, g, True
-                it_kept = res.iterates[kept]
-                lmi_gamma = it_kept.gamma
-                # the LMI path's own certificate of the point kept, proven in ball arithmetic
-                lmi_proven = prove_iterate(aff, it_kept.theta, it_kept.P, it_kept.gamma)
-            handovers.append(Handover(rnd, "lmi", g_start, gamma, its,
-                                      time.monotonic() - t1, st, time.process_time() - c1))
-            _say(progress, f"  lmi       round {rnd}: gamma {g_start:.9g} -> {gamma:.9g}  "
-                           f"({its} steps, {time.monotonic() - t1:.2f} s, {st})")
-            _, fixed = lmi_problem(problem, theta)
-            fixed_names = tuple(problem.parameter_names[i] for i in fixed)
-            if fixed and opts.parameter_search:
-                g_in = gamma
-                t2 = time.monotonic()
-                c2 = time.process_time()
-                th, n_eval = _line_search(problem, theta, fixed, opts.line_search_evals)
-                counts["line_search"] += n_eval
-                g = problem.objective(th)
-                if g < gamma:
-                    theta, gamma, moved = th, g, True
-                    lmi_gamma = lmi_proven = None
-                handovers.append(Handover(rnd, "parameter line search", g_in, gamma, n_eval,
-                                          time.monotonic() - t2, f"{list(fixed_names)}",
-                                          time.process_time() - c2))
-                _say(progress, f"  line search round {rnd} on {list(fixed_names)}: gamma "
-                               f"{g_in:.9g} -> {gamma:.9g}")
-            if opts.mode == "lmi":
-                if g_start - gamma <= opts.tol * g_start:
-                    break
-                continue
-            if not moved:
-                break          # nothing changed: a nonsmooth phase would return at once
-            # ---- nonsmooth phase
-            g_mid = gamma
-            theta = nonsmooth_phase(theta, rnd)
-            gamma = problem.objective(theta)
-            if gamma < g_mid:
-                lmi_gamma = lmi_proven = None
-            if g_start - gamma <= opts.tol * g_start:
-                break
-        else:
-            status = "round cap"
-    if safety and status == "converged":
-        status = "time limit"
-    return AlternateResult(theta, float(gamma), tuple(handovers), counts,
-                           time.monotonic() - t0, status, fixed_names, lmi_gamma, lmi_proven,
-                           tuple(safety))
+        run.rounds()
+    return run.result()
 
 
 # ====================================================================== ELMO entry point

@@ -20,14 +20,15 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping
 
 import numpy as np
 
 from ..errors import LmiCodesignError, StabilizationError
 from . import register_method
 from .alternate import AlternateOptions, alternate
+from .convex_concave import ConvexConcaveOptions
 from .fullorder import gamma_full
 from .multistart import run_starts, start_point
 from .problem import TuningProblem
@@ -37,13 +38,39 @@ from .tolerances import MIN_TIME_LIMIT
 __all__ = ["run_alternate", "run_lmi"]
 
 
-def _gamma_full(problem: TuningProblem, extra: dict, options) -> None:
+@dataclass(frozen=True)
+class _MethodOptions:
+    """The method options of ``TuneOptions.extra`` (module docstring), read once, with their
+    defaults in this one place (those of the alternation are :class:`.AlternateOptions`')."""
+
+    alternate_starts: int = 1
+    lmi_first: bool = False
+    lmi_options: ConvexConcaveOptions = field(default_factory=lambda: AlternateOptions().lmi)
+    max_rounds: int = AlternateOptions.max_rounds
+    tol: float = AlternateOptions.tol
+    gamma_full: bool = True
+    gamma_full_time_limit: Any = 60.0
+
+    @classmethod
+    def from_extra(cls, extra: Mapping[str, Any]) -> "_MethodOptions":
+        d = cls()
+        return cls(alternate_starts=max(1, int(extra.get("alternate_starts",
+                                                         d.alternate_starts))),
+                   lmi_first=bool(extra.get("lmi_first", d.lmi_first)),
+                   lmi_options=extra.get("lmi_options") or d.lmi_options,
+                   max_rounds=int(extra.get("max_rounds", d.max_rounds)),
+                   tol=float(extra.get("tol", d.tol)),
+                   gamma_full=bool(extra.get("gamma_full", d.gamma_full)),
+                   gamma_full_time_limit=extra.get("gamma_full_time_limit",
+                                                   d.gamma_full_time_limit))
+
+
+def _gamma_full(problem: TuningProblem, extra: dict, mopts: _MethodOptions) -> None:
     """Add ``gamma_full`` (None when not trustworthy) and its details to ``extra``."""
-    if not options.extra.get("gamma_full", True):
+    if not mopts.gamma_full:
         return
     try:
-        b = gamma_full(problem.channel_plants(),
-                       time_limit=options.extra.get("gamma_full_time_limit", 60.0))
+        b = gamma_full(problem.channel_plants(), time_limit=mopts.gamma_full_time_limit)
     except (LmiCodesignError, ValueError, np.linalg.LinAlgError) as exc:
         extra["gamma_full"] = None
         extra["gamma_full_reason"] = f"not computed: {exc}"
@@ -54,45 +81,43 @@ def _gamma_full(problem: TuningProblem, extra: dict, options) -> None:
     extra["gamma_full_reason"] = b.reason
 
 
-def _run(problem: TuningProblem, options, progress, mode: str):
-    t0 = time.monotonic()
-    ex = dict(options.extra)
-    base = AlternateOptions()
-    lmi_opts = ex.get("lmi_options") or base.lmi
-    history: list[dict] = []
-    safety: list[str] = []
-    if mode == "alternate":
-        starts = run_starts(problem, options, progress)
-        history = [r.to_dict() for r in starts]
-        safety += [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
-        ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
-                    key=lambda r: (r.gamma, r.index))
-        if not ok:
-            raise StabilizationError(f"problem {problem.name!r}: none of the {options.starts} "
-                                     f"starts (seed {options.seed}) found stabilizing "
-                                     f"parameters; statuses: "
-                                     f"{sorted({r.status for r in starts})}")
-        seeds = []
-        for r in ok[:max(1, int(ex.get("alternate_starts", 1)))]:
-            # from the nonsmooth result: the rounds start with the LMI phase
-            seeds.append((r.index, np.asarray(r.theta, float), "lmi", "its nonsmooth result"))
-            if ex.get("lmi_first", False):
-                seeds.append((r.index, np.asarray(r.theta0, float), "lmi", "its start point"))
-        fallback = (ok[0].gamma, ok[0].index, np.asarray(ok[0].theta, float))
-    else:
-        seeds = [(i, start_point(problem, i, options.seed, options.include_initial), "lmi",
-                  "its start point") for i in range(options.starts)]
-        fallback = None
+def _alternate_seeds(problem: TuningProblem, options, progress, mopts: _MethodOptions):
+    """The nonsmooth multistart and the alternation's seeds from its best results:
+    ``(seeds, fallback, history, safety)``."""
+    starts = run_starts(problem, options, progress)
+    history = [r.to_dict() for r in starts]
+    safety = [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
+    ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
+                key=lambda r: (r.gamma, r.index))
+    if not ok:
+        raise StabilizationError(f"problem {problem.name!r}: none of the {options.starts} "
+                                 f"starts (seed {options.seed}) found stabilizing "
+                                 f"parameters; statuses: "
+                                 f"{sorted({r.status for r in starts})}")
+    seeds = []
+    for r in ok[:mopts.alternate_starts]:
+        # from the nonsmooth result: the rounds start with the LMI phase
+        seeds.append((r.index, np.asarray(r.theta, float), "lmi", "its nonsmooth result"))
+        if mopts.lmi_first:
+            seeds.append((r.index, np.asarray(r.theta0, float), "lmi", "its start point"))
+    fallback = (ok[0].gamma, ok[0].index, np.asarray(ok[0].theta, float))
+    return seeds, fallback, history, safety
+
+
+def _run_seeds(problem: TuningProblem, options, progress, mode: str, seeds, t0: float,
+               mopts: _MethodOptions, safety: list[str]) -> list:
+    """The alternation (or the LMI path alone) from every seed, each with its share of the
+    time left: ``[(k, AlternateResult)]`` for the seeds with a stabilizing start."""
     deadline = None if options.time_limit is None else t0 + options.time_limit
     results = []
     for k, (idx, th0, first, what) in enumerate(seeds):
         tl = None if deadline is None else max(MIN_TIME_LIMIT, (deadline - time.monotonic())
                                                / max(1, len(seeds) - k))
         aopts = AlternateOptions(mode="lmi" if mode == "lmi" else "alternate",
-                                 time_limit=tl, lmi=lmi_opts, nonsmooth=options.nonsmooth,
-                                 tol=float(ex.get("tol", base.tol)),
-                                 max_rounds=int(ex.get("max_rounds", base.max_rounds)),
-                                 first=first, verbose=bool(getattr(options, "verbose", False)))
+                                 time_limit=tl, lmi=mopts.lmi_options,
+                                 nonsmooth=options.nonsmooth, tol=mopts.tol,
+                                 max_rounds=mopts.max_rounds, first=first,
+                                 verbose=bool(getattr(options, "verbose", False)))
         if progress:
             progress(f"{mode} from start {idx + 1} ({what})")
         try:
@@ -103,15 +128,11 @@ def _run(problem: TuningProblem, options, progress, mode: str):
             continue
         safety += [f"start {idx + 1}: {s}" for s in r.safety_stops]
         results.append((k, r))
-    if not results and fallback is None:
-        raise StabilizationError(f"problem {problem.name!r}: method {mode!r} found no "
-                                 f"stabilizing start ({len(seeds)} tried)")
-    cands = [(r.gamma, k, r.theta) for k, r in results]
-    if fallback is not None:
-        cands.append((fallback[0], len(seeds), fallback[2]))
-    best_gamma, best_k, best_theta = min(cands, key=lambda c: (c[0], c[1]))
-    best = dict(results).get(best_k)
-    best_idx = seeds[best_k][0] if best_k < len(seeds) else fallback[1]
+    return results
+
+
+def _best_extra(best, mode: str, safety: list[str]) -> tuple[dict[str, Any], str]:
+    """The result's ``extra`` entries of the best run and its status."""
     extra: dict[str, Any] = {"method": mode, "safety_stops": list(safety)}
     if best is not None:
         extra.update({
@@ -126,7 +147,33 @@ def _run(problem: TuningProblem, options, progress, mode: str):
         status = "converged"
     if safety:
         status = f"time limit (safety stop: {len(safety)} phase(s))"
-    _gamma_full(problem, extra, options)
+    return extra, status
+
+
+def _run(problem: TuningProblem, options, progress, mode: str):
+    """The ``mode`` method: seeds, a run from each, the best one certified."""
+    t0 = time.monotonic()
+    mopts = _MethodOptions.from_extra(options.extra)
+    history: list[dict] = []
+    safety: list[str] = []
+    if mode == "alternate":
+        seeds, fallback, history, safety = _alternate_seeds(problem, options, progress, mopts)
+    else:
+        seeds = [(i, start_point(problem, i, options.seed, options.include_initial), "lmi",
+                  "its start point") for i in range(options.starts)]
+        fallback = None
+    results = _run_seeds(problem, options, progress, mode, seeds, t0, mopts, safety)
+    if not results and fallback is None:
+        raise StabilizationError(f"problem {problem.name!r}: method {mode!r} found no "
+                                 f"stabilizing start ({len(seeds)} tried)")
+    cands = [(r.gamma, k, r.theta) for k, r in results]
+    if fallback is not None:
+        cands.append((fallback[0], len(seeds), fallback[2]))
+    best_gamma, best_k, best_theta = min(cands, key=lambda c: (c[0], c[1]))
+    best = dict(results).get(best_k)
+    best_idx = seeds[best_k][0] if best_k < len(seeds) else fallback[1]
+    extra, status = _best_extra(best, mode, safety)
+    _gamma_full(problem, extra, mopts)
     if progress:
         progress(f"best: start {best_idx + 1}, gamma = {best_gamma:.9g}; certifying "
                  f"{len(problem.channels)} channel(s)")

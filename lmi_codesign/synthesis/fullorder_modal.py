@@ -166,6 +166,40 @@ def _condition(raw, which, *, rtol, agree_rtol, time_left, cross_check, solver_o
         det, sols
 
 
+def _run_conditions(raw, conditions, gff: float, time_left, *, rtol, agree_rtol, cross_check,
+                    solver_options, attempt_singular):
+    """Each condition in turn while time remains (singular ones skipped unless
+    ``attempt_singular``): ``(best bound, its method, reasons, per-condition details, upper
+    bound or None)``, starting from the feedthrough bound ``gff``."""
+    best, method, reasons = gff, "feedthrough", []
+    per, upper = {}, None
+    for which in conditions:
+        if time_left() <= 1.0:
+            per[which] = {"reason": "skipped: no time left"}
+            reasons.append(f"{which}: skipped (time)")
+            continue
+        singular = regularity(raw, which)
+        if singular and not attempt_singular:
+            per[which] = {"value": None, "reason": f"singular problem ({singular}): not solved",
+                          "solves": {}}
+            reasons.append(f"{which}: singular ({singular})")
+            continue
+        value, why, det, sols = _condition(raw, which, rtol=rtol, agree_rtol=agree_rtol,
+                                           time_left=time_left, cross_check=cross_check,
+                                           solver_options=solver_options)
+        per[which] = {"value": value, "reason": why, "solves": det}
+        log.info("gamma_full %s: %s (%s)", which, value, why)
+        if value is None:
+            reasons.append(f"{which}: {why}")
+        elif value > best:
+            best, method = value, which
+        if which == "full":
+            # the checked point satisfies the strict LMIs at gamma (1 + rtol): sufficiency
+            ups = [s.gamma * (1.0 + rtol) / c for _, c, s in sols if s.ok and s.attained]
+            upper = min(ups) if ups else None
+    return best, method, reasons, per, upper
+
+
 def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
                      y: Sequence[str] | None = None, conditions: Sequence[str] = ("Y", "X"),
                      time_limit: float | None = 60.0, rtol: float = FULL_RTOL,
@@ -208,37 +242,14 @@ def gamma_full_modal(plant: Plant, *, u: Sequence[str] | None = None,
         raise ValueError(f"gamma_full_modal: unknown conditions {bad}; expected {CONDITIONS}")
     raw = _blocks(plant, u, y)
     gff = feedthrough_bound(raw[5], raw[6], raw[7])
-    best, method, reasons = gff, "feedthrough", []
-    per, upper = {}, None
     opts = {"max_threads": int(threads)} if threads is not None else {}
 
     def time_left() -> float:
         return math.inf if time_limit is None else time_limit - (time.perf_counter() - t0)
 
-    for which in conditions:
-        if time_left() <= 1.0:
-            per[which] = {"reason": "skipped: no time left"}
-            reasons.append(f"{which}: skipped (time)")
-            continue
-        singular = regularity(raw, which)
-        if singular and not attempt_singular:
-            per[which] = {"value": None, "reason": f"singular problem ({singular}): not solved",
-                          "solves": {}}
-            reasons.append(f"{which}: singular ({singular})")
-            continue
-        value, why, det, sols = _condition(raw, which, rtol=rtol, agree_rtol=agree_rtol,
-                                           time_left=time_left, cross_check=cross_check,
-                                           solver_options=opts)
-        per[which] = {"value": value, "reason": why, "solves": det}
-        log.info("gamma_full %s: %s (%s)", which, value, why)
-        if value is None:
-            reasons.append(f"{which}: {why}")
-        elif value > best:
-            best, method = value, which
-        if which == "full":
-            # the checked point satisfies the strict LMIs at gamma (1 + rtol): sufficiency
-            ups = [s.gamma * (1.0 + rtol) / c for _, c, s in sols if s.ok and s.attained]
-            upper = min(ups) if ups else None
+    best, method, reasons, per, upper = _run_conditions(
+        raw, conditions, gff, time_left, rtol=rtol, agree_rtol=agree_rtol,
+        cross_check=cross_check, solver_options=opts, attempt_singular=attempt_singular)
     if upper is not None and upper < best:
         # a checked full-order controller level below a lower bound: something is wrong
         return FullOrderBound(gff, True, f"inconsistent: upper {upper:.6g} < lower {best:.6g};"

@@ -50,6 +50,88 @@ def _reach(A: np.ndarray, seeds: np.ndarray) -> np.ndarray:
         r = new
 
 
+def _check_on_design(design: Plant, names: list[str], plants: list[Plant]) -> None:
+    """Each channel plant must be built on the design plant: same loop signals and, bit for
+    bit, the design blocks ``A``, ``B2``, ``C2``, ``D22`` (measurements read no weight state)."""
+    n = design.n_states
+    Ad, B2d, C2d, D22d = design.A, design.B2, design.C2, design.D22
+    for c, p in zip(names, plants):
+        lab = f"channel {c!r}"
+        if p.n_states < n or tuple(p.u) != tuple(design.u) or tuple(p.y) != tuple(design.y):
+            raise StructureError(f"{lab}: its plant is not built on the design plant ({n} "
+                                 f"design states, u {list(design.u)}, y {list(design.y)}; "
+                                 f"found {p.n_states} states, u {list(p.u)}, y {list(p.y)}); "
+                                 "a static or open-loop channel has no common loop, leave it "
+                                 "out with channels=")
+        checks = {"A (design block)": np.array_equal(p.A[:n, :n], Ad),
+                  "B2 (design rows)": np.array_equal(p.B2[:n], B2d),
+                  "C2 (design columns)": np.array_equal(p.C2[:, :n], C2d),
+                  "C2 (weight columns are zero)": not np.any(p.C2[:, n:]),
+                  "D22": np.array_equal(p.D22, D22d)}
+        bad = [k for k, ok in checks.items() if not ok]
+        if bad:
+            raise StructureError(f"{lab}: its plant differs from the design plant in {bad}; "
+                                 "the channels do not provably share one loop")
+
+
+def _stack(design: Plant, plants: list[Plant]):
+    """The stacked blocks ``(A, B1, B2, C1, C2, D11, D12, D21)`` on one copy of the design
+    states, and each channel's ``(states, w indices, z indices)``."""
+    n = design.n_states
+    extra = [p.n_states - n for p in plants]
+    N = n + sum(extra)
+    offs = np.cumsum([n] + extra)[:-1]
+    nws = [len(p.w) for p in plants]
+    nzs = [len(p.z) for p in plants]
+    woff = np.cumsum([0] + nws)[:-1]
+    zoff = np.cumsum([0] + nzs)[:-1]
+    nw, nz, nu, ny = sum(nws), sum(nzs), len(design.u), len(design.y)
+    A = np.zeros((N, N))
+    B1 = np.zeros((N, nw))
+    B2 = np.zeros((N, nu))
+    C1 = np.zeros((nz, N))
+    D11 = np.zeros((nz, nw))
+    D12 = np.zeros((nz, nu))
+    D21 = np.zeros((ny, nw))
+    A[:n, :n], B2[:n] = design.A, design.B2
+    C2 = np.zeros((ny, N))
+    C2[:, :n] = design.C2
+    states = []
+    for j, p in enumerate(plants):
+        s = list(range(n)) + list(range(offs[j], offs[j] + extra[j]))
+        wj = list(range(woff[j], woff[j] + nws[j]))
+        zj = list(range(zoff[j], zoff[j] + nzs[j]))
+        A[np.ix_(s, s)] = p.A
+        B1[np.ix_(s, wj)] = p.B1
+        B2[s] = p.B2
+        C1[np.ix_(zj, s)] = p.C1
+        D11[np.ix_(zj, wj)] = p.D11
+        D12[zj] = p.D12
+        D21[:, wj] = p.D21
+        states.append((s, wj, zj))
+    return (A, B1, B2, C1, C2, D11, D12, D21), states
+
+
+def _check_stacked(names: list[str], plants: list[Plant], blocks, states) -> None:
+    """Exact check: the ``(w_j, u) -> (z_j, y)`` sub-plant is channel ``j``'s own realization,
+    and no other state is structurally reachable and observable for these signals."""
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
+    for c, p, (s, wj, zj) in zip(names, plants, states):
+        same = (np.array_equal(A[np.ix_(s, s)], p.A) and np.array_equal(B1[np.ix_(s, wj)], p.B1)
+                and np.array_equal(B2[s], p.B2) and np.array_equal(C1[np.ix_(zj, s)], p.C1)
+                and np.array_equal(C2[:, s], p.C2) and np.array_equal(D11[np.ix_(zj, wj)], p.D11)
+                and np.array_equal(D12[zj], p.D12) and np.array_equal(D21[:, wj], p.D21))
+        seeds = np.any(np.hstack([B1[:, wj], B2]) != 0, axis=1)
+        obs_seeds = np.any(np.vstack([C1[zj], C2]) != 0, axis=0)
+        both = _reach(A, seeds) & _reach(A.T, obs_seeds)
+        outside = sorted(set(np.flatnonzero(both)) - set(s))
+        if not same or outside:
+            raise StructureError(f"channel {c!r}: the stacked plant does not reproduce its "
+                                 f"channel plant exactly (states {outside[:5]} of other channels"
+                                 " are reachable and observable)" if outside else
+                                 f"channel {c!r}: the stacked blocks differ from its plant")
+
+
 def combined_plant(problem: TuningProblem, channels: Sequence[str] | None = None
                    ) -> tuple[Plant, list[tuple[str, list[str], list[str]]]]:
     """One plant for the channels of ``problem`` and its channel map (module docstring).
@@ -82,73 +164,11 @@ def combined_plant(problem: TuningProblem, channels: Sequence[str] | None = None
     if unknown or not names:
         raise StructureError(f"problem {problem.name!r}: unknown channels {unknown}; channels: "
                              f"{list(problem.channel_names)}")
-    n = design.n_states
-    Ad, B2d, C2d, D22d = design.A, design.B2, design.C2, design.D22
     plants = [problem.channel(c).plant for c in names]
-    for c, p in zip(names, plants):
-        lab = f"channel {c!r}"
-        if p.n_states < n or tuple(p.u) != tuple(design.u) or tuple(p.y) != tuple(design.y):
-            raise StructureError(f"{lab}: its plant is not built on the design plant ({n} "
-                                 f"design states, u {list(design.u)}, y {list(design.y)}; "
-                                 f"found {p.n_states} states, u {list(p.u)}, y {list(p.y)}); "
-                                 "a static or open-loop channel has no common loop, leave it "
-                                 "out with channels=")
-        checks = {"A (design block)": np.array_equal(p.A[:n, :n], Ad),
-                  "B2 (design rows)": np.array_equal(p.B2[:n], B2d),
-                  "C2 (design columns)": np.array_equal(p.C2[:, :n], C2d),
-                  "C2 (weight columns are zero)": not np.any(p.C2[:, n:]),
-                  "D22": np.array_equal(p.D22, D22d)}
-        bad = [k for k, ok in checks.items() if not ok]
-        if bad:
-            raise StructureError(f"{lab}: its plant differs from the design plant in {bad}; "
-                                 "the channels do not provably share one loop")
-    extra = [p.n_states - n for p in plants]
-    N = n + sum(extra)
-    offs = np.cumsum([n] + extra)[:-1]
-    nws = [len(p.w) for p in plants]
-    nzs = [len(p.z) for p in plants]
-    woff = np.cumsum([0] + nws)[:-1]
-    zoff = np.cumsum([0] + nzs)[:-1]
-    nw, nz, nu, ny = sum(nws), sum(nzs), len(design.u), len(design.y)
-    A = np.zeros((N, N))
-    B1 = np.zeros((N, nw))
-    B2 = np.zeros((N, nu))
-    C1 = np.zeros((nz, N))
-    D11 = np.zeros((nz, nw))
-    D12 = np.zeros((nz, nu))
-    D21 = np.zeros((ny, nw))
-    A[:n, :n], B2[:n] = Ad, B2d
-    C2 = np.zeros((ny, N))
-    C2[:, :n] = C2d
-    states = []
-    for j, p in enumerate(plants):
-        s = list(range(n)) + list(range(offs[j], offs[j] + extra[j]))
-        wj = list(range(woff[j], woff[j] + nws[j]))
-        zj = list(range(zoff[j], zoff[j] + nzs[j]))
-        A[np.ix_(s, s)] = p.A
-        B1[np.ix_(s, wj)] = p.B1
-        B2[s] = p.B2
-        C1[np.ix_(zj, s)] = p.C1
-        D11[np.ix_(zj, wj)] = p.D11
-        D12[zj] = p.D12
-        D21[:, wj] = p.D21
-        states.append((s, wj, zj))
-    # exact check: the (w_j, u) -> (z_j, y) sub-plant is channel j's own realization, and no
-    # other state is structurally reachable and observable for these signals
-    for c, p, (s, wj, zj) in zip(names, plants, states):
-        same = (np.array_equal(A[np.ix_(s, s)], p.A) and np.array_equal(B1[np.ix_(s, wj)], p.B1)
-                and np.array_equal(B2[s], p.B2) and np.array_equal(C1[np.ix_(zj, s)], p.C1)
-                and np.array_equal(C2[:, s], p.C2) and np.array_equal(D11[np.ix_(zj, wj)], p.D11)
-                and np.array_equal(D12[zj], p.D12) and np.array_equal(D21[:, wj], p.D21))
-        seeds = np.any(np.hstack([B1[:, wj], B2]) != 0, axis=1)
-        obs_seeds = np.any(np.vstack([C1[zj], C2]) != 0, axis=0)
-        both = _reach(A, seeds) & _reach(A.T, obs_seeds)
-        outside = sorted(set(np.flatnonzero(both)) - set(s))
-        if not same or outside:
-            raise StructureError(f"channel {c!r}: the stacked plant does not reproduce its "
-                                 f"channel plant exactly (states {outside[:5]} of other channels"
-                                 " are reachable and observable)" if outside else
-                                 f"channel {c!r}: the stacked blocks differ from its plant")
+    _check_on_design(design, names, plants)
+    blocks, states = _stack(design, plants)
+    _check_stacked(names, plants, blocks, states)
+    A, B1, B2, C1, C2, D11, D12, D21 = blocks
     w_names, z_names, cmap = [], [], []
     for c, p in zip(names, plants):
         wn = [f"{c}/{x}" for x in p.w]
@@ -157,7 +177,7 @@ def combined_plant(problem: TuningProblem, channels: Sequence[str] | None = None
         z_names += zn
         cmap.append((c, zn, wn))
     sys = System(A, np.hstack([B1, B2]), np.vstack([C1, C2]),
-                 np.block([[D11, D12], [D21, D22d]]), w_names + list(design.u),
+                 np.block([[D11, D12], [D21, design.D22]]), w_names + list(design.u),
                  z_names + list(design.y), None, f"{problem.name}:combined")
     plant = Plant(sys, w_names, design.u, z_names, design.y,
                   metadata={"source": f"channels {names} of tuning problem {problem.name!r}"})

@@ -29,6 +29,14 @@ by more than rounding;
 SLICOT AB13DD, the tests with the reference norm and dense sweeps. The evaluator is kept on the
 result so that the peak search of the optimizer (:meth:`~.problem.TuningProblem.evaluate`)
 reuses the eigendecomposition.
+
+Why a second copy of the level-set loop (on purpose): :func:`lmi_codesign.norms.hinf_norm`
+stays the one reference norm (no state between calls; the certifier's seed and the tests'
+yardstick), while the optimizer's inner loop evaluates many closed loops that change little
+from one call to the next, and this copy keeps the eigendecomposition, warm-starts at the
+previous peaks and polishes them by Newton steps. The measured cost of both against SLICOT
+AB13DD is in ``docs/theory.rst`` (section "The H-infinity norm (Bruinsma-Steinbuch)": this
+norm takes 0.8-1.6 times AB13DD's time at ``n = 30``, the reference 3-75 times).
 """
 
 from __future__ import annotations

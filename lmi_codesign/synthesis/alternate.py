@@ -49,6 +49,13 @@ __all__ = ["AlternateOptions", "Handover", "AlternateResult", "lmi_problem", "al
 
 log = logging.getLogger(__name__)
 
+#: Budget of one LMI phase (steps) and the steps after which a phase that does not beat the
+#: point handed over stops: the defaults of :class:`AlternateOptions` and
+#: :func:`alternate_solver` alike.
+_LMI_STEPS, _LMI_PROBE = 30, 3
+#: Largest step LMI (unknowns) an LMI phase is run on (same two places).
+_MAX_LMI_UNKNOWNS = 600
+
 
 @dataclass(frozen=True)
 class AlternateOptions:
@@ -96,13 +103,13 @@ class AlternateOptions:
     max_rounds: int = 4
     time_limit: float | None = None
     lmi: ConvexConcaveOptions = field(default_factory=lambda: ConvexConcaveOptions(
-        max_iter=30, probe=3))
+        max_iter=_LMI_STEPS, probe=_LMI_PROBE))
     nonsmooth: NonsmoothOptions = field(default_factory=NonsmoothOptions)
     parameter_search: bool = True
     line_search_evals: int = 25
     first: str = "nonsmooth"
     verbose: bool = False
-    max_lmi_unknowns: int | None = 600
+    max_lmi_unknowns: int | None = _MAX_LMI_UNKNOWNS
 
     def __post_init__(self) -> None:
         if self.mode not in ("alternate", "lmi", "nonsmooth"):
@@ -491,8 +498,9 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
 
 
 # ====================================================================== ELMO entry point
-def solver_options(options: NonsmoothOptions, *, lmi_steps: int = 30, probe: int = 3,
-                   max_rounds: int = 3, max_lmi_unknowns: int | None = 600
+def solver_options(options: NonsmoothOptions, *, lmi_steps: int = _LMI_STEPS,
+                   probe: int = _LMI_PROBE, max_rounds: int = 3,
+                   max_lmi_unknowns: int | None = _MAX_LMI_UNKNOWNS
                    ) -> AlternateOptions:
     """The :class:`AlternateOptions` that :func:`alternate_solver` runs with."""
     return AlternateOptions(mode="alternate", max_rounds=max_rounds,
@@ -505,8 +513,8 @@ def solver_options(options: NonsmoothOptions, *, lmi_steps: int = 30, probe: int
 
 def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = None,
                      options: NonsmoothOptions | None = None, raise_unstable: bool = False, *,
-                     lmi_steps: int = 30, probe: int = 3, max_rounds: int = 3,
-                     max_lmi_unknowns: int | None = 600,
+                     lmi_steps: int = _LMI_STEPS, probe: int = _LMI_PROBE, max_rounds: int = 3,
+                     max_lmi_unknowns: int | None = _MAX_LMI_UNKNOWNS,
                      progress: Callable[[str], None] | None = None) -> LocalResult:
     """The alternation as a drop-in for :func:`.nonsmooth.minimize` (same call, same result).
 

@@ -3,8 +3,10 @@
 They steer the *searches* only (interior-point solves, the LMI path, the nonsmooth optimizer,
 the optimizer's norm, the full-order bounds): every claim of a result is decided by the
 certification core (:mod:`lmi_codesign.certify`). The denominator floor shared by every layer
-is :data:`lmi_codesign.tolerances.TINY`. The options dataclasses (:class:`.NonsmoothOptions`,
-:class:`.ConvexConcaveOptions`, :class:`.AlternateOptions`, ...) and the functions' keyword
+is :data:`lmi_codesign.tolerances.TINY`. The options dataclasses
+(:class:`~lmi_codesign.synthesis.nonsmooth.NonsmoothOptions`,
+:class:`~lmi_codesign.synthesis.convex_concave.ConvexConcaveOptions`,
+:class:`~lmi_codesign.synthesis.alternate.AlternateOptions`, ...) and the functions' keyword
 defaults name the constants below; a value here is the default a user can override there.
 """
 
@@ -148,7 +150,7 @@ SIMPLEX_TOL = 1e-12
 BOX_SLACK = 1e-15
 
 # ====================================================================== peaks and the norm
-#: Relative tolerance of the optimizer's H-infinity norm (:func:`._hinf.hinf_fast`).
+#: Relative tolerance of the optimizer's H-infinity norm (``synthesis._hinf.hinf_fast``).
 HINF_RTOL = 1e-9
 #: The Newton polish of a peak stops when its step is below this times the frequency.
 POLISH_XTOL = 1e-10
@@ -157,7 +159,7 @@ POLISH_GAIN_TOL = 1e-15
 #: Largest singular value treated as repeated (no second derivative) when its squared gap to
 #: the next one is below this times ``sigma^2``: the peak search's derivatives.
 SIGMA_GAP = 1e-12
-#: The same test for the peak Hessians of :mod:`._second_order` (they divide by the gap twice).
+#: The same test for the peak Hessians of ``synthesis._second_order`` (they divide by the gap twice).
 HESSIAN_SIGMA_GAP = 1e-10
 #: Lowest frequency of the logarithmic grid on an interval that starts at DC, relative to its
 #: upper end.

@@ -49,6 +49,7 @@ from lmi_codesign.synthesis.config import default_structure  # noqa: E402
 from lmi_codesign.synthesis.convex_concave import ConvexConcaveOptions, convex_concave  # noqa: E402
 from lmi_codesign.synthesis.lmi_iterate import IterState, initial_certificates, initial_g  # noqa: E402
 from lmi_codesign.synthesis.lmi_step import DenseStep, HkmStep  # noqa: E402
+from lmi_codesign.synthesis.methods import MethodOptions  # noqa: E402
 from lmi_codesign.synthesis.fullorder import gamma_full  # noqa: E402
 from lmi_codesign.synthesis.multistart import TuneOptions, run_starts  # noqa: E402
 from lmi_codesign.synthesis.problem import TuningProblem  # noqa: E402
@@ -76,7 +77,7 @@ def table_compleib(names, starts: int, seed: int) -> None:
         gf = gamma_full(tp.channel_plants())
         gfv = gf.value
         opts = TuneOptions(starts=starts, seed=seed, certify=True,
-                           extra={"gamma_full": False})
+                           method_options=MethodOptions(gamma_full=False))
 
         def cert(res):
             g = res.gamma_hi if res.certified else None

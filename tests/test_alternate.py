@@ -12,7 +12,7 @@ from _lmi_helpers import sof_problem
 from lmi_codesign import compleib
 from lmi_codesign.cli import main
 from lmi_codesign.plants import Plant, PlantParameter
-from lmi_codesign.synthesis import default_method
+from lmi_codesign.synthesis import default_method, run_method
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate, lmi_problem
 from lmi_codesign.synthesis.fullorder import gamma_full
 from lmi_codesign.synthesis.multistart import start_point
@@ -131,3 +131,23 @@ def test_cli_tune_json(capsys):
     assert "gamma_full" in d and (d["gamma_full"] is None or d["gamma_full"] <= d["gamma_hi"])
     assert d["phase_iterations"]["lmi"] > 0
     assert "lmi" in captured.err and "step" in captured.err     # per-iteration progress
+
+
+def test_method_options_are_one_checked_object():
+    """The "alternate"/"lmi" settings are a frozen MethodOptions (no loose string keys): bad
+    values and a wrong type are named errors, and "nonsmooth" refuses options it would ignore."""
+    from lmi_codesign.errors import StructureError
+    from lmi_codesign.synthesis.methods import MethodOptions
+    from lmi_codesign.synthesis.multistart import TuneOptions, tune
+
+    for kw in ({"alternate_starts": 0}, {"max_rounds": 1.5}, {"tol": 0.0},
+               {"gamma_full_time_limit": -1.0}, {"lmi_options": {"max_iter": 3}}):
+        with pytest.raises(StructureError, match="method options"):
+            MethodOptions(**kw)
+    with pytest.raises(TypeError):
+        TuneOptions(extra={"gamma_full": False})   # the old loose mapping is gone
+    prob = sof_problem("AC4")
+    with pytest.raises(StructureError, match="expect method_options as MethodOptions"):
+        run_method("alternate", prob, TuneOptions(starts=1, method_options={"tol": 1e-3}))
+    with pytest.raises(StructureError, match="no method options"):
+        tune(prob, TuneOptions(starts=1, method_options=MethodOptions()))

@@ -19,12 +19,14 @@ from _lmi_helpers import sof_problem
 from lmi_codesign.cli import main
 from lmi_codesign.synthesis import run_method
 from lmi_codesign.synthesis.alternate import alternate_solver
+from lmi_codesign.synthesis.methods import MethodOptions
 from lmi_codesign.synthesis.multistart import TuneOptions
 from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize
 
 
 def _tune(name: str, method: str, **kw):
-    opts = TuneOptions(starts=2, seed=1, certify=False, extra={"gamma_full": False}, **kw)
+    mo = None if method == "nonsmooth" else MethodOptions(gamma_full=False)
+    opts = TuneOptions(starts=2, seed=1, certify=False, method_options=mo, **kw)
     return run_method(method, sof_problem(name), opts)
 
 

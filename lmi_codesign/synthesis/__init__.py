@@ -14,7 +14,7 @@ Methods are looked up by name through a small registry, which the CLI uses for
     result = run_method("nonsmooth", problem, TuneOptions(starts=5, seed=1), progress=print)
 
 A method is a callable ``fn(problem, options, progress) -> SynthesisResult`` (``options`` a
-:class:`~.multistart.TuneOptions`, whose ``extra`` mapping carries method-specific settings;
+:class:`~.multistart.TuneOptions`, whose ``method_options`` carries a method's own options;
 ``progress`` a callable receiving one line at a time, or None). Register one with
 :func:`register_method`. The LMI-path methods live in ``lmi_codesign.synthesis.methods``, which
 is imported on the first lookup of a name that is not registered yet (so that this package does

@@ -7,13 +7,12 @@ costs a handful of steps), nonsmooth phase after every LMI phase that moved the 
 result is never worse than the ``"nonsmooth"`` method with the same options and seeds.
 ``"lmi"``: from every start, stabilization then the LMI path alone.
 
-Options come from :class:`.multistart.TuneOptions`; ``extra`` may hold ``alternate_starts``
-(alternate from the best k starts, default 1), ``lmi_first`` (also run an LMI-first chain
-from the best start's initial point, default False), ``lmi_options``
-(:class:`.convex_concave.ConvexConcaveOptions`), ``max_rounds``, ``tol``, ``gamma_full``
-(compute the full-order bound, default True) and ``gamma_full_time_limit``. Every budget is an
-iteration count; ``TuneOptions.time_limit`` is a safety stop, and a run it ends says so in
-``status`` and ``extra["safety_stops"]``.
+Options: :class:`.multistart.TuneOptions` (starts, seeds, budgets, certification), whose
+``method_options`` is a :class:`MethodOptions` for these two methods (None: its defaults):
+which starts are alternated, the LMI path's options, the alternation's rounds and tolerance, and
+whether the full-order bound is computed. Every budget is an iteration count;
+``TuneOptions.time_limit`` is a safety stop, and a run it ends says so in ``status`` and
+``extra["safety_stops"]``.
 """
 
 from __future__ import annotations
@@ -21,11 +20,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from ..errors import LmiCodesignError, StabilizationError
+from ..errors import LmiCodesignError, StabilizationError, StructureError
 from . import register_method
 from .alternate import AlternateOptions, alternate
 from .convex_concave import ConvexConcaveOptions
@@ -35,13 +34,33 @@ from .problem import TuningProblem
 from .result import make_result
 from .tolerances import MIN_TIME_LIMIT
 
-__all__ = ["run_alternate", "run_lmi"]
+__all__ = ["MethodOptions", "run_alternate", "run_lmi"]
 
 
 @dataclass(frozen=True)
-class _MethodOptions:
-    """The method options of ``TuneOptions.extra`` (module docstring), read once, with their
-    defaults in this one place (those of the alternation are :class:`.AlternateOptions`')."""
+class MethodOptions:
+    """Options of the ``"alternate"`` and ``"lmi"`` methods beyond :class:`.TuneOptions`.
+
+    Every default is here (those of the alternation are :class:`.AlternateOptions`').
+
+    Parameters
+    ----------
+    alternate_starts : int
+        ``"alternate"``: alternate from the best ``k`` nonsmooth starts [1].
+    lmi_first : bool
+        ``"alternate"``: also run an LMI-first chain from the best start's initial point
+        [False].
+    lmi_options : ConvexConcaveOptions
+        Options of every LMI phase [``AlternateOptions().lmi``].
+    max_rounds : int
+        Rounds of LMI and nonsmooth phases per chain [``AlternateOptions.max_rounds``].
+    tol : float
+        Relative decrease of gamma that continues the rounds [``AlternateOptions.tol``].
+    gamma_full : bool
+        Compute the full-order bound as the gap reference of the result [True].
+    gamma_full_time_limit : float or None
+        Safety stop of that computation in seconds [60].
+    """
 
     alternate_starts: int = 1
     lmi_first: bool = False
@@ -49,23 +68,36 @@ class _MethodOptions:
     max_rounds: int = AlternateOptions.max_rounds
     tol: float = AlternateOptions.tol
     gamma_full: bool = True
-    gamma_full_time_limit: Any = 60.0
+    gamma_full_time_limit: float | None = 60.0
 
-    @classmethod
-    def from_extra(cls, extra: Mapping[str, Any]) -> "_MethodOptions":
-        d = cls()
-        return cls(alternate_starts=max(1, int(extra.get("alternate_starts",
-                                                         d.alternate_starts))),
-                   lmi_first=bool(extra.get("lmi_first", d.lmi_first)),
-                   lmi_options=extra.get("lmi_options") or d.lmi_options,
-                   max_rounds=int(extra.get("max_rounds", d.max_rounds)),
-                   tol=float(extra.get("tol", d.tol)),
-                   gamma_full=bool(extra.get("gamma_full", d.gamma_full)),
-                   gamma_full_time_limit=extra.get("gamma_full_time_limit",
-                                                   d.gamma_full_time_limit))
+    def __post_init__(self) -> None:
+        def bad(what: str, found) -> StructureError:
+            return StructureError(f"method options: expected {what}, found {found!r}")
+
+        for name in ("alternate_starts", "max_rounds"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 1:
+                raise bad(f"{name} >= 1 (an integer)", v)
+        if not isinstance(self.lmi_options, ConvexConcaveOptions):
+            raise bad("lmi_options as ConvexConcaveOptions", type(self.lmi_options).__name__)
+        if not self.tol > 0:
+            raise bad("tol > 0", self.tol)
+        if self.gamma_full_time_limit is not None and not self.gamma_full_time_limit > 0:
+            raise bad("a positive gamma_full_time_limit (or None)", self.gamma_full_time_limit)
 
 
-def _gamma_full(problem: TuningProblem, extra: dict, mopts: _MethodOptions) -> None:
+def _method_options(options) -> MethodOptions:
+    """``options.method_options``, checked (None: the defaults)."""
+    mo = getattr(options, "method_options", None)
+    if mo is None:
+        return MethodOptions()
+    if not isinstance(mo, MethodOptions):
+        raise StructureError(f"tune options: the \"alternate\" and \"lmi\" methods expect "
+                             f"method_options as MethodOptions, found {type(mo).__name__}")
+    return mo
+
+
+def _gamma_full(problem: TuningProblem, extra: dict, mopts: MethodOptions) -> None:
     """Add ``gamma_full`` (None when not trustworthy) and its details to ``extra``."""
     if not mopts.gamma_full:
         return
@@ -81,7 +113,7 @@ def _gamma_full(problem: TuningProblem, extra: dict, mopts: _MethodOptions) -> N
     extra["gamma_full_reason"] = b.reason
 
 
-def _alternate_seeds(problem: TuningProblem, options, progress, mopts: _MethodOptions):
+def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOptions):
     """The nonsmooth multistart and the alternation's seeds from its best results:
     ``(seeds, fallback, history, safety)``."""
     starts = run_starts(problem, options, progress)
@@ -105,7 +137,7 @@ def _alternate_seeds(problem: TuningProblem, options, progress, mopts: _MethodOp
 
 
 def _run_seeds(problem: TuningProblem, options, progress, mode: str, seeds, t0: float,
-               mopts: _MethodOptions, safety: list[str]) -> list:
+               mopts: MethodOptions, safety: list[str]) -> list:
     """The alternation (or the LMI path alone) from every seed, each with its share of the
     time left: ``[(k, AlternateResult)]`` for the seeds with a stabilizing start."""
     deadline = None if options.time_limit is None else t0 + options.time_limit
@@ -153,7 +185,7 @@ def _best_extra(best, mode: str, safety: list[str]) -> tuple[dict[str, Any], str
 def _run(problem: TuningProblem, options, progress, mode: str):
     """The ``mode`` method: seeds, a run from each, the best one certified."""
     t0 = time.monotonic()
-    mopts = _MethodOptions.from_extra(options.extra)
+    mopts = _method_options(options)
     history: list[dict] = []
     safety: list[str] = []
     if mode == "alternate":

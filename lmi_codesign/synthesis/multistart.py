@@ -14,7 +14,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field, replace
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
 import numpy as np
 
@@ -58,8 +58,10 @@ class TuneOptions:
         Certification time per channel [None].
     executor : str or object
         Where the starts run (:func:`lmi_codesign.parallel.resolve_executor`) ["serial"].
-    extra : mapping
-        Method-specific options for registered methods (see :mod:`lmi_codesign.synthesis`).
+    method_options : object or None
+        The method's own frozen options object, for the methods that have one (the
+        ``"alternate"`` and ``"lmi"`` methods: :class:`lmi_codesign.synthesis.methods.MethodOptions`;
+        None: that method's defaults). The ``"nonsmooth"`` method has none and refuses one.
     verbose : bool
         Progress lines for every LMI step, not only one per start and phase [False].
     """
@@ -73,7 +75,7 @@ class TuneOptions:
     certify_rtol: float = CERTIFY_RTOL
     certify_time_limit: float | None = None
     executor: Any = "serial"
-    extra: Mapping[str, Any] = field(default_factory=dict)
+    method_options: Any = None
     verbose: bool = False
 
     def __post_init__(self) -> None:
@@ -191,8 +193,13 @@ def tune(problem: TuningProblem, options: TuneOptions | None = None,
     ------
     StabilizationError
         If no start found stabilizing parameters within the stabilization cap.
+    StructureError
+        If ``options.method_options`` is set (this method has no options of its own).
     """
     opts = options or TuneOptions()
+    if opts.method_options is not None:
+        raise StructureError(f"tune options: the \"nonsmooth\" method has no method options, "
+                             f"found {type(opts.method_options).__name__}")
     t0 = time.monotonic()
     results = run_starts(problem, opts, progress)
     ok = [r for r in results if r.stable and math.isfinite(r.gamma)]

@@ -46,6 +46,8 @@ from . import exact
 from .modal import ModalCandidates
 from .peaks import fallback_scale, higher_peak, pole_peak
 from .riccati import RiccatiCandidates
+from .tolerances import (CERTIFY_RTOL, LMI_INFLATIONS, LMI_MARGINS, NORM_RTOL, NORM_RTOL_MAX,
+                         TIGHTEN_LOWER_RATIO)
 
 __all__ = ["CertifyOptions", "GammaBound", "certify_system", "certify_exact"]
 
@@ -68,7 +70,8 @@ class CertifyOptions:
     Attributes
     ----------
     target_rtol : float
-        Aim for ``gamma_hi / gamma_lo - 1 <= target_rtol`` (default 1e-6).
+        Aim for ``gamma_hi / gamma_lo - 1 <= target_rtol`` (default :data:`~lmi_codesign.certify.tolerances.CERTIFY_RTOL`,
+        1e-6).
     time_limit : float or None
         Wall-clock budget in seconds of the certification, a safety stop (default None: the
         inflation, tightening and Newton budgets decide). It is checked between candidates,
@@ -80,7 +83,8 @@ class CertifyOptions:
     tighten_steps : int
         Bisection steps on ``log delta`` after the first verified inflation (default 3).
     norm_rtol : float
-        Relative tolerance of the floating-point norm estimate (default 1e-10).
+        Relative tolerance of the floating-point norm estimate (default
+        :data:`~lmi_codesign.certify.tolerances.NORM_RTOL`, 1e-10).
     prec : int
         Ball-arithmetic precision in bits (default 128; retried once at twice this).
     newton_steps : int
@@ -95,11 +99,11 @@ class CertifyOptions:
         (:mod:`lmi_codesign.certify.modal`; default True).
     """
 
-    target_rtol: float = 1e-6
+    target_rtol: float = CERTIFY_RTOL
     time_limit: float | None = None
     max_inflation: float = 1e3
     tighten_steps: int = 3
-    norm_rtol: float = 1e-10
+    norm_rtol: float = NORM_RTOL
     prec: int = exact.DEFAULT_PREC
     lmi_fallback_states: int = 24
     newton_steps: int = 3
@@ -121,7 +125,7 @@ class CertifyOptions:
                              "lmi_fallback_states >= 0, newton_steps >= 0, found "
                              f"{self.tighten_steps}, {self.prec}, {self.lmi_fallback_states}, "
                              f"{self.newton_steps}")
-        if not 0 < self.norm_rtol < 1e-3:
+        if not 0 < self.norm_rtol < NORM_RTOL_MAX:
             raise ValueError(f"CertifyOptions: expected 0 < norm_rtol < 1e-3, found "
                              f"{self.norm_rtol}")
 
@@ -223,7 +227,7 @@ class GammaBound:
                 "gamma_estimate": json_number(self.gamma_hat), "time_limited": self.time_limited}
 
 
-def certify_system(cl: System, *, target_rtol: float = 1e-6, time_limit: float | None = None,
+def certify_system(cl: System, *, target_rtol: float = CERTIFY_RTOL, time_limit: float | None = None,
                    options: CertifyOptions | None = None,
                    progress: Callable[[str], None] | None = None) -> GammaBound:
     """Prove bounds on ``||cl||_inf`` with the float64 data of ``cl`` taken as exact.
@@ -396,7 +400,7 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
             continue
         delta *= 8.0
     if best is not None:
-        lo = failed if failed > 0 else best[0] * 1e-3
+        lo = failed if failed > 0 else best[0] * TIGHTEN_LOWER_RATIO
         for _ in range(opts.tighten_steps):
             if out_of_time():
                 break
@@ -517,7 +521,7 @@ def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
         from ..lmi.kyp import brl_analysis
     except ImportError:  # pragma: no cover - cvxpy is a dependency
         return None
-    for margin in (1e-9, 1e-7, 1e-5):
+    for margin in LMI_MARGINS:
         try:
             res = brl_analysis(approx, margin=margin, time_limit=time_left,
                                gain=gamma_hat if gamma_hat > 0 else None)
@@ -526,7 +530,7 @@ def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,
             return None
         if not res.ok:
             continue
-        for infl in (1e-7, 1e-5, 1e-3):
+        for infl in LMI_INFLATIONS:
             gamma = float(res.gamma) * (1.0 + infl)
             X = gamma * np.asarray(res.P)
             X = 0.5 * (X + X.T)

@@ -28,6 +28,7 @@ from ..systems import System
 from . import exact
 from . import format as fmt
 from .bounds import CertifyOptions, GammaBound, certify_exact
+from .tolerances import CERTIFY_RTOL
 
 __all__ = ["Certificate", "certify", "system_certificate", "INEQUALITY"]
 
@@ -175,7 +176,7 @@ def _metadata(bound: GammaBound, opts: CertifyOptions) -> dict[str, Any]:
     }
 
 
-def certify(plant: Plant, controller: System, *, target_rtol: float = 1e-6,
+def certify(plant: Plant, controller: System, *, target_rtol: float = CERTIFY_RTOL,
             time_limit: float | None = None, options: CertifyOptions | None = None,
             progress: Callable[[str], None] | None = None) -> Certificate:
     """Certify the closed loop of ``plant`` and ``controller`` (built exactly).
@@ -213,7 +214,7 @@ def certify(plant: Plant, controller: System, *, target_rtol: float = 1e-6,
                        approx.name, _metadata(bound, opts))
 
 
-def system_certificate(cl: System, *, target_rtol: float = 1e-6,
+def system_certificate(cl: System, *, target_rtol: float = CERTIFY_RTOL,
                        time_limit: float | None = None, options: CertifyOptions | None = None,
                        progress: Callable[[str], None] | None = None) -> Certificate:
     """Certify a closed loop given directly (float data taken as exact; no plant in the file)."""

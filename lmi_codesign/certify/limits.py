@@ -51,6 +51,7 @@ from . import exact
 from . import format as fmt
 from . import limits_exact as lx
 from . import limits_search as ls
+from .tolerances import RANK_RTOL
 from .verify_limits import assumption_text, verify_limit_document
 
 __all__ = ["LimitOptions", "PerformanceLimit", "performance_limit", "plant_channels",
@@ -90,7 +91,7 @@ class LimitOptions:
     frequencies : bool
         Search finite frequencies [True] (False: only the feedthrough / DC floor).
     rank_rtol : float
-        Relative rank tolerance of the float search [1e-10] (the proof never uses it).
+        Relative rank tolerance of the float search [:data:`~lmi_codesign.certify.tolerances.RANK_RTOL`] (the proof never uses it).
     """
 
     grid_points: int = 120
@@ -104,7 +105,7 @@ class LimitOptions:
     include_infinity: bool = True
     dc_floor: bool = True
     frequencies: bool = True
-    rank_rtol: float = 1e-10
+    rank_rtol: float = RANK_RTOL
 
     def __post_init__(self) -> None:
         for name in ("grid_points", "refine_points", "refine_steps", "max_convex_solves",

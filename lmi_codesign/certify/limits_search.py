@@ -18,7 +18,9 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from ..tolerances import TINY
 from .limits_exact import merge_columns
+from .tolerances import GRID_FALLBACK_HI, GRID_FALLBACK_LO, ZERO_EIGENVALUE_RTOL
 
 log = logging.getLogger(__name__)
 
@@ -117,7 +119,7 @@ def _complement(M: np.ndarray, rtol: float) -> np.ndarray:
     if M.shape[1] == 0:
         return np.eye(M.shape[0], dtype=complex)
     U, s, _ = np.linalg.svd(M, full_matrices=True)
-    r = int(np.sum(s > rtol * max(s[0], 1e-300))) if s.size else 0
+    r = int(np.sum(s > rtol * max(s[0], TINY))) if s.size else 0
     return U[:, r:]
 
 
@@ -133,7 +135,7 @@ def parrott_float(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: floa
             best = (float(s[0]), "left", vh[0].conj())
     P21 = pt.P21[:, list(w)]
     side = "right"
-    if P21.shape[0] and np.linalg.matrix_rank(P21, tol=rtol * max(np.abs(P21).max(), 1e-300)
+    if P21.shape[0] and np.linalg.matrix_rank(P21, tol=rtol * max(np.abs(P21).max(), TINY)
                                               ) < P21.shape[0] and pt.E is not None:
         Ej = pt.E[:, list(w)]           # rank-deficient P21: the exact merge of disturbances
         P21, side = Ej[np.any(Ej != 0, axis=1)], "right-merged"
@@ -158,12 +160,12 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
     """
     import cvxpy as cp
 
-    s11 = max(float(np.abs(pt.P11).max()), 1e-300)
-    s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, 1e-300)
+    s11 = max(float(np.abs(pt.P11).max()), TINY)
+    s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, TINY)
     right = pt.E if merged else pt.P21
     if merged and not pt.P21.shape[0]:
         right = pt.P21
-    s21 = max(float(np.abs(right).max()) if right.size else 1.0, 1e-300)
+    s21 = max(float(np.abs(right).max()) if right.size else 1.0, TINY)
     nu, nr = pt.P12.shape[1], right.shape[0]
     shapes = tuple((len(z), len(w)) for z, w in channels)
     prob, params, Zs = _dual_program(shapes, nu, nr)
@@ -238,7 +240,7 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     frequencies (sorted, positive, finite)."""
     A = plant["A"]
     ev = np.linalg.eigvals(A) if A.size else np.zeros(0)
-    mags = np.abs(ev[np.abs(ev) > 1e-9 * max(1.0, float(np.abs(ev).max(initial=0.0)))])
+    mags = np.abs(ev[np.abs(ev) > ZERO_EIGENVALUE_RTOL * max(1.0, float(np.abs(ev).max(initial=0.0)))])
     extra = [abs(float(e.imag)) for e in ev if abs(e.imag) > 0 and abs(e.real) < 0.3 * abs(e)]
     extra += _zero_frequencies(A, plant["B2"], plant["C1"], plant["D12"])
     extra += _zero_frequencies(A, plant["B1"], plant["C2"], plant["D21"])
@@ -247,7 +249,7 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     elif mags.size:
         lo, hi = float(mags.min()) / 20.0, float(mags.max()) * 20.0
     else:
-        lo, hi = 1e-3, 1e3
+        lo, hi = GRID_FALLBACK_LO, GRID_FALLBACK_HI
     grid = np.geomspace(lo, hi, max(int(points), 2))
     extra = [x for x in extra if lo <= x <= hi]
     return np.unique(np.concatenate([grid, np.asarray(extra, dtype=float)]))

@@ -17,14 +17,18 @@ import numpy as np
 
 from ..norms import hamiltonian_crossings, sigma_max
 from ..systems import System
+from .tolerances import POLE_WINDOW_FLOOR, ZERO_GAIN_SCALE
 
 __all__ = ["fallback_scale", "higher_peak", "pole_peak"]
 
 
 def fallback_scale(sys: System) -> float:
-    """A positive level for a system whose norm estimate is 0 (e.g. C = 0 and D = 0)."""
+    """A positive level for a system whose norm estimate is 0 (e.g. C = 0 and D = 0).
+
+    The norm bound when that is 0: :data:`~lmi_codesign.certify.tolerances.ZERO_GAIN_SCALE`.
+    """
     scale = float(np.linalg.norm(sys.B) * np.linalg.norm(sys.C) + np.linalg.norm(sys.D))
-    return scale if scale > 0 else 2.0 ** -40
+    return scale if scale > 0 else ZERO_GAIN_SCALE
 
 
 def higher_peak(sys: System, gamma: float):
@@ -71,7 +75,7 @@ def pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40,
         if stop():
             break
         lo_w, hi_w = abs(p.imag), abs(p)
-        lo_w = max(lo_w, hi_w * 1e-3) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
+        lo_w = max(lo_w, hi_w * POLE_WINDOW_FLOOR) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
         a, b = math.log(lo_w), math.log(hi_w * (1.0 + min(0.5, 2.0 * float(-p.real / abs(p)))))
         r = 0.5 * (math.sqrt(5.0) - 1.0)
         c, d = b - r * (b - a), a + r * (b - a)

@@ -48,6 +48,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb, arb_mat, fmpq_mat
 
+from ..tolerances import TINY
 from . import exact
 
 __all__ = ["RiccatiCandidates"]
@@ -210,7 +211,7 @@ def regularization(A: np.ndarray, B: np.ndarray, poles: np.ndarray, s: float, ga
     if v is not None and v.size == m and math.isfinite(peak_frequency) and n:
         try:
             x = np.linalg.solve(1j * peak_frequency * np.eye(n) - A, B @ v)
-            res = max(1.0, float(np.vdot(x, x).real) / max(float(np.vdot(v, v).real), 1e-300))
+            res = max(1.0, float(np.vdot(x, x).real) / max(float(np.vdot(v, v).real), TINY))
         except np.linalg.LinAlgError:
             res = 1.0
     g = gamma / s

@@ -30,6 +30,7 @@ from .robust_dscale import (best_scaling, certify_dscaled_piece, closed_float,
                             closed_scaled_response, recentred_float)
 from .robust_multiplier import multiplier_candidate
 from .robust_result import LowerSample, RobustChannel, RobustOptions, RobustPiece
+from .tolerances import PEAK_FREQUENCY_RTOL, SEARCH_NORM_RTOL, WIDTH_SLACK
 
 __all__ = ["Nominal", "robust_channel", "critical_frequency"]
 
@@ -77,7 +78,7 @@ class Nominal:
     def __call__(self, delta: float) -> float:
         delta = float(delta)
         if delta not in self.samples:
-            h = hinf_norm(closed_float(recentred_float(self.Mf, self.k, delta)), rtol=1e-9)
+            h = hinf_norm(closed_float(recentred_float(self.Mf, self.k, delta)), rtol=SEARCH_NORM_RTOL)
             self.samples[delta] = (float(h.value) if h.stable else math.inf,
                                    float(h.peak_frequency), np.asarray(h.v))
         return self.samples[delta][0]
@@ -92,7 +93,7 @@ def critical_frequency(parts, k: int) -> float:
     Ac, Bh, _, Cd, Ddd = parts[0], parts[1], parts[2], parts[3], parts[4]
     if Ac.shape[0] == 0:
         return 1.0
-    h = hinf_norm(System(Ac, Bh, Cd, Ddd), rtol=1e-6)
+    h = hinf_norm(System(Ac, Bh, Cd, Ddd), rtol=PEAK_FREQUENCY_RTOL)
     w = float(h.peak_frequency)
     if not (math.isfinite(w) and w > 0):
         lam = np.abs(np.linalg.eigvals(Ac))
@@ -152,8 +153,8 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
     while stack:
         a, b = stack.pop(0)
         c = 0.5 * (a + b)
-        can_split = 0.5 * (b - a) >= min_width * (1 - 1e-12)
-        can_tighten = can_split and 0.5 * (b - a) >= tight_width * (1 - 1e-12)
+        can_split = 0.5 * (b - a) >= min_width * (1 - WIDTH_SLACK)
+        can_tighten = can_split and 0.5 * (b - a) >= tight_width * (1 - WIDTH_SLACK)
         if deadline is not None and time.monotonic() > deadline:
             pieces.append(RobustPiece(a, b, (), None, False, "time limit reached"))
             continue

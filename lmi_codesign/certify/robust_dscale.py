@@ -23,6 +23,10 @@ from . import exact
 from . import robust_exact as rx
 from .bounds import CertifyOptions, certify_exact
 from .robust_result import RobustPiece
+from .tolerances import (GRID_FALLBACK_HI, GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR,
+                         GRID_LEVEL_SLACK, LEVEL_MARGIN, LEVEL_RTOL, PIECE_BUMPS,
+                         PIECE_CERTIFY_RTOL, POINT_BUMPS, POINT_LEVEL_RTOL_FLOOR, SCALING_FATOL,
+                         SCALING_XATOL, SEARCH_NORM_RTOL)
 
 __all__ = ["certify_dscaled_piece", "recentred_float", "closed_float", "frequencies",
            "best_scaling", "closed_scaled_response"]
@@ -56,8 +60,8 @@ def closed_float(parts) -> System:
 def frequencies(A: np.ndarray, count: int) -> np.ndarray:
     p = np.linalg.eigvals(A)
     mags = np.abs(p[np.abs(p) > 0])
-    lo = max(float(mags.min()) / 10.0 if mags.size else 1e-3, 1e-6)
-    hi = float(mags.max()) * 10.0 if mags.size else 1e3
+    lo = max(float(mags.min()) / 10.0 if mags.size else GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR)
+    hi = float(mags.max()) * 10.0 if mags.size else GRID_FALLBACK_HI
     base = np.logspace(np.log10(lo), np.log10(hi), count)
     res = np.abs(p.imag[p.imag > 0])
     return np.unique(np.concatenate([base, res, np.abs(p)]))
@@ -97,8 +101,8 @@ def best_scaling(H: np.ndarray, k: int, r: float, t0: np.ndarray | None = None
     if not math.isfinite(v0):
         return np.exp(x0), math.inf
     res = sopt.minimize(f, x0, method="Nelder-Mead",
-                        options={"maxfev": (120 if t0 is None else 40) * k, "xatol": 1e-3,
-                                 "fatol": 1e-7})
+                        options={"maxfev": (120 if t0 is None else 40) * k, "xatol": SCALING_XATOL,
+                                 "fatol": SCALING_FATOL})
     x = np.asarray(res.x, float) if res.fun < v0 else x0
     # short binary fractions: the scaling is stored and re-used exactly
     t = np.array([float(np.float32(v)) for v in np.exp(x)])
@@ -106,18 +110,18 @@ def best_scaling(H: np.ndarray, k: int, r: float, t0: np.ndarray | None = None
 
 
 def _norm_at(parts, r, t, gamma) -> float:
-    return float(hinf_norm(_scaled_float(parts, r, t, gamma), rtol=1e-9).value)
+    return float(hinf_norm(_scaled_float(parts, r, t, gamma), rtol=SEARCH_NORM_RTOL).value)
 
 
-def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - 1e-6,
-               rtol: float = 1e-4, max_iter: int = 40, deadline: float | None = None) -> float:
+def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - LEVEL_MARGIN,
+               rtol: float = LEVEL_RTOL, max_iter: int = 40, deadline: float | None = None) -> float:
     """Smallest gamma (bisection) with ``||scaled(gamma)||_inf <= target`` (float); the
     bisection stops with the level found so far once ``deadline`` (``time.monotonic``) has
     passed (the level is a candidate only: the proof decides)."""
     def late() -> bool:
         return deadline is not None and time.monotonic() > deadline
 
-    lo, hi = g0, g0 * (1.0 + 2e-4)
+    lo, hi = g0, g0 * (1.0 + GRID_LEVEL_SLACK)
     for _ in range(40):
         if _norm_at(parts, r, t, hi) <= target:
             break
@@ -126,8 +130,8 @@ def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - 
         lo, hi = hi, hi * 1.5
     else:
         return math.inf
-    if lo == g0 and hi <= g0 * (1.0 + 2e-4) and rtol >= 1e-4:
-        return hi   # the grid level (a lower estimate) works up to 2e-4
+    if lo == g0 and hi <= g0 * (1.0 + GRID_LEVEL_SLACK) and rtol >= LEVEL_RTOL:
+        return hi   # the grid level (a lower estimate) works up to GRID_LEVEL_SLACK
     for _ in range(max_iter):
         if hi / lo - 1.0 < rtol or late():
             break
@@ -167,16 +171,16 @@ def certify_dscaled_piece(M, k, a, b, parts, t, g_grid, opts, deadline) -> Robus
     # a single parameter value (r = 0) is the bounded-real lemma of one loop: as tight as an
     # ordinary certificate (the max-parameter search compares it with a pointwise bound)
     point = r == 0
-    gamma = _level_for(parts, r, t, g_grid, rtol=max(opts.certify_rtol, 1e-8) if point
-                       else 1e-4, deadline=deadline)
+    gamma = _level_for(parts, r, t, g_grid, rtol=max(opts.certify_rtol, POINT_LEVEL_RTOL_FLOOR)
+                       if point else LEVEL_RTOL, deadline=deadline)
     if not math.isfinite(gamma):
         return done(None, False, "robust stability not shown (scaled norm stays >= 1)")
     # only "scaled norm <= 1" matters (gamma is set above), not the tightness of that bound
-    copts = CertifyOptions(target_rtol=max(opts.certify_rtol, 1e-3),
+    copts = CertifyOptions(target_rtol=max(opts.certify_rtol, PIECE_CERTIFY_RTOL),
                            time_limit=None if deadline is None
                            else max(deadline - time.monotonic(), 1.0))
     last = "not attempted"
-    for bump in ((1e-7, 1e-6, 1e-5, 1e-4, 1e-3) if point else (1e-5, 1e-4, 1e-3)):
+    for bump in (POINT_BUMPS if point else PIECE_BUMPS):
         g_try = float(np.nextafter(gamma * (1.0 + bump), math.inf))
         data = rx.scaled_system(M, k, a, b, t, g_try)
         approx = System(*(exact.fmpq_to_float(X) for X in data))

@@ -38,6 +38,7 @@ from . import robust_exact as rx
 from .robust import certify_robust, parameter_loops
 from .robust_cover import Nominal
 from .robust_result import RobustCertificate, RobustOptions
+from .tolerances import MAX_PARAMETER_RTOL
 
 __all__ = ["MaxParameterResult", "certified_max_parameter"]
 
@@ -208,7 +209,7 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
         if best_ok is None or bad is None:
             break
         lo_v, hi_v = best_ok[0], bad[0]
-        if hi_v - lo_v <= 1e-9 * max(1.0, abs(hi_v)):
+        if hi_v - lo_v <= MAX_PARAMETER_RTOL * max(1.0, abs(hi_v)):
             break
         attempt(0.5 * (lo_v + hi_v))
     value = None if best_ok is None else best_ok[0]

@@ -48,6 +48,11 @@ from ..systems import System
 from . import exact
 from . import robust_exact as rx
 from .modal import ModalCandidates
+from .tolerances import (BALANCE_LIMIT, CROSSING_RTOL, CROSSING_SCALE_FLOOR, CUT_OFFSET,
+                         FACE_WEIGHT, GRID_FALLBACK_HI, GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR,
+                         GRID_MARGIN_REL, LEVEL2_FLOOR, MULTIPLIER_BOX, MULTIPLIER_BUMPS,
+                         MULTIPLIER_CLARABEL, MULTIPLIER_X_MARGIN, PERFORMANCE_SCALE_FLOOR,
+                         RICCATI_REGULARIZATIONS, SDP_MARGIN, SUPPLY_INFLATION)
 
 __all__ = ["MultiplierCandidate", "multiplier_candidate", "basis_response", "lag_basis_float"]
 
@@ -55,11 +60,6 @@ log = logging.getLogger(__name__)
 
 #: Bits of the high-precision mapping of ``P`` back to the original coordinates.
 _HIGH_PREC = 320
-#: Clarabel settings: the lag basis makes some multiplier directions redundant (e.g.
-#: ``g + conj(g) = 2 |g|^2`` for ``g = p / (j w + p)``), which leaves the KKT systems nearly
-#: singular; a larger static regularization keeps the interior-point steps going.
-_CLARABEL = {"tol_gap_abs": 1e-8, "tol_gap_rel": 1e-7, "tol_feas": 1e-8, "tol_ktratio": 1e-6,
-             "max_iter": 150, "static_regularization_constant": 1e-6}
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,10 +177,10 @@ class _GridSDP:
         for t, (i, j) in enumerate(zip(*iu)):
             Bx[i * q + j, t] = Bx[j * q + i, t] = 1.0
         Xe = cp.reshape(Bx @ self.th[:nx], (q, q), order="C")
-        cons += [Xe >> 1e-6 * np.eye(q), cp.abs(self.th[:-1]) <= 1e6]
+        cons += [Xe >> MULTIPLIER_X_MARGIN * np.eye(q), cp.abs(self.th[:-1]) <= MULTIPLIER_BOX]
         # a little trace and l1 weight picks one point of the (redundant) optimal face
-        obj = cp.Minimize(self.th[-1] + 1e-6 * cp.trace(Xe)
-                          + 1e-6 * cp.norm1(self.th[nx:nx + ny]))
+        obj = cp.Minimize(self.th[-1] + FACE_WEIGHT * cp.trace(Xe)
+                          + FACE_WEIGHT * cp.norm1(self.th[nx:nx + ny]))
         self.prob = cp.Problem(obj, cons)
 
     @classmethod
@@ -201,7 +201,7 @@ class _GridSDP:
                 self.C[i].value, self.C0[i].value = C[i], C0[i]
             else:
                 self.C[i].value, self.C0[i].value = np.zeros((4 * self.d ** 2, self.nv)), blank
-        out = solve_detailed(self.prob, "CLARABEL", time_limit=time_limit, **_CLARABEL)
+        out = solve_detailed(self.prob, "CLARABEL", time_limit=time_limit, **MULTIPLIER_CLARABEL)
         if self.th.value is None or not (out.ok or "inaccurate" in out.message):
             return None, out.message
         return np.asarray(self.th.value, dtype=float), out.message
@@ -292,7 +292,7 @@ def _crossings(A, B, Q, S, R) -> np.ndarray:
     Hm = np.block([[F, -B @ Ri @ B.T], [-(Q - S @ Ri @ S.T), -F.T]])
     lam = np.linalg.eigvals(Hm)
     scale = max(1.0, float(np.max(np.abs(lam))))
-    on = np.abs(lam.real) <= 1e-7 * np.maximum(np.abs(lam), 1e-3 * scale)
+    on = np.abs(lam.real) <= CROSSING_RTOL * np.maximum(np.abs(lam), CROSSING_SCALE_FLOOR * scale)
     return np.unique(np.abs(lam[on].imag))
 
 
@@ -304,7 +304,7 @@ def _cut_points(crossings: np.ndarray) -> np.ndarray:
     move a little at each re-solve, so the interior of each window is sampled too.
     """
     w = np.sort(crossings[np.isfinite(crossings)])
-    pts = [w, w * (1 + 1e-3), w * (1 - 1e-3)]
+    pts = [w, w * (1 + CUT_OFFSET), w * (1 - CUT_OFFSET)]
     for a, b in zip(w[:-1], w[1:]):
         if b <= 2.0 * a:
             pts.append(np.linspace(a, b, 17)[1:-1])
@@ -341,8 +341,8 @@ def _grid(A: np.ndarray, count: int, lo_hz: float | None = None) -> np.ndarray:
     """Log-spaced frequencies over the loop's poles plus points around each lightly damped mode."""
     lam = np.linalg.eigvals(A)
     mags = np.abs(lam[np.abs(lam) > 0])
-    lo = max(float(mags.min()) / 10.0 if mags.size else 1e-3, 1e-6)
-    hi = float(mags.max()) * 10.0 if mags.size else 1e3
+    lo = max(float(mags.min()) / 10.0 if mags.size else GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR)
+    hi = float(mags.max()) * 10.0 if mags.size else GRID_FALLBACK_HI
     pts = [np.logspace(np.log10(lo), np.log10(hi), count), [0.0]]
     for z in lam[lam.imag > 0]:
         zeta = -z.real / abs(z)
@@ -352,7 +352,8 @@ def _grid(A: np.ndarray, count: int, lo_hz: float | None = None) -> np.ndarray:
 
 
 def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: int, *,
-                         grid: int = 40, max_cuts: int = 8, mu: float = 1e-9, rel: float = 1e-3,
+                         grid: int = 40, max_cuts: int = 8, mu: float = SDP_MARGIN,
+                         rel: float = GRID_MARGIN_REL,
                          time_limit: float | None = None, prec: int = exact.DEFAULT_PREC
                          ) -> MultiplierCandidate:
     """Find and prove a D-G multiplier certificate for ``delta in [lo, hi]`` (one channel).
@@ -383,11 +384,11 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     # performance normalization (powers of two, exact): z / s so that gamma ~ 1, and the
     # balance w -> w / alpha, z -> alpha z between the parameter and performance channels;
     # the inequality in the scaled signals is the true one times alpha^2 / s^2
-    s = _pow2(max(float(np.max(np.abs(Hs[:, k:, k:]))), 1e-12))
+    s = _pow2(max(float(np.max(np.abs(Hs[:, k:, k:]))), PERFORMANCE_SCALE_FLOOR))
     a_dw = r * float(np.max(np.abs(Hs[:, :k, k:])))
     a_zd = float(np.max(np.abs(Hs[:, k:, :k]))) / s
     alpha = _pow2(math.sqrt(a_dw / a_zd)) if a_dw > 0 and a_zd > 0 else 1.0
-    alpha = min(max(alpha, 2.0 ** -40), 2.0 ** 40)
+    alpha = min(max(alpha, 1.0 / BALANCE_LIMIT), BALANCE_LIMIT)
     cz, cw = exact.to_fmpq(alpha / s), exact.to_fmpq(1.0 / alpha)
     cols = rx.diagonal([fmpq(1)] * k + [cw] * m)
     rows = rx.diagonal([fmpq(1)] * k + [cz] * (D.shape[0] - k))
@@ -427,8 +428,8 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
                                               "the level not reached with this basis)",
                                        poles, order, cuts=cuts, frequencies=n_act)
         X, Y, g2 = _unpack(theta, q)
-        g2 = max(g2, 1e-12)
-        Pi = _supply(X, Y, p, m, math.sqrt(g2) * (1.0 + 1e-6))
+        g2 = max(g2, LEVEL2_FLOOR)
+        Pi = _supply(X, Y, p, m, math.sqrt(g2) * (1.0 + SUPPLY_INFLATION))
         Q, S, R = _kyp_parts(A_a, B_a, C_o, Pi)
         new = _crossings(A_a, B_a, Q, S, R)
         if new.size == 0:
@@ -454,7 +455,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     y_up = tuple(float(v) for v in (s2 * Y)[iu])
     Xq = exact.fmpq_matrix(Xt)
     Yq = rx.skew_from_upper(y_up, q)
-    for bump in (1e-6, 1e-5, 1e-4, 1e-3):
+    for bump in MULTIPLIER_BUMPS:
         gamma = float(np.nextafter(s * math.sqrt(g2) * (1.0 + bump), math.inf))
         Pi = _supply(X, Y, p, m, gamma / s)   # in the scaled signals, gamma_s = gamma / s
         Q, S, R = _kyp_parts(A_a, B_a, C_o, Pi)
@@ -462,7 +463,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
             reason = "the inequality fails at infinite frequency"
             continue
         qs = max(1.0, float(np.max(np.abs(Q))))
-        for eps in (1e-6 * qs, 1e-4 * qs, 1e-8 * qs):
+        for eps in tuple(reg * qs for reg in RICCATI_REGULARIZATIONS):
             Pw = _riccati(A_a, B_a, Q, S, R, eps)
             if Pw is None:
                 reason = "no stabilizing Riccati solution"

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import CertificationError, StructureError
 from . import format as fmt
+from .tolerances import CERTIFY_RTOL, SPLIT_TOL_DSCALING, SPLIT_TOL_MULTIPLIER
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
            "ROBUST_FORMAT", "METHODS"]
@@ -60,7 +61,7 @@ class RobustOptions:
         Log-spaced frequencies of the scaling search, besides the closed-loop pole
         frequencies [300].
     certify_rtol : float
-        Target tightness of each piece's certificate [1e-6].
+        Target tightness of each piece's certificate [:data:`~lmi_codesign.certify.tolerances.CERTIFY_RTOL`].
     time_limit : float or None
         Seconds per channel (search + proofs) [300]; pieces left when it runs out are reported
         as not certified.
@@ -73,7 +74,7 @@ class RobustOptions:
     tight_pieces: int = 8
     split_tol: float | None = None
     grid: int = 300
-    certify_rtol: float = 1e-6
+    certify_rtol: float = CERTIFY_RTOL
     time_limit: float | None = 300.0
 
     def __post_init__(self) -> None:
@@ -102,8 +103,8 @@ class RobustOptions:
             raise StructureError(f"robust options: grid must be an integer >= 10, found "
                                  f"{self.grid!r}")
         if self.split_tol is None:
-            object.__setattr__(self, "split_tol", 0.005 if self.method == "dg-multiplier"
-                               else 0.02)
+            object.__setattr__(self, "split_tol", SPLIT_TOL_MULTIPLIER
+                               if self.method == "dg-multiplier" else SPLIT_TOL_DSCALING)
         for name in ("split_tol", "certify_rtol"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):

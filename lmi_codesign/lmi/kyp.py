@@ -34,6 +34,7 @@ import scipy.linalg as sla
 from ..errors import DimensionError
 from ..systems import System
 from .solve import SolveStatus, solve_detailed
+from .tolerances import BRL_MARGIN, GAIN_RTOL, GRAMIAN_REGULARIZATION
 
 __all__ = ["BrlResult", "brl_lmi", "brl_analysis"]
 
@@ -102,7 +103,7 @@ def _balancing(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray,
     """Similarity ``(T, T^{-1})`` to a (regularized) Gramian-balanced realization.
 
     Balanced realization (B. C. Moore, IEEE TAC 26(1), 1981) from the Cholesky factors of the
-    Gramians, each regularized by ``1e-12 trace/n`` so that non-minimal systems still get a
+    Gramians, each regularized by ``GRAMIAN_REGULARIZATION trace/n`` (1e-12) so that non-minimal systems still get a
     well-defined transformation; falls back to the diagonal balancing of
     :func:`scipy.linalg.matrix_balance` when ``A`` is not stable or the Gramians fail.
     """
@@ -112,8 +113,8 @@ def _balancing(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray,
             raise np.linalg.LinAlgError("unstable")
         Wc = sla.solve_continuous_lyapunov(A, -B @ B.T)
         Wo = sla.solve_continuous_lyapunov(A.T, -C.T @ C)
-        Wc = 0.5 * (Wc + Wc.T) + 1e-12 * np.trace(Wc) / n * np.eye(n)
-        Wo = 0.5 * (Wo + Wo.T) + 1e-12 * np.trace(Wo) / n * np.eye(n)
+        Wc = 0.5 * (Wc + Wc.T) + GRAMIAN_REGULARIZATION * np.trace(Wc) / n * np.eye(n)
+        Wo = 0.5 * (Wo + Wo.T) + GRAMIAN_REGULARIZATION * np.trace(Wo) / n * np.eye(n)
         Lc, Lo = np.linalg.cholesky(Wc), np.linalg.cholesky(Wo)
         U, hsv, Vt = np.linalg.svd(Lo.T @ Lc)
         root = np.sqrt(hsv)
@@ -128,7 +129,7 @@ def _balancing(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray,
     return np.diag(t), np.diag(1.0 / t)
 
 
-def brl_analysis(sys: System, *, solver: str = "CLARABEL", margin: float = 1e-9,
+def brl_analysis(sys: System, *, solver: str = "CLARABEL", margin: float = BRL_MARGIN,
                  scale: bool = True, time_limit: float | None = None,
                  max_states: int = 80, gain: float | None = None) -> BrlResult:
     """Minimize gamma subject to the bounded-real LMI for ``sys``.
@@ -140,7 +141,8 @@ def brl_analysis(sys: System, *, solver: str = "CLARABEL", margin: float = 1e-9,
     solver : str
         ``"CLARABEL"`` (default), ``"SCS"``, ``"CVXOPT"`` or ``"MOSEK"``.
     margin : float
-        Definiteness margin of both inequalities in the normalized problem.
+        Definiteness margin of both inequalities in the normalized problem
+        [:data:`~lmi_codesign.lmi.tolerances.BRL_MARGIN`].
     scale : bool
         Balance the realization and normalize its gain before solving (recommended).
     time_limit : float, optional
@@ -171,7 +173,7 @@ def brl_analysis(sys: System, *, solver: str = "CLARABEL", margin: float = 1e-9,
         if gain is None:
             from ..norms import hinf_norm
 
-            est = hinf_norm(sys, rtol=1e-6)
+            est = hinf_norm(sys, rtol=GAIN_RTOL)
             gain = est.value if math.isfinite(est.value) and est.value > 0 else 1.0
         s = _pow2(gain)
     As, Bs, Cs, Ds = Ti @ A @ T, Ti @ B, (C @ T) / s, D / s

@@ -20,6 +20,7 @@ import scipy.linalg as sla
 
 from ..tolerances import TINY
 from .limits_exact import merge_columns
+from .peaks import golden_section
 from .tolerances import GRID_FALLBACK_HI, GRID_FALLBACK_LO, ZERO_EIGENVALUE_RTOL
 
 log = logging.getLogger(__name__)
@@ -259,19 +260,12 @@ def golden_refine(f: Callable[[float], float], a: float, b: float, steps: int
                   ) -> tuple[float, float]:
     """Golden-section search for a maximum of ``f`` on ``[a, b]`` in ``log(omega)``;
     ``steps`` evaluations; returns ``(omega, value)`` of the best point seen."""
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    la, lb = math.log(a), math.log(b)
-    x1, x2 = lb - g * (lb - la), la + g * (lb - la)
-    f1, f2 = f(math.exp(x1)), f(math.exp(x2))
+    # the best point seen (not the last bracket's, as pole_peak keeps): the caller proves the
+    # bound at the returned frequency, so no evaluated point is wasted
+    states = golden_section(lambda x: f(math.exp(x)), math.log(a), math.log(b),
+                            max(0, steps - 2))
+    x1, f1, x2, f2 = next(states)
     best = max((f1, x1), (f2, x2))
-    for _ in range(max(0, steps - 2)):
-        if f1 >= f2:
-            lb, x2, f2 = x2, x1, f1
-            x1 = lb - g * (lb - la)
-            f1 = f(math.exp(x1))
-        else:
-            la, x1, f1 = x1, x2, f2
-            x2 = la + g * (lb - la)
-            f2 = f(math.exp(x2))
+    for x1, f1, x2, f2 in states:
         best = max(best, (f1, x1), (f2, x2))
     return math.exp(best[1]), best[0]

@@ -11,7 +11,7 @@ it; its lower bound is then proven in ball arithmetic like any other. Nothing he
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from ..norms import hamiltonian_crossings, sigma_max
 from ..systems import System
 from .tolerances import POLE_WINDOW_FLOOR, ZERO_GAIN_SCALE
 
-__all__ = ["fallback_scale", "higher_peak", "pole_peak"]
+__all__ = ["fallback_scale", "golden_section", "higher_peak", "pole_peak"]
 
 
 def fallback_scale(sys: System) -> float:
@@ -29,6 +29,33 @@ def fallback_scale(sys: System) -> float:
     """
     scale = float(np.linalg.norm(sys.B) * np.linalg.norm(sys.C) + np.linalg.norm(sys.D))
     return scale if scale > 0 else ZERO_GAIN_SCALE
+
+
+def golden_section(f: Callable[[float], Any], a: float, b: float, steps: int,
+                   rank: Callable[[Any], float] | None = None
+                   ) -> Iterator[tuple[float, Any, float, Any]]:
+    """Golden-section search for a maximum of ``f`` on ``[a, b]``: the certifier's one copy.
+
+    Yields the bracket's two interior points and their values ``(c, f(c), d, f(d))`` after the
+    first two evaluations, then after each of the ``steps`` steps (one evaluation each); the
+    callers keep what they need (the last bracket, the best point seen, or nothing when ``f``
+    records its samples). ``rank`` maps a value to the number compared (default: the value).
+    """
+    key = (lambda y: y) if rank is None else rank
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    c, d = b - g * (b - a), a + g * (b - a)
+    fc, fd = f(c), f(d)
+    yield c, fc, d, fd
+    for _ in range(steps):
+        if key(fc) >= key(fd):
+            b, d, fd = d, c, fc
+            c = b - g * (b - a)
+            fc = f(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + g * (b - a)
+            fd = f(d)
+        yield c, fc, d, fd
 
 
 def higher_peak(sys: System, gamma: float):
@@ -77,18 +104,10 @@ def pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40,
         lo_w, hi_w = abs(p.imag), abs(p)
         lo_w = max(lo_w, hi_w * POLE_WINDOW_FLOOR) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
         a, b = math.log(lo_w), math.log(hi_w * (1.0 + min(0.5, 2.0 * float(-p.real / abs(p)))))
-        r = 0.5 * (math.sqrt(5.0) - 1.0)
-        c, d = b - r * (b - a), a + r * (b - a)
-        fc, fd = sig(c), sig(d)
-        for _ in range(steps):
-            if fc[0] >= fd[0]:
-                b, d, fd = d, c, fc
-                c = b - r * (b - a)
-                fc = sig(c)
-            else:
-                a, c, fc = c, d, fd
-                d = a + r * (b - a)
-                fd = sig(d)
+        # the better point of the last bracket (not the best seen, as golden_refine of
+        # limits_search keeps): one peak per pole, restarted from and proven afterwards
+        for c, fc, d, fd in golden_section(sig, a, b, steps, rank=lambda s: s[0]):
+            pass
         top, lw = (fc, c) if fc[0] >= fd[0] else (fd, d)
         if best is None or top[0] > best[0]:
             best = (top[0], float(math.exp(lw)), top[2])

@@ -26,6 +26,7 @@ from ..norms import hinf_norm
 from ..systems import System
 from . import exact
 from . import robust_exact as rx
+from .peaks import golden_section
 from .robust_dscale import (best_scaling, certify_dscaled_piece, closed_float,
                             closed_scaled_response, recentred_float)
 from .robust_multiplier import multiplier_candidate
@@ -62,18 +63,10 @@ class Nominal:
             return
         i = int(np.argmax(vals))
         a, b = xs[max(i - 1, 0)], xs[min(i + 1, grid - 1)]
-        g = (math.sqrt(5.0) - 1.0) / 2.0
-        c, d = b - g * (b - a), a + g * (b - a)
-        fc, fd = self(c), self(d)
-        for _ in range(steps):
-            if fc >= fd:
-                b, d, fd = d, c, fc
-                c = b - g * (b - a)
-                fc = self(c)
-            else:
-                a, c, fc = c, d, fd
-                d = a + g * (b - a)
-                fd = self(d)
+        # linear in delta, and no result kept (unlike golden_refine and pole_peak): the cache
+        # records every sample, and the covering picks the largest from it
+        for _ in golden_section(self, a, b, steps):
+            pass
 
     def __call__(self, delta: float) -> float:
         delta = float(delta)

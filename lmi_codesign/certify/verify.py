@@ -200,6 +200,120 @@ def _bound_fields(d: dict[str, Any], certified: Any, stable: Any) -> list[str]:
     return bad
 
 
+def _check_format(doc: Any) -> None:
+    """The format identifier and the digest member (raises ``UnreadableCertificate``)."""
+    if not isinstance(doc, dict) or doc.get("format") != fmt.FORMAT:
+        raise fmt.UnreadableCertificate(f"expected format {fmt.FORMAT!r}, found "
+                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
+    fmt.check_digest_member(doc)
+
+
+def _check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """1. integrity: the SHA-256 digest of the canonical document matches."""
+    ok = fmt.digest_matches(doc)
+    checks.append(("digest", ok))
+    if not ok:
+        raise Rejected("modified after issue: the SHA-256 digest does not match the content")
+
+
+def _check_closed_loop(d: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """2. the stored closed loop is the exact one of the stored plant and controller."""
+    mine_p, mine_k = d["plant"], d["controller"]
+    if (mine_p is None) != (mine_k is None):
+        raise Rejected("the file has a plant without a controller (or the reverse)")
+    if mine_p is not None:
+        K = widened(mine_k, mine_p)
+        try:
+            derived = exact.closed_loop_exact(mine_p, K)
+        except ZeroDivisionError as exc:
+            raise Rejected("the plant/controller loop is not well posed") from exc
+        same = all(x == y for x, y in zip(derived, d["system"]))
+        checks.append(("closed loop re-derived from plant and controller", same))
+        if not same:
+            raise Rejected("the stored closed loop is not the exact closed loop of the "
+                           "stored plant and controller")
+
+
+def _check_given(d: dict[str, Any], plant: Mapping[str, Any] | None,
+                 controller: Mapping[str, Any] | None, checks: list[tuple[str, bool]]) -> None:
+    """2. (continued) the file's plant and controller are the user's, when given."""
+    if plant is None and controller is None:
+        return
+    mine_p, mine_k = d["plant"], d["controller"]
+    if mine_p is None:
+        raise Rejected("the certificate has no plant/controller to compare with")
+    if plant is not None:
+        diff = _same_plant(mine_p, plant)
+        checks.append(("plant equals the given plant", diff is None))
+        if diff:
+            raise Rejected(f"the certificate is about another plant: {diff}")
+    if controller is not None:
+        theirs = widened(controller, mine_p)
+        mine = widened(mine_k, mine_p)
+        same = all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(theirs, mine))
+        checks.append(("controller equals the given controller", same))
+        if not same:
+            raise Rejected("the certificate is about another controller")
+
+
+def _check_claims(d: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """3. the claims are consistent, every readable field the one the proven data give."""
+    bad = _bound_fields(d, d["claims"]["certified"], d["claims"]["stable"])
+    checks.append(("claims consistent with the proven data", not bad))
+    if bad:
+        raise Rejected("inconsistent claims: " + "; ".join(bad))
+
+
+def _check_upper_bound(d: dict[str, Any], prec: int, checks: list[tuple[str, bool]]) -> None:
+    """4. ``P`` exactly symmetric, ``P > 0`` and the bounded-real matrix ``< 0`` at gamma_hi.
+
+    The retry at twice the precision is the certifier's (:mod:`.bounds`), kept here as its own
+    few lines: the verifier reads only its own modules (trust boundary).
+    """
+    A, B, C, D = d["system"]
+    hi, terms = d["hi"], d["terms"]
+    P: np.ndarray | fmpq_mat = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
+    symmetric = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
+                 else P == P.transpose())
+    if not symmetric:
+        checks.append(("P symmetric", False))
+        raise Rejected("P is not exactly symmetric")
+    pos = neg = False
+    for bits in (prec, 2 * prec):
+        pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits, congruence=d["G"])
+        if pos and neg:
+            break
+    checks.append(("P > 0", pos))
+    checks.append(("bounded-real matrix < 0 at gamma_hi", pos and neg))
+    if not pos:
+        raise Rejected("P > 0 could not be proven: no proof of stability or of gamma_hi")
+    if not neg:
+        raise Rejected(f"the bounded-real inequality at gamma_hi = {hi!r} could not be "
+                       "proven: gamma_hi is not shown to bound the norm")
+
+
+def _check_lower_bound(d: dict[str, Any], prec: int, checks: list[tuple[str, bool]]) -> None:
+    """5. a ball enclosing ``||G(j omega) v|| / ||v||`` lies entirely above gamma_lo."""
+    lo = d["lo"]
+    if not lo > 0:
+        checks.append(("gamma_lo = 0 (trivial)", True))
+        return
+    v, omega = d["v"], d["omega"]
+    if not np.any(v):
+        raise Rejected("gamma_lo > 0 needs a nonzero vector v")
+    below = False
+    for bits in (prec, 2 * prec):
+        ball = exact.gain_lower_bound(*d["system"], omega, v, prec=bits)
+        with exact.working_precision(bits):
+            below = bool(arb(exact.to_fmpq(lo)) <= ball)
+        if below:
+            break
+    checks.append(("gamma_lo <= ||G(j omega) v|| / ||v||", below))
+    if not below:
+        raise Rejected(f"gamma_lo = {lo!r} is not proven: ||G(j omega) v|| / ||v|| at "
+                       f"omega = {omega!r} is not certainly >= gamma_lo")
+
+
 def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = None,
                     controller: Mapping[str, Any] | None = None,
                     prec: int = exact.DEFAULT_PREC) -> VerificationReport:
@@ -226,108 +340,24 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
-    claims_out: dict[str, Any] = {}
-
-    def reject(msg: str) -> VerificationReport:
-        return VerificationReport(False, msg, tuple(checks), claims_out.get("lo"),
-                                  claims_out.get("hi"), claims_out.get("stable"),
-                                  time.perf_counter() - t0)
-
-    if not isinstance(doc, dict) or doc.get("format") != fmt.FORMAT:
-        raise fmt.UnreadableCertificate(f"expected format {fmt.FORMAT!r}, found "
-                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
-    fmt.check_digest_member(doc)
+    _check_format(doc)
     # 0. readable: every member decoded (unreadable content raises)
     d = _decode(doc)
-    certified, stable = d["claims"]["certified"], d["claims"]["stable"]
-    lo, hi = d["lo"], d["hi"]
-    claims_out.update(lo=lo, hi=hi, stable=stable if isinstance(stable, bool) else None)
-    # 1. integrity
-    ok = fmt.digest_matches(doc)
-    checks.append(("digest", ok))
-    if not ok:
-        return reject("modified after issue: the SHA-256 digest does not match the content")
-    A, B, C, D = d["system"]
-    n, m, p = A.nrows(), B.ncols(), C.nrows()
-    mine_p, mine_k = d["plant"], d["controller"]
+    lo, hi, stable = d["lo"], d["hi"], d["claims"]["stable"]
     try:
-        # 2. the closed loop is the one of the plant and controller in the file
-        if (mine_p is None) != (mine_k is None):
-            raise Rejected("the file has a plant without a controller (or the reverse)")
-        if mine_p is not None:
-            K = widened(mine_k, mine_p)
-            try:
-                derived = exact.closed_loop_exact(mine_p, K)
-            except ZeroDivisionError as exc:
-                raise Rejected("the plant/controller loop is not well posed") from exc
-            same = all(x == y for x, y in zip(derived, (A, B, C, D)))
-            checks.append(("closed loop re-derived from plant and controller", same))
-            if not same:
-                raise Rejected("the stored closed loop is not the exact closed loop of the "
-                                "stored plant and controller")
-        if plant is not None or controller is not None:
-            if mine_p is None:
-                raise Rejected("the certificate has no plant/controller to compare with")
-            if plant is not None:
-                diff = _same_plant(mine_p, plant)
-                checks.append(("plant equals the given plant", diff is None))
-                if diff:
-                    raise Rejected(f"the certificate is about another plant: {diff}")
-            if controller is not None:
-                theirs = widened(controller, mine_p)
-                mine = widened(mine_k, mine_p)
-                same = all(a.shape == b.shape and np.array_equal(a, b)
-                           for a, b in zip(theirs, mine))
-                checks.append(("controller equals the given controller", same))
-                if not same:
-                    raise Rejected("the certificate is about another controller")
-        # 3. claims consistent, and every readable field the one the proven data give
-        bad = _bound_fields(d, certified, stable)
-        checks.append(("claims consistent with the proven data", not bad))
-        if bad:
-            raise Rejected("inconsistent claims: " + "; ".join(bad))
-        # 4. upper bound and stability
-        terms = d["terms"]
-        P: np.ndarray | fmpq_mat = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
-        symmetric = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
-                     else P == P.transpose())
-        if not symmetric:
-            checks.append(("P symmetric", False))
-            raise Rejected("P is not exactly symmetric")
-        pos = neg = False
-        for bits in (prec, 2 * prec):
-            pos, neg = exact.brl_holds(A, B, C, D, P, hi, prec=bits, congruence=d["G"])
-            if pos and neg:
-                break
-        checks.append(("P > 0", pos))
-        checks.append(("bounded-real matrix < 0 at gamma_hi", pos and neg))
-        if not pos:
-            raise Rejected("P > 0 could not be proven: no proof of stability or of gamma_hi")
-        if not neg:
-            raise Rejected(f"the bounded-real inequality at gamma_hi = {hi!r} could not be "
-                            "proven: gamma_hi is not shown to bound the norm")
-        # 5. lower bound
-        if lo > 0:
-            v, omega = d["v"], d["omega"]
-            if not np.any(v):
-                raise Rejected("gamma_lo > 0 needs a nonzero vector v")
-            below = False
-            for bits in (prec, 2 * prec):
-                ball = exact.gain_lower_bound(A, B, C, D, omega, v, prec=bits)
-                with exact.working_precision(bits):
-                    below = bool(arb(exact.to_fmpq(lo)) <= ball)
-                if below:
-                    break
-            checks.append(("gamma_lo <= ||G(j omega) v|| / ||v||", below))
-            if not below:
-                raise Rejected(f"gamma_lo = {lo!r} is not proven: ||G(j omega) v|| / ||v|| at "
-                                f"omega = {omega!r} is not certainly >= gamma_lo")
-        else:
-            checks.append(("gamma_lo = 0 (trivial)", True))
+        _check_digest(doc, checks)
+        _check_closed_loop(d, checks)
+        _check_given(d, plant, controller, checks)
+        _check_claims(d, checks)
+        _check_upper_bound(d, prec, checks)
+        _check_lower_bound(d, prec, checks)
     except Rejected as exc:
-        return reject(str(exc))
+        return VerificationReport(False, str(exc), tuple(checks), lo, hi,
+                                  stable if isinstance(stable, bool) else None,
+                                  time.perf_counter() - t0)
+    A, B, C = d["system"][:3]
     summary = (f"verified: closed loop stable and {lo!r} <= ||G||_inf <= {hi!r} "
-               f"({n} states, {m} inputs, {p} outputs)")
+               f"({A.nrows()} states, {B.ncols()} inputs, {C.nrows()} outputs)")
     return VerificationReport(True, summary, tuple(checks), lo, hi, True,
                               time.perf_counter() - t0)
 

@@ -37,7 +37,7 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
-from .verify_data import plant_data
+from .verify_data import Rejected, get_field, plant_data
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
            "assumption_text", "METHODS"]
@@ -72,10 +72,6 @@ class LimitVerification:
     time_s: float = 0.0
 
 
-class _Rejected(Exception):
-    pass
-
-
 def assumption_text(loops: list[tuple[str, str]]) -> str:
     """The controllers a bound holds for (the ``claims.assumption`` sentence)."""
     if not loops:
@@ -86,6 +82,9 @@ def assumption_text(loops: list[tuple[str, str]]) -> str:
 
 
 # ---------------------------------------------------------------------- strict reading
+# The limit verifier's own minimal strict reader: the rules of lmi_codesign.strictread (which
+# format.loads applies to the other certificates) for duplicate keys and NaN/Infinity, with its
+# own messages and no depth limit; kept as is so that the verdicts' messages do not change.
 def _pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in items:
@@ -112,12 +111,6 @@ def loads_limit(text: str, where: str = "certificate") -> dict[str, Any]:
     return doc
 
 
-def _get(d: Any, key: str, where: str) -> Any:
-    if not isinstance(d, dict) or key not in d:
-        raise fmt.UnreadableCertificate(f"{where}: missing field {key!r}")
-    return d[key]
-
-
 def _plant(doc: dict) -> dict[str, Any]:
     p = plant_data(doc)
     if p is None:
@@ -136,12 +129,12 @@ def _indices(v: Any, size: int, where: str) -> tuple[int, ...]:
 
 
 def _channels(doc: dict, plant: dict) -> list[tuple[str, tuple[int, ...], tuple[int, ...]]]:
-    raw = _get(doc, "channels", "certificate")
+    raw = get_field(doc, "channels", "certificate")
     if not isinstance(raw, list) or not raw:
         raise fmt.UnreadableCertificate("channels: expected a non-empty list")
     out = []
     for i, ch in enumerate(raw):
-        name = _get(ch, "name", f"channels[{i}]")
+        name = get_field(ch, "name", f"channels[{i}]")
         if not isinstance(name, str) or set(ch) != {"name", "z", "w"}:
             raise fmt.UnreadableCertificate(f"channels[{i}]: expected an object with exactly "
                                             "'name' (a string), 'z' and 'w'")
@@ -154,7 +147,7 @@ def _channels(doc: dict, plant: dict) -> list[tuple[str, tuple[int, ...], tuple[
 
 
 def _loops(doc: dict, plant: dict) -> list[tuple[str, str]]:
-    raw = _get(doc, "integral_loops", "certificate")
+    raw = get_field(doc, "integral_loops", "certificate")
     if not isinstance(raw, list):
         raise fmt.UnreadableCertificate("integral_loops: expected a list")
     out = []
@@ -198,45 +191,45 @@ def _complex_matrix(d: Any, shape: tuple[int, int], where: str) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------- verification
-def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
-                          ) -> LimitVerification:
-    """Verify a parsed limit certificate (module docstring); raises ``UnreadableCertificate``
-    for a malformed document, returns a :class:`LimitVerification` otherwise."""
-    t0 = time.perf_counter()
-    checks: list[tuple[str, bool]] = []
-    seen: dict[str, Any] = {}
+_MEMBERS = {"format", "claims", "plant", "channels", "integral_loops", "proof", "metadata",
+            "digest"}
+_CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "frequency", "method",
+           "channels", "assumption"}
 
-    def result(ok: bool, msg: str) -> LimitVerification:
-        return LimitVerification(ok, msg, tuple(checks), seen.get("gamma"), seen.get("omega"),
-                                 seen.get("method"), time.perf_counter() - t0)
 
+def _check_format(doc: dict[str, Any]) -> None:
+    """The format identifier and exactly the members of the format (else unreadable)."""
     if doc.get("format") != lx.LIMIT_FORMAT:
         raise fmt.UnreadableCertificate(f"expected format {lx.LIMIT_FORMAT!r}, found "
                                         f"{doc.get('format')!r}")
-    expected = {"format", "claims", "plant", "channels", "integral_loops", "proof", "metadata",
-                "digest"}
-    if set(doc) != expected:
+    if set(doc) != _MEMBERS:
         raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
-                                        f"{sorted(expected)}, found {sorted(doc)}")
+                                        f"{sorted(_MEMBERS)}, found {sorted(doc)}")
+
+
+def _check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """1. the SHA-256 digest matches (checked before the rest is read)."""
     ok = fmt.digest_matches(doc)
     checks.append(("digest", ok))
     if not ok:
-        return result(False, "modified after issue: the SHA-256 digest does not match the "
-                             "content")
-    claims = _get(doc, "claims", "certificate")
-    want_claims = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "frequency",
-                   "method", "channels", "assumption"}
-    if not isinstance(claims, dict) or set(claims) != want_claims:
-        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(want_claims)}")
+        raise Rejected("modified after issue: the SHA-256 digest does not match the "
+                       "content")
+
+
+def _read_claims(doc: dict[str, Any]) -> tuple[dict[str, Any], float, float, Any]:
+    """The claims member and its decoded bound and frequency (else unreadable)."""
+    claims = get_field(doc, "claims", "certificate")
+    if not isinstance(claims, dict) or set(claims) != _CLAIMS:
+        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(_CLAIMS)}")
     gamma = fmt.decode_float(claims["gamma_lo_any_controller"], "claims.gamma_lo_any_controller")
     omega = fmt.decode_float(claims["frequency"], "claims.frequency", allow_inf=True)
-    method = claims["method"]
-    seen.update(gamma=gamma, omega=omega, method=method if isinstance(method, str) else None)
-    plant = _plant(doc)
-    channels = _channels(doc, plant)
-    loops = _loops(doc, plant)
-    proof = _get(doc, "proof", "certificate")
-    kind = _get(proof, "kind", "proof")
+    return claims, gamma, omega, claims["method"]
+
+
+def _read_proof(doc: dict[str, Any], channels: list) -> dict[str, Any]:
+    """2. the proof data, well formed: a Parrott vector or one dual matrix per channel."""
+    proof = get_field(doc, "proof", "certificate")
+    kind = get_field(proof, "kind", "proof")
     if kind == "parrott":
         if set(proof) != {"kind", "channel", "side", "vector"}:
             raise fmt.UnreadableCertificate("proof: a Parrott proof has exactly 'kind', "
@@ -250,87 +243,121 @@ def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
                                             f"'right-merged', found {side!r}")
         size = len(channels[k][2]) if side == "left" else len(channels[k][1])
         vec = _complex_vector(proof["vector"], size, "proof.vector")
-    elif kind == "dual":
+        return {"kind": kind, "k": k, "side": side, "vec": vec}
+    if kind == "dual":
         if set(proof) != {"kind", "merged", "Z"} or not isinstance(proof["merged"], bool):
             raise fmt.UnreadableCertificate("proof: a dual proof has exactly 'kind', 'merged' "
                                             "(a boolean) and 'Z'")
-        merged = proof["merged"]
         Zraw = proof["Z"]
         if not isinstance(Zraw, list) or len(Zraw) != len(channels):
             raise fmt.UnreadableCertificate(f"proof.Z: expected {len(channels)} matrices (one "
                                             "per channel)")
         Zs = [_complex_matrix(zr, (len(c[1]), len(c[2])), f"proof.Z[{i}]")
               for i, (zr, c) in enumerate(zip(Zraw, channels))]
-    else:
-        raise fmt.UnreadableCertificate(f"proof.kind: expected 'parrott' or 'dual', found "
-                                        f"{kind!r}")
+        return {"kind": kind, "merged": proof["merged"], "Zs": Zs}
+    raise fmt.UnreadableCertificate(f"proof.kind: expected 'parrott' or 'dual', found "
+                                    f"{kind!r}")
+
+
+def _check_claims(claims: dict[str, Any], gamma: float, omega: float, kind: str,
+                  channels: list, loops: list[tuple[str, str]],
+                  checks: list[tuple[str, bool]]) -> None:
+    """2. the claims are consistent with the data and the proof."""
+    method = claims["method"]
+    problems = []
+    if claims["certified"] is not True:
+        problems.append(f"certified is {claims['certified']!r}")
+    if not (math.isfinite(gamma) and gamma > 0):
+        problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
+    dec = claims["gamma_lo_decimal"]
+    if not (isinstance(dec, float) and dec == gamma):
+        problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
+    if claims["channels"] != [c[0] for c in channels]:
+        problems.append(f"claims.channels {claims['channels']!r} are not the file's "
+                        f"channels {[c[0] for c in channels]!r}")
+    if omega < 0:
+        problems.append(f"frequency {omega!r} is negative")
+    if method not in METHODS:
+        problems.append(f"method {method!r} is not one of {list(METHODS)}")
+    elif loops and (method != "dc-floor" or omega != 0):
+        problems.append("integral loops are listed, so the method must be 'dc-floor' at "
+                        "frequency 0")
+    elif method == "dc-floor" and not loops:
+        problems.append("method 'dc-floor' needs integral loops")
+    elif (method == "feedthrough") != math.isinf(omega):
+        problems.append("method 'feedthrough' goes with an infinite frequency and only "
+                        "with it")
+    elif method in ("parrott", "dual") and method != kind:
+        problems.append(f"method {method!r} with a {kind!r} proof")
+    if claims["assumption"] != assumption_text(loops):
+        problems.append(f"assumption {claims['assumption']!r} is not "
+                        f"{assumption_text(loops)!r}")
+    checks.append(("claims consistent", not problems))
+    if problems:
+        raise Rejected("inconsistent claims: " + "; ".join(problems))
+
+
+def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, str]],
+                 proof: dict[str, Any], gamma: float, omega: float, prec: int,
+                 checks: list[tuple[str, bool]]) -> None:
+    """3. the bound, re-derived in ball arithmetic at the frequency (retried at ``2 prec``)."""
+    kind = proof["kind"]
+    integral = None
+    if loops:
+        integral = ([plant["y"].index(y) for y, _ in loops],
+                    [plant["u"].index(u) for _, u in loops])
+    below = False
+    why = ""
+    for bits in (prec, 2 * prec):
+        with exact.working_precision(bits):
+            try:
+                point = lx.plant_point(plant, omega, integral)
+                if kind == "parrott":
+                    _, z, w = channels[proof["k"]]
+                    ball = lx.parrott_bound(point, z, w, proof["side"], proof["vec"])
+                else:
+                    ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], proof["Zs"],
+                                         proof["merged"])
+            except lx.PointError as exc:
+                why = str(exc)
+                continue
+            below = bool(arb(exact.to_fmpq(gamma)) <= ball)
+            why = (f"the enclosure {ball.str(5, radius=False)} is not certainly >= "
+                   f"{gamma!r}")
+        if below:
+            break
+    checks.append((f"{kind} bound >= gamma_lo at the frequency", below))
+    if not below:
+        raise Rejected(f"gamma_lo_any_controller = {gamma!r} is not proven: {why}")
+
+
+def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
+                          ) -> LimitVerification:
+    """Verify a parsed limit certificate (module docstring); raises ``UnreadableCertificate``
+    for a malformed document, returns a :class:`LimitVerification` otherwise."""
+    t0 = time.perf_counter()
+    checks: list[tuple[str, bool]] = []
+    seen: dict[str, Any] = {}
+    _check_format(doc)
     try:
-        # 2. claims consistent with the data and the proof
-        problems = []
-        if claims["certified"] is not True:
-            problems.append(f"certified is {claims['certified']!r}")
-        if not (math.isfinite(gamma) and gamma > 0):
-            problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
-        dec = claims["gamma_lo_decimal"]
-        if not (isinstance(dec, float) and dec == gamma):
-            problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
-        if claims["channels"] != [c[0] for c in channels]:
-            problems.append(f"claims.channels {claims['channels']!r} are not the file's "
-                            f"channels {[c[0] for c in channels]!r}")
-        if omega < 0:
-            problems.append(f"frequency {omega!r} is negative")
-        if method not in METHODS:
-            problems.append(f"method {method!r} is not one of {list(METHODS)}")
-        elif loops and (method != "dc-floor" or omega != 0):
-            problems.append("integral loops are listed, so the method must be 'dc-floor' at "
-                            "frequency 0")
-        elif method == "dc-floor" and not loops:
-            problems.append("method 'dc-floor' needs integral loops")
-        elif (method == "feedthrough") != math.isinf(omega):
-            problems.append("method 'feedthrough' goes with an infinite frequency and only "
-                            "with it")
-        elif method in ("parrott", "dual") and method != kind:
-            problems.append(f"method {method!r} with a {kind!r} proof")
-        if claims["assumption"] != assumption_text(loops):
-            problems.append(f"assumption {claims['assumption']!r} is not "
-                            f"{assumption_text(loops)!r}")
-        checks.append(("claims consistent", not problems))
-        if problems:
-            raise _Rejected("inconsistent claims: " + "; ".join(problems))
-        # 3. the bound, re-derived in ball arithmetic
-        integral = None
-        if loops:
-            integral = ([plant["y"].index(y) for y, _ in loops],
-                        [plant["u"].index(u) for _, u in loops])
-        below = False
-        why = ""
-        for bits in (prec, 2 * prec):
-            with exact.working_precision(bits):
-                try:
-                    point = lx.plant_point(plant, omega, integral)
-                    if kind == "parrott":
-                        _, z, w = channels[k]
-                        ball = lx.parrott_bound(point, z, w, side, vec)
-                    else:
-                        ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], Zs,
-                                             merged)
-                except lx.PointError as exc:
-                    why = str(exc)
-                    continue
-                below = bool(arb(exact.to_fmpq(gamma)) <= ball)
-                why = (f"the enclosure {ball.str(5, radius=False)} is not certainly >= "
-                       f"{gamma!r}")
-            if below:
-                break
-        checks.append((f"{kind} bound >= gamma_lo at the frequency", below))
-        if not below:
-            raise _Rejected(f"gamma_lo_any_controller = {gamma!r} is not proven: {why}")
-    except _Rejected as exc:
-        return result(False, str(exc))
-    where = "infinite frequency" if math.isinf(omega) else f"omega = {omega!r} rad/s"
-    return result(True, f"verified: max over channels {[c[0] for c in channels]} of "
-                        f"||T_j||_inf >= {gamma!r} for {assumption_text(loops)} ({method} "
-                        f"bound at {where})")
+        _check_digest(doc, checks)
+        claims, gamma, omega, method = _read_claims(doc)
+        seen.update(gamma=gamma, omega=omega, method=method if isinstance(method, str) else None)
+        plant = _plant(doc)
+        channels = _channels(doc, plant)
+        loops = _loops(doc, plant)
+        proof = _read_proof(doc, channels)
+        _check_claims(claims, gamma, omega, proof["kind"], channels, loops, checks)
+        _check_bound(plant, channels, loops, proof, gamma, omega, prec, checks)
+    except Rejected as exc:
+        ok, msg = False, str(exc)
+    else:
+        where = "infinite frequency" if math.isinf(omega) else f"omega = {omega!r} rad/s"
+        ok, msg = True, (f"verified: max over channels {[c[0] for c in channels]} of "
+                         f"||T_j||_inf >= {gamma!r} for {assumption_text(loops)} ({method} "
+                         f"bound at {where})")
+    return LimitVerification(ok, msg, tuple(checks), seen.get("gamma"), seen.get("omega"),
+                             seen.get("method"), time.perf_counter() - t0)
 
 
 def verify_limit_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC) -> LimitVerification:

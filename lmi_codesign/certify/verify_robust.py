@@ -69,6 +69,8 @@ def _vector(d: dict, key: str, where: str, count: int) -> np.ndarray:
 
 
 def _proves(data, P, prec: int, congruence=None) -> tuple[bool, bool]:
+    # the certifier's retry at twice the precision (:mod:`.bounds`), kept as the verifier's own
+    # few lines: a verifier reads only the modules of its trust boundary
     # the congruence hint only helps the definiteness tests; any hint gives a sound proof
     pos = neg = False
     for bits in (prec, 2 * prec):
@@ -238,6 +240,152 @@ def _claims_agree(d: dict[str, Any], piece_max: float, lower_max: float) -> list
     return bad
 
 
+def _check_format(doc: Any) -> None:
+    """The format identifier and the digest member (raises ``UnreadableCertificate``)."""
+    if not isinstance(doc, dict) or doc.get("format") != ROBUST_FORMAT:
+        raise fmt.UnreadableCertificate(f"expected format {ROBUST_FORMAT!r}, found "
+                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
+    fmt.check_digest_member(doc)
+
+
+def _check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """1. integrity: the SHA-256 digest matches."""
+    ok = fmt.digest_matches(doc)
+    checks.append(("digest", ok))
+    if not ok:
+        raise Rejected("modified after issue: the SHA-256 digest does not match the content")
+
+
+def _check_claims(doc: dict[str, Any], d: dict[str, Any], checks: list[tuple[str, bool]]
+                  ) -> None:
+    """The claimed flags, interval and bounds are consistent; the inequality text is proven."""
+    certified, stable = d["claims"]["certified"], d["claims"]["stable"]
+    d_lo, d_hi, lo, hi = d["delta_lo"], d["delta_hi"], d["gamma_lo"], d["gamma_hi"]
+    if not (certified is True and stable is True and -1.0 <= d_lo <= d_hi <= 1.0
+            and 0.0 <= lo <= hi):
+        checks.append(("claims consistent", False))
+        raise Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r},"
+                       f" delta in [{d_lo!r}, {d_hi!r}] (must lie in [-1, 1]), gamma_lo="
+                       f"{lo!r}, gamma_hi={hi!r}")
+    dscaled_only = all(p["method"] == "d-scaling" for ch in d["channels"]
+                       for p in ch["pieces"])
+    if doc["inequality"] != fmt.ROBUST_INEQUALITY and not (
+            dscaled_only and doc["inequality"] == fmt.ROBUST_INEQUALITY_DSCALING):
+        checks.append(("claims consistent", False))
+        raise Rejected("the stated inequality is not the one that is proven")
+    checks.append(("claims consistent", True))
+
+
+def _check_loop(ch: dict[str, Any], K: dict[str, Any], checks: list[tuple[str, bool]]):
+    """2. the loops: the channel's exact closed loop from its plant and the controller."""
+    name, plant = ch["name"], ch["plant"]
+    try:
+        M = exact.closed_loop_exact(plant, widened(K, plant))
+    except ZeroDivisionError as exc:
+        raise Rejected(f"channel {name}: the plant/controller loop is not well "
+                       "posed") from exc
+    checks.append((f"{name}: closed loop derived from plant and controller", True))
+    return M
+
+
+def _check_covering(ch: dict[str, Any], d_lo: float, d_hi: float,
+                    checks: list[tuple[str, bool]]) -> None:
+    """3. the covering: the channel's pieces tile ``[delta_lo, delta_hi]`` contiguously."""
+    name = ch["name"]
+    ends = [(p["lo"], p["hi"]) for p in ch["pieces"]]
+    covers = (ends[0][0] == d_lo and ends[-1][1] == d_hi
+              and all(a <= b for a, b in ends)
+              and all(ends[i][1] == ends[i + 1][0] for i in range(len(ends) - 1)))
+    checks.append((f"{name}: pieces cover [{d_lo!r}, {d_hi!r}]", covers))
+    if not covers:
+        raise Rejected(f"channel {name}: the pieces {ends} do not cover the claimed "
+                       f"interval [{d_lo!r}, {d_hi!r}] contiguously")
+
+
+def _check_piece(name: str, i: int, p: dict[str, Any], M, k: int, prec: int,
+                 checks: list[tuple[str, bool]]) -> float:
+    """4. the upper bound on one piece, by its method; returns the piece's proven gamma."""
+    g = p["gamma"]
+    if p["method"] == "d-scaling":
+        if not (g > 0 and np.all(p["scaling"] > 0)):
+            raise Rejected(f"channel {name} piece {i}: gamma and the scalings "
+                           "must be positive")
+    else:
+        poles, order, X, y = p["multiplier"]
+        if not (g > 0 and all(v > 0 for v in poles)):
+            raise Rejected(f"channel {name} piece {i}: gamma and the basis poles "
+                           "must be positive")
+        if not np.array_equal(X, X.T):
+            raise Rejected(f"channel {name} piece {i}: X is not exactly symmetric")
+    terms = p["terms"]
+    P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
+    sym = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
+           else P == P.transpose())
+    if not sym:
+        raise Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
+    try:
+        if p["method"] == "d-scaling":
+            data = rx.scaled_system(M, k, p["lo"], p["hi"], list(p["scaling"]), g)
+            pos, neg = _proves(data, P, prec, p["G"])
+        else:
+            pos, neg = _proves_multiplier(M, k, (p["lo"], p["hi"]), p["multiplier"],
+                                          g, P, prec, p["G"])
+    except ZeroDivisionError as exc:
+        raise Rejected(f"channel {name} piece {i}: loop not well posed at the "
+                       "piece centre") from exc
+    except ValueError as exc:
+        raise Rejected(f"channel {name} piece {i}: {exc}") from exc
+    checks.append((f"{name}: piece {i} [{p['lo']!r}, {p['hi']!r}] "
+                   f"gamma <= {g!r}", pos and neg))
+    if not (pos and neg):
+        why = "P > 0 not proven" if not pos else "inequality not proven"
+        raise Rejected(f"channel {name} piece {i}: the robust bounded-real "
+                       f"inequality is not proven ({why})")
+    return g
+
+
+def _check_sample(name: str, i: int, s: dict[str, Any], M, k: int, d_lo: float, d_hi: float,
+                  prec: int, checks: list[tuple[str, bool]]) -> float:
+    """5. the lower bound at one sample of the interval; returns the proven gamma."""
+    dl, g_s, omega, v = s["delta"], s["gamma"], s["omega"], s["v"]
+    if not d_lo <= dl <= d_hi:
+        raise Rejected(f"channel {name}: lower-bound sample delta = {dl!r} is "
+                       "outside the interval")
+    if not np.any(v) or omega < 0:
+        raise Rejected(f"channel {name}: lower-bound sample {i} needs a nonzero v "
+                       "and omega >= 0")
+    ball = exact.gain_lower_bound(*rx.closed_at(M, k, dl), omega, v, prec=prec)
+    with exact.working_precision(prec):
+        below = bool(arb(exact.to_fmpq(g_s)) <= ball)
+    checks.append((f"{name}: ||T({dl!r})|| >= {g_s!r}", below))
+    if not below:
+        raise Rejected(f"channel {name}: lower bound {g_s!r} at delta = {dl!r} is "
+                       "not proven")
+    return g_s
+
+
+def _check_channel(ch: dict[str, Any], d: dict[str, Any], prec: int,
+                   checks: list[tuple[str, bool]]) -> tuple[float, float]:
+    """Checks 2-5 on one channel; returns its proven ``(gamma_hi, gamma_lo)``."""
+    name, k = ch["name"], ch["k"]
+    d_lo, d_hi = d["delta_lo"], d["delta_hi"]
+    M = _check_loop(ch, d["controller"], checks)
+    _check_covering(ch, d_lo, d_hi, checks)
+    chan_max = 0.0
+    for i, p in enumerate(ch["pieces"]):
+        chan_max = max(chan_max, _check_piece(name, i, p, M, k, prec, checks))
+    chan_lower = 0.0
+    for i, s in enumerate(ch["samples"]):
+        chan_lower = max(chan_lower, _check_sample(name, i, s, M, k, d_lo, d_hi, prec, checks))
+    if ch["gamma_hi"] != chan_max or ch["gamma_lo"] != chan_lower:
+        checks.append((f"{name}: channel bounds = proven bounds", False))
+        raise Rejected(f"channel {name}: stated gamma_hi = {ch['gamma_hi']!r} and "
+                       f"gamma_lo = {ch['gamma_lo']!r} are not its proven "
+                       f"{chan_max!r} (largest piece) and {chan_lower!r} (largest "
+                       "sample)")
+    return chan_max, chan_lower
+
+
 def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
                            ) -> VerificationReport:
     """Verify a parsed robust certificate (module docstring).
@@ -247,128 +395,26 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
-    out: dict[str, Any] = {}
-
-    def reject(msg: str) -> VerificationReport:
-        return VerificationReport(False, msg, tuple(checks), out.get("lo"), out.get("hi"),
-                                  out.get("stable"), time.perf_counter() - t0)
-
-    if not isinstance(doc, dict) or doc.get("format") != ROBUST_FORMAT:
-        raise fmt.UnreadableCertificate(f"expected format {ROBUST_FORMAT!r}, found "
-                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
-    fmt.check_digest_member(doc)
+    _check_format(doc)
     d = _decode(doc)
-    claims = d["claims"]
-    d_lo, d_hi, lo, hi = d["delta_lo"], d["delta_hi"], d["gamma_lo"], d["gamma_hi"]
-    certified, stable = claims["certified"], claims["stable"]
-    out.update(lo=lo, hi=hi, stable=stable if isinstance(stable, bool) else None)
-    ok = fmt.digest_matches(doc)
-    checks.append(("digest", ok))
-    if not ok:
-        return reject("modified after issue: the SHA-256 digest does not match the content")
-    K = d["controller"]
+    lo, hi, stable = d["gamma_lo"], d["gamma_hi"], d["claims"]["stable"]
     try:
-        if not (certified is True and stable is True and -1.0 <= d_lo <= d_hi <= 1.0
-                and 0.0 <= lo <= hi):
-            checks.append(("claims consistent", False))
-            raise Rejected(f"inconsistent claims: certified={certified!r}, stable={stable!r},"
-                            f" delta in [{d_lo!r}, {d_hi!r}] (must lie in [-1, 1]), gamma_lo="
-                            f"{lo!r}, gamma_hi={hi!r}")
-        dscaled_only = all(p["method"] == "d-scaling" for ch in d["channels"]
-                           for p in ch["pieces"])
-        if doc["inequality"] != fmt.ROBUST_INEQUALITY and not (
-                dscaled_only and doc["inequality"] == fmt.ROBUST_INEQUALITY_DSCALING):
-            checks.append(("claims consistent", False))
-            raise Rejected("the stated inequality is not the one that is proven")
-        checks.append(("claims consistent", True))
-        piece_max, lower_max, n_pieces = 0.0, 0.0, 0
+        _check_digest(doc, checks)
+        _check_claims(doc, d, checks)
+        piece_max, lower_max = 0.0, 0.0
         for ch in d["channels"]:
-            name, plant, k = ch["name"], ch["plant"], ch["k"]
-            try:
-                M = exact.closed_loop_exact(plant, widened(K, plant))
-            except ZeroDivisionError as exc:
-                raise Rejected(f"channel {name}: the plant/controller loop is not well "
-                                "posed") from exc
-            checks.append((f"{name}: closed loop derived from plant and controller", True))
-            ends = [(p["lo"], p["hi"]) for p in ch["pieces"]]
-            covers = (ends[0][0] == d_lo and ends[-1][1] == d_hi
-                      and all(a <= b for a, b in ends)
-                      and all(ends[i][1] == ends[i + 1][0] for i in range(len(ends) - 1)))
-            checks.append((f"{name}: pieces cover [{d_lo!r}, {d_hi!r}]", covers))
-            if not covers:
-                raise Rejected(f"channel {name}: the pieces {ends} do not cover the claimed "
-                                f"interval [{d_lo!r}, {d_hi!r}] contiguously")
-            chan_max = 0.0
-            for i, p in enumerate(ch["pieces"]):
-                g = p["gamma"]
-                if p["method"] == "d-scaling":
-                    if not (g > 0 and np.all(p["scaling"] > 0)):
-                        raise Rejected(f"channel {name} piece {i}: gamma and the scalings "
-                                        "must be positive")
-                else:
-                    poles, order, X, y = p["multiplier"]
-                    if not (g > 0 and all(v > 0 for v in poles)):
-                        raise Rejected(f"channel {name} piece {i}: gamma and the basis poles "
-                                        "must be positive")
-                    if not np.array_equal(X, X.T):
-                        raise Rejected(f"channel {name} piece {i}: X is not exactly symmetric")
-                terms = p["terms"]
-                P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
-                sym = (np.array_equal(P, P.T) if isinstance(P, np.ndarray)
-                       else P == P.transpose())
-                if not sym:
-                    raise Rejected(f"channel {name} piece {i}: P is not exactly symmetric")
-                try:
-                    if p["method"] == "d-scaling":
-                        data = rx.scaled_system(M, k, p["lo"], p["hi"], list(p["scaling"]), g)
-                        pos, neg = _proves(data, P, prec, p["G"])
-                    else:
-                        pos, neg = _proves_multiplier(M, k, (p["lo"], p["hi"]), p["multiplier"],
-                                                      g, P, prec, p["G"])
-                except ZeroDivisionError as exc:
-                    raise Rejected(f"channel {name} piece {i}: loop not well posed at the "
-                                    "piece centre") from exc
-                except ValueError as exc:
-                    raise Rejected(f"channel {name} piece {i}: {exc}") from exc
-                checks.append((f"{name}: piece {i} [{p['lo']!r}, {p['hi']!r}] "
-                               f"gamma <= {g!r}", pos and neg))
-                if not (pos and neg):
-                    why = "P > 0 not proven" if not pos else "inequality not proven"
-                    raise Rejected(f"channel {name} piece {i}: the robust bounded-real "
-                                    f"inequality is not proven ({why})")
-                chan_max = max(chan_max, g)
-                n_pieces += 1
-            chan_lower = 0.0
-            for i, s in enumerate(ch["samples"]):
-                dl, g_s, omega, v = s["delta"], s["gamma"], s["omega"], s["v"]
-                if not d_lo <= dl <= d_hi:
-                    raise Rejected(f"channel {name}: lower-bound sample delta = {dl!r} is "
-                                    "outside the interval")
-                if not np.any(v) or omega < 0:
-                    raise Rejected(f"channel {name}: lower-bound sample {i} needs a nonzero v "
-                                    "and omega >= 0")
-                ball = exact.gain_lower_bound(*rx.closed_at(M, k, dl), omega, v, prec=prec)
-                with exact.working_precision(prec):
-                    below = bool(arb(exact.to_fmpq(g_s)) <= ball)
-                checks.append((f"{name}: ||T({dl!r})|| >= {g_s!r}", below))
-                if not below:
-                    raise Rejected(f"channel {name}: lower bound {g_s!r} at delta = {dl!r} is "
-                                    "not proven")
-                chan_lower = max(chan_lower, g_s)
-            if ch["gamma_hi"] != chan_max or ch["gamma_lo"] != chan_lower:
-                checks.append((f"{name}: channel bounds = proven bounds", False))
-                raise Rejected(f"channel {name}: stated gamma_hi = {ch['gamma_hi']!r} and "
-                                f"gamma_lo = {ch['gamma_lo']!r} are not its proven "
-                                f"{chan_max!r} (largest piece) and {chan_lower!r} (largest "
-                                "sample)")
+            chan_max, chan_lower = _check_channel(ch, d, prec, checks)
             piece_max, lower_max = max(piece_max, chan_max), max(lower_max, chan_lower)
         bad = _claims_agree(d, piece_max, lower_max)
         checks.append(("claimed bounds = proven bounds", not bad))
         if bad:
             raise Rejected("inconsistent claims: " + "; ".join(bad))
     except Rejected as exc:
-        return reject(str(exc))
-    par = d["parameter"]
+        return VerificationReport(False, str(exc), tuple(checks), lo, hi,
+                                  stable if isinstance(stable, bool) else None,
+                                  time.perf_counter() - t0)
+    par, d_lo, d_hi = d["parameter"], d["delta_lo"], d["delta_hi"]
+    n_pieces = sum(len(ch["pieces"]) for ch in d["channels"])
     v_lo, v_hi = par["nominal"] + par["scale"] * d_lo, par["nominal"] + par["scale"] * d_hi
     summary = (f"verified: for every {par['name']} in [{v_lo!r}, {v_hi!r}] "
                f"{par['unit']} the {len(d['channels'])} closed loops are stable and "

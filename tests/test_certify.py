@@ -223,8 +223,9 @@ def test_larger_flexible_loops_meet_the_target(n):
 
 def test_lmi_fallback_when_riccati_gives_nothing(monkeypatch):
     from lmi_codesign.certify import bounds
+    from lmi_codesign.certify.riccati import RiccatiCandidates
 
-    monkeypatch.setattr(bounds.RiccatiCandidates, "solve", lambda self, *a, **k: None)
+    monkeypatch.setattr(RiccatiCandidates, "solve", lambda self, *a, **k: None)
     b = certify_system(second_order(1.0, 0.2), options=CertifyOptions(max_inflation=1e-3,
                                                                         modal_route=False))
     assert b.certified and b.method == "lmi" and second_order_peak(0.2) <= b.gamma_hi

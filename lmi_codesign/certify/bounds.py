@@ -43,20 +43,14 @@ from ..jsonvalues import json_number
 from ..norms import hinf_norm
 from ..systems import System
 from . import exact
-from .modal import ModalCandidates
-from .peaks import fallback_scale, higher_peak, pole_peak
-from .riccati import RiccatiCandidates
-from .tolerances import (CERTIFY_RTOL, LMI_INFLATIONS, LMI_MARGINS, NORM_RTOL, NORM_RTOL_MAX,
-                         TIGHTEN_LOWER_RATIO)
+from .inflation import InflationSearch, proven_lower_bound
+from .peaks import fallback_scale
+from .tolerances import CERTIFY_RTOL, LMI_INFLATIONS, LMI_MARGINS, NORM_RTOL, NORM_RTOL_MAX
 
 __all__ = ["CertifyOptions", "GammaBound", "certify_system", "certify_exact"]
 
 log = logging.getLogger(__name__)
 
-#: (r_alpha, r_eps) regularization splits tried for each inflation, in order.
-_SPLITS = ((0.25, 0.25), (0.5, 0.0), (0.0, 0.5))
-#: Restarts from a higher peak found by the Hamiltonian test at a failed level.
-_MAX_RESTARTS = 5
 #: Largest state count for which a stability the eigenvalue enclosures leave undecided is
 #: settled exactly (Routh-Hurwitz on the exact characteristic polynomial, ~2 s at 60 states).
 _EXACT_STATES = 60
@@ -276,12 +270,13 @@ def certify_exact(data: tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat], approx: S
 
 def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], None],
              t0: float) -> GammaBound:
+    """Steps 1-4 of the module docstring (the zero-output and unstable cases apart)."""
     est = hinf_norm(approx, rtol=opts.norm_rtol)
     if not est.stable:
         return _unstable(data, approx, est.spectral_abscissa, t0, opts)
     w_peak, v = float(est.peak_frequency), np.asarray(est.v)
     gamma_hat = float(est.value)
-    gamma_lo = _lower_bound(data, w_peak, v, opts.prec)
+    gamma_lo = proven_lower_bound(data, w_peak, v, opts.prec)
     if _zero_output(data):
         got = _zero_gain(data, approx, opts, w_peak, v, t0)
         if got is not None:
@@ -291,165 +286,71 @@ def _certify(data, approx: System, opts: CertifyOptions, note: Callable[[str], N
     gamma_hat = max(gamma_hat, gamma_lo)
     if gamma_hat <= 0:
         gamma_hat = fallback_scale(approx)
-    cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat, opts.prec)
-    deadline = None if opts.time_limit is None else t0 + opts.time_limit
-    # routes: the balanced realization first; the modal realization (built on first need)
-    # after it, or first once it has produced the last verified candidate. A route that failed
-    # at some inflation is not tried again at a smaller one (a larger inflation is easier).
-    state = {"attempts": 0, "modal": None, "modal_ok": opts.modal_route, "prefer": 0,
-             "failed": [0.0, 0.0], "timed_out": False}
-
-    def check(terms: list[np.ndarray], gamma: float, G: np.ndarray | None):
-        P = terms[0] if len(terms) == 1 else exact.exact_sum(terms)
-        state["attempts"] += 1
-        for prec in (opts.prec, 2 * opts.prec):
-            pos, neg = exact.brl_holds(*data, P, gamma, prec=prec, congruence=G)
-            if pos and neg:
-                return prec
-            if not pos or out_of_time():
-                break
-        return 0
-
-    def modal_route(g_hat: float):
-        if state["modal"] is None and state["modal_ok"]:
-            try:
-                state["modal"] = ModalCandidates(approx.A, approx.B, approx.C, approx.D, data,
-                                                 g_hat, opts.prec)
-            except ValueError as exc:
-                log.info("certify: no modal route (%s)", exc)
-                state["modal_ok"] = False
-        return state["modal"]
-
-    def attempt(delta: float, g_hat: float, w: float, vec: np.ndarray):
-        gamma = g_hat * (1.0 + delta)
-        order = (1, 0) if state["prefer"] else (0, 1)
-        for route in order:
-            if delta <= state["failed"][route]:
-                continue
-            gen = cands if route == 0 else modal_route(g_hat)
-            if gen is None:
-                continue
-            got = _attempt_route(gen, route, gamma, delta, w, vec)
-            if got is not None:
-                state["prefer"] = route
-                return got
-            state["failed"][route] = max(state["failed"][route], delta)
-        return None
-
-    def _attempt_route(gen, route: int, gamma: float, delta: float, w: float,
-                       vec: np.ndarray):
-        G = None if route == 0 else gen.congruence
-        for r_a, r_e in _SPLITS:
-            if out_of_time():
-                return None
-            alpha, eps = gen.regularization(gamma, delta, w, vec, r_a, r_e)
-            X = gen.solve(gamma, alpha, eps)
-            if X is None:
-                continue
-            terms = [X]
-            for step in range(opts.newton_steps + 1):
-                P_terms = terms if route == 0 else gen.to_original(terms)
-                got = check(P_terms, gamma, G) if P_terms else 0
-                if got:
-                    return gamma, tuple(P_terms), got, G
-                if step == opts.newton_steps or out_of_time():
-                    break
-                dX = gen.refine(terms, gamma, alpha, eps)
-                if dX is None:
-                    break
-                terms.append(dX)
-        return None
-
-    def out_of_time() -> bool:
-        if deadline is not None and time.perf_counter() > deadline:
-            state["timed_out"] = True
-        return state["timed_out"]
-
-    best = None  # (delta, gamma, P_terms, prec, congruence)
-    failed = 0.0
-    lo_w, lo_v, restarts = w_peak, v, 0
-    pole_search_done = False
-    delta = 0.5 * opts.target_rtol
-    while delta <= opts.max_inflation and not out_of_time():
-        got = attempt(delta, gamma_hat, w_peak, v)
-        if got is not None:
-            best = (delta,) + got
-            note(f"certify: verified gamma_hi = {got[0]:.12g} (inflation {delta:.3g})")
-            break
-        failed = delta
-        bigger = (higher_peak(approx, gamma_hat * (1.0 + delta)) if restarts < _MAX_RESTARTS
-                  else None)
-        if bigger is None and not pole_search_done:
-            # the Hamiltonian test can miss a crossing of a stiff loop: look near the poles
-            pole_search_done = True
-            bigger = pole_peak(approx, gamma_hat * (1.0 + delta), stop=out_of_time)
-        if bigger is not None and bigger[0] > gamma_hat * (1.0 + 0.5 * delta):
-            # the estimate missed a peak: restart from the better one. The proven lower bound
-            # and its witness (frequency, vector) change only together, and only upwards.
-            restarts += 1
-            gamma_hat, w_peak, v = bigger
-            new_lo = _lower_bound(data, w_peak, v, opts.prec)
-            if new_lo > gamma_lo:
-                gamma_lo, lo_w, lo_v = new_lo, w_peak, v
-            gamma_hat = max(gamma_hat, gamma_lo)
-            cands = RiccatiCandidates(approx.A, approx.B, approx.C, approx.D, data, gamma_hat,
-                                      opts.prec)
-            state["failed"] = [0.0, 0.0]  # the modal basis does not depend on the level
-            delta, failed = 0.5 * opts.target_rtol, 0.0
-            note(f"certify: a higher peak {gamma_hat:.12g} at {w_peak:.6g} rad/s was found")
-            continue
-        delta *= 8.0
+    search = InflationSearch(data, approx, opts, note, t0, gamma_hat, gamma_lo, w_peak, v)
+    best = search.inflate()  # (delta, gamma, P_terms, prec, congruence) or None
     if best is not None:
-        lo = failed if failed > 0 else best[0] * TIGHTEN_LOWER_RATIO
-        for _ in range(opts.tighten_steps):
-            if out_of_time():
-                break
-            mid = math.sqrt(lo * best[0])
-            got = attempt(mid, gamma_hat, w_peak, v)
-            if got is not None:
-                best = (mid,) + got
-            else:
-                lo = mid
+        best = search.tighten(best)
     method = "riccati" if best is None or best[4] is None else "riccati-modal"
-    if best is None and 0 < approx.n_states <= opts.lmi_fallback_states and not out_of_time():
-        left = None if deadline is None else max(1.0, deadline - time.perf_counter())
-        lmi = _lmi_candidate(data, approx, gamma_hat, opts, left)
+    if best is None and 0 < approx.n_states <= opts.lmi_fallback_states \
+            and not search.out_of_time():
+        left = None if search.deadline is None else max(1.0, search.deadline - time.perf_counter())
+        lmi = _lmi_candidate(data, approx, search.gamma_hat, opts, left)
         if lmi is not None:
             best, method = lmi, "lmi"
-            state["attempts"] += 1
-    timed = state["timed_out"]
-    stop = f"; stopped at the time limit of {opts.time_limit:g} s" if timed else ""
+            search.attempts += 1
     if best is None:
-        # the eigenvalue enclosures (up to 150 states) cannot be interrupted: skipped once
-        # the time is up, leaving stability unknown
-        proven = None if timed else exact.proven_unstable(data[0], prec=opts.prec)
-        proof = "eigenvalue enclosure"
-        if proven is None and not out_of_time() and data[0].nrows() <= _EXACT_STATES:
-            proven, proof = not exact.routh_hurwitz(data[0]), _ROUTH
-        elapsed = time.perf_counter() - t0
-        if proven:
-            return GammaBound(False, False, None, None, math.nan, "none", elapsed,
-                              "not stable: an eigenvalue with a nonnegative real part was proven "
-                              "(floating point had called the system stable)",
-                              gamma_hat=gamma_hat, stability_proof=proof,
-                              attempts=state["attempts"], exact_system=data)
-        return GammaBound(False, True if proven is False else None, gamma_lo, None, lo_w,
-                          "none", elapsed,
-                          f"no candidate P verified up to inflation "
-                          f"{min(delta, opts.max_inflation):.3g} (ill-conditioned, nearly "
-                          f"unstable, or out of time){stop}",
-                          gamma_hat=gamma_hat, lower_vector=lo_v, attempts=state["attempts"],
-                          exact_system=data, time_limited=timed,
-                          stability_proof=proof if proven is False else "none")
+        return _not_certified(data, opts, search, t0)
+    return _certified(data, opts, search, best, method, t0)
+
+
+def _stop_text(opts: CertifyOptions, search: InflationSearch) -> str:
+    return f"; stopped at the time limit of {opts.time_limit:g} s" if search.timed_out else ""
+
+
+def _not_certified(data, opts: CertifyOptions, search: InflationSearch, t0: float
+                   ) -> GammaBound:
+    """No candidate verified: what is known about stability, and the proven lower bound."""
+    timed = search.timed_out
+    stop = _stop_text(opts, search)
+    # the eigenvalue enclosures (up to 150 states) cannot be interrupted: skipped once
+    # the time is up, leaving stability unknown
+    proven = None if timed else exact.proven_unstable(data[0], prec=opts.prec)
+    proof = "eigenvalue enclosure"
+    if proven is None and not search.out_of_time() and data[0].nrows() <= _EXACT_STATES:
+        proven, proof = not exact.routh_hurwitz(data[0]), _ROUTH
     elapsed = time.perf_counter() - t0
+    if proven:
+        return GammaBound(False, False, None, None, math.nan, "none", elapsed,
+                          "not stable: an eigenvalue with a nonnegative real part was proven "
+                          "(floating point had called the system stable)",
+                          gamma_hat=search.gamma_hat, stability_proof=proof,
+                          attempts=search.attempts, exact_system=data)
+    return GammaBound(False, True if proven is False else None, search.gamma_lo, None,
+                      search.lo_w, "none", elapsed,
+                      f"no candidate P verified up to inflation "
+                      f"{min(search.delta, opts.max_inflation):.3g} (ill-conditioned, nearly "
+                      f"unstable, or out of time){stop}",
+                      gamma_hat=search.gamma_hat, lower_vector=search.lo_v,
+                      attempts=search.attempts, exact_system=data, time_limited=timed,
+                      stability_proof=proof if proven is False else "none")
+
+
+def _certified(data, opts: CertifyOptions, search: InflationSearch, best, method: str,
+               t0: float) -> GammaBound:
+    """The verified candidate ``best = (delta, gamma_hi, P_terms, prec, congruence)``."""
+    timed = search.timed_out
+    stop = _stop_text(opts, search)
+    elapsed = time.perf_counter() - t0
+    gamma_lo, gamma_hat = search.gamma_lo, search.gamma_hat
     delta, gamma_hi, terms, prec, congruence = best
     reached = gamma_lo > 0 and gamma_hi / gamma_lo - 1.0 <= opts.target_rtol
     reason = ("certified" + ("" if reached else f"; target {opts.target_rtol:.1e} not reached")
               + stop)
-    return GammaBound(True, True, gamma_lo, gamma_hi, lo_w, method, elapsed, reason,
+    return GammaBound(True, True, gamma_lo, gamma_hi, search.lo_w, method, elapsed, reason,
                       P_terms=tuple(terms),
-                      gamma_hat=gamma_hat, lower_vector=lo_v, inflation=gamma_hi / gamma_hat - 1.0,
-                      stability_proof="bounded-real inequality", attempts=state["attempts"],
+                      gamma_hat=gamma_hat, lower_vector=search.lo_v,
+                      inflation=gamma_hi / gamma_hat - 1.0,
+                      stability_proof="bounded-real inequality", attempts=search.attempts,
                       prec=prec, exact_system=data, congruence=congruence, time_limited=timed)
 
 
@@ -505,13 +406,6 @@ def _zero_gain(data, approx: System, opts: CertifyOptions, w_peak: float, v: np.
         if not pos:
             break
     return None
-
-
-def _lower_bound(data, w: float, v: np.ndarray, prec: int) -> float:
-    if v.size == 0 or not np.any(v):
-        return 0.0
-    ball = exact.gain_lower_bound(*data, w, v, prec=prec)
-    return max(0.0, exact.float_below(ball))
 
 
 def _lmi_candidate(data, approx: System, gamma_hat: float, opts: CertifyOptions,

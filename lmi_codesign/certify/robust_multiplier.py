@@ -351,18 +351,29 @@ def _grid(A: np.ndarray, count: int, lo_hz: float | None = None) -> np.ndarray:
     return np.unique(np.concatenate(pts))
 
 
-def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: int, *,
-                         grid: int = 40, max_cuts: int = 8, mu: float = SDP_MARGIN,
-                         rel: float = GRID_MARGIN_REL,
-                         time_limit: float | None = None, prec: int = exact.DEFAULT_PREC
-                         ) -> MultiplierCandidate:
-    """Find and prove a D-G multiplier certificate for ``delta in [lo, hi]`` (one channel).
+@dataclass(frozen=True, eq=False)
+class _Work:
+    """A piece's re-centred loop, normalized and in the work coordinates (floating point).
 
-    ``M`` is the exact closed loop (parameter channel first, ``k`` copies). Returns a
-    :class:`MultiplierCandidate` whose ``ok`` is True only when
-    :func:`.robust_exact.multiplier_holds` proved it; ``gamma`` is then the proven bound.
+    ``r`` is the piece's half-width, ``m`` the performance inputs, ``omegas`` the initial grid,
+    ``s`` and ``alpha`` the exact power-of-two normalizations, ``W`` and ``G`` the modal
+    transformation and its congruence hint (identities without one), ``wk_s`` the scaled
+    realization in the work coordinates.
     """
-    t0 = time.monotonic()
+
+    r: float
+    m: int
+    omegas: np.ndarray
+    s: float
+    alpha: float
+    W: np.ndarray
+    G: np.ndarray
+    wk_s: tuple
+
+
+def _centre_loop(M, k: int, lo: float, hi: float):
+    """``(data, approx, r)``: the exact loop re-centred at the piece centre and its float copy,
+    or the failed :class:`MultiplierCandidate` (not well posed, or unstable there)."""
     a, b = exact.to_fmpq(lo), exact.to_fmpq(hi)
     c, r_q = (a + b) / 2, (b - a) / 2
     r = float(r_q)
@@ -374,9 +385,15 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     data = (Ac, rx.hstack([Bh, Bw]), rx.vstack([Cd, Cz]),
             rx.vstack([rx.hstack([Ddd, Ddw]), rx.hstack([Dzh, Dzw])]))
     approx = tuple(exact.fmpq_to_float(X) for X in data)
-    A, B, C, D = approx
+    A = approx[0]
     if A.shape[0] and float(np.max(np.linalg.eigvals(A).real)) >= 0:
         return MultiplierCandidate(False, "closed loop unstable at the piece centre")
+    return data, approx, r
+
+
+def _work_coordinates(data, approx, r: float, k: int, prec: int) -> _Work:
+    """Normalize the performance channel (exact powers of two) and choose work coordinates."""
+    A, B, C, D = approx
     m = B.shape[1] - k
     omegas = _grid(A, 400)
     Hs = System(*approx).freqresp(omegas) if A.shape[0] else \
@@ -405,17 +422,25 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     else:
         n = A.shape[0]
         W, G, wk_s = np.eye(n), np.eye(n), approx_s
-    basis = lag_basis_float(poles, order, k)
+    return _Work(r, m, omegas, s, alpha, W, G, wk_s)
+
+
+def _cutting_planes(wk: _Work, aug, k: int, poles, order: int, grid: int, max_cuts: int,
+                    mu: float, rel: float, deadline: float | None):
+    """The grid SDP, with cuts at the crossings of the frequency-domain inequality.
+
+    Returns ``(X, Y, g2, q, cuts, frequencies)`` once no crossing is left, or the failed
+    :class:`MultiplierCandidate`.
+    """
+    A_a, B_a, C_o, q, p = aug
+    wk_s, omegas, m = wk.wk_s, wk.omegas, wk.m
     sys_s = System(*wk_s)
-    A_a, B_a, C_o, q, p = _augmented(wk_s, k, r, basis, m)
-    deadline = None if time_limit is None else t0 + time_limit
     cuts = 0
-    reason = "no multiplier found"
     theta, kept, new = None, np.zeros(0), np.zeros(0)
     while True:
         H = sys_s.freqresp(omegas) if sys_s.n_states else np.broadcast_to(
             wk_s[3].astype(complex), (omegas.size,) + wk_s[3].shape)
-        coef, F0, q = _coefficients(H, wk_s[3], k, r, poles, order, omegas, rel)
+        coef, F0, q = _coefficients(H, wk_s[3], k, wk.r, poles, order, omegas, rel)
         if theta is None:
             start = np.unique(np.concatenate([
                 np.linspace(0, omegas.size - 1, min(omegas.size, grid)).astype(int),
@@ -433,13 +458,22 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
         Q, S, R = _kyp_parts(A_a, B_a, C_o, Pi)
         new = _crossings(A_a, B_a, Q, S, R)
         if new.size == 0:
-            break
+            return X, Y, g2, q, cuts, n_act
         cuts += 1
         if cuts > max_cuts or (deadline is not None and time.monotonic() > deadline):
             return MultiplierCandidate(False, f"frequency-domain inequality still fails at "
                                               f"{new.size} frequencies after {cuts - 1} cuts",
                                        poles, order, cuts=cuts, frequencies=n_act)
         omegas = np.unique(np.concatenate([omegas, _cut_points(new)]))
+
+
+def _prove(M, k: int, lo: float, hi: float, poles, order: int, wk: _Work, aug, found,
+           prec: int, t0: float, time_limit: float | None) -> MultiplierCandidate:
+    """Raise the grid level a little, build the storage ``P`` (Riccati) and prove it exactly."""
+    A_a, B_a, C_o, _, p = aug
+    X, Y, g2, q, cuts, n_act = found
+    s, m, W, G = wk.s, wk.m, wk.W, wk.G
+    reason = "no multiplier found"
     gamma_grid = s * math.sqrt(g2)
     # level, multiplier and storage in true units: with f = (s / alpha)^2,
     # L(f P; f X, f Y, gamma) = f L_scaled(P; X, Y, gamma / s)
@@ -448,7 +482,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
     Ga[:G.shape[0], :G.shape[1]] = G
     Wa = np.eye(n_a)
     Wa[:W.shape[0], :W.shape[1]] = W
-    s2 = (s / alpha) ** 2
+    s2 = (s / wk.alpha) ** 2
     Xt = s2 * X
     Xt = np.triu(Xt) + np.triu(Xt, 1).T
     iu = np.triu_indices(q, 1)
@@ -493,3 +527,28 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
             break
     return MultiplierCandidate(False, f"not proven: {reason}", tuple(poles), order,
                                gamma_grid=gamma_grid, cuts=cuts, frequencies=n_act)
+
+
+def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: int, *,
+                         grid: int = 40, max_cuts: int = 8, mu: float = SDP_MARGIN,
+                         rel: float = GRID_MARGIN_REL,
+                         time_limit: float | None = None, prec: int = exact.DEFAULT_PREC
+                         ) -> MultiplierCandidate:
+    """Find and prove a D-G multiplier certificate for ``delta in [lo, hi]`` (one channel).
+
+    ``M`` is the exact closed loop (parameter channel first, ``k`` copies). Returns a
+    :class:`MultiplierCandidate` whose ``ok`` is True only when
+    :func:`.robust_exact.multiplier_holds` proved it; ``gamma`` is then the proven bound.
+    """
+    t0 = time.monotonic()
+    centred = _centre_loop(M, k, lo, hi)
+    if isinstance(centred, MultiplierCandidate):
+        return centred
+    wk = _work_coordinates(*centred, k, prec)
+    basis = lag_basis_float(poles, order, k)
+    aug = _augmented(wk.wk_s, k, wk.r, basis, wk.m)
+    deadline = None if time_limit is None else t0 + time_limit
+    found = _cutting_planes(wk, aug, k, poles, order, grid, max_cuts, mu, rel, deadline)
+    if isinstance(found, MultiplierCandidate):
+        return found
+    return _prove(M, k, lo, hi, poles, order, wk, aug, found, prec, t0, time_limit)

@@ -94,6 +94,93 @@ class MaxParameterResult:
                 "steps": list(self.steps), "time_s": self.time_s, "cpu_s": self.cpu_s}
 
 
+def _selected(plants, channels: Sequence[str] | None, target: float, steps: int) -> list:
+    """The checked arguments: the ``(name, plant)`` pairs held to the target."""
+    if not (math.isfinite(target) and target > 0):
+        raise StructureError(f"max parameter: expected a positive finite target, found "
+                             f"{target!r}")
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+        raise StructureError(f"max parameter: steps must be an integer >= 0, found {steps!r}")
+    items = list(plants.items()) if isinstance(plants, Mapping) else list(plants)
+    if channels is not None:
+        missing = [c for c in channels if c not in dict(items)]
+        if missing:
+            raise ChannelError(f"max parameter: channels {missing} are not among the plants "
+                               f"{[n for n, _ in items]}")
+        items = [(n, p) for n, p in items if n in set(channels)]
+    return items
+
+
+class _Search:
+    """The candidates tried so far: the largest proven, the smallest refuted or failed."""
+
+    def __init__(self, items, controller: System, parameter: str, p, start: float,
+                 target: float, loops, options: RobustOptions | None, name: str,
+                 say: Callable[[str], None]) -> None:
+        self.items, self.controller, self.parameter, self.p = items, controller, parameter, p
+        self.start, self.target, self.options, self.name, self.say = (start, target, options,
+                                                                       name, say)
+        self.d0 = p.to_delta(start)
+        self.samplers = [(Nominal(Mf, k), M, k) for _, M, Mf, k, _ in loops]
+        self.record: list[dict] = []
+        self.best_ok: tuple[float, RobustCertificate] | None = None
+        self.bad: tuple[float, str] | None = None
+
+    def refuted(self, v: float) -> tuple[bool, float]:
+        """A proven lower bound above the target at a sampled value in [start, v]?"""
+        best = 0.0
+        for f, M, k in self.samplers:
+            for d, (val, w, vec) in sorted(f.samples.items()):
+                if self.d0 <= d <= self.p.to_delta(v) and math.isfinite(val) \
+                        and val > self.target and np.any(vec):
+                    ball = exact.gain_lower_bound(*rx.closed_at(M, k, d), w, vec)
+                    lo = exact.float_below(ball)
+                    best = max(best, lo)
+                    if lo > self.target:
+                        return True, lo
+        return False, best
+
+    def attempt(self, v: float) -> str:
+        """Refute or certify ``[start, v]``; records and returns the outcome."""
+        start, target, parameter = self.start, self.target, self.parameter
+        ts = time.monotonic()
+        f = self.p.to_delta(v)
+        for fn, _, _ in self.samplers:
+            fn(f)   # the candidate's end is sampled too
+        gone, g_lo = self.refuted(v)
+        if gone:
+            outcome, g_hi = "refuted", None
+        else:
+            rc = certify_robust(self.items, self.controller, parameter, (start, v),
+                                options=self.options,
+                                name=self.name or f"max {parameter} at target {target}")
+            g_hi = rc.gamma_hi
+            g_lo = rc.gamma_lo
+            if rc.certified and g_hi <= target:
+                outcome = "proven"
+                if self.best_ok is None or v > self.best_ok[0]:
+                    self.best_ok = (v, rc)
+            else:
+                outcome = "refuted" if g_lo is not None and g_lo > target else "failed"
+        if outcome != "proven" and (self.bad is None or v < self.bad[0]):
+            self.bad = (v, outcome)
+        self.record.append({"value": v, "outcome": outcome, "gamma_lo": g_lo, "gamma_hi": g_hi,
+                            "time_s": time.monotonic() - ts})
+        self.say(f"  max {parameter}: [{start:g}, {v:.6g}] {self.p.unit} -> {outcome} "
+                 f"(gamma in [{g_lo}, {g_hi}], target {target:g})")
+        return outcome
+
+    def bisect(self, steps: int) -> None:
+        """Bisection steps between the largest proven and the smallest bad candidate."""
+        for _ in range(steps):
+            if self.best_ok is None or self.bad is None:
+                break
+            lo_v, hi_v = self.best_ok[0], self.bad[0]
+            if hi_v - lo_v <= MAX_PARAMETER_RTOL * max(1.0, abs(hi_v)):
+                break
+            self.attempt(0.5 * (lo_v + hi_v))
+
+
 def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                             controller: System, parameter: str, start: float, target: float,
                             *, limit: float | None = None, channels: Sequence[str] | None = None,
@@ -125,95 +212,32 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
     """
     t0, c0 = time.monotonic(), time.process_time()
     say = progress or (lambda msg: log.info(msg))
-    if not (math.isfinite(target) and target > 0):
-        raise StructureError(f"max parameter: expected a positive finite target, found "
-                             f"{target!r}")
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
-        raise StructureError(f"max parameter: steps must be an integer >= 0, found {steps!r}")
-    items = list(plants.items()) if isinstance(plants, Mapping) else list(plants)
-    if channels is not None:
-        missing = [c for c in channels if c not in dict(items)]
-        if missing:
-            raise ChannelError(f"max parameter: channels {missing} are not among the plants "
-                               f"{[n for n, _ in items]}")
-        items = [(n, p) for n, p in items if n in set(channels)]
+    items = _selected(plants, channels, target, steps)
     par, _, loops, p = parameter_loops(items, controller, parameter)
     hi_lim = float(p.high if limit is None else limit)
     start = float(start)
     if not p.low <= start <= hi_lim <= p.high:
         raise ChannelError(f"max parameter: expected {p.low} <= start <= limit <= {p.high} "
                            f"{p.unit}, found start {start}, limit {hi_lim}")
-    d0 = p.to_delta(start)
-    samplers = [(Nominal(Mf, k), M, k) for _, M, Mf, k, _ in loops]
+    search = _Search(items, controller, parameter, p, start, target, loops, options, name, say)
     values = np.linspace(start, hi_lim, max(int(grid), 2))
-    est = [max(f(p.to_delta(v)) for f, _, _ in samplers) for v in values]
-
-    def refuted(v: float) -> tuple[bool, float]:
-        """A proven lower bound above the target at a sampled value in [start, v]?"""
-        best = 0.0
-        for f, M, k in samplers:
-            for d, (val, w, vec) in sorted(f.samples.items()):
-                if d0 <= d <= p.to_delta(v) and math.isfinite(val) and val > target \
-                        and np.any(vec):
-                    ball = exact.gain_lower_bound(*rx.closed_at(M, k, d), w, vec)
-                    lo = exact.float_below(ball)
-                    best = max(best, lo)
-                    if lo > target:
-                        return True, lo
-        return False, best
-
-    record: list[dict] = []
-    best_ok: tuple[float, RobustCertificate] | None = None
-    bad: tuple[float, str] | None = None
-
-    def attempt(v: float) -> str:
-        nonlocal best_ok, bad
-        ts = time.monotonic()
-        f = p.to_delta(v)
-        for fn, _, _ in samplers:
-            fn(f)   # the candidate's end is sampled too
-        gone, g_lo = refuted(v)
-        if gone:
-            outcome, g_hi = "refuted", None
-        else:
-            rc = certify_robust(items, controller, parameter, (start, v), options=options,
-                                name=name or f"max {parameter} at target {target}")
-            g_hi = rc.gamma_hi
-            g_lo = rc.gamma_lo
-            if rc.certified and g_hi <= target:
-                outcome = "proven"
-                if best_ok is None or v > best_ok[0]:
-                    best_ok = (v, rc)
-            else:
-                outcome = "refuted" if g_lo is not None and g_lo > target else "failed"
-        if outcome != "proven" and (bad is None or v < bad[0]):
-            bad = (v, outcome)
-        record.append({"value": v, "outcome": outcome, "gamma_lo": g_lo, "gamma_hi": g_hi,
-                       "time_s": time.monotonic() - ts})
-        say(f"  max {parameter}: [{start:g}, {v:.6g}] {p.unit} -> {outcome} "
-            f"(gamma in [{g_lo}, {g_hi}], target {target:g})")
-        return outcome
-
+    est = [max(f(p.to_delta(v)) for f, _, _ in search.samplers) for v in values]
     below = [i for i, g in enumerate(est) if g <= target]
     i_est = below[-1] if below and below[0] == 0 else None
     first = [values[i_est]] if i_est is not None else [start]
     if i_est is not None and i_est + 1 < values.size:
         first.append(values[i_est + 1])
     for v in first:
-        if best_ok is not None and v <= best_ok[0] or bad is not None and v >= bad[0]:
+        if search.best_ok is not None and v <= search.best_ok[0] or \
+                search.bad is not None and v >= search.bad[0]:
             continue
-        attempt(float(v))
-    if best_ok is None and bad is not None and bad[0] > start:
-        attempt(start)
-    for _ in range(steps):
-        if best_ok is None or bad is None:
-            break
-        lo_v, hi_v = best_ok[0], bad[0]
-        if hi_v - lo_v <= MAX_PARAMETER_RTOL * max(1.0, abs(hi_v)):
-            break
-        attempt(0.5 * (lo_v + hi_v))
+        search.attempt(float(v))
+    if search.best_ok is None and search.bad is not None and search.bad[0] > start:
+        search.attempt(start)
+    search.bisect(steps)
+    best_ok, bad = search.best_ok, search.bad
     value = None if best_ok is None else best_ok[0]
     return MaxParameterResult(par["name"], par["unit"], start, hi_lim, float(target), value,
                               None if bad is None else bad[0], "" if bad is None else bad[1],
-                              None if best_ok is None else best_ok[1], tuple(record),
+                              None if best_ok is None else best_ok[1], tuple(search.record),
                               time.monotonic() - t0, time.process_time() - c0)

@@ -394,6 +394,37 @@ def _document(plant: Plant, data, chans, loops, c: ls.Candidate, gamma: float,
     return fmt.seal(doc)
 
 
+def _checked_plant(plant: Plant, channels: Any,
+                   integral_loops: Sequence[tuple[str, str]] | None):
+    """``(chans, loops, integral, data)`` of :func:`performance_limit`'s checked arguments.
+
+    ``integral`` holds the loops' measurement and control indices (None without loops),
+    ``data`` the plant's blocks as float arrays.
+    """
+    if not isinstance(plant, Plant):
+        raise StructureError(f"performance_limit: expected a Plant, found "
+                             f"{type(plant).__name__}")
+    if plant.w_delta or plant.z_delta:
+        raise StructureError(f"performance_limit: plant {plant.name!r} has open parameter "
+                             f"channels {list(plant.w_delta)}; close them first "
+                             "(Plant.with_parameters)")
+    chans = plant_channels(plant, channels)
+    loops = [(str(y), str(u)) for y, u in (integral_loops or ())]
+    for y, u in loops:
+        if y not in plant.y or u not in plant.u:
+            raise ChannelError(f"integral loop {y!r} -> {u!r}: expected a measurement among "
+                               f"{list(plant.y)} and a control among {list(plant.u)}")
+    integral = None
+    if loops:
+        integral = ([plant.y.index(y) for y, _ in loops], [plant.u.index(u) for _, u in loops])
+    data = {k: np.array(getattr(plant, k), dtype=float) for k in _KEYS}
+    for k in _KEYS:
+        if not np.all(np.isfinite(data[k])):
+            raise StructureError(f"performance_limit: plant {plant.name!r} block {k} has "
+                                 "non-finite entries")
+    return chans, loops, integral, data
+
+
 def performance_limit(plant: Plant, channels: Any = None, options: LimitOptions | None = None,
                       *, integral_loops: Sequence[tuple[str, str]] | None = None
                       ) -> PerformanceLimit:
@@ -423,27 +454,7 @@ def performance_limit(plant: Plant, channels: Any = None, options: LimitOptions 
     """
     t0, c0 = time.perf_counter(), time.process_time()
     opts = options or LimitOptions()
-    if not isinstance(plant, Plant):
-        raise StructureError(f"performance_limit: expected a Plant, found "
-                             f"{type(plant).__name__}")
-    if plant.w_delta or plant.z_delta:
-        raise StructureError(f"performance_limit: plant {plant.name!r} has open parameter "
-                             f"channels {list(plant.w_delta)}; close them first "
-                             "(Plant.with_parameters)")
-    chans = plant_channels(plant, channels)
-    loops = [(str(y), str(u)) for y, u in (integral_loops or ())]
-    for y, u in loops:
-        if y not in plant.y or u not in plant.u:
-            raise ChannelError(f"integral loop {y!r} -> {u!r}: expected a measurement among "
-                               f"{list(plant.y)} and a control among {list(plant.u)}")
-    integral = None
-    if loops:
-        integral = ([plant.y.index(y) for y, _ in loops], [plant.u.index(u) for _, u in loops])
-    data = {k: np.array(getattr(plant, k), dtype=float) for k in _KEYS}
-    for k in _KEYS:
-        if not np.all(np.isfinite(data[k])):
-            raise StructureError(f"performance_limit: plant {plant.name!r} block {k} has "
-                                 "non-finite entries")
+    chans, loops, integral, data = _checked_plant(plant, channels, integral_loops)
     names = tuple(n for n, _, _ in chans)
     cands = _candidates(data, chans, opts, integral)
     tried = tuple((_method(c), c.frequency, c.value) for c in cands[:opts.max_proof_attempts])

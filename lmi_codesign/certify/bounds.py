@@ -64,8 +64,8 @@ class CertifyOptions:
     Attributes
     ----------
     target_rtol : float
-        Aim for ``gamma_hi / gamma_lo - 1 <= target_rtol`` (default :data:`~lmi_codesign.certify.tolerances.CERTIFY_RTOL`,
-        1e-6).
+        Aim for ``gamma_hi / gamma_lo - 1 <= target_rtol`` (default
+        :data:`~lmi_codesign.certify.tolerances.CERTIFY_RTOL`, 1e-6).
     time_limit : float or None
         Wall-clock budget in seconds of the certification, a safety stop (default None: the
         inflation, tightening and Newton budgets decide). It is checked between candidates,
@@ -221,7 +221,8 @@ class GammaBound:
                 "gamma_estimate": json_number(self.gamma_hat), "time_limited": self.time_limited}
 
 
-def certify_system(cl: System, *, target_rtol: float = CERTIFY_RTOL, time_limit: float | None = None,
+def certify_system(cl: System, *, target_rtol: float = CERTIFY_RTOL,
+                   time_limit: float | None = None,
                    options: CertifyOptions | None = None,
                    progress: Callable[[str], None] | None = None) -> GammaBound:
     """Prove bounds on ``||cl||_inf`` with the float64 data of ``cl`` taken as exact.
@@ -363,7 +364,10 @@ def _zero_output(data) -> bool:
 
 def _zero_gain(data, approx: System, opts: CertifyOptions, w_peak: float, v: np.ndarray,
                t0: float) -> GammaBound | None:
-    """Certify a stable system with ``C = 0, D = 0`` at the level ``2^-40`` (:func:`fallback_scale`).
+    """Certify a stable system with ``C = 0, D = 0`` at the level ``2^-40``.
+
+    The level is :func:`fallback_scale`'s
+    (:data:`~lmi_codesign.certify.tolerances.ZERO_GAIN_SCALE`).
 
     Its norm is 0, and the bounded-real inequality is homogeneous there: with ``C = 0, D = 0``
     the matrix ``[[A^T P + P A, P B], [B^T P, -g^2 I]]`` is negative definite for ``P = t X``,

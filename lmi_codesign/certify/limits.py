@@ -91,7 +91,8 @@ class LimitOptions:
     frequencies : bool
         Search finite frequencies [True] (False: only the feedthrough / DC floor).
     rank_rtol : float
-        Relative rank tolerance of the float search [:data:`~lmi_codesign.certify.tolerances.RANK_RTOL`] (the proof never uses it).
+        Relative rank tolerance of the float search
+        [:data:`~lmi_codesign.certify.tolerances.RANK_RTOL`] (the proof never uses it).
     """
 
     grid_points: int = 120

@@ -241,7 +241,8 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     frequencies (sorted, positive, finite)."""
     A = plant["A"]
     ev = np.linalg.eigvals(A) if A.size else np.zeros(0)
-    mags = np.abs(ev[np.abs(ev) > ZERO_EIGENVALUE_RTOL * max(1.0, float(np.abs(ev).max(initial=0.0)))])
+    floor = ZERO_EIGENVALUE_RTOL * max(1.0, float(np.abs(ev).max(initial=0.0)))
+    mags = np.abs(ev[np.abs(ev) > floor])
     extra = [abs(float(e.imag)) for e in ev if abs(e.imag) > 0 and abs(e.real) < 0.3 * abs(e)]
     extra += _zero_frequencies(A, plant["B2"], plant["C1"], plant["D12"])
     extra += _zero_frequencies(A, plant["B1"], plant["C2"], plant["D21"])

@@ -25,7 +25,8 @@ __all__ = ["fallback_scale", "golden_section", "higher_peak", "pole_peak"]
 def fallback_scale(sys: System) -> float:
     """A positive level for a system whose norm estimate is 0 (e.g. C = 0 and D = 0).
 
-    The norm bound when that is 0: :data:`~lmi_codesign.certify.tolerances.ZERO_GAIN_SCALE`.
+    When ``||B|| ||C|| + ||D||`` is 0 as well, the exact power of two
+    :data:`~lmi_codesign.certify.tolerances.ZERO_GAIN_SCALE`.
     """
     scale = float(np.linalg.norm(sys.B) * np.linalg.norm(sys.C) + np.linalg.norm(sys.D))
     return scale if scale > 0 else ZERO_GAIN_SCALE

@@ -71,7 +71,8 @@ class Nominal:
     def __call__(self, delta: float) -> float:
         delta = float(delta)
         if delta not in self.samples:
-            h = hinf_norm(closed_float(recentred_float(self.Mf, self.k, delta)), rtol=SEARCH_NORM_RTOL)
+            h = hinf_norm(closed_float(recentred_float(self.Mf, self.k, delta)),
+                          rtol=SEARCH_NORM_RTOL)
             self.samples[delta] = (float(h.value) if h.stable else math.inf,
                                    float(h.peak_frequency), np.asarray(h.v))
         return self.samples[delta][0]

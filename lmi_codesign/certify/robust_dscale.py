@@ -114,7 +114,8 @@ def _norm_at(parts, r, t, gamma) -> float:
 
 
 def _level_for(parts, r: float, t: np.ndarray, g0: float, target: float = 1.0 - LEVEL_MARGIN,
-               rtol: float = LEVEL_RTOL, max_iter: int = 40, deadline: float | None = None) -> float:
+               rtol: float = LEVEL_RTOL, max_iter: int = 40, deadline: float | None = None
+               ) -> float:
     """Smallest gamma (bisection) with ``||scaled(gamma)||_inf <= target`` (float); the
     bisection stops with the level found so far once ``deadline`` (``time.monotonic``) has
     passed (the level is a candidate only: the proof decides)."""

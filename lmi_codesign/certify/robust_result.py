@@ -61,7 +61,8 @@ class RobustOptions:
         Log-spaced frequencies of the scaling search, besides the closed-loop pole
         frequencies [300].
     certify_rtol : float
-        Target tightness of each piece's certificate [:data:`~lmi_codesign.certify.tolerances.CERTIFY_RTOL`].
+        Target tightness of each piece's certificate
+        [:data:`~lmi_codesign.certify.tolerances.CERTIFY_RTOL`].
     time_limit : float or None
         Seconds per channel (search + proofs) [300]; pieces left when it runs out are reported
         as not certified.

@@ -103,7 +103,8 @@ def _balancing(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple[np.ndarray,
     """Similarity ``(T, T^{-1})`` to a (regularized) Gramian-balanced realization.
 
     Balanced realization (B. C. Moore, IEEE TAC 26(1), 1981) from the Cholesky factors of the
-    Gramians, each regularized by ``GRAMIAN_REGULARIZATION trace/n`` (1e-12) so that non-minimal systems still get a
+    Gramians, each regularized by :data:`~lmi_codesign.lmi.tolerances.GRAMIAN_REGULARIZATION`
+    ``trace/n`` (1e-12) so that non-minimal systems still get a
     well-defined transformation; falls back to the diagonal balancing of
     :func:`scipy.linalg.matrix_balance` when ``A`` is not stable or the Gramians fail.
     """

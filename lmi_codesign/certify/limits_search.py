@@ -18,7 +18,10 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
+from ..tolerances import TINY
 from .limits_exact import merge_columns
+from .peaks import golden_section
+from .tolerances import GRID_FALLBACK_HI, GRID_FALLBACK_LO, ZERO_EIGENVALUE_RTOL
 
 log = logging.getLogger(__name__)
 
@@ -117,7 +120,7 @@ def _complement(M: np.ndarray, rtol: float) -> np.ndarray:
     if M.shape[1] == 0:
         return np.eye(M.shape[0], dtype=complex)
     U, s, _ = np.linalg.svd(M, full_matrices=True)
-    r = int(np.sum(s > rtol * max(s[0], 1e-300))) if s.size else 0
+    r = int(np.sum(s > rtol * max(s[0], TINY))) if s.size else 0
     return U[:, r:]
 
 
@@ -133,7 +136,7 @@ def parrott_float(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: floa
             best = (float(s[0]), "left", vh[0].conj())
     P21 = pt.P21[:, list(w)]
     side = "right"
-    if P21.shape[0] and np.linalg.matrix_rank(P21, tol=rtol * max(np.abs(P21).max(), 1e-300)
+    if P21.shape[0] and np.linalg.matrix_rank(P21, tol=rtol * max(np.abs(P21).max(), TINY)
                                               ) < P21.shape[0] and pt.E is not None:
         Ej = pt.E[:, list(w)]           # rank-deficient P21: the exact merge of disturbances
         P21, side = Ej[np.any(Ej != 0, axis=1)], "right-merged"
@@ -158,12 +161,12 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
     """
     import cvxpy as cp
 
-    s11 = max(float(np.abs(pt.P11).max()), 1e-300)
-    s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, 1e-300)
+    s11 = max(float(np.abs(pt.P11).max()), TINY)
+    s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, TINY)
     right = pt.E if merged else pt.P21
     if merged and not pt.P21.shape[0]:
         right = pt.P21
-    s21 = max(float(np.abs(right).max()) if right.size else 1.0, 1e-300)
+    s21 = max(float(np.abs(right).max()) if right.size else 1.0, TINY)
     nu, nr = pt.P12.shape[1], right.shape[0]
     shapes = tuple((len(z), len(w)) for z, w in channels)
     prob, params, Zs = _dual_program(shapes, nu, nr)
@@ -238,7 +241,8 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     frequencies (sorted, positive, finite)."""
     A = plant["A"]
     ev = np.linalg.eigvals(A) if A.size else np.zeros(0)
-    mags = np.abs(ev[np.abs(ev) > 1e-9 * max(1.0, float(np.abs(ev).max(initial=0.0)))])
+    floor = ZERO_EIGENVALUE_RTOL * max(1.0, float(np.abs(ev).max(initial=0.0)))
+    mags = np.abs(ev[np.abs(ev) > floor])
     extra = [abs(float(e.imag)) for e in ev if abs(e.imag) > 0 and abs(e.real) < 0.3 * abs(e)]
     extra += _zero_frequencies(A, plant["B2"], plant["C1"], plant["D12"])
     extra += _zero_frequencies(A, plant["B1"], plant["C2"], plant["D21"])
@@ -247,7 +251,7 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     elif mags.size:
         lo, hi = float(mags.min()) / 20.0, float(mags.max()) * 20.0
     else:
-        lo, hi = 1e-3, 1e3
+        lo, hi = GRID_FALLBACK_LO, GRID_FALLBACK_HI
     grid = np.geomspace(lo, hi, max(int(points), 2))
     extra = [x for x in extra if lo <= x <= hi]
     return np.unique(np.concatenate([grid, np.asarray(extra, dtype=float)]))
@@ -257,19 +261,12 @@ def golden_refine(f: Callable[[float], float], a: float, b: float, steps: int
                   ) -> tuple[float, float]:
     """Golden-section search for a maximum of ``f`` on ``[a, b]`` in ``log(omega)``;
     ``steps`` evaluations; returns ``(omega, value)`` of the best point seen."""
-    g = (math.sqrt(5.0) - 1.0) / 2.0
-    la, lb = math.log(a), math.log(b)
-    x1, x2 = lb - g * (lb - la), la + g * (lb - la)
-    f1, f2 = f(math.exp(x1)), f(math.exp(x2))
+    # the best point seen (not the last bracket's, as pole_peak keeps): the caller proves the
+    # bound at the returned frequency, so no evaluated point is wasted
+    states = golden_section(lambda x: f(math.exp(x)), math.log(a), math.log(b),
+                            max(0, steps - 2))
+    x1, f1, x2, f2 = next(states)
     best = max((f1, x1), (f2, x2))
-    for _ in range(max(0, steps - 2)):
-        if f1 >= f2:
-            lb, x2, f2 = x2, x1, f1
-            x1 = lb - g * (lb - la)
-            f1 = f(math.exp(x1))
-        else:
-            la, x1, f1 = x1, x2, f2
-            x2 = la + g * (lb - la)
-            f2 = f(math.exp(x2))
+    for x1, f1, x2, f2 in states:
         best = max(best, (f1, x1), (f2, x2))
     return math.exp(best[1]), best[0]

@@ -26,10 +26,12 @@ from ..norms import hinf_norm
 from ..systems import System
 from . import exact
 from . import robust_exact as rx
+from .peaks import golden_section
 from .robust_dscale import (best_scaling, certify_dscaled_piece, closed_float,
                             closed_scaled_response, recentred_float)
 from .robust_multiplier import multiplier_candidate
 from .robust_result import LowerSample, RobustChannel, RobustOptions, RobustPiece
+from .tolerances import PEAK_FREQUENCY_RTOL, SEARCH_NORM_RTOL, WIDTH_SLACK
 
 __all__ = ["Nominal", "robust_channel", "critical_frequency"]
 
@@ -61,23 +63,16 @@ class Nominal:
             return
         i = int(np.argmax(vals))
         a, b = xs[max(i - 1, 0)], xs[min(i + 1, grid - 1)]
-        g = (math.sqrt(5.0) - 1.0) / 2.0
-        c, d = b - g * (b - a), a + g * (b - a)
-        fc, fd = self(c), self(d)
-        for _ in range(steps):
-            if fc >= fd:
-                b, d, fd = d, c, fc
-                c = b - g * (b - a)
-                fc = self(c)
-            else:
-                a, c, fc = c, d, fd
-                d = a + g * (b - a)
-                fd = self(d)
+        # linear in delta, and no result kept (unlike golden_refine and pole_peak): the cache
+        # records every sample, and the covering picks the largest from it
+        for _ in golden_section(self, a, b, steps):
+            pass
 
     def __call__(self, delta: float) -> float:
         delta = float(delta)
         if delta not in self.samples:
-            h = hinf_norm(closed_float(recentred_float(self.Mf, self.k, delta)), rtol=1e-9)
+            h = hinf_norm(closed_float(recentred_float(self.Mf, self.k, delta)),
+                          rtol=SEARCH_NORM_RTOL)
             self.samples[delta] = (float(h.value) if h.stable else math.inf,
                                    float(h.peak_frequency), np.asarray(h.v))
         return self.samples[delta][0]
@@ -92,7 +87,7 @@ def critical_frequency(parts, k: int) -> float:
     Ac, Bh, _, Cd, Ddd = parts[0], parts[1], parts[2], parts[3], parts[4]
     if Ac.shape[0] == 0:
         return 1.0
-    h = hinf_norm(System(Ac, Bh, Cd, Ddd), rtol=1e-6)
+    h = hinf_norm(System(Ac, Bh, Cd, Ddd), rtol=PEAK_FREQUENCY_RTOL)
     w = float(h.peak_frequency)
     if not (math.isfinite(w) and w > 0):
         lam = np.abs(np.linalg.eigvals(Ac))
@@ -152,8 +147,8 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
     while stack:
         a, b = stack.pop(0)
         c = 0.5 * (a + b)
-        can_split = 0.5 * (b - a) >= min_width * (1 - 1e-12)
-        can_tighten = can_split and 0.5 * (b - a) >= tight_width * (1 - 1e-12)
+        can_split = 0.5 * (b - a) >= min_width * (1 - WIDTH_SLACK)
+        can_tighten = can_split and 0.5 * (b - a) >= tight_width * (1 - WIDTH_SLACK)
         if deadline is not None and time.monotonic() > deadline:
             pieces.append(RobustPiece(a, b, (), None, False, "time limit reached"))
             continue

@@ -119,3 +119,49 @@ def test_tight_against_a_tuned_full_order_controller():
                  TuneOptions(starts=2, seed=1, certify=False)).gamma
     assert b.gamma <= tuned
     assert b.gamma >= tuned * (1 - 1e-4)
+
+
+def test_parrott_feedthrough_bound_against_direct_minimization():
+    """min_x ||[[a, b], [c, d + x]]|| = max(||[a b]||, ||[a; c]||) (Parrott); checked by a
+    one-dimensional minimization (independent of the formula)."""
+    from scipy.optimize import minimize_scalar
+
+    from lmi_codesign.synthesis.fullorder import feedthrough_bound
+
+    D11 = np.array([[0.3, -0.8], [0.5, 0.2]])
+    D12 = np.array([[0.0], [2.0]])
+    D21 = np.array([[0.0, 0.5]])
+    direct = minimize_scalar(lambda x: np.linalg.norm(D11 + D12 * x @ D21, 2),
+                             bounds=(-20, 20), method="bounded",
+                             options={"xatol": 1e-12}).fun
+    b = feedthrough_bound(D11, D12, D21)
+    assert b <= direct * (1 + 1e-9)
+    assert b == pytest.approx(direct, rel=1e-6)
+    # D21 = 0: the controller has no instantaneous information, the bound is ||D11||
+    assert feedthrough_bound(D11, D12, np.zeros((1, 2))) == pytest.approx(
+        np.linalg.norm(D11, 2), rel=1e-9)
+    # a tiny but non-zero D12 counts as authority (rank tolerance 0: only lowers the bound)
+    assert feedthrough_bound(np.ones((1, 1)), np.array([[1e-14]]), np.ones((1, 1))) == 0.0
+
+
+def test_rigid_body_full_control_infimum_one_is_not_overestimated():
+    """Double integrator with the SOTAS template weight (0.173 Hz, xi 0.7) and full control
+    (u drives both states and z), measurement theta only: the rigid part of an ELMO hub
+    channel's full-control relaxation. Analytic: the observer u_x = L (y - C2 xh),
+    u_z = -C1 xh gives T = 1 + (2 xi w s + w^2 + 2 xi w l1) / (s^2 + l1 s + l2), which tends
+    to 1 uniformly as the observer bandwidth grows, and T(j inf) = 1, so gamma_full = 1
+    exactly (not attained). The coupled LMI's interior-point value lies above 1 on this
+    singular problem; the bound must not trust it and must stay at or below 1."""
+    w, xi = 2 * np.pi * 0.173, 0.7
+    W = 1e3
+    T = System([[-2 * W, 1.0], [-W * W, 0.0]], [[0.0], [1.0]], [[w * w, 2 * xi * w]], [[1.0]])
+    achieved = hinf_norm(T).value
+    assert 1.0 <= achieved < 1.01
+    A = np.array([[0.0, 1.0], [0.0, 0.0]])
+    p = channel_plant(A, np.array([[0.0], [1.0]]), np.hstack([np.eye(2), np.zeros((2, 1))]),
+                      np.array([[w * w, 2 * xi * w]]), np.array([[1.0, 0.0]]), np.ones((1, 1)),
+                      np.array([[0.0, 0.0, 1.0]]), np.zeros((1, 1)), name="rigid-fc")
+    b = gamma_full_channel(p)
+    assert b.trustworthy and "singular" in b.reason and "feedthrough" in b.reason
+    assert b.gamma <= 1.0 + 1e-12 and b.gamma <= achieved
+    assert b.gamma >= 1.0 - 1e-9

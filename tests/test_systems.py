@@ -144,3 +144,75 @@ def test_plant_types_live_in_plants_only():
 
     with pytest.raises(AttributeError):
         systems.Plant  # noqa: B018
+
+
+# Cross-check against python-control's named interconnection (control.interconnect), an
+# independent implementation: it builds the closed loop from the signal names by its own route
+# (a linearization of the interconnected system), so agreement of the *matrices* (same state
+# order: the system's states, then the block's) is a check of our formulas and of our name
+# matching. It refuses algebraic loops (a loop with feedthrough on both sides), so those cases
+# are checked against control's exact LFT / feedback formulas instead. Tolerance: a few hundred
+# roundings of the entries (matrices of order 1), far below any modelling effect.
+_INTERCONNECT_RTOL = 1e-12
+
+
+def _named(rng: np.random.Generator, n: int, ins: list[str], outs: list[str], name: str,
+           feedthrough: bool) -> System:
+    A = rng.standard_normal((n, n))
+    A -= (np.max(np.linalg.eigvals(A).real) + 0.5) * np.eye(n)
+    D = 0.3 * rng.standard_normal((len(outs), len(ins))) if feedthrough else np.zeros(
+        (len(outs), len(ins)))
+    return System(A, rng.standard_normal((n, len(ins))), rng.standard_normal((len(outs), n)), D,
+                  ins, outs, [f"x{i}" for i in range(n)], name)
+
+
+def _same_matrices(ours: System, ref, rtol: float = _INTERCONNECT_RTOL) -> None:
+    ri = [list(ref.output_labels).index(o) for o in ours.outputs]
+    ci = [list(ref.input_labels).index(i) for i in ours.inputs]
+    theirs = (ref.A, np.asarray(ref.B)[:, ci], np.asarray(ref.C)[ri, :],
+              np.asarray(ref.D)[np.ix_(ri, ci)])
+    for x, y in zip((ours.A, ours.B, ours.C, ours.D), theirs):
+        assert np.allclose(x, y, rtol=rtol, atol=rtol * max(1.0, float(np.abs(y).max(initial=0))))
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_connect_matches_control_interconnect(seed):
+    rng = np.random.default_rng(seed)
+    # signals deliberately out of order: the loop signals are matched by name, not position
+    P = _named(rng, 5, ["u1", "w0", "u0", "w1"], ["y0", "z0", "y1"], "P", feedthrough=True)
+    K = _named(rng, 2, ["y1", "y0"], ["u0", "u1"], "K", feedthrough=False)
+    ours = connect(P, K)
+    ref = control.interconnect([P.to_control(), K.to_control()], inplist=["w0", "w1"],
+                               outlist=["z0"], inputs=["w0", "w1"], outputs=["z0"])
+    assert ours.inputs == ("w0", "w1") and ours.outputs == ("z0",)
+    assert ours.states == P.states + tuple(f"K.{s}" for s in K.states)
+    _same_matrices(ours, ref)
+    # a controller with feedthrough but a strictly proper loop (D_22 = 0): no algebraic loop
+    D0 = np.array(P.D)
+    D0[np.ix_(P.output_index(["y0", "y1"]), P.input_index(["u0", "u1"]))] = 0.0
+    P0 = System(P.A, P.B, P.C, D0, P.inputs, P.outputs, P.states, "P")
+    Kd = _named(rng, 2, ["y1", "y0"], ["u0", "u1"], "K", feedthrough=True)
+    ref = control.interconnect([P0.to_control(), Kd.to_control()], inplist=["w0", "w1"],
+                               outlist=["z0"], inputs=["w0", "w1"], outputs=["z0"])
+    _same_matrices(connect(P0, Kd), ref)
+
+
+@pytest.mark.parametrize("seed", [21, 22])
+def test_algebraic_loop_matches_control_lft_and_feedback(seed):
+    rng = np.random.default_rng(seed)
+    P = _named(rng, 4, ["w0", "u0", "u1"], ["z0", "z1", "y0", "y1"], "P", feedthrough=True)
+    K = _named(rng, 3, ["y0", "y1"], ["u0", "u1"], "K", feedthrough=True)
+    # python-control's interconnect refuses the loop (I - D_K D_22 is regular: well posed) ...
+    with pytest.raises(RuntimeError, match="algebraic loop"):
+        control.interconnect([P.to_control(), K.to_control()], inplist=["w0"],
+                             outlist=["z0", "z1"])
+    # ... while its LFT (loop signals last, as in P) closes it with the exact formula
+    ref = P.to_control().lft(K.to_control(), nu=2, ny=2)
+    ref = control.ss(ref.A, ref.B, ref.C, ref.D, inputs=["w0"], outputs=["z0", "z1"])
+    _same_matrices(connect(P, K), ref)
+    S = _named(rng, 4, ["u0", "u1"], ["y0", "y1"], "S", feedthrough=True)
+    for sign in (-1.0, 1.0):
+        ref = control.feedback(S.to_control(), K.to_control(), sign=sign)
+        ref = control.ss(ref.A, ref.B, ref.C, ref.D, inputs=list(S.inputs),
+                         outputs=list(S.outputs))
+        _same_matrices(feedback(S, K, sign=sign), ref)

@@ -38,6 +38,7 @@ from .io import controller_from_dict, load_fields
 from .jsonvalues import json_default
 from .plants import Plant
 from .systems import System
+from .tolerances import REPORT_RTOL
 
 __all__ = ["Design", "ComparisonRow", "Comparison", "compare", "read_design", "pid_controller"]
 
@@ -201,7 +202,7 @@ def _agreement(reported: float | None, lo: float | None, hi: float | None, certi
 
 
 def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None = None,
-            report_rtol: float = 1e-4, certify: Callable[..., Any] | None = None,
+            report_rtol: float = REPORT_RTOL, certify: Callable[..., Any] | None = None,
             gap_reference: str = "full-order LMI value", **certify_opts: Any) -> Comparison:
     """Certify each design on ``plant`` and compare with what its tool reported.
 
@@ -217,7 +218,8 @@ def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None
         What ``gamma_full`` is (the CLI passes the larger of the proven limit of
         :mod:`lmi_codesign.certify.limits` and the full-order value, and says which).
     report_rtol : float
-        Relative rounding allowed on reported values (tools print 4-6 digits).
+        Relative rounding allowed on reported values (tools print 4-6 digits; default
+        :data:`~lmi_codesign.tolerances.REPORT_RTOL`).
     certify : callable, optional
         Replacement for :func:`lmi_codesign.certify.certify_system` (for testing).
     """

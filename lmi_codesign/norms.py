@@ -23,6 +23,11 @@ space is balanced first (:func:`scipy.linalg.matrix_balance`), start frequencies
 lightly damped pole, and the final peak is polished by a local maximization of
 ``sigma_max(G(j w))``. The floating-point value returned here is an *estimate*; only
 :mod:`lmi_codesign.certify` proves bounds.
+
+This is the *reference* level-set loop (the certifier's estimates and the tests use it). The
+optimizer's ``lmi_codesign.synthesis._hinf.hinf_fast`` repeats the same loop on purpose,
+warm-started and on the modal form, because it is called thousands of times per search; it is
+tested against this one. Tolerances are in :mod:`lmi_codesign.tolerances`.
 """
 
 from __future__ import annotations
@@ -34,6 +39,8 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from .systems import System
+from .tolerances import (D_MARGIN, HINF_RTOL, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, POLISH_BRACKET,
+                         POLISH_BRACKET_AT_ZERO, POLISH_XATOL, POLISH_XRTOL, TINY)
 
 __all__ = ["HinfNorm", "hinf_norm", "sigma_max", "sigma", "hamiltonian_crossings"]
 
@@ -136,7 +143,7 @@ def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
     return np.vstack([top, bot])
 
 
-def _imag_frequencies(A, B, C, D, gamma: float, rel: float = 1e-7) -> np.ndarray:
+def _imag_frequencies(A, B, C, D, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray:
     H = _hamiltonian(A, B, C, D, gamma)
     ev = np.linalg.eigvals(H)
     scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
@@ -146,8 +153,9 @@ def _imag_frequencies(A, B, C, D, gamma: float, rel: float = 1e-7) -> np.ndarray
     # exceeds rel * |lambda| when H has large entries (a stiff closed loop, or a level just
     # above sigma_max(D) where R is nearly singular): accept that much too. A false candidate only costs an evaluation of sigma_max (callers check every
     # candidate), while a missed one makes the norm an underestimate.
-    rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(np.abs(ev), 1e-300))
-    mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(np.abs(ev), 1e-3 * scale), rounding)
+    rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(np.abs(ev), TINY))
+    mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(np.abs(ev), IMAG_AXIS_FLOOR * scale),
+                                         rounding)
     w = np.abs(ev[mask].imag)
     return np.unique(np.round(w, 14)) if w.size else w
 
@@ -181,12 +189,7 @@ def _start_frequencies(poles: np.ndarray, count: int = 12) -> list[float]:
     return cands
 
 
-#: Relative margin above ``sigma_max(D)`` of the lowest Hamiltonian test level: peaks closer
-#: to the feedthrough than this are not resolved (the estimate is then low by at most this).
-D_MARGIN = 1e-6
-
-
-def hinf_norm(sys: System, rtol: float = 1e-10, max_iter: int = 100) -> HinfNorm:
+def hinf_norm(sys: System, rtol: float = HINF_RTOL, max_iter: int = 100) -> HinfNorm:
     """H-infinity norm of a continuous-time system, with peak frequency and singular vectors.
 
     Parameters
@@ -194,7 +197,7 @@ def hinf_norm(sys: System, rtol: float = 1e-10, max_iter: int = 100) -> HinfNorm
     sys : System
         The system (any number of states; static gains allowed).
     rtol : float
-        Relative tolerance on the norm (default 1e-10).
+        Relative tolerance on the norm (default :data:`~lmi_codesign.tolerances.HINF_RTOL`).
     max_iter : int
         Cap on the Hamiltonian iterations.
 
@@ -229,7 +232,7 @@ def hinf_norm(sys: System, rtol: float = 1e-10, max_iter: int = 100) -> HinfNorm
         if best <= 0:
             break
         # Just above sigma_max(D) the Hamiltonian is too ill-conditioned to show its imaginary
-        # eigenvalues (R = D'D - gamma^2 I is nearly singular): test at least 1e-6 above it.
+        # eigenvalues (R = D'D - gamma^2 I is nearly singular): test at least D_MARGIN above it.
         gamma = max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm)
         freqs = _imag_frequencies(A, B, C, D, gamma)
         if freqs.size == 0:
@@ -272,9 +275,16 @@ def _polish(ev: _Evaluator, best: float, w0: float) -> tuple[float, float]:
     """Local maximization of sigma_max around w0 (only ever raises the lower bound)."""
     if not np.isfinite(w0):
         return best, w0
-    lo, hi = (0.0, 1e-6) if w0 == 0 else (w0 * (1 - 1e-3), w0 * (1 + 1e-3))
+    # Brent's bounded search in linear w on a +-0.1 % bracket, to a frequency tolerance near
+    # the spacing of doubles: a last polish of a peak the level set has already isolated. The
+    # certifier's golden-section searches (certify.limits_search.golden_refine, certify.peaks)
+    # differ on purpose: they scan wide brackets in log w with a fixed evaluation budget, since
+    # each evaluation there is costlier and a bounded count matters more than the last digit.
+    lo, hi = ((0.0, POLISH_BRACKET_AT_ZERO) if w0 == 0 else
+              (w0 * (1 - POLISH_BRACKET), w0 * (1 + POLISH_BRACKET)))
     res = minimize_scalar(lambda w: -ev.smax(w), bounds=(lo, hi), method="bounded",
-                          options={"xatol": max(1e-14, 1e-12 * max(w0, 1e-12))})
+                          options={"xatol": max(POLISH_XATOL,
+                                                POLISH_XRTOL * max(w0, POLISH_XRTOL))})
     if res.success and -res.fun > best:
         return float(-res.fun), float(res.x)
     return best, w0

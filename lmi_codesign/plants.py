@@ -19,6 +19,7 @@ import numpy as np
 
 from .errors import ChannelError, DimensionError
 from .systems import System, _as_real_matrix, _check_names, connect, static_gain
+from .tolerances import BOUND_RTOL
 
 __all__ = ["Plant", "PlantParameter", "GROUPS_IN", "GROUPS_OUT"]
 
@@ -78,7 +79,7 @@ class PlantParameter:
     def to_delta(self, value: float) -> float:
         """Normalized ``delta`` of a physical value (raises if outside ``[low, high]``)."""
         d = (float(value) - self.nominal) / self.scale
-        if not -1.0 - 1e-12 <= d <= 1.0 + 1e-12:
+        if not -1.0 - BOUND_RTOL <= d <= 1.0 + BOUND_RTOL:
             raise ChannelError(f"parameter {self.name!r}: value {value} {self.unit} is outside "
                                f"its declared range [{self.low}, {self.high}] {self.unit}")
         return float(np.clip(d, -1.0, 1.0))

@@ -22,6 +22,7 @@ from typing import Iterable, Mapping, Sequence
 import numpy as np
 
 from .errors import ChannelError, DimensionError
+from .tolerances import WELL_POSED_COND
 
 __all__ = [
     "System",
@@ -389,7 +390,7 @@ def connect(sys: System, block: System, *, keep_outputs: Sequence[str] | None = 
     nu = len(ui)
     M = np.eye(nu) - DK @ D22
     cond = np.linalg.cond(M) if nu else 1.0
-    if not np.isfinite(cond) or cond > 1e12:
+    if not np.isfinite(cond) or cond > WELL_POSED_COND:
         raise DimensionError(f"connect: the loop between {sys._label()} and {block._label()} is "
                              f"not well posed: I - D_block D_loop is singular (condition {cond:.3g})")
     Minv = np.linalg.inv(M) if nu else np.zeros((0, 0))

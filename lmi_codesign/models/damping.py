@@ -42,6 +42,7 @@ import numpy as np
 
 from ..errors import ModelError
 from ..systems import System
+from ..tolerances import TINY
 
 __all__ = ["AssembledModes", "assembled_modes", "damping_matrix", "damper_block",
            "modal_frequencies_and_damping"]
@@ -103,7 +104,7 @@ def assembled_modes(system: System, displacement_states: Sequence[str],
     jf = system.input_index(forces)
     Om = np.asarray(omega, dtype=float)
     A, B = system.A, system.B
-    scale = max(float(np.abs(A).max()), 1e-300)
+    scale = max(float(np.abs(A).max()), TINY)
     Minv = B[np.ix_(iv, jf)]
     Minv = 0.5 * (Minv + Minv.T)
     # structure: d(Omega eta)/dt = Omega eta', and eta'' = -M_a^{-1} Omega^2 eta

@@ -23,6 +23,7 @@ from .fe import FrameModel
 from .rigid import (Payload, RigidHub, attitude_integrator, hub_block, kinematic_transport,
                     payload_block)
 from .titop import titop_segment
+from .tolerances import CALIBRATION_RTOL, CALIBRATION_XTOL
 
 __all__ = ["elmo_fe_model", "calibrate_ei_factor", "assemble", "inverse_dynamics"]
 
@@ -71,7 +72,8 @@ def _calibrate(config: ElmoConfig) -> float:
     else:
         raise ModelError(f"ELMO calibration: no EI factor brackets {target} Hz "
                          f"(tabulated f1 = {f1:.4g} Hz)")
-    return float(brentq(g, lo, hi, xtol=1e-14, rtol=1e-12, maxiter=100))
+    return float(brentq(g, lo, hi, xtol=CALIBRATION_XTOL, rtol=CALIBRATION_RTOL,
+                        maxiter=100))
 
 
 def calibrate_ei_factor(config: ElmoConfig) -> float:

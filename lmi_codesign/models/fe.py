@@ -31,6 +31,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import ModelError
+from ..tolerances import TINY
+from .tolerances import EIG_SHIFT_RATIO, NODE_LOOKUP_RTOL, RIGID_EIG_RTOL
 
 __all__ = [
     "BeamSection",
@@ -190,7 +192,7 @@ class BeamMesh:
         """Index of the node at abscissa ``x`` (raises :class:`ModelError` if there is none)."""
         xs = np.asarray(self.nodes)
         k = int(np.argmin(np.abs(xs - x)))
-        if abs(xs[k] - x) > 1e-7 * max(self.length, 1.0):
+        if abs(xs[k] - x) > NODE_LOOKUP_RTOL * max(self.length, 1.0):
             raise ModelError(f"beam mesh: no node at x = {x} m (nearest {xs[k]} m)")
         return k
 
@@ -218,15 +220,16 @@ def natural_frequencies(K: np.ndarray, M: np.ndarray, *, count: int | None = Non
     """Undamped natural frequencies [Hz] of ``K x = w^2 M x`` and the number of rigid modes.
 
     The problem is solved in shift-inverted form, ``M x = mu (K + sigma M) x`` with
-    ``w^2 = 1/mu - sigma`` and ``sigma = 1e-6 s``, ``s = max diag(K)/diag(M)``: the low modes
+    ``w^2 = 1/mu - sigma`` and ``sigma = 1e-6 s`` (:data:`~.tolerances.EIG_SHIFT_RATIO`),
+    ``s = max diag(K)/diag(M)``: the low modes
     (the ones of interest) then come with a small *relative* error even when ``K`` is singular
     (free-floating structure) and badly scaled (stiff axial DOFs), which the direct form does
     not give (``~1e-7`` relative on the ELMO model). Eigenvalues with ``|w^2| <= 1e-9 sigma``
-    count as rigid-body modes and are removed. With ``count``, only the ``count`` lowest
+    (:data:`~.tolerances.RIGID_EIG_RTOL`) count as rigid-body modes and are removed. With ``count``, only the ``count`` lowest
     eigenvalues are computed. Returns ``(frequencies_hz ascending, n_rigid)``.
     """
-    scale = float(np.max(np.abs(np.diag(K)) / np.maximum(np.abs(np.diag(M)), 1e-300)))
-    sigma = 1e-6 * max(scale, 1e-300)
+    scale = float(np.max(np.abs(np.diag(K)) / np.maximum(np.abs(np.diag(M)), TINY)))
+    sigma = EIG_SHIFT_RATIO * max(scale, TINY)
     Ks = K + sigma * M
     n = K.shape[0]
     if count is None:
@@ -235,7 +238,7 @@ def natural_frequencies(K: np.ndarray, M: np.ndarray, *, count: int | None = Non
         k = min(int(count), n)
         mu = sla.eigh(M, Ks, eigvals_only=True, subset_by_index=[n - k, n - 1])
     lam = np.sort(1.0 / mu - sigma)
-    rigid = np.abs(lam) <= 1e-9 * sigma
+    rigid = np.abs(lam) <= RIGID_EIG_RTOL * sigma
     flex = lam[~rigid]
     if np.any(flex < 0):
         raise ModelError(f"FE model: negative eigenvalue {flex[0]:.3g} (indefinite stiffness)")

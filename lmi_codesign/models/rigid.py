@@ -29,6 +29,7 @@ import numpy as np
 from ..errors import ModelError
 from ..plants import PlantParameter
 from ..systems import System
+from ..tolerances import BOUND_RTOL
 from .fe import planar_rotation
 from .ports import AXES, DOWNSTREAM, UPSTREAM, Port, Substructure, port_signals
 
@@ -191,7 +192,7 @@ def payload_block(payload: Payload, name: str = "payload", *,
         if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
             raise ModelError(f"payload {name!r}: mass range must satisfy 0 < low < high, found "
                              f"[{lo}, {hi}] kg")
-        if not lo - 1e-12 * hi <= payload.mass <= hi * (1 + 1e-12):
+        if not lo - BOUND_RTOL * hi <= payload.mass <= hi * (1 + BOUND_RTOL):
             raise ModelError(f"payload {name!r}: mass {payload.mass} kg is outside its declared "
                              f"range [{lo}, {hi}] kg")
         M0 = 0.5 * (lo + hi) if nominal is None else float(nominal)

@@ -52,9 +52,11 @@ import scipy.linalg as sla
 
 from ..errors import ModelError
 from ..systems import System
+from ..tolerances import BOUND_RTOL, TINY
 from .fe import BeamMesh, BeamSection
 from .piezo import PiezoPatch
 from .ports import AXES, DOWNSTREAM, UPSTREAM, Port, Substructure, port_signals
+from .tolerances import RIGID_RESIDUAL_RTOL, STATIC_MODE_RTOL
 
 __all__ = ["BeamSegment", "TitopOptions", "ClampedModes", "clamped_modes", "titop_segment",
            "segment_transport"]
@@ -125,7 +127,7 @@ class BeamSegment:
             if not isinstance(p, PiezoPatch):
                 raise ModelError(f"beam segment: patch {k} must be a PiezoPatch, found "
                                  f"{type(p).__name__}")
-            if p.start < 0 or p.end > L * (1 + 1e-12):
+            if p.start < 0 or p.end > L * (1 + BOUND_RTOL):
                 raise ModelError(f"beam segment: patch {k + 1} spans [{p.start:g}, {p.end:g}] m, "
                                  f"outside its segment [0, {L:g}] m")
 
@@ -258,8 +260,8 @@ def _clamped_modes_cached(segment: BeamSegment, modes: int | None,
     K, M = mesh.matrices()
     T = _clamp_transform(mesh)
     KT, MT = T.T @ K @ T, T.T @ M @ T
-    rigid_k = np.max(np.abs(KT[:3, :])) / max(np.max(np.abs(K)), 1e-300)
-    if rigid_k > 1e-9:  # pragma: no cover - guards the change of coordinates
+    rigid_k = np.max(np.abs(KT[:3, :])) / max(np.max(np.abs(K)), TINY)
+    if rigid_k > RIGID_RESIDUAL_RTOL:  # pragma: no cover - guards the change of coordinates
         raise ModelError(f"TITOP segment: rigid part of T'KT is not zero ({rigid_k:.2e})")
     M_PP, M_qP, M_qq, K_qq = MT[:3, :3], MT[3:, :3], MT[3:, 3:], KT[3:, 3:]
     M_qq, K_qq = 0.5 * (M_qq + M_qq.T), 0.5 * (K_qq + K_qq.T)
@@ -278,7 +280,7 @@ def _clamped_modes_cached(segment: BeamSegment, modes: int | None,
             Psi = Psi - Vn @ (Vn.T @ (M_qq @ Psi))
             G = Psi.T @ M_qq @ Psi
             s, U = np.linalg.eigh(0.5 * (G + G.T))
-            keep = s > 1e-10 * max(float(np.max(s)), 1e-300) if s.size else np.zeros(0, bool)
+            keep = s > STATIC_MODE_RTOL * max(float(np.max(s)), TINY) if s.size else np.zeros(0, bool)
             Psi = Psi @ U[:, keep] / np.sqrt(s[keep])
             basis = np.hstack([Vn, Psi])
             Kr = basis.T @ K_qq @ basis

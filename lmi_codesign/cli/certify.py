@@ -17,6 +17,10 @@ from pathlib import Path
 
 __all__ = ["register", "run"]
 
+#: Default ``--target-rtol``: the certifier's own default tightness (``target_rtol`` of
+#: :func:`lmi_codesign.certify.certify`), repeated here so that parsing imports nothing heavy.
+TARGET_RTOL = 1e-6
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -38,7 +42,7 @@ def register(subparsers) -> None:
                    help="certificate path (default: <plant>.cert.json in the current directory)")
     p.add_argument("--no-certificate", action="store_true", help="do not write a certificate")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--target-rtol", type=float, default=1e-6,
+    p.add_argument("--target-rtol", type=float, default=TARGET_RTOL,
                    help="aim for gamma_hi/gamma_lo - 1 <= this (default 1e-6)")
     p.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
                    help="safety stop of the certification (default none: candidate budgets "

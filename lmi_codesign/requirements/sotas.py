@@ -10,10 +10,26 @@ import numpy as np
 from ..errors import StructureError
 from ..plants import Plant
 from ..systems import System
+from ..tolerances import TINY
 from .base import Requirement, check_bound, names
 from .channels import Channel, channel_plant, points
 
 __all__ = ["SotasTemplate"]
+
+#: Relative singular-value threshold below which the disturbance feedthrough used for the
+#: automatic normalization counts as rank deficient.
+_RANK_RTOL = 1e-12
+
+#: Relative mismatch allowed between a velocity (acceleration) response and ``s`` times the
+#: position (velocity) response in the kinematics check: rounding of the model, not physics.
+_KINEMATICS_RTOL = 1e-6
+
+#: Absolute part of that check, relative to the largest response entry (entries near zero).
+_KINEMATICS_ATOL = 1e-12
+
+#: Poles of modulus up to this [rad/s] are taken as at 0 (rigid-body) and left out of the
+#: geometric mean that places the kinematics test points.
+_ZERO_POLE = 1e-9
 
 
 def _per_axis(value: float | Sequence[float], m: int, label: str) -> np.ndarray:
@@ -134,7 +150,7 @@ class SotasTemplate(Requirement):
             D[:, j] = s.D[rows, s.input_index([nm])[0]]
         F = amap @ D
         sv = np.linalg.svd(F, compute_uv=False)
-        if F.shape[0] > F.shape[1] or sv.size == 0 or sv[-1] <= 1e-12 * max(sv[0], 1e-300):
+        if F.shape[0] > F.shape[1] or sv.size == 0 or sv[-1] <= _RANK_RTOL * max(sv[0], TINY):
             raise StructureError(
                 f"{lab}: cannot normalize the disturbance automatically: the acceleration "
                 f"signals {list(accs)} have no full-rank direct feedthrough from "
@@ -177,11 +193,11 @@ class SotasTemplate(Requirement):
 
 
 def _check_kinematics(design: Plant, acc: Sequence[str], vel: Sequence[str],
-                      pos: Sequence[str], label: str, rtol: float = 1e-6) -> None:
+                      pos: Sequence[str], label: str, rtol: float = _KINEMATICS_RTOL) -> None:
     """Check ``H_v(s) = s H_p(s)`` and ``H_a(s) = s H_v(s)`` at three test points."""
     s = design.system
     poles = s.poles()
-    mags = np.abs(poles[np.abs(poles) > 1e-9])
+    mags = np.abs(poles[np.abs(poles) > _ZERO_POLE])
     w0 = float(np.exp(np.mean(np.log(mags)))) if mags.size else 1.0
     ia, iv, ip = (s.output_index(x) for x in (acc, vel, pos))
     for pt in (w0 * (0.13 + 0.71j), w0 * (0.05 + 1.9j), w0 * (0.3 + 0.37j)):
@@ -190,7 +206,7 @@ def _check_kinematics(design: Plant, acc: Sequence[str], vel: Sequence[str],
                                                    ("acceleration", "velocity", ia, iv)):
             hi, lo = H[hi_rows], pt * H[lo_rows]
             err = np.abs(hi - lo)
-            tol = rtol * (np.abs(hi) + np.abs(lo)) + 1e-12 * (np.abs(H).max() + 1e-300)
+            tol = rtol * (np.abs(hi) + np.abs(lo)) + _KINEMATICS_ATOL * (np.abs(H).max() + TINY)
             if np.any(err > tol):
                 r, c = np.unravel_index(np.argmax(err - tol), err.shape)
                 raise StructureError(

@@ -34,6 +34,11 @@ from .base import AffineBlock, ParameterSpec, TunableBlock, resolve_bounds, sign
 
 __all__ = ["StaticGain", "PI", "PD", "PID", "StateSpaceBlock", "PlantParameterBlock"]
 
+#: Default search range of a tuned derivative-filter time constant: three decades either side
+#: of the given ``tau`` (a range, not a tolerance; ``tau_bounds`` overrides it).
+_TAU_LOW = 1e-3
+_TAU_HIGH = 1e3
+
 
 def _check_name(name: str) -> str:
     name = str(name)
@@ -120,7 +125,8 @@ def _check_tau(name: str, tau: float, tau_bounds: Sequence[float] | None
     if not (math.isfinite(tau) and tau > 0):
         raise StructureError(f"block {name!r}: the derivative filter time constant tau must be "
                              f"positive and finite, found {tau}")
-    lo, hi = (tau * 1e-3, tau * 1e3) if tau_bounds is None else map(float, tau_bounds)
+    lo, hi = ((tau * _TAU_LOW, tau * _TAU_HIGH) if tau_bounds is None
+              else map(float, tau_bounds))
     if not 0 < lo:
         raise StructureError(f"block {name!r}: tau bounds must be positive, found lower = {lo}")
     if lo > hi:

@@ -41,9 +41,10 @@ TINY = 1e-300
 #: and off by a few roundings, refuses anything measurably outside.
 BOUND_RTOL = 1e-12
 
-#: Largest condition number of ``I - D_block D_loop`` for which :func:`lmi_codesign.systems.
-#: connect` closes a loop: beyond it the closed-loop matrices would lose all their digits
-#: (the loop is reported as not well posed).
+#: Largest condition number of a loop matrix (``I - D_block D_loop`` in :func:`lmi_codesign.
+#: systems.connect`, the equilibrated ``I - H D`` of a model assembly) for which a loop is
+#: closed: beyond it the closed-loop matrices would lose all their digits (the loop is reported
+#: as not well posed).
 WELL_POSED_COND = 1e12
 
 #: Relative margin above ``sigma_max(D)`` of the lowest Hamiltonian test level: peaks closer

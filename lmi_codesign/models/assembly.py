@@ -29,6 +29,7 @@ import numpy as np
 
 from ..errors import ChannelError, ModelError
 from ..systems import System
+from ..tolerances import WELL_POSED_COND
 from .fe import planar_rotation
 from .ports import DOWNSTREAM, UPSTREAM, Port, Substructure
 from .rigid import kinematic_transport
@@ -258,6 +259,24 @@ class Assembly:
         ModelError
             The interconnection is not well posed (``I - H D`` singular).
         """
+        systems, in_names, out_names = self._block_systems()
+        ii = {n: k for k, n in enumerate(in_names)}
+        oi = {n: k for k, n in enumerate(out_names)}
+        A, B, C, D = _block_diagonal(systems)
+        states = [st for s in systems for st in s.states]
+        H, driven = self._loop_gains(ii, oi)
+        if inputs is None:
+            inputs = {n: n for n in in_names if n not in driven}
+        G = self._input_map(inputs, ii)
+        if outputs is None:
+            outputs = {n: n for n in out_names}
+        S = self._output_map(outputs, oi)
+        Acl, Bcl, Ccl, Dcl = self._close(A, B, C, D, H, G, S)
+        return System(Acl, Bcl, Ccl, Dcl, list(inputs), list(outputs), states,
+                      self.name if name is None else name)
+
+    def _block_systems(self) -> tuple[list[System], list[str], list[str]]:
+        """The blocks' systems and their input and output names (checked unique)."""
         systems = [self._system(b) for b in self._blocks.values()]
         in_names = [n for s in systems for n in s.inputs]
         out_names = [n for s in systems for n in s.outputs]
@@ -265,24 +284,13 @@ class Assembly:
             if len(set(names)) != len(names):
                 dup = sorted({n for n in names if names.count(n) > 1})
                 raise ChannelError(f"assembly {self.name!r}: block {kind}s {dup} are not unique")
-        ii = {n: k for k, n in enumerate(in_names)}
-        oi = {n: k for k, n in enumerate(out_names)}
-        n_st = [s.n_states for s in systems]
-        N, m, p = sum(n_st), len(in_names), len(out_names)
-        A = np.zeros((N, N))
-        B = np.zeros((N, m))
-        C = np.zeros((p, N))
-        D = np.zeros((p, m))
-        r = ci = co = 0
-        for s in systems:
-            ns, ms, ps = s.n_states, s.n_inputs, s.n_outputs
-            A[r:r + ns, r:r + ns] = s.A
-            B[r:r + ns, ci:ci + ms] = s.B
-            C[co:co + ps, r:r + ns] = s.C
-            D[co:co + ps, ci:ci + ms] = s.D
-            r, ci, co = r + ns, ci + ms, co + ps
-        states = [st for s in systems for st in s.states]
-        H = np.zeros((m, p))
+        return systems, in_names, out_names
+
+    def _loop_gains(self, ii: Mapping[str, int], oi: Mapping[str, int]
+                    ) -> tuple[np.ndarray, set[str]]:
+        """The gain ``H`` from block outputs to block inputs (connections and links), and the
+        block inputs it drives."""
+        H = np.zeros((len(ii), len(oi)))
         driven: set[str] = set()
         for c in self._connections:
             pp = self._blocks[c.parent].port(c.parent_port)   # type: ignore[union-attr]
@@ -305,32 +313,44 @@ class Assembly:
                                    "input")
             H[ii[sin], oi[sout]] += gain
             driven.add(sin)
-        if inputs is None:
-            inputs = {n: n for n in in_names if n not in driven}
+        return H, driven
+
+    def _input_map(self, inputs: Mapping[str, SignalSpec], ii: Mapping[str, int]) -> np.ndarray:
+        """The gain ``G`` from the external inputs to the block inputs."""
         ext_names = list(inputs)
-        G = np.zeros((m, len(ext_names)))
+        G = np.zeros((len(ii), len(ext_names)))
         for k, ename in enumerate(ext_names):
             for sig, gain in _spec(inputs[ename], f"assembly input {ename!r}").items():
                 if sig not in ii:
                     raise ChannelError(f"assembly {self.name!r}: external input {ename!r} refers "
                                        f"to {sig!r}, which is not a block input")
                 G[ii[sig], k] += gain
-        if outputs is None:
-            outputs = {n: n for n in out_names}
+        return G
+
+    def _output_map(self, outputs: Mapping[str, SignalSpec], oi: Mapping[str, int]
+                    ) -> np.ndarray:
+        """The gain ``S`` from the block outputs to the external outputs."""
         out_ext = list(outputs)
-        S = np.zeros((len(out_ext), p))
+        S = np.zeros((len(out_ext), len(oi)))
         for k, oname in enumerate(out_ext):
             for sig, gain in _spec(outputs[oname], f"assembly output {oname!r}").items():
                 if sig not in oi:
                     raise ChannelError(f"assembly {self.name!r}: output {oname!r} refers to "
                                        f"{sig!r}, which is not a block output")
                 S[k, oi[sig]] += gain
+        return S
+
+    def _close(self, A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+               H: np.ndarray, G: np.ndarray, S: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Solve the loop ``u = H y + G w`` around the stacked blocks: the closed-loop matrices."""
+        N, m = A.shape[0], B.shape[1]
         # The loop mixes units (m/s^2, rad/s^2, N, N m) and masses from grams to tonnes:
         # equilibrate it (Ruiz scaling) before solving; for ELMO this takes its condition
         # number from ~2e6 to ~2e2.
         Mloop, r_sc, c_sc = _equilibrate(np.eye(m) - H @ D)
         cond = np.linalg.cond(Mloop) if m else 1.0
-        if not np.isfinite(cond) or cond > 1e12:
+        if not np.isfinite(cond) or cond > WELL_POSED_COND:
             raise ModelError(f"assembly {self.name!r}: the interconnection is not well posed "
                              f"(I - H D, equilibrated, has condition number {cond:.3g}); check "
                              "that masses are positive and that no acceleration loop is closed "
@@ -341,8 +361,29 @@ class Assembly:
         Bcl = B @ XG
         Ccl = S @ (C + D @ XHC)
         Dcl = S @ (D @ XG)
-        return System(Acl, Bcl, Ccl, Dcl, ext_names, out_ext, states,
-                      self.name if name is None else name)
+        return Acl, Bcl, Ccl, Dcl
+
+
+def _block_diagonal(systems: Sequence[System]
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The blocks' ``(A, B, C, D)`` stacked block-diagonally, in the blocks' order."""
+    n_st = [s.n_states for s in systems]
+    N = sum(n_st)
+    m = sum(s.n_inputs for s in systems)
+    p = sum(s.n_outputs for s in systems)
+    A = np.zeros((N, N))
+    B = np.zeros((N, m))
+    C = np.zeros((p, N))
+    D = np.zeros((p, m))
+    r = ci = co = 0
+    for s in systems:
+        ns, ms, ps = s.n_states, s.n_inputs, s.n_outputs
+        A[r:r + ns, r:r + ns] = s.A
+        B[r:r + ns, ci:ci + ms] = s.B
+        C[co:co + ps, r:r + ns] = s.C
+        D[co:co + ps, ci:ci + ms] = s.D
+        r, ci, co = r + ns, ci + ms, co + ps
+    return A, B, C, D
 
 
 def _equilibrate(M: np.ndarray, sweeps: int = 20) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

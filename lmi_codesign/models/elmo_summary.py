@@ -137,6 +137,45 @@ def summarize(model: ElmoModel) -> ElmoSummary:
     zf, zz = (_zeros(acc, "T_hub", "theta_ddot") if cfg.hub == "free"
               else (np.zeros(0), np.zeros(0)))
     M = model.rigid_mass_matrix(m)
+    compliance, authority, q_dc = _clamped_dc_gains(model)
+    patch = cfg.patch(0)
+    sec = mast_section(model.ei_factor)
+    budget = cfg.mast_length * np.tan(np.radians(PAPER["misalignment_deg"]))
+    md = cfg.modes
+    modes_txt = ("all FE modes" if md is None else
+                 f"{md} clamped modes" + (" + static augmentation" if cfg.static_augmentation
+                                          else " (no static augmentation)"))
+    seg_states = [s for s in model.system.states if s.startswith("seg1.")]
+    notes = _notes(model, freqs, M, mz)
+    return ElmoSummary(
+        variant=cfg.variant, segments=N, payload_mass=m, mass_range=(lo, hi),
+        n_states=model.system.n_states, n_rigid_states=len(model.rigid_states),
+        states_per_segment=len(seg_states), modes_per_segment=modes_txt, damping=cfg.damping,
+        damping_model=cfg.damping_model, nominal_mass=cfg.nominal_mass,
+        mast_length=cfg.mast_length, EI=sec.EI, EI_tabulated=mast_section().EI,
+        ei_factor=model.ei_factor, EA=sec.EA, flexible_frequencies_hz=[float(v) for v in freqs],
+        first_frequency_range_hz=(float(f_lo), float(f_hi)),
+        clamped_hub_first_frequency_hz=f_cl,
+        hub_antiresonances_hz=[float(v) for v in zf],
+        modes=_modes(mf, mz, 12), hub_zeros=_modes(zf, zz, 6),
+        first_mode_hz=float(mf[0]), first_mode_damping=float(mz[0]),
+        rigid_mass_matrix_G=M.tolist(), total_mass=float(M[0, 0]), inertia_G=float(M[2, 2]),
+        tip_compliance_clamped=compliance, tip_budget_m=float(budget),
+        patch={"actuation_gain": patch.actuation_gain,
+               "free_capacitance": patch.free_capacitance,
+               "blocked_capacitance": patch.blocked_capacitance,
+               "k31_squared": patch.k31_squared, "mass": patch.mass,
+               "positions": list(cfg.patch_position), "offset": cfg.patch_offset,
+               "eps33": cfg.eps33, "charge_per_volt_dc": q_dc, "tip_authority": authority,
+               "stiffness_modelled": cfg.patch_stiffness, "mass_modelled": cfg.patch_mass},
+        paper=dict(PAPER), notes=notes)
+
+
+def _clamped_dc_gains(model: ElmoModel) -> tuple[float, list[float], list[float]]:
+    """Static gains of the clamped-hub flexible model (attitude states removed): the tip
+    compliance, each patch's tip authority and each patch's charge per volt."""
+    cfg = model.config
+    N, m = cfg.segments, cfg.payload_mass
     clamped = assemble(cfg, model.ei_factor, lfr=False, payload_mass=m, hub="clamped")
     keep = [i for i, s in enumerate(clamped.states) if not s.startswith("att.")]
     flex = clamped.subsystem(["Fy_tip"] + list(model.voltages),
@@ -148,19 +187,20 @@ def summarize(model: ElmoModel) -> ElmoSummary:
     compliance = float(dc[0, 0])
     authority = [float(dc[0, 1 + k]) for k in range(N)]
     q_dc = [float(dc[1 + N + k, 1 + k]) for k in range(N)]
+    return compliance, authority, q_dc
+
+
+def _notes(model: ElmoModel, freqs: np.ndarray, M: np.ndarray, mz: np.ndarray) -> list[str]:
+    """The modelling notes of the summary (where and why the model departs from the paper)."""
+    cfg = model.config
+    N, m = cfg.segments, cfg.payload_mass
+    lo, hi = cfg.mass_range
     patch = cfg.patch(0)
-    sec = mast_section(model.ei_factor)
-    budget = cfg.mast_length * np.tan(np.radians(PAPER["misalignment_deg"]))
     bare = replace(cfg, patch_stiffness=False, patch_mass=False)
     fe_bare, _ = elmo_fe_model(bare, model.ei_factor, m)
     f_bare = float(fe_bare.frequencies(count=4)[0][0])
-    md = cfg.modes
     lever2 = cfg.mast_length**2 + ATTACHMENT[1] ** 2     # squared distance G -> tip
-    modes_txt = ("all FE modes" if md is None else
-                 f"{md} clamped modes" + (" + static augmentation" if cfg.static_augmentation
-                                          else " (no static augmentation)"))
-    seg_states = [s for s in model.system.states if s.startswith("seg1.")]
-    notes = [
+    return [
         f"segments: N = {N} (not stated in the paper; N = 3 fits its inertia and 17 mm budget)",
         "mast section: tube D = 141 mm, t = 9.53 mm, E = 1.13 GPa -> I = 8.549e-6 m^4 "
         f"(EI {mast_section().EI:.4g} N m^2), rho A = {SEGMENT_MASS / SEGMENT_LENGTH:.4f} kg/m",
@@ -202,28 +242,6 @@ def summarize(model: ElmoModel) -> ElmoSummary:
         "body double integrator, two poles at 0)" if cfg.hub == "free" else
         "hub: clamped (cantilevered mast)",
     ]
-    return ElmoSummary(
-        variant=cfg.variant, segments=N, payload_mass=m, mass_range=(lo, hi),
-        n_states=model.system.n_states, n_rigid_states=len(model.rigid_states),
-        states_per_segment=len(seg_states), modes_per_segment=modes_txt, damping=cfg.damping,
-        damping_model=cfg.damping_model, nominal_mass=cfg.nominal_mass,
-        mast_length=cfg.mast_length, EI=sec.EI, EI_tabulated=mast_section().EI,
-        ei_factor=model.ei_factor, EA=sec.EA, flexible_frequencies_hz=[float(v) for v in freqs],
-        first_frequency_range_hz=(float(f_lo), float(f_hi)),
-        clamped_hub_first_frequency_hz=f_cl,
-        hub_antiresonances_hz=[float(v) for v in zf],
-        modes=_modes(mf, mz, 12), hub_zeros=_modes(zf, zz, 6),
-        first_mode_hz=float(mf[0]), first_mode_damping=float(mz[0]),
-        rigid_mass_matrix_G=M.tolist(), total_mass=float(M[0, 0]), inertia_G=float(M[2, 2]),
-        tip_compliance_clamped=compliance, tip_budget_m=float(budget),
-        patch={"actuation_gain": patch.actuation_gain,
-               "free_capacitance": patch.free_capacitance,
-               "blocked_capacitance": patch.blocked_capacitance,
-               "k31_squared": patch.k31_squared, "mass": patch.mass,
-               "positions": list(cfg.patch_position), "offset": cfg.patch_offset,
-               "eps33": cfg.eps33, "charge_per_volt_dc": q_dc, "tip_authority": authority,
-               "stiffness_modelled": cfg.patch_stiffness, "mass_modelled": cfg.patch_mass},
-        paper=dict(PAPER), notes=notes)
 
 
 def _first_damping(model: ElmoModel, mass: float) -> float:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -144,29 +144,11 @@ def channel_plant(design: Plant, inputs: Sequence[str], outputs: Sequence[str], 
     ikind = points(design, inputs, ("w", "u", "y"), f"{label}: input")
     okind = points(design, outputs, ("z", "y", "u"), f"{label}: output")
     s = design.system
-    n = s.n_states
     col = {nm: i for i, nm in enumerate(s.inputs)}
     row = {nm: i for i, nm in enumerate(s.outputs)}
-    nout = s.n_outputs
-    B_in = np.zeros((n, len(inputs)))
-    D_in = np.zeros((nout, len(inputs)))         # every design output, from the channel inputs
-    for j, (nm, k) in enumerate(zip(inputs, ikind)):
-        if k in ("w", "u"):
-            B_in[:, j] = s.B[:, col[nm]]
-            D_in[:, j] = s.D[:, col[nm]]
-        else:                                    # sensor noise on a measurement
-            D_in[row[nm], j] = 1.0
+    B_in, D_in = _channel_inputs(s, inputs, ikind, col, row)
     ucols = [col[u] for u in design.u]
-    C_out = np.zeros((len(outputs), n))
-    D_out_w = np.zeros((len(outputs), len(inputs)))
-    D_out_u = np.zeros((len(outputs), len(design.u)))
-    for i, (nm, k) in enumerate(zip(outputs, okind)):
-        if k in ("z", "y"):
-            C_out[i] = s.C[row[nm]]
-            D_out_w[i] = D_in[row[nm]]
-            D_out_u[i] = s.D[row[nm], ucols]
-        else:                                    # the controller's output
-            D_out_u[i, design.u.index(nm)] = 1.0
+    C_out, D_out_w, D_out_u = _channel_outputs(design, outputs, okind, D_in, row, ucols)
     yrows = [row[y] for y in design.y]
     if input_map is not None:
         input_map = np.atleast_2d(np.asarray(input_map, dtype=float))
@@ -186,7 +168,59 @@ def channel_plant(design: Plant, inputs: Sequence[str], outputs: Sequence[str], 
     A, B2 = s.A, s.B[:, ucols]
     C2, D22 = s.C[yrows], s.D[np.ix_(yrows, ucols)]
     D21 = D_in[yrows]
-    B1, C1, D11, D12 = B_in, C_out, D_out_w, D_out_u
+    A, B1, B2, C1, C2, D11, D12, D21 = _weighted(A, B_in, B2, C_out, C2, D_out_w, D_out_u,
+                                                 D21, Wi, Wo)
+    C1, D11, D12 = scale * C1, scale * D11, scale * D12
+    w_names = list(w_names) if w_names is not None else (
+        [f"{requirement}:{nm}" for nm in inputs] if input_map is None
+        else [f"{requirement}:w[{i}]" for i in range(nw)])
+    z_names = list(z_names) if z_names is not None else (
+        [f"{requirement}:{nm}" for nm in outputs] if output_map is None
+        else [f"{requirement}:z[{i}]" for i in range(nz)])
+    system = System(A, np.hstack([B1, B2]), np.vstack([C1, C2]),
+                    np.block([[D11, D12], [D21, D22]]), w_names + list(design.u),
+                    z_names + list(design.y), None, f"{design.name}:{requirement}")
+    return Plant(system, w_names, design.u, z_names, design.y)
+
+
+def _channel_inputs(s: System, inputs: Sequence[str], ikind: Sequence[str],
+                    col: Mapping[str, int], row: Mapping[str, int]
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """``(B_in, D_in)``: how the channel inputs enter the states and every design output."""
+    B_in = np.zeros((s.n_states, len(inputs)))
+    D_in = np.zeros((s.n_outputs, len(inputs)))  # every design output, from the channel inputs
+    for j, (nm, k) in enumerate(zip(inputs, ikind)):
+        if k in ("w", "u"):
+            B_in[:, j] = s.B[:, col[nm]]
+            D_in[:, j] = s.D[:, col[nm]]
+        else:                                    # sensor noise on a measurement
+            D_in[row[nm], j] = 1.0
+    return B_in, D_in
+
+
+def _channel_outputs(design: Plant, outputs: Sequence[str], okind: Sequence[str],
+                     D_in: np.ndarray, row: Mapping[str, int], ucols: Sequence[int]
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(C_out, D_out_w, D_out_u)``: the channel outputs from the states, the channel inputs
+    and the controls."""
+    s = design.system
+    C_out = np.zeros((len(outputs), s.n_states))
+    D_out_w = np.zeros((len(outputs), D_in.shape[1]))
+    D_out_u = np.zeros((len(outputs), len(design.u)))
+    for i, (nm, k) in enumerate(zip(outputs, okind)):
+        if k in ("z", "y"):
+            C_out[i] = s.C[row[nm]]
+            D_out_w[i] = D_in[row[nm]]
+            D_out_u[i] = s.D[row[nm], ucols]
+        else:                                    # the controller's output
+            D_out_u[i, design.u.index(nm)] = 1.0
+    return C_out, D_out_w, D_out_u
+
+
+def _weighted(A, B1, B2, C1, C2, D11, D12, D21, Wi: System | None, Wo: System | None):
+    """The generalized plant's matrices with the input weight in front of ``w`` and the
+    output weight after ``z`` (states: plant, input weight, output weight)."""
+    n = A.shape[0]
     if Wi is not None:   # w = Ci xi + Di w'
         ni = Wi.n_states
         A = np.block([[A, B1 @ Wi.C], [np.zeros((ni, n)), Wi.A]])
@@ -202,14 +236,4 @@ def channel_plant(design: Plant, inputs: Sequence[str], outputs: Sequence[str], 
         C2 = np.hstack([C2, np.zeros((C2.shape[0], no))])
         C1 = np.hstack([Wo.D @ C1, Wo.C])
         D11, D12 = Wo.D @ D11, Wo.D @ D12
-    C1, D11, D12 = scale * C1, scale * D11, scale * D12
-    w_names = list(w_names) if w_names is not None else (
-        [f"{requirement}:{nm}" for nm in inputs] if input_map is None
-        else [f"{requirement}:w[{i}]" for i in range(nw)])
-    z_names = list(z_names) if z_names is not None else (
-        [f"{requirement}:{nm}" for nm in outputs] if output_map is None
-        else [f"{requirement}:z[{i}]" for i in range(nz)])
-    system = System(A, np.hstack([B1, B2]), np.vstack([C1, C2]),
-                    np.block([[D11, D12], [D21, D22]]), w_names + list(design.u),
-                    z_names + list(design.y), None, f"{design.name}:{requirement}")
-    return Plant(system, w_names, design.u, z_names, design.y)
+    return A, B1, B2, C1, C2, D11, D12, D21

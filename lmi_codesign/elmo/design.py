@@ -32,6 +32,7 @@ from ..jsonvalues import json_number
 from ..systems import System, drop_unread_states
 from .evaluate import Evaluation, evaluate_design, score
 from .strategies import MASS_CHANNEL, StrategyConfig, is_hard
+from .tolerances import CERTIFY_RTOL, EMBED_STABILITY_MARGIN
 
 __all__ = ["ChannelBound", "StrategyDesign", "certify_design", "certified_indices",
            "stable_embedding"]
@@ -93,7 +94,7 @@ def certified_indices(bounds: Sequence[ChannelBound]) -> dict:
             "limits_met": limits, "certified": ok}
 
 
-def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = 1e-5,
+def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = CERTIFY_RTOL,
                    time_limit: float | None = 120.0) -> tuple[tuple[ChannelBound, ...], float]:
     """Certify every channel closed loop of ``config`` (full model) at ``theta``.
 
@@ -119,7 +120,7 @@ def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = 1
     return tuple(out), time.monotonic() - t0
 
 
-def stable_embedding(config: StrategyConfig, theta: np.ndarray, margin: float = 1e-6
+def stable_embedding(config: StrategyConfig, theta: np.ndarray, margin: float = EMBED_STABILITY_MARGIN
                      ) -> np.ndarray:
     """A *search* start from an embedded design whose zero-gain PI blocks are marginal.
 

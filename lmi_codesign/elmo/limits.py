@@ -28,6 +28,7 @@ from typing import Sequence
 from ..certify.limits import LimitOptions
 from ..synthesis.limits_problem import problem_limit
 from .strategies import MASS_CHANNEL, ElmoDesignOptions, is_hard, strategy_config
+from .tolerances import SCALE_STEP_RTOL
 
 __all__ = ["StrategyLimit", "strategy_limit", "strategy_limits"]
 
@@ -130,7 +131,7 @@ def strategy_limit(model, strategy: str, options: ElmoDesignOptions | None = Non
             if value > scale and value > out[0]:
                 out = (value, "within the actuator limits", scale, lim)
             nxt = _next_scale(tried)
-            if nxt is None or abs(nxt - scale) <= 1e-3 * scale:
+            if nxt is None or abs(nxt - scale) <= SCALE_STEP_RTOL * scale:
                 break
             scale = nxt
     return StrategyLimit(strategy, float(mass), out[0], out[1], out[2], out[3], count,

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..errors import StructureError
+from .tolerances import CERTIFY_RTOL, ROUND_TOL, STABILITY_MARGIN
 
 __all__ = ["CodesignOptions"]
 
@@ -90,13 +91,13 @@ class CodesignOptions:
     lmi_rounds: int = 3
     max_lmi_unknowns: int | None = 600
     rounds: int = 4
-    round_tol: float = 1e-4
+    round_tol: float = ROUND_TOL
     polish_iter: int = 20
     polish_candidates: int = 2
     reduced_hz: float | None | tuple = (30.0, 100.0)
-    certify_rtol: float = 1e-5
+    certify_rtol: float = CERTIFY_RTOL
     certify_fallbacks: int = 2
-    stability_margin: float = 1e-4
+    stability_margin: float = STABILITY_MARGIN
     pareto_masses: int = 4
     pareto_iter: int = 60
     target: float = 1.05

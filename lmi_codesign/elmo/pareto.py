@@ -24,6 +24,7 @@ from .evaluate import score
 from .options import CodesignOptions
 from .search import SearchSpec, distinct, polish_job, search_job
 from .strategies import ElmoDesignOptions, StrategyConfig, embed_theta, strategy_config
+from .tolerances import MASS_ATOL
 
 __all__ = ["ParetoPoint", "ParetoFront", "pareto_job", "pareto_front", "adopt_pareto"]
 
@@ -86,7 +87,7 @@ class ParetoFront:
         ok = [p.mass for p in self.points if p.certified and p.gamma_hi <= self.target]
         return max(ok) if ok else None
 
-    def point(self, mass: float, atol: float = 1e-9) -> ParetoPoint | None:
+    def point(self, mass: float, atol: float = MASS_ATOL) -> ParetoPoint | None:
         """The point at ``mass`` (kg), or None."""
         for p in self.points:
             if abs(p.mass - mass) <= atol * max(1.0, abs(mass)):

@@ -19,6 +19,7 @@ from .codesign import codesign_all
 from .options import CodesignOptions
 from .simulation import ScenarioOptions, simulate
 from .strategies import STRATEGY_NAMES, ElmoDesignOptions
+from .tolerances import MAX_MASS_TARGET_RTOL, QUICK_CERTIFY_RTOL
 
 __all__ = ["RunOptions", "ElmoRun", "run", "quick_codesign"]
 
@@ -58,7 +59,8 @@ class RunOptions:
         certificate over [60, M*]) [True].
     max_mass_target : float or None
         The target of ``M*`` (gamma_performance) [None: strategy I's certified
-        gamma_performance at 60 kg, plus the certificates' relative tolerance 1e-4].
+        gamma_performance at 60 kg, plus a relative slack
+        :data:`~lmi_codesign.elmo.tolerances.MAX_MASS_TARGET_RTOL` (1e-4)].
     robust_codesign_masses : tuple of float
         A robust co-design per strategy: one controller tuned for these masses at once,
         started from the nominal design, then certified over ``robust_range`` like it [()]:
@@ -249,7 +251,7 @@ def _robust_stage(opts: RunOptions, model, designs: dict, co, timings: dict, mis
     if opts.max_mass and "I" in designs and designs["I"].certified:
         target = opts.max_mass_target
         if target is None:
-            target = designs["I"].performance_hi * (1.0 + 1e-4)
+            target = designs["I"].performance_hi * (1.0 + MAX_MASS_TARGET_RTOL)
         say(f"certified max payload mass at gamma_performance <= {target:.6g}")
         jobs = [(_lean(designs[s]), target, rng, opts.robust_time) for s in todo]
         for s, rep in zip(todo, run_jobs(_max_mass_job, jobs, co.executor)):
@@ -280,4 +282,4 @@ def quick_codesign(codesign: CodesignOptions) -> CodesignOptions:
     """The ``--quick`` budgets: no random start, one search model, short runs, no Pareto."""
     return replace(codesign, starts=0, max_iter=25, rounds=2, polish_iter=3,
                    polish_candidates=1, reduced_hz=codesign.reduced_hz[:1], pareto_masses=0,
-                   certify_rtol=1e-4)
+                   certify_rtol=QUICK_CERTIFY_RTOL)

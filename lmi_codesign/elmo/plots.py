@@ -18,6 +18,13 @@ from typing import Mapping
 import numpy as np
 
 from .strategies import PAPER_TABLE2
+from .tolerances import SAME_CURVE_RTOL
+
+#: Plot layout of the sensitivity figure (display values, not tolerances): lower edge of the
+#: shaded admissible region, height of the bandwidth label, and the magnitude axis range.
+_FILL_FLOOR = 1e-5
+_LABEL_Y = 2e-3
+_YLIM = (1e-3, 1e2)
 
 __all__ = ["plot_template", "plot_time", "plot_pareto"]
 
@@ -53,7 +60,7 @@ def plot_template(design, path: Path, row: Mapping | None = None) -> list[str]:
                 / (1j * w) ** 2)
     f = w / (2 * np.pi)
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    ax.fill_between(f, 1e-5, 1 / wz, color="gold", alpha=0.3,
+    ax.fill_between(f, _FILL_FLOOR, 1 / wz, color="gold", alpha=0.3,
                     label="template 1/|W_z| (admissible below)")
     ax.loglog(f, 1 / wz, color="goldenrod", lw=1.0)
     curves = []
@@ -61,12 +68,12 @@ def plot_template(design, path: Path, row: Mapping | None = None) -> list[str]:
         if cl.n_states == 0 or ch.name not in ("hub", "tip", "tip_disturbance"):
             continue
         s = np.linalg.svd(cl.freqresp(w), compute_uv=False)[:, 0] / wz
-        same = any(np.allclose(s, c, rtol=1e-3) for c in curves)
+        same = any(np.allclose(s, c, rtol=SAME_CURVE_RTOL) for c in curves)
         curves.append(s)
         ax.loglog(f, s, _STYLES[k % 4], lw=1.6 if k == 0 else 1.2,
                   label=f"|S| {ch.name}" + (" (coincides with the curve above)" if same else ""))
     ax.axvline(opts.bandwidth_hz, color="grey", lw=0.8, ls=":")
-    ax.text(opts.bandwidth_hz * 1.05, 2e-3, f"bandwidth {opts.bandwidth_hz:g} Hz",
+    ax.text(opts.bandwidth_hz * 1.05, _LABEL_Y, f"bandwidth {opts.bandwidth_hz:g} Hz",
             rotation=90, fontsize=7, color="grey")
     chans = [c for c in design.channels if c.name in ("hub", "tip") and c.gamma_hi]
     if chans:
@@ -82,7 +89,7 @@ def plot_template(design, path: Path, row: Mapping | None = None) -> list[str]:
     if perf:
         ax.loglog(f, perf / wz, "k--", lw=0.7, label=f"gamma_performance/|W_z| ({perf:.4g})")
     ax.set_xlim(f[0], f[-1])
-    ax.set_ylim(1e-3, 1e2)
+    ax.set_ylim(*_YLIM)
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("magnitude (abs)")
     ax.set_title(f"Strategy {design.strategy}: acceleration sensitivity and SOTAS template")

@@ -22,6 +22,8 @@ from typing import Sequence
 
 from ..errors import ModelError
 from ..systems import System
+from ..tolerances import TINY
+from .tolerances import COMPLEX_EIG_RTOL, PROJECTOR_ATOL
 
 __all__ = ["modal_truncation"]
 
@@ -69,7 +71,7 @@ def modal_truncation(sys: System, keep_states: tuple[str, ...], max_hz: float, *
         if l.imag < 0:
             continue
         cols, rows = basis[bool(abs(l) / (2 * np.pi) <= max_hz or k in keep_peak)]
-        if abs(l.imag) > 1e-12 * max(abs(l), 1.0):
+        if abs(l.imag) > COMPLEX_EIG_RTOL * max(abs(l), 1.0):
             cols += [V[:, k].real, V[:, k].imag]
             rows += [2 * Vinv[k].real, -2 * Vinv[k].imag]
         else:
@@ -82,7 +84,7 @@ def modal_truncation(sys: System, keep_states: tuple[str, ...], max_hz: float, *
     Td = np.array(td).T if td else np.zeros((nf, 0))
     Wd = np.array(wd) if wd else np.zeros((0, nf))
     full_T, full_W = np.hstack([T, Td]), np.vstack([W, Wd])
-    if np.linalg.norm(full_W @ full_T - np.eye(nf)) > 1e-6:
+    if np.linalg.norm(full_W @ full_T - np.eye(nf)) > PROJECTOR_ATOL:
         raise ModelError("modal truncation: the modal projector is ill-conditioned")
     r = T.shape[1]
     # residualization of the dropped modes: x_d = -A_d^{-1} B_d u (their static contribution)
@@ -111,6 +113,6 @@ def _peak_modes(sys: System, iff: list[int], lam: np.ndarray, V: np.ndarray, Vin
     peaks = np.zeros(lam.size)
     for k in range(lam.size):
         R = np.outer(C @ V[:, k], Vinv[k] @ B)
-        peaks[k] = np.linalg.norm(R, 2) / max(abs(lam[k].real), 1e-300)
+        peaks[k] = np.linalg.norm(R, 2) / max(abs(lam[k].real), TINY)
     top = float(peaks.max()) if peaks.size else 0.0
     return {k for k in range(lam.size) if top > 0 and peaks[k] >= rtol * top}

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..jsonvalues import json_number
 from .evaluate import channel_values, score
+from .tolerances import DUPLICATE_RTOL, MIN_TIME_LIMIT
 
 __all__ = ["SearchSpec", "StartOutcome", "search_job", "polish_job", "start_points",
            "perturbed_start", "distinct"]
@@ -75,7 +76,7 @@ class StartOutcome:
 def _local(problem, theta0, max_iter: int, time_left: float, solver: Callable):
     from ..synthesis.nonsmooth import NonsmoothOptions
 
-    opts = NonsmoothOptions(max_iter=max_iter, time_limit=max(time_left, 1e-3))
+    opts = NonsmoothOptions(max_iter=max_iter, time_limit=max(time_left, MIN_TIME_LIMIT))
     return solver(problem, theta0, opts, raise_unstable=False)
 
 
@@ -268,7 +269,7 @@ def start_points(structure, n: int, seed: int, stream: int) -> list[np.ndarray]:
             for k in range(n)]
 
 
-def distinct(cands: Sequence[tuple[float, np.ndarray]], rtol: float = 1e-9
+def distinct(cands: Sequence[tuple[float, np.ndarray]], rtol: float = DUPLICATE_RTOL
              ) -> list[tuple[float, np.ndarray]]:
     """Finite candidates sorted by gamma, near-duplicates (same theta to ``rtol``) removed."""
     out: list[tuple[float, np.ndarray]] = []

@@ -15,6 +15,7 @@ from typing import Mapping
 from ..jsonvalues import json_number as num
 from .search import merge_phases
 from .strategies import PAPER_TABLE2
+from .tolerances import MASS_ATOL
 
 __all__ = ["build_summary", "strategy_claims", "nesting_claims", "PAIRS"]
 
@@ -39,7 +40,7 @@ def _clip(x: float, lo, hi) -> float | None:
 
 def _limit_at(limits, mass: float):
     for lim in limits or ():
-        if abs(lim.mass - mass) < 1e-9:
+        if abs(lim.mass - mass) < MASS_ATOL:
             return lim
     return None
 

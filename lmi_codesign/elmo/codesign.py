@@ -98,8 +98,6 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     progress : callable, optional
         Receives one line per start and per phase.
     """
-    from ..parallel import run_jobs
-
     co = codesign or CodesignOptions()
     opts = options or ElmoDesignOptions()
     solver = local_solver or co.local_solver()
@@ -107,7 +105,30 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     warms = _warm_list(warm)
     t0 = time.monotonic()
     full = strategy_config(strategy, model, opts)
-    searches = [full if hz is None else full.reduced(hz) for hz in co.reduced_hz]
+    starts = _starts(strategy, full, warms, co)
+    outcomes = _run_searches(strategy, full, starts, co, solver, say)
+    candidates = [c for o in outcomes for c in o.candidates]
+    rows = [o.row for o in outcomes]
+    ranked = distinct(candidates)
+    if not ranked:
+        raise StructureError(f"ELMO strategy {strategy}: no start gave a stable design that "
+                             f"meets the actuator limits on the full model "
+                             f"({len(candidates)} candidates)")
+    if co.polish_iter and co.polish_candidates:
+        ranked = _polish(strategy, full, ranked, candidates, co, solver, say)
+    synth_t = time.monotonic() - t0
+    design, cert_t = _certified_choice(strategy, full, ranked, warms, co, say)
+    d = replace(design, starts=tuple(rows), synthesis_time=synth_t, certification_time=cert_t,
+                warm_start=",".join(w.strategy for w in warms) or None)
+    say(f"  {strategy}: gamma_perf in [{_p(d.gamma_lo)}, {_p(d.gamma_hi)}] (certified: "
+        f"{d.certified}{'; embedded ' + d.fallback + ' kept' if d.fallback else ''})")
+    return d
+
+
+def _starts(strategy: str, full, warms: Sequence, co: CodesignOptions
+            ) -> list[tuple[str, np.ndarray]]:
+    """The labelled search starts: the embedded warm designs (or the rigid-body PID), then
+    the seeded random starts of this strategy's stream."""
     margin = co.stability_margin
     starts: list[tuple[str, np.ndarray]] = []
     for w in warms:
@@ -119,7 +140,16 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     stream = "I II III IV".split().index(strategy)
     starts += [(f"random#{k + 1}", th)
                for k, th in enumerate(start_points(full.structure, co.starts, co.seed, stream))]
-    spec = SearchSpec(co.max_iter, co.rounds, co.round_tol, co.safety_time, margin)
+    return starts
+
+
+def _run_searches(strategy: str, full, starts: Sequence[tuple[str, np.ndarray]],
+                  co: CodesignOptions, solver, say: Callable[[str], None]) -> list:
+    """Every start on every search model (one job each), reported as they finish."""
+    from ..parallel import run_jobs
+
+    searches = [full if hz is None else full.reduced(hz) for hz in co.reduced_hz]
+    spec = SearchSpec(co.max_iter, co.rounds, co.round_tol, co.safety_time, co.stability_margin)
     jobs = []
     for hz, sc in zip(co.reduced_hz, searches):
         for kind, th in starts:
@@ -135,31 +165,24 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
             f"search {_fmt(r['gamma_search'])}, full {_fmt(r['gamma_full'])} "
             f"({r['status']}, {r['rounds']} rounds, {r['iterations']} it)")
 
-    outcomes = run_jobs(search_job, jobs, co.executor, report)
-    candidates = [c for o in outcomes for c in o.candidates]
-    rows = [o.row for o in outcomes]
-    ranked = distinct(candidates)
-    if not ranked:
-        raise StructureError(f"ELMO strategy {strategy}: no start gave a stable design that "
-                             f"meets the actuator limits on the full model "
-                             f"({len(candidates)} candidates)")
-    if co.polish_iter and co.polish_candidates:
-        top = ranked[:co.polish_candidates]
-        pol = run_jobs(polish_job, [(full, th, g, co.polish_iter, co.safety_time, margin,
-                                     solver) for g, th in top], co.executor)
-        for (g0, _), (g1, th1, info) in zip(top, pol):
-            if g1 < g0:
-                say(f"  {strategy} polish on the full model: gamma_perf {g0:.6g} -> {g1:.6g} "
-                    f"({info.get('iterations', 0)} it)")
-            candidates.append((g1, th1))
-        ranked = distinct(candidates)
-    synth_t = time.monotonic() - t0
-    design, cert_t = _certified_choice(strategy, full, ranked, warms, co, say)
-    d = replace(design, starts=tuple(rows), synthesis_time=synth_t, certification_time=cert_t,
-                warm_start=",".join(w.strategy for w in warms) or None)
-    say(f"  {strategy}: gamma_perf in [{_p(d.gamma_lo)}, {_p(d.gamma_hi)}] (certified: "
-        f"{d.certified}{'; embedded ' + d.fallback + ' kept' if d.fallback else ''})")
-    return d
+    return run_jobs(search_job, jobs, co.executor, report)
+
+
+def _polish(strategy: str, full, ranked: list, candidates: list, co: CodesignOptions, solver,
+            say: Callable[[str], None]) -> list:
+    """Refine the best distinct candidates on the full model; ``candidates`` gains the
+    polished points, and the new ranking is returned."""
+    from ..parallel import run_jobs
+
+    top = ranked[:co.polish_candidates]
+    pol = run_jobs(polish_job, [(full, th, g, co.polish_iter, co.safety_time,
+                                 co.stability_margin, solver) for g, th in top], co.executor)
+    for (g0, _), (g1, th1, info) in zip(top, pol):
+        if g1 < g0:
+            say(f"  {strategy} polish on the full model: gamma_perf {g0:.6g} -> {g1:.6g} "
+                f"({info.get('iterations', 0)} it)")
+        candidates.append((g1, th1))
+    return distinct(candidates)
 
 
 def _p(x) -> str:

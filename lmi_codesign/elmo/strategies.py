@@ -80,12 +80,14 @@ import numpy as np
 from ..errors import ChannelError, StructureError
 from ..plants import Plant
 from ..models.channels import make_plant
-from ..requirements import (ControllerRollOff, HinfBound, ParameterMaximization, SotasTemplate,
-                            highpass_weight)
 from ..systems import System
+from ..tolerances import TINY
 from ..tunable import PD, PID, ControllerStructure, PlantParameterBlock, StaticGain
 from ..tunable.multi import SharedPI
+from .conventions import CHARGE_UNIT, MASS_CHANNEL, TORQUE_UNIT, Y_UNIT
 from .reduce import modal_truncation
+from .strategy_requirements import strategy_requirements
+from .tolerances import POSITION_OUTPUT_RTOL
 
 __all__ = ["STRATEGY_NAMES", "PAPER_TABLE2", "ElmoDesignOptions", "StrategyConfig",
            "strategy_config", "augmented_system", "TORQUE_UNIT", "Y_UNIT", "CHARGE_UNIT",
@@ -97,9 +99,6 @@ STRATEGY_NAMES = ("I", "II", "III", "IV")
 PAPER_TABLE2 = {"I": (1.3797, 60.82), "II": (2.4231, 60.0), "III": (1.0088, 63.94),
                 "IV": (1.1726, 69.34)}
 
-TORQUE_UNIT = 1.0e4   # N m per design-plant unit of T_hub
-Y_UNIT = 1.0e-3       # m per design-plant unit of y_tip (mm)
-CHARGE_UNIT = 1.0e-9  # C per design-plant unit of gc_i (nC)
 
 
 #: Default voltage limit of a piezo patch [V]: the paper's patches are 2 mm thick PZT. Soft PZT
@@ -246,8 +245,6 @@ class ElmoDesignOptions:
 
 #: Requirement names whose channels are hard limits (constraints), not part of gamma_perf.
 HARD_PREFIXES = ("voltage", "torque")
-#: The mass-maximization channel (in gamma_perf, not in gamma_performance).
-MASS_CHANNEL = "max_payload_mass"
 
 
 def is_hard(channel: str) -> bool:
@@ -264,8 +261,8 @@ def _derivatives(sys: System, name: str) -> tuple[np.ndarray, np.ndarray, np.nda
     i = sys.output_index([name])[0]
     c, d = sys.C[i], sys.D[i]
     cb = c @ sys.B
-    scale = max(np.abs(c).max() * np.abs(sys.B).max(), 1e-300)
-    if np.abs(d).max() > 0 or np.abs(cb).max() > 1e-12 * scale:
+    scale = max(np.abs(c).max() * np.abs(sys.B).max(), TINY)
+    if np.abs(d).max() > 0 or np.abs(cb).max() > POSITION_OUTPUT_RTOL * scale:
         raise ChannelError(f"ELMO: output {name!r} is not a position output (feedthrough "
                            f"{np.abs(d).max():.3g}, C B {np.abs(cb).max():.3g}); its derivatives "
                            "are not outputs of the model")
@@ -470,6 +467,21 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
     if not lo <= opts.payload_mass <= hi:
         raise StructureError(f"ELMO: payload mass {opts.payload_mass} kg is outside the model's "
                              f"range [{lo}, {hi}] kg")
+    plant = _design_plant(strategy, model, opts, reduced_hz)
+    # the inertia at the *nominal* mass scales the start gains and the weights, so that the
+    # requirements are the same physical bounds at every payload mass (Pareto points, mass
+    # copies and robust certificates compare like with like)
+    J = float(model.rigid_mass_matrix(model.config.nominal_mass)[2, 2])
+    structure, fixed = _structure(strategy, model, opts, J)
+    reqs = strategy_requirements(strategy, model, opts, plant, J,
+                                 check_kinematics=reduced_hz is None)
+    return StrategyConfig(strategy, model, opts, plant, structure, tuple(reqs), fixed,
+                          reduced_hz)
+
+
+def _design_plant(strategy: str, model, opts: ElmoDesignOptions,
+                  reduced_hz: float | None) -> Plant:
+    """The design plant of ``strategy`` (on the modal truncation at ``reduced_hz`` if given)."""
     n = model.segments
     piezo = strategy in ("III", "IV")
     sys = augmented_system(model, opts)
@@ -479,14 +491,16 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
     u, y = _strategy_signals(strategy, n)
     z = ["theta_ddot", "theta_dot", "tip_acc", "tip_vel", "tip_pos"]
     w = ["a_dist_hub", "T_tip"] + (["Fy_tip"] if opts.tip_disturbance else [])
-    plant = make_plant(sys, w=w, u=u, z=z, y=y, parameters=(model.parameter,),
-                       name=f"elmo-{strategy}", metadata={"strategy": strategy,
-                                                          "variant": model.config.variant})
-    # the inertia at the *nominal* mass scales the start gains and the weights, so that the
-    # requirements are the same physical bounds at every payload mass (Pareto points, mass
-    # copies and robust certificates compare like with like)
-    J = float(model.rigid_mass_matrix(model.config.nominal_mass)[2, 2])
-    blocks = _blocks(strategy, n, opts, J, rigid_gains=True,
+    return make_plant(sys, w=w, u=u, z=z, y=y, parameters=(model.parameter,),
+                      name=f"elmo-{strategy}", metadata={"strategy": strategy,
+                                                         "variant": model.config.variant})
+
+
+def _structure(strategy: str, model, opts: ElmoDesignOptions, J: float
+               ) -> tuple[ControllerStructure, dict]:
+    """The controller structure (plus the payload mass when tuned) and the fixed parameters."""
+    lo, hi = model.config.mass_range
+    blocks = _blocks(strategy, model.segments, opts, J, rigid_gains=True,
                      mast_length=float(model.config.mast_length))
     fixed = {}
     param = model.parameter
@@ -496,72 +510,7 @@ def strategy_config(strategy: str, model, options: ElmoDesignOptions | None = No
         blocks.append(PlantParameterBlock(param, initial=d0, bounds=(d_lo, d_hi)))
     else:
         fixed = {"payload_mass": opts.payload_mass}
-    structure = ControllerStructure(blocks)
-    kin = reduced_hz is None
-    hub = SotasTemplate(("theta_ddot",), ("theta_dot",), ("theta",), ("a_dist_hub",),
-                        opts.omega, opts.xi, check_kinematics=kin, name="hub")
-    reqs: list = [hub]
-    L = model.config.mast_length
-    if opts.tip_template:
-        reqs.append(hub.transported_to([[L]], ("tip_acc",), ("tip_vel",), ("tip_pos",),
-                                       name="tip"))
-    if opts.tip_disturbance:
-        reqs.append(SotasTemplate.transported_from([[1.0 / L]], ("tip_acc",), ("tip_vel",),
-                                                   ("tip_pos",), ("Fy_tip",), opts.omega,
-                                                   opts.xi, check_kinematics=kin,
-                                                   name="tip_disturbance"))
-    if opts.tune_mass:
-        reqs.append(ParameterMaximization("payload_mass", weight=opts.mass_weight,
-                                          name=MASS_CHANNEL))
-    if opts.rolloff:
-        kref = J * opts.omega ** 2 / TORQUE_UNIT * opts.rolloff_gain
-        reqs.append(ControllerRollOff(_rolloff_weight(opts.rolloff_hz, kref),
-                                      inputs=("theta",), outputs=("T_hub",), name="rolloff"))
-    if piezo and opts.piezo_rolloff:
-        c_s = float(model.config.patch(0).blocked_capacitance)
-        kref_v = opts.piezo_rolloff_gain * CHARGE_UNIT / c_s            # V per design unit
-        reqs.append(ControllerRollOff(_rolloff_weight(opts.piezo_rolloff_hz, kref_v),
-                                      inputs=tuple(f"gc{k + 1}" for k in range(n)),
-                                      outputs=tuple(f"v{k + 1}" for k in range(n)),
-                                      name="piezo_rolloff"))
-    # the design disturbances of the limits, both at the level of the design torque T0: the
-    # template's hub acceleration perturbation as the rigid-body acceleration T0 / J_G, and the
-    # thermal torque T0 at the tip
-    # (one channel per disturbance, normalized on the output side: the disturbance columns stay
-    # the plant's own, which lets the certified limits merge them exactly across channels)
-    t0 = opts.disturbance_torque
-    dists = (("a_dist_hub", t0 / J, "_hub"), ("T_tip", t0, ""))
-    if piezo and opts.voltage_limit is not None:
-        for w_name, level, tag in dists:
-            for k in range(n):
-                reqs.append(HinfBound((w_name,), (f"v{k + 1}",),
-                                      bound=opts.voltage_limit / level,
-                                      name=f"voltage{tag}[{k + 1}]"))
-    if opts.torque_limit is not None:
-        for w_name, level, tag in dists:
-            reqs.append(HinfBound((w_name,), ("T_hub",),
-                                  bound=opts.torque_limit / (level * TORQUE_UNIT),
-                                  name=f"torque{tag}"))
-    if opts.robust_masses:
-        from .multimass import MassCopy
-
-        for m in opts.robust_masses:
-            if not lo <= m <= hi:
-                raise StructureError(f"ELMO: robust mass {m} kg is outside the model's range "
-                                     f"[{lo}, {hi}] kg")
-        reqs = [MassCopy(r, plant, param.name, m) for m in opts.robust_masses for r in reqs]
-    return StrategyConfig(strategy, model, opts, plant, structure, tuple(reqs), fixed,
-                          reduced_hz)
-
-
-def _rolloff_weight(hz: float, kref: float) -> System:
-    """``W / (10 kref)`` with the high-pass ``W`` of :func:`highpass_weight` at ``hz``.
-
-    ``|W(j inf)| = 10``: ``|| W K S / (10 kref) || <= 1`` bounds ``|K S|`` by ``kref`` well
-    above the corner (by ``10 kref`` at the corner and ``100 kref`` at low frequency).
-    """
-    W = highpass_weight(2 * np.pi * hz, low_gain=0.1, high_gain=10.0)
-    return System(W.A, W.B, W.C / (10.0 * kref), W.D / (10.0 * kref))
+    return ControllerStructure(blocks), fixed
 
 
 def _strategy_signals(strategy: str, n: int) -> tuple[list[str], list[str]]:

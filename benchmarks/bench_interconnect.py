@@ -49,8 +49,9 @@ def timed(fn: Callable[[], object], repeat: int) -> tuple[object, float, float]:
     return out, (time.process_time() - c0) / repeat, (time.perf_counter() - w0) / repeat
 
 
-def max_diff(ours: System, theirs) -> float:
-    """Largest entry-wise difference of (A, B, C, D), signals matched by name if both have them.
+def max_diff(ours: System, theirs) -> tuple[float, float]:
+    """Largest entry-wise difference of (A, B, C, D), signals matched by name if both have them,
+    absolute and relative to the largest entry of our matrices.
 
     python-control's result lists the signals in the order asked for (``inplist``, ``outlist``)
     or the order of the first system (``feedback``), which is our order too.
@@ -61,8 +62,10 @@ def max_diff(ours: System, theirs) -> float:
           else [list(theirs.input_labels).index(i) for i in ours.inputs])
     A, B = np.asarray(theirs.A), np.asarray(theirs.B)[:, ci]
     C, D = np.asarray(theirs.C)[ri, :], np.asarray(theirs.D)[np.ix_(ri, ci)]
-    return max(float(np.max(np.abs(x - y), initial=0.0))
-               for x, y in ((ours.A, A), (ours.B, B), (ours.C, C), (ours.D, D)))
+    pairs = ((ours.A, A), (ours.B, B), (ours.C, C), (ours.D, D))
+    diff = max(float(np.max(np.abs(x - y), initial=0.0)) for x, y in pairs)
+    scale = max(float(np.max(np.abs(x), initial=0.0)) for x, _ in pairs)
+    return diff, diff / scale if scale else diff
 
 
 def closures(rng: np.random.Generator) -> list[tuple[str, Callable, Callable, str]]:
@@ -169,8 +172,9 @@ def main() -> None:
     args = ap.parse_args()
     rng = np.random.default_rng(20261218)
     rows = ["| closure | python-control | ours CPU [ms] | ours wall [ms] | p-c CPU [ms] "
-            "| p-c wall [ms] | ratio p-c/ours (CPU) | max abs diff | names in p-c result |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "| p-c wall [ms] | ratio p-c/ours (CPU) | max abs diff | max rel diff "
+            "| names in p-c result |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     with threadpool_limits(1), warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for label, ours_fn, pc_fn, which in closures(rng):
@@ -179,11 +183,12 @@ def main() -> None:
                 theirs, pc, pw = timed(pc_fn, args.repeat)
             except Exception as exc:   # noqa: BLE001 - the table reports python-control's error
                 rows.append(f"| {label} | {which} | {1e3 * oc:.3f} | {1e3 * ow:.3f} | - | - | - "
-                            f"| - | fails: {type(exc).__name__}: {exc} |")
+                            f"| - | - | fails: {type(exc).__name__}: {exc} |")
                 continue
+            diff = max_diff(ours, theirs)
             rows.append(f"| {label} | {which} | {1e3 * oc:.3f} | {1e3 * ow:.3f} | "
-                        f"{1e3 * pc:.3f} | {1e3 * pw:.3f} | {pc / max(oc, 1e-12):.0f} | "
-                        f"{max_diff(ours, theirs):.2e} | {names_kept(ours, theirs)} |")
+                        f"{1e3 * pc:.3f} | {1e3 * pw:.3f} | {pc / max(oc, 1e-12):.2g} | "
+                        f"{diff[0]:.2e} | {diff[1]:.1e} | {names_kept(ours, theirs)} |")
     lines = [f"python-control {control.__version__}, {args.repeat} calls per timing, "
              "one BLAS thread", "", *rows, "", "Ill-posed algebraic loop (I - D_K D_22 = 0):", "",
              *[f"- {s}" for s in singular_loop()]]

@@ -157,6 +157,13 @@ def test_model_strategy_choices_match_the_model():
     assert tuple(STRATEGY_CHOICES) == tuple(STRATEGIES)
 
 
+def test_model_damping_default_is_the_configurations():
+    from lmi_codesign.cli.model import DEFAULT_DAMPING
+    from lmi_codesign.models.elmo_config import ElmoConfig
+
+    assert DEFAULT_DAMPING == ElmoConfig().damping
+
+
 def test_certify_compleib_form(capsys, files, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["certify", "--compleib", "AC15", str(files / "K.json"), "--json"]) == 0

@@ -33,6 +33,10 @@ STRATEGY_CHOICES = ("I", "II", "III", "IV")
 #: Sanity bound of ``--segments`` (the paper's mast has 3; each segment adds its clamped modes
 #: and a TITOP block, and the model build grows with the count).
 MAX_SEGMENTS = 50
+#: Default of ``--damping``: :class:`lmi_codesign.models.elmo_config.ElmoConfig`'s (0.5 % modal
+#: damping, the paper's value), repeated so that ``--help`` loads no model code; the tests check
+#: that the two agree.
+DEFAULT_DAMPING = 0.005
 
 
 def _modes(text: str) -> int | None:
@@ -67,8 +71,8 @@ def register(subparsers) -> None:
     e.add_argument("--modes", type=_modes, default=4,
                    help="clamped modes kept per segment, or 'all' (default 4, with static "
                         "augmentation)")
-    e.add_argument("--damping", type=float, default=0.005,
-                   help="modal damping ratio (default 0.005)")
+    e.add_argument("--damping", type=float, default=DEFAULT_DAMPING,
+                   help=f"modal damping ratio (default {DEFAULT_DAMPING})")
     e.add_argument("--damping-model", choices=("assembled", "component"), default="assembled",
                    help="where the damping sits: on the assembled free-floating modes at the "
                         "nominal 60 kg (default) or on the clamped segment modes")

@@ -47,7 +47,8 @@ dual values must agree within ``agree_rtol`` too.
 Singular problems (``D12`` not of full column rank or ``D21`` not of full row rank, e.g. most
 COMPleib plants) have LMI infima that are in general not attained; interior-point solvers
 then stop at "optimal" values *above* the infimum, with primal and dual agreeing (a rigid body
-with exact infimum 1 gave 1.016-1.05, ``tests/test_fullorder_elmo.py``). So the coupled value
+with exact infimum 1 gave 1.016-1.05; the projected form here reports 1.0011 there and
+the bound stays at the feedthrough value 1, ``tests/test_fullorder.py``). So the coupled value
 of a singular plant is never trusted (it is kept in ``details["coupled_estimate"]``); the bound
 reported is the largest of the Parrott feedthrough bound
 (:func:`feedthrough_bound`) and the *regular* one-sided relaxations that pass
@@ -55,9 +56,9 @@ the checks above: the ``R`` LMI with ``R >= 0`` alone (the state-feedback condit
 when ``D12`` has full column rank) or the ``S`` LMI with ``S >= 0`` alone (regular when ``D21``
 has full row rank). Each relaxation's feasible set contains the coupled one's, so its infimum
 is a lower bound of ``gamma_full`` (on COMPleib AC15: 14.8555 against the coupled 14.8627;
-on REA1 0.5028 against 0.8617). Large, lightly damped plants (ELMO: 50 states, solver errors
-and time limits here) are handled by :mod:`.fullorder_modal` (modal realization, Finsler-form
-LMIs, Parrott feedthrough bound).
+on REA1 0.5028 against 0.8617). For large, lightly damped flexible plants such as ELMO's
+channels the proven limits of :mod:`lmi_codesign.certify.limits` are the bounds to use (see the
+theory page: a modal full-order route gave only the feedthrough bound there and was removed).
 
 Multi-channel objectives: the full-order optimum of the *stacked* channels (one controller for
 all ``w_j -> z_j`` at once) bounds ``||diag-stacked T||``, which can exceed ``max_j ||T_j||``:
@@ -206,9 +207,16 @@ def _complement(M: np.ndarray, side: str) -> np.ndarray:
 
 
 def feedthrough_bound(D11: np.ndarray, D12: np.ndarray, D21: np.ndarray) -> float:
-    """``min_X ||D11 + D12 X D21||`` by Parrott's theorem, rounded down.
+    """``min_X ||D11 + D12 X D21||`` by Parrott's theorem, rounded down: a lower bound of
+    ``gamma_full``.
 
-    The derivation is item 1 of the :mod:`.fullorder_modal` docstring.
+    For a proper controller the closed-loop feedthrough is ``D11 + D12 X D21`` for some ``X``
+    (``X = D_K (I - D22 D_K)^{-1}``) and ``||T||_inf >= ||T(j inf)||``, so ``gamma_full >=
+    min_X ||D11 + D12 X D21||``. By Parrott's theorem (Davis, Kahan & Weinberger, SIAM J.
+    Numer. Anal. 19, 1982) the minimum is ``max(||U_2' D11||, ||D11 V_2||)``, ``U_2`` spanning
+    ``range(D12)^perp`` and ``V_2`` spanning ``null(D21)``. Ranks are taken with tolerance 0
+    (any non-zero singular value counts), which can only lower the bound; the value is rounded
+    down by :data:`~lmi_codesign.synthesis.tolerances.FEEDTHROUGH_ROUND_DOWN`.
     """
     D11 = np.atleast_2d(np.asarray(D11, dtype=float))
     if D11.size == 0:

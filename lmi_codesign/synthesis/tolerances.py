@@ -31,9 +31,9 @@ __all__ = [
     "LOCAL_GRID_FLOOR", "GRID_RANGE_NO_POLES", "CROSSING_RTOL", "CROSSING_SCALE_SHARE",
     "SAME_FREQ_RTOL", "SAME_FREQ_ATOL", "HESSIAN_REL_STEP", "HESSIAN_FREQ_STEP",
     "CONJUGATE_TOL", "DEFECTIVE_TOL",
-    # full-order bounds (.fullorder, .fullorder_lmi, .fullorder_modal) and modal form (.modal)
-    "FULL_RTOL", "FULL_AGREE_RTOL", "FULL_MARGIN", "FINSLER_MARGIN", "FEEDTHROUGH_ROUND_DOWN",
-    "REGULARITY_TOL", "PSD_CHECK_TOL", "DUAL_PSD_TOL", "MODAL_ZERO_TOL", "MODAL_MAX_RESIDUAL",
+    # the full-order bound (.fullorder)
+    "FULL_RTOL", "FULL_AGREE_RTOL", "FULL_MARGIN", "FEEDTHROUGH_ROUND_DOWN", "REGULARITY_TOL",
+    "PSD_CHECK_TOL",
     # alternation (.alternate, .methods) and results (.result, .multistart)
     "ALT_TOL", "LINE_SEARCH_XATOL", "MIN_TIME_LIMIT", "CERTIFY_RTOL",
 ]
@@ -186,27 +186,19 @@ CONJUGATE_TOL = 1e-12
 #: (nearly) defective: it has no usable derivative.
 DEFECTIVE_TOL = 1e-14
 
-# ============================================================ full-order bounds, modal form
+# ========================================================================= full-order bound
 #: Rounding-down of the full-order solvers' values and attainment level ``gamma (1 + rtol)``.
 FULL_RTOL = 1e-5
 #: Agreement required between primal, dual and the two realizations of a full-order bound.
 FULL_AGREE_RTOL = 1e-3
 #: LMI margin of the projected-form full-order conditions.
 FULL_MARGIN = 1e-9
-#: LMI margin of the Finsler-form full-order conditions (the multipliers' terms are larger).
-FINSLER_MARGIN = 1e-7
 #: Relative rounding-down of the feedthrough (Parrott) bound.
 FEEDTHROUGH_ROUND_DOWN = 1e-10
 #: Smallest singular value of the normalized ``D12`` / ``D21`` for a regular problem.
 REGULARITY_TOL = 1e-6
 #: Floating-point PSD check of a full-order solution's coupling matrix, relative to its scale.
 PSD_CHECK_TOL = 1e-8
-#: Multipliers of a full-order solve count as PSD down to minus this (relative to the largest).
-DUAL_PSD_TOL = 1e-6
-#: Eigenvalues below this times the spectral radius form the zero (rigid-body) cluster.
-MODAL_ZERO_TOL = 1e-9
-#: Largest accepted relative off-block residual of a modal form.
-MODAL_MAX_RESIDUAL = 1e-9
 
 # ====================================================================== alternation and results
 #: A round of the alternation "improves" when it lowers gamma by more than this (relative).

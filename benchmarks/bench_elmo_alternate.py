@@ -5,11 +5,11 @@ For strategies I and III on the calibrated ELMO model, search models truncated a
 with the payload mass tuned or held at its nominal value, from the structure's initial values:
 
 * ``alternation``: :func:`lmi_codesign.synthesis.alternate.alternate_solver` (the drop-in for
-  :func:`~lmi_codesign.synthesis.nonsmooth.minimize` that ``elmo/search.py`` can take as its
+  :func:`~lmi_codesign.synthesis.nonsmooth.optimizer.minimize` that ``elmo/search.py`` can take as its
   ``solver``) with nonsmooth phases of ``--max-iter`` iterations, LMI phases of at most
   ``--lmi-steps`` steps (stopped after 3 that do not beat the point handed over), ``--rounds``
   rounds;
-* ``nonsmooth``: :func:`~lmi_codesign.synthesis.nonsmooth.minimize` with an iteration budget
+* ``nonsmooth``: :func:`~lmi_codesign.synthesis.nonsmooth.optimizer.minimize` with an iteration budget
   equal to the alternation's total count (nonsmooth iterations plus LMI steps), so both use the
   same work budget in counts; their CPU seconds are printed beside.
 
@@ -37,7 +37,7 @@ from lmi_codesign.elmo.strategies import ElmoDesignOptions, strategy_config  # n
 from lmi_codesign.errors import StructureError  # noqa: E402
 from lmi_codesign.models.elmo import build_elmo  # noqa: E402
 from lmi_codesign.synthesis.alternate import alternate, lmi_problem, solver_options  # noqa: E402
-from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize  # noqa: E402
+from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions, minimize  # noqa: E402
 
 
 def main(argv=None) -> None:

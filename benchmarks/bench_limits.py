@@ -3,7 +3,7 @@
 For every shipped problem: the proven lower bound for every controller
 (:func:`lmi_codesign.certify.limits.performance_limit`), where it was proven, our certified
 static-output-feedback gamma (``benchmarks/results/sof.json``, a 3-start nonsmooth run), the
-full-order LMI value (:func:`lmi_codesign.synthesis.fullorder.gamma_full`; a lower bound for
+full-order LMI value (:func:`lmi_codesign.synthesis.bounds.fullorder.gamma_full`; a lower bound for
 controllers of order <= n, or a relaxation of it on singular plants) and the times (CPU and
 wall, one run each). Counts the problems whose SOF design is proven within 1 % and within 10 %
 of the best any controller can do (``gamma_hi_SOF / limit - 1``). Writes
@@ -56,7 +56,7 @@ def main() -> None:
         vcpu = time.process_time() - c1
         gf = None
         if not args.no_fullorder:
-            from lmi_codesign.synthesis.fullorder import gamma_full
+            from lmi_codesign.synthesis.bounds.fullorder import gamma_full
 
             b = gamma_full(plant)
             gf = b.value

@@ -46,14 +46,14 @@ from lmi_codesign.errors import StabilizationError  # noqa: E402
 from lmi_codesign.synthesis import run_method  # noqa: E402
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate  # noqa: E402
 from lmi_codesign.synthesis.config import default_structure  # noqa: E402
-from lmi_codesign.synthesis.convex_concave import ConvexConcaveOptions, convex_concave  # noqa: E402
-from lmi_codesign.synthesis.lmi_iterate import IterState, initial_certificates, initial_g  # noqa: E402
-from lmi_codesign.synthesis.lmi_step import DenseStep, HkmStep  # noqa: E402
+from lmi_codesign.synthesis.lmi_path.convex_concave import ConvexConcaveOptions, convex_concave  # noqa: E402
+from lmi_codesign.synthesis.lmi_path.lmi_iterate import IterState, initial_certificates, initial_g  # noqa: E402
+from lmi_codesign.synthesis.lmi_path.lmi_step import DenseStep, HkmStep  # noqa: E402
 from lmi_codesign.synthesis.methods import MethodOptions  # noqa: E402
-from lmi_codesign.synthesis.fullorder import gamma_full  # noqa: E402
-from lmi_codesign.synthesis.multistart import TuneOptions, run_starts  # noqa: E402
+from lmi_codesign.synthesis.bounds.fullorder import gamma_full  # noqa: E402
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, run_starts  # noqa: E402
 from lmi_codesign.synthesis.problem import TuningProblem  # noqa: E402
-from lmi_codesign.synthesis.reduced_step import ReducedModelStep  # noqa: E402
+from lmi_codesign.synthesis.lmi_path.reduced_step import ReducedModelStep  # noqa: E402
 from lmi_codesign.synthesis.result import make_result  # noqa: E402
 
 

@@ -36,8 +36,8 @@ from lmi_codesign import compleib  # noqa: E402
 from lmi_codesign.norms import hinf_norm  # noqa: E402
 from lmi_codesign.synthesis._hinf import hinf_fast  # noqa: E402
 from lmi_codesign.synthesis.config import default_structure  # noqa: E402
-from lmi_codesign.synthesis.multistart import run_start  # noqa: E402
-from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions  # noqa: E402
+from lmi_codesign.synthesis.nonsmooth.multistart import run_start  # noqa: E402
+from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions  # noqa: E402
 from lmi_codesign.synthesis.problem import TuningProblem  # noqa: E402
 from lmi_codesign.systems import System  # noqa: E402
 

@@ -7,7 +7,7 @@ and wall seconds per call, *exclusive* of the wrapped functions they call):
   NAME``, run in this process through :func:`lmi_codesign.cli.main`);
 * one ELMO strategy search on a reduced model: ``strategy_config(s, build_elmo(variant=
   "calibrated"), reduced_hz=HZ).problem()`` then one local run of
-  :func:`lmi_codesign.synthesis.nonsmooth.minimize` from the structure's initial values with
+  :func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize` from the structure's initial values with
   ``max_iter`` iterations (the budget of one ELMO search round), and optionally the
   alternation (:func:`lmi_codesign.synthesis.alternate.alternate_solver`) at its default budget.
 
@@ -56,35 +56,35 @@ TARGETS = [
     ("lmi_codesign.synthesis.problem", "hinf_fast", "norm: optimizer (warm-started)"),
     ("lmi_codesign.synthesis.problem", "hinf_norm", "norm: reference"),
     ("lmi_codesign.synthesis.problem", "hinf_value", "norm: optimizer (warm-started)"),
-    ("lmi_codesign.synthesis.affine_lft", "hinf_norm", "norm: LMI path"),
-    ("lmi_codesign.synthesis.affine_lft", "hinf_fast", "norm: LMI path"),
+    ("lmi_codesign.synthesis.lmi_path.affine_lft", "hinf_norm", "norm: LMI path"),
+    ("lmi_codesign.synthesis.lmi_path.affine_lft", "hinf_fast", "norm: LMI path"),
     ("lmi_codesign.synthesis.problem", "TuningProblem.evaluate", "peaks and gradients"),
     ("lmi_codesign.synthesis.problem", "TuningProblem._other_peaks", "peaks and gradients"),
     ("lmi_codesign.synthesis.problem", "TuningProblem.peak_hessian", "peak Hessians"),
     ("lmi_codesign.synthesis.problem", "TuningProblem.stability", "eigenvalues (stabilization)"),
-    ("lmi_codesign.synthesis.nonsmooth", "_direction", "bundle QP"),
-    ("lmi_codesign.synthesis._newton", "direction", "bundle QP"),
-    ("lmi_codesign.synthesis.convex_concave", "DenseStep.__init__", "LMI: build step"),
-    ("lmi_codesign.synthesis.convex_concave", "DenseStep.solve", "LMI: step algebra"),
-    ("lmi_codesign.synthesis.lmi_step", "DenseStep.__init__", "LMI: build step"),
-    ("lmi_codesign.synthesis.lmi_step", "DenseStep.solve", "LMI: step algebra"),
-    ("lmi_codesign.synthesis.lmi_step", "HkmStep.solve", "LMI: step algebra"),
-    ("lmi_codesign.synthesis.lmi_step", "step_blocks", "LMI: build step"),
-    ("lmi_codesign.synthesis.lmi_step", "solve_small_lmi", "LMI: interior-point solver (HKM)"),
-    ("lmi_codesign.synthesis.reduced_step", "ReducedModelStep.solve", "LMI: step algebra"),
-    ("lmi_codesign.synthesis._status", "solve_detailed", "LMI: cvxpy compile"),
-    ("lmi_codesign.synthesis.fullorder", "gamma_full", "full-order bound"),
+    ("lmi_codesign.synthesis.nonsmooth.optimizer", "_direction", "bundle QP"),
+    ("lmi_codesign.synthesis.nonsmooth._newton", "direction", "bundle QP"),
+    ("lmi_codesign.synthesis.lmi_path.convex_concave", "DenseStep.__init__", "LMI: build step"),
+    ("lmi_codesign.synthesis.lmi_path.convex_concave", "DenseStep.solve", "LMI: step algebra"),
+    ("lmi_codesign.synthesis.lmi_path.lmi_step", "DenseStep.__init__", "LMI: build step"),
+    ("lmi_codesign.synthesis.lmi_path.lmi_step", "DenseStep.solve", "LMI: step algebra"),
+    ("lmi_codesign.synthesis.lmi_path.lmi_step", "HkmStep.solve", "LMI: step algebra"),
+    ("lmi_codesign.synthesis.lmi_path.lmi_step", "step_blocks", "LMI: build step"),
+    ("lmi_codesign.synthesis.lmi_path.lmi_step", "solve_small_lmi", "LMI: interior-point solver (HKM)"),
+    ("lmi_codesign.synthesis.lmi_path.reduced_step", "ReducedModelStep.solve", "LMI: step algebra"),
+    ("lmi_codesign.synthesis.lmi_path._status", "solve_detailed", "LMI: cvxpy compile"),
+    ("lmi_codesign.synthesis.bounds.fullorder", "gamma_full", "full-order bound"),
     ("cvxpy.reductions.solvers.conic_solvers.clarabel_conif", "CLARABEL.solve_via_data",
      "LMI: conic solver"),
-    ("lmi_codesign.synthesis.convex_concave", "initial_certificates",
+    ("lmi_codesign.synthesis.lmi_path.convex_concave", "initial_certificates",
      "LMI: Riccati certificates and checks"),
-    ("lmi_codesign.synthesis.convex_concave", "riccati_certificate",
+    ("lmi_codesign.synthesis.lmi_path.convex_concave", "riccati_certificate",
      "LMI: Riccati certificates and checks"),
-    ("lmi_codesign.synthesis.convex_concave", "verify_iterate",
+    ("lmi_codesign.synthesis.lmi_path.convex_concave", "verify_iterate",
      "LMI: Riccati certificates and checks"),
-    ("lmi_codesign.synthesis.reduced_step", "riccati_certificate",
+    ("lmi_codesign.synthesis.lmi_path.reduced_step", "riccati_certificate",
      "LMI: Riccati certificates and checks"),
-    ("lmi_codesign.synthesis.reduced_step", "verify_iterate",
+    ("lmi_codesign.synthesis.lmi_path.reduced_step", "verify_iterate",
      "LMI: Riccati certificates and checks"),
     ("lmi_codesign.synthesis.alternate", "prove_iterate", "LMI: ball-arithmetic proof of iterates"),
     ("lmi_codesign.synthesis.alternate", "_gamma_full", "full-order bound"),
@@ -174,7 +174,7 @@ def elmo_case(strategy: str, hz: float, max_iter: int, alternate: bool):
     def run():
         from lmi_codesign.elmo.strategies import strategy_config
         from lmi_codesign.models.elmo import build_elmo
-        from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize
+        from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions, minimize
 
         problem = strategy_config(strategy, build_elmo(variant="calibrated"),
                                   reduced_hz=hz).problem()
@@ -193,7 +193,7 @@ def elmo_case(strategy: str, hz: float, max_iter: int, alternate: bool):
 def startup_cost() -> tuple[float, float]:
     """CPU and wall seconds of a fresh process importing the tune path."""
     code = ("import lmi_codesign.cli.tune, lmi_codesign.synthesis.problem, "
-            "lmi_codesign.synthesis.multistart, lmi_codesign.synthesis.result; "
+            "lmi_codesign.synthesis.nonsmooth.multistart, lmi_codesign.synthesis.result; "
             "from lmi_codesign.synthesis import default_method; default_method()")
     import resource
 

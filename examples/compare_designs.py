@@ -34,7 +34,7 @@ import scipy.io
 from lmi_codesign import compleib
 from lmi_codesign.cli import main as cli
 from lmi_codesign.compare import compare, read_design
-from lmi_codesign.synthesis.multistart import TuneOptions, tune
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.tunable import PID, ControllerStructure, StaticGain
 

@@ -26,7 +26,7 @@ import control
 import numpy as np
 
 from lmi_codesign import Plant, System
-from lmi_codesign.synthesis.multistart import TuneOptions, tune
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.tunable import PID, ControllerStructure
 

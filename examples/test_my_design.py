@@ -18,7 +18,7 @@ import pytest
 
 from lmi_codesign.io import controller_from_dict
 from lmi_codesign.synthesis.config import default_structure
-from lmi_codesign.synthesis.multistart import TuneOptions, tune
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.testing import assert_certified
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 
 from lmi_codesign import compleib
-from lmi_codesign.synthesis.multistart import TuneOptions, tune
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.tunable import ControllerStructure, StateSpaceBlock, StaticGain
 
@@ -50,7 +50,7 @@ def main() -> None:
         print("published static output feedback: "
               + ", ".join(f"{tool} {g}" for tool, g in published.items()))
     try:
-        from lmi_codesign.synthesis.fullorder import gamma_full
+        from lmi_codesign.synthesis.bounds.fullorder import gamma_full
     except ImportError as exc:   # cvxpy missing
         print(f"full-order bound unavailable ({exc})")
         return

@@ -6,9 +6,9 @@ import numpy as np
 
 from lmi_codesign import compleib
 from lmi_codesign.plants import Plant
-from lmi_codesign.synthesis.affine_lft import AffineLftProblem
+from lmi_codesign.synthesis.lmi_path.affine_lft import AffineLftProblem
 from lmi_codesign.synthesis.config import default_structure
-from lmi_codesign.synthesis.nonsmooth import stabilize
+from lmi_codesign.synthesis.nonsmooth.optimizer import stabilize
 from lmi_codesign.synthesis.problem import TuningProblem
 
 

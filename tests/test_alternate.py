@@ -14,9 +14,9 @@ from lmi_codesign.cli import main
 from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.synthesis import default_method, run_method
 from lmi_codesign.synthesis.alternate import AlternateOptions, alternate, lmi_problem
-from lmi_codesign.synthesis.fullorder import gamma_full
-from lmi_codesign.synthesis.multistart import start_point
-from lmi_codesign.synthesis.nonsmooth import minimize
+from lmi_codesign.synthesis.bounds.fullorder import gamma_full
+from lmi_codesign.synthesis.nonsmooth.multistart import start_point
+from lmi_codesign.synthesis.nonsmooth.optimizer import minimize
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.systems import System
 from lmi_codesign.tunable import ControllerStructure, PlantParameterBlock, StaticGain
@@ -138,7 +138,7 @@ def test_method_options_are_one_checked_object():
     values and a wrong type are named errors, and "nonsmooth" refuses options it would ignore."""
     from lmi_codesign.errors import StructureError
     from lmi_codesign.synthesis.methods import MethodOptions
-    from lmi_codesign.synthesis.multistart import TuneOptions, tune
+    from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
 
     for kw in ({"alternate_starts": 0}, {"max_rounds": 1.5}, {"tol": 0.0},
                {"gamma_full_time_limit": -1.0}, {"lmi_options": {"max_iter": 3}}):

@@ -20,8 +20,8 @@ from lmi_codesign.cli import main
 from lmi_codesign.synthesis import run_method
 from lmi_codesign.synthesis.alternate import alternate_solver
 from lmi_codesign.synthesis.methods import MethodOptions
-from lmi_codesign.synthesis.multistart import TuneOptions
-from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions
+from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions, minimize
 
 
 def _tune(name: str, method: str, **kw):
@@ -114,7 +114,7 @@ def test_an_lmi_step_too_large_is_skipped_by_size():
     """The LMI phase is skipped, before any work, when its step LMI has more unknowns than the
     limit (a count, not a clock: the ELMO strategy III problems need about 2000)."""
     from lmi_codesign.synthesis.alternate import AlternateOptions, alternate, lmi_problem
-    from lmi_codesign.synthesis.convex_concave import step_unknowns
+    from lmi_codesign.synthesis.lmi_path.convex_concave import step_unknowns
 
     tp = sof_problem("AC4")
     th0 = tp.structure.initial()

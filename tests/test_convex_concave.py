@@ -8,12 +8,12 @@ import pytest
 from _lmi_helpers import flex_affine, sof_problem, stabilized
 from lmi_codesign.certify import certify_system
 from lmi_codesign.errors import StabilizationError
-from lmi_codesign.synthesis.affine_lft import (AffineLftProblem, brl_passes,
+from lmi_codesign.synthesis.lmi_path.affine_lft import (AffineLftProblem, brl_passes,
                                                riccati_certificate)
 from lmi_codesign.synthesis.alternate import lmi_problem
-from lmi_codesign.synthesis.convex_concave import (ConvexConcaveOptions, DenseStep,
+from lmi_codesign.synthesis.lmi_path.convex_concave import (ConvexConcaveOptions, DenseStep,
                                                    convex_concave, prove_iterate)
-from lmi_codesign.synthesis.small_lmi import LmiBlock, solve_small_lmi
+from lmi_codesign.synthesis.lmi_path.small_lmi import LmiBlock, solve_small_lmi
 from lmi_codesign.systems import System
 
 

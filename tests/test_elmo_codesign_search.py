@@ -149,7 +149,7 @@ def test_search_methods_alternation_records_its_phases_and_nonsmooth_has_none(mo
     what each phase did in the start rows; ``method="nonsmooth"`` is the optimizer alone."""
     import pickle
 
-    from lmi_codesign.synthesis.nonsmooth import minimize
+    from lmi_codesign.synthesis.nonsmooth.optimizer import minimize
 
     co = CodesignOptions(starts=0, seed=1, max_iter=15, rounds=1, polish_iter=0,
                          pareto_masses=0, certify_rtol=1e-4, reduced_hz=(30.0,))

@@ -10,7 +10,7 @@ from _lmi_helpers import sof_problem
 from lmi_codesign.norms import hinf_norm
 from lmi_codesign.synthesis._hinf import (ResponseEvaluator, hinf_fast, make_evaluator,
                                           sigma_derivatives)
-from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize
+from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions, minimize
 from lmi_codesign.systems import System
 
 
@@ -91,7 +91,7 @@ def test_feedthrough_peak_joins_the_bundle_ac4():
     both must be in the bundle, else the optimizer zigzags (was 500 iterations from start 1,
     now a few dozen)."""
     tp = sof_problem("AC4")
-    from lmi_codesign.synthesis.multistart import start_point
+    from lmi_codesign.synthesis.nonsmooth.multistart import start_point
 
     r = minimize(tp, start_point(tp, 1, 0), NonsmoothOptions(), raise_unstable=False)
     assert r.iterations < 100

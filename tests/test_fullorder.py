@@ -8,7 +8,7 @@ import pytest
 from lmi_codesign import compleib
 from lmi_codesign.errors import ChannelError
 from lmi_codesign.norms import hinf_norm
-from lmi_codesign.synthesis.fullorder import gamma_full, gamma_full_channel
+from lmi_codesign.synthesis.bounds.fullorder import gamma_full, gamma_full_channel
 from lmi_codesign.systems import System
 
 from _lmi_helpers import channel_plant, regular_random_plant
@@ -109,7 +109,7 @@ def test_tight_against_a_tuned_full_order_controller():
     gamma is not a usable reference here.)
     """
     from lmi_codesign.synthesis.config import default_structure
-    from lmi_codesign.synthesis.multistart import TuneOptions, tune
+    from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
     from lmi_codesign.synthesis.problem import TuningProblem
 
     p = regular_random_plant()
@@ -126,7 +126,7 @@ def test_parrott_feedthrough_bound_against_direct_minimization():
     one-dimensional minimization (independent of the formula)."""
     from scipy.optimize import minimize_scalar
 
-    from lmi_codesign.synthesis.fullorder import feedthrough_bound
+    from lmi_codesign.synthesis.bounds.fullorder import feedthrough_bound
 
     D11 = np.array([[0.3, -0.8], [0.5, 0.2]])
     D12 = np.array([[0.0], [2.0]])

@@ -16,7 +16,7 @@ from lmi_codesign.certify.limits import LimitOptions, performance_limit
 from lmi_codesign.certify.verify_limits import verify_limit_document, verify_limit_file
 from lmi_codesign.errors import ChannelError, StructureError
 from lmi_codesign.plants import Plant
-from lmi_codesign.synthesis.fullorder import feedthrough_bound
+from lmi_codesign.synthesis.bounds.fullorder import feedthrough_bound
 
 SOF = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "sof.json"
 
@@ -124,7 +124,7 @@ def test_compleib_limit_below_certified_sof(name):
 
 
 def test_elmo_strategy_one_hub_tip():
-    from lmi_codesign.synthesis.limits_problem import combined_plant, problem_limit
+    from lmi_codesign.synthesis.bounds.limits_problem import combined_plant, problem_limit
     from lmi_codesign.elmo.strategies import ElmoDesignOptions, strategy_config
     from lmi_codesign.models import build_elmo
 

@@ -11,9 +11,9 @@ from lmi_codesign.compleib import PUBLISHED_SOF
 from lmi_codesign.errors import StabilizationError, StructureError
 from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis import available_methods
-from lmi_codesign.synthesis._qp import direction
-from lmi_codesign.synthesis.multistart import TuneOptions, run_start, start_point, tune
-from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions, minimize
+from lmi_codesign.synthesis.nonsmooth._qp import direction
+from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, run_start, start_point, tune
+from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions, minimize
 from lmi_codesign.synthesis.problem import TuningProblem
 from lmi_codesign.systems import System
 from lmi_codesign.tunable import ControllerStructure, StaticGain

@@ -69,8 +69,8 @@ def test_dask_multistart_gives_the_local_result():
     """A seeded multi-start on a Dask LocalCluster returns exactly the serial result."""
     distributed = pytest.importorskip("dask.distributed")
     from lmi_codesign import compleib
-    from lmi_codesign.synthesis.multistart import TuneOptions, tune
-    from lmi_codesign.synthesis.nonsmooth import NonsmoothOptions
+    from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions, tune
+    from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions
     from lmi_codesign.synthesis.problem import TuningProblem
     from lmi_codesign.tunable import ControllerStructure, StaticGain
 

@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     gamma_ref, kind = None, "none"
     if not args.no_gap:
         from ..certify.limits import performance_limit
-        from ..synthesis.limits_problem import gap_reference
+        from ..synthesis.bounds.limits_problem import gap_reference
 
         gamma_ref, kind = gap_reference(performance_limit(plant), _gamma_full(plant))
     result = compare(plant, designs, gamma_full=gamma_ref, gap_reference=kind)
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
 def _gamma_full(plant) -> float | None:
     """The trustworthy full-order optimum of the plant's w -> z channel, or None."""
     try:
-        from ..synthesis.fullorder import gamma_full
+        from ..synthesis.bounds.fullorder import gamma_full
     except ImportError as exc:  # cvxpy missing: the comparison itself still runs
         print(f"lmi-codesign compare: full-order bound unavailable ({exc})", file=sys.stderr)
         return None

@@ -164,8 +164,8 @@ def run(args: argparse.Namespace) -> int:
     _check(args)
     from ..errors import InputFormatError
     from ..synthesis import KNOWN_METHODS, default_method, run_method
-    from ..synthesis.multistart import TuneOptions
-    from ..synthesis.nonsmooth import NonsmoothOptions
+    from ..synthesis.nonsmooth.multistart import TuneOptions
+    from ..synthesis.nonsmooth.optimizer import NonsmoothOptions
 
     method = args.method or default_method()
     if method not in KNOWN_METHODS:
@@ -228,7 +228,7 @@ def _gap_reference(problem, result):
     """The larger of the proven limit and the full-order value (when the method gave one)."""
     import logging
 
-    from ..synthesis.limits_problem import gap_reference, problem_limit
+    from ..synthesis.bounds.limits_problem import gap_reference, problem_limit
     from ..errors import LmiCodesignError
 
     try:

@@ -9,7 +9,7 @@ Pipeline for one strategy (:func:`design_strategy`):
    without warm starts: it is the start of strategy I, whose design is embedded), then random
    perturbations of it (:func:`~.search.perturbed_start`). Each start is a job
    (:func:`~.search.search_job`): restarted runs of the local optimizer
-   (:func:`lmi_codesign.synthesis.nonsmooth.minimize`, or any function with its signature
+   (:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`, or any function with its signature
    passed as ``local_solver``) within an iteration budget, on ``CodesignOptions.executor``
    (serial, processes, Dask: same results).
 2. **Selection and polish on the full model**: every candidate (including the warm starts

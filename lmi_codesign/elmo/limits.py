@@ -3,7 +3,7 @@
 For a strategy and a payload mass, the limit is a proven lower bound of ``gamma_performance``
 (the soft channels without the mass term) for *every* controller that uses the strategy's
 actuators and sensors -- any order, any structure -- computed by
-:func:`lmi_codesign.synthesis.limits_problem.problem_limit` (the frequency-wise
+:func:`lmi_codesign.synthesis.bounds.limits_problem.problem_limit` (the frequency-wise
 ``min_Q max_j ||P11_j + P12_j Q P21_j||`` bound, proven in ball arithmetic, with its
 certificate). Two bounds are computed and the larger one is reported:
 
@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 from ..certify.limits import LimitOptions
-from ..synthesis.limits_problem import problem_limit
+from ..synthesis.bounds.limits_problem import problem_limit
 from .strategies import MASS_CHANNEL, ElmoDesignOptions, is_hard, strategy_config
 from .tolerances import SCALE_STEP_RTOL
 

@@ -31,7 +31,7 @@ class CodesignOptions:
         of LMI path steps on the KYP bounded-real LMI (payload parameter held in the step,
         line-searched between phases) with the nonsmooth optimizer
         (:func:`lmi_codesign.synthesis.alternate.alternate_solver`), or the nonsmooth optimizer
-        alone (:func:`lmi_codesign.synthesis.nonsmooth.minimize`).
+        alone (:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`).
     lmi_steps : int
         LMI steps of one LMI phase [30].
     lmi_probe : int
@@ -149,7 +149,7 @@ class CodesignOptions:
         raise_unstable=False)``, picklable (a module-level function or a
         :func:`functools.partial` of one) for the process and Dask executors."""
         if self.method == "nonsmooth":
-            from ..synthesis.nonsmooth import minimize
+            from ..synthesis.nonsmooth.optimizer import minimize
 
             return minimize
         from ..synthesis.alternate import alternate_solver

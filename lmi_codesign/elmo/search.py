@@ -11,7 +11,7 @@ reaches it reports ``"safety stop (time)"`` in its status, because its result th
 the machine's speed.
 
 Why the local runs are *restarted* (:func:`search_job`): the nonsmooth optimizer
-(:func:`lmi_codesign.synthesis.nonsmooth.minimize`) builds a quasi-Newton / modified-Newton
+(:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`) builds a quasi-Newton / modified-Newton
 metric along its path; on these stiff, lightly damped loops the metric can become poor and the
 run stops ("iteration cap", "no descent") far from a local minimum. A fresh run from the end
 point starts with a new metric; rounds continue while they decrease gamma_perf by more than a
@@ -74,7 +74,7 @@ class StartOutcome:
 
 
 def _local(problem, theta0, max_iter: int, time_left: float, solver: Callable):
-    from ..synthesis.nonsmooth import NonsmoothOptions
+    from ..synthesis.nonsmooth.optimizer import NonsmoothOptions
 
     opts = NonsmoothOptions(max_iter=max_iter, time_limit=max(time_left, MIN_TIME_LIMIT))
     return solver(problem, theta0, opts, raise_unstable=False)
@@ -166,14 +166,14 @@ def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: 
                solver: Callable | None = None) -> StartOutcome:
     """Restarted local runs from ``theta0`` on the search model, candidates on the full model.
 
-    Rounds of :func:`~lmi_codesign.synthesis.nonsmooth.minimize` (``spec.max_iter`` iterations
+    Rounds of :func:`~lmi_codesign.synthesis.nonsmooth.optimizer.minimize` (``spec.max_iter`` iterations
     each, the hard channels scaled by the round's start gamma_perf, see the module docstring)
     from the previous round's end point, while a round decreases the search objective by more
     than ``spec.round_tol`` (relative). A numerical failure of the optimizer (singular matrix at
     a bad random point) ends the job with ``error`` set; the candidates found so far are kept.
     """
     if solver is None:
-        from ..synthesis.nonsmooth import minimize as solver
+        from ..synthesis.nonsmooth.optimizer import minimize as solver
     t0 = time.monotonic()
     deadline = t0 + spec.safety_time
     problems = _Problems(search_config)
@@ -223,7 +223,7 @@ def polish_job(full_config, theta0: np.ndarray, score0: float, max_iter: int,
                ) -> tuple[float, np.ndarray, dict]:
     """A short local run on the full model from a candidate; never returns a worse one."""
     if solver is None:
-        from ..synthesis.nonsmooth import minimize as solver
+        from ..synthesis.nonsmooth.optimizer import minimize as solver
     t0 = time.monotonic()
     problems = _Problems(full_config)
     try:

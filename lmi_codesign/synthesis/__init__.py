@@ -1,12 +1,22 @@
 """Synthesis: the tuning problem and the methods that solve it.
 
-* :mod:`.problem` -- :class:`~.problem.TuningProblem` (channel plants, closed loops, norms,
-  peaks, exact gradients);
-* :mod:`.nonsmooth` -- the local nonsmooth optimizer (stabilization, then max of norms);
-* :mod:`.multistart` -- seeded restarts, :class:`~.multistart.TuneOptions`, the
-  ``"nonsmooth"`` method :func:`~.multistart.tune`;
-* :mod:`.result` -- :class:`~.result.SynthesisResult` and :func:`~.result.make_result`
-  (evaluation and certification of any method's parameters).
+The folder follows the method:
+
+* the problem -- :mod:`.problem` (:class:`~.problem.TuningProblem`: channel plants, closed
+  loops, norms, peaks, exact gradients), :mod:`.channels` (channel models), :mod:`.config`
+  (tuning configuration files) and :mod:`.result`
+  (:class:`~.result.SynthesisResult` and :func:`~.result.make_result`: evaluation and
+  certification of any method's parameters);
+* the LMI path -- :mod:`lmi_codesign.synthesis.lmi_path` (convex-concave steps on the
+  bounded-real LMI);
+* the nonsmooth optimizer -- :mod:`lmi_codesign.synthesis.nonsmooth` (the local optimizer, its
+  seeded restarts, :class:`~lmi_codesign.synthesis.nonsmooth.multistart.TuneOptions` and the
+  ``"nonsmooth"`` method);
+* the alternation of the two -- :mod:`.alternate`, and :mod:`.methods` (the ``"alternate"``
+  and ``"lmi"`` methods);
+* the bounds -- :mod:`lmi_codesign.synthesis.bounds` (the limits of performance of every
+  controller, and the full-order indicator);
+* the numerical tolerances of all of them -- :mod:`.tolerances`.
 
 Methods are looked up by name through a small registry, which the CLI uses for
 ``lmi-codesign tune --method NAME``::
@@ -14,11 +24,11 @@ Methods are looked up by name through a small registry, which the CLI uses for
     result = run_method("nonsmooth", problem, TuneOptions(starts=5, seed=1), progress=print)
 
 A method is a callable ``fn(problem, options, progress) -> SynthesisResult`` (``options`` a
-:class:`~.multistart.TuneOptions`, whose ``method_options`` carries a method's own options;
-``progress`` a callable receiving one line at a time, or None). Register one with
-:func:`register_method`. The LMI-path methods live in ``lmi_codesign.synthesis.methods``, which
-is imported on the first lookup of a name that is not registered yet (so that this package does
-not import cvxpy) and registers ``"lmi"`` and ``"alternate"`` there, typically with::
+:class:`~lmi_codesign.synthesis.nonsmooth.multistart.TuneOptions`; ``progress`` a callable
+receiving one line at a time, or None). Register one with :func:`register_method`. The
+LMI-path methods live in ``lmi_codesign.synthesis.methods``, which is imported on the first
+lookup of a name that is not registered yet (so that this package does not import cvxpy) and
+registers ``"lmi"`` and ``"alternate"`` there, typically with::
 
     from . import register_method
     register_method("lmi", run_lmi)
@@ -94,14 +104,14 @@ def run_method(name: str, problem, options=None, progress: Callable[[str], None]
         raise InputFormatError(f"unknown or unavailable synthesis method {name!r}; available: "
                                f"{sorted(_METHODS)}")
     if options is None:
-        from .multistart import TuneOptions
+        from .nonsmooth.multistart import TuneOptions
 
         options = TuneOptions()
     return _METHODS[name](problem, options, progress)
 
 
 def _nonsmooth(problem, options, progress):
-    from .multistart import tune
+    from .nonsmooth.multistart import tune
 
     return tune(problem, options, progress)
 

@@ -37,10 +37,10 @@ from scipy.optimize import minimize_scalar
 
 from ..errors import SolverError, StabilizationError, StructureError
 from ._threads import one_blas_thread
-from .affine_lft import AffineChannel, AffineLftProblem
-from .convex_concave import (ConvexConcaveOptions, LmiPathResult, convex_concave, prove_iterate,
+from .lmi_path.affine_lft import AffineChannel, AffineLftProblem
+from .lmi_path.convex_concave import (ConvexConcaveOptions, LmiPathResult, convex_concave, prove_iterate,
                              step_unknowns)
-from .nonsmooth import LocalResult, NonsmoothOptions, minimize, stabilize
+from .nonsmooth.optimizer import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
 from .tolerances import ALT_TOL, LINE_SEARCH_XATOL, MIN_TIME_LIMIT
 

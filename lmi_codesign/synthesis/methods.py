@@ -27,9 +27,9 @@ import numpy as np
 from ..errors import LmiCodesignError, StabilizationError, StructureError
 from . import register_method
 from .alternate import AlternateOptions, alternate
-from .convex_concave import ConvexConcaveOptions
-from .fullorder import gamma_full
-from .multistart import run_starts, start_point
+from .lmi_path.convex_concave import ConvexConcaveOptions
+from .bounds.fullorder import gamma_full
+from .nonsmooth.multistart import run_starts, start_point
 from .problem import TuningProblem
 from .result import make_result
 from .tolerances import MIN_TIME_LIMIT

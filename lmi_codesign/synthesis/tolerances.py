@@ -4,8 +4,8 @@ They steer the *searches* only (interior-point solves, the LMI path, the nonsmoo
 the optimizer's norm, the full-order bounds): every claim of a result is decided by the
 certification core (:mod:`lmi_codesign.certify`). The denominator floor shared by every layer
 is :data:`lmi_codesign.tolerances.TINY`. The options dataclasses
-(:class:`~lmi_codesign.synthesis.nonsmooth.NonsmoothOptions`,
-:class:`~lmi_codesign.synthesis.convex_concave.ConvexConcaveOptions`,
+(:class:`~lmi_codesign.synthesis.nonsmooth.optimizer.NonsmoothOptions`,
+:class:`~lmi_codesign.synthesis.lmi_path.convex_concave.ConvexConcaveOptions`,
 :class:`~lmi_codesign.synthesis.alternate.AlternateOptions`, ...) and the functions' keyword
 defaults name the constants below; a value here is the default a user can override there.
 """

@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from ._qp import direction
-from .tolerances import MU_MAX, MU_MIN, NEWTON_ACTIVE_SHARE
+from ..tolerances import MU_MAX, MU_MIN, NEWTON_ACTIVE_SHARE
 
 __all__ = ["newton_descent", "modified_inverse"]
 

@@ -29,7 +29,7 @@ from ._status import solve_problem
 from .affine_lft import AffineLftProblem, Whitened, brl_matrix, g_ratio, step_margin, whiten
 from .lmi_iterate import IterState, StepOutcome
 from .small_lmi import LmiBlock, solve_small_lmi
-from .tolerances import BOUND_INSET, HKM_STEP_GAP_TOL, LMI_MARGIN, WHITEN_TAU
+from ..tolerances import BOUND_INSET, HKM_STEP_GAP_TOL, LMI_MARGIN, WHITEN_TAU
 
 __all__ = ["symmetric_basis", "step_blocks", "solve_step", "HkmStep", "DenseStep"]
 

@@ -29,12 +29,12 @@ from typing import Sequence
 
 import numpy as np
 
-from ..errors import StructureError
-from ..plants import Plant
-from .problem import TuningProblem
-from ..systems import System
-from ..tunable.blocks import PI, PID
-from ..certify.limits import LimitOptions, PerformanceLimit, performance_limit
+from ...errors import StructureError
+from ...plants import Plant
+from ..problem import TuningProblem
+from ...systems import System
+from ...tunable.blocks import PI, PID
+from ...certify.limits import LimitOptions, PerformanceLimit, performance_limit
 
 __all__ = ["combined_plant", "integral_loops", "problem_limit", "gap_reference"]
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import cvxpy as cp
 
-from ..lmi.solve import solve_detailed
+from ...lmi.solve import solve_detailed
 
 __all__ = ["solve_problem"]
 

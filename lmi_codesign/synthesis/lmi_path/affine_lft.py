@@ -37,12 +37,12 @@ from typing import Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import DimensionError, StructureError
-from ..plants import Plant
-from ..systems import System
-from ._hinf import hinf_fast
-from ..tolerances import TINY
-from .tolerances import (HINF_RTOL, RICCATI_A_SHARE, RICCATI_BASE_FLOOR, RICCATI_REL_MARGIN,
+from ...errors import DimensionError, StructureError
+from ...plants import Plant
+from ...systems import System
+from .._hinf import hinf_fast
+from ...tolerances import TINY
+from ..tolerances import (HINF_RTOL, RICCATI_A_SHARE, RICCATI_BASE_FLOOR, RICCATI_REL_MARGIN,
                          VERIFY_TOL, WHITEN_TAU)
 
 __all__ = [

@@ -79,12 +79,12 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import ChannelError
-from ..lmi.solve import solve_detailed
-from ..plants import Plant
-from .affine_lft import jacobi_max_eig
-from ..tolerances import TINY
-from .tolerances import (FEEDTHROUGH_ROUND_DOWN, FULL_AGREE_RTOL, FULL_MARGIN, FULL_RTOL,
+from ...errors import ChannelError
+from ...lmi.solve import solve_detailed
+from ...plants import Plant
+from ..lmi_path.affine_lft import jacobi_max_eig
+from ...tolerances import TINY
+from ..tolerances import (FEEDTHROUGH_ROUND_DOWN, FULL_AGREE_RTOL, FULL_MARGIN, FULL_RTOL,
                          PSD_CHECK_TOL, REGULARITY_TOL)
 
 __all__ = ["FullOrderBound", "gamma_full", "gamma_full_channel", "ga_data", "feedthrough_bound",

@@ -23,8 +23,8 @@ import logging
 
 import numpy as np
 import scipy.sparse as sp
-from ..tolerances import TINY
-from .tolerances import (BOX_SLACK, CLARABEL_TOL_MIN, QP_EIG_FLOOR, QP_INFEASIBILITY_TOL,
+from ...tolerances import TINY
+from ..tolerances import (BOX_SLACK, CLARABEL_TOL_MIN, QP_EIG_FLOOR, QP_INFEASIBILITY_TOL,
                          SIMPLEX_REG, SIMPLEX_TOL)
 
 __all__ = ["solve_qp", "simplex_qp", "direction", "bounded_step"]

@@ -15,9 +15,9 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from ..errors import SolverError, StabilizationError
+from ...errors import SolverError, StabilizationError
 from .affine_lft import AffineLftProblem, brl_passes, riccati_certificate, whiten
-from .tolerances import G_RATIO_FLOOR, RICCATI_EPS_INIT, WHITEN_TAU
+from ..tolerances import G_RATIO_FLOOR, RICCATI_EPS_INIT, WHITEN_TAU
 
 __all__ = ["IterState", "StepOutcome", "StepBuilder", "verify_iterate", "prove_iterate",
            "initial_certificates", "initial_g"]
@@ -72,7 +72,7 @@ def prove_iterate(problem: AffineLftProblem, theta: np.ndarray, P: Sequence[np.n
     :func:`lmi_codesign.certify.exact.brl_holds`) must give ``X > 0`` and ``M(X, gamma) < 0``:
     a proof that every channel is stable with ``||T_j|| <= gamma``.
     """
-    from ..certify.exact import brl_holds, fmpq_matrix
+    from ...certify.exact import brl_holds, fmpq_matrix
 
     for ch, Pj in zip(problem.channels, P):
         X = float(gamma) * np.asarray(Pj, float)

@@ -39,12 +39,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..errors import StabilizationError, StructureError
-from ._threads import one_blas_thread
+from ...errors import StabilizationError, StructureError
+from .._threads import one_blas_thread
 from ._qp import direction as _direction
 from ._newton import newton_descent
-from .problem import Peak, TuningProblem
-from .tolerances import (ARMIJO, BFGS_CURVATURE_TOL, BRACKET_RTOL, BUNDLE_WEIGHT_FLOOR,
+from ..problem import Peak, TuningProblem
+from ..tolerances import (ARMIJO, BFGS_CURVATURE_TOL, BRACKET_RTOL, BUNDLE_WEIGHT_FLOOR,
                          HESSIAN_FLOOR, NS_STATIONARITY_TOL, NS_TOL, QP_EPS, STAB_ACTIVE_TOL,
                          STAB_MARGIN)
 

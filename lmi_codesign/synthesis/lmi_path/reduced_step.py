@@ -25,8 +25,8 @@ import scipy.linalg as sla
 from .affine_lft import AffineChannel, AffineLftProblem, riccati_certificate
 from .lmi_iterate import IterState, StepOutcome, initial_certificates, initial_g, verify_iterate
 from .lmi_step import DenseStep, HkmStep
-from ..tolerances import TINY
-from .tolerances import (GRAMIAN_REG, LMI_MARGIN, REDUCED_LEVEL_EPS, RICCATI_EPS_INIT,
+from ...tolerances import TINY
+from ..tolerances import (GRAMIAN_REG, LMI_MARGIN, REDUCED_LEVEL_EPS, RICCATI_EPS_INIT,
                          STABLE_SPLIT_TOL, WHITEN_TAU)
 
 __all__ = ["truncate_channel", "ReducedModelStep"]

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from ..tolerances import TINY
-from .tolerances import IPM_GAP_TOL, IPM_MIN_BACKOFF, IPM_MIN_STEP, IPM_RES_TOL, IPM_SCHUR_REG
+from ...tolerances import TINY
+from ..tolerances import IPM_GAP_TOL, IPM_MIN_BACKOFF, IPM_MIN_STEP, IPM_RES_TOL, IPM_SCHUR_REG
 
 __all__ = ["LmiBlock", "LmiSolveResult", "solve_small_lmi"]
 

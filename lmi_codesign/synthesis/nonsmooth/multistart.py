@@ -18,12 +18,12 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..errors import StabilizationError, StructureError
-from ._threads import one_blas_thread
-from .nonsmooth import NonsmoothOptions, minimize
-from .problem import TuningProblem
-from .result import SynthesisResult, make_result
-from .tolerances import CERTIFY_RTOL
+from ...errors import StabilizationError, StructureError
+from .._threads import one_blas_thread
+from .optimizer import NonsmoothOptions, minimize
+from ..problem import TuningProblem
+from ..result import SynthesisResult, make_result
+from ..tolerances import CERTIFY_RTOL
 
 __all__ = ["TuneOptions", "StartResult", "start_point", "run_start", "run_starts", "tune"]
 
@@ -167,7 +167,7 @@ def run_start(problem: TuningProblem, options: NonsmoothOptions, index: int, see
 def run_starts(problem: TuningProblem, options: TuneOptions,
                progress: Callable[[str], None] | None = None) -> list[StartResult]:
     """Run every start (on ``options.executor``) and return them in start order."""
-    from ..parallel import run_jobs
+    from ...parallel import run_jobs
 
     job_opts = options.job_options()
     jobs = [(problem, job_opts, i, options.seed, options.include_initial)

@@ -41,14 +41,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..errors import SolverError, StabilizationError
-from ._threads import one_blas_thread
+from ...errors import SolverError, StabilizationError
+from .._threads import one_blas_thread
 from .affine_lft import AffineLftProblem, riccati_certificate
 from .lmi_iterate import (IterState, StepBuilder, StepOutcome, initial_certificates, initial_g,
                           prove_iterate, verify_iterate)
 from .lmi_step import DenseStep, HkmStep
 from .reduced_step import ReducedModelStep
-from .tolerances import (LEVEL_RTOL, LMI_MARGIN, PATH_EPS_INIT, PATH_PROX_MIN,
+from ..tolerances import (LEVEL_RTOL, LMI_MARGIN, PATH_EPS_INIT, PATH_PROX_MIN,
                          PATH_RECENTER_EPS, PATH_RESTART_EPS_MIN, PATH_RTOL,
                          PATH_VERIFY_BUMPS, WHITEN_TAU)
 

@@ -15,11 +15,13 @@ import json
 import math
 from pathlib import Path
 
+from ..certify.tolerances import CERTIFY_RTOL
+
 __all__ = ["register", "run"]
 
 #: Default ``--target-rtol``: the certifier's own default tightness (``target_rtol`` of
-#: :func:`lmi_codesign.certify.certify`), repeated here so that parsing imports nothing heavy.
-TARGET_RTOL = 1e-6
+#: :func:`lmi_codesign.certify.certify`; its tolerances module imports nothing).
+TARGET_RTOL = CERTIFY_RTOL
 
 
 def register(subparsers) -> None:

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..errors import StructureError
+from ..synthesis.alternate import (LMI_PHASE_PROBE, LMI_PHASE_STEPS, MAX_LMI_UNKNOWNS,
+                                   SOLVER_MAX_ROUNDS)
 from .tolerances import CERTIFY_RTOL, ROUND_TOL, STABILITY_MARGIN
 
 __all__ = ["CodesignOptions"]
@@ -86,10 +88,10 @@ class CodesignOptions:
     seed: int = 0
     max_iter: int = 150
     method: str = "alternate"
-    lmi_steps: int = 30
-    lmi_probe: int = 3
-    lmi_rounds: int = 3
-    max_lmi_unknowns: int | None = 600
+    lmi_steps: int = LMI_PHASE_STEPS
+    lmi_probe: int = LMI_PHASE_PROBE
+    lmi_rounds: int = SOLVER_MAX_ROUNDS
+    max_lmi_unknowns: int | None = MAX_LMI_UNKNOWNS
     rounds: int = 4
     round_tol: float = ROUND_TOL
     polish_iter: int = 20

@@ -49,12 +49,16 @@ __all__ = ["AlternateOptions", "Handover", "AlternateResult", "lmi_problem", "al
 
 log = logging.getLogger(__name__)
 
-#: Budget of one LMI phase (steps) and the steps after which a phase that does not beat the
-#: point handed over stops: the defaults of :class:`AlternateOptions` and
-#: :func:`alternate_solver` alike.
-_LMI_STEPS, _LMI_PROBE = 30, 3
-#: Largest step LMI (unknowns) an LMI phase is run on (same two places).
-_MAX_LMI_UNKNOWNS = 600
+#: Budget of one LMI phase (steps): the default of :class:`AlternateOptions`,
+#: :func:`alternate_solver` and the ELMO co-design alike.
+LMI_PHASE_STEPS = 30
+#: Steps after which an LMI phase that does not beat the point handed over stops (same places).
+LMI_PHASE_PROBE = 3
+#: Largest step LMI (unknowns) an LMI phase is run on (about 1 s per step on one core).
+MAX_LMI_UNKNOWNS = 600
+#: Rounds of LMI and nonsmooth phases of :func:`alternate_solver` (a local solver inside a
+#: search that restarts it, so fewer rounds than a standalone alternation's).
+SOLVER_MAX_ROUNDS = 3
 
 
 @dataclass(frozen=True)
@@ -103,13 +107,13 @@ class AlternateOptions:
     max_rounds: int = 4
     time_limit: float | None = None
     lmi: ConvexConcaveOptions = field(default_factory=lambda: ConvexConcaveOptions(
-        max_iter=_LMI_STEPS, probe=_LMI_PROBE))
+        max_iter=LMI_PHASE_STEPS, probe=LMI_PHASE_PROBE))
     nonsmooth: NonsmoothOptions = field(default_factory=NonsmoothOptions)
     parameter_search: bool = True
     line_search_evals: int = 25
     first: str = "nonsmooth"
     verbose: bool = False
-    max_lmi_unknowns: int | None = _MAX_LMI_UNKNOWNS
+    max_lmi_unknowns: int | None = MAX_LMI_UNKNOWNS
 
     def __post_init__(self) -> None:
         if self.mode not in ("alternate", "lmi", "nonsmooth"):
@@ -498,9 +502,9 @@ def alternate(problem: TuningProblem, theta0: Sequence[float] | None = None,
 
 
 # ====================================================================== ELMO entry point
-def solver_options(options: NonsmoothOptions, *, lmi_steps: int = _LMI_STEPS,
-                   probe: int = _LMI_PROBE, max_rounds: int = 3,
-                   max_lmi_unknowns: int | None = _MAX_LMI_UNKNOWNS
+def solver_options(options: NonsmoothOptions, *, lmi_steps: int = LMI_PHASE_STEPS,
+                   probe: int = LMI_PHASE_PROBE, max_rounds: int = SOLVER_MAX_ROUNDS,
+                   max_lmi_unknowns: int | None = MAX_LMI_UNKNOWNS
                    ) -> AlternateOptions:
     """The :class:`AlternateOptions` that :func:`alternate_solver` runs with."""
     return AlternateOptions(mode="alternate", max_rounds=max_rounds,
@@ -513,10 +517,12 @@ def solver_options(options: NonsmoothOptions, *, lmi_steps: int = _LMI_STEPS,
 
 def alternate_solver(problem: TuningProblem, theta0: Sequence[float] | None = None,
                      options: NonsmoothOptions | None = None, raise_unstable: bool = False, *,
-                     lmi_steps: int = _LMI_STEPS, probe: int = _LMI_PROBE, max_rounds: int = 3,
-                     max_lmi_unknowns: int | None = _MAX_LMI_UNKNOWNS,
+                     lmi_steps: int = LMI_PHASE_STEPS, probe: int = LMI_PHASE_PROBE,
+                     max_rounds: int = SOLVER_MAX_ROUNDS,
+                     max_lmi_unknowns: int | None = MAX_LMI_UNKNOWNS,
                      progress: Callable[[str], None] | None = None) -> LocalResult:
-    """The alternation as a drop-in for :func:`.nonsmooth.minimize` (same call, same result).
+    """The alternation as a drop-in for :func:`.nonsmooth.optimizer.minimize` (same call and
+    result).
 
     ``solver(problem, theta0, options, raise_unstable=False)`` with ``options`` the
     :class:`NonsmoothOptions` of each nonsmooth phase (its ``max_iter`` is the per-phase

@@ -47,7 +47,8 @@ from flint import arb, fmpq_mat
 
 from . import exact
 from . import format as fmt
-from .verify_data import PLANT_KEYS, Rejected, controller_data, plant_data, widened
+from .verify_data import (PLANT_KEYS, Rejected, check_digest, check_format, controller_data,
+                          plant_data, widened)
 
 __all__ = ["VerificationReport", "verify_document", "verify_file"]
 
@@ -200,22 +201,6 @@ def _bound_fields(d: dict[str, Any], certified: Any, stable: Any) -> list[str]:
     return bad
 
 
-def _check_format(doc: Any) -> None:
-    """The format identifier and the digest member (raises ``UnreadableCertificate``)."""
-    if not isinstance(doc, dict) or doc.get("format") != fmt.FORMAT:
-        raise fmt.UnreadableCertificate(f"expected format {fmt.FORMAT!r}, found "
-                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
-    fmt.check_digest_member(doc)
-
-
-def _check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
-    """1. integrity: the SHA-256 digest of the canonical document matches."""
-    ok = fmt.digest_matches(doc)
-    checks.append(("digest", ok))
-    if not ok:
-        raise Rejected("modified after issue: the SHA-256 digest does not match the content")
-
-
 def _check_closed_loop(d: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
     """2. the stored closed loop is the exact one of the stored plant and controller."""
     mine_p, mine_k = d["plant"], d["controller"]
@@ -340,12 +325,12 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
-    _check_format(doc)
+    check_format(doc, fmt.FORMAT)
     # 0. readable: every member decoded (unreadable content raises)
     d = _decode(doc)
     lo, hi, stable = d["lo"], d["hi"], d["claims"]["stable"]
     try:
-        _check_digest(doc, checks)
+        check_digest(doc, checks)
         _check_closed_loop(d, checks)
         _check_given(d, plant, controller, checks)
         _check_claims(d, checks)

@@ -16,8 +16,8 @@ import numpy as np
 from . import exact
 from . import format as fmt
 
-__all__ = ["Rejected", "get_field", "plant_data", "controller_data", "widened", "PLANT_KEYS",
-           "PLANT_MEMBERS"]
+__all__ = ["Rejected", "check_format", "check_digest", "get_field", "plant_data",
+           "controller_data", "widened", "PLANT_KEYS", "PLANT_MEMBERS"]
 
 #: The matrices of a plant member, and all its members.
 PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
@@ -26,6 +26,24 @@ PLANT_MEMBERS = PLANT_KEYS + ("w", "u", "z", "y")
 
 class Rejected(Exception):
     """A certificate that was read but whose claims do not hold (the verifiers' verdict)."""
+
+
+def check_format(doc: Any, expected: str) -> None:
+    """The format identifier is ``expected`` and the digest member is well formed (else
+    ``UnreadableCertificate``): the first check of every verifier."""
+    if not isinstance(doc, dict) or doc.get("format") != expected:
+        raise fmt.UnreadableCertificate(f"expected format {expected!r}, found "
+                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
+    fmt.check_digest_member(doc)
+
+
+def check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """Integrity: the SHA-256 digest of the canonical document matches (recorded in ``checks``
+    as ``"digest"``; else :class:`Rejected`)."""
+    ok = fmt.digest_matches(doc)
+    checks.append(("digest", ok))
+    if not ok:
+        raise Rejected("modified after issue: the SHA-256 digest does not match the content")
 
 
 def get_field(d: Any, key: str, where: str) -> Any:

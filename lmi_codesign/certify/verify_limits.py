@@ -37,7 +37,7 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
-from .verify_data import Rejected, get_field, plant_data
+from .verify_data import Rejected, check_digest, get_field, plant_data
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
            "assumption_text", "METHODS"]
@@ -207,15 +207,6 @@ def _check_format(doc: dict[str, Any]) -> None:
                                         f"{sorted(_MEMBERS)}, found {sorted(doc)}")
 
 
-def _check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
-    """1. the SHA-256 digest matches (checked before the rest is read)."""
-    ok = fmt.digest_matches(doc)
-    checks.append(("digest", ok))
-    if not ok:
-        raise Rejected("modified after issue: the SHA-256 digest does not match the "
-                       "content")
-
-
 def _read_claims(doc: dict[str, Any]) -> tuple[dict[str, Any], float, float, Any]:
     """The claims member and its decoded bound and frequency (else unreadable)."""
     claims = get_field(doc, "claims", "certificate")
@@ -340,7 +331,7 @@ def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
     seen: dict[str, Any] = {}
     _check_format(doc)
     try:
-        _check_digest(doc, checks)
+        check_digest(doc, checks)
         claims, gamma, omega, method = _read_claims(doc)
         seen.update(gamma=gamma, omega=omega, method=method if isinstance(method, str) else None)
         plant = _plant(doc)

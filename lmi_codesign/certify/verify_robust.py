@@ -44,7 +44,8 @@ from . import exact
 from . import format as fmt
 from . import robust_exact as rx
 from .verify import VerificationReport
-from .verify_data import Rejected, controller_data, plant_data, widened
+from .verify_data import (Rejected, check_digest, check_format, controller_data, plant_data,
+                          widened)
 
 __all__ = ["ROBUST_FORMAT", "verify_robust_document", "verify_robust_file"]
 
@@ -240,22 +241,6 @@ def _claims_agree(d: dict[str, Any], piece_max: float, lower_max: float) -> list
     return bad
 
 
-def _check_format(doc: Any) -> None:
-    """The format identifier and the digest member (raises ``UnreadableCertificate``)."""
-    if not isinstance(doc, dict) or doc.get("format") != ROBUST_FORMAT:
-        raise fmt.UnreadableCertificate(f"expected format {ROBUST_FORMAT!r}, found "
-                                        f"{doc.get('format') if isinstance(doc, dict) else doc!r}")
-    fmt.check_digest_member(doc)
-
-
-def _check_digest(doc: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
-    """1. integrity: the SHA-256 digest matches."""
-    ok = fmt.digest_matches(doc)
-    checks.append(("digest", ok))
-    if not ok:
-        raise Rejected("modified after issue: the SHA-256 digest does not match the content")
-
-
 def _check_claims(doc: dict[str, Any], d: dict[str, Any], checks: list[tuple[str, bool]]
                   ) -> None:
     """The claimed flags, interval and bounds are consistent; the inequality text is proven."""
@@ -395,11 +380,11 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
-    _check_format(doc)
+    check_format(doc, ROBUST_FORMAT)
     d = _decode(doc)
     lo, hi, stable = d["gamma_lo"], d["gamma_hi"], d["claims"]["stable"]
     try:
-        _check_digest(doc, checks)
+        check_digest(doc, checks)
         _check_claims(doc, d, checks)
         piece_max, lower_max = 0.0, 0.0
         for ch in d["channels"]:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
@@ -177,12 +178,18 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
             B = right[:, list(w)].conj().T / s21              # |w| x nr
             K.value = np.kron(B.T, A)                         # vec(A Z B) = (B^T kron A) vec Z
     try:
-        prob.solve(solver="CLARABEL")
+        # an inaccurate solution is still a usable proposal (it is projected and proven in ball
+        # arithmetic afterwards), so cvxpy's warning about it is not the user's concern
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            prob.solve(solver="CLARABEL")
     except (cp.error.SolverError, ValueError, ArithmeticError) as exc:
         log.debug("dual solve failed: %s", exc)
         return None
     if prob.status not in ("optimal", "optimal_inaccurate") or any(Z.value is None for Z in Zs):
         return None
+    if prob.status == "optimal_inaccurate":
+        log.debug("dual solve inaccurate (value %s): kept as a proposal", prob.value)
     return float(prob.value) * s11, tuple(np.asarray(Z.value, dtype=complex) for Z in Zs)
 
 

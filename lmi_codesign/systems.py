@@ -19,11 +19,11 @@ loop it gives the same matrices (to 2e-16 relative, states in the same order), b
 every loop with feedthrough on both sides, well posed or not ("algebraic loop detected"),
 which includes the ELMO payload-mass LFT; it takes 7-36 times the CPU time of :func:`connect`
 (20 times on the ELMO design plant with its PID; every channel and mass copy of a design
-problem is one closure); it renames the states (``K_x1``) and needs the external names passed again. Ours also
-uses the formula and state order of the exact closed loop that the certifier re-derives
-(:func:`lmi_codesign.certify.exact.lower_lft`), and reports an ill-posed loop as a
-:class:`~lmi_codesign.errors.DimensionError` with its condition number. ``tests/test_systems.py``
-checks :func:`connect` and :func:`feedback` against python-control.
+problem is one closure); it renames the states (``K_x1``) and needs the external names passed
+again. Ours also uses the formula and state order of the exact closed loop that the certifier
+re-derives (:func:`lmi_codesign.certify.exact.lower_lft`), and reports an ill-posed loop as a
+:class:`~lmi_codesign.errors.DimensionError` with its condition number.
+``tests/test_systems.py`` checks :func:`connect` and :func:`feedback` against python-control.
 """
 
 from __future__ import annotations

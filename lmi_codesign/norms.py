@@ -151,7 +151,8 @@ def _imag_frequencies(A, B, C, D, gamma: float, rel: float = IMAG_AXIS_RTOL) -> 
     # Eigenvalues on the imaginary axis are computed with an error of order
     # sqrt(eps * ||H|| * |lambda|) where two of them are about to meet (next to a peak), which
     # exceeds rel * |lambda| when H has large entries (a stiff closed loop, or a level just
-    # above sigma_max(D) where R is nearly singular): accept that much too. A false candidate only costs an evaluation of sigma_max (callers check every
+    # above sigma_max(D) where R is nearly singular): accept that much too. A false candidate only
+    # costs an evaluation of sigma_max (callers check every
     # candidate), while a missed one makes the norm an underestimate.
     rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(np.abs(ev), TINY))
     mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(np.abs(ev), IMAG_AXIS_FLOOR * scale),

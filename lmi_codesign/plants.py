@@ -241,7 +241,8 @@ class Plant:
 
     def __repr__(self) -> str:
         return (f"Plant({self.name!r}, states={self.n_states}, w={len(self.w)}, u={len(self.u)}, "
-                f"z={len(self.z)}, y={len(self.y)}, parameters={[p.name for p in self.parameters]})")
+                f"z={len(self.z)}, y={len(self.y)}, "
+                f"parameters={[p.name for p in self.parameters]})")
 
     # ------------------------------------------------------------------ transformations
     def with_parameters(self, values: Mapping[str, float] | None = None, *,

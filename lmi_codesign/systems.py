@@ -56,7 +56,8 @@ def _as_real_matrix(value: object, label: str, shape: tuple[int | None, int | No
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise DimensionError(f"{label}: expected a real numeric matrix, found {type(value).__name__}"
+        raise DimensionError(f"{label}: expected a real numeric matrix, found "
+                             f"{type(value).__name__}"
                              f" ({exc})") from exc
     if np.iscomplexobj(np.asarray(value)):
         raise DimensionError(f"{label}: expected real data, found complex entries")
@@ -404,7 +405,8 @@ def connect(sys: System, block: System, *, keep_outputs: Sequence[str] | None = 
     cond = np.linalg.cond(M) if nu else 1.0
     if not np.isfinite(cond) or cond > WELL_POSED_COND:
         raise DimensionError(f"connect: the loop between {sys._label()} and {block._label()} is "
-                             f"not well posed: I - D_block D_loop is singular (condition {cond:.3g})")
+                             f"not well posed: I - D_block D_loop is singular "
+                             f"(condition {cond:.3g})")
     Minv = np.linalg.inv(M) if nu else np.zeros((0, 0))
     # u = Minv (DK C2 x + CK xK + DK D21 w)
     Ux = Minv @ DK @ C2

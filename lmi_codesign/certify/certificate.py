@@ -101,7 +101,8 @@ class Certificate:
                             "inequality": INEQUALITY, "method": b.method},
             "lower_bound": {"gamma": fmt.encode_float(b.gamma_lo),
                             "omega": fmt.encode_float(b.peak_frequency),
-                            "v_real": fmt.encode_vector(v.real), "v_imag": fmt.encode_vector(v.imag),
+                            "v_real": fmt.encode_vector(v.real),
+                            "v_imag": fmt.encode_vector(v.imag),
                             "statement": fmt.LOWER_STATEMENT},
             "metadata": dict(self.metadata),
         }

@@ -62,7 +62,8 @@ class ChannelBound:
     def to_dict(self) -> dict:
         return {"name": self.name, "gamma_lo": self.gamma_lo, "gamma_hi": self.gamma_hi,
                 "certified": self.certified, "stable": self.stable, "hard": self.hard,
-                "estimate": json_number(self.estimate), "peak_frequency": json_number(self.peak_frequency),
+                "estimate": json_number(self.estimate),
+                "peak_frequency": json_number(self.peak_frequency),
                 "time_s": self.time_s, "reason": self.reason}
 
 
@@ -120,7 +121,8 @@ def certify_design(config: StrategyConfig, theta: np.ndarray, *, rtol: float = C
     return tuple(out), time.monotonic() - t0
 
 
-def stable_embedding(config: StrategyConfig, theta: np.ndarray, margin: float = EMBED_STABILITY_MARGIN
+def stable_embedding(config: StrategyConfig, theta: np.ndarray,
+                     margin: float = EMBED_STABILITY_MARGIN
                      ) -> np.ndarray:
     """A *search* start from an embedded design whose zero-gain PI blocks are marginal.
 
@@ -246,7 +248,8 @@ class StrategyDesign:
         return {"strategy": self.strategy, **{k: v for k, v in self.indices.items()},
                 "estimate": {"gamma_perf": json_number(ev.gamma_perf),
                              "gamma_performance": json_number(ev.gamma_performance),
-                             "hard": json_number(ev.hard), "channels": {k: json_number(v) for k, v in
+                             "hard": json_number(ev.hard),
+                             "channels": {k: json_number(v) for k, v in
                                                                 ev.channels.items()}},
                 "payload_mass": self.payload_mass, "values": dict(self.values),
                 "channels": [c.to_dict() for c in self.channels], "starts": list(self.starts),

@@ -11,7 +11,8 @@ reaches it reports ``"safety stop (time)"`` in its status, because its result th
 the machine's speed.
 
 Why the local runs are *restarted* (:func:`search_job`): the nonsmooth optimizer
-(:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`) builds a quasi-Newton / modified-Newton
+(:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`) builds a
+quasi-Newton / modified-Newton
 metric along its path; on these stiff, lightly damped loops the metric can become poor and the
 run stops ("iteration cap", "no descent") far from a local minimum. A fresh run from the end
 point starts with a new metric; rounds continue while they decrease gamma_perf by more than a
@@ -166,7 +167,8 @@ def search_job(search_config, full_config, theta0: np.ndarray, kind: str, spec: 
                solver: Callable | None = None) -> StartOutcome:
     """Restarted local runs from ``theta0`` on the search model, candidates on the full model.
 
-    Rounds of :func:`~lmi_codesign.synthesis.nonsmooth.optimizer.minimize` (``spec.max_iter`` iterations
+    Rounds of :func:`~lmi_codesign.synthesis.nonsmooth.optimizer.minimize`
+    (``spec.max_iter`` iterations
     each, the hard channels scaled by the round's start gamma_perf, see the module docstring)
     from the previous round's end point, while a round decreases the search objective by more
     than ``spec.round_tol`` (relative). A numerical failure of the optimizer (singular matrix at

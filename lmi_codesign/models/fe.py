@@ -225,7 +225,8 @@ def natural_frequencies(K: np.ndarray, M: np.ndarray, *, count: int | None = Non
     (the ones of interest) then come with a small *relative* error even when ``K`` is singular
     (free-floating structure) and badly scaled (stiff axial DOFs), which the direct form does
     not give (``~1e-7`` relative on the ELMO model). Eigenvalues with ``|w^2| <= 1e-9 sigma``
-    (:data:`~.tolerances.RIGID_EIG_RTOL`) count as rigid-body modes and are removed. With ``count``, only the ``count`` lowest
+    (:data:`~.tolerances.RIGID_EIG_RTOL`) count as rigid-body modes and are removed. With
+    ``count``, only the ``count`` lowest
     eigenvalues are computed. Returns ``(frequencies_hz ascending, n_rigid)``.
     """
     scale = float(np.max(np.abs(np.diag(K)) / np.maximum(np.abs(np.diag(M)), TINY)))

@@ -97,7 +97,8 @@ class PiezoPatch:
                 f"piezo patch: coupling k31^2 = d31^2 E_p / eps33 = {self.k31_squared:.4g} >= 1, "
                 f"so the blocked capacitance would be non-positive (eps33 = {self.eps33:.3g} F/m; "
                 f"vacuum permittivity is {EPSILON_0:.3g} F/m). The ELMO paper's 1.59e-12 F/m is "
-                f"such a value; 1.59e-8 F/m is the physical one (see the ELMO page of the documentation)")
+                f"such a value; 1.59e-8 F/m is the physical one "
+                f"(see the ELMO page of the documentation)")
 
     @property
     def end(self) -> float:

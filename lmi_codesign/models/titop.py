@@ -280,7 +280,8 @@ def _clamped_modes_cached(segment: BeamSegment, modes: int | None,
             Psi = Psi - Vn @ (Vn.T @ (M_qq @ Psi))
             G = Psi.T @ M_qq @ Psi
             s, U = np.linalg.eigh(0.5 * (G + G.T))
-            keep = s > STATIC_MODE_RTOL * max(float(np.max(s)), TINY) if s.size else np.zeros(0, bool)
+            keep = (s > STATIC_MODE_RTOL * max(float(np.max(s)), TINY) if s.size
+                    else np.zeros(0, bool))
             Psi = Psi @ U[:, keep] / np.sqrt(s[keep])
             basis = np.hstack([Vn, Psi])
             Kr = basis.T @ K_qq @ basis

@@ -159,7 +159,8 @@ POLISH_GAIN_TOL = 1e-15
 #: Largest singular value treated as repeated (no second derivative) when its squared gap to
 #: the next one is below this times ``sigma^2``: the peak search's derivatives.
 SIGMA_GAP = 1e-12
-#: The same test for the peak Hessians of ``synthesis._second_order`` (they divide by the gap twice).
+#: The same test for the peak Hessians of ``synthesis._second_order`` (they divide by the gap
+#: twice).
 HESSIAN_SIGMA_GAP = 1e-10
 #: Lowest frequency of the logarithmic grid on an interval that starts at DC, relative to its
 #: upper end.

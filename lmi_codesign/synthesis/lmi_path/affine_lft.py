@@ -142,7 +142,8 @@ class AffineChannel:
         return self.closed_loop(self.K(theta))
 
     def rescaled(self, state_scale: np.ndarray, z_scale: float = 1.0) -> "AffineChannel":
-        """The channel in coordinates ``x_s = diag(state_scale)^-1 x_current``, ``z -> z_scale z``."""
+        """The channel in coordinates ``x_s = diag(state_scale)^-1 x_current``,
+        ``z -> z_scale z``."""
         s = np.asarray(state_scale, dtype=float)
         return AffineChannel(self.name, self.At * s[None, :] / s[:, None], self.Bt / s[:, None],
                              self.Ct * s[None, :], self.B1t / s[:, None],
@@ -367,7 +368,8 @@ def riccati_certificate(A, B, C, D, gamma: float, *, rel_margin: float = RICCATI
     the Schur complement of the ``gamma``-scaled BRL equal to ``-eps I``, and returns
     ``P = X / gamma`` (the scaling between the ``gamma^2`` and ``gamma`` forms of the BRL).
     ``eps`` runs from ``1e4 * rel_margin * ||C'C||`` down by factors of 100 until the
-    floating-point check :func:`brl_passes` passes; ``None`` when no candidate passes (``gamma`` below or too close to the norm,
+    floating-point check :func:`brl_passes` passes; ``None`` when no candidate passes (``gamma``
+    below or too close to the norm,
     or an ill-conditioned Riccati).
     """
     n = A.shape[0]

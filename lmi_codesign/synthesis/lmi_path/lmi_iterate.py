@@ -1,4 +1,5 @@
-"""The iterate of the LMI path: its state, the step outcome, and its floating-point and exact checks.
+"""The iterate of the LMI path: its state, the step outcome, and its floating-point and exact
+checks.
 
 Shared by the step formulations (:mod:`.lmi_step`, :mod:`.reduced_step`) and the driver
 (:mod:`.convex_concave`). An iterate is ``(theta, P_j, gamma)``: parameters, one Lyapunov matrix

@@ -1,7 +1,8 @@
 """LMI-path steps searched on reduced channel models, certified on the full ones.
 
 The dense convexified step costs ``O(n^6)``: ~10 s at 40 closed-loop states with a conic solver,
-4.5 s with the interior-point method of :mod:`.small_lmi`. Here each step of the convex-overbounding iteration (:class:`.convex_concave.DenseStep`)
+4.5 s with the interior-point method of :mod:`.small_lmi`. Here each step of the
+convex-overbounding iteration (:class:`.convex_concave.DenseStep`)
 is taken on *reduced* channel models -- the plant part of every channel truncated to ``r``
 states by balanced truncation of its stable part (Moore, IEEE TAC 26(1), 1981; unstable modes
 are kept exactly) -- while the certificate of every iterate is computed on the *full* model:
@@ -165,7 +166,8 @@ class ReducedModelStep:
         self._reset(theta)
 
     def _reset(self, theta: np.ndarray) -> None:
-        """Restart the reduced iteration at ``theta`` (Riccati certificates of the reduced loops)."""
+        """Restart the reduced iteration at ``theta`` (Riccati certificates of the reduced
+        loops)."""
         gamma, Ps, _ = initial_certificates(self._red, theta, RICCATI_EPS_INIT)
         self._state = IterState(np.array(theta, float), Ps, gamma,
                                 initial_g(self._red, Ps, theta, self.tau), 0.0)

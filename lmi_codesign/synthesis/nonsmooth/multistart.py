@@ -60,7 +60,8 @@ class TuneOptions:
         Where the starts run (:func:`lmi_codesign.parallel.resolve_executor`) ["serial"].
     method_options : object or None
         The method's own frozen options object, for the methods that have one (the
-        ``"alternate"`` and ``"lmi"`` methods: :class:`lmi_codesign.synthesis.methods.MethodOptions`;
+        ``"alternate"`` and ``"lmi"`` methods:
+        :class:`lmi_codesign.synthesis.methods.MethodOptions`;
         None: that method's defaults). The ``"nonsmooth"`` method has none and refuses one.
     verbose : bool
         Progress lines for every LMI step, not only one per start and phase [False].

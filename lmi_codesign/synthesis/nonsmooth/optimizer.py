@@ -24,7 +24,8 @@ Two phases, from one start ``theta_0``:
 
 Stops: predicted decrease of the model below ``stationarity_tol`` (relative), relative decrease
 over ``window`` iterations below ``tol``, no descent after a metric reset, the budgets
-``max_iter`` and ``max_evals``, and the wall-clock safety stop ``time_limit`` (reported). A QP status other than OSQP's "solved"/"solved inaccurate" falls back to the
+``max_iter`` and ``max_evals``, and the wall-clock safety stop ``time_limit`` (reported). A QP
+status other than OSQP's "solved"/"solved inaccurate" falls back to the
 quasi-Newton direction of the top peak; a direction is only ever accepted through the line
 search on the exact objective.
 """

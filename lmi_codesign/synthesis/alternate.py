@@ -39,8 +39,7 @@ from ..errors import SolverError, StabilizationError, StructureError
 from ._threads import one_blas_thread
 from .lmi_path.affine_lft import AffineChannel, AffineLftProblem
 from .lmi_path.convex_concave import (ConvexConcaveOptions, LmiPathResult, convex_concave,
-                             prove_iterate,
-                             step_unknowns)
+                                      prove_iterate, step_unknowns)
 from .nonsmooth.optimizer import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
 from .tolerances import ALT_TOL, LINE_SEARCH_XATOL, MIN_TIME_LIMIT

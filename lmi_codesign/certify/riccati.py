@@ -43,6 +43,7 @@ coordinates exactly. Nothing here is a proof: candidates are verified by
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
@@ -153,7 +154,12 @@ class RiccatiCandidates:
         # A_K in scaled coordinates: T^{-1} A_K T = A_s + alpha I + B_s Rinv (T F)^T
         AK = self.A + alpha * np.eye(n) + self.B @ Rinv_mid @ (Fmid * self.t[:, None]).T
         try:
-            dXs = sla.solve_continuous_lyapunov(AK.T, -self.to_scaled(Rmid))
+            # near-marginal A_K (rigid-body modes): scipy perturbs the equation and warns; the
+            # refined candidate is only a proposal that the exact test then accepts or refuses
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message=".*eigenvalue pair whose sum",
+                                        category=RuntimeWarning)
+                dXs = sla.solve_continuous_lyapunov(AK.T, -self.to_scaled(Rmid))
         except (np.linalg.LinAlgError, ValueError):
             return None
         dXs = 0.5 * (dXs + dXs.T)

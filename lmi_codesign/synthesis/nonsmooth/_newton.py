@@ -127,10 +127,6 @@ def newton_descent(value: Callable[[np.ndarray], float],
         x = np.clip(x + t * d, lb, ub)
         f, bundle, _ = bundle_at(x)
         run.evaluations += 1
-        run.iterations += 1
-        run.history.append(f)
-        k = opts.window
-        if len(run.history) > k and (run.history[-k - 1] - f) <= tol * max(1.0, abs(f)):
-            run.status = "tolerance"
+        if run.stalled(f, opts.window, tol):
             break
     run.x, run.f = x, f

@@ -249,6 +249,17 @@ class _Run:
 
     max_evals: int | None = None
 
+    def stalled(self, f: float, window: int, tol: float) -> bool:
+        """Count one iteration ending at ``f``; True (status "tolerance") when the last
+        ``window`` iterations lowered the objective by at most ``tol * max(1, |f|)``."""
+        self.iterations += 1
+        self.history.append(f)
+        if len(self.history) > window and (self.history[-window - 1] - f) <= tol * max(
+                1.0, abs(f)):
+            self.status = "tolerance"
+            return True
+        return False
+
     def out_of_budget(self, max_iter: int, deadline: float | None) -> bool:
         """True (with the status set) once the iteration or evaluation budget or the safety
         deadline is reached."""
@@ -308,11 +319,7 @@ def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]]
         if updated:
             fresh = first = False
         x, f, bundle, g = xnew, fnew, bnew, gnew
-        run.iterations += 1
-        run.history.append(f)
-        k = opts.window
-        if len(run.history) > k and (run.history[-k - 1] - f) <= tol * max(1.0, abs(f)):
-            run.status = "tolerance"
+        if run.stalled(f, opts.window, tol):
             break
     run.x, run.f = x, f
     return run

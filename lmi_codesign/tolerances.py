@@ -29,6 +29,8 @@ __all__ = [
     "POLISH_XATOL",
     "POLISH_XRTOL",
     "REPORT_RTOL",
+    "NO_POLE_GRID_LO",
+    "NO_POLE_GRID_HI",
 ]
 
 #: Floor of a denominator or a scale (``max(x, TINY)``): keeps a ratio finite when the scale
@@ -80,3 +82,7 @@ POLISH_XRTOL = 1e-12
 #: Relative rounding allowed on a tool's reported gamma when it is compared with the certified
 #: interval (:func:`lmi_codesign.compare.compare`): the tools print 4-6 digits.
 REPORT_RTOL = 1e-4
+#: Frequency band (rad/s) of a grid or a search for a system with no nonzero pole to place it
+#: by (the grids otherwise span a decade around the poles' magnitudes).
+NO_POLE_GRID_LO = 1e-3
+NO_POLE_GRID_HI = 1e3

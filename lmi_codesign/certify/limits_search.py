@@ -19,10 +19,10 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ..tolerances import TINY
+from ..tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY
 from .limits_exact import merge_columns
 from .peaks import golden_section
-from .tolerances import GRID_FALLBACK_HI, GRID_FALLBACK_LO, ZERO_EIGENVALUE_RTOL
+from .tolerances import ZERO_EIGENVALUE_RTOL
 
 log = logging.getLogger(__name__)
 
@@ -258,7 +258,7 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     elif mags.size:
         lo, hi = float(mags.min()) / 20.0, float(mags.max()) * 20.0
     else:
-        lo, hi = GRID_FALLBACK_LO, GRID_FALLBACK_HI
+        lo, hi = NO_POLE_GRID_LO, NO_POLE_GRID_HI
     grid = np.geomspace(lo, hi, max(int(points), 2))
     extra = [x for x in extra if lo <= x <= hi]
     return np.unique(np.concatenate([grid, np.asarray(extra, dtype=float)]))

@@ -19,12 +19,12 @@ import scipy.optimize as sopt
 
 from ..norms import hinf_norm
 from ..systems import System
+from ..tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO
 from . import exact
 from . import robust_exact as rx
 from .bounds import CertifyOptions, certify_exact
 from .robust_result import RobustPiece
-from .tolerances import (GRID_FALLBACK_HI, GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR,
-                         GRID_LEVEL_SLACK, LEVEL_MARGIN, LEVEL_RTOL, PIECE_BUMPS,
+from .tolerances import (GRID_FREQUENCY_FLOOR, GRID_LEVEL_SLACK, LEVEL_MARGIN, LEVEL_RTOL, PIECE_BUMPS,
                          PIECE_CERTIFY_RTOL, POINT_BUMPS, POINT_LEVEL_RTOL_FLOOR, SCALING_FATOL,
                          SCALING_XATOL, SEARCH_NORM_RTOL)
 
@@ -60,8 +60,8 @@ def closed_float(parts) -> System:
 def frequencies(A: np.ndarray, count: int) -> np.ndarray:
     p = np.linalg.eigvals(A)
     mags = np.abs(p[np.abs(p) > 0])
-    lo = max(float(mags.min()) / 10.0 if mags.size else GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR)
-    hi = float(mags.max()) * 10.0 if mags.size else GRID_FALLBACK_HI
+    lo = max(float(mags.min()) / 10.0 if mags.size else NO_POLE_GRID_LO, GRID_FREQUENCY_FLOOR)
+    hi = float(mags.max()) * 10.0 if mags.size else NO_POLE_GRID_HI
     base = np.logspace(np.log10(lo), np.log10(hi), count)
     res = np.abs(p.imag[p.imag > 0])
     return np.unique(np.concatenate([base, res, np.abs(p)]))

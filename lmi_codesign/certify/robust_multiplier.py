@@ -45,11 +45,11 @@ from flint import arb, fmpq
 
 from ..lmi.solve import solve_detailed
 from ..systems import System
+from ..tolerances import IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI, NO_POLE_GRID_LO
 from . import exact
 from . import robust_exact as rx
 from .modal import ModalCandidates
-from .tolerances import (BALANCE_LIMIT, CROSSING_RTOL, CROSSING_SCALE_FLOOR, CUT_OFFSET,
-                         FACE_WEIGHT, GRID_FALLBACK_HI, GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR,
+from .tolerances import (BALANCE_LIMIT, CUT_OFFSET, FACE_WEIGHT, GRID_FREQUENCY_FLOOR,
                          GRID_MARGIN_REL, LEVEL2_FLOOR, MULTIPLIER_BOX, MULTIPLIER_BUMPS,
                          MULTIPLIER_CLARABEL, MULTIPLIER_X_MARGIN, PERFORMANCE_SCALE_FLOOR,
                          RICCATI_REGULARIZATIONS, SDP_MARGIN, SUPPLY_INFLATION)
@@ -292,7 +292,7 @@ def _crossings(A, B, Q, S, R) -> np.ndarray:
     Hm = np.block([[F, -B @ Ri @ B.T], [-(Q - S @ Ri @ S.T), -F.T]])
     lam = np.linalg.eigvals(Hm)
     scale = max(1.0, float(np.max(np.abs(lam))))
-    on = np.abs(lam.real) <= CROSSING_RTOL * np.maximum(np.abs(lam), CROSSING_SCALE_FLOOR * scale)
+    on = np.abs(lam.real) <= IMAG_AXIS_RTOL * np.maximum(np.abs(lam), IMAG_AXIS_FLOOR * scale)
     return np.unique(np.abs(lam[on].imag))
 
 
@@ -341,8 +341,8 @@ def _grid(A: np.ndarray, count: int, lo_hz: float | None = None) -> np.ndarray:
     """Log-spaced frequencies over the loop's poles plus points around each lightly damped mode."""
     lam = np.linalg.eigvals(A)
     mags = np.abs(lam[np.abs(lam) > 0])
-    lo = max(float(mags.min()) / 10.0 if mags.size else GRID_FALLBACK_LO, GRID_FREQUENCY_FLOOR)
-    hi = float(mags.max()) * 10.0 if mags.size else GRID_FALLBACK_HI
+    lo = max(float(mags.min()) / 10.0 if mags.size else NO_POLE_GRID_LO, GRID_FREQUENCY_FLOOR)
+    hi = float(mags.max()) * 10.0 if mags.size else NO_POLE_GRID_HI
     pts = [np.logspace(np.log10(lo), np.log10(hi), count), [0.0]]
     for z in lam[lam.imag > 0]:
         zeta = -z.real / abs(z)

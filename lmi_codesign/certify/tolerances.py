@@ -18,13 +18,12 @@ from __future__ import annotations
 __all__ = [
     "CERTIFY_RTOL", "NORM_RTOL", "NORM_RTOL_MAX", "TIGHTEN_LOWER_RATIO", "LMI_MARGINS",
     "LMI_INFLATIONS", "ZERO_GAIN_SCALE", "POLE_WINDOW_FLOOR", "RANK_RTOL",
-    "ZERO_EIGENVALUE_RTOL", "GRID_FALLBACK_LO", "GRID_FALLBACK_HI", "GRID_FREQUENCY_FLOOR",
+    "ZERO_EIGENVALUE_RTOL", "GRID_FREQUENCY_FLOOR",
     "SEARCH_NORM_RTOL", "PEAK_FREQUENCY_RTOL", "WIDTH_SLACK", "SPLIT_TOL_MULTIPLIER",
     "SPLIT_TOL_DSCALING", "SCALING_XATOL", "SCALING_FATOL", "LEVEL_MARGIN", "LEVEL_RTOL",
     "GRID_LEVEL_SLACK", "POINT_LEVEL_RTOL_FLOOR", "PIECE_CERTIFY_RTOL", "POINT_BUMPS",
     "PIECE_BUMPS", "MAX_PARAMETER_RTOL", "MULTIPLIER_CLARABEL", "MULTIPLIER_X_MARGIN",
-    "MULTIPLIER_BOX", "FACE_WEIGHT", "SDP_MARGIN", "GRID_MARGIN_REL", "CROSSING_RTOL",
-    "CROSSING_SCALE_FLOOR", "CUT_OFFSET", "PERFORMANCE_SCALE_FLOOR", "LEVEL2_FLOOR",
+    "MULTIPLIER_BOX", "FACE_WEIGHT", "SDP_MARGIN", "GRID_MARGIN_REL", "CUT_OFFSET", "PERFORMANCE_SCALE_FLOOR", "LEVEL2_FLOOR",
     "SUPPLY_INFLATION", "MULTIPLIER_BUMPS", "RICCATI_REGULARIZATIONS", "BALANCE_LIMIT",
 ]
 
@@ -63,10 +62,6 @@ ZERO_EIGENVALUE_RTOL = 1e-9
 
 # -- frequency grids (limits_search, robust_dscale, robust_multiplier) -----------------------
 
-#: Lower end (rad/s) of a frequency grid for a system with no nonzero pole.
-GRID_FALLBACK_LO = 1e-3
-#: Upper end (rad/s) of a frequency grid for a system with no nonzero pole.
-GRID_FALLBACK_HI = 1e3
 #: Lowest frequency (rad/s) of the robust certifier's grids (a pole at the origin must not
 #: stretch the logarithmic grid without limit).
 GRID_FREQUENCY_FLOOR = 1e-6
@@ -127,10 +122,6 @@ FACE_WEIGHT = 1e-6
 SDP_MARGIN = 1e-9
 #: Relative margin ``rel`` of the performance terms of the grid SDP.
 GRID_MARGIN_REL = 1e-3
-#: A Hamiltonian eigenvalue with ``|Re| <= CROSSING_RTOL |lambda|`` is on the imaginary axis.
-CROSSING_RTOL = 1e-7
-#: Floor of that comparison, relative to the largest eigenvalue (near-zero eigenvalues).
-CROSSING_SCALE_FLOOR = 1e-3
 #: Relative offsets of the cut points added on both sides of a crossing frequency.
 CUT_OFFSET = 1e-3
 #: Floor of the performance channel's gain before its power-of-two normalization.

@@ -37,7 +37,8 @@ import numpy as np
 
 from ..jsonvalues import json_number
 from .evaluate import channel_values, score
-from .tolerances import DUPLICATE_RTOL, MIN_TIME_LIMIT
+from ..synthesis.tolerances import MIN_TIME_LIMIT
+from .tolerances import DUPLICATE_RTOL
 
 __all__ = ["SearchSpec", "StartOutcome", "search_job", "polish_job", "start_points",
            "perturbed_start", "distinct"]

@@ -19,7 +19,6 @@ __all__ = [
     "SCALE_STEP_RTOL",
     "COMPLEX_EIG_RTOL",
     "PROJECTOR_ATOL",
-    "MIN_TIME_LIMIT",
     "DUPLICATE_RTOL",
     "MASS_ATOL",
     "POSITION_OUTPUT_RTOL",
@@ -62,8 +61,6 @@ COMPLEX_EIG_RTOL = 1e-12
 #: too ill-conditioned for a truncation).
 PROJECTOR_ATOL = 1e-6
 
-#: Smallest time limit [s] handed to a local search (a run out of time still takes one step).
-MIN_TIME_LIMIT = 1e-3
 
 #: Two search candidates are the same point when their parameters agree to this (relative).
 DUPLICATE_RTOL = 1e-9

@@ -48,10 +48,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
 
-from ..norms import D_MARGIN
-from ..tolerances import TINY
-from .tolerances import (CROSSING_RTOL, CROSSING_SCALE_SHARE, GRID_RANGE_NO_POLES, HINF_RTOL,
-                         LOCAL_GRID_FLOOR, POLISH_GAIN_TOL, POLISH_XTOL, SIGMA_GAP)
+from ..tolerances import (D_MARGIN, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI,
+                          NO_POLE_GRID_LO, TINY)
+from .tolerances import (HINF_RTOL, LOCAL_GRID_FLOOR, POLISH_GAIN_TOL, POLISH_XTOL, SIGMA_GAP)
 
 __all__ = ["FastNorm", "hinf_fast", "ResponseEvaluator", "make_evaluator", "sigma_derivatives",
            "COND_MAX"]
@@ -291,7 +290,10 @@ class ResponseEvaluator:
             return []
         mag = np.abs(self.lam)
         pos = mag[mag > 0]
-        lo, hi = (0.1 * pos.min(), 10.0 * pos.max()) if pos.size else GRID_RANGE_NO_POLES
+        if pos.size:
+            lo, hi = 0.1 * pos.min(), 10.0 * pos.max()
+        else:
+            lo, hi = NO_POLE_GRID_LO, NO_POLE_GRID_HI
         ws = np.unique(np.concatenate([[0.0], np.geomspace(lo, hi, points),
                                        _start_frequencies(self.lam)]))
         s = self.smax(ws)
@@ -304,7 +306,7 @@ class ResponseEvaluator:
         return out
 
     # ---------------------------------------------------------------- Hamiltonian
-    def crossings(self, gamma: float, rel: float = CROSSING_RTOL) -> np.ndarray:
+    def crossings(self, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray:
         """Frequencies ``w >= 0`` where a singular value of ``G(j w)`` crosses ``gamma``
         (imaginary eigenvalues of the Hamiltonian, ``gamma > sigma_max(D)``), accepted
         generously: a false candidate costs one evaluation, a missed one an underestimate
@@ -335,7 +337,7 @@ class ResponseEvaluator:
         scale = max(1.0, float(aev.max()))
         hnorm = max(scale, float(np.abs(H).max()))
         rounding = 100.0 * np.sqrt(np.finfo(float).eps * hnorm * np.maximum(aev, TINY))
-        mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(aev, CROSSING_SCALE_SHARE * scale),
+        mask = np.abs(ev.real) <= np.maximum(rel * np.maximum(aev, IMAG_AXIS_FLOOR * scale),
                                              rounding)
         w = np.abs(ev[mask].imag)
         return np.unique(np.round(w, 14)) if w.size else w

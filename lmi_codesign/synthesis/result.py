@@ -25,11 +25,11 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..certify.tolerances import CERTIFY_RTOL
 from ..errors import CertificationError, DimensionError, InputFormatError
 from ..io import controller_to_dict, write_controller
 from ..systems import System
 from .problem import TuningProblem
-from .tolerances import CERTIFY_RTOL
 
 __all__ = ["ChannelResult", "SynthesisResult", "make_result", "RESULT_FORMAT"]
 

@@ -28,14 +28,14 @@ __all__ = [
     "SIMPLEX_REG", "SIMPLEX_TOL", "BOX_SLACK",
     # peaks, the optimizer's norm (._hinf) and the peak derivatives (.problem, ._second_order)
     "HINF_RTOL", "POLISH_XTOL", "POLISH_GAIN_TOL", "SIGMA_GAP", "HESSIAN_SIGMA_GAP",
-    "LOCAL_GRID_FLOOR", "GRID_RANGE_NO_POLES", "CROSSING_RTOL", "CROSSING_SCALE_SHARE",
+    "LOCAL_GRID_FLOOR",
     "SAME_FREQ_RTOL", "SAME_FREQ_ATOL", "HESSIAN_REL_STEP", "HESSIAN_FREQ_STEP",
     "CONJUGATE_TOL", "DEFECTIVE_TOL",
     # the full-order bound (.fullorder)
     "FULL_RTOL", "FULL_AGREE_RTOL", "FULL_MARGIN", "FEEDTHROUGH_ROUND_DOWN", "REGULARITY_TOL",
     "PSD_CHECK_TOL",
     # alternation (.alternate, .methods) and results (.result, .multistart)
-    "ALT_TOL", "LINE_SEARCH_XATOL", "MIN_TIME_LIMIT", "CERTIFY_RTOL",
+    "ALT_TOL", "LINE_SEARCH_XATOL", "MIN_TIME_LIMIT",
 ]
 
 # ====================================================================== interior point (.small_lmi)
@@ -165,14 +165,6 @@ HESSIAN_SIGMA_GAP = 1e-10
 #: Lowest frequency of the logarithmic grid on an interval that starts at DC, relative to its
 #: upper end.
 LOCAL_GRID_FLOOR = 1e-5
-#: Frequency range of the peak grid of a system without nonzero poles.
-GRID_RANGE_NO_POLES = (1e-3, 1e3)
-#: Hamiltonian eigenvalues with real part below this times their modulus are crossings
-#: (accepted generously: a false candidate costs one evaluation).
-CROSSING_RTOL = 1e-7
-#: Eigenvalues smaller than this fraction of the spectrum's scale are judged against the scale
-#: in the crossing test.
-CROSSING_SCALE_SHARE = 1e-3
 #: Two peak frequencies within this relative distance are the same peak.
 SAME_FREQ_RTOL = 1e-5
 #: Absolute part of that distance (two peaks near DC).
@@ -208,5 +200,3 @@ ALT_TOL = 1e-4
 LINE_SEARCH_XATOL = 1e-9
 #: Smallest time limit (seconds) handed to a phase when the safety stop is near.
 MIN_TIME_LIMIT = 1e-3
-#: Default tightness goal of the certification of a tuning result.
-CERTIFY_RTOL = 1e-6

@@ -23,7 +23,7 @@ from .._threads import one_blas_thread
 from .optimizer import NonsmoothOptions, minimize
 from ..problem import TuningProblem
 from ..result import SynthesisResult, make_result
-from ..tolerances import CERTIFY_RTOL
+from ...certify.tolerances import CERTIFY_RTOL
 
 __all__ = ["TuneOptions", "StartResult", "start_point", "run_start", "run_starts", "tune"]
 

@@ -285,21 +285,13 @@ def _lmis(data, R, S, gamma, N12, N21):
     nz, nw = C1.shape[0], B1.shape[1]
     W1 = sla.block_diag(N12, np.eye(nw))
     W2 = sla.block_diag(N21, np.eye(nz))
-    I_z, I_w = np.eye(nz), np.eye(nw)
-    if isinstance(R, np.ndarray):
-        M1 = np.block([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -gamma * I_z, D11],
-                       [B1.T, D11.T, -gamma * I_w]])
-        M2 = np.block([[A.T @ S + S @ A, S @ B1, C1.T], [B1.T @ S, -gamma * I_w, D11.T],
-                       [C1, D11, -gamma * I_z]])
-        n = A.shape[0]
-        M3 = np.block([[R, np.eye(n)], [np.eye(n), S]])
-    else:
-        M1 = cp.bmat([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -gamma * I_z, D11],
-                      [B1.T, D11.T, -gamma * I_w]])
-        M2 = cp.bmat([[A.T @ S + S @ A, S @ B1, C1.T], [B1.T @ S, -gamma * I_w, D11.T],
-                      [C1, D11, -gamma * I_z]])
-        n = A.shape[0]
-        M3 = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
+    I_z, I_w, I_n = np.eye(nz), np.eye(nw), np.eye(A.shape[0])
+    block = np.block if isinstance(R, np.ndarray) else cp.bmat   # numbers, or cvxpy variables
+    M1 = block([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -gamma * I_z, D11],
+                [B1.T, D11.T, -gamma * I_w]])
+    M2 = block([[A.T @ S + S @ A, S @ B1, C1.T], [B1.T @ S, -gamma * I_w, D11.T],
+                [C1, D11, -gamma * I_z]])
+    M3 = block([[R, I_n], [I_n, S]])
     return W1.T @ M1 @ W1, W2.T @ M2 @ W2, M3
 
 

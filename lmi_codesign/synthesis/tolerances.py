@@ -28,13 +28,12 @@ __all__ = [
     "SIMPLEX_REG", "SIMPLEX_TOL", "BOX_SLACK",
     # peaks, the optimizer's norm (._hinf) and the peak derivatives (.problem, ._second_order)
     "HINF_RTOL", "POLISH_XTOL", "POLISH_GAIN_TOL", "SIGMA_GAP", "HESSIAN_SIGMA_GAP",
-    "LOCAL_GRID_FLOOR",
-    "SAME_FREQ_RTOL", "SAME_FREQ_ATOL", "HESSIAN_REL_STEP", "HESSIAN_FREQ_STEP",
-    "CONJUGATE_TOL", "DEFECTIVE_TOL",
+    "LOCAL_GRID_FLOOR", "SAME_FREQ_RTOL", "SAME_FREQ_ATOL", "HESSIAN_REL_STEP",
+    "HESSIAN_FREQ_STEP", "CONJUGATE_TOL", "DEFECTIVE_TOL",
     # the full-order bound (.fullorder)
     "FULL_RTOL", "FULL_AGREE_RTOL", "FULL_MARGIN", "FEEDTHROUGH_ROUND_DOWN", "REGULARITY_TOL",
     "PSD_CHECK_TOL",
-    # alternation (.alternate, .methods) and results (.result, .multistart)
+    # alternation (.alternate, .methods); the certification goal is certify's CERTIFY_RTOL
     "ALT_TOL", "LINE_SEARCH_XATOL", "MIN_TIME_LIMIT",
 ]
 

@@ -43,6 +43,7 @@ __all__ = [
     "series",
     "feedback",
     "append",
+    "stacked_matrices",
     "static_gain",
     "default_names",
 ]
@@ -333,36 +334,38 @@ def static_gain(K, inputs: Sequence[str] | None = None, outputs: Sequence[str] |
 
 
 # ====================================================================== interconnection
+def stacked_matrices(systems: Sequence[System]
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The systems' ``(A, B, C, D)`` stacked block-diagonally, in their order (no names)."""
+    N = sum(s.n_states for s in systems)
+    m = sum(s.n_inputs for s in systems)
+    p = sum(s.n_outputs for s in systems)
+    A = np.zeros((N, N))
+    B = np.zeros((N, m))
+    C = np.zeros((p, N))
+    D = np.zeros((p, m))
+    r = ci = co = 0
+    for s in systems:
+        ns, ms, ps = s.n_states, s.n_inputs, s.n_outputs
+        A[r:r + ns, r:r + ns] = s.A
+        B[r:r + ns, ci:ci + ms] = s.B
+        C[co:co + ps, r:r + ns] = s.C
+        D[co:co + ps, ci:ci + ms] = s.D
+        r, ci, co = r + ns, ci + ms, co + ps
+    return A, B, C, D
+
+
 def append(*systems: System, name: str = "") -> System:
     """Block-diagonal stack of systems (inputs, outputs and states concatenated, names kept)."""
-    As, Bs, Cs, Ds = [], [], [], []
     ins: list[str] = []
     outs: list[str] = []
     sts: list[str] = []
     for k, s in enumerate(systems):
-        As.append(s.A)
-        Bs.append(s.B)
-        Cs.append(s.C)
-        Ds.append(s.D)
         ins += s.inputs
         outs += s.outputs
         prefix = f"{s.name}." if s.name else f"sys{k}."
         sts += [st if st.startswith(prefix) else prefix + st for st in s.states]
-    def bd(blocks, rows, cols):
-        if not blocks:
-            return np.zeros((0, 0))
-        full = np.zeros((sum(rows), sum(cols)))
-        r = c = 0
-        for b, nr, nc in zip(blocks, rows, cols):
-            full[r:r + nr, c:c + nc] = b
-            r += nr
-            c += nc
-        return full
-
-    n = [s.n_states for s in systems]
-    m = [s.n_inputs for s in systems]
-    p = [s.n_outputs for s in systems]
-    return System(bd(As, n, n), bd(Bs, n, m), bd(Cs, p, n), bd(Ds, p, m), ins, outs, sts, name)
+    return System(*stacked_matrices(systems), ins, outs, sts, name)
 
 
 def connect(sys: System, block: System, *, keep_outputs: Sequence[str] | None = None,

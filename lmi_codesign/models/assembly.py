@@ -28,7 +28,7 @@ from typing import Mapping, Sequence, Union
 import numpy as np
 
 from ..errors import ChannelError, ModelError
-from ..systems import System
+from ..systems import System, stacked_matrices
 from ..tolerances import WELL_POSED_COND
 from .fe import planar_rotation
 from .ports import DOWNSTREAM, UPSTREAM, Port, Substructure
@@ -262,7 +262,7 @@ class Assembly:
         systems, in_names, out_names = self._block_systems()
         ii = {n: k for k, n in enumerate(in_names)}
         oi = {n: k for k, n in enumerate(out_names)}
-        A, B, C, D = _block_diagonal(systems)
+        A, B, C, D = stacked_matrices(systems)
         states = [st for s in systems for st in s.states]
         H, driven = self._loop_gains(ii, oi)
         if inputs is None:
@@ -362,28 +362,6 @@ class Assembly:
         Ccl = S @ (C + D @ XHC)
         Dcl = S @ (D @ XG)
         return Acl, Bcl, Ccl, Dcl
-
-
-def _block_diagonal(systems: Sequence[System]
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The blocks' ``(A, B, C, D)`` stacked block-diagonally, in the blocks' order."""
-    n_st = [s.n_states for s in systems]
-    N = sum(n_st)
-    m = sum(s.n_inputs for s in systems)
-    p = sum(s.n_outputs for s in systems)
-    A = np.zeros((N, N))
-    B = np.zeros((N, m))
-    C = np.zeros((p, N))
-    D = np.zeros((p, m))
-    r = ci = co = 0
-    for s in systems:
-        ns, ms, ps = s.n_states, s.n_inputs, s.n_outputs
-        A[r:r + ns, r:r + ns] = s.A
-        B[r:r + ns, ci:ci + ms] = s.B
-        C[co:co + ps, r:r + ns] = s.C
-        D[co:co + ps, ci:ci + ms] = s.D
-        r, ci, co = r + ns, ci + ms, co + ps
-    return A, B, C, D
 
 
 def _equilibrate(M: np.ndarray, sweeps: int = 20) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

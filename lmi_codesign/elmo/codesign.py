@@ -105,8 +105,9 @@ def design_strategy(strategy: str, model, *, options: ElmoDesignOptions | None =
     warms = _warm_list(warm)
     t0 = time.monotonic()
     full = strategy_config(strategy, model, opts)
+    searches = [full if hz is None else full.reduced(hz) for hz in co.reduced_hz]
     starts = _starts(strategy, full, warms, co)
-    outcomes = _run_searches(strategy, full, starts, co, solver, say)
+    outcomes = _run_searches(strategy, full, searches, starts, co, solver, say)
     candidates = [c for o in outcomes for c in o.candidates]
     rows = [o.row for o in outcomes]
     ranked = distinct(candidates)
@@ -143,12 +144,12 @@ def _starts(strategy: str, full, warms: Sequence, co: CodesignOptions
     return starts
 
 
-def _run_searches(strategy: str, full, starts: Sequence[tuple[str, np.ndarray]],
+def _run_searches(strategy: str, full, searches: Sequence, starts: Sequence[tuple[str, np.ndarray]],
                   co: CodesignOptions, solver, say: Callable[[str], None]) -> list:
-    """Every start on every search model (one job each), reported as they finish."""
+    """Every start on every search model (``searches``, one per ``co.reduced_hz``; one job
+    each), reported as they finish."""
     from ..parallel import run_jobs
 
-    searches = [full if hz is None else full.reduced(hz) for hz in co.reduced_hz]
     spec = SearchSpec(co.max_iter, co.rounds, co.round_tol, co.safety_time, co.stability_margin)
     jobs = []
     for hz, sc in zip(co.reduced_hz, searches):

@@ -432,7 +432,7 @@ def _cutting_planes(wk: _Work, aug, k: int, poles, order: int, grid: int, max_cu
     Returns ``(X, Y, g2, q, cuts, frequencies)`` once no crossing is left, or the failed
     :class:`MultiplierCandidate`.
     """
-    A_a, B_a, C_o, q, p = aug
+    A_a, B_a, C_o, _, p = aug
     wk_s, omegas, m = wk.wk_s, wk.omegas, wk.m
     sys_s = System(*wk_s)
     cuts = 0
@@ -497,7 +497,8 @@ def _prove(M, k: int, lo: float, hi: float, poles, order: int, wk: _Work, aug, f
             reason = "the inequality fails at infinite frequency"
             continue
         qs = max(1.0, float(np.max(np.abs(Q))))
-        for eps in tuple(reg * qs for reg in RICCATI_REGULARIZATIONS):
+        for reg in RICCATI_REGULARIZATIONS:
+            eps = reg * qs
             Pw = _riccati(A_a, B_a, Q, S, R, eps)
             if Pw is None:
                 reason = "no stabilizing Riccati solution"

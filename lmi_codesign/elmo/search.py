@@ -11,10 +11,9 @@ reaches it reports ``"safety stop (time)"`` in its status, because its result th
 the machine's speed.
 
 Why the local runs are *restarted* (:func:`search_job`): the nonsmooth optimizer
-(:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`) builds a
-quasi-Newton / modified-Newton
-metric along its path; on these stiff, lightly damped loops the metric can become poor and the
-run stops ("iteration cap", "no descent") far from a local minimum. A fresh run from the end
+(:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`) builds a quasi-Newton /
+modified-Newton metric along its path; on these stiff, lightly damped loops the metric can
+become poor and the run stops ("iteration cap", "no descent") far from a local minimum. A fresh run from the end
 point starts with a new metric; rounds continue while they decrease gamma_perf by more than a
 relative ``round_tol`` (iterated local search; a restart never accepts an increase, since every
 step of the optimizer is a descent step).

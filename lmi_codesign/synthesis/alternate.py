@@ -244,16 +244,18 @@ def lmi_problem(problem: TuningProblem, theta: Sequence[float]
 def _lmi_phase(problem: TuningProblem, theta: np.ndarray, opts: ConvexConcaveOptions,
                progress, round_: int, target: float | None, verbose: bool,
                max_unknowns: int | None = None
-               ) -> tuple[np.ndarray, float, LmiPathResult | None, str, AffineLftProblem, int]:
+               ) -> tuple[np.ndarray, float, LmiPathResult | None, str, AffineLftProblem, int,
+                          list[int]]:
     """One LMI phase from ``theta``: the accepted iterate with the lowest norm (its own ``P``
     and level are those of :func:`prove_iterate`), its objective, the path, its stop reason,
-    the LMI data and the index of the iterate kept."""
+    the LMI data, the index of the iterate kept and the parameters held fixed."""
     aff, fixed = lmi_problem(problem, theta)
     if max_unknowns is not None:
         m = step_unknowns(aff, opts)
         if m > max_unknowns:
             return (theta, problem.objective(theta), None,
-                    f"skipped: the step LMI has {m} unknowns (limit {max_unknowns})", aff, 0)
+                    f"skipped: the step LMI has {m} unknowns (limit {max_unknowns})", aff, 0,
+                    fixed)
 
     def cb(d: dict) -> None:
         if progress and verbose:
@@ -264,12 +266,12 @@ def _lmi_phase(problem: TuningProblem, theta: np.ndarray, opts: ConvexConcaveOpt
         res = convex_concave(aff, theta, opts, callback=cb, target=target)
     except (SolverError, StabilizationError) as exc:
         log.info("LMI phase not run: %s", exc)
-        return theta, problem.objective(theta), None, f"not run: {exc}", aff, 0
+        return theta, problem.objective(theta), None, f"not run: {exc}", aff, 0, fixed
     acc = [it for it in res.iterates if it.accepted]
     best = min(acc, key=lambda it: (it.norm if math.isfinite(it.norm) else math.inf,
                                     -it.iteration))
     th = np.asarray(best.theta, float)
-    return th, problem.objective(th), res, res.stopped, aff, best.iteration
+    return th, problem.objective(th), res, res.stopped, aff, best.iteration, fixed
 
 
 def _line_search(problem: TuningProblem, theta: np.ndarray, idx: Sequence[int], evals: int
@@ -319,6 +321,7 @@ class _Alternation:
         self.status = "converged"
         self.handovers: list[Handover] = []
         self.counts = {"lmi": 0, "nonsmooth": 0, "stabilization": 0, "line_search": 0}
+        self.fixed: list[int] = []
         self.fixed_names: tuple[str, ...] = ()
         self.lmi_gamma: float | None = None
         self.lmi_proven: bool | None = None
@@ -366,7 +369,7 @@ class _Alternation:
             self.theta = th
         self.gamma = problem.objective(self.theta)
 
-    def lmi_phase(self, rnd: int) -> bool | None:
+    def run_lmi_phase(self, rnd: int) -> bool | None:
         """The LMI phase of round ``rnd``: whether it moved the point; None when the LMI path
         does not apply to the problem (``status`` says why)."""
         problem, opts = self.problem, self.opts
@@ -378,9 +381,9 @@ class _Alternation:
         c1 = time.process_time()
         target = self.gamma if (opts.mode == "alternate" or rnd > 1) else None
         try:
-            th, g, res, st, aff, kept = _lmi_phase(problem, self.theta, lopts, self.progress,
-                                                   rnd, target, opts.verbose,
-                                                   opts.max_lmi_unknowns)
+            th, g, res, st, aff, kept, self.fixed = _lmi_phase(
+                problem, self.theta, lopts, self.progress, rnd, target, opts.verbose,
+                opts.max_lmi_unknowns)
         except StructureError as exc:
             _say(self.progress, f"  lmi       round {rnd}: not applicable ({exc})")
             self.status = f"lmi not applicable: {exc}"
@@ -404,9 +407,10 @@ class _Alternation:
         return moved
 
     def parameter_search(self, rnd: int) -> bool:
-        """The line search on the parameters held in the LMI phase: whether it moved them."""
+        """The line search on the parameters held in the LMI phase (``self.fixed``, set by
+        :meth:`run_lmi_phase`): whether it moved them."""
         problem, opts = self.problem, self.opts
-        _, fixed = lmi_problem(problem, self.theta)
+        fixed = self.fixed
         self.fixed_names = tuple(problem.parameter_names[i] for i in fixed)
         if not (fixed and opts.parameter_search):
             return False
@@ -436,7 +440,7 @@ class _Alternation:
                 self.safety.append(f"before round {rnd}")
                 return
             g_start = self.gamma
-            moved = self.lmi_phase(rnd)
+            moved = self.run_lmi_phase(rnd)
             if moved is None:
                 return
             moved = self.parameter_search(rnd) or moved

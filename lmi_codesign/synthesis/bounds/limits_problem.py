@@ -4,8 +4,7 @@ The joint bound ``max_j ||T_j|| >= ...`` needs channels that share one loop (sam
 and ``P22``). A tuning problem's channel plants are all built from one design plant
 (:func:`lmi_codesign.requirements.channels.channel_plant`: the design states first, then the
 channel's input- and output-weight states), so :func:`combined_plant` stacks them on *one* copy
-of the
-design states: ``w`` and ``z`` are the concatenation of the channels' disturbances and
+of the design states: ``w`` and ``z`` are the concatenation of the channels' disturbances and
 performance outputs and channel ``j`` is the ``(z_j, w_j)`` block of ``F_l(P, K)``.
 
 The stacking is checked exactly on the float data, not by comparing transfers at a few

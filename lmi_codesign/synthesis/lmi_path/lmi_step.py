@@ -26,7 +26,7 @@ import numpy as np
 import cvxpy as cp
 
 from ._status import solve_problem
-from .affine_lft import AffineLftProblem, Whitened, brl_matrix, g_ratio, step_margin, whiten
+from .affine_lft import AffineLftProblem, brl_matrix, g_ratio, step_margin, whiten
 from .lmi_iterate import IterState, StepOutcome
 from .small_lmi import LmiBlock, solve_small_lmi
 from ..tolerances import BOUND_INSET, HKM_STEP_GAP_TOL, LMI_MARGIN, WHITEN_TAU

@@ -9,6 +9,8 @@ the verifiers themselves.
 
 from __future__ import annotations
 
+import hashlib
+import json
 from typing import Any, Mapping
 
 import numpy as np
@@ -17,7 +19,7 @@ from . import exact
 from . import format as fmt
 
 __all__ = ["Rejected", "check_format", "check_digest", "get_field", "plant_data",
-           "controller_data", "widened", "PLANT_KEYS", "PLANT_MEMBERS"]
+           "controller_data", "widened", "plant_digest", "PLANT_KEYS", "PLANT_MEMBERS"]
 
 #: The matrices of a plant member, and all its members.
 PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
@@ -72,6 +74,25 @@ def plant_data(doc: dict, where: str = "plant") -> dict[str, Any] | None:
     if "name" in p:
         fmt.decode_label(p["name"], f"{where}.name")
     return out
+
+
+def plant_digest(plant: Mapping[str, Any]) -> str:
+    """The plant's identity: SHA-256 (hex) of its exact data.
+
+    ``plant`` holds the nine blocks ``A .. D22`` (anything ``numpy.asarray`` reads as a float
+    matrix) and the signal names ``w, u, z, y``; its ``name`` is not part of the identity. The
+    digest is taken over the canonical JSON of the blocks' exact (hexadecimal) encodings and
+    the names, so two plants have the same identity exactly when every entry is the same
+    double and every signal has the same name in the same place. A certificate states the
+    identity of the plant it is about, and ``lmi-codesign verify CERT --plant FILE`` compares
+    it with the identity of the user's own plant file.
+    """
+    body: dict[str, Any] = {k: fmt.encode_matrix(np.asarray(plant[k], dtype=float))
+                            for k in PLANT_KEYS}
+    body.update({k: [str(x) for x in plant[k]] for k in ("w", "u", "z", "y")})
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
 def controller_data(doc: dict) -> dict[str, Any] | None:

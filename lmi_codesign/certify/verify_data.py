@@ -9,8 +9,6 @@ the verifiers themselves.
 
 from __future__ import annotations
 
-import hashlib
-import json
 from typing import Any, Mapping
 
 import numpy as np
@@ -90,9 +88,7 @@ def plant_digest(plant: Mapping[str, Any]) -> str:
     body: dict[str, Any] = {k: fmt.encode_matrix(np.asarray(plant[k], dtype=float))
                             for k in PLANT_KEYS}
     body.update({k: [str(x) for x in plant[k]] for k in ("w", "u", "z", "y")})
-    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
-                      allow_nan=False)
-    return hashlib.sha256(text.encode("ascii")).hexdigest()
+    return fmt.compute_digest(body)
 
 
 def controller_data(doc: dict) -> dict[str, Any] | None:

@@ -2,7 +2,7 @@
 
 Run: ``python examples/elmo_model.py [--plot out.png] [--export elmo.json]``.
 
-1. Builds the default model (N = 3, tabulated EI, 60 kg) and prints its summary.
+1. Builds the default model (N = 3, calibrated EI, 60 kg) and prints its summary.
 2. Prints the figures of N = 1..5 for both variants (first flexible frequencies, inertia at G,
    state count, hub-channel anti-resonance).
 3. Builds the plants of the paper's strategies I-IV and shows their channels.
@@ -68,7 +68,7 @@ def main() -> None:
         acc = model.acceleration_system()
         w = 2 * np.pi * np.logspace(-2, 1.5, 800)
         fig, ax = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-        for variant, m in (("tabulated", model), ("calibrated", build_elmo(variant="calibrated"))):
+        for variant, m in (("calibrated", model), ("tabulated", build_elmo(variant="tabulated"))):
             g = m.acceleration_system().subsystem(["T_hub"], ["theta_ddot"]).freqresp(w)[:, 0, 0]
             ax[0].loglog(w / (2 * np.pi), np.abs(g), label=variant)
         q = acc.subsystem(["v1"], ["gc1"]).freqresp(w)[:, 0, 0]

@@ -38,7 +38,7 @@ def _loops():
 
 LOOPS = _loops()
 REDUCED = ["m2_cl05", "m2_cl06"]       # 45 states (2 FE modes per segment)
-FULL = ["m4_cl05", "m4_cl09"]          # 57 states (default tabulated model)
+FULL = ["m4_cl05", "m4_cl09"]          # 57 states (tabulated model, 4 FE modes per segment)
 
 
 def _rigorous_gain(cl: System, w: float) -> float:

@@ -25,12 +25,14 @@ from lmi_codesign.models.elmo_summary import summarize
 from lmi_codesign.models.piezo import PiezoPatch
 
 Ls, ms, RHO = 4.06, 2.737, 2.737 / 4.06
-BARE = dict(patch_stiffness=False, patch_mass=False)
+# the check values below are those of the tabulated mast EI (the model's default is calibrated)
+TAB = "tabulated"
+BARE = dict(patch_stiffness=False, patch_mass=False, variant=TAB)
 
 
 @pytest.fixture(scope="module")
 def tab():
-    return build_elmo()
+    return build_elmo(variant=TAB)
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +67,7 @@ def test_rigid_mass_matrix_matches_titop_check_matrix(bare):
 
 @pytest.mark.parametrize("n,mt", [(1, 70.0), (3, 65.0), (5, 60.0)])
 def test_rigid_mass_matrix_with_patches_is_analytic_and_equals_inverse_dc_dynamics(n, mt):
-    model = build_elmo(segments=n, payload_mass=mt)
+    model = build_elmo(segments=n, payload_mass=mt, variant=TAB)
     M = model.rigid_mass_matrix()
     np.testing.assert_allclose(M, analytic_mass_matrix(n, mt, patches=True), rtol=RTOL_DC,
                                atol=1e-6)
@@ -100,7 +102,7 @@ def test_truncation_with_static_augmentation_keeps_first_frequency(variant):
 
 
 def test_calibration_solves_for_the_paper_first_mode():
-    cal = build_elmo(variant="calibrated", **BARE)
+    cal = build_elmo(**{**BARE, "variant": "calibrated"})
     assert cal.flexible_frequencies()[0] == pytest.approx(0.62, rel=1e-6)
     assert cal.ei_factor == pytest.approx(2.03, abs=0.005)                # docs/elmo.rst
     acc = cal.acceleration_system().subsystem(["T_hub"], ["theta_ddot"])
@@ -120,7 +122,7 @@ def test_tip_misalignment_compliance_bare_mast_is_l3_over_3ei():
 
 
 def test_tip_misalignment_compliance_with_patch_zones_is_analytic():
-    model = build_elmo(hub="clamped", modes=2)
+    model = build_elmo(hub="clamped", modes=2, variant=TAB)
     Lm, EI = 3 * Ls, mast_section().EI
     p = PiezoPatch(0.0)
     dEI = p.section_increment()[1]
@@ -146,7 +148,7 @@ def test_piezo_static_authority_matches_check_values_and_beam_theory(tab):
 
 
 def test_assembled_v_to_q_is_collocated():
-    acc = build_elmo(damping=0.0).acceleration_system()
+    acc = build_elmo(damping=0.0, variant=TAB).acceleration_system()
     for k in (1, 3):
         sub = acc.subsystem([f"v{k}"], [f"Q{k}"])
         p = np.sort(np.abs(sub.poles().imag))[::2]
@@ -255,7 +257,7 @@ def test_cli_json_and_export(tmp_path, capsys):
     assert main(["model", "elmo", "--export", str(out), "--strategy", "III"]) == 0
     capsys.readouterr()
     p = read_plant(out)
-    ref = build_elmo().strategy_plant("III")
+    ref = build_elmo().strategy_plant("III")          # the command's default model
     assert p.u == ref.u and p.y == ref.y and p.w_delta == ref.w_delta
     np.testing.assert_allclose(p.system.A, ref.system.A)
     mat = tmp_path / "elmo.mat"
@@ -334,7 +336,7 @@ def test_assembled_damping_keeps_the_kinematics_of_the_ports():
 def test_mass_normalization_is_the_papers():
     """delta = 0 at the nominal 60 kg, delta = 1 at 70 kg (paper Sec. 2.3: 0 is the nominal,
     payload expected around 60 kg, range [60, 70] kg); below 60 kg is refused."""
-    model = build_elmo()
+    model = build_elmo(variant=TAB)
     p = model.parameter
     assert (p.nominal, p.scale) == (60.0, 10.0)
     assert p.to_delta(60.0) == 0.0 and p.to_delta(70.0) == 1.0
@@ -358,5 +360,21 @@ def test_assembled_damping_on_a_long_chain():
     matrix is built without inverting it and still gives the ratio on every mode."""
     from lmi_codesign.models.damping import modal_frequencies_and_damping
 
-    _, z = modal_frequencies_and_damping(build_elmo(segments=5).acceleration_system(60.0).A)
+    acc = build_elmo(segments=5, variant=TAB).acceleration_system(60.0)
+    _, z = modal_frequencies_and_damping(acc.A)
     np.testing.assert_allclose(z, 0.005, rtol=1e-6)
+
+
+def test_library_and_commands_default_to_the_same_model():
+    # one default everywhere: a design tuned by `lmi-codesign elmo` and evaluated through the API
+    # (build_elmo()) sees the same mast stiffness
+    from lmi_codesign.cli import build_parser
+    from lmi_codesign.elmo.pipeline import RunOptions
+
+    parser = build_parser()
+    assert ElmoConfig().variant == "calibrated"
+    assert RunOptions().variant == ElmoConfig().variant
+    assert parser.parse_args(["elmo"]).variant == ElmoConfig().variant
+    assert parser.parse_args(["model", "elmo"]).variant == ElmoConfig().variant
+    assert build_elmo().ei_factor == pytest.approx(build_elmo(variant="calibrated").ei_factor,
+                                                   rel=0, abs=0)

@@ -2,8 +2,8 @@
 
 Examples::
 
-    lmi-codesign model elmo                          # N = 3, tabulated EI, 60 kg
-    lmi-codesign model elmo --variant calibrated --json
+    lmi-codesign model elmo                          # N = 3, calibrated EI, 60 kg
+    lmi-codesign model elmo --variant tabulated --json
     lmi-codesign model elmo --segments 5 --mass 65 --export elmo.mat
 
 ``--export`` writes the plant in the package's plant format (HIFOO fields ``A, B1, B2, C1, C2,
@@ -63,8 +63,9 @@ def register(subparsers) -> None:
                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     e.add_argument("--segments", type=int, default=3,
                    help=f"number of mast segments, 1..{MAX_SEGMENTS} (default 3)")
-    e.add_argument("--variant", choices=("tabulated", "calibrated"), default="tabulated",
-                   help="mast EI as tabulated, or calibrated to a 0.62 Hz first mode")
+    e.add_argument("--variant", choices=("calibrated", "tabulated"), default="calibrated",
+                   help="mast EI calibrated to a 0.62 Hz first mode (default, as in 'elmo'), "
+                        "or as tabulated")
     e.add_argument("--mass", type=float, default=None,
                    help="payload mass in kg, within [60, 70] (summary default 60; closes the "
                         "mass parameter of the exported plant)")

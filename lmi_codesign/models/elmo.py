@@ -21,6 +21,9 @@ Data choices (each is also listed by :meth:`ElmoModel.summary`):
   that puts the first free-floating flexible mode at 0.62 Hz (the paper's figure). The factor is
   *solved for* (Brent's method on the monolithic FE model, hub free, payload at
   ``calibration_mass`` = 60 kg), not hard-coded; it is about 2.0 for N = 3 (:doc:`/elmo`).
+  ``"calibrated"`` is the default of :class:`ElmoConfig`, :func:`build_elmo` and of every
+  command (``lmi-codesign elmo``, ``lmi-codesign model elmo``): a design evaluated through the
+  API sees the model it was tuned on.
 * **eps33^T = 1.59e-8 F/m**, not the paper's 1.59e-12 F/m (non-physical, :doc:`/elmo`).
 * **Patch offset z_p = 71.5 mm** (outer tube surface + t_p/2, neutral-axis shift ignored),
   so ``g_a = -1.61e-2 N m/V``; configurable (:doc:`/elmo`).

@@ -85,9 +85,9 @@ class ElmoConfig:
     ----------
     segments : int
         Number of mast segments N (>= 1).
-    variant : {"tabulated", "calibrated"}
-        Mast EI as tabulated, or scaled so that the first free-floating mode is
-        ``target_frequency_hz``.
+    variant : {"calibrated", "tabulated"}
+        Mast EI scaled so that the first free-floating mode is ``target_frequency_hz``
+        (default, the same model as the ``lmi-codesign elmo`` main job), or as tabulated.
     payload_mass : float
         Payload mass used by the summary and by closed plants [kg]; must lie in ``mass_range``.
     mass_range : (float, float)
@@ -124,7 +124,7 @@ class ElmoConfig:
     """
 
     segments: int = 3
-    variant: str = "tabulated"
+    variant: str = "calibrated"
     payload_mass: float = 60.0
     mass_range: tuple[float, float] = PAYLOAD_RANGE
     nominal_mass: float = PAPER["payload_expected_kg"]

@@ -52,10 +52,11 @@ from . import format as fmt
 from . import limits_exact as lx
 from . import limits_search as ls
 from .tolerances import RANK_RTOL
+from .verify_data import plant_digest
 from .verify_limits import assumption_text, verify_limit_document
 
 __all__ = ["LimitOptions", "PerformanceLimit", "performance_limit", "plant_channels",
-           "LIMIT_FORMAT"]
+           "encode_merge", "LIMIT_FORMAT"]
 
 log = logging.getLogger(__name__)
 LIMIT_FORMAT = lx.LIMIT_FORMAT
@@ -158,6 +159,9 @@ class PerformanceLimit:
         The sealed ``lmi_codesign.limit-certificate/1`` document.
     candidates : tuple of (str, float, float)
         ``(method, frequency, float value)`` of the candidates tried, best first.
+    plant : Plant or None
+        The plant the bound is about (its identity is the certificate's
+        ``claims.plant_digest``).
     """
 
     gamma_lo_any_controller: float
@@ -173,6 +177,7 @@ class PerformanceLimit:
     cpu_s: float = 0.0
     certificate: dict | None = field(default=None, repr=False)
     candidates: tuple[tuple[str, float, float], ...] = ()
+    plant: Plant | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         g = self.gamma_lo_any_controller
@@ -238,8 +243,18 @@ def plant_channels(plant: Plant, channels: Any = None
 
 
 # ---------------------------------------------------------------------- search
-def _evaluate(data, omega, chans, opts, integral=None) -> tuple[float, list, Any]:
-    pt = ls.float_point(data, omega, integral)
+def _merges(data, integral) -> dict[str, lx.Merge | None]:
+    """The exact control / measurement bases of each kind of point, computed once."""
+    return {"finite": lx.control_merge(data, 1.0), "inf": lx.control_merge(data, math.inf),
+            "dc": lx.control_merge(data, 0.0, integral) if integral is not None else None}
+
+
+def _evaluate(data, omega, chans, opts, integral=None, merges=None) -> tuple[float, list, Any]:
+    mg = None
+    if merges is not None:
+        mg = merges["dc" if integral is not None else
+                    "inf" if math.isinf(omega) else "finite"]
+    pt = ls.float_point(data, omega, integral, mg)
     if pt is None:
         return 0.0, [], None
     per = [ls.parrott_float(pt, z, w, opts.rank_rtol) for _, z, w in chans]
@@ -258,6 +273,10 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
     cands: list[ls.Candidate] = []
     multi = len(chans) > 1
     solves = [0]
+    merges = _merges(data, integral)
+
+    def ev(omega, integ=None):
+        return _evaluate(data, omega, chans, opts, integ, merges)
 
     def parrott_cands(omega, per, dc=False):
         for k, (v, side, vec) in enumerate(per):
@@ -288,13 +307,12 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
     points: list[float] = []
     if opts.frequencies:
         grid = ls.frequency_grid(data, opts.grid_points, opts.frequency_range)
-        vals = np.array([_evaluate(data, w, chans, opts)[0] for w in grid])
+        vals = np.array([ev(w)[0] for w in grid])
         for i in _local_maxima(vals, opts.refine_points):
             a = grid[max(i - 1, 0)]
             b = grid[min(i + 1, len(grid) - 1)]
             if a < b and opts.refine_steps >= 2:
-                w_best, _ = ls.golden_refine(lambda w: _evaluate(data, w, chans, opts)[0],
-                                             a, b, opts.refine_steps)
+                w_best, _ = ls.golden_refine(lambda w: ev(w)[0], a, b, opts.refine_steps)
                 points.append(w_best)
             points.append(float(grid[i]))
         if multi:   # the joint value can peak where no single channel does: a coarse look
@@ -309,7 +327,7 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
         if omega in seen:
             continue
         seen.add(omega)
-        _, per, pt = _evaluate(data, omega, chans, opts)
+        _, per, pt = ev(omega)
         parrott_cands(omega, per)
         dual_cand(omega, pt, per)
     if multi and opts.frequencies:   # refine the joint value around its best finite point
@@ -318,13 +336,13 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
             c0 = max(duals, key=lambda c: c.value)
 
             def joint(w):
-                _, per, pt = _evaluate(data, w, chans, opts)
+                _, per, pt = ev(w)
                 return dual_cand(w, pt, per)
             steps = min(opts.max_convex_solves - solves[0], opts.refine_steps)
             if steps >= 2:
                 ls.golden_refine(joint, c0.frequency / 1.5, c0.frequency * 1.5, steps)
     if integral is not None and opts.dc_floor:
-        _, per, pt = _evaluate(data, 0.0, chans, opts, integral)
+        _, per, pt = ev(0.0, integral)
         parrott_cands(0.0, per, dc=True)
         dual_cand(0.0, pt, per, dc=True)
     cands.sort(key=lambda c: -c.value)
@@ -369,7 +387,13 @@ def _method(c: ls.Candidate) -> str:
     return c.kind
 
 
-def _document(plant: Plant, data, chans, loops, c: ls.Candidate, gamma: float,
+def encode_merge(mg: lx.Merge) -> dict[str, Any]:
+    """The ``proof.merge`` member: the exact control / measurement bases of the proof."""
+    return {"u": list(mg.u_basis), "u_coef": fmt.encode_rational_matrix(mg.u_coef),
+            "y": list(mg.y_basis), "y_coef": fmt.encode_rational_matrix(mg.y_coef)}
+
+
+def _document(plant: Plant, data, chans, loops, integral, c: ls.Candidate, gamma: float,
               metadata: dict) -> dict:
     proof: dict[str, Any]
     if c.kind == "parrott":
@@ -378,14 +402,17 @@ def _document(plant: Plant, data, chans, loops, c: ls.Candidate, gamma: float,
     else:
         proof = {"kind": "dual", "merged": c.merged, "Z": [_cmat(Z) for Z in c.Z]}
     use_loops = loops if c.dc_floor else []
+    proof["merge"] = encode_merge(lx.control_merge(data, c.frequency,
+                                                   integral if c.dc_floor else None))
+    names = {"w": list(plant.w), "u": list(plant.u), "z": list(plant.z), "y": list(plant.y)}
     doc = {
         "format": LIMIT_FORMAT,
         "claims": {"certified": True, "gamma_lo_any_controller": fmt.encode_float(gamma),
                    "gamma_lo_decimal": gamma, "frequency": fmt.encode_float(c.frequency),
                    "method": _method(c), "channels": [n for n, _, _ in chans],
-                   "assumption": assumption_text(use_loops)},
-        "plant": {**{k: fmt.encode_matrix(data[k]) for k in _KEYS}, "w": list(plant.w),
-                  "u": list(plant.u), "z": list(plant.z), "y": list(plant.y),
+                   "assumption": assumption_text(use_loops),
+                   "plant_digest": plant_digest({**data, **names})},
+        "plant": {**{k: fmt.encode_matrix(data[k]) for k in _KEYS}, **names,
                   "name": plant.name},
         "channels": [{"name": n, "z": list(z), "w": list(w)} for n, z, w in chans],
         "integral_loops": [{"y": y, "u": u} for y, u in use_loops],
@@ -480,7 +507,7 @@ def performance_limit(plant: Plant, channels: Any = None, options: LimitOptions 
                 "per_channel_parrott": list(c.per_channel), "search_candidates": len(cands),
                 "options": {k: (list(v) if isinstance(v, tuple) else v)
                             for k, v in opts.__dict__.items()}}
-        doc = _document(plant, data, chans, loops, c, gamma, meta)
+        doc = _document(plant, data, chans, loops, integral, c, gamma, meta)
         report = verify_limit_document(doc, prec=opts.precision)
         if not report.verified:
             why.append(f"{_method(c)} at {c.frequency:g}: verifier rejected ({report.reason})")
@@ -489,6 +516,6 @@ def performance_limit(plant: Plant, channels: Any = None, options: LimitOptions 
         return done(gamma_lo_any_controller=gamma, frequency=c.frequency, method=_method(c),
                     per_channel=c.per_channel, certified=True,
                     reason=f"proven and verified ({report.reason})",
-                    assumption=assumption_text(use), certificate=doc)
+                    assumption=assumption_text(use), certificate=doc, plant=plant)
     return done(gamma_lo_any_controller=0.0, frequency=None, method=None, per_channel=(),
                 certified=False, reason="; ".join(why), assumption=assumption_text([]))

@@ -19,9 +19,19 @@ The plant at one point
   ``R (x, u_I) = -(B1 w + B2_F u_F, D21_I w + D22_IF u_F)`` and the constrained plant maps
   ``(w, u_F) -> (z, y_F)`` (``F``: the remaining, free controls and measurements).
 
-Controls whose columns of ``B2, D12`` (and ``D22_I``) are exactly zero, and measurements whose
-rows of ``C2, D21`` (and ``D22_FI``) are exactly zero, are dropped: they change neither the range
-of ``P12`` nor the row space of ``P21``.
+Each column of ``P12`` is one fixed linear map (the same at every frequency of the point's
+kind) of the same column of the *control map* ``W_u`` (``[B2; D12]`` at a finite frequency,
+``D12`` at ``omega = inf``, ``[B2_F; D12_F; D22_IF]`` for the DC floor), and each row of ``P21``
+of the same row of the *measurement map* ``W_y`` (``[C2, D21]``, ``D21``, ``[C2_F, D21_F,
+D22_FI]``). :func:`control_merge` computes, in exact rational arithmetic, a column basis of
+``W_u`` with ``W_u = W_u[:, basis] F`` and a row basis of ``W_y`` with ``W_y = G W_y[basis, :]``
+(a :class:`Merge`); then ``P12 = P12[:, basis] F`` and ``P21 = G P21[basis, :]`` exactly, so
+``P12 Q P21 = P12[:, basis] (F Q G) P21[basis, :]`` and every bound proven with the basis
+controls and measurements holds for the original ones. Controls that act on nothing (zero
+columns), and two controls acting through the same column (``u2 = u1``), leave one basis
+column; the point keeps only the basis, whose blocks can have full rank where the original
+ones cannot (no exact projector of a rank-deficient ``P12``). :func:`check_merge` re-checks a
+stored merge by the exact products (the verifier's side).
 
 The bounds
 ----------
@@ -51,8 +61,9 @@ from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 
 from . import exact
 
-__all__ = ["LIMIT_FORMAT", "PointError", "Point", "plant_point", "parrott_bound", "dual_bound",
-           "nuclear_upper", "to_acb", "acb_to_numpy"]
+__all__ = ["LIMIT_FORMAT", "PointError", "MergeError", "Merge", "Point", "plant_point",
+           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound", "nuclear_upper",
+           "to_acb", "acb_to_numpy"]
 
 #: Format identifier of limit certificates.
 LIMIT_FORMAT = "lmi_codesign.limit-certificate/1"
@@ -60,6 +71,36 @@ LIMIT_FORMAT = "lmi_codesign.limit-certificate/1"
 
 class PointError(ValueError):
     """The plant cannot be evaluated (proven finite) at the requested point."""
+
+
+class MergeError(ValueError):
+    """A given merge of controls or measurements is not an exact factorization of the plant's
+    control or measurement map (:func:`check_merge`)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Merge:
+    """Exact bases of the controls and measurements at one kind of point (module docstring).
+
+    Attributes
+    ----------
+    u_basis : tuple of int
+        Plant control indices whose columns of the control map ``W_u`` are kept.
+    u_coef : fmpq_mat
+        ``F`` (``len(u_basis)`` x candidate controls) with ``W_u = W_u[:, u_basis] F``.
+    y_basis : tuple of int
+        Plant measurement indices whose rows of the measurement map ``W_y`` are kept.
+    y_coef : fmpq_mat
+        ``G`` (candidate measurements x ``len(y_basis)``) with ``W_y = G W_y[y_basis, :]``.
+
+    The candidates are every control and measurement, or for the DC floor the free ones (not
+    in an integral loop), in increasing index order.
+    """
+
+    u_basis: tuple[int, ...]
+    u_coef: fmpq_mat
+    y_basis: tuple[int, ...]
+    y_coef: fmpq_mat
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +114,7 @@ class Point:
     y_kept: tuple[int, ...]
     E: acb_mat | None = None       # exact merge of disturbances: P21 = L E (see merge_columns)
     L: acb_mat | None = None
+    merge: Merge | None = None     # the control / measurement bases kept (u_kept, y_kept)
 
 
 # ---------------------------------------------------------------------- ball helpers
@@ -164,33 +206,122 @@ def merge_columns(W: np.ndarray) -> tuple[list[int], fmpq_mat]:
     return basis, E
 
 
-def _nonzero_cols(*mats: np.ndarray) -> list[int]:
-    stacked = np.vstack([np.asarray(m, dtype=float) for m in mats])
-    return [k for k in range(stacked.shape[1]) if np.any(stacked[:, k] != 0)]
+def _loop_split(plant: Mapping[str, np.ndarray], integral: tuple[Sequence[int], Sequence[int]]
+                ) -> tuple[list[int], list[int], list[int], list[int]]:
+    """``(yI, uI, yF, uF)``: the integral loops' signals and the free ones (checked)."""
+    yI, uI = list(integral[0]), list(integral[1])
+    nu, ny = plant["B2"].shape[1], plant["C2"].shape[0]
+    if len(yI) != len(uI) or not yI or len(set(yI)) != len(yI) or len(set(uI)) != len(uI):
+        raise PointError(f"integral loops: expected as many distinct measurements as distinct "
+                         f"controls (at least one), found y {yI} and u {uI}")
+    return (yI, uI, [k for k in range(ny) if k not in yI], [k for k in range(nu) if k not in uI])
 
 
-def _nonzero_rows(*mats: np.ndarray) -> list[int]:
-    stacked = np.hstack([np.asarray(m, dtype=float) for m in mats])
-    return [k for k in range(stacked.shape[0]) if np.any(stacked[k] != 0)]
+def signal_maps(plant: Mapping[str, np.ndarray], omega: float,
+                integral: tuple[Sequence[int], Sequence[int]] | None = None
+                ) -> tuple[list[int], np.ndarray, list[int], np.ndarray]:
+    """``(u candidates, W_u, y candidates, W_y)``: the control and measurement maps of the
+    point's kind (module docstring); column ``k`` of ``W_u`` belongs to control
+    ``u candidates[k]``, row ``k`` of ``W_y`` to measurement ``y candidates[k]``."""
+    B2, C2, D12, D21 = plant["B2"], plant["C2"], plant["D12"], plant["D21"]
+    if integral is not None:
+        yI, uI, yF, uF = _loop_split(plant, integral)
+        D22 = plant["D22"]
+        return (uF, np.vstack([B2[:, uF], D12[:, uF], D22[np.ix_(yI, uF)]]),
+                yF, np.hstack([C2[yF], D21[yF], D22[np.ix_(yF, uI)]]))
+    u_all, y_all = list(range(B2.shape[1])), list(range(C2.shape[0]))
+    if math.isinf(omega) or plant["A"].shape[0] == 0:
+        return u_all, np.asarray(D12, dtype=float), y_all, np.asarray(D21, dtype=float)
+    return u_all, np.vstack([B2, D12]), y_all, np.hstack([C2, D21])
+
+
+def _column_basis(W: np.ndarray) -> tuple[list[int], fmpq_mat]:
+    """``(pivots, F)`` with ``W = W[:, pivots] F`` exactly (reduced row echelon form)."""
+    r, c = W.shape
+    if r == 0 or c == 0:
+        return [], fmpq_mat(0, c)
+    R, rank = exact.fmpq_matrix(W).rref()
+    pivots = [next(j for j in range(c) if R[i, j] != 0) for i in range(rank)]
+    F = fmpq_mat(rank, c)
+    for i in range(rank):
+        for j in range(c):
+            F[i, j] = R[i, j]
+    return pivots, F
+
+
+def control_merge(plant: Mapping[str, np.ndarray], omega: float,
+                  integral: tuple[Sequence[int], Sequence[int]] | None = None) -> Merge:
+    """The exact control and measurement bases of the point's kind (module docstring)."""
+    uc, Wu, yc, Wy = signal_maps(plant, omega, integral)
+    pu, F = _column_basis(Wu)
+    py, Gt = _column_basis(Wy.T)
+    return Merge(tuple(uc[k] for k in pu), F, tuple(yc[k] for k in py), Gt.transpose())
+
+
+def check_merge(plant: Mapping[str, np.ndarray], omega: float,
+                integral: tuple[Sequence[int], Sequence[int]] | None, merge: Merge
+                ) -> str | None:
+    """None when ``merge`` is an exact factorization of the point's control and measurement
+    maps (``W_u = W_u[:, u_basis] F``, ``W_y = G W_y[y_basis, :]``, bases among the
+    candidates and distinct); else what is wrong. Exact rational arithmetic."""
+    uc, Wu, yc, Wy = signal_maps(plant, omega, integral)
+    for name, basis, cands in (("control", merge.u_basis, uc), ("measurement", merge.y_basis,
+                                                                 yc)):
+        if len(set(basis)) != len(basis) or not set(basis) <= set(cands):
+            return (f"the {name} basis {list(basis)} is not a set of distinct {name}s among "
+                    f"{cands}")
+    F, G = merge.u_coef, merge.y_coef
+    if (F.nrows(), F.ncols()) != (len(merge.u_basis), len(uc)):
+        return (f"the control coefficients are {F.nrows()}x{F.ncols()}, expected "
+                f"{len(merge.u_basis)}x{len(uc)}")
+    if (G.nrows(), G.ncols()) != (len(yc), len(merge.y_basis)):
+        return (f"the measurement coefficients are {G.nrows()}x{G.ncols()}, expected "
+                f"{len(yc)}x{len(merge.y_basis)}")
+    Wq = exact.fmpq_matrix(Wu)
+    Wb = exact.fmpq_matrix(Wu[:, [uc.index(k) for k in merge.u_basis]])
+    if Wq != Wb * F:
+        return ("the control map is not its basis columns times the stored coefficients: the "
+                "merged controls do not span the range of P12")
+    Vq = exact.fmpq_matrix(Wy)
+    Vb = exact.fmpq_matrix(Wy[[yc.index(k) for k in merge.y_basis], :])
+    if Vq != G * Vb:
+        return ("the measurement map is not the stored coefficients times its basis rows: the "
+                "merged measurements do not span the row space of P21")
+    return None
+
+
+def _given_merge(plant: Mapping[str, np.ndarray], omega: float,
+                 integral: tuple[Sequence[int], Sequence[int]] | None,
+                 merge: Merge | None) -> Merge:
+    if merge is None:
+        return control_merge(plant, omega, integral)
+    problem = check_merge(plant, omega, integral, merge)
+    if problem:
+        raise MergeError(problem)
+    return merge
 
 
 def plant_point(plant: Mapping[str, np.ndarray], omega: float,
-                integral: tuple[Sequence[int], Sequence[int]] | None = None) -> Point:
+                integral: tuple[Sequence[int], Sequence[int]] | None = None,
+                merge: Merge | None = None) -> Point:
     """Enclose ``P11, P12, P21`` at ``omega`` (rad/s, ``inf`` allowed) or the DC floor.
 
     ``plant`` holds the float blocks ``A, B1, B2, C1, C2, D11, D12, D21, D22``. ``integral``
-    (only with ``omega = 0``) is ``(y indices, u indices)`` of the integral loops. Runs at the
-    current python-flint precision. Raises :class:`PointError` when a matrix that must be
-    inverted cannot be proven nonsingular.
+    (only with ``omega = 0``) is ``(y indices, u indices)`` of the integral loops. ``P12`` and
+    ``P21`` keep the basis controls and measurements of ``merge`` (default
+    :func:`control_merge`; a given one is re-checked by :func:`check_merge`, else
+    :class:`MergeError`). Runs at the current python-flint precision. Raises
+    :class:`PointError` when a matrix that must be inverted cannot be proven nonsingular.
     """
     A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
     C1, C2 = plant["C1"], plant["C2"]
     D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
     n = A.shape[0]
-    if integral is not None:
-        return _dc_floor_point(plant, integral)
-    if math.isnan(omega) or omega < 0:
+    if integral is None and (math.isnan(omega) or omega < 0):
         raise PointError(f"expected a frequency >= 0 or inf, found {omega!r}")
+    mg = _given_merge(plant, omega, integral, merge)
+    if integral is not None:
+        return _dc_floor_point(plant, integral, mg)
     if math.isinf(omega) or n == 0:
         P = to_acb(np.block([[D11, D12], [D21, D22]]))
     else:
@@ -205,29 +336,22 @@ def plant_point(plant: Mapping[str, np.ndarray], omega: float,
                              "near the imaginary axis at this frequency)") from exc
         P = to_acb(np.vstack([C1, C2])) * X + to_acb(np.block([[D11, D12], [D21, D22]]))
     nz, nw = C1.shape[0], B1.shape[1]
+    uk, yk = list(mg.u_basis), list(mg.y_basis)
     if math.isinf(omega) or n == 0:   # only the feedthrough acts
-        uk, yk = _nonzero_cols(D12), _nonzero_rows(D21)
         basis, E = merge_columns(D21)
     else:
-        uk, yk = _nonzero_cols(B2, D12), _nonzero_rows(C2, D21)
         basis, E = merge_columns(np.vstack([B1, D21]))
     P21 = _sub(P, [nz + k for k in yk], range(nw))
     return Point(_sub(P, range(nz), range(nw)), _sub(P, range(nz), [nw + k for k in uk]),
-                 P21, tuple(uk), tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis))
+                 P21, tuple(uk), tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis), mg)
 
 
 def _dc_floor_point(plant: Mapping[str, np.ndarray],
-                    integral: tuple[Sequence[int], Sequence[int]]) -> Point:
+                    integral: tuple[Sequence[int], Sequence[int]], mg: Merge) -> Point:
     A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
     C1, C2 = plant["C1"], plant["C2"]
     D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
-    yI, uI = list(integral[0]), list(integral[1])
-    nu, ny = B2.shape[1], C2.shape[0]
-    if len(yI) != len(uI) or not yI or len(set(yI)) != len(yI) or len(set(uI)) != len(uI):
-        raise PointError(f"integral loops: expected as many distinct measurements as distinct "
-                         f"controls (at least one), found y {yI} and u {uI}")
-    uF = [k for k in range(nu) if k not in uI]
-    yF = [k for k in range(ny) if k not in yI]
+    yI, uI, yF, uF = _loop_split(plant, integral)
     R = np.block([[A, B2[:, uI]], [C2[yI], D22[np.ix_(yI, uI)]]])
     rhs = -np.block([[B1, B2[:, uF]], [D21[yI], D22[np.ix_(yI, uF)]]])
     try:
@@ -240,18 +364,16 @@ def _dc_floor_point(plant: Mapping[str, np.ndarray],
     out_d = np.block([[D11, D12[:, uF]], [D21[yF], D22[np.ix_(yF, uF)]]])
     G = to_acb(out_c) * X + to_acb(out_d)
     nz, nw = C1.shape[0], B1.shape[1]
-    # a free control acts on nothing when its columns of B2, D12 and D22_I are exactly zero;
-    # a free measurement sees nothing when its rows of C2, D21 and D22_FI are exactly zero
-    uk = [uF[i] for i in _nonzero_cols(B2[:, uF], D12[:, uF], D22[np.ix_(yI, uF)])]
-    yk = [yF[i] for i in _nonzero_rows(C2[yF], D21[yF], D22[np.ix_(yF, uI)])]
+    # the free controls and measurements kept are the merge's bases (signal_maps: the columns
+    # of [B2_F; D12_F; D22_IF] and the rows of [C2_F, D21_F, D22_FI])
+    uk, yk = list(mg.u_basis), list(mg.y_basis)
     cu = [nw + uF.index(k) for k in uk]
     ry = [nz + yF.index(k) for k in yk]
     # each column of G21 is one fixed linear map of the same column of [B1; D21]
     basis, E = merge_columns(np.vstack([B1, D21]))
     P21 = _sub(G, ry, range(nw))
     return Point(_sub(G, range(nz), range(nw)), _sub(G, range(nz), cu), P21, tuple(uk),
-                 tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis))
-
+                 tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis), mg)
 
 # ---------------------------------------------------------------------- Parrott
 def _projector(M: acb_mat) -> acb_mat:

@@ -20,7 +20,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY
-from .limits_exact import merge_columns
+from .limits_exact import Merge, control_merge, merge_columns
 from .peaks import golden_section
 from .tolerances import ZERO_EIGENVALUE_RTOL
 
@@ -56,25 +56,19 @@ class Candidate:
     per_channel: tuple[float, ...] = ()
 
 
-def _keep_cols(*mats: np.ndarray) -> list[int]:
-    s = np.vstack(mats)
-    return [k for k in range(s.shape[1]) if np.any(s[:, k] != 0)]
-
-
-def _keep_rows(*mats: np.ndarray) -> list[int]:
-    s = np.hstack(mats)
-    return [k for k in range(s.shape[0]) if np.any(s[k] != 0)]
-
-
 def float_point(plant: Mapping[str, np.ndarray], omega: float,
-                integral: tuple[Sequence[int], Sequence[int]] | None = None
-                ) -> FloatPoint | None:
+                integral: tuple[Sequence[int], Sequence[int]] | None = None,
+                merge: Merge | None = None) -> FloatPoint | None:
     """The blocks at ``omega`` (``inf``: feedthrough; ``integral``: the DC floor), or None
-    when the plant is not finite there (singular or non-finite solve)."""
+    when the plant is not finite there (singular or non-finite solve). ``P12`` and ``P21``
+    keep the basis controls and measurements of ``merge`` (default
+    :func:`.limits_exact.control_merge` of the point's kind, as the proof does)."""
     A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
     C1, C2 = plant["C1"], plant["C2"]
     D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
     nz, nw, n = C1.shape[0], B1.shape[1], A.shape[0]
+    mg = merge if merge is not None else control_merge(plant, omega, integral)
+    uk, yk = list(mg.u_basis), list(mg.y_basis)
     if integral is not None:
         yI, uI = list(integral[0]), list(integral[1])
         uF = [k for k in range(B2.shape[1]) if k not in uI]
@@ -89,10 +83,8 @@ def float_point(plant: Mapping[str, np.ndarray], omega: float,
             return None
         G = (np.block([[C1, D12[:, uI]], [C2[yF], D22[np.ix_(yF, uI)]]]) @ X
              + np.block([[D11, D12[:, uF]], [D21[yF], D22[np.ix_(yF, uF)]]]))
-        uk = _keep_cols(B2[:, uF], D12[:, uF], D22[np.ix_(yI, uF)])
-        yk = _keep_rows(C2[yF], D21[yF], D22[np.ix_(yF, uI)])
-        return FloatPoint(G[:nz, :nw].astype(complex), G[:nz, [nw + k for k in uk]],
-                          G[[nz + k for k in yk], :nw], _merge(np.vstack([B1, D21])))
+        return FloatPoint(G[:nz, :nw].astype(complex), G[:nz, [nw + uF.index(k) for k in uk]],
+                          G[[nz + yF.index(k) for k in yk], :nw], _merge(np.vstack([B1, D21])))
     if math.isinf(omega) or n == 0:
         P = np.block([[D11, D12], [D21, D22]]).astype(complex)
     else:
@@ -103,10 +95,7 @@ def float_point(plant: Mapping[str, np.ndarray], omega: float,
         P = np.vstack([C1, C2]) @ X + np.block([[D11, D12], [D21, D22]])
     if not np.all(np.isfinite(P)):
         return None
-    if math.isinf(omega) or n == 0:
-        uk, yk, E = _keep_cols(D12), _keep_rows(D21), _merge(D21)
-    else:
-        uk, yk, E = _keep_cols(B2, D12), _keep_rows(C2, D21), _merge(np.vstack([B1, D21]))
+    E = _merge(D21) if math.isinf(omega) or n == 0 else _merge(np.vstack([B1, D21]))
     return FloatPoint(P[:nz, :nw], P[:nz, [nw + k for k in uk]], P[[nz + k for k in yk], :nw], E)
 
 

@@ -14,7 +14,14 @@ and the file format helpers (:mod:`.format`); no solver and no synthesis code. C
    the proof (``feedthrough`` iff the frequency is infinite, ``dc-floor`` iff integral loops
    are listed, then at frequency 0), ``assumption`` is the sentence the loops imply, and
    ``gamma_lo_decimal`` equals the proven hex value;
-3. the plant is evaluated at the frequency in ball arithmetic
+   ``claims.plant_digest`` is the identity (:func:`.verify_data.plant_digest`) of the stored
+   plant, and, when the user gives a plant, the stored plant is that plant (same identity;
+   otherwise the first block or signal list that differs is named);
+3. the proof's ``merge`` (bases of the controls and measurements, with exact rational
+   coefficients) is an exact factorization of the plant's control and measurement maps
+   (:func:`.limits_exact.check_merge`), so the kept controls span the range of ``P12`` and
+   the kept measurements the row space of ``P21``;
+4. the plant is evaluated at the frequency in ball arithmetic
    (:func:`.limits_exact.plant_point`), and the proof (a Parrott vector or dual matrices) is
    re-checked (:func:`.limits_exact.parrott_bound`, :func:`.limits_exact.dual_bound`): the
    claimed bound must lie certainly below the enclosure.
@@ -29,7 +36,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from flint import arb
@@ -37,10 +44,10 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
-from .verify_data import Rejected, check_digest, get_field, plant_data
+from .verify_data import PLANT_KEYS, Rejected, check_digest, get_field, plant_data, plant_digest
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
-           "assumption_text", "METHODS"]
+           "assumption_text", "plant_difference", "METHODS"]
 
 #: Methods a limit certificate may name.
 METHODS = ("parrott", "dual", "feedthrough", "dc-floor")
@@ -61,6 +68,8 @@ class LimitVerification:
     frequency : float or None
     method : str or None
     time_s : float
+    plant_digest : str or None
+        The identity of the certificate's plant (recomputed from the stored plant).
     """
 
     verified: bool
@@ -70,6 +79,7 @@ class LimitVerification:
     frequency: float | None = None
     method: str | None = None
     time_s: float = 0.0
+    plant_digest: str | None = None
 
 
 def assumption_text(loops: list[tuple[str, str]]) -> str:
@@ -194,7 +204,8 @@ def _complex_matrix(d: Any, shape: tuple[int, int], where: str) -> np.ndarray:
 _MEMBERS = {"format", "claims", "plant", "channels", "integral_loops", "proof", "metadata",
             "digest"}
 _CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "frequency", "method",
-           "channels", "assumption"}
+           "channels", "assumption", "plant_digest"}
+_MERGE = {"u", "u_coef", "y", "y_coef"}
 
 
 def _check_format(doc: dict[str, Any]) -> None:
@@ -217,14 +228,31 @@ def _read_claims(doc: dict[str, Any]) -> tuple[dict[str, Any], float, float, Any
     return claims, gamma, omega, claims["method"]
 
 
+def _read_merge(proof: dict[str, Any]) -> lx.Merge:
+    """``proof.merge``: the bases (lists of signal indices) and their rational coefficients
+    (unreadable when malformed; whether they are right is checked later)."""
+    m = proof["merge"]
+    if not isinstance(m, dict) or set(m) != _MERGE:
+        raise fmt.UnreadableCertificate(f"proof.merge: expected an object with exactly "
+                                        f"{sorted(_MERGE)}")
+    for key in ("u", "y"):
+        v = m[key]
+        if not (isinstance(v, list) and all(isinstance(i, int) and not isinstance(i, bool)
+                                            and i >= 0 for i in v)):
+            raise fmt.UnreadableCertificate(f"proof.merge.{key}: expected a list of signal "
+                                            f"indices, found {v!r}")
+    return lx.Merge(tuple(m["u"]), fmt.decode_rational_matrix(m["u_coef"], "proof.merge.u_coef"),
+                    tuple(m["y"]), fmt.decode_rational_matrix(m["y_coef"], "proof.merge.y_coef"))
+
+
 def _read_proof(doc: dict[str, Any], channels: list) -> dict[str, Any]:
     """2. the proof data, well formed: a Parrott vector or one dual matrix per channel."""
     proof = get_field(doc, "proof", "certificate")
     kind = get_field(proof, "kind", "proof")
     if kind == "parrott":
-        if set(proof) != {"kind", "channel", "side", "vector"}:
+        if set(proof) != {"kind", "channel", "side", "vector", "merge"}:
             raise fmt.UnreadableCertificate("proof: a Parrott proof has exactly 'kind', "
-                                            "'channel', 'side' and 'vector'")
+                                            "'channel', 'side', 'vector' and 'merge'")
         k, side = proof["channel"], proof["side"]
         if not (isinstance(k, int) and not isinstance(k, bool) and 0 <= k < len(channels)):
             raise fmt.UnreadableCertificate(f"proof.channel: expected an index in [0, "
@@ -234,18 +262,19 @@ def _read_proof(doc: dict[str, Any], channels: list) -> dict[str, Any]:
                                             f"'right-merged', found {side!r}")
         size = len(channels[k][2]) if side == "left" else len(channels[k][1])
         vec = _complex_vector(proof["vector"], size, "proof.vector")
-        return {"kind": kind, "k": k, "side": side, "vec": vec}
+        return {"kind": kind, "k": k, "side": side, "vec": vec, "merge": _read_merge(proof)}
     if kind == "dual":
-        if set(proof) != {"kind", "merged", "Z"} or not isinstance(proof["merged"], bool):
+        if (set(proof) != {"kind", "merged", "Z", "merge"}
+                or not isinstance(proof["merged"], bool)):
             raise fmt.UnreadableCertificate("proof: a dual proof has exactly 'kind', 'merged' "
-                                            "(a boolean) and 'Z'")
+                                            "(a boolean), 'Z' and 'merge'")
         Zraw = proof["Z"]
         if not isinstance(Zraw, list) or len(Zraw) != len(channels):
             raise fmt.UnreadableCertificate(f"proof.Z: expected {len(channels)} matrices (one "
                                             "per channel)")
         Zs = [_complex_matrix(zr, (len(c[1]), len(c[2])), f"proof.Z[{i}]")
               for i, (zr, c) in enumerate(zip(Zraw, channels))]
-        return {"kind": kind, "merged": proof["merged"], "Zs": Zs}
+        return {"kind": kind, "merged": proof["merged"], "Zs": Zs, "merge": _read_merge(proof)}
     raise fmt.UnreadableCertificate(f"proof.kind: expected 'parrott' or 'dual', found "
                                     f"{kind!r}")
 
@@ -291,18 +320,23 @@ def _check_claims(claims: dict[str, Any], gamma: float, omega: float, kind: str,
 def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, str]],
                  proof: dict[str, Any], gamma: float, omega: float, prec: int,
                  checks: list[tuple[str, bool]]) -> None:
-    """3. the bound, re-derived in ball arithmetic at the frequency (retried at ``2 prec``)."""
+    """3.-4. the merge, exact, and the bound, re-derived in ball arithmetic at the frequency
+    (retried at ``2 prec``)."""
     kind = proof["kind"]
     integral = None
     if loops:
         integral = ([plant["y"].index(y) for y, _ in loops],
                     [plant["u"].index(u) for _, u in loops])
+    problem = lx.check_merge(plant, omega, integral, proof["merge"])
+    checks.append(("merge of controls / measurements exact", problem is None))
+    if problem:
+        raise Rejected(f"wrong merge in proof.merge: {problem}")
     below = False
     why = ""
     for bits in (prec, 2 * prec):
         with exact.working_precision(bits):
             try:
-                point = lx.plant_point(plant, omega, integral)
+                point = lx.plant_point(plant, omega, integral, proof["merge"])
                 if kind == "parrott":
                     _, z, w = channels[proof["k"]]
                     ball = lx.parrott_bound(point, z, w, proof["side"], proof["vec"])
@@ -322,10 +356,53 @@ def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, s
         raise Rejected(f"gamma_lo_any_controller = {gamma!r} is not proven: {why}")
 
 
-def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
-                          ) -> LimitVerification:
+def plant_difference(mine: Mapping[str, Any], theirs: Mapping[str, Any]) -> str | None:
+    """None when two plants (blocks ``A .. D22`` and names ``w, u, z, y``) are the same
+    plant, bit for bit; else the first block or signal list that differs, and how."""
+    for k in PLANT_KEYS:
+        a, b = np.asarray(mine[k], dtype=float), np.asarray(theirs[k], dtype=float)
+        if a.shape != b.shape:
+            return f"block {k} has shape {a.shape} in the certificate, {b.shape} in the file"
+        diff = np.argwhere(~((a == b) & (np.signbit(a) == np.signbit(b))))
+        if diff.size:
+            i, j = (int(x) for x in diff[0])
+            return (f"block {k} differs at entry ({i}, {j}): {float(a[i, j])!r} in the "
+                    f"certificate, {float(b[i, j])!r} in the file ({len(diff)} entries differ)")
+    for k in ("w", "u", "z", "y"):
+        a, b = [str(x) for x in mine[k]], [str(x) for x in theirs[k]]
+        if a != b:
+            return f"signals {k} are {a} in the certificate, {b} in the file"
+    return None
+
+
+def _check_identity(claims: dict[str, Any], plant: dict[str, Any],
+                    given: Mapping[str, Any] | None, checks: list[tuple[str, bool]]) -> str:
+    """2. the claimed plant identity is the stored plant's, and the stored plant is the
+    user's (when given); returns the identity."""
+    digest = plant_digest(plant)
+    ok = claims["plant_digest"] == digest
+    checks.append(("claims.plant_digest is the stored plant's identity", ok))
+    if not ok:
+        raise Rejected(f"claims.plant_digest {str(claims['plant_digest'])[:16]!r}... is not the "
+                       f"identity {digest[:16]}... of the stored plant")
+    if given is not None:
+        diff = plant_difference(plant, given)
+        checks.append(("plant equals the given plant", diff is None))
+        if diff:
+            raise Rejected(f"the certificate is about another plant "
+                           f"(sha256 {digest[:16]}..., the file's "
+                           f"{plant_digest(given)[:16]}...): {diff}")
+    return digest
+
+
+def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC,
+                          plant: Mapping[str, Any] | None = None) -> LimitVerification:
     """Verify a parsed limit certificate (module docstring); raises ``UnreadableCertificate``
-    for a malformed document, returns a :class:`LimitVerification` otherwise."""
+    for a malformed document, returns a :class:`LimitVerification` otherwise.
+
+    ``plant`` (optional) is the user's plant as blocks ``A .. D22`` and names ``w, u, z, y``:
+    the certificate must be about exactly this plant.
+    """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
     seen: dict[str, Any] = {}
@@ -334,28 +411,35 @@ def verify_limit_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
         check_digest(doc, checks)
         claims, gamma, omega, method = _read_claims(doc)
         seen.update(gamma=gamma, omega=omega, method=method if isinstance(method, str) else None)
-        plant = _plant(doc)
-        channels = _channels(doc, plant)
-        loops = _loops(doc, plant)
+        stored = _plant(doc)
+        channels = _channels(doc, stored)
+        loops = _loops(doc, stored)
         proof = _read_proof(doc, channels)
+        if not isinstance(claims["plant_digest"], str):
+            raise fmt.UnreadableCertificate("claims.plant_digest: expected a string")
         _check_claims(claims, gamma, omega, proof["kind"], channels, loops, checks)
-        _check_bound(plant, channels, loops, proof, gamma, omega, prec, checks)
+        seen["digest"] = _check_identity(claims, stored, plant, checks)
+        _check_bound(stored, channels, loops, proof, gamma, omega, prec, checks)
     except Rejected as exc:
         ok, msg = False, str(exc)
     else:
         where = "infinite frequency" if math.isinf(omega) else f"omega = {omega!r} rad/s"
-        ok, msg = True, (f"verified: max over channels {[c[0] for c in channels]} of "
-                         f"||T_j||_inf >= {gamma!r} for {assumption_text(loops)} ({method} "
-                         f"bound at {where})")
+        name = doc["plant"].get("name", "")
+        ok, msg = True, (f"verified: plant {name or '(unnamed)'} [sha256 "
+                         f"{seen['digest'][:16]}...]: max over channels "
+                         f"{[c[0] for c in channels]} of ||T_j||_inf >= {gamma!r} for "
+                         f"{assumption_text(loops)} ({method} bound at {where})")
     return LimitVerification(ok, msg, tuple(checks), seen.get("gamma"), seen.get("omega"),
-                             seen.get("method"), time.perf_counter() - t0)
+                             seen.get("method"), time.perf_counter() - t0, seen.get("digest"))
 
 
-def verify_limit_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC) -> LimitVerification:
-    """Read and verify a limit certificate file (``UnreadableCertificate`` if unreadable)."""
+def verify_limit_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC,
+                      plant: Mapping[str, Any] | None = None) -> LimitVerification:
+    """Read and verify a limit certificate file (``UnreadableCertificate`` if unreadable);
+    ``plant`` as in :func:`verify_limit_document`."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise fmt.UnreadableCertificate(f"{path}: cannot read ({exc})") from exc
-    return verify_limit_document(loads_limit(text, str(path)), prec=prec)
+    return verify_limit_document(loads_limit(text, str(path)), prec=prec, plant=plant)

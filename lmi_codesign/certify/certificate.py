@@ -29,6 +29,7 @@ from . import exact
 from . import format as fmt
 from .bounds import CertifyOptions, GammaBound, certify_exact
 from .tolerances import CERTIFY_RTOL
+from .verify_data import plant_digest
 
 __all__ = ["Certificate", "certify", "system_certificate", "INEQUALITY"]
 
@@ -106,6 +107,8 @@ class Certificate:
                             "statement": fmt.LOWER_STATEMENT},
             "metadata": dict(self.metadata),
         }
+        if self.plant is not None:   # the identity of the plant the claims are about
+            doc["claims"]["plant_digest"] = plant_digest(self.plant)
         if b.congruence is not None:
             doc["upper_bound"]["congruence"] = fmt.encode_matrix(b.congruence)
         return fmt.seal(doc)

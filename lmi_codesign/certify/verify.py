@@ -14,7 +14,10 @@ certification code. The checks, in order:
 2. **the closed loop** -- when the file has a plant and a controller, the closed loop
    ``F_l(P, K)`` is re-derived exactly from their float64 data (taken as exact rationals) and
    must equal the stored rational closed loop entry by entry; optionally the plant and
-   controller must equal the user's own (``plant=``, ``controller=``), bit for bit;
+   controller must equal the user's own (``plant=``, ``controller=``), bit for bit; an
+   optional ``claims.plant_digest`` (written by every certificate with a plant) must be the
+   identity (:func:`.verify_data.plant_digest`) of the stored plant, and is printed in the
+   verdict;
 3. **the claims** are consistent with the proven data: ``certified`` and ``stable`` are true,
    the bounds stored with the proofs are the claimed ones, ``0 <= gamma_lo <= gamma_hi``, the
    decimal renderings are those of the proven values, ``peak_frequency`` is the lower bound's
@@ -48,7 +51,7 @@ from flint import arb, fmpq_mat
 from . import exact
 from . import format as fmt
 from .verify_data import (PLANT_KEYS, Rejected, check_digest, check_format, controller_data,
-                          plant_data, widened)
+                          plant_data, plant_digest, widened)
 
 __all__ = ["VerificationReport", "verify_document", "verify_file"]
 
@@ -102,7 +105,9 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
     fmt.members(doc, "certificate", _TOP, ("name", "metadata"))
     if "name" in doc:
         fmt.decode_label(doc["name"], "name")
-    claims = fmt.members(doc["claims"], "claims", _CLAIMS)
+    claims = fmt.members(doc["claims"], "claims", _CLAIMS, ("plant_digest",))
+    if "plant_digest" in claims:
+        fmt.decode_label(claims["plant_digest"], "claims.plant_digest")
     out: dict[str, Any] = {"claims": claims}
     out["lo"] = fmt.decode_float(claims["gamma_lo"], "claims.gamma_lo")
     out["hi"] = fmt.decode_float(claims["gamma_hi"], "claims.gamma_hi")
@@ -162,6 +167,7 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
                                         f"{type(meta).__name__}")
     out["metadata"] = meta
     out["plant"], out["controller"] = plant_data(doc), controller_data(doc)
+    out["plant_name"] = doc["plant"].get("name", "") if out["plant"] is not None else ""
     return out
 
 
@@ -217,6 +223,22 @@ def _check_closed_loop(d: dict[str, Any], checks: list[tuple[str, bool]]) -> Non
         if not same:
             raise Rejected("the stored closed loop is not the exact closed loop of the "
                            "stored plant and controller")
+
+
+def _check_identity(d: dict[str, Any], checks: list[tuple[str, bool]]) -> str | None:
+    """2. (continued) a claimed plant identity is the stored plant's; returns it."""
+    claimed = d["claims"].get("plant_digest")
+    if claimed is None:
+        return None
+    if d["plant"] is None:
+        checks.append(("claims.plant_digest is the stored plant's identity", False))
+        raise Rejected("claims.plant_digest states a plant identity, but the file holds no plant")
+    digest = plant_digest(d["plant"])
+    checks.append(("claims.plant_digest is the stored plant's identity", claimed == digest))
+    if claimed != digest:
+        raise Rejected(f"claims.plant_digest {claimed[:16]!r}... is not the identity "
+                       f"{digest[:16]}... of the stored plant")
+    return digest
 
 
 def _check_given(d: dict[str, Any], plant: Mapping[str, Any] | None,
@@ -332,6 +354,7 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
     try:
         check_digest(doc, checks)
         _check_closed_loop(d, checks)
+        identity = _check_identity(d, checks)
         _check_given(d, plant, controller, checks)
         _check_claims(d, checks)
         _check_upper_bound(d, prec, checks)
@@ -343,6 +366,9 @@ def verify_document(doc: dict[str, Any], *, plant: Mapping[str, Any] | None = No
     A, B, C = d["system"][:3]
     summary = (f"verified: closed loop stable and {lo!r} <= ||G||_inf <= {hi!r} "
                f"({A.nrows()} states, {B.ncols()} inputs, {C.nrows()} outputs)")
+    if identity is not None:
+        summary += f"; plant {d['plant_name'] or '(unnamed)'} [sha256 {identity[:16]}...]"
+
     return VerificationReport(True, summary, tuple(checks), lo, hi, True,
                               time.perf_counter() - t0)
 

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
 
         doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT))
         if doc["format"] == LIMIT_FORMAT:
-            return _limit(args)
+            return _limit(args, plant_blocks)
         if doc["format"] == fmt.ROBUST_FORMAT:
             if args.plant:
                 print("lmi-codesign verify: bad input: --plant/--controller apply to "
@@ -84,21 +84,24 @@ def _answer(args: argparse.Namespace, report, fields: dict) -> int:
     return 1
 
 
-def _limit(args: argparse.Namespace) -> int:
-    """Verify a ``lmi_codesign.limit-certificate/1`` file (strict reading, own verifier)."""
+def _limit(args: argparse.Namespace, plant_blocks: dict | None) -> int:
+    """Verify a ``lmi_codesign.limit-certificate/1`` file (strict reading, own verifier);
+    with ``--plant`` the certificate must be about that plant (same identity)."""
     from ..certify.format import UnreadableCertificate
     from ..certify.verify_limits import verify_limit_file
     from ..jsonvalues import json_number
 
-    if args.plant:
-        print("lmi-codesign verify: bad input: --plant/--controller apply to controller "
-              "certificates, not to limit certificates", file=sys.stderr)
+    if args.controller:
+        print("lmi-codesign verify: bad input: --controller applies to controller "
+              "certificates; a limit certificate is about every controller of its plant",
+              file=sys.stderr)
         return 2
     try:
-        report = verify_limit_file(args.certificate)
+        report = verify_limit_file(args.certificate, plant=plant_blocks)
     except UnreadableCertificate as exc:
         print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
         return 2
     return _answer(args, report, {"gamma_lo_any_controller": report.gamma_lo,
                                   "frequency": json_number(report.frequency),
-                                  "method": report.method})
+                                  "method": report.method,
+                                  "plant_digest": report.plant_digest})

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from flint import fmpq_mat
 
 from lmi_codesign import compleib
 from lmi_codesign.certify import certify
@@ -140,3 +141,102 @@ def test_elmo_strategy_one_hub_tip():
     tuned = strategy_config("I", elmo_model_calibrated).problem()
     with pytest.raises(StructureError, match="tuned"):
         combined_plant(tuned)
+
+
+def _integer_plant():
+    """A random stable 4-state plant with small integer entries (so that the dependent
+    columns and rows below are exact in binary), 3 w, 3 z, 2 u, 2 y."""
+    rng = np.random.default_rng(7)
+    ints = lambda lo, hi, shape: rng.integers(lo, hi, shape).astype(float)  # noqa: E731
+    A = ints(-3, 4, (4, 4)) - 6 * np.eye(4)
+    B1, C1, B2, C2 = ints(-2, 3, (4, 3)), ints(-2, 3, (3, 4)), ints(-2, 3, (4, 2)), \
+        ints(-2, 3, (2, 4))
+    D11, D12, D21 = ints(-1, 2, (3, 3)), ints(-1, 2, (3, 2)), ints(-1, 2, (2, 3))
+    return A, B1, B2, C1, C2, D11, D12, D21
+
+
+def test_rank_deficient_controls_and_measurements_merged():
+    """Issue 21 item 6: a third control u[2] = u[0] + u[1] (through B2, D12) and a third
+    measurement y[2] = y[0] - 2 y[1] (C2, D21) make P12 and P21 exactly rank-deficient at
+    every frequency. The version before the merge proved nothing here (one channel: 'parrott
+    at 0: not proven', ...; two channels: 'dual at 0: not proven', ...); the reference is the
+    same tool on the de-duplicated plant, which has the same closed-loop set (any controller
+    of one is a controller of the other), run in the same test."""
+    from lmi_codesign.certify import limits_exact as lx
+
+    A, B1, B2, C1, C2, D11, D12, D21 = _integer_plant()
+    Tu = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
+    Ty = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, -2.0]])
+    base = Plant.from_matrices(A, B1, B2, C1, C2, D11, D12, D21, name="int")
+    dep = Plant.from_matrices(A, B1, B2 @ Tu, C1, Ty @ C2, D11, D12 @ Tu, Ty @ D21,
+                              name="int-dep")
+    data = {k: np.asarray(getattr(dep, k), float) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                             "D12", "D21", "D22")}
+    # without the merge the exact projector of P12 is refused (what the old version hit)
+    eye = fmpq_mat([[int(i == j) for j in range(3)] for i in range(3)])
+    plain = lx.plant_point(data, 0.0, merge=lx.Merge((0, 1, 2), eye, (0, 1, 2), eye))
+    with pytest.raises(lx.PointError, match="full rank"):
+        lx.parrott_bound(plain, range(3), range(3), "left", np.ones(3))
+    mg = lx.control_merge(data, 0.0)
+    assert mg.u_basis == (0, 1) and mg.y_basis == (0, 1)
+    chans = [("a", ["z[0]", "z[1]"], ["w[0]", "w[1]"]), ("b", ["z[2]"], ["w[2]", "w[0]"])]
+    for ch in (None, chans):
+        ref = performance_limit(base, ch)
+        r = performance_limit(dep, ch)
+        assert ref.certified and r.certified, (ref.reason, r.reason)
+        assert r.gamma_lo_any_controller >= ref.gamma_lo_any_controller
+        assert verify_limit_document(json.loads(json.dumps(r.certificate))).verified
+    assert r.certificate["proof"]["kind"] == "dual"
+    assert r.certificate["proof"]["merge"]["y_coef"]["rational"][-2:] == ["1", "-2"]
+
+
+def test_merge_keeps_full_rank_plants_unchanged():
+    # a full-rank control map keeps every control, with identity coefficients
+    p = compleib.load("AC15")
+    data = {k: np.asarray(getattr(p, k), float) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                           "D12", "D21", "D22")}
+    from lmi_codesign.certify import limits_exact as lx
+    mg = lx.control_merge(data, 1.0)
+    assert mg.u_basis == (0, 1) and mg.y_basis == (0, 1, 2)
+    assert mg.u_coef == fmpq_mat([[1, 0], [0, 1]])
+    assert lx.check_merge(data, 1.0, None, mg) is None
+    # at infinity only D12 / D21 act: zero columns / rows are dropped, as before the merge
+    mg = lx.control_merge(data, math.inf)
+    assert mg.u_basis == tuple(k for k in range(2) if np.any(p.D12[:, k]))
+    assert mg.y_basis == tuple(k for k in range(3) if np.any(p.D21[k]))
+
+
+def test_elmo_report_writes_each_limits_plant(tmp_path):
+    """The ELMO limit certificates are about combined, weighted plants: the report writes each
+    one next to its certificate, and ``verify CERT --plant`` that file accepts it."""
+    from types import SimpleNamespace
+
+    from lmi_codesign.cli import main
+    from lmi_codesign.elmo.limits import StrategyLimit
+    from lmi_codesign.elmo.report import _write_certificates
+    from lmi_codesign.elmo.strategies import ElmoDesignOptions, strategy_config
+    from lmi_codesign.models import build_elmo
+    from lmi_codesign.synthesis.bounds.limits_problem import problem_limit
+
+    model = build_elmo(variant="calibrated")
+    pr = strategy_config("I", model, ElmoDesignOptions(tune_mass=False)).problem()
+    lim = problem_limit(pr, ["hub", "tip"])
+    assert lim.certified and lim.plant is not None
+    entry = StrategyLimit("I", 60.0, lim.gamma_lo_any_controller, "any controller", None, lim,
+                          1, 0.0)
+    run = SimpleNamespace(designs={}, limits={"I": [entry]})
+    (tmp_path / "certificates").mkdir()
+    _, files = _write_certificates(run, tmp_path)
+    cert = tmp_path / files[("I", 60.0)]
+    plant_file = cert.with_name(cert.stem + ".plant.json")
+    assert plant_file.exists()
+    assert main(["verify", str(cert), "--plant", str(plant_file)]) == 0
+    assert main(["verify", str(cert), "--plant", str(_ac15_json(tmp_path))]) == 1
+
+
+def _ac15_json(tmp_path):
+    from lmi_codesign.io import write_plant
+
+    path = tmp_path / "ac15.json"
+    write_plant(compleib.load("AC15"), path)
+    return path

@@ -330,3 +330,25 @@ def test_importing_verifier_pulls_no_solver_or_certifier():
             "print(bad); sys.exit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_plant_digest_claimed_checked_and_printed(ac15):
+    from lmi_codesign.certify.verify_data import plant_digest
+
+    plant, _, doc = ac15
+    digest = plant_digest(plant_blocks(plant))
+    assert doc["claims"]["plant_digest"] == digest
+    rep = verify_document(doc)
+    assert rep.verified and f"plant AC15 [sha256 {digest[:16]}...]" in rep.reason
+    forged = copy.deepcopy(doc)             # another plant's identity claimed, resealed
+    forged["claims"]["plant_digest"] = "0" * 64
+    rep = verify_document(_resealed(forged))
+    assert not rep.verified and "plant_digest" in rep.reason
+    older = copy.deepcopy(doc)              # certificates written before the member: still read
+    del older["claims"]["plant_digest"]
+    rep = verify_document(_resealed(older))
+    assert rep.verified and "sha256" not in rep.reason
+    bare = copy.deepcopy(doc)               # an identity with no plant to back it
+    bare["plant"] = bare["controller"] = None
+    rep = verify_document(_resealed(bare))
+    assert not rep.verified and "holds no plant" in rep.reason

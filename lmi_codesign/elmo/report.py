@@ -3,7 +3,10 @@
 :func:`write_report` writes, from an :class:`~.pipeline.ElmoRun`:
 
 * ``certificates/``: one certificate per channel of each design, the limits of performance,
-  the robust certificates -- every file accepted by ``lmi-codesign verify FILE``;
+  the robust certificates -- every file accepted by ``lmi-codesign verify FILE``; next to
+  each limit certificate ``X.json``, its plant ``X.plant.json`` (the combined, weighted plant
+  the limit is about, in the JSON plant layout of :mod:`lmi_codesign.io`), which
+  ``lmi-codesign verify X.json --plant X.plant.json`` compares with the certificate's;
 * ``figures/``: templates, time responses, Pareto front (PNG and PDF);
 * ``summary.json``: every figure at full precision (:mod:`.summary`);
 * ``report.md`` and ``report.html`` (rendered with Python-Markdown): the verdict first, then
@@ -18,6 +21,7 @@ import time
 from pathlib import Path
 
 
+from ..io import write_plant
 from ..jsonvalues import json_default
 from .search import phase_text
 from .simulation import MISALIGNMENT_BUDGET_MM, POINTING_BUDGET_DEG
@@ -74,6 +78,9 @@ def _write_certificates(run, out: Path) -> tuple[dict, dict]:
             if lim.certified:
                 p = out / "certificates" / f"strategy_{s}_limit_{lim.mass:g}kg.json"
                 lim.limit.write(p)
+                if lim.limit.plant is not None:   # the combined, weighted plant of the proof,
+                    # for 'lmi-codesign verify CERT --plant' (no user has it as a file)
+                    write_plant(lim.limit.plant, p.with_name(f"{p.stem}.plant.json"))
                 limit_files[(s, lim.mass)] = str(p.relative_to(out))
     return certs, limit_files
 
@@ -270,7 +277,10 @@ def _limits(S: dict) -> list[str]:
     L = ["## Limits of performance", "",
          "A certified limit is a lower bound of gamma_performance for *every* controller that "
          "uses the strategy's actuators and sensors (any order and structure), proven at one "
-         "frequency in ball arithmetic; the certificate is re-checked by `lmi-codesign verify`."
+         "frequency in ball arithmetic; the certificate is re-checked by `lmi-codesign verify`"
+         " (its plant, the combined weighted plant of the proof, is written next to it as "
+         "`<certificate>.plant.json`: `lmi-codesign verify CERT --plant` that file checks "
+         "which plant the limit is about)."
          " For III and IV the bound holds for the controllers that meet the voltage limits: "
          "without them the patches could, with unlimited voltage, bring the templates down to "
          "the feedthrough value 1.", "",

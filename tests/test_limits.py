@@ -147,7 +147,10 @@ def _integer_plant():
     """A random stable 4-state plant with small integer entries (so that the dependent
     columns and rows below are exact in binary), 3 w, 3 z, 2 u, 2 y."""
     rng = np.random.default_rng(7)
-    ints = lambda lo, hi, shape: rng.integers(lo, hi, shape).astype(float)  # noqa: E731
+
+    def ints(lo, hi, shape):
+        return rng.integers(lo, hi, shape).astype(float)
+
     A = ints(-3, 4, (4, 4)) - 6 * np.eye(4)
     B1, C1, B2, C2 = ints(-2, 3, (4, 3)), ints(-2, 3, (3, 4)), ints(-2, 3, (4, 2)), \
         ints(-2, 3, (2, 4))

@@ -288,3 +288,21 @@ def test_wrong_merge_rejected(dup_doc, ac15_doc):
     doc["proof"]["merge"]["u"] = [0, "1"]
     with pytest.raises(fmt.UnreadableCertificate, match="merge.u"):
         verify_limit_document(fmt.seal(doc))
+
+
+def test_reproven_scaled_plant_names_its_own_identity(ac15_doc):
+    """The attack as reported: AC15's outputs scaled by 2, re-proven under the name AC15. The
+    limit (2 x 14.85 = 29.71, twice AC15's) is true of the scaled plant; its certificate now
+    says which plant that is, and checking it against the real AC15 rejects it."""
+    from lmi_codesign.certify.certificate import plant_blocks
+
+    p = compleib.load("AC15")
+    scaled = Plant.from_matrices(p.A, p.B1, p.B2, 2 * p.C1, p.C2, 2 * p.D11, 2 * p.D12, p.D21,
+                                 p.D22, name="AC15")
+    r = performance_limit(scaled)
+    assert r.certified and r.gamma_lo_any_controller > 29.7
+    doc = r.certificate
+    assert doc["claims"]["plant_digest"] != ac15_doc["claims"]["plant_digest"]
+    assert verify_limit_document(doc, plant=plant_blocks(scaled)).verified
+    rep = verify_limit_document(doc, plant=plant_blocks(p))
+    assert not rep.verified and "another plant" in rep.reason and "block C1" in rep.reason

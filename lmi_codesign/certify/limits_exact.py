@@ -62,8 +62,8 @@ from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 from . import exact
 
 __all__ = ["LIMIT_FORMAT", "PointError", "MergeError", "Merge", "Point", "plant_point",
-           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound", "nuclear_upper",
-           "to_acb", "acb_to_numpy"]
+           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound",
+           "nuclear_upper", "to_acb", "acb_to_numpy"]
 
 #: Format identifier of limit certificates.
 LIMIT_FORMAT = "lmi_codesign.limit-certificate/1"

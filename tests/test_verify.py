@@ -305,9 +305,8 @@ def test_verify_module_imports_only_allowed_modules():
         elif isinstance(node, (ast.Import, ast.ImportFrom)):
             names = [node.module] if isinstance(node, ast.ImportFrom) else \
                 [a.name for a in node.names]
-            # hashlib and json: the plant identity (plant_digest), standard library as in format
-            assert all(n.split(".")[0] in {"__future__", "typing", "numpy", "hashlib", "json"}
-                       for n in names), names
+            assert all(n.split(".")[0] in {"__future__", "typing", "numpy"} for n in names), \
+                names
     for dep in ("exact.py", "format.py", "../strictread.py"):
         src = ast.parse((VERIFY_PY.parent / dep).read_text())
         for node in ast.walk(src):

@@ -67,7 +67,7 @@ from .. import strictread
 from ..errors import InputFormatError
 
 __all__ = [
-    "FORMAT", "ROBUST_FORMAT", "BRL_INEQUALITY", "LOWER_STATEMENT", "ROBUST_STATEMENT",
+    "FORMAT", "ROBUST_FORMAT", "ROBUST_FORMAT_V1", "BRL_INEQUALITY", "LOWER_STATEMENT", "ROBUST_STATEMENT",
     "ROBUST_INEQUALITY", "ROBUST_INEQUALITY_DSCALING", "UnreadableCertificate", "encode_float",
     "decode_float", "decimal",
     "encode_matrix", "decode_matrix", "encode_vector", "encode_rational_matrix",
@@ -78,7 +78,10 @@ __all__ = [
 #: Format identifier written in every certificate.
 FORMAT = "lmi_codesign.certificate/1"
 #: Format of the robust (parameter-interval) certificates, checked by :mod:`.verify_robust`.
-ROBUST_FORMAT = "lmi_codesign.robust-certificate/1"
+ROBUST_FORMAT = "lmi_codesign.robust-certificate/2"
+#: The first robust format: its parameter nominal and scale were bound to no proof, so its
+#: files are no longer read (unreadable, with the advice to re-issue them).
+ROBUST_FORMAT_V1 = "lmi_codesign.robust-certificate/1"
 
 #: The inequality proven by ``upper_bound.P_terms`` (text stored in every certificate and
 #: checked by the verifier: a file cannot state another inequality than the one proven).
@@ -87,9 +90,11 @@ BRL_INEQUALITY = ("P > 0 and [[A'P + P A + C'C, P B + C'D], [B'P + D'C, D'D - ga
 #: The statement of the lower bound (stored and checked like :data:`BRL_INEQUALITY`).
 LOWER_STATEMENT = "gamma_lo <= ||G(j omega) v|| / ||v|| <= ||G||_inf"
 #: The claim of a robust certificate (stored and checked).
-ROBUST_STATEMENT = ("for every parameter value nominal + scale * delta, delta in [delta_lo, "
-                    "delta_hi]: the closed loop is stable and every channel norm is <= gamma_hi; "
-                    "gamma_lo <= the largest channel norm at some delta in the interval")
+ROBUST_STATEMENT = ("for every parameter value p = nominal + scale * delta, delta in "
+                    "[delta_lo, delta_hi], each channel plant closed by w_delta = p z_delta "
+                    "(physical units) and the controller is stable and every channel norm is "
+                    "<= gamma_hi; gamma_lo <= the largest channel norm at some p in the "
+                    "interval")
 #: The inequality of each piece of a robust certificate (stored and checked).
 ROBUST_INEQUALITY = ("per piece: d-scaling: P > 0 and BRL(scaled_system(piece), P, 1) < 0; "
                      "dg-multiplier: X > 0, P_0 > 0 and L(P; X, Y, gamma) < 0 "

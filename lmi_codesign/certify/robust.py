@@ -38,6 +38,7 @@ from ..errors import CertificationError, ChannelError
 from ..plants import Plant
 from ..systems import System
 from . import exact
+from . import robust_exact as rx
 from .certificate import controller_blocks
 from .robust_cover import Nominal, robust_channel
 from .robust_result import (ROBUST_FORMAT, LowerSample, RobustCertificate, RobustChannel,
@@ -49,7 +50,6 @@ __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "Robu
 log = logging.getLogger(__name__)
 
 
-# ---------------------------------------------------------------------- LFR plant data
 # ---------------------------------------------------------------------- LFR plant data
 def lfr_blocks(plant: Plant, parameter: str) -> tuple[dict[str, Any], int]:
     """HIFOO blocks of ``plant`` with the parameter channel first in ``w`` and ``z``.
@@ -82,9 +82,15 @@ def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                     controller: System, parameter: str):
     """Exact closed loops of the channel plants with the parameter channel left open.
 
+    Each plant is first put in physical units (:func:`.robust_exact.physical_lfr`, rounded
+    once to floats): those blocks are what a certificate stores and what is proven. The loop
+    ``M`` is then derived from them exactly in the normalized ``delta``
+    (:func:`.robust_exact.normalized_loop`), as the verifier derives it.
+
     Returns ``(par, kb, loops, p)``: the parameter's description (name, nominal, scale, unit),
     the controller blocks, one ``(name, M, M_float, k, blocks)`` per channel (``M`` exact,
-    parameter channel first) and the :class:`~lmi_codesign.plants.PlantParameter`.
+    parameter channel first; ``blocks`` the physical-unit plant) and the
+    :class:`~lmi_codesign.plants.PlantParameter`.
     """
     items = list(plants.items()) if isinstance(plants, Mapping) else list(plants)
     if not items:
@@ -99,18 +105,25 @@ def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
             par = {"name": p.name, "nominal": float(p.nominal), "scale": float(p.scale),
                    "unit": p.unit}
             p0 = p
-        elif (p.nominal, p.scale) != (par["nominal"], par["scale"]):
+        elif (p.nominal, p.scale, p.unit) != (par["nominal"], par["scale"], par["unit"]):
             raise ChannelError(f"robust certificate: parameter {parameter!r} differs between "
-                               "channel plants")
+                               f"channel plants (channel {cname!r})")
+        try:
+            phys = rx.physical_lfr(blocks, k, p.nominal, p.scale)
+        except ZeroDivisionError as exc:
+            raise CertificationError(f"robust certificate {cname}: the plant is not well posed "
+                                     f"at {parameter} = 0 {p.unit}, so it has no LFR in "
+                                     "physical units") from exc
+        phys.update({x: blocks[x] for x in ("w", "u", "z", "y", "name")})
         K = exact.expand_controller(kb["a"], kb["b"], kb["c"], kb["d"], kb["inputs"],
                                     kb["outputs"], blocks["y"], blocks["u"])
         try:
-            M = exact.closed_loop_exact(blocks, K)
+            M = rx.normalized_loop(exact.closed_loop_exact(phys, K), k, p.nominal, p.scale)
         except ZeroDivisionError as exc:
             raise CertificationError(f"robust certificate {cname}: the loop is not well posed")\
                 from exc
         Mf = tuple(exact.fmpq_to_float(X) for X in M)
-        loops.append((cname, M, Mf, k, blocks))
+        loops.append((cname, M, Mf, k, phys))
     return par, kb, loops, p0
 
 
@@ -118,6 +131,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    controller: System, parameter: str, value_range: tuple[float, float], *,
                    options: RobustOptions | None = None, name: str = "",
                    limit_channels: Sequence[str] | Mapping[str, float] = (),
+                   requirements: Sequence[str] | None = None, target: float | None = None,
                    progress: Callable[[str], None] | None = None) -> RobustCertificate:
     """Prove channel bounds of ``controller`` for every parameter value in ``value_range``.
 
@@ -138,6 +152,12 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
         that a loose bound on a limit is refined even when the performance is much larger.
         A mapping also gives each limit's own level (e.g. 1 for a channel normalized by its
         limit): bounds below it are not refined for tightness.
+    requirements : sequence of str, optional
+        The declared requirement set the certificate is about (default: the channel plants'
+        names); the channel plants must be exactly these channels.
+    target : float, optional
+        A level every channel must meet (max-parameter certificates): the certificate states
+        it, and can only be written when ``gamma_hi <= target``.
     progress : callable, optional
         Receives one line per piece.
 
@@ -148,6 +168,14 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     opts = options or RobustOptions()
     say = progress or (lambda msg: log.info(msg))
     par, kb, loops, p = parameter_loops(plants, controller, parameter)
+    names = [c[0] for c in loops]
+    if requirements is not None and (sorted(requirements) != sorted(names)
+                                     or len(set(names)) != len(names)):
+        raise ChannelError(f"robust certificate: the channel plants {names} are not the "
+                           f"declared requirement set {list(requirements)}")
+    if target is not None and not (math.isfinite(target) and target > 0):
+        raise ChannelError(f"robust certificate: expected a positive finite target, found "
+                           f"{target!r}")
     lo, hi = (float(v) for v in value_range)
     if not lo <= hi:
         raise ChannelError(f"robust certificate: expected value_range lo <= hi, found "
@@ -181,4 +209,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
             "options": {"method": opts.method, "orders": list(opts.orders),
                         "max_pieces": opts.max_pieces, "split_tol": opts.split_tol,
                         "certify_rtol": opts.certify_rtol}}
-    return RobustCertificate(par, tuple(channels), kb, name, meta)
+    sources = dict(plants.items()) if isinstance(plants, Mapping) else dict(plants)
+    return RobustCertificate(par, tuple(channels), kb, name, meta,
+                             tuple(n for n in names if n in limits),
+                             None if target is None else float(target), sources)

@@ -80,11 +80,16 @@ from typing import Sequence
 import numpy as np
 from flint import arb_mat, fmpq, fmpq_mat
 
-from .exact import DEFAULT_PREC, arb_matrix, positive_definite, to_fmpq, working_precision
+from .exact import (DEFAULT_PREC, arb_matrix, fmpq_matrix, fmpq_to_float, positive_definite,
+                    to_fmpq, working_precision)
 
 __all__ = ["submatrix", "hstack", "vstack", "diagonal", "recentered", "scaled_system",
            "closed_at", "lag_basis", "skew_from_upper", "multiplier_system",
-           "multiplier_supply", "multiplier_matrix", "multiplier_holds"]
+           "multiplier_supply", "multiplier_matrix", "multiplier_holds", "physical_lfr",
+           "normalized_loop", "physical_interval", "PLANT_BLOCKS"]
+
+#: The HIFOO blocks of a plant, in order.
+PLANT_BLOCKS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
 
 Exact = tuple[fmpq_mat, fmpq_mat, fmpq_mat, fmpq_mat]
 
@@ -189,6 +194,89 @@ def closed_at(M: Exact, k: int, delta: float) -> Exact:
     """The exact closed loop ``w -> z`` at the parameter value ``delta`` (float, exact)."""
     Ac, _, Bw, _, _, _, Cz, _, Dzw = recentered(M, k, to_fmpq(delta))
     return Ac, Bw, Cz, Dzw
+
+
+# ---------------------------------------------------------------------- physical units
+def physical_lfr(blocks, k: int, nominal: float, scale: float) -> dict[str, np.ndarray]:
+    """The plant's HIFOO blocks with the parameter channel in physical units.
+
+    ``blocks`` are the HIFOO blocks ``A .. D22`` of a plant whose first ``k`` inputs of ``w``
+    and outputs of ``z`` form the normalized parameter channel ``w_d = delta z_d``, with the
+    value ``p = nominal + scale * delta``. Returns the blocks (same sizes) of the plant closed
+    by ``w_d = p z_d`` instead: with ``z' = z_d / scale`` the loop is ``w_d = (p - nominal) z'``,
+    and re-centred at ``-nominal`` (:func:`recentered`) it is ``w_d' = p z_d'``. The exact
+    rational result is rounded entrywise to the nearest float (a deterministic function of
+    the data: the same plant always gives the same bits). Raises ``ZeroDivisionError`` when the
+    plant is not well posed at ``p = 0`` and ``ValueError`` for a non-positive scale.
+    """
+    if not (math.isfinite(scale) and scale > 0 and math.isfinite(nominal)):
+        raise ValueError(f"physical_lfr: expected a finite nominal and a positive scale, found "
+                         f"{nominal!r}, {scale!r}")
+    q = {key: fmpq_matrix(np.asarray(blocks[key], dtype=float)) for key in PLANT_BLOCKS}
+    nw, nz = q["B1"].ncols(), q["C1"].nrows()
+    B = hstack([q["B1"], q["B2"]])
+    C = vstack([q["C1"], q["C2"]])
+    D = vstack([hstack([q["D11"], q["D12"]]), hstack([q["D21"], q["D22"]])])
+    s_inv = 1 / to_fmpq(scale)
+    for i in range(k):                       # z' = z_d / scale
+        for j in range(C.ncols()):
+            C[i, j] = C[i, j] * s_inv
+        for j in range(D.ncols()):
+            D[i, j] = D[i, j] * s_inv
+    Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = recentered((q["A"], B, C, D), k,
+                                                       -to_fmpq(nominal))
+    B2, C2 = hstack([Bh, Bw]), vstack([Cd, Cz])
+    D2 = vstack([hstack([Ddd, Ddw]), hstack([Dzh, Dzw])])
+    nu, ny = q["B2"].ncols(), q["C2"].nrows()
+    rw, ru, rz, ry = range(nw), range(nw, nw + nu), range(nz), range(nz, nz + ny)
+    n = range(Ac.nrows())
+    parts = {"A": Ac, "B1": submatrix(B2, n, rw), "B2": submatrix(B2, n, ru),
+             "C1": submatrix(C2, rz, n), "C2": submatrix(C2, ry, n),
+             "D11": submatrix(D2, rz, rw), "D12": submatrix(D2, rz, ru),
+             "D21": submatrix(D2, ry, rw), "D22": submatrix(D2, ry, ru)}
+    return {key: _floats(parts[key]) for key in PLANT_BLOCKS}
+
+
+def _floats(m: fmpq_mat) -> np.ndarray:
+    """Nearest floats of a rational matrix, shape kept for empty matrices."""
+    if m.nrows() == 0 or m.ncols() == 0:
+        return np.zeros((m.nrows(), m.ncols()))
+    return fmpq_to_float(m)
+
+
+def normalized_loop(M: Exact, k: int, nominal: float, scale: float) -> Exact:
+    """The exact loop in the normalized parameter of a loop in physical units.
+
+    ``M`` is closed by ``w_d = p z_d`` (``p`` the physical value, as the plants of a robust
+    certificate); the result is closed by ``w_d = delta z_d'`` with ``p = nominal + scale *
+    delta`` exactly: re-centred at ``nominal`` (``w_hat = (p - nominal) z_d``), then
+    ``z_d' = scale z_d``. Both numbers are taken as the exact values of the floats, so a proof
+    on the result is a proof for the physical values ``nominal + scale * delta``.
+    """
+    if not (math.isfinite(scale) and scale > 0 and math.isfinite(nominal)):
+        raise ValueError(f"normalized_loop: expected a finite nominal and a positive scale, "
+                         f"found {nominal!r}, {scale!r}")
+    Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = recentered(M, k, to_fmpq(nominal))
+    s = to_fmpq(scale)
+    return (Ac, hstack([Bh, Bw]), vstack([Cd * s, Cz]),
+            vstack([hstack([Ddd * s, Ddw * s]), hstack([Dzh, Dzw])]))
+
+
+def physical_interval(nominal: float, scale: float, lo: float, hi: float
+                      ) -> tuple[float, float]:
+    """Floats inside the exact interval ``nominal + scale * [lo, hi]`` (``scale > 0``).
+
+    The lower end is rounded up and the upper end down, so the printed interval never claims
+    more than the exact one that is proven.
+    """
+    n, s = to_fmpq(nominal), to_fmpq(scale)
+    a, b = n + s * to_fmpq(lo), n + s * to_fmpq(hi)
+    fa, fb = int(a.p) / int(a.q), int(b.p) / int(b.q)
+    if to_fmpq(fa) < a:
+        fa = math.nextafter(fa, math.inf)
+    if to_fmpq(fb) > b:
+        fb = math.nextafter(fb, -math.inf)
+    return fa, fb
 
 
 # ---------------------------------------------------------------------- D-G multipliers

@@ -1,7 +1,12 @@
 """Options and results of the robust (parameter-interval) certificates, and their file.
 
 The certificate document written by :meth:`RobustCertificate.to_dict` is the format
-``lmi_codesign.robust-certificate/1`` checked by :mod:`.verify_robust`. Each piece carries the
+``lmi_codesign.robust-certificate/2`` checked by :mod:`.verify_robust`: each channel plant is
+stored with its parameter channel in physical units (``w_delta = p z_delta``,
+:func:`.robust_exact.physical_lfr`), the claims state the plants' identities
+(:func:`.verify_data.plant_digest` per channel and :func:`.verify_robust.plant_set_identity`),
+the declared requirement set (channels and hard limits) and, for a max-parameter certificate,
+the target. Each piece carries the
 method of its proof: ``"d-scaling"`` (constant D-scaled bounded-real inequality,
 :func:`.robust_exact.scaled_system`; a piece without a ``method`` field is one) or
 ``"dg-multiplier"`` (dynamic D-G multiplier inequality, :func:`.robust_exact.multiplier_holds`).
@@ -19,6 +24,9 @@ import numpy as np
 
 from ..errors import CertificationError, StructureError
 from . import format as fmt
+from . import robust_exact as rx
+from .verify_data import plant_digest
+from .verify_robust import plant_set_identity
 from .tolerances import CERTIFY_RTOL, SPLIT_TOL_DSCALING, SPLIT_TOL_MULTIPLIER
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
@@ -236,6 +244,10 @@ class RobustCertificate:
 
     ``gamma_hi`` bounds every channel at every parameter value of ``[value_lo, value_hi]``;
     ``gamma_lo`` is a proven lower bound of the worst channel's norm over the interval.
+    ``limits`` names the channels that are hard limits, ``target`` (max-parameter
+    certificates) the level every channel is proven to meet, and ``sources`` maps each channel
+    to the normalized :class:`~lmi_codesign.plants.Plant` it was issued for (for the channel
+    plant set file; not part of the certificate).
     """
 
     parameter: dict
@@ -243,6 +255,9 @@ class RobustCertificate:
     controller: dict
     name: str = ""
     metadata: dict = field(default_factory=dict)
+    limits: tuple = ()
+    target: float | None = None
+    sources: dict = field(default_factory=dict, repr=False)
 
     @property
     def certified(self) -> bool:
@@ -262,7 +277,12 @@ class RobustCertificate:
         p = self.parameter
         lo = min(c.lo for c in self.channels)
         hi = max(c.hi for c in self.channels)
-        return p["nominal"] + p["scale"] * lo, p["nominal"] + p["scale"] * hi
+        return rx.physical_interval(p["nominal"], p["scale"], lo, hi)
+
+    def identities(self) -> tuple[dict[str, str], str]:
+        """``({channel: plant_digest}, plant-set identity)`` of the stored physical plants."""
+        digests = {c.name: plant_digest(c.plant) for c in self.channels}
+        return digests, plant_set_identity(digests, self.parameter)
 
     def to_dict(self) -> dict[str, Any]:
         """The sealed certificate document (raises if a channel is not certified)."""
@@ -270,6 +290,10 @@ class RobustCertificate:
             bad = [c.name for c in self.channels if not c.certified]
             raise CertificationError(f"robust certificate {self.name!r}: channels {bad} not "
                                      "certified; no certificate can be written")
+        if self.target is not None and not self.gamma_hi <= self.target:
+            raise CertificationError(f"robust certificate {self.name!r}: gamma_hi = "
+                                     f"{self.gamma_hi!r} does not meet the target "
+                                     f"{self.target!r}; no certificate can be written")
         chans = []
         for c in self.channels:
             pb = c.plant
@@ -290,6 +314,20 @@ class RobustCertificate:
                                  for s in c.samples],
             })
         lo, hi = min(c.lo for c in self.channels), max(c.hi for c in self.channels)
+        digests, identity = self.identities()
+        claims = {"certified": True, "stable": True,
+                  "delta_lo": fmt.encode_float(lo), "delta_hi": fmt.encode_float(hi),
+                  "gamma_hi": fmt.encode_float(self.gamma_hi),
+                  "gamma_lo": fmt.encode_float(self.gamma_lo or 0.0),
+                  "value_range_decimal": [fmt.decimal(v) for v in self.value_range],
+                  "gamma_hi_decimal": fmt.decimal(self.gamma_hi),
+                  "plants": digests, "identity": identity,
+                  "requirements": {"channels": [c.name for c in self.channels],
+                                   "limits": [c.name for c in self.channels
+                                              if c.name in set(self.limits)]},
+                  "statement": fmt.ROBUST_STATEMENT}
+        if self.target is not None:
+            claims["target"] = fmt.encode_float(self.target)
         doc = {
             "format": ROBUST_FORMAT,
             "name": self.name,
@@ -297,13 +335,7 @@ class RobustCertificate:
                           "nominal": fmt.encode_float(self.parameter["nominal"]),
                           "scale": fmt.encode_float(self.parameter["scale"]),
                           "unit": self.parameter.get("unit", "")},
-            "claims": {"certified": True, "stable": True,
-                       "delta_lo": fmt.encode_float(lo), "delta_hi": fmt.encode_float(hi),
-                       "gamma_hi": fmt.encode_float(self.gamma_hi),
-                       "gamma_lo": fmt.encode_float(self.gamma_lo or 0.0),
-                       "value_range_decimal": [fmt.decimal(v) for v in self.value_range],
-                       "gamma_hi_decimal": fmt.decimal(self.gamma_hi),
-                       "statement": fmt.ROBUST_STATEMENT},
+            "claims": claims,
             "controller": {x: fmt.encode_matrix(self.controller[x]) for x in "abcd"}
             | {"inputs": list(self.controller["inputs"]),
                "outputs": list(self.controller["outputs"]),

@@ -1,15 +1,22 @@
-"""Independent verifier of ``lmi_codesign.robust-certificate/1`` files (parameter intervals).
+"""Independent verifier of ``lmi_codesign.robust-certificate/2`` files (parameter intervals).
 
 Like :mod:`.verify`, it imports only numpy, python-flint (through :mod:`.exact`), the file
 format and the exact LFR algebra of :mod:`.robust_exact`; nothing that produced the design or
 the certificate. The checks, in order:
 
-0. **readable** -- exactly the members of the format, each well formed (otherwise the document
-   is *unreadable*, whatever its digest says);
+0. **readable** -- exactly the members of the format, each well formed, the parameter's
+   ``scale`` positive (otherwise the document is *unreadable*, whatever its digest says;
+   files of the first format ``/1``, whose nominal and scale were bound to no proof, are
+   unreadable with the advice to re-issue them);
 1. **integrity** -- the SHA-256 digest matches;
 2. **the loops** -- for every channel, the closed loop ``F_l(P_j, K)`` (the parameter channel
    left open as its first ``k`` inputs/outputs) is derived exactly from the plant and
-   controller data of the file;
+   controller data of the file. The plants are stored in **physical units** (the parameter
+   channel closes as ``w_delta = p z_delta``, ``p`` in the parameter's unit); the loop in the
+   normalized ``delta`` is derived from them exactly with the file's ``nominal`` and ``scale``
+   (:func:`.robust_exact.normalized_loop`: ``p = nominal + scale * delta``), so the pieces and
+   samples below prove statements about the physical values, and an edit of ``nominal`` or
+   ``scale`` changes the loop they must prove;
 3. **the covering** -- the pieces of every channel are contiguous (each ends exactly where the
    next begins) and cover the claimed ``[delta_lo, delta_hi]`` inside the parameter's declared
    range ``[-1, 1]``;
@@ -33,9 +40,12 @@ the certificate. The checks, in order:
 
 from __future__ import annotations
 
+import hashlib
+import json
+import re
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from flint import arb
@@ -44,16 +54,34 @@ from . import exact
 from . import format as fmt
 from . import robust_exact as rx
 from .verify import VerificationReport
-from .verify_data import (Rejected, check_digest, check_format, controller_data, plant_data,
-                          widened)
+from .verify_data import (PLANT_KEYS, Rejected, check_digest, check_format, controller_data,
+                          plant_data, plant_digest, widened)
 
-__all__ = ["ROBUST_FORMAT", "verify_robust_document", "verify_robust_file"]
+__all__ = ["ROBUST_FORMAT", "verify_robust_document", "verify_robust_file",
+           "plant_set_identity", "IDENTITY_PREFIX"]
 
 ROBUST_FORMAT = fmt.ROBUST_FORMAT
+#: Hex digits of the plant-set identity printed in the verdict.
+IDENTITY_PREFIX = 12
 
 _TOP = ("format", "parameter", "claims", "controller", "channels", "inequality", "digest")
 _CLAIMS = ("certified", "stable", "delta_lo", "delta_hi", "gamma_hi", "gamma_lo",
-           "value_range_decimal", "gamma_hi_decimal", "statement")
+           "value_range_decimal", "gamma_hi_decimal", "plants", "identity", "requirements",
+           "statement")
+_HEX64 = re.compile(r"^[0-9a-f]{64}$")
+
+
+def plant_set_identity(digests: Mapping[str, str], parameter: Mapping[str, Any]) -> str:
+    """The identity of what a robust certificate is about: SHA-256 (hex) of the canonical JSON
+    of the channels' plant digests (:func:`.verify_data.plant_digest`, by channel name) and the
+    parameter's ``name``, ``unit``, ``nominal`` and ``scale`` (exact hex floats)."""
+    body = {"channels": {str(k): str(v) for k, v in digests.items()},
+            "parameter": {"name": str(parameter["name"]), "unit": str(parameter["unit"]),
+                          "nominal": fmt.encode_float(parameter["nominal"]),
+                          "scale": fmt.encode_float(parameter["scale"])}}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)
+    return hashlib.sha256(text.encode("ascii")).hexdigest()
 _CHANNEL = ("name", "plant", "parameter_channels", "gamma_hi", "gamma_lo", "pieces",
             "lower_bounds")
 
@@ -182,6 +210,27 @@ def _channel(ch: Any, where: str, nk: int) -> dict[str, Any]:
     return out
 
 
+def _identities(claims: dict[str, Any]) -> dict[str, Any]:
+    """``claims.plants``, ``claims.identity`` and ``claims.requirements``, decoded."""
+    plants = claims["plants"]
+    if not (isinstance(plants, dict) and plants and all(
+            isinstance(v, str) and _HEX64.match(v) for v in plants.values())):
+        raise fmt.UnreadableCertificate("claims.plants: expected an object mapping each channel "
+                                        "name to the 64 hex digits of its plant digest")
+    ident = claims["identity"]
+    if not (isinstance(ident, str) and _HEX64.match(ident)):
+        raise fmt.UnreadableCertificate("claims.identity: expected 64 lower-case hex digits")
+    req = fmt.members(claims["requirements"], "claims.requirements", ("channels", "limits"))
+    chans = req["channels"]
+    names = fmt.decode_names(chans, len(chans) if isinstance(chans, list) else -1,
+                             "claims.requirements.channels")
+    lims = req["limits"]
+    limits = fmt.decode_names(lims, len(lims) if isinstance(lims, list) else -1,
+                              "claims.requirements.limits")
+    return {"plants": dict(plants), "identity": ident, "requirements": names,
+            "limits": limits}
+
+
 def _decode(doc: dict[str, Any]) -> dict[str, Any]:
     """Every member of a robust certificate, decoded (raises ``UnreadableCertificate``)."""
     fmt.members(doc, "certificate", _TOP, ("name", "metadata"))
@@ -189,10 +238,12 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
         fmt.decode_label(doc["name"], "name")
     if "metadata" in doc and not isinstance(doc["metadata"], dict):
         raise fmt.UnreadableCertificate("metadata: expected a JSON object")
-    claims = fmt.members(doc["claims"], "claims", _CLAIMS)
+    claims = fmt.members(doc["claims"], "claims", _CLAIMS, ("target",))
     out: dict[str, Any] = {"claims": claims}
     for key in ("delta_lo", "delta_hi", "gamma_lo", "gamma_hi"):
         out[key] = _f(claims, key, "claims")
+    out["target"] = _f(claims, "target", "claims") if "target" in claims else None
+    out.update(_identities(claims))
     for key in ("gamma_hi_decimal", "statement"):
         fmt.decode_label(claims[key], f"claims.{key}")
     vr = claims["value_range_decimal"]
@@ -204,6 +255,9 @@ def _decode(doc: dict[str, Any]) -> dict[str, Any]:
                         "unit": fmt.decode_label(par["unit"], "parameter.unit"),
                         "nominal": _f(par, "nominal", "parameter"),
                         "scale": _f(par, "scale", "parameter")}
+    if not out["parameter"]["scale"] > 0:
+        raise fmt.UnreadableCertificate(f"parameter.scale: expected a positive finite number, "
+                                        f"found {out['parameter']['scale']!r}")
     fmt.decode_label(doc["inequality"], "inequality")
     out["controller"] = controller_data(doc)
     if out["controller"] is None:
@@ -231,14 +285,83 @@ def _claims_agree(d: dict[str, Any], piece_max: float, lower_max: float) -> list
     if c["gamma_hi_decimal"] != fmt.decimal(d["gamma_hi"]):
         bad.append(f"claims.gamma_hi_decimal = {c['gamma_hi_decimal']!r} is not the decimal "
                    f"form {fmt.decimal(d['gamma_hi'])!r} of gamma_hi")
-    values = [fmt.decimal(par["nominal"] + par["scale"] * x)
-              for x in (d["delta_lo"], d["delta_hi"])]
+    values = [fmt.decimal(v) for v in rx.physical_interval(
+        par["nominal"], par["scale"], d["delta_lo"], d["delta_hi"])]
     if c["value_range_decimal"] != values:
         bad.append(f"claims.value_range_decimal = {c['value_range_decimal']!r} is not "
-                   f"nominal + scale * [delta_lo, delta_hi] = {values!r}")
+                   f"nominal + scale * [delta_lo, delta_hi] = {values!r} (rounded inwards)")
     if c["statement"] != fmt.ROBUST_STATEMENT:
         bad.append("claims.statement is not the text of the claim that is proven")
     return bad
+
+
+def _check_about(d: dict[str, Any], checks: list[tuple[str, bool]]) -> None:
+    """7. the identities, the requirement set and the target are those of the stored data."""
+    names = [ch["name"] for ch in d["channels"]]
+    digests = {ch["name"]: plant_digest(ch["plant"]) for ch in d["channels"]}
+    missing = [n for n in d["requirements"] if n not in names]
+    extra = [n for n in names if n not in d["requirements"]]
+    bad = []
+    if missing or extra:
+        bad.append(f"the channels {names} are not the declared requirement set "
+                   f"{list(d['requirements'])} (missing {missing}, not declared {extra})")
+    if not set(d["limits"]) <= set(d["requirements"]):
+        bad.append(f"the hard limits {list(d['limits'])} are not all declared channels")
+    if d["plants"] != digests:
+        wrong = sorted(set(d["plants"]) ^ set(digests)) + sorted(
+            n for n in digests if n in d["plants"] and d["plants"][n] != digests[n])
+        bad.append(f"claims.plants is not the plant digest of the stored channel plants "
+                   f"(channels {wrong})")
+    elif d["identity"] != plant_set_identity(digests, d["parameter"]):
+        bad.append("claims.identity is not the identity of the stored plants and the "
+                   "parameter's name, unit, nominal and scale")
+    if d["target"] is not None and not (d["target"] > 0 and d["gamma_hi"] <= d["target"]):
+        bad.append(f"gamma_hi = {d['gamma_hi']!r} does not meet claims.target = "
+                   f"{d['target']!r}")
+    checks.append(("identity, requirement set and target", not bad))
+    if bad:
+        raise Rejected("inconsistent claims: " + "; ".join(bad))
+
+
+def _check_plant_set(d: dict[str, Any], plants: Mapping[str, Any],
+                     checks: list[tuple[str, bool]]) -> None:
+    """The certificate is about the user's channel plants (``plants``: name -> (normalized
+    blocks with signal names, k, parameter)), block by block after the physical rounding."""
+    names = [ch["name"] for ch in d["channels"]]
+    missing = [n for n in names if n not in plants]
+    extra = [n for n in plants if n not in names]
+    if missing or extra:
+        checks.append(("plant set", False))
+        raise Rejected(f"the plant file does not hold the certificate's channels: missing "
+                       f"{missing}, extra {extra}")
+    par = d["parameter"]
+    for ch in d["channels"]:
+        blocks, k, upar = plants[ch["name"]]
+        where = f"the plant file's channel {ch['name']!r}"
+        diff = [key for key in ("name", "unit", "nominal", "scale") if upar[key] != par[key]]
+        if diff:
+            checks.append(("plant set", False))
+            raise Rejected(f"{where}: its parameter differs from the certificate's in {diff} "
+                           f"({[upar[x] for x in diff]!r} vs {[par[x] for x in diff]!r})")
+        if k != ch["k"]:
+            raise Rejected(f"{where}: parameter channel of size {k}, the certificate's "
+                           f"{ch['k']}")
+        try:
+            phys = rx.physical_lfr(blocks, k, par["nominal"], par["scale"])
+        except (ZeroDivisionError, ValueError) as exc:
+            raise Rejected(f"{where}: no LFR in physical units ({exc})") from exc
+        for key in PLANT_KEYS:
+            if phys[key].shape != ch["plant"][key].shape or \
+                    not np.array_equal(phys[key], ch["plant"][key]):
+                checks.append(("plant set", False))
+                raise Rejected(f"{where}: block {key} differs from the certificate's plant "
+                               "(in physical units)")
+        for key in ("w", "u", "z", "y"):
+            if tuple(blocks[key]) != tuple(ch["plant"][key]):
+                checks.append(("plant set", False))
+                raise Rejected(f"{where}: signal names {key} = {list(blocks[key])} differ "
+                               f"from the certificate's {list(ch['plant'][key])}")
+    checks.append(("plant set: the certificate is about the given channel plants", True))
 
 
 def _check_claims(doc: dict[str, Any], d: dict[str, Any], checks: list[tuple[str, bool]]
@@ -261,15 +384,19 @@ def _check_claims(doc: dict[str, Any], d: dict[str, Any], checks: list[tuple[str
     checks.append(("claims consistent", True))
 
 
-def _check_loop(ch: dict[str, Any], K: dict[str, Any], checks: list[tuple[str, bool]]):
-    """2. the loops: the channel's exact closed loop from its plant and the controller."""
+def _check_loop(ch: dict[str, Any], K: dict[str, Any], par: dict[str, Any],
+                checks: list[tuple[str, bool]]):
+    """2. the loops: the channel's exact closed loop from its plant and the controller, in
+    the normalized ``delta`` of the file's nominal and scale."""
     name, plant = ch["name"], ch["plant"]
     try:
-        M = exact.closed_loop_exact(plant, widened(K, plant))
+        M = rx.normalized_loop(exact.closed_loop_exact(plant, widened(K, plant)), ch["k"],
+                               par["nominal"], par["scale"])
     except ZeroDivisionError as exc:
         raise Rejected(f"channel {name}: the plant/controller loop is not well "
-                       "posed") from exc
-    checks.append((f"{name}: closed loop derived from plant and controller", True))
+                       f"posed at {par['name']} = nominal") from exc
+    checks.append((f"{name}: closed loop derived from plant, controller, nominal and scale",
+                   True))
     return M
 
 
@@ -354,7 +481,7 @@ def _check_channel(ch: dict[str, Any], d: dict[str, Any], prec: int,
     """Checks 2-5 on one channel; returns its proven ``(gamma_hi, gamma_lo)``."""
     name, k = ch["name"], ch["k"]
     d_lo, d_hi = d["delta_lo"], d["delta_hi"]
-    M = _check_loop(ch, d["controller"], checks)
+    M = _check_loop(ch, d["controller"], d["parameter"], checks)
     _check_covering(ch, d_lo, d_hi, checks)
     chan_max = 0.0
     for i, p in enumerate(ch["pieces"]):
@@ -371,21 +498,40 @@ def _check_channel(ch: dict[str, Any], d: dict[str, Any], prec: int,
     return chan_max, chan_lower
 
 
-def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
-                           ) -> VerificationReport:
+def verify_robust_document(doc: dict[str, Any], *, plants: Mapping[str, Any] | None = None,
+                           prec: int = exact.DEFAULT_PREC) -> VerificationReport:
     """Verify a parsed robust certificate (module docstring).
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed certificate.
+    plants : mapping, optional
+        The user's channel plants: channel name -> ``(blocks, k, parameter)`` with the
+        normalized HIFOO blocks and signal names of the plant (parameter channel first in
+        ``w`` and ``z``), its size ``k`` and the parameter's ``name``, ``unit``, ``nominal``
+        and ``scale``. The certificate must be about exactly these plants (else rejected).
+    prec : int
+        Ball-arithmetic precision (bits).
 
     Raises :class:`~.format.UnreadableCertificate` when the document is not a well-formed
     robust certificate (checked before the digest).
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
+    if isinstance(doc, dict) and doc.get("format") == fmt.ROBUST_FORMAT_V1:
+        raise fmt.UnreadableCertificate(
+            f"format {fmt.ROBUST_FORMAT_V1!r} is no longer read (its parameter nominal and "
+            f"scale were bound to no proof); re-issue the certificate as {ROBUST_FORMAT!r}")
     check_format(doc, ROBUST_FORMAT)
     d = _decode(doc)
     lo, hi, stable = d["gamma_lo"], d["gamma_hi"], d["claims"]["stable"]
     try:
         check_digest(doc, checks)
         _check_claims(doc, d, checks)
+        _check_about(d, checks)
+        if plants is not None:
+            _check_plant_set(d, plants, checks)
         piece_max, lower_max = 0.0, 0.0
         for ch in d["channels"]:
             chan_max, chan_lower = _check_channel(ch, d, prec, checks)
@@ -398,17 +544,29 @@ def verify_robust_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PRE
         return VerificationReport(False, str(exc), tuple(checks), lo, hi,
                                   stable if isinstance(stable, bool) else None,
                                   time.perf_counter() - t0)
-    par, d_lo, d_hi = d["parameter"], d["delta_lo"], d["delta_hi"]
-    n_pieces = sum(len(ch["pieces"]) for ch in d["channels"])
-    v_lo, v_hi = par["nominal"] + par["scale"] * d_lo, par["nominal"] + par["scale"] * d_hi
-    summary = (f"verified: for every {par['name']} in [{v_lo!r}, {v_hi!r}] "
-               f"{par['unit']} the {len(d['channels'])} closed loops are stable and "
-               f"{lo!r} <= max_j sup ||T_j||_inf <= {hi!r} ({n_pieces} pieces)")
+    summary = _verdict(d, lo, hi)
     return VerificationReport(True, summary, tuple(checks), lo, hi, True,
                               time.perf_counter() - t0)
 
 
-def verify_robust_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC
-                       ) -> VerificationReport:
-    """Read and verify a robust certificate file."""
-    return verify_robust_document(fmt.load(path, (ROBUST_FORMAT,)), prec=prec)
+def _verdict(d: dict[str, Any], lo: float, hi: float) -> str:
+    """The verified sentence, from checked data only (module docstring)."""
+    par, d_lo, d_hi = d["parameter"], d["delta_lo"], d["delta_hi"]
+    n_pieces = sum(len(ch["pieces"]) for ch in d["channels"])
+    v_lo, v_hi = rx.physical_interval(par["nominal"], par["scale"], d_lo, d_hi)
+    limits = [n for n in d["requirements"] if n in set(d["limits"])]
+    chans = ", ".join(d["requirements"]) + (f" (hard limits: {', '.join(limits)})"
+                                            if limits else "")
+    target = "" if d["target"] is None else f", meeting the target {d['target']!r}"
+    return (f"verified: for every {par['name']} in [{v_lo!r}, {v_hi!r}] {par['unit']} the "
+            f"closed loops of the {len(d['channels'])} channels {chans} (plant set "
+            f"{d['identity'][:IDENTITY_PREFIX]}) are stable and {lo!r} <= max_j sup "
+            f"||T_j||_inf <= {hi!r}{target} ({n_pieces} pieces)")
+
+
+def verify_robust_file(path: str | Path, *, plants: Mapping[str, Any] | None = None,
+                       prec: int = exact.DEFAULT_PREC) -> VerificationReport:
+    """Read and verify a robust certificate file (``plants``: see
+    :func:`verify_robust_document`)."""
+    return verify_robust_document(fmt.load(path, (ROBUST_FORMAT, fmt.ROBUST_FORMAT_V1)),
+                                  plants=plants, prec=prec)

@@ -84,9 +84,11 @@ def test_false_level_is_not_proven(osc_certificate):
     # the same multiplier and storage cannot prove a level below the true supremum
     rc = osc_certificate
     piece = rc.channels[0].pieces[0]
-    M = exact.closed_loop_exact(rc.channels[0].plant, exact.expand_controller(
+    # the stored plant is in physical units: the pieces prove the loop in the normalized delta
+    M = rx.normalized_loop(exact.closed_loop_exact(rc.channels[0].plant, exact.expand_controller(
         *(rc.controller[x] for x in "abcd"), rc.controller["inputs"], rc.controller["outputs"],
-        rc.channels[0].plant["y"], rc.channels[0].plant["u"]))
+        rc.channels[0].plant["y"], rc.channels[0].plant["u"])), 1, rc.parameter["nominal"],
+        rc.parameter["scale"])
     X = exact.fmpq_matrix(piece.X)
     q = piece.X.shape[0]
     Y = rx.skew_from_upper(piece.Y_upper, q)

@@ -32,9 +32,9 @@ import logging
 import math
 from typing import Any, Callable, Mapping, Sequence
 
-import numpy as np
 
 from ..errors import CertificationError, ChannelError
+from ..io import channel_lfr_blocks
 from ..plants import Plant
 from ..systems import System
 from . import exact
@@ -55,27 +55,10 @@ def lfr_blocks(plant: Plant, parameter: str) -> tuple[dict[str, Any], int]:
     """HIFOO blocks of ``plant`` with the parameter channel first in ``w`` and ``z``.
 
     Returns ``(blocks, k)``. The plant must have exactly this one parameter (close the others
-    with :meth:`~lmi_codesign.plants.Plant.with_parameters` first).
+    with :meth:`~lmi_codesign.plants.Plant.with_parameters` first). The same extraction as
+    :func:`lmi_codesign.io.channel_lfr_blocks` (which ``lmi-codesign verify --plant`` uses).
     """
-    names = [p.name for p in plant.parameters]
-    if names != [parameter]:
-        raise ChannelError(f"robust certificate: plant {plant.name!r} must have exactly the "
-                           f"parameter {parameter!r} open, found parameters {names}")
-    p = plant.parameter(parameter)
-    sys = plant.system
-    w = list(p.inputs) + list(plant.w)
-    z = list(p.outputs) + list(plant.z)
-    ii = sys.input_index(w)
-    iu = sys.input_index(list(plant.u))
-    oz = sys.output_index(z)
-    oy = sys.output_index(list(plant.y))
-    B, C, D = sys.B, sys.C, sys.D
-    blocks = {"A": np.array(sys.A), "B1": B[:, ii], "B2": B[:, iu], "C1": C[oz], "C2": C[oy],
-              "D11": D[np.ix_(oz, ii)], "D12": D[np.ix_(oz, iu)], "D21": D[np.ix_(oy, ii)],
-              "D22": D[np.ix_(oy, iu)], "w": tuple(w), "u": tuple(plant.u), "z": tuple(z),
-              "y": tuple(plant.y), "name": plant.name}
-    return blocks, len(p.inputs)
-
+    return channel_lfr_blocks(plant, parameter)
 
 
 def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
@@ -199,6 +182,8 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
 
     levels = {False: level_of(False),
               True: max([level_of(True)] + [float(v) for v in floors.values()])}
+    if target is not None:   # a bound above the target is refined even when near the samples
+        levels = {g: min(v, float(target)) for g, v in levels.items()}
     channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,
                                levels[cname in limits], f)
                 for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]

@@ -13,11 +13,19 @@ channel ``<= gamma*`` for every parameter value in ``[v0, v*]``. Since
 * **failed** -- neither (the certificate's bound lies above ``gamma*`` but no sample proves
   the excess).
 
+A failed candidate is not evidence that the target is missed: before it is taken as the upper
+end, it is retried (``retries`` times) with a finer covering -- the split tolerance shrunk to
+half the room between the sampled norms and the target, four times more pieces allowed for
+tightness -- since a covering tuned for tightness relative to the sampled norms may leave a
+bound a fraction of a percent above a target that the true norm meets.
+
 The search starts from the floating-point estimate (the last grid value whose sampled norms
 stay below the target, and the next one), then bisects between the largest proven and the
-smallest refuted-or-failed candidate for a fixed number of steps; the result reports this
-bracket ``[v*_proven, v_bad]`` and keeps the certificate of ``v*_proven``. Budgets are in
-candidates (``steps``), not seconds.
+smallest refuted-or-failed candidate for a fixed number of steps; it keeps the certificate of
+``v*_proven``, which states the target (``claims.target``). The upper end is only a bracket of
+the true largest value when it is *refuted*; a *failed* upper end means "proven up to
+``v*_proven``, not proven beyond" (:attr:`MaxParameterResult.statement`). Budgets are in
+candidates (``steps``, ``retries``), not seconds.
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
@@ -38,7 +46,10 @@ from . import robust_exact as rx
 from .robust import certify_robust, parameter_loops
 from .robust_cover import Nominal
 from .robust_result import RobustCertificate, RobustOptions
-from .tolerances import MAX_PARAMETER_RTOL
+from .tolerances import MAX_PARAMETER_RTOL, RETRY_SPLIT_TOL_MIN
+
+#: A retried candidate allows this many times more pieces for tightness.
+RETRY_TIGHT_FACTOR = 4
 
 __all__ = ["MaxParameterResult", "certified_max_parameter"]
 
@@ -59,7 +70,11 @@ class MaxParameterResult:
     bad : float or None
         The smallest candidate refuted or failed (None when the whole range is proven).
     bad_status : str
-        "refuted", "failed" or "" (no bad candidate).
+        "refuted" (a certified lower bound above the target there: the true largest value
+        lies in ``[value, bad]``), "failed" (no proof, after the retries: nothing is known
+        beyond ``value``) or "" (no bad candidate).
+    bad_lower : float or None
+        The certified lower bound at ``bad`` when refuted.
     certificate : RobustCertificate or None
         The certificate of ``[start, value]``.
     steps : tuple of dict
@@ -78,17 +93,43 @@ class MaxParameterResult:
     steps: tuple = ()
     time_s: float = 0.0
     cpu_s: float = 0.0
+    bad_lower: float | None = None
 
     @property
     def status(self) -> str:
+        """"none proven", "whole range proven", "bracketed" (upper end refuted) or "not
+        proven beyond" (upper end failed)."""
         if self.value is None:
             return "none proven"
-        return "whole range proven" if self.bad is None else "bracketed"
+        if self.bad is None:
+            return "whole range proven"
+        return "bracketed" if self.bad_status == "refuted" else "not proven beyond"
+
+    @property
+    def statement(self) -> str:
+        """The result in words: a value beyond ``value`` is said to miss the target only when
+        it is refuted."""
+        u = f" {self.unit}" if self.unit else ""
+        if self.bad is None or self.bad_status == "refuted":
+            miss = ("" if self.bad is None else
+                    f"; {self.bad:.6g}{u} misses the target (refuted: certified lower bound "
+                    f"{self.bad_lower:.6g} > {self.target:g})")
+        else:
+            miss = (f", not proven beyond (first unproven {self.parameter} {self.bad:.6g}{u}: "
+                    "proof failed)")
+        if self.value is None:
+            return (f"no {self.parameter} proven to meet the target {self.target:g}" +
+                    ("" if self.bad is None else f" ({self.bad:.6g}{u}: {self.bad_status})"))
+        whole = " (the whole range)" if self.bad is None else ""
+        return (f"proven up to {self.value:.6g}{u}{whole}: every {self.parameter} in "
+                f"[{self.start:.6g}, {self.value:.6g}]{u} meets the target {self.target:g}"
+                + miss)
 
     def to_dict(self, certificate_path: str | None = None) -> dict:
         return {"parameter": self.parameter, "unit": self.unit, "start": self.start,
                 "limit": self.limit, "target": self.target, "value": self.value,
                 "bracket": [self.value, self.bad], "bad_status": self.bad_status,
+                "bad_lower": self.bad_lower, "statement": self.statement,
                 "status": self.status, "certificate": certificate_path,
                 "gamma_hi": None if self.certificate is None else self.certificate.gamma_hi,
                 "steps": list(self.steps), "time_s": self.time_s, "cpu_s": self.cpu_s}
@@ -124,7 +165,8 @@ class _Search:
         self.samplers = [(Nominal(Mf, k), M, k) for _, M, Mf, k, _ in loops]
         self.record: list[dict] = []
         self.best_ok: tuple[float, RobustCertificate] | None = None
-        self.bad: tuple[float, str] | None = None
+        self.bad: tuple[float, str, float | None] | None = None
+        self.retries = 1
 
     def refuted(self, v: float) -> tuple[bool, float]:
         """A proven lower bound above the target at a sampled value in [start, v]?"""
@@ -140,34 +182,51 @@ class _Search:
                         return True, lo
         return False, best
 
+    def _certify(self, v: float, options: RobustOptions | None) -> RobustCertificate:
+        return certify_robust(self.items, self.controller, self.parameter, (self.start, v),
+                              options=options, target=self.target,
+                              name=self.name or f"max {self.parameter} at target "
+                                                f"{self.target:g}")
+
+    def _finer(self, rc: RobustCertificate) -> RobustOptions:
+        """Options of a failed candidate's retry: split tolerance half the room between the
+        sampled norms and the target, four times the pieces for tightness."""
+        opts = self.options or RobustOptions()
+        sampled = max((s.gamma_lo for c in rc.channels for s in c.samples), default=0.0)
+        room = self.target / sampled - 1.0 if sampled > 0 else opts.split_tol
+        tol = max(RETRY_SPLIT_TOL_MIN, min(opts.split_tol, 0.5 * room))
+        return replace(opts, split_tol=tol, tight_pieces=opts.tight_pieces * RETRY_TIGHT_FACTOR)
+
     def attempt(self, v: float) -> str:
-        """Refute or certify ``[start, v]``; records and returns the outcome."""
+        """Refute or certify ``[start, v]`` (a failure retried with a finer covering);
+        records and returns the outcome."""
         start, target, parameter = self.start, self.target, self.parameter
         ts = time.monotonic()
         f = self.p.to_delta(v)
         for fn, _, _ in self.samplers:
             fn(f)   # the candidate's end is sampled too
         gone, g_lo = self.refuted(v)
-        if gone:
-            outcome, g_hi = "refuted", None
-        else:
-            rc = certify_robust(self.items, self.controller, parameter, (start, v),
-                                options=self.options,
-                                name=self.name or f"max {parameter} at target {target}")
-            g_hi = rc.gamma_hi
-            g_lo = rc.gamma_lo
+        g_hi, tries = None, 0
+        outcome = "refuted" if gone else "failed"
+        opts = self.options
+        while not gone and outcome == "failed" and tries <= self.retries:
+            rc = self._certify(v, opts)
+            tries += 1
+            g_hi, g_lo = rc.gamma_hi, rc.gamma_lo
             if rc.certified and g_hi <= target:
                 outcome = "proven"
                 if self.best_ok is None or v > self.best_ok[0]:
                     self.best_ok = (v, rc)
+            elif g_lo is not None and g_lo > target:
+                outcome = "refuted"
             else:
-                outcome = "refuted" if g_lo is not None and g_lo > target else "failed"
+                opts = self._finer(rc)
         if outcome != "proven" and (self.bad is None or v < self.bad[0]):
-            self.bad = (v, outcome)
+            self.bad = (v, outcome, g_lo if outcome == "refuted" else None)
         self.record.append({"value": v, "outcome": outcome, "gamma_lo": g_lo, "gamma_hi": g_hi,
-                            "time_s": time.monotonic() - ts})
+                            "coverings": tries, "time_s": time.monotonic() - ts})
         self.say(f"  max {parameter}: [{start:g}, {v:.6g}] {self.p.unit} -> {outcome} "
-                 f"(gamma in [{g_lo}, {g_hi}], target {target:g})")
+                 f"(gamma in [{g_lo}, {g_hi}], target {target:g}, {tries} coverings)")
         return outcome
 
     def bisect(self, steps: int) -> None:
@@ -184,7 +243,7 @@ class _Search:
 def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                             controller: System, parameter: str, start: float, target: float,
                             *, limit: float | None = None, channels: Sequence[str] | None = None,
-                            steps: int = 6, grid: int = 21,
+                            steps: int = 6, grid: int = 21, retries: int = 1,
                             options: RobustOptions | None = None, name: str = "",
                             progress: Callable[[str], None] | None = None
                             ) -> MaxParameterResult:
@@ -206,9 +265,18 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
         Bisection steps after the two estimated candidates [6].
     grid : int
         Parameter values of the floating-point estimate [21].
+    retries : int
+        Finer coverings of a failed candidate before it is taken as the upper end [1].
     options : RobustOptions, optional
     progress : callable, optional
         One line per candidate.
+
+    Returns
+    -------
+    MaxParameterResult
+        Its certificate (of ``[start, value]``) states the target in its claims; its
+        :attr:`~MaxParameterResult.statement` says "not proven beyond" unless the upper end
+        is refuted.
     """
     t0, c0 = time.monotonic(), time.process_time()
     say = progress or (lambda msg: log.info(msg))
@@ -219,7 +287,11 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
     if not p.low <= start <= hi_lim <= p.high:
         raise ChannelError(f"max parameter: expected {p.low} <= start <= limit <= {p.high} "
                            f"{p.unit}, found start {start}, limit {hi_lim}")
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise StructureError(f"max parameter: retries must be an integer >= 0, found "
+                             f"{retries!r}")
     search = _Search(items, controller, parameter, p, start, target, loops, options, name, say)
+    search.retries = retries
     values = np.linspace(start, hi_lim, max(int(grid), 2))
     est = [max(f(p.to_delta(v)) for f, _, _ in search.samplers) for v in values]
     below = [i for i, g in enumerate(est) if g <= target]
@@ -236,8 +308,11 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
         search.attempt(start)
     search.bisect(steps)
     best_ok, bad = search.best_ok, search.bad
-    value = None if best_ok is None else best_ok[0]
+    cert = None if best_ok is None else best_ok[1]
+    # the value stated is the proven one: the upper end of the certificate's interval
+    value = None if cert is None else cert.value_range[1]
     return MaxParameterResult(par["name"], par["unit"], start, hi_lim, float(target), value,
                               None if bad is None else bad[0], "" if bad is None else bad[1],
-                              None if best_ok is None else best_ok[1], tuple(search.record),
-                              time.monotonic() - t0, time.process_time() - c0)
+                              cert, tuple(search.record),
+                              time.monotonic() - t0, time.process_time() - c0,
+                              None if bad is None else bad[2])

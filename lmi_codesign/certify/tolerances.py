@@ -22,6 +22,7 @@ __all__ = [
     "WIDTH_SLACK", "SPLIT_TOL_MULTIPLIER", "SPLIT_TOL_DSCALING", "SCALING_XATOL",
     "SCALING_FATOL", "LEVEL_MARGIN", "LEVEL_RTOL", "GRID_LEVEL_SLACK", "POINT_LEVEL_RTOL_FLOOR",
     "PIECE_CERTIFY_RTOL", "POINT_BUMPS", "PIECE_BUMPS", "MAX_PARAMETER_RTOL",
+    "RETRY_SPLIT_TOL_MIN",
     "MULTIPLIER_CLARABEL", "MULTIPLIER_X_MARGIN", "MULTIPLIER_BOX", "FACE_WEIGHT", "SDP_MARGIN",
     "GRID_MARGIN_REL", "CUT_OFFSET", "PERFORMANCE_SCALE_FLOOR", "LEVEL2_FLOOR",
     "SUPPLY_INFLATION", "MULTIPLIER_BUMPS", "RICCATI_REGULARIZATIONS", "BALANCE_LIMIT",
@@ -103,6 +104,9 @@ POINT_BUMPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 PIECE_BUMPS = (1e-5, 1e-4, 1e-3)
 #: Relative width at which the bisection of the certified maximum parameter stops.
 MAX_PARAMETER_RTOL = 1e-9
+#: Smallest split tolerance of a failed max-parameter candidate's retry (a finer covering is
+#: asked for half the room between the sampled norms and the target, but not below this).
+RETRY_SPLIT_TOL_MIN = 1e-4
 
 # -- D-G multipliers (robust_multiplier) -----------------------------------------------------
 

@@ -1,7 +1,9 @@
 """``lmi-codesign verify CERT.json [--plant F --controller F]``.
 
 Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`, or
-:mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates).
+:mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates). For a robust
+certificate, ``--plant`` takes a channel plant set file (:func:`lmi_codesign.io.read_channel_plants`)
+and the certificate must be about exactly those plants.
 Exit codes: 0 verified, 1 rejected (reason on stderr), 2 unreadable certificate or input files.
 """
 
@@ -35,6 +37,10 @@ def run(args: argparse.Namespace) -> int:
     from ..certify.verify_robust import verify_robust_document
 
     plant_blocks = controller_blocks = None
+    from ..io import is_channel_plant_file
+
+    if args.plant and is_channel_plant_file(args.plant):
+        return _robust(args)
     if args.controller and not args.plant:
         print("lmi-codesign verify: bad input: --controller needs --plant (the controller's "
               "signals are matched to the plant's)", file=sys.stderr)
@@ -51,17 +57,63 @@ def run(args: argparse.Namespace) -> int:
     try:
         from ..certify.limits_exact import LIMIT_FORMAT
 
-        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT))
+        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT,
+                                          fmt.ROBUST_FORMAT_V1))
         if doc["format"] == LIMIT_FORMAT:
             return _limit(args, plant_blocks)
-        if doc["format"] == fmt.ROBUST_FORMAT:
+        if doc["format"] in (fmt.ROBUST_FORMAT, fmt.ROBUST_FORMAT_V1):
             if args.plant:
-                print("lmi-codesign verify: bad input: --plant/--controller apply to "
-                      f"{fmt.FORMAT!r} certificates, not to robust ones", file=sys.stderr)
+                print("lmi-codesign verify: bad input: --plant for a robust certificate "
+                      "expects a channel plant set file (format 'lmi_codesign.channel-plants/1',"
+                      f" as written next to the certificate), not the plant {args.plant}",
+                      file=sys.stderr)
                 return 2
             report = verify_robust_document(doc)
         else:
             report = verify_document(doc, plant=plant_blocks, controller=controller_blocks)
+    except UnreadableCertificate as exc:
+        print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
+        return 2
+    return _answer(args, report, {"gamma_lo": report.gamma_lo, "gamma_hi": report.gamma_hi,
+                                  "stable": report.stable})
+
+
+def _robust(args: argparse.Namespace) -> int:
+    """Verify a robust certificate against a channel plant set file (``--plant``)."""
+    from ..certify import format as fmt
+    from ..certify.format import UnreadableCertificate
+    from ..certify.limits_exact import LIMIT_FORMAT
+    from ..certify.verify_robust import verify_robust_document
+    from ..io import channel_lfr_blocks, read_channel_plants
+
+    if args.controller:
+        print("lmi-codesign verify: bad input: --controller does not apply to robust "
+              "certificates (their controller is checked as part of the certificate)",
+              file=sys.stderr)
+        return 2
+    try:
+        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT,
+                                          fmt.ROBUST_FORMAT_V1))
+    except UnreadableCertificate as exc:
+        print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
+        return 2
+    if doc["format"] not in (fmt.ROBUST_FORMAT, fmt.ROBUST_FORMAT_V1):
+        print(f"lmi-codesign verify: bad input: {args.plant} is a channel plant set, which "
+              f"applies to robust certificates, not to {doc['format']!r} ones", file=sys.stderr)
+        return 2
+    plants = {}
+    for name, plant in read_channel_plants(args.plant).items():
+        if len(plant.parameters) != 1:
+            print(f"lmi-codesign verify: bad input: {args.plant}: channel {name!r}: expected "
+                  f"exactly one open parameter, found {[p.name for p in plant.parameters]}",
+                  file=sys.stderr)
+            return 2
+        p = plant.parameters[0]
+        blocks, k = channel_lfr_blocks(plant, p.name)
+        plants[name] = (blocks, k, {"name": p.name, "unit": p.unit,
+                                    "nominal": float(p.nominal), "scale": float(p.scale)})
+    try:
+        report = verify_robust_document(doc, plants=plants)
     except UnreadableCertificate as exc:
         print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
         return 2

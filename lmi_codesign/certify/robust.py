@@ -110,6 +110,31 @@ def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     return par, kb, loops, p0
 
 
+def _declared(loops, requirements: Sequence[str] | None, target: float | None) -> list[str]:
+    """The channel names, checked against the declared requirement set and the target."""
+    names = [c[0] for c in loops]
+    if len(set(names)) != len(names) or (requirements is not None
+                                         and sorted(requirements) != sorted(names)):
+        raise ChannelError(f"robust certificate: the channel plants {names} are not the "
+                           f"declared requirement set "
+                           f"{names if requirements is None else list(requirements)}")
+    if target is not None and not (math.isfinite(target) and target > 0):
+        raise ChannelError(f"robust certificate: expected a positive finite target, found "
+                           f"{target!r}")
+    return names
+
+
+def _metadata(opts: RobustOptions) -> dict[str, Any]:
+    """The certificate's provenance (method and options; outside the claims)."""
+    return {"method": ("verified covering by D-G multiplier inequalities (constant "
+                       "D-scaling where none is proven)" if opts.method == "dg-multiplier" else
+                       "verified covering by constant-D-scaled robust bounded-real "
+                       "inequalities") + " (lmi_codesign.certify.robust)",
+            "options": {"method": opts.method, "orders": list(opts.orders),
+                        "max_pieces": opts.max_pieces, "split_tol": opts.split_tol,
+                        "certify_rtol": opts.certify_rtol}}
+
+
 def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    controller: System, parameter: str, value_range: tuple[float, float], *,
                    options: RobustOptions | None = None, name: str = "",
@@ -151,14 +176,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     opts = options or RobustOptions()
     say = progress or (lambda msg: log.info(msg))
     par, kb, loops, p = parameter_loops(plants, controller, parameter)
-    names = [c[0] for c in loops]
-    if requirements is not None and (sorted(requirements) != sorted(names)
-                                     or len(set(names)) != len(names)):
-        raise ChannelError(f"robust certificate: the channel plants {names} are not the "
-                           f"declared requirement set {list(requirements)}")
-    if target is not None and not (math.isfinite(target) and target > 0):
-        raise ChannelError(f"robust certificate: expected a positive finite target, found "
-                           f"{target!r}")
+    names = _declared(loops, requirements, target)
     lo, hi = (float(v) for v in value_range)
     if not lo <= hi:
         raise ChannelError(f"robust certificate: expected value_range lo <= hi, found "
@@ -187,13 +205,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,
                                levels[cname in limits], f)
                 for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]
-    meta = {"method": ("verified covering by D-G multiplier inequalities (constant "
-                       "D-scaling where none is proven)" if opts.method == "dg-multiplier" else
-                       "verified covering by constant-D-scaled robust bounded-real "
-                       "inequalities") + " (lmi_codesign.certify.robust)",
-            "options": {"method": opts.method, "orders": list(opts.orders),
-                        "max_pieces": opts.max_pieces, "split_tol": opts.split_tol,
-                        "certify_rtol": opts.certify_rtol}}
+    meta = _metadata(opts)
     sources = dict(plants.items()) if isinstance(plants, Mapping) else dict(plants)
     return RobustCertificate(par, tuple(channels), kb, name, meta,
                              tuple(n for n in names if n in limits),

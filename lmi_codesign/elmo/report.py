@@ -87,19 +87,20 @@ def _write_certificates(run, out: Path) -> tuple[dict, dict]:
 
 def _robust_row(rep, out: Path, name: str) -> dict:
     """A robust report's row, its certificate written (after the verifier accepted it)."""
-    from .robust import write_verified
+    from .robust import plant_set_path, write_verified
 
     row = rep.to_dict()
     row["certified"] = rep.certified
     if rep.certified and rep.result is not None:
         p = write_verified(rep.result, out / "certificates" / name)
         row["certificate"] = str(p.relative_to(out))
+        row["plants"] = str(plant_set_path(p).relative_to(out))
     return row
 
 
 def _robust_rows(run, out: Path) -> dict:
     """``{strategy: {"robust", "max_payload_mass_certified", "robust_codesign"}}``."""
-    from .robust import write_verified
+    from .robust import plant_set_path, write_verified
 
     rows: dict = {s: {} for s in run.designs}
     for s, rep in run.robust.items():
@@ -110,6 +111,7 @@ def _robust_rows(run, out: Path) -> dict:
         if cert is not None and cert.certified:
             p = write_verified(cert, out / "certificates" / f"strategy_{s}_max_mass.json")
             row["certificate"] = str(p.relative_to(out))
+            row["plants"] = str(plant_set_path(p).relative_to(out))
         rows[s]["max_payload_mass_certified"] = row
     for s, d in run.robust_designs.items():
         rep = run.robust_codesign.get(s)
@@ -198,7 +200,7 @@ def _verdict(S: dict, summary: dict) -> list[str]:
         mm = r.get("max_payload_mass_certified")
         if mm and mm["mass_kg"] is not None:
             words.append(f"it carries up to {fmt(mm['mass_kg'], 4, 'kg')} at the baseline's "
-                         "performance (proven)")
+                         f"performance (proven{_beyond(mm)})")
         sim = r["simulation"]
         if sim is not None:
             words.append(f"peak misalignment {fmt(sim['max_misalignment_mm'], 3, 'mm')} and "
@@ -323,12 +325,24 @@ def _robust_text(rb: dict) -> str:
             f"orders {rb.get('multiplier_order')}, `{rb['certificate']}`)")
 
 
+def _beyond(mm: dict) -> str:
+    """What is known above M*: only a refuted mass misses the target; after a failed proof
+    nothing is known beyond M*."""
+    bad, status = mm["bracket"][1], mm.get("bad_status", "")
+    if bad is None:
+        return ", the whole range"
+    if status == "refuted":
+        return f"; {fmt(bad, 4, 'kg')} misses the target: refuted"
+    return f"; not proven beyond, first unproven mass {fmt(bad, 4, 'kg')}: proof failed"
+
+
 def _mstar(mm: dict | None) -> str:
     if not mm:
         return "not computed"
     if mm["mass_kg"] is None:
-        return f"none (not even {fmt(mm['bracket'][1], 4, 'kg')})"
-    return fmt(mm["mass_kg"], 4, "kg")
+        status = mm.get("bad_status") or "not proven"
+        return f"none (not even {fmt(mm['bracket'][1], 4, 'kg')}: {status})"
+    return f"{fmt(mm['mass_kg'], 4, 'kg')} ({_beyond(mm).lstrip(',; ')})"
 
 
 def _payload(S: dict, summary: dict) -> list[str]:
@@ -417,13 +431,16 @@ def markdown_report(summary: dict, figs: dict) -> str:
     for k, names in figs.items():
         L += [f"![{k}](figures/{n})" for n in names if n.endswith(".png")]
     L += ["", "## Certificates", "",
-          "Every file below is accepted by `lmi-codesign verify FILE` (no solver involved).", ""]
+          "Every file below is accepted by `lmi-codesign verify FILE` (no solver involved); "
+          "a robust certificate also by `lmi-codesign verify FILE --plant PLANTS` with the "
+          "channel plant set written next to it.", ""]
     for s, r in S.items():
         files = [f"`{v}`" for v in r["certificates"].values()]
         files += [f"`{x['certificate']}`" for x in r["limits_by_mass"] if x["certificate"]]
         for key in ("robust", "max_payload_mass_certified"):
             if r.get(key) and r[key].get("certificate"):
-                files.append(f"`{r[key]['certificate']}`")
+                files.append(f"`{r[key]['certificate']}`" + (
+                    f" (plants: `{r[key]['plants']}`)" if r[key].get("plants") else ""))
         rc = r.get("robust_codesign")
         if rc and rc.get("robust") and rc["robust"].get("certificate"):
             files.append(f"`{rc['robust']['certificate']}`")

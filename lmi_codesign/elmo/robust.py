@@ -30,13 +30,15 @@ from ..certify.robust import RobustCertificate, RobustOptions, certify_robust
 from ..certify.robust_max import MaxParameterResult, certified_max_parameter
 from ..certify.verify_robust import verify_robust_document
 from ..errors import CertificationError, StructureError
+from ..io import channel_lfr_blocks, write_channel_plants
 from ..plants import Plant
 from ..systems import System
 from .strategies import strategy_config
 
 __all__ = ["robust_mass_certificate", "mass_channel_plants", "RobustMassReport",
            "robust_mass_report", "MaxMassReport", "max_payload_mass", "is_limit_channel",
-           "LIMIT_PREFIXES", "LIMIT_LEVEL", "write_verified"]
+           "LIMIT_PREFIXES", "LIMIT_LEVEL", "write_verified", "plant_set_path",
+           "mass_requirements"]
 
 #: Requirements that are not closed-loop performance channels of the mass.
 _NOT_PERFORMANCE = ("max_payload_mass",)
@@ -58,6 +60,18 @@ def mass_channel_plants(design) -> dict[str, Plant]:
     The weights are those of the design's options (same template, same roll-off scaling);
     only the mass is turned from a fixed value or a tuned gain into the LFR parameter.
     """
+    return _mass_channels(design)[0]
+
+
+def mass_requirements(design) -> tuple[str, ...]:
+    """The strategy's declared requirement set of a robust certificate: every closed-loop
+    channel of its problem (hard limits included, the mass channel ``max_payload_mass``
+    excluded), in the problem's order."""
+    return _mass_channels(design)[1]
+
+
+def _mass_channels(design) -> tuple[dict[str, Plant], tuple[str, ...]]:
+    """``(plants, declared names)`` of :func:`mass_channel_plants` / :func:`mass_requirements`."""
     cfg = design.config
     # (a robust co-design's copies at several masses are one channel each here: the LFR)
     open_cfg = strategy_config(cfg.strategy, cfg.model,
@@ -76,7 +90,8 @@ def mass_channel_plants(design) -> dict[str, Plant]:
                                  f"channels {param.inputs} -> {param.outputs} as u/y")
         out[ch.name] = Plant(plant.system, plant.w, u, plant.z, y, param.inputs,
                              param.outputs, (param,), {"strategy": cfg.strategy})
-    return out
+    declared = tuple(ch.name for ch in problem.channels if ch.name not in _NOT_PERFORMANCE)
+    return out, declared
 
 
 def robust_mass_certificate(design, mass_range: tuple[float, float] | None = None, *,
@@ -103,9 +118,10 @@ def robust_mass_certificate(design, mass_range: tuple[float, float] | None = Non
     rng = mass_range or tuple(cfg.model.config.mass_range)
     param = cfg.model.parameter
     C = _controller(design)
-    plants = mass_channel_plants(design)
+    plants, declared = _mass_channels(design)
     return certify_robust(plants, C, param.name, rng, options=options,
                           limit_channels={n: LIMIT_LEVEL for n in plants if is_limit_channel(n)},
+                          requirements=declared,
                           name=f"ELMO strategy {design.strategy}: payload mass "
                                f"[{rng[0]}, {rng[1]}] kg",
                           progress=progress)
@@ -120,16 +136,34 @@ def _controller(design) -> System:
     return K.subsystem(keep_in, keep_out, name=f"C_{design.strategy}")
 
 
+def plant_set_path(path: str | Path) -> Path:
+    """Where the channel plant set of the certificate ``path`` is written:
+    ``<stem>.plants.json`` next to it."""
+    path = Path(path)
+    return path.with_name(path.stem + ".plants.json")
+
+
 def write_verified(rc: RobustCertificate, path: str | Path) -> Path:
-    """Verify the certificate document independently, then write it (raises if rejected)."""
+    """Verify the certificate document independently, then write it (raises if rejected).
+
+    The verifier also checks that the certificate is about the channel plants it was issued
+    for (``rc.sources``), and those are written next to it as a channel plant set
+    (:func:`plant_set_path`), the file ``lmi-codesign verify CERT --plant SET`` reads.
+    """
     doc = rc.to_dict()
-    rep = verify_robust_document(doc)
+    plants = {}
+    for name, plant in rc.sources.items():
+        blocks, k = channel_lfr_blocks(plant, rc.parameter["name"])
+        plants[name] = (blocks, k, rc.parameter)
+    rep = verify_robust_document(doc, plants=plants or None)
     if not rep.verified:
         raise CertificationError(f"robust certificate {rc.name!r} rejected by the verifier: "
                                  f"{rep.reason}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(doc, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    if rc.sources:
+        write_channel_plants(rc.sources, plant_set_path(path))
     return path
 
 
@@ -234,10 +268,12 @@ class MaxMassReport:
     cpu_s: float
     steps: tuple = ()
     result: MaxParameterResult | None = field(default=None, repr=False)
+    statement: str = ""
 
     def to_dict(self) -> dict:
         return {"target": self.target, "mass_kg": self.mass_kg, "bracket": list(self.bracket),
                 "bad_status": self.bad_status, "certificate": self.certificate,
+                "statement": self.statement,
                 "status": self.status, "time_s": self.time_s, "cpu_s": self.cpu_s,
                 "steps": list(self.steps)}
 
@@ -251,8 +287,10 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
 
     One robust certificate over ``[start, M*]`` proves it
     (:func:`lmi_codesign.certify.robust_max.certified_max_parameter`: bisection on ``M*``,
-    each candidate proven or refuted by a proven lower bound; the bracket
-    ``[M*_proven, first refuted/failed]`` is reported). ``start`` defaults to the model's
+    each candidate proven or refuted by a proven lower bound, a failed one retried with a
+    finer covering). The upper end ``first refuted/failed`` is reported with its status: only
+    a refuted one misses the target; after a failed one the result is "proven up to M*, not
+    proven beyond" (``statement``). ``start`` defaults to the model's
     lower mass (60 kg), ``limit`` to its upper one (70 kg), ``channels`` to the performance
     channels (hard limits excluded). With ``path`` the certificate of ``M*`` is written after
     the independent verifier accepted it.
@@ -273,4 +311,4 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
         file = str(write_verified(res.certificate, path))
     return MaxMassReport(design.strategy, float(target), res.value, (res.value, res.bad),
                          res.bad_status, file, res.status, res.time_s, res.cpu_s, res.steps,
-                         res)
+                         res, res.statement)

@@ -1,0 +1,327 @@
+"""Resealed edits of robust certificates (issue 21): each is rejected, unreadable, or leaves a
+printed claim that is true.
+
+The plant is a first-order loop in a payload mass ``p`` (kg): with ``u = -0.5 y`` the closed
+loop is ``x' = -(2.5 - 0.1 (p - 65)) x + w``, ``z = x``, so ``||T(p)||_inf = 1 / (2.5 - 0.1 (p -
+65))`` exactly (static peak of a first-order lag), increasing in ``p``: the supremum over an
+interval is the value at its upper end (0.4 at 65 kg, 0.5 at 70 kg). Every edit below is
+resealed with :func:`lmi_codesign.certify.format.seal`, as an attacker would.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from lmi_codesign.certify import format as fmt
+from lmi_codesign.certify.robust import certify_robust
+from lmi_codesign.certify.robust_max import MaxParameterResult, certified_max_parameter
+from lmi_codesign.certify.verify_data import plant_digest
+from lmi_codesign.certify.verify_robust import plant_set_identity, verify_robust_document
+from lmi_codesign.io import channel_lfr_blocks, read_channel_plants, write_channel_plants
+from lmi_codesign.plants import Plant, PlantParameter
+from lmi_codesign.systems import System
+
+#: Relative slack of the analytic truth check of a printed claim (float rounding of the
+#: printed decimals only; the bound itself is proven).
+TRUTH_RTOL = 1e-12
+
+
+def _static(d: float) -> System:
+    return System(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[d]]),
+                  ["y"], ["u"], name="K")
+
+
+def _mass_plant(gain: float = 1.0) -> Plant:
+    # x' = -(2 - 0.5 delta) x + w + u, z = gain x, y = x; w_d = delta z_d, z_d = x;
+    # p = 65 + 5 delta kg, so 2 - 0.5 delta = 2 - 0.1 (p - 65)
+    A = np.array([[-2.0]])
+    B = np.array([[0.5, 1.0, 1.0]])
+    C = np.array([[1.0], [gain], [1.0]])
+    sys = System(A, B, C, np.zeros((3, 3)), ["wd", "w", "u"], ["zd", "z", "y"],
+                 name=f"lag{gain:g}")
+    par = PlantParameter("payload_mass", 65.0, 5.0, ("wd",), ("zd",), unit="kg")
+    return Plant(sys, ("w",), ("u",), ("z",), ("y",), ("wd",), ("zd",), (par,))
+
+
+def _true_sup(lo: float, hi: float, gain: float = 1.0) -> float:
+    """Analytic supremum over [lo, hi] kg (increasing in p: the value at hi)."""
+    assert 2.5 - 0.1 * (hi - 65.0) > 0
+    return gain / (2.5 - 0.1 * (hi - 65.0))
+
+
+_K = _static(-0.5)
+_PLANTS = {"perf": _mass_plant(1.0), "voltage": _mass_plant(0.5)}
+
+
+@pytest.fixture(scope="module")
+def cert():
+    """[60, 65] kg, a performance channel and a hard-limit channel."""
+    rc = certify_robust(_PLANTS, _K, "payload_mass", (60.0, 65.0), limit_channels=["voltage"])
+    assert rc.certified and rc.value_range == (60.0, 65.0)
+    return rc
+
+
+@pytest.fixture(scope="module")
+def doc(cert):
+    d = cert.to_dict()
+    assert verify_robust_document(d).verified
+    return d
+
+
+def _resealed(doc: dict, edit) -> dict:
+    doc = json.loads(json.dumps(doc))
+    edit(doc)
+    doc.pop("digest", None)
+    return fmt.seal(doc)
+
+
+def _claim_is_true(reason: str) -> bool:
+    """Parse a verified sentence and check it against the analytic norm of every channel."""
+    m = re.search(r"for every payload_mass in \[([^,]+), ([^\]]+)\] kg .* <= ([0-9.e+-]+)",
+                  reason)
+    assert m, reason
+    lo, hi, g = (float(x) for x in m.groups())
+    return _true_sup(lo, hi) <= g * (1 + TRUTH_RTOL)
+
+
+def _rejected_or_true(doc: dict) -> str:
+    """'rejected', 'unreadable' or 'true' (a verified claim that holds); asserts no false one."""
+    try:
+        rep = verify_robust_document(doc)
+    except fmt.UnreadableCertificate:
+        return "unreadable"
+    if not rep.verified:
+        return "rejected"
+    assert _claim_is_true(rep.reason), rep.reason
+    return "true"
+
+
+def _reparam(nominal=None, scale=None, fix_range=True):
+    def edit(d):
+        if nominal is not None:
+            d["parameter"]["nominal"] = fmt.encode_float(nominal)
+        if scale is not None:
+            d["parameter"]["scale"] = fmt.encode_float(scale)
+        n = fmt.decode_float(d["parameter"]["nominal"], "n")
+        s = fmt.decode_float(d["parameter"]["scale"], "s")
+        lo = fmt.decode_float(d["claims"]["delta_lo"], "lo")
+        hi = fmt.decode_float(d["claims"]["delta_hi"], "hi")
+        if fix_range:
+            d["claims"]["value_range_decimal"] = [repr(n + s * lo), repr(n + s * hi)]
+        digests = d["claims"]["plants"]
+        par = {"name": d["parameter"]["name"], "unit": d["parameter"]["unit"],
+               "nominal": n, "scale": s}
+        d["claims"]["identity"] = plant_set_identity(digests, par)
+    return edit
+
+
+def test_issue_attack_nominal_and_scale_to_claim_60_to_70_is_rejected(doc):
+    # nominal 70, scale 10: delta [-1, 0] would read [60, 70] kg <= 0.4; the norm at 70 kg
+    # is 0.5 (analytic), so no sound verifier may accept it
+    rep = verify_robust_document(_resealed(doc, _reparam(nominal=70.0, scale=10.0)))
+    assert not rep.verified and "not proven" in rep.reason
+
+
+def test_scale_edit_is_rejected_or_true(doc):
+    for scale in (10.0, 2.5, 5.0 * (1 + 2 ** -40)):
+        assert _rejected_or_true(_resealed(doc, _reparam(scale=scale))) in ("rejected", "true")
+    # the attack of the issue's first item: scale doubled makes the claim false -> rejected
+    # (nominal 65, scale 10, delta [-1, 0]: [55, 65] kg is true; push it up with the nominal)
+    rep = verify_robust_document(_resealed(doc, _reparam(nominal=67.0, scale=10.0)))
+    assert not rep.verified
+
+
+def test_nominal_edit_is_rejected_or_true(doc):
+    outcome = [_rejected_or_true(_resealed(doc, _reparam(nominal=v))) for v in (60.0, 70.0)]
+    assert outcome[1] == "rejected"     # [65, 70] kg <= 0.4 is false (0.5 at 70 kg)
+    assert outcome[0] in ("rejected", "true")
+
+
+def test_negated_or_zero_scale_is_unreadable(doc):
+    for scale in (-5.0, 0.0):
+        with pytest.raises(fmt.UnreadableCertificate, match="scale"):
+            verify_robust_document(_resealed(doc, _reparam(scale=scale)))
+
+
+def test_range_fields_are_derived_not_read(doc):
+    def widen(d):
+        d["claims"]["value_range_decimal"] = ["60.0", "70.0"]
+
+    rep = verify_robust_document(_resealed(doc, widen))
+    assert not rep.verified and "value_range_decimal" in rep.reason
+    rep = verify_robust_document(_resealed(
+        doc, lambda d: d["claims"].update(delta_hi=fmt.encode_float(1.0))))
+    assert not rep.verified
+
+
+def test_name_and_unit_edits_change_the_identity(doc, cert, tmp_path):
+    original = verify_robust_document(doc).reason
+    ident = doc["claims"]["identity"][:12]
+    assert f"plant set {ident}" in original and "payload_mass in [60.0, 65.0] kg" in original
+    for key, value in (("name", "fuel_mass"), ("unit", "lb")):
+        # edited alone: the stated identity no longer matches
+        rep = verify_robust_document(_resealed(
+            doc, lambda d: d["parameter"].update({key: value})))
+        assert not rep.verified and "identity" in rep.reason
+
+        # edited with the identity recomputed: verified, but about another identity, and the
+        # user's own plant set rejects it
+        def both(d):
+            d["parameter"][key] = value
+            _reparam()(d)
+
+        forged = _resealed(doc, both)
+        rep = verify_robust_document(forged)
+        assert rep.verified and ident not in rep.reason
+        rep = verify_robust_document(forged, plants=_user_plants())
+        assert not rep.verified and "parameter differs" in rep.reason and key in rep.reason
+
+
+def _user_plants(plants=None) -> dict:
+    out = {}
+    for name, plant in (plants or _PLANTS).items():
+        p = plant.parameters[0]
+        blocks, k = channel_lfr_blocks(plant, p.name)
+        out[name] = (blocks, k, {"name": p.name, "unit": p.unit, "nominal": p.nominal,
+                                 "scale": p.scale})
+    return out
+
+
+def test_removed_channel_is_rejected(doc):
+    def drop(d):
+        d["channels"] = [c for c in d["channels"] if c["name"] != "voltage"]
+        del d["claims"]["plants"]["voltage"]
+        _reparam()(d)
+
+    rep = verify_robust_document(_resealed(doc, drop))
+    assert not rep.verified and "requirement set" in rep.reason and "voltage" in rep.reason
+
+    # removed from the declared set too: verified, but the sentence lists one channel, the
+    # identity differs, and the user's plant set names the missing channel
+    def drop_all(d):
+        drop(d)
+        d["claims"]["requirements"] = {"channels": ["perf"], "limits": []}
+
+    forged = _resealed(doc, drop_all)
+    rep = verify_robust_document(forged)
+    assert rep.verified and "1 channels perf (plant set" in rep.reason
+    assert "voltage" not in rep.reason
+    rep = verify_robust_document(forged, plants=_user_plants())
+    assert not rep.verified and "missing []" in rep.reason and "extra ['voltage']" in rep.reason
+    # a stated plant digest that is not the stored plant's
+    rep = verify_robust_document(_resealed(
+        doc, lambda d: d["claims"]["plants"].update(perf="0" * 64)))
+    assert not rep.verified and "plant digest" in rep.reason
+
+
+def test_verdict_names_the_channels_limits_and_identity(doc, cert):
+    rep = verify_robust_document(doc)
+    digests, ident = cert.identities()
+    assert digests == {n: plant_digest(c.plant) for n, c in
+                       zip(("perf", "voltage"), cert.channels)}
+    assert ("2 channels perf, voltage (hard limits: voltage) (plant set "
+            f"{ident[:12]})") in rep.reason
+    assert _claim_is_true(rep.reason)
+
+
+@pytest.fixture(scope="module")
+def mstar():
+    # 1 / (2.5 - 0.1 (p - 65)) <= 0.45 exactly for p <= 65 + 10 (2.5 - 1 / 0.45) = 67.78 kg
+    res = certified_max_parameter({"perf": _PLANTS["perf"]}, _K, "payload_mass", 60.0, 0.45,
+                                  steps=3)
+    assert res.certificate is not None and res.value <= 65 + 10 * (2.5 - 1 / 0.45)
+    return res
+
+
+def test_max_mass_target_is_in_the_claims_not_the_name(mstar):
+    doc = mstar.certificate.to_dict()
+    assert fmt.decode_float(doc["claims"]["target"], "t") == 0.45
+    rep = verify_robust_document(doc)
+    assert rep.verified and "meeting the target 0.45" in rep.reason
+    # renaming (a 'target 3.0' in the name) changes nothing printed about the target
+    renamed = _resealed(doc, lambda d: d.update(name="max payload_mass at target 3.0"))
+    rep2 = verify_robust_document(renamed)
+    assert rep2.verified and rep2.reason == rep.reason
+    # a target below the proven bound is rejected; a removed target is no longer printed
+    low = _resealed(doc, lambda d: d["claims"].update(target=fmt.encode_float(0.3)))
+    rep3 = verify_robust_document(low)
+    assert not rep3.verified and "target" in rep3.reason
+    gone = _resealed(doc, lambda d: d["claims"].pop("target"))
+    assert "target" not in verify_robust_document(gone).reason
+
+
+def test_max_mass_moved_by_scale_is_rejected(mstar):
+    doc = mstar.certificate.to_dict()
+    # M* pushed to 70 kg: scale and nominal chosen so that delta_hi maps to 70 kg
+    d_lo = fmt.decode_float(doc["claims"]["delta_lo"], "lo")
+    d_hi = fmt.decode_float(doc["claims"]["delta_hi"], "hi")
+    scale = 10.0 / (d_hi - d_lo)
+    nominal = 60.0 - scale * d_lo
+    rep = verify_robust_document(_resealed(doc, _reparam(nominal=nominal, scale=scale)))
+    assert not rep.verified
+
+
+def test_max_mass_wording_says_not_proven_beyond_unless_refuted(mstar):
+    assert mstar.bad_status == "refuted"
+    assert "misses the target" in mstar.statement and mstar.status == "bracketed"
+    failed = MaxParameterResult("payload_mass", "kg", 60.0, 70.0, 3.0, 65.0, 66.25, "failed")
+    assert failed.status == "not proven beyond"
+    assert ("proven up to 65 kg" in failed.statement and "not proven beyond (first unproven "
+            "payload_mass 66.25 kg: proof failed)" in failed.statement)
+    assert "misses" not in failed.statement
+
+
+def test_first_format_is_unreadable_with_advice(doc):
+    old = _resealed(doc, lambda d: d.update(format=fmt.ROBUST_FORMAT_V1))
+    with pytest.raises(fmt.UnreadableCertificate, match="re-issue"):
+        verify_robust_document(old)
+
+
+# ---------------------------------------------------------------------- verify --plant
+def test_cli_verify_with_the_channel_plant_set(cert, tmp_path, capsys):
+    from lmi_codesign.cli import main
+
+    path = cert.write(tmp_path / "r.json")
+    plants = write_channel_plants(_PLANTS, tmp_path / "r.plants.json")
+    assert set(read_channel_plants(plants)) == {"perf", "voltage"}
+    assert main(["verify", str(path), "--plant", str(plants)]) == 0
+    out = capsys.readouterr().out
+    assert "payload_mass in [60.0, 65.0] kg" in out and "plant set" in out
+    # another plant (a different pole) for the same channel: rejected, naming channel and block
+    other = dict(_PLANTS)
+    sys = _PLANTS["perf"].system
+    other["perf"] = Plant(System(sys.A * 1.01, sys.B, sys.C, sys.D, sys.inputs, sys.outputs),
+                          ("w",), ("u",), ("z",), ("y",), ("wd",), ("zd",),
+                          _PLANTS["perf"].parameters)
+    write_channel_plants(other, tmp_path / "other.plants.json")
+    assert main(["verify", str(path), "--plant", str(tmp_path / "other.plants.json")]) == 1
+    err = capsys.readouterr().err
+    assert "rejected" in err and "'perf'" in err and "block A differs" in err
+    # a channel missing from the set
+    write_channel_plants({"perf": _PLANTS["perf"]}, tmp_path / "one.plants.json")
+    assert main(["verify", str(path), "--plant", str(tmp_path / "one.plants.json")]) == 1
+    assert "missing ['voltage']" in capsys.readouterr().err
+
+
+def test_cli_verify_plant_set_bad_input_exits_2(cert, tmp_path, capsys):
+    from lmi_codesign.cli import main
+    from lmi_codesign.io import CHANNEL_PLANTS_FORMAT
+
+    path = cert.write(tmp_path / "r.json")
+    bad = tmp_path / "bad.plants.json"
+    bad.write_text(json.dumps({"format": CHANNEL_PLANTS_FORMAT, "channels": {"perf": [1, 2]}}))
+    assert main(["verify", str(path), "--plant", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "bad input" in err and "channel 'perf'" in err
+    bad.write_text(json.dumps({"format": CHANNEL_PLANTS_FORMAT, "channels": {}}))
+    assert main(["verify", str(path), "--plant", str(bad)]) == 2
+    # a single plant file instead of a set, for a robust certificate
+    from lmi_codesign.io import write_plant
+
+    write_plant(_PLANTS["perf"], tmp_path / "single.json")
+    assert main(["verify", str(path), "--plant", str(tmp_path / "single.json")]) == 2
+    assert "channel plant set" in capsys.readouterr().err

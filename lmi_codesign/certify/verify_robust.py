@@ -40,8 +40,6 @@ the certificate. The checks, in order:
 
 from __future__ import annotations
 
-import hashlib
-import json
 import re
 import time
 from pathlib import Path
@@ -79,9 +77,7 @@ def plant_set_identity(digests: Mapping[str, str], parameter: Mapping[str, Any])
             "parameter": {"name": str(parameter["name"]), "unit": str(parameter["unit"]),
                           "nominal": fmt.encode_float(parameter["nominal"]),
                           "scale": fmt.encode_float(parameter["scale"])}}
-    text = json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
-                      allow_nan=False)
-    return hashlib.sha256(text.encode("ascii")).hexdigest()
+    return fmt.compute_digest(body)
 _CHANNEL = ("name", "plant", "parameter_channels", "gamma_hi", "gamma_lo", "pieces",
             "lower_bounds")
 

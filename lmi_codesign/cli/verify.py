@@ -23,7 +23,9 @@ def register(subparsers) -> None:
                     "loop re-derived from plant and controller, P > 0, bounded-real inequality, "
                     "lower bound). Exit: 0 verified, 1 rejected, 2 unreadable.")
     p.add_argument("certificate", help="certificate file (JSON)")
-    p.add_argument("--plant", help="check that the certificate is about this plant file")
+    p.add_argument("--plant", help="check that the certificate is about this plant file (for "
+                                   "a robust certificate: its channel plant set, "
+                                   "<stem>.plants.json)")
     p.add_argument("--controller", help="check that the certificate is about this controller "
                                         "file (needs --plant)")
     p.add_argument("--json", action="store_true", help="print one JSON object")

@@ -88,6 +88,13 @@ def test_whole_mass_range_by_multipliers_is_sound_and_written_verified(design, t
     assert rep.multiplier_orders and rep.pieces <= 6   # one piece per channel, measured
     assert rep.gamma_lo <= rep.gamma_hi
     assert verify_robust_file(rep.certificate).verified
+    # the channel plant set written next to it: the certificate is about exactly these plants
+    from lmi_codesign.cli import main
+    from lmi_codesign.elmo.robust import plant_set_path
+
+    plants = plant_set_path(rep.certificate)
+    assert plants.name == "robust.plants.json" and plants.is_file()
+    assert main(["verify", str(rep.certificate), "--plant", str(plants)]) == 0
     d = rep.to_dict()
     assert set(d) >= {"range_kg", "gamma_lo", "gamma_hi", "pieces", "multiplier_order",
                       "certificate", "time_s", "status"}
@@ -114,8 +121,12 @@ def test_max_payload_mass_is_bracketed_and_certified(design, tmp_path):
     assert mm.mass_kg is not None and 60.0 <= mm.mass_kg < 70.0
     assert mm.bracket[1] is not None and mm.bracket[1] > mm.mass_kg
     assert mm.result.certificate.gamma_hi <= target
-    assert verify_robust_file(mm.certificate).verified
+    v = verify_robust_file(mm.certificate)
+    assert v.verified and f"meeting the target {target!r}" in v.reason
     assert mm.to_dict()["target"] == target
+    # only a refuted upper end is said to miss the target
+    assert ("misses the target" in mm.statement) == (mm.bad_status == "refuted")
+    assert ("not proven beyond" in mm.statement) == (mm.bad_status == "failed")
 
 
 def test_limit_channels_are_reported_apart():
@@ -132,3 +143,17 @@ def test_limit_channels_are_reported_apart():
 
     assert set(_channel_rows(_RC(), False)) == {"hub"}
     assert set(_channel_rows(_RC(), True)) == {"voltage[2]"}
+
+
+def test_report_says_misses_the_target_only_when_refuted():
+    from lmi_codesign.elmo.report import _mstar
+
+    failed = _mstar({"mass_kg": 61.39, "bracket": [61.39, 61.398], "bad_status": "failed",
+                     "refuted_kg": 61.4375})
+    assert failed.startswith("61.39 kg (not proven beyond, first unproven mass 61.4 kg: "
+                             "proof failed")
+    assert "61.44 kg misses the target: refuted" in failed
+    assert "misses" not in _mstar({"mass_kg": 61.39, "bracket": [61.39, 61.398],
+                                   "bad_status": "failed", "refuted_kg": None})
+    assert "misses the target" in _mstar({"mass_kg": 61.39, "bracket": [61.39, 61.398],
+                                          "bad_status": "refuted"})

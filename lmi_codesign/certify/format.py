@@ -67,7 +67,8 @@ from .. import strictread
 from ..errors import InputFormatError
 
 __all__ = [
-    "FORMAT", "ROBUST_FORMAT", "ROBUST_FORMAT_V1", "BRL_INEQUALITY", "LOWER_STATEMENT", "ROBUST_STATEMENT",
+    "FORMAT", "ROBUST_FORMAT", "ROBUST_FORMAT_V1", "BRL_INEQUALITY", "LOWER_STATEMENT",
+    "ROBUST_STATEMENT",
     "ROBUST_INEQUALITY", "ROBUST_INEQUALITY_DSCALING", "UnreadableCertificate", "encode_float",
     "decode_float", "decimal",
     "encode_matrix", "decode_matrix", "encode_vector", "encode_rational_matrix",

@@ -75,6 +75,9 @@ class MaxParameterResult:
         beyond ``value``) or "" (no bad candidate).
     bad_lower : float or None
         The certified lower bound at ``bad`` when refuted.
+    refuted, refuted_lower : float or None
+        The smallest refuted candidate and its certified lower bound (above the target):
+        whatever ``bad_status``, the true largest value lies below ``refuted``.
     certificate : RobustCertificate or None
         The certificate of ``[start, value]``.
     steps : tuple of dict
@@ -94,6 +97,8 @@ class MaxParameterResult:
     time_s: float = 0.0
     cpu_s: float = 0.0
     bad_lower: float | None = None
+    refuted: float | None = None
+    refuted_lower: float | None = None
 
     @property
     def status(self) -> str:
@@ -116,7 +121,9 @@ class MaxParameterResult:
                     f"{self.bad_lower:.6g} > {self.target:g})")
         else:
             miss = (f", not proven beyond (first unproven {self.parameter} {self.bad:.6g}{u}: "
-                    "proof failed)")
+                    "proof failed" + ("" if self.refuted is None else
+                                      f"; {self.refuted:.6g}{u} misses the target: refuted, "
+                                      f"certified lower bound {self.refuted_lower:.6g}") + ")")
         if self.value is None:
             return (f"no {self.parameter} proven to meet the target {self.target:g}" +
                     ("" if self.bad is None else f" ({self.bad:.6g}{u}: {self.bad_status})"))
@@ -129,7 +136,8 @@ class MaxParameterResult:
         return {"parameter": self.parameter, "unit": self.unit, "start": self.start,
                 "limit": self.limit, "target": self.target, "value": self.value,
                 "bracket": [self.value, self.bad], "bad_status": self.bad_status,
-                "bad_lower": self.bad_lower, "statement": self.statement,
+                "bad_lower": self.bad_lower, "refuted": self.refuted,
+                "refuted_lower": self.refuted_lower, "statement": self.statement,
                 "status": self.status, "certificate": certificate_path,
                 "gamma_hi": None if self.certificate is None else self.certificate.gamma_hi,
                 "steps": list(self.steps), "time_s": self.time_s, "cpu_s": self.cpu_s}
@@ -167,6 +175,7 @@ class _Search:
         self.best_ok: tuple[float, RobustCertificate] | None = None
         self.bad: tuple[float, str, float | None] | None = None
         self.retries = 1
+        self.refuted_at: tuple[float, float] | None = None
 
     def refuted(self, v: float) -> tuple[bool, float]:
         """A proven lower bound above the target at a sampled value in [start, v]?"""
@@ -223,6 +232,8 @@ class _Search:
                 opts = self._finer(rc)
         if outcome != "proven" and (self.bad is None or v < self.bad[0]):
             self.bad = (v, outcome, g_lo if outcome == "refuted" else None)
+        if outcome == "refuted" and (self.refuted_at is None or v < self.refuted_at[0]):
+            self.refuted_at = (v, g_lo)
         self.record.append({"value": v, "outcome": outcome, "gamma_lo": g_lo, "gamma_hi": g_hi,
                             "coverings": tries, "time_s": time.monotonic() - ts})
         self.say(f"  max {parameter}: [{start:g}, {v:.6g}] {self.p.unit} -> {outcome} "
@@ -315,4 +326,5 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
                               None if bad is None else bad[0], "" if bad is None else bad[1],
                               cert, tuple(search.record),
                               time.monotonic() - t0, time.process_time() - c0,
-                              None if bad is None else bad[2])
+                              None if bad is None else bad[2],
+                              *(search.refuted_at or (None, None)))

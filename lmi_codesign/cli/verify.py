@@ -2,8 +2,9 @@
 
 Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`, or
 :mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates). For a robust
-certificate, ``--plant`` takes a channel plant set file (:func:`lmi_codesign.io.read_channel_plants`)
-and the certificate must be about exactly those plants.
+certificate, ``--plant`` takes a channel plant set file
+(:func:`lmi_codesign.io.read_channel_plants`) and the certificate must be about exactly those
+plants.
 Exit codes: 0 verified, 1 rejected (reason on stderr), 2 unreadable certificate or input files.
 """
 

@@ -333,7 +333,9 @@ def _beyond(mm: dict) -> str:
         return ", the whole range"
     if status == "refuted":
         return f"; {fmt(bad, 4, 'kg')} misses the target: refuted"
-    return f"; not proven beyond, first unproven mass {fmt(bad, 4, 'kg')}: proof failed"
+    ref = mm.get("refuted_kg")
+    return (f"; not proven beyond, first unproven mass {fmt(bad, 4, 'kg')}: proof failed"
+            + ("" if ref is None else f"; {fmt(ref, 4, 'kg')} misses the target: refuted"))
 
 
 def _mstar(mm: dict | None) -> str:

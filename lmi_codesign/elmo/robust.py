@@ -269,11 +269,12 @@ class MaxMassReport:
     steps: tuple = ()
     result: MaxParameterResult | None = field(default=None, repr=False)
     statement: str = ""
+    refuted_kg: float | None = None
 
     def to_dict(self) -> dict:
         return {"target": self.target, "mass_kg": self.mass_kg, "bracket": list(self.bracket),
                 "bad_status": self.bad_status, "certificate": self.certificate,
-                "statement": self.statement,
+                "statement": self.statement, "refuted_kg": self.refuted_kg,
                 "status": self.status, "time_s": self.time_s, "cpu_s": self.cpu_s,
                 "steps": list(self.steps)}
 
@@ -311,4 +312,4 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
         file = str(write_verified(res.certificate, path))
     return MaxMassReport(design.strategy, float(target), res.value, (res.value, res.bad),
                          res.bad_status, file, res.status, res.time_s, res.cpu_s, res.steps,
-                         res, res.statement)
+                         res, res.statement, res.refuted)

@@ -267,16 +267,18 @@ def physical_interval(nominal: float, scale: float, lo: float, hi: float
     """Floats inside the exact interval ``nominal + scale * [lo, hi]`` (``scale > 0``).
 
     The lower end is rounded up and the upper end down, so the printed interval never claims
-    more than the exact one that is proven.
+    more than the exact one that is proven. When no float lies inside (a single value, or
+    both ends within one rounding step), the nearest floats of the two ends are returned.
     """
     n, s = to_fmpq(nominal), to_fmpq(scale)
     a, b = n + s * to_fmpq(lo), n + s * to_fmpq(hi)
-    fa, fb = int(a.p) / int(a.q), int(b.p) / int(b.q)
+    na, nb = int(a.p) / int(a.q), int(b.p) / int(b.q)
+    fa, fb = na, nb
     if to_fmpq(fa) < a:
         fa = math.nextafter(fa, math.inf)
     if to_fmpq(fb) > b:
         fb = math.nextafter(fb, -math.inf)
-    return fa, fb
+    return (fa, fb) if fa <= fb else (na, nb)
 
 
 # ---------------------------------------------------------------------- D-G multipliers

@@ -281,7 +281,7 @@ class MaxMassReport:
 
 def max_payload_mass(design, target: float, *, start: float | None = None,
                      limit: float | None = None, channels: Sequence[str] | None = None,
-                     steps: int = 6, path: str | Path | None = None,
+                     steps: int = 6, retries: int = 1, path: str | Path | None = None,
                      options: RobustOptions | None = None,
                      progress: Callable[[str], None] | None = None) -> MaxMassReport:
     """Largest ``M*`` with every performance channel ``<= target`` on ``[start, M*]`` kg.
@@ -291,7 +291,8 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
     each candidate proven or refuted by a proven lower bound, a failed one retried with a
     finer covering). The upper end ``first refuted/failed`` is reported with its status: only
     a refuted one misses the target; after a failed one the result is "proven up to M*, not
-    proven beyond" (``statement``). ``start`` defaults to the model's
+    proven beyond" (``statement``); ``retries`` is the number of finer coverings of a failed
+    candidate before it is taken as the upper end. ``start`` defaults to the model's
     lower mass (60 kg), ``limit`` to its upper one (70 kg), ``channels`` to the performance
     channels (hard limits excluded). With ``path`` the certificate of ``M*`` is written after
     the independent verifier accepted it.
@@ -304,7 +305,7 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
     res = certified_max_parameter(plants, _controller(design), cfg.model.parameter.name,
                                   lo_m if start is None else float(start), float(target),
                                   limit=hi_m if limit is None else float(limit), channels=names,
-                                  steps=steps, options=options,
+                                  steps=steps, retries=retries, options=options,
                                   name=f"ELMO strategy {design.strategy}: max payload mass at "
                                        f"target {target:g}", progress=progress)
     file = None

@@ -124,9 +124,11 @@ def test_max_payload_mass_is_bracketed_and_certified(design, tmp_path):
     v = verify_robust_file(mm.certificate)
     assert v.verified and f"meeting the target {target!r}" in v.reason
     assert mm.to_dict()["target"] == target
-    # only a refuted upper end is said to miss the target
-    assert ("misses the target" in mm.statement) == (mm.bad_status == "refuted")
+    # the upper end is said to miss the target only when refuted
     assert ("not proven beyond" in mm.statement) == (mm.bad_status == "failed")
+    upper = f"{mm.bracket[1]:.6g} kg"
+    assert (f"{upper} misses the target" in mm.statement) == (mm.bad_status == "refuted")
+    assert (f"{upper}: proof failed" in mm.statement) == (mm.bad_status == "failed")
 
 
 def test_limit_channels_are_reported_apart():

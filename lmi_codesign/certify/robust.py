@@ -181,7 +181,8 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     if not lo <= hi:
         raise ChannelError(f"robust certificate: expected value_range lo <= hi, found "
                            f"{value_range}")
-    d_lo, d_hi = p.to_delta(lo), p.to_delta(hi)
+    p.to_delta(lo), p.to_delta(hi)   # inside the declared range (else a named error)
+    d_lo, d_hi = rx.delta_cover(p.nominal, p.scale, lo, hi)
     # the level below which no channel needs refining: the largest sampled nominal norm
     samplers = [Nominal(Mf, k) for _, _, Mf, k, _ in loops]
     for f in samplers:   # where the sup over the interval is (for the lower bound)

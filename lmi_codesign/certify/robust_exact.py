@@ -86,7 +86,7 @@ from .exact import (DEFAULT_PREC, arb_matrix, fmpq_matrix, fmpq_to_float, positi
 __all__ = ["submatrix", "hstack", "vstack", "diagonal", "recentered", "scaled_system",
            "closed_at", "lag_basis", "skew_from_upper", "multiplier_system",
            "multiplier_supply", "multiplier_matrix", "multiplier_holds", "physical_lfr",
-           "normalized_loop", "physical_interval", "PLANT_BLOCKS"]
+           "normalized_loop", "physical_interval", "delta_cover", "PLANT_BLOCKS"]
 
 #: The HIFOO blocks of a plant, in order.
 PLANT_BLOCKS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
@@ -260,6 +260,26 @@ def normalized_loop(M: Exact, k: int, nominal: float, scale: float) -> Exact:
     s = to_fmpq(scale)
     return (Ac, hstack([Bh, Bw]), vstack([Cd * s, Cz]),
             vstack([hstack([Ddd * s, Ddw * s]), hstack([Dzh, Dzw])]))
+
+
+def delta_cover(nominal: float, scale: float, lo: float, hi: float) -> tuple[float, float]:
+    """Float ends ``[d_lo, d_hi]`` inside ``[-1, 1]`` whose exact physical interval
+    ``nominal + scale * [d_lo, d_hi]`` contains ``[lo, hi]`` where the range allows it.
+
+    Starts from the rounded ``(v - nominal) / scale`` and steps outwards by one float while the
+    exact value falls short, so that :func:`physical_interval` then gives back ``lo`` and
+    ``hi`` themselves (the error of one rounding of ``delta`` is far below one step of the
+    physical value).
+    """
+    n, s = to_fmpq(nominal), to_fmpq(scale)
+    d_lo = min(max((lo - nominal) / scale, -1.0), 1.0)
+    d_hi = min(max((hi - nominal) / scale, -1.0), 1.0)
+    for _ in range(4):
+        if d_lo > -1.0 and n + s * to_fmpq(d_lo) > to_fmpq(lo):
+            d_lo = math.nextafter(d_lo, -math.inf)
+        if d_hi < 1.0 and n + s * to_fmpq(d_hi) < to_fmpq(hi):
+            d_hi = math.nextafter(d_hi, math.inf)
+    return d_lo, d_hi
 
 
 def physical_interval(nominal: float, scale: float, lo: float, hi: float

@@ -510,8 +510,15 @@ def verify_robust_document(doc: dict[str, Any], *, plants: Mapping[str, Any] | N
     prec : int
         Ball-arithmetic precision (bits).
 
-    Raises :class:`~.format.UnreadableCertificate` when the document is not a well-formed
-    robust certificate (checked before the digest).
+    Returns
+    -------
+    VerificationReport
+
+    Raises
+    ------
+    UnreadableCertificate
+        When the document is not a well-formed robust certificate (checked before the
+        digest), or is of the first format.
     """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []

@@ -159,21 +159,3 @@ def test_report_says_misses_the_target_only_when_refuted():
                                    "bad_status": "failed", "refuted_kg": None})
     assert "misses the target" in _mstar({"mass_kg": 61.39, "bracket": [61.39, 61.398],
                                           "bad_status": "refuted"})
-
-
-@pytest.mark.slow
-def test_failed_candidates_are_retried_before_they_bound_m_star(design):
-    # target 2 % above the proven bound at 60 kg. Measured (this design): without the retry the
-    # candidate [60, 61.25] kg fails (bound 6.8938 above the target 6.8918, its true supremum
-    # at most 6.884 as the retry proves) and M* stays below 61.25 kg; with one finer covering
-    # [60, 61.25] and [60, 61.375] are proven and M* = 61.39 kg
-    at60 = robust_mass_report(design, (60.0, 60.0))
-    target = 1.02 * at60.gamma_hi
-    plain = max_payload_mass(design, target, retries=0)
-    retried = max_payload_mass(design, target, retries=1)
-    assert retried.mass_kg is not None and plain.mass_kg is not None
-    assert retried.mass_kg > plain.mass_kg
-    assert any(s["coverings"] == 2 and s["outcome"] == "proven" for s in retried.steps)
-    for mm in (plain, retried):   # a refuted mass really misses the target: above M*
-        if mm.result.refuted is not None:
-            assert mm.result.refuted > mm.mass_kg and mm.result.refuted_lower > target

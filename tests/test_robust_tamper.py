@@ -325,3 +325,48 @@ def test_cli_verify_plant_set_bad_input_exits_2(cert, tmp_path, capsys):
     write_plant(_PLANTS["perf"], tmp_path / "single.json")
     assert main(["verify", str(path), "--plant", str(tmp_path / "single.json")]) == 2
     assert "channel plant set" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------- M* search
+def _softening(k0: float = 2.0, s: float = 0.2, zeta: float = 0.01) -> Plant:
+    # q'' + 2 zeta q' + (k0 - s delta) q = w + u, z = q, y = q'; v = 1 + s delta, so the
+    # stiffness is 3 - v and the peak 1 / (c sqrt(3 - v - c^2 / 4)) grows with v (c = 0.04)
+    A = np.array([[0.0, 1.0], [-k0, -2 * zeta]])
+    B = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
+    C = np.array([[s, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    sys = System(A, B, C, np.zeros((3, 3)), ["wd", "w", "u"], ["zd", "z", "y"])
+    par = PlantParameter("v", 1.0, s, ("wd",), ("zd",))
+    return Plant(sys, ("w",), ("u",), ("z",), ("y",), ("wd",), ("zd",), (par,))
+
+
+def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
+    from lmi_codesign.certify import robust_max
+    from lmi_codesign.certify.robust import RobustOptions
+
+    calls = []
+    real = robust_max.certify_robust
+
+    def first_fails(*args, options=None, **kw):
+        # the first covering of every candidate is made to fail (no time for any piece); the
+        # retry runs with the options the search chose
+        calls.append(options)
+        if len(calls) % 2 == 1:
+            options = RobustOptions(time_limit=1e-9)
+        return real(*args, options=options, **kw)
+
+    monkeypatch.setattr(robust_max, "certify_robust", first_fails)
+    peak = 1.0 / (0.04 * np.sqrt(3.0 - 1.2 - 0.04 ** 2 / 4))   # analytic, at v = 1.2
+    target = 1.01 * peak
+    res = certified_max_parameter({"q": _softening()}, _static(-0.02), "v", 0.8, target,
+                                  steps=0, grid=2)
+    assert res.status == "whole range proven" and res.value == 1.2
+    assert res.steps[0]["outcome"] == "proven" and res.steps[0]["coverings"] == 2
+    finer = calls[1]
+    assert finer.tight_pieces == 4 * RobustOptions().tight_pieces
+    assert finer.split_tol <= RobustOptions().split_tol
+    # without the retry the same candidate is only "failed": not proven beyond, not missed
+    calls.clear()
+    res0 = certified_max_parameter({"q": _softening()}, _static(-0.02), "v", 0.8, target,
+                                   steps=0, grid=2, retries=0)
+    assert res0.steps[0]["outcome"] == "failed" and res0.bad == 1.2
+    assert res0.bad_status == "failed" and "misses" not in res0.statement

@@ -370,3 +370,18 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
                                    steps=0, grid=2, retries=0)
     assert res0.steps[0]["outcome"] == "failed" and res0.bad == 1.2
     assert res0.bad_status == "failed" and "misses" not in res0.statement
+
+
+def test_cli_plant_set_with_another_format_or_the_first_format_exits_2(doc, tmp_path, capsys):
+    from lmi_codesign.cli import main
+
+    plants = write_channel_plants(_PLANTS, tmp_path / "r.plants.json")
+    other = tmp_path / "ordinary.json"
+    other.write_text(json.dumps(fmt.seal({"format": fmt.FORMAT})))
+    assert main(["verify", str(other), "--plant", str(plants)]) == 2
+    assert "applies to robust certificates" in capsys.readouterr().err
+    old = tmp_path / "old.json"
+    old.write_text(json.dumps(_resealed(doc, lambda d: d.update(format=fmt.ROBUST_FORMAT_V1))))
+    for argv in (["verify", str(old)], ["verify", str(old), "--plant", str(plants)]):
+        assert main(argv) == 2
+        assert "re-issue" in capsys.readouterr().err

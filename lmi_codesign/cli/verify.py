@@ -40,9 +40,7 @@ def run(args: argparse.Namespace) -> int:
     from ..certify.verify_robust import verify_robust_document
 
     plant_blocks = controller_blocks = None
-    from ..io import is_channel_plant_file
-
-    if args.plant and is_channel_plant_file(args.plant):
+    if args.plant and _is_plant_set(args.plant):
         return _robust(args)
     if args.controller and not args.plant:
         print("lmi-codesign verify: bad input: --controller needs --plant (the controller's "
@@ -79,6 +77,13 @@ def run(args: argparse.Namespace) -> int:
         return 2
     return _answer(args, report, {"gamma_lo": report.gamma_lo, "gamma_hi": report.gamma_hi,
                                   "stable": report.stable})
+
+
+def _is_plant_set(path: str) -> bool:
+    """True for a channel plant set file (the ``--plant`` of robust certificates)."""
+    from ..io import is_channel_plant_file
+
+    return is_channel_plant_file(path)
 
 
 def _robust(args: argparse.Namespace) -> int:

@@ -6,7 +6,10 @@
   the robust certificates -- every file accepted by ``lmi-codesign verify FILE``; next to
   each limit certificate ``X.json``, its plant ``X.plant.json`` (the combined, weighted plant
   the limit is about, in the JSON plant layout of :mod:`lmi_codesign.io`), which
-  ``lmi-codesign verify X.json --plant X.plant.json`` compares with the certificate's;
+  ``lmi-codesign verify X.json --plant X.plant.json`` compares with the certificate's; next
+  to each robust certificate ``R.json``, its channel plant set ``R.plants.json`` (the
+  normalized channel plants, :func:`lmi_codesign.io.write_channel_plants`), for
+  ``lmi-codesign verify R.json --plant R.plants.json``;
 * ``figures/``: templates, time responses, Pareto front (PNG and PDF);
 * ``summary.json``: every figure at full precision (:mod:`.summary`);
 * ``report.md`` and ``report.html`` (rendered with Python-Markdown): the verdict first, then

@@ -114,6 +114,11 @@ def test_robust_certificates_and_max_mass_verify(run):
         assert rb["gamma_hi"] >= r["gamma_performance"][0] * (1 - 1e-9)
         rep = verify_robust_file(out / rb["certificate"])
         assert rep.verified, (s, rep.reason)
+        # the channel plant set written next to it names the plants the certificate is about
+        from lmi_codesign.cli import main
+
+        assert main(["verify", str(out / rb["certificate"]), "--plant",
+                     str(out / rb["plants"])]) == 0
         mm = r["max_payload_mass_certified"]
         assert mm["target"] == pytest.approx(
             summary["strategies"]["I"]["gamma_performance"][1] * (1 + 1e-4))

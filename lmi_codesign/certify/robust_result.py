@@ -204,7 +204,9 @@ class RobustChannel:
     gamma_hi : float or None
         Proven bound for every ``delta`` in ``[lo, hi]`` (None unless all pieces certified).
     plant : dict
-        The LFR plant blocks (first ``k`` ``w``/``z`` are the parameter channel).
+        The LFR plant blocks in physical units (first ``k`` ``w``/``z`` are the parameter
+        channel, closed by ``w_delta = p z_delta``; :func:`.robust_exact.physical_lfr`): what
+        the certificate stores and proves.
     k : int
         Size of the parameter channel (``delta`` repeated ``k`` times).
     """

@@ -11,8 +11,14 @@ Plant formats (all readable from ``.json`` and ``.mat``):
    ``parameters``, *and* the HIFOO fields of the nominal plant (parameter channels at delta = 0),
    so that MATLAB/HIFOO users can read the same file.
 
-Optional name fields ``w, u, z, y`` (lists of strings) name the channels; other extra fields are
-allowed and kept in :attr:`Plant.metadata`.
+Optional name fields ``w, u, z, y`` (lists of strings) name the channels, ``name`` and
+``format`` identify the file, and free-form data go in a ``metadata`` object (kept in
+:attr:`Plant.metadata`). Any other top-level field is refused with the list of the allowed ones
+(:data:`PLANT_FIELDS`): a misspelt ``D22`` or ``C1`` must not be read as metadata while the
+plant silently takes its default. The metadata fields earlier versions of :func:`write_plant`
+wrote at the top level (``model``, ``variant``, ``segments``, ``ei_factor``, ``strategy``,
+``payload_mass``, ``source``) are still read into the metadata. The partition sizes ``nw, nu,
+nz, ny`` (and COMPleib's ``nx``) may accompany the HIFOO fields; they must then match them.
 
 Controller format: HIFOO's ``a, b, c, d`` (a static gain may give ``d`` alone), optional
 ``inputs`` (measurement names) and ``outputs`` (control names); without names the controller maps
@@ -45,6 +51,7 @@ from .systems import System
 
 __all__ = [
     "PLANT_FORMAT",
+    "PLANT_FIELDS",
     "CONTROLLER_FORMAT",
     "read_plant",
     "read_controller",
@@ -60,6 +67,19 @@ __all__ = [
 PLANT_FORMAT = "lmi_codesign.plant/1"
 CONTROLLER_FORMAT = "lmi_codesign.controller/1"
 
+#: Top-level fields a plant file may have: the matrices of the three formats, the partition
+#: sizes, the signal names of the channels and of the full form, the sampling-time fields
+#: (refused unless 0, see :func:`plant_from_dict`), and ``format``, ``name``, ``metadata``.
+PLANT_FIELDS = frozenset({
+    "A", "B1", "B2", "B", "C1", "C2", "C", "D11", "D12", "D21", "D22", "D",
+    "nx", "nw", "nu", "nz", "ny", "w", "u", "z", "y",
+    "inputs", "outputs", "states", "groups", "parameters",
+    "Ts", "dt", "sample_time", "format", "name", "metadata"})
+#: Metadata fields that :func:`write_plant` wrote at the top level before the ``metadata``
+#: object existed (ELMO and COMPleib plants); still read, into :attr:`Plant.metadata`.
+_OLD_METADATA_FIELDS = frozenset({"model", "variant", "segments", "ei_factor", "strategy",
+                                  "payload_mass", "source"})
+
 _MAT_ADVICE = (
     "scipy cannot read MATLAB ss/tf objects or classdef objects. In MATLAB, save numeric "
     "matrices instead, e.g. for a plant: [A,B,C,D] = ssdata(P); nw = ...; nu = ...; nz = ...; "
@@ -68,11 +88,17 @@ _MAT_ADVICE = (
     "save('controller.mat','a','b','c','d')")
 
 
-def load_fields(path: str | Path) -> dict[str, Any]:
-    """Read a ``.json`` or ``.mat`` file into a dict of fields (no code is evaluated)."""
+def load_fields(path: str | Path, max_bytes: int | None = None) -> dict[str, Any]:
+    """Read a ``.json`` or ``.mat`` file into a dict of fields (no code is evaluated).
+
+    ``max_bytes``: refuse a larger file before reading it (None: any size).
+    """
     path = Path(path)
     if not path.exists():
         raise InputFormatError(f"{path}: no such file")
+    if max_bytes is not None and path.is_file() and path.stat().st_size > max_bytes:
+        raise InputFormatError(f"{path}: the file has {path.stat().st_size} bytes, more than "
+                               f"the {max_bytes} accepted here (lmi_codesign.sizes)")
     suffix = path.suffix.lower()
     if suffix == ".json":
         try:
@@ -178,14 +204,59 @@ def _check_continuous(fields: Mapping[str, Any], where: str) -> None:
                                        "handles continuous-time models only")
 
 
-def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "plant") -> Plant:
-    """Build a :class:`Plant` from a dict in one of the formats of this module."""
+def _check_fields(fields: Mapping[str, Any], where: str) -> None:
+    unknown = sorted(str(k) for k in set(fields) - PLANT_FIELDS - _OLD_METADATA_FIELDS)
+    if unknown:
+        raise InputFormatError(f"{where}: unknown field(s) {unknown} in a plant file; the "
+                               f"fields of a plant are {sorted(PLANT_FIELDS)} (free-form data "
+                               "go in a 'metadata' object)")
+
+
+def _check_states(fields: Mapping[str, Any], where: str, max_states: int | None) -> None:
+    """Refuse a plant over ``max_states`` states from the raw ``A`` (before converting it)."""
+    if max_states is None or "A" not in fields:
+        return
+    a = fields["A"]
+    n = a.shape[0] if isinstance(a, np.ndarray) and a.ndim else (
+        len(a) if isinstance(a, (list, tuple)) else 0)
+    if n > max_states:
+        raise InputFormatError(f"{where}: the plant has {n} states (rows of 'A'), more than "
+                               f"the {max_states} accepted here (lmi_codesign.sizes; reduce "
+                               "the model first, e.g. fewer modes)")
+
+
+def _metadata(fields: Mapping[str, Any], where: str) -> dict[str, Any]:
+    meta = fields.get("metadata", {})
+    if not isinstance(meta, Mapping):
+        raise InputFormatError(f"{where}: field 'metadata' must be an object (a struct in a MAT "
+                               f"file), found {strictread.describe(meta)}")
+    out = {str(k): v for k, v in meta.items()}
+    out.update({k: fields[k] for k in _OLD_METADATA_FIELDS if k in fields})
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+
+
+def _check_hifoo_sizes(fields: Mapping[str, Any], where: str, sizes: dict[str, int]) -> None:
+    for k, n in sizes.items():
+        if k in fields and _size(fields, k, where) != n:
+            raise InputFormatError(f"{where}: field {k!r} = {_size(fields, k, where)} does not "
+                                   f"match the HIFOO matrices, which give {k} = {n}")
+
+
+def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "plant",
+                    max_states: int | None = None) -> Plant:
+    """Build a :class:`Plant` from a dict in one of the formats of this module.
+
+    ``max_states``: refuse a plant with more states (read from the size of ``A`` before any
+    conversion), None for any size. Unknown fields are refused (module docstring).
+    """
     _check_continuous(fields, where)
+    _check_fields(fields, where)
+    _check_states(fields, where, max_states)
     keys = set(fields)
-    extra = {k: v for k, v in fields.items()}
+    meta = _metadata(fields, where)
     try:
         if "groups" in keys and {"A", "B", "C", "D", "inputs", "outputs"} <= keys:
-            return _plant_full(fields, name, where)
+            return _plant_full(fields, name, where, meta)
         if "A" in keys and ({"B1", "C1"} <= keys):
             B2 = "B2" if "B2" in keys else "B"
             C2 = "C2" if "C2" in keys else "C"
@@ -200,6 +271,8 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                 opt[k] = _matrix(fields, k, where) if k in keys else None
             nw, nu = mats["B1"].shape[1], mats[B2].shape[1]
             nz, ny = mats["C1"].shape[0], mats[C2].shape[0]
+            _check_hifoo_sizes(fields, where, {"nx": mats["A"].shape[0], "nw": nw, "nu": nu,
+                                               "nz": nz, "ny": ny})
             if nu == 0 or ny == 0:
                 raise InputFormatError(f"{where}: empty control or measurement channel "
                                        f"(nu = {nu}, ny = {ny}); expected at least one of each")
@@ -211,8 +284,7 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                 mats["A"], mats["B1"], mats[B2], mats["C1"], mats[C2], opt["D11"], opt["D12"],
                 opt["D21"], opt["D22"], w=_names(fields, "w", where),
                 u=_names(fields, "u", where), z=_names(fields, "z", where),
-                y=_names(fields, "y", where), name=name,
-                metadata=_extra(extra, need + list(opt) + ["w", "u", "z", "y"]))
+                y=_names(fields, "y", where), name=name, metadata=meta)
             return plant
         if {"A", "B", "C", "D"} <= keys:
             sizes = ["nw", "nu", "nz", "ny"]
@@ -236,7 +308,7 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                 A, B[:, :nw], B[:, nw:], C[:nz], C[nz:], D[:nz, :nw], D[:nz, nw:], D[nz:, :nw],
                 D[nz:, nw:], w=_names(fields, "w", where), u=_names(fields, "u", where),
                 z=_names(fields, "z", where), y=_names(fields, "y", where), name=name,
-                metadata=_extra(extra, ["A", "B", "C", "D", "w", "u", "z", "y"] + sizes))
+                metadata=meta)
     except DimensionError as exc:
         raise InputFormatError(f"{where}: {exc}") from exc
     raise InputFormatError(f"{where}: not a plant: expected the HIFOO fields A, B1, B2, C1, C2, "
@@ -244,16 +316,8 @@ def plant_from_dict(fields: Mapping[str, Any], name: str = "", where: str = "pla
                            f"{sorted(keys)}")
 
 
-def _extra(fields: Mapping[str, Any], used: list[str]) -> dict[str, Any]:
-    out = {}
-    for k, v in fields.items():
-        if k in used or k in ("format",):
-            continue
-        out[k] = v.tolist() if isinstance(v, np.ndarray) else v
-    return out
-
-
-def _plant_full(fields: Mapping[str, Any], name: str, where: str) -> Plant:
+def _plant_full(fields: Mapping[str, Any], name: str, where: str,
+                meta: dict[str, Any]) -> Plant:
     A, B, C, D = (_matrix(fields, k, where) for k in "ABCD")
     groups = fields["groups"]
     if not isinstance(groups, Mapping):
@@ -273,10 +337,7 @@ def _plant_full(fields: Mapping[str, Any], name: str, where: str) -> Plant:
     g = {k: tuple(_names(groups, k, f"{where}: groups") or ())
          for k in ("w", "u", "z", "y", "w_delta", "z_delta")}
     return Plant(system, g["w"], g["u"], g["z"], g["y"], g["w_delta"], g["z_delta"],
-                 tuple(params), _extra(fields, ["A", "B", "C", "D", "inputs", "outputs",
-                                                "states", "groups", "parameters", "B1", "B2",
-                                                "C1", "C2", "D11", "D12", "D21", "D22", "w",
-                                                "u", "z", "y", "name"]))
+                 tuple(params), meta)
 
 
 def controller_from_dict(fields: Mapping[str, Any], plant: Plant | None = None, name: str = "K",
@@ -323,17 +384,34 @@ def controller_from_dict(fields: Mapping[str, Any], plant: Plant | None = None, 
         raise InputFormatError(f"{where}: {exc}") from exc
 
 
-def read_plant(path: str | Path) -> Plant:
-    """Read a plant from a ``.json`` or ``.mat`` file (formats: module docstring)."""
+def read_plant(path: str | Path, max_states: int | None = None,
+               max_bytes: int | None = None) -> Plant:
+    """Read a plant from a ``.json`` or ``.mat`` file (formats: module docstring).
+
+    ``max_states`` and ``max_bytes`` refuse a larger plant or file before its matrices are
+    converted (None: any size; the command-line program passes the bounds of
+    :mod:`lmi_codesign.sizes`).
+    """
     path = Path(path)
-    fields = load_fields(path)
-    return plant_from_dict(fields, name=str(fields.get("name", path.stem)), where=str(path))
+    fields = load_fields(path, max_bytes)
+    return plant_from_dict(fields, name=str(fields.get("name", path.stem)), where=str(path),
+                           max_states=max_states)
 
 
-def read_controller(path: str | Path, plant: Plant | None = None) -> System:
-    """Read a controller from a ``.json`` or ``.mat`` file (HIFOO ``a, b, c, d``)."""
+def read_controller(path: str | Path, plant: Plant | None = None,
+                    max_states: int | None = None, max_bytes: int | None = None) -> System:
+    """Read a controller from a ``.json`` or ``.mat`` file (HIFOO ``a, b, c, d``).
+
+    ``max_states`` and ``max_bytes``: as for :func:`read_plant` (states: the rows of ``a``).
+    """
     path = Path(path)
-    fields = load_fields(path)
+    fields = load_fields(path, max_bytes)
+    a = fields.get("a", fields.get("A"))
+    n = np.shape(a)[0] if isinstance(a, np.ndarray) and np.ndim(a) else (
+        len(a) if isinstance(a, (list, tuple)) else 0)
+    if max_states is not None and n > max_states:
+        raise InputFormatError(f"{path}: the controller has {n} states (rows of 'a'), more "
+                               f"than the {max_states} accepted here (lmi_codesign.sizes)")
     return controller_from_dict(fields, plant, name=str(fields.get("name", "K")), where=str(path))
 
 
@@ -363,9 +441,9 @@ def plant_to_dict(plant: Plant) -> dict[str, Any]:
                             "inputs": list(p.inputs), "outputs": list(p.outputs), "unit": p.unit}
                            for p in plant.parameters],
         })
-    for k, v in plant.metadata.items():
-        if k not in out and _jsonable(v):
-            out[k] = v
+    meta = {str(k): v for k, v in plant.metadata.items() if _jsonable(v)}
+    if meta:
+        out["metadata"] = meta
     return out
 
 

@@ -16,16 +16,31 @@ Executors:
 from __future__ import annotations
 
 import copy
+import ipaddress
 import logging
 import multiprocessing
 import os
+import re
+import socket
+import threading
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 from .errors import InputFormatError
+from .sizes import MAX_WORKERS
 
-__all__ = ["ExecutorSpec", "run_jobs", "resolve_executor"]
+__all__ = ["ExecutorSpec", "run_jobs", "resolve_executor", "parse_scheduler_address",
+           "check_scheduler_reachable", "SCHEDULER_SCHEMES", "SCHEDULER_CONNECT_TIMEOUT"]
+
+#: Schemes of a Dask scheduler address (``inproc://`` names a scheduler inside this process).
+SCHEDULER_SCHEMES = ("tcp", "tls", "ucx", "inproc")
+#: Seconds allowed to open a connection to a scheduler before any work starts
+#: (:func:`check_scheduler_reachable`): a scheduler on a reachable network answers in
+#: milliseconds, and an unreachable one must not hold the command for minutes.
+SCHEDULER_CONNECT_TIMEOUT = 2.0
+#: One DNS label of a host name (RFC 1123: letters, digits and inner hyphens, 1-63 characters).
+_LABEL = re.compile(r"^(?!-)[A-Za-z0-9-]{1,63}(?<!-)$")
 
 #: Start method of the local worker processes (see :func:`run_jobs`).
 _START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() \
@@ -59,11 +74,112 @@ class ExecutorSpec:
         if self.kind not in ("serial", "processes", "dask"):
             raise InputFormatError(f"executor: expected 'serial', 'processes' or 'dask', found "
                                    f"{self.kind!r}")
-        if self.workers is not None and self.workers < 1:
-            raise InputFormatError(f"executor: expected workers >= 1, found {self.workers}")
+        w = self.workers
+        if w is not None and (isinstance(w, bool) or not isinstance(w, int)
+                              or not 1 <= w <= MAX_WORKERS):
+            raise InputFormatError(f"executor: expected workers in 1..{MAX_WORKERS} (local "
+                                   f"processes), found {w!r}")
         if self.kind == "dask" and self.client is None and not self.address:
             raise InputFormatError("executor: a Dask executor needs a Client or a scheduler "
                                    "address such as tcp://127.0.0.1:8786")
+        if self.address is not None:
+            parse_scheduler_address(self.address)
+
+
+def _check_host(host: str, address: str) -> None:
+    """A host name (RFC 1123 labels), a dotted IPv4 address or a bracketed IPv6 address."""
+    bad = InputFormatError(f"executor: scheduler address {address!r}: host {host!r} is not a "
+                           "host name, an IPv4 address (four numbers 0..255) or an IPv6 "
+                           "address in brackets")
+    if host.startswith("["):
+        if not host.endswith("]"):
+            raise bad
+        try:
+            ipaddress.IPv6Address(host[1:-1])
+        except ValueError:
+            raise bad from None
+        return
+    if re.fullmatch(r"[0-9.]+", host):          # all digits and dots: must be IPv4
+        try:
+            ipaddress.IPv4Address(host)
+        except ValueError:
+            raise bad from None
+        return
+    if len(host) > 253 or not all(_LABEL.match(part) for part in host.split(".")):
+        raise bad
+
+
+def parse_scheduler_address(address: str) -> tuple[str, str, int | None]:
+    """Check a Dask scheduler address syntactically; returns ``(scheme, host, port)``.
+
+    ``tcp://HOST:PORT``, ``tls://HOST:PORT`` and ``ucx://HOST:PORT`` need a host name, an IPv4
+    address or a bracketed IPv6 address and a port in 1..65535; ``inproc://...`` (a scheduler
+    inside this process) has no host or port (they are returned as ``""`` and None).
+
+    Raises
+    ------
+    InputFormatError
+        Naming the part of the address that is wrong.
+    """
+    if not isinstance(address, str):
+        raise InputFormatError(f"executor: a scheduler address is a string, found "
+                               f"{type(address).__name__}")
+    scheme, sep, rest = address.partition("://")
+    if not sep or scheme not in SCHEDULER_SCHEMES:
+        raise InputFormatError(f"executor: scheduler address {address!r}: expected a scheme "
+                               f"among {[s + '://' for s in SCHEDULER_SCHEMES]}, found "
+                               f"{scheme + sep if sep else 'none'}")
+    if scheme == "inproc":
+        if not rest:
+            raise InputFormatError(f"executor: scheduler address {address!r}: nothing after "
+                                   "inproc://")
+        return scheme, "", None
+    host, colon, port_text = rest.rpartition(":")
+    if not colon or not host or "/" in rest:
+        raise InputFormatError(f"executor: scheduler address {address!r}: expected "
+                               f"{scheme}://HOST:PORT")
+    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise InputFormatError(f"executor: scheduler address {address!r}: expected a port in "
+                               f"1..65535, found {port_text!r}")
+    _check_host(host, address)
+    return scheme, host, int(port_text)
+
+
+def check_scheduler_reachable(address: str,
+                              timeout: float = SCHEDULER_CONNECT_TIMEOUT) -> None:
+    """Open (and close) a TCP connection to a scheduler, within ``timeout`` seconds in all.
+
+    The name lookup and the connection run in a helper thread, so that a slow DNS answer
+    cannot hold the caller longer than ``timeout`` either. ``inproc://`` addresses are refused:
+    they exist only inside the process that created them.
+
+    Raises
+    ------
+    InputFormatError
+        The address is malformed, in-process, or nothing accepted a connection in time.
+    """
+    scheme, host, port = parse_scheduler_address(address)
+    if scheme == "inproc":
+        raise InputFormatError(f"executor: scheduler address {address!r}: an inproc:// "
+                               "scheduler exists only inside the process that started it; "
+                               "give tcp://HOST:PORT")
+    outcome: list = []
+
+    def attempt() -> None:
+        try:
+            socket.create_connection((host.strip("[]"), port), timeout=timeout).close()
+            outcome.append(None)
+        except OSError as exc:
+            outcome.append(exc)
+
+    worker = threading.Thread(target=attempt, daemon=True)
+    worker.start()
+    worker.join(timeout)
+    if not outcome or outcome[0] is not None:
+        why = (f"no answer within {timeout:g} s" if not outcome
+               else f"{type(outcome[0]).__name__}: {outcome[0]}")
+        raise InputFormatError(f"executor: cannot reach the Dask scheduler at {address} "
+                               f"({why}); start it first (dask scheduler) or check the address")
 
 
 def resolve_executor(executor: Any = None) -> ExecutorSpec:
@@ -73,7 +189,7 @@ def resolve_executor(executor: Any = None) -> ExecutorSpec:
     if isinstance(executor, ExecutorSpec):
         return executor
     if isinstance(executor, str):
-        if executor.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        if "://" in executor:
             return ExecutorSpec("dask", address=executor)
         if executor in ("serial", "processes"):
             return ExecutorSpec(executor)

@@ -29,8 +29,9 @@ def _args(out, **kw):
 
     args = build_parser().parse_args(["elmo"])
     base = dict(variant="tabulated", starts=0, modes=2, out=str(out), search_hz="30",
-                pareto_masses=0, robust_range="60:70", executor="serial", workers=1,
+                pareto_masses=0, robust_range=None, executor="serial", workers=1,
                 quick=True)
+    # robust_range None: not given, so --quick's own range 60:65 (a range given is kept)
     base.update(kw)
     for k, v in base.items():
         assert hasattr(args, k), k

@@ -128,7 +128,7 @@ def test_library_never_raises_a_float_overflow():
     (["tune", "--compleib", "AC15", "--controller-out", "K.txt"], "suffix '.txt'"),
     (["tune", "--compleib", "AC15", "-o", "R.mat"], "expected a .json file"),
     (["tune", "--compleib", "AC15", "--controller-out", "/no/such/dir/K.mat"], "does not exist"),
-    (["tune", "--compleib", "AC15", "--starts", "100000000"], "--starts in 1..10000"),
+    (["tune", "--compleib", "AC15", "--starts", "100000000"], "--starts in 1..1000,"),
     (["tune", "--compleib", "AC15", "--executor", "cluster"], "executor"),
     (["tune", "--compleib", "AC15", "--time-limit", "inf"], "--time-limit"),
     (["model", "elmo", "--segments", "100000"], "--segments in 1..50"),

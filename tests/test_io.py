@@ -32,11 +32,16 @@ def _same_plant(p: Plant, q: Plant) -> None:
 def test_hifoo_json_fields_and_names(tmp_path):
     d = _hifoo(AC15)
     del d["D22"]  # optional, zero if absent
-    d.update(w=["gust", "w2", "w3", "w4"], extra_note="kept")
+    d.update(w=["gust", "w2", "w3", "w4"], metadata={"extra_note": "kept"})
     (tmp_path / "p.json").write_text(json.dumps(d))
     p = read_plant(tmp_path / "p.json")
     _same_plant(p, AC15)
     assert p.w[0] == "gust" and p.metadata["extra_note"] == "kept" and p.name == "p"
+    # a free-form field outside 'metadata' is refused, naming it and the allowed fields
+    d = {**_hifoo(AC15), "extra_note": "kept"}
+    (tmp_path / "q.json").write_text(json.dumps(d))
+    with pytest.raises(InputFormatError, match=r"unknown field\(s\) \['extra_note'\].*'D22'"):
+        read_plant(tmp_path / "q.json")
 
 
 def test_compleib_spelling_B_C():

@@ -11,6 +11,7 @@ from lmi_codesign.io import read_controller, write_plant
 from lmi_codesign import compleib
 from lmi_codesign.plants import Plant
 from lmi_codesign.systems import System
+from lmi_codesign.sizes import MAX_STARTS
 
 
 def run_cli(capsys, *argv):
@@ -129,7 +130,7 @@ def test_json_structure_file_and_unknown_key(capsys, tmp_path):
     (["--compleib", "AC15", "nothere.json"], "either a PLANT file or --compleib"),
     (["--compleib", "AC15", "--method", "magic"], "unknown method"),
     (["--compleib", "NOPE"], "unknown COMPleib problem"),
-    (["--compleib", "AC15", "--starts", "0"], "--starts in 1..10000"),
+    (["--compleib", "AC15", "--starts", "0"], f"--starts in 1..{MAX_STARTS},"),
 ])
 def test_bad_inputs_exit_2(capsys, argv, msg):
     code, _, err = run_cli(capsys, *argv)

@@ -45,8 +45,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ChannelError, StructureError
+from ..errors import ChannelError, InputFormatError, StructureError
 from ..plants import Plant
+from ..sizes import MAX_GRID_POINTS
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
@@ -114,20 +115,23 @@ class LimitOptions:
             v = getattr(self, name)
             low = 2 if name == "grid_points" else (53 if name == "precision" else 0)
             if not isinstance(v, int) or isinstance(v, bool) or v < low:
-                raise ValueError(f"LimitOptions: {name} must be an integer >= {low}, found "
-                                 f"{v!r}")
+                raise InputFormatError(f"LimitOptions: {name} must be an integer >= {low}, "
+                                       f"found {v!r}")
+        if self.grid_points > MAX_GRID_POINTS:
+            raise InputFormatError(f"LimitOptions: grid_points must be at most "
+                                   f"{MAX_GRID_POINTS}, found {self.grid_points}")
         if self.max_proof_attempts < 1:
-            raise ValueError("LimitOptions: max_proof_attempts must be >= 1, found "
-                             f"{self.max_proof_attempts}")
+            raise InputFormatError("LimitOptions: max_proof_attempts must be >= 1, found "
+                                   f"{self.max_proof_attempts}")
         if self.frequency_range is not None:
             lo, hi = (float(x) for x in self.frequency_range)
             if not (0 < lo < hi < math.inf):
-                raise ValueError(f"LimitOptions: frequency_range must be 0 < low < high < inf, "
-                                 f"found {self.frequency_range!r}")
+                raise InputFormatError(f"LimitOptions: frequency_range must be 0 < low < high "
+                                       f"< inf, found {self.frequency_range!r}")
             object.__setattr__(self, "frequency_range", (lo, hi))
         if not (0 < self.rank_rtol < 1):
-            raise ValueError(f"LimitOptions: rank_rtol must be in (0, 1), found "
-                             f"{self.rank_rtol!r}")
+            raise InputFormatError(f"LimitOptions: rank_rtol must be in (0, 1), found "
+                                   f"{self.rank_rtol!r}")
 
 
 @dataclass(frozen=True, eq=False)

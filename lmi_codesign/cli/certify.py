@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 
 from ..certify.tolerances import CERTIFY_RTOL
+from ..sizes import MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES
 
 __all__ = ["register", "run"]
 
@@ -83,6 +84,18 @@ def _check(args: argparse.Namespace) -> None:
                                    f"{str(out.parent)!r} does not exist")
 
 
+def _check_loop(plant, controller) -> None:
+    """The closed loop (plant plus controller states) within the certifier's size bound."""
+    from ..errors import InputFormatError
+
+    n = plant.n_states + controller.n_states
+    if n > MAX_LOOP_STATES:
+        raise InputFormatError(f"certify: the closed loop has {n} states ({plant.n_states} of "
+                               f"the plant, {controller.n_states} of the controller), more "
+                               f"than the {MAX_LOOP_STATES} the certifier accepts "
+                               "(lmi_codesign.sizes)")
+
+
 def run(args: argparse.Namespace) -> int:
     _check(args)
     from ..certify.certificate import certify
@@ -100,14 +113,16 @@ def run(args: argparse.Namespace) -> int:
         from .. import compleib
 
         plant = compleib.load(args.compleib)
-        controller = read_controller(args.plant, plant)
+        controller = read_controller(args.plant, plant, MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES)
         stem = plant.name.lower()
         sources = {"plant": f"built-in COMPleib {plant.name}", "controller": args.plant}
     else:
-        plant = read_plant(args.plant)
-        controller = read_controller(args.controller, plant)
+        plant = read_plant(args.plant, MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES)
+        controller = read_controller(args.controller, plant, MAX_LOOP_STATES,
+                                     MAX_PLANT_FILE_BYTES)
         stem = Path(args.plant).stem
         sources = {"plant": args.plant, "controller": args.controller}
+    _check_loop(plant, controller)
     cert = certify(plant, controller, target_rtol=args.target_rtol, time_limit=args.time_limit)
     path = None
     if cert.certified and not args.no_certificate:

@@ -7,6 +7,8 @@ import math
 import sys
 from pathlib import Path
 
+from ..sizes import MAX_DESIGNS, MAX_FULL_ORDER_STATES, MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES
+
 __all__ = ["register", "run"]
 
 
@@ -40,7 +42,7 @@ def _load_design(spec: str, plant):
     path = Path(spec)
     from ..io import load_fields
 
-    fields = load_fields(path)
+    fields = load_fields(path, MAX_PLANT_FILE_BYTES)
     if "controller" in fields and isinstance(fields["controller"], dict):
         # a SynthesisResult written by 'lmi-codesign tune -o'
         from ..io import controller_from_dict
@@ -53,6 +55,12 @@ def _load_design(spec: str, plant):
         design = read_design(path, plant, tool=tool)
     if design.reported_gamma is not None:
         _reported(design.reported_gamma, path)
+    n = plant.n_states + design.controller.n_states
+    if n > MAX_LOOP_STATES:
+        from ..errors import InputFormatError
+
+        raise InputFormatError(f"compare: {path}: the closed loop has {n} states, more than "
+                               f"the {MAX_LOOP_STATES} the certifier accepts (lmi_codesign.sizes)")
     return design
 
 
@@ -77,6 +85,9 @@ def run(args: argparse.Namespace) -> int:
     from ..compare import compare
     from ..errors import InputFormatError
 
+    if len(args.designs) > MAX_DESIGNS:
+        raise InputFormatError(f"compare: at most {MAX_DESIGNS} designs, found "
+                               f"{len(args.designs)}")
     if args.csv is not None and not args.csv.parent.is_dir():
         raise InputFormatError(f"compare: --csv {args.csv}: the folder {str(args.csv.parent)!r} "
                                "does not exist")
@@ -87,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from ..io import read_plant
 
-        plant = read_plant(args.plant)
+        plant = read_plant(args.plant, MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES)
     designs = [_load_design(s, plant) for s in args.designs]
     gamma_ref, kind = None, "none"
     if not args.no_gap:
@@ -104,6 +115,11 @@ def run(args: argparse.Namespace) -> int:
 
 def _gamma_full(plant) -> float | None:
     """The trustworthy full-order optimum of the plant's w -> z channel, or None."""
+    if plant.n_states > MAX_FULL_ORDER_STATES:
+        print(f"lmi-codesign compare: full-order bound skipped ({plant.n_states} states, more "
+              f"than {MAX_FULL_ORDER_STATES}: its LMI would take hours); the gap reference is "
+              "the proven limit", file=sys.stderr)
+        return None
     try:
         from ..synthesis.bounds.fullorder import gamma_full
     except ImportError as exc:  # cvxpy missing: the comparison itself still runs

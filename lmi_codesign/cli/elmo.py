@@ -9,10 +9,22 @@ import sys
 import time
 from pathlib import Path
 
-__all__ = ["register", "run", "run_elmo", "build_options", "EXIT_MISSING"]
+from ..sizes import (MAX_ELMO_ITER, MAX_ELMO_STARTS, MAX_MASSES, MAX_MODES, MAX_SEARCH_MODELS,
+                     MAX_WORKERS)
+
+__all__ = ["register", "run", "run_elmo", "build_options", "EXIT_MISSING", "DEFAULTS", "QUICK"]
 
 #: Exit status when the run completed but a promised certificate could not be obtained.
 EXIT_MISSING = 3
+
+#: Defaults of the options ``--quick`` changes (the parser's defaults are None, so that an
+#: option given on the command line can be told from its default).
+DEFAULTS = {"starts": 2, "max_iter": 150, "pareto_masses": 3, "search_hz": "30,100",
+            "limit_masses": "60,65,70", "robust_range": "60:70"}
+#: What ``--quick`` fixes: the values of :func:`lmi_codesign.elmo.pipeline.quick_codesign`
+#: (starts, iterations, Pareto grid) and one search model and one limit mass (the first given).
+#: Giving one of these options with another value together with ``--quick`` is refused.
+QUICK = {"starts": 0, "max_iter": 25, "pareto_masses": 0}
 
 _DESCRIPTION = """\
 ELMO co-design (Perez et al., IFAC 2016): strategies I-IV tuned by structured H-infinity
@@ -108,38 +120,44 @@ def register(subparsers) -> None:
     p.add_argument("--damping-model", default="assembled", choices=["assembled", "component"],
                    help="0.5 %% modal damping on the assembled modes or on the clamped segment "
                         "modes (default: assembled)")
-    p.add_argument("--starts", type=int, default=2, help="random starts per strategy (default 2)")
+    p.add_argument("--starts", type=int, default=None,
+                   help=f"random starts per strategy, 0..{MAX_ELMO_STARTS} (default 2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
-    p.add_argument("--max-iter", type=int, default=150,
-                   help="iterations of one local run: the search budget (default 150)")
+    p.add_argument("--max-iter", type=int, default=None,
+                   help=f"iterations of one local run: the search budget, 1..{MAX_ELMO_ITER} "
+                        "(default 150)")
     p.add_argument("--method", default="alternate", choices=["alternate", "nonsmooth"],
                    help="local method of every search: LMI path steps alternating with the "
                         "nonsmooth optimizer, or the nonsmooth optimizer alone (default "
                         "alternate)")
     p.add_argument("--modes", type=int, default=None,
-                   help="FE modes per segment (default: the model's 4; smaller is faster)")
+                   help=f"FE modes per segment, 1..{MAX_MODES} (default: the model's 4; "
+                        "smaller is faster)")
     p.add_argument("--out", default="elmo_report", help="report folder (default elmo_report)")
-    p.add_argument("--search-hz", default="30,100", metavar="HZ[,HZ...]",
-                   help="search models: flexible modes kept [Hz], comma-separated, 'full' for "
-                        "the untruncated model; the full model decides (default 30,100)")
+    p.add_argument("--search-hz", default=None, metavar="HZ[,HZ...]",
+                   help=f"search models (at most {MAX_SEARCH_MODELS}): flexible modes kept "
+                        "[Hz], comma-separated, 'full' for the untruncated model; the full "
+                        "model decides (default 30,100)")
     p.add_argument("--xi", type=float, default=0.7, help="template damping (default 0.7)")
     p.add_argument("--target", type=float, default=1.05,
                    help="gamma_performance target (default 1.05)")
-    p.add_argument("--pareto-masses", type=int, default=3,
-                   help="masses of the certified trade-off grid over [60, 70] kg, 0 = off "
-                        "(default 3)")
-    p.add_argument("--limit-masses", default="60,65,70", metavar="KG[,KG...]|off",
-                   help="masses of the certified limits of performance (default 60,65,70)")
-    p.add_argument("--robust-range", default="60:70", metavar="LO:HI|off",
+    p.add_argument("--pareto-masses", type=int, default=None,
+                   help=f"masses of the certified trade-off grid over [60, 70] kg, 0 = off, "
+                        f"else 2..{MAX_MASSES} (default 3)")
+    p.add_argument("--limit-masses", default=None, metavar="KG[,KG...]|off",
+                   help=f"masses of the certified limits of performance, at most {MAX_MASSES} "
+                        "(default 60,65,70)")
+    p.add_argument("--robust-range", default=None, metavar="LO:HI|off",
                    help="payload masses [kg] over which each design is certified for every "
                         "mass, and the range of the certified max payload mass M* (default "
-                        "60:70; --quick: 60:65)")
+                        "60:70; with --quick 60:65, a range given is kept)")
     p.add_argument("--max-mass-target", type=float, default=None, metavar="GAMMA",
                    help="target of the certified max payload mass M* (default: strategy I's "
                         "certified gamma_performance at 60 kg)")
     p.add_argument("--robust-codesign", default="off", metavar="KG[,KG...]|off",
                    help="also tune one controller per strategy for these masses at once (e.g. "
-                        "60,65,70) and certify it over the robust range (default off)")
+                        f"60,65,70; at most {MAX_MASSES}) and certify it over the robust range "
+                        "(default off)")
     p.add_argument("--torque", type=float, default=0.5,
                    help="tip thermal torque [N m]: the simulated pulse and the design level of "
                         "the actuator limits (default 0.5)")
@@ -153,42 +171,96 @@ def register(subparsers) -> None:
                    help="leave out the template transported to the tip")
     p.add_argument("--executor", "--scheduler", dest="executor", default="processes",
                    help="where the jobs run: serial, processes, or a Dask scheduler address "
-                        "tcp://HOST:PORT (same results; default processes)")
+                        "tcp://HOST:PORT, which must answer within 2 s (same results; default "
+                        "processes)")
     p.add_argument("--workers", type=int, default=2,
-                   help="local processes of the 'processes' executor (default 2)")
+                   help=f"local processes of the 'processes' executor, 1..{MAX_WORKERS} "
+                        "(default 2)")
     p.add_argument("--quick", action="store_true",
-                   help="small budgets: no random start, one search model, short runs, no "
-                        "Pareto grid, the limit at 60 kg only")
+                   help="small budgets: no random start (--starts 0), short runs (--max-iter "
+                        "25), no Pareto grid (--pareto-masses 0), one search model and one "
+                        "limit mass (the first given; default 30 Hz and 60 kg); giving one of "
+                        "these options with another value is refused")
     p.set_defaults(func=run)
 
 
-def _check(args) -> None:
-    """Validate every option before any work starts (raises a named error)."""
+def _opt(args, name: str):
+    """An option's value: given on the command line, else its default (:data:`DEFAULTS`)."""
+    v = getattr(args, name, None)
+    return DEFAULTS[name] if v is None else v
+
+
+def _check_counts(args) -> None:
+    """Every count within its bounds (lmi_codesign.sizes), before anything else."""
     from ..errors import StructureError
 
-    for name, lo in (("starts", 0), ("workers", 1), ("max_iter", 1), ("modes", 1),
-                     ("pareto_masses", 0), ("seed", 0)):
+    for name, lo, hi in (("starts", 0, MAX_ELMO_STARTS), ("workers", 1, MAX_WORKERS),
+                         ("max_iter", 1, MAX_ELMO_ITER), ("modes", 1, MAX_MODES),
+                         ("pareto_masses", 0, MAX_MASSES)):
         v = getattr(args, name, None)
-        if v is not None and v < lo:
-            raise StructureError(f"--{name.replace('_', '-')} must be >= {lo}, found {v}")
-    if getattr(args, "pareto_masses", 0) == 1:
+        if v is not None and not lo <= v <= hi:
+            raise StructureError(f"--{name.replace('_', '-')}: expected {lo}..{hi}, found {v}")
+    if getattr(args, "seed", None) is not None and args.seed < 0:
+        raise StructureError(f"--seed: expected an integer >= 0, found {args.seed}")
+    if getattr(args, "pareto_masses", None) == 1:
         raise StructureError("--pareto-masses must be 0 or >= 2, found 1")
+    hz = _frequencies(_opt(args, "search_hz"))
+    if len(hz) > MAX_SEARCH_MODELS:
+        raise StructureError(f"--search-hz: at most {MAX_SEARCH_MODELS} search models, found "
+                             f"{len(hz)}")
+    for flag, text in (("--limit-masses", _opt(args, "limit_masses")),
+                       ("--robust-codesign", getattr(args, "robust_codesign", "off"))):
+        masses = _masses(text, flag)
+        if len(masses) > MAX_MASSES:
+            raise StructureError(f"{flag}: at most {MAX_MASSES} masses, found {len(masses)}")
+
+
+def _check_quick(args) -> None:
+    """``--quick`` with an option it fixes set to another value is refused (:data:`QUICK`)."""
+    from ..errors import StructureError
+
+    if not getattr(args, "quick", False):
+        return
+    for name, fixed in QUICK.items():
+        v = getattr(args, name, None)
+        if v is not None and v != fixed:
+            flag = "--" + name.replace("_", "-")
+            raise StructureError(f"{flag} {v}: --quick fixes {flag} to {fixed}; leave out "
+                                 f"--quick or {flag}")
+    for name, what in (("search_hz", "search model"), ("limit_masses", "limit mass")):
+        v = getattr(args, name, None)
+        if v is not None and len(v.split(",")) > 1 and v.strip().lower() != "off":
+            flag = "--" + name.replace("_", "-")
+            raise StructureError(f"{flag} {v}: --quick uses one {what} (the first given); give "
+                                 f"one value or leave out --quick")
+
+
+def _check(args) -> None:
+    """Validate every option before any work starts (raises a named error).
+
+    Order: counts and their bounds, the ``--quick`` conflicts, the values, the executor (a
+    scheduler address must answer now), and last the ``--out`` folder (created and written to
+    as a test, then removed).
+    """
+    from ..errors import StructureError
+    from ._checks import check_executor, check_out_folder
+
+    _check_counts(args)
+    _check_quick(args)
     for name in ("xi", "target", "torque"):
         v = getattr(args, name, None)
         if v is not None and not (math.isfinite(v) and v > 0):
             raise StructureError(f"--{name} must be positive and finite, found {v}")
-    _frequencies(getattr(args, "search_hz", "30"))
-    _masses(getattr(args, "limit_masses", "off"), "--limit-masses")
-    _range(getattr(args, "robust_range", "off"))
-    _masses(getattr(args, "robust_codesign", "off"), "--robust-codesign")
+    _range(_opt(args, "robust_range"))
     mt = getattr(args, "max_mass_target", None)
     if mt is not None and not (math.isfinite(mt) and mt > 0):
         raise StructureError(f"--max-mass-target must be positive and finite, found {mt}")
     _optional_positive(getattr(args, "voltage_limit", "none"), "--voltage-limit")
     _optional_positive(getattr(args, "torque_limit", "none"), "--torque-limit")
-    out = Path(getattr(args, "out", "elmo_report"))
-    if out.exists() and not out.is_dir():
-        raise StructureError(f"--out: {out} exists and is not a folder")
+    if getattr(args, "executor", None) not in (None, "serial", "processes"):
+        check_executor("", args.executor)
+    if getattr(args, "out", None) is not None:
+        check_out_folder("", "--out", args.out)
 
 
 def build_options(args):
@@ -207,16 +279,17 @@ def build_options(args):
         voltage_limit=_optional_positive(args.voltage_limit, "--voltage-limit"),
         torque_limit=_optional_positive(args.torque_limit, "--torque-limit"),
         tip_disturbance=bool(args.tip_disturbance), tip_template=not args.no_tip_template)
-    co = CodesignOptions(starts=args.starts, seed=args.seed, max_iter=args.max_iter,
-                         method=args.method, reduced_hz=_frequencies(args.search_hz),
-                         pareto_masses=args.pareto_masses, target=args.target,
+    co = CodesignOptions(starts=_opt(args, "starts"), seed=args.seed,
+                         max_iter=_opt(args, "max_iter"), method=args.method,
+                         reduced_hz=_frequencies(_opt(args, "search_hz")),
+                         pareto_masses=_opt(args, "pareto_masses"), target=args.target,
                          executor=executor)
-    masses = _masses(args.limit_masses, "--limit-masses")
-    rng = _range(args.robust_range)
+    masses = _masses(_opt(args, "limit_masses"), "--limit-masses")
+    rng = _range(_opt(args, "robust_range"))
     if args.quick:
         co = quick_codesign(co)
         masses = masses[:1]
-        if rng is not None and args.robust_range == "60:70":
+        if rng is not None and getattr(args, "robust_range", None) is None:
             rng = (60.0, 65.0)
     return RunOptions(variant=args.variant, strategies=tuple(args.strategy or
                                                              ("I", "II", "III", "IV")),
@@ -254,6 +327,7 @@ def run_elmo(args, say=print) -> tuple[dict, tuple]:
 def run(args) -> int:
     from ..errors import LmiCodesignError
 
+    _check(args)         # bad input: exit 2 with one line, before any model is built
     logging.basicConfig(level=logging.WARNING)
     try:
         _, missing = run_elmo(args)

@@ -17,6 +17,8 @@ import json
 import math
 import sys
 
+from ..sizes import MAX_CHANNELS, MAX_GRID_POINTS, MAX_PLANT_FILE_BYTES, MAX_PLANT_STATES
+
 __all__ = ["register", "run"]
 
 
@@ -35,7 +37,7 @@ def register(subparsers) -> None:
     p.add_argument("--integral", nargs="+", metavar="Y:U", default=(),
                    help="loops integrated by every admissible controller (adds the DC floor)")
     p.add_argument("--grid", type=int, default=None, metavar="N",
-                   help="frequency grid points (default 120)")
+                   help=f"frequency grid points, 2..{MAX_GRID_POINTS} (default 120)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="CERT.json", help="write the certificate")
     p.set_defaults(func=run)
@@ -53,7 +55,32 @@ def _channels(specs):
         if not (sep and sep2 and name and zs and ws):
             raise InputFormatError(f"limits: --channels expects NAME=z1,z2:w1,w2, found {s!r}")
         out.append((name, zs.split(","), ws.split(",")))
+    if len(out) > MAX_CHANNELS:
+        raise InputFormatError(f"limits: at most {MAX_CHANNELS} --channels, found {len(out)}")
+    names = [c[0] for c in out]
+    if len(set(names)) != len(names):
+        raise InputFormatError(f"limits: --channels names must be distinct, found "
+                               f"{sorted({n for n in names if names.count(n) > 1})} repeated")
     return out
+
+
+def _integral(specs) -> list[tuple[str, str]]:
+    """``--integral Y:U ...``: each measurement and each control in one loop at most."""
+    from ..errors import InputFormatError
+
+    loops = []
+    for s in specs:
+        y, sep, u = s.partition(":")
+        if not (sep and y and u):
+            raise InputFormatError(f"limits: --integral expects Y:U, found {s!r}")
+        loops.append((y, u))
+    for i, what in ((0, "measurement"), (1, "control")):
+        names = [lp[i] for lp in loops]
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise InputFormatError(f"limits: --integral names each {what} once (one "
+                                   f"integrated loop per signal), found {twice} repeated")
+    return loops
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,15 +88,17 @@ def run(args: argparse.Namespace) -> int:
 
     if bool(args.plant) == bool(args.compleib):
         raise InputFormatError("limits: give either a PLANT file or --compleib NAME")
-    loops = []
-    for s in args.integral:
-        y, sep, u = s.partition(":")
-        if not (sep and y and u):
-            raise InputFormatError(f"limits: --integral expects Y:U, found {s!r}")
-        loops.append((y, u))
-    if args.grid is not None and args.grid < 2:
-        raise InputFormatError(f"limits: --grid must be >= 2, found {args.grid}")
+    loops = _integral(args.integral)
+    if args.grid is not None and not 2 <= args.grid <= MAX_GRID_POINTS:
+        raise InputFormatError(f"limits: expected --grid in 2..{MAX_GRID_POINTS}, found "
+                               f"{args.grid}")
     channels = _channels(args.channels)
+    if args.output:
+        from pathlib import Path
+
+        if not Path(args.output).parent.is_dir():
+            raise InputFormatError(f"limits: -o {args.output}: the folder "
+                                   f"{str(Path(args.output).parent)!r} does not exist")
     if args.compleib:
         from .. import compleib
 
@@ -77,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         from ..io import read_plant
 
-        plant = read_plant(args.plant)
+        plant = read_plant(args.plant, MAX_PLANT_STATES, MAX_PLANT_FILE_BYTES)
     from ..certify.limits import LimitOptions, performance_limit
 
     opts = LimitOptions() if args.grid is None else LimitOptions(grid_points=args.grid)

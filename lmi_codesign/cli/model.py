@@ -22,6 +22,8 @@ import json
 import logging
 import math
 
+from ..sizes import MAX_MODES, MAX_SEGMENTS
+
 __all__ = ["register", "run_elmo", "MAX_SEGMENTS", "STRATEGY_CHOICES"]
 
 log = logging.getLogger(__name__)
@@ -30,9 +32,6 @@ log = logging.getLogger(__name__)
 #: :data:`lmi_codesign.models.elmo.STRATEGIES`; listed here so that ``--help`` needs no model
 #: code, and checked against them by the tests).
 STRATEGY_CHOICES = ("I", "II", "III", "IV")
-#: Sanity bound of ``--segments`` (the paper's mast has 3; each segment adds its clamped modes
-#: and a TITOP block, and the model build grows with the count).
-MAX_SEGMENTS = 50
 #: Default of ``--damping``: :class:`lmi_codesign.models.elmo_config.ElmoConfig`'s (0.5 % modal
 #: damping, the paper's value), repeated so that ``--help`` loads no model code; the tests check
 #: that the two agree.
@@ -69,8 +68,8 @@ def register(subparsers) -> None:
                    help="payload mass in kg, within [60, 70] (summary default 60; closes the "
                         "mass parameter of the exported plant)")
     e.add_argument("--modes", type=_modes, default=4,
-                   help="clamped modes kept per segment, or 'all' (default 4, with static "
-                        "augmentation)")
+                   help=f"clamped modes kept per segment, 1..{MAX_MODES}, or 'all' (default "
+                        "4, with static augmentation)")
     e.add_argument("--damping", type=float, default=DEFAULT_DAMPING,
                    help=f"modal damping ratio (default {DEFAULT_DAMPING})")
     e.add_argument("--damping-model", choices=("assembled", "component"), default="assembled",
@@ -97,6 +96,10 @@ def _check(args: argparse.Namespace) -> None:
     if not 1 <= args.segments <= MAX_SEGMENTS:
         raise InputFormatError(f"model elmo: expected --segments in 1..{MAX_SEGMENTS}, found "
                                f"{args.segments}")
+    if args.modes is not None and args.modes > MAX_MODES:
+        raise InputFormatError(f"model elmo: expected --modes in 1..{MAX_MODES} or 'all' (a "
+                               f"segment's FE model has 33 degrees of freedom), found "
+                               f"{args.modes}")
     for name in ("damping", "patch_position"):
         v = getattr(args, name)
         if not math.isfinite(v) or v < 0:

@@ -9,8 +9,10 @@ and per LMI step); the result (certified interval) to stdout, or one JSON object
 ``--json`` (its ``best_start`` is the start number as the progress lines print it, 1-based).
 Iteration budgets decide every run; ``--time-limit`` is a safety stop, and a run it ends says
 so (a line on stderr and the result's ``status``). Every option, the output paths' suffixes
-and folders and the controller order (at most the plant's state count: a full-order
-H-infinity controller needs no more) are checked before any work starts. Exit codes: 0
+and folders, the executor (a scheduler address must answer within 2 s) and the controller
+order (at most the plant's state count: a full-order H-infinity controller needs no more) are
+checked before any work starts; a plant file may have at most
+:data:`~lmi_codesign.sizes.MAX_TUNE_STATES` states. Exit codes: 0
 certified, 1 not certified (or no stabilizing start), 2 bad input.
 """
 
@@ -22,12 +24,9 @@ import math
 import sys
 from pathlib import Path
 
-__all__ = ["register", "run", "MAX_STARTS", "MAX_ITER"]
+from ..sizes import MAX_ITER, MAX_PLANT_FILE_BYTES, MAX_STARTS, MAX_TUNE_STATES
 
-#: Sanity bounds of ``--starts`` and ``--max-iter`` (a mistyped count must not start an
-#: endless run; both are far above what any tuning here needs).
-MAX_STARTS = 10_000
-MAX_ITER = 1_000_000
+__all__ = ["register", "run", "MAX_STARTS", "MAX_ITER"]
 
 
 def register(subparsers) -> None:
@@ -44,7 +43,8 @@ def register(subparsers) -> None:
                         "feedback)")
     p.add_argument("--structure", metavar="FILE",
                    help="TOML/JSON file of blocks, requirements and fixed parameters")
-    p.add_argument("--starts", type=int, default=5, help="number of starts (default 5)")
+    p.add_argument("--starts", type=int, default=5,
+                   help=f"number of starts, 1..{MAX_STARTS} (default 5)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
     p.add_argument("--method", default=None,
                    help="synthesis method: nonsmooth, lmi or alternate (default: the "
@@ -54,7 +54,8 @@ def register(subparsers) -> None:
                         "(the iteration budgets decide a run; a run this stops is reported, "
                         "its result then depends on the machine's load)")
     p.add_argument("--max-iter", type=int, default=None, metavar="N",
-                   help="iteration budget of each start and nonsmooth phase (default 500)")
+                   help=f"iteration budget of each start and nonsmooth phase, 0..{MAX_ITER} "
+                        "(default 500)")
     p.add_argument("--executor", "--scheduler", dest="executor", default="serial",
                    help="where starts run: serial, processes, or a Dask scheduler address "
                         "tcp://HOST:PORT (--scheduler is the same option)")
@@ -81,7 +82,7 @@ def _plant(args):
         return compleib.load(args.compleib)
     from ..io import read_plant
 
-    return read_plant(args.plant)
+    return read_plant(args.plant, MAX_TUNE_STATES, MAX_PLANT_FILE_BYTES)
 
 
 def build_problem(args, plant=None):
@@ -130,7 +131,7 @@ def _check_output(path: str | None, option: str, suffixes: tuple[str, ...]) -> N
 def _check(args: argparse.Namespace) -> None:
     """Fail fast: every option checked before the plant is read or any work starts."""
     from ..errors import InputFormatError
-    from ..parallel import resolve_executor
+    from ._checks import check_executor
 
     if bool(args.plant) == bool(args.compleib):
         raise InputFormatError("tune: give either a PLANT file or --compleib NAME")
@@ -155,7 +156,7 @@ def _check(args: argparse.Namespace) -> None:
         raise InputFormatError(f"tune: --structure {args.structure}: no such file")
     _check_output(args.output, "-o", (".json",))
     _check_output(args.controller_out, "--controller-out", (".json", ".mat"))
-    resolve_executor(args.executor)
+    check_executor("tune", args.executor)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ..errors import StructureError
+from ..sizes import MAX_ELMO_ITER, MAX_ELMO_STARTS, MAX_MASSES, MAX_SEARCH_MODELS
 from ..synthesis.alternate import (LMI_PHASE_PROBE, LMI_PHASE_STEPS, MAX_LMI_UNKNOWNS,
                                    SOLVER_MAX_ROUNDS)
 from .tolerances import CERTIFY_RTOL, ROUND_TOL, STABILITY_MARGIN
@@ -130,6 +131,12 @@ class CodesignOptions:
                 raise StructureError(f"co-design options: {name} must be an integer >= {lo}, "
                                      f"found {v!r}")
             object.__setattr__(self, name, int(v))
+        for name, hi in (("starts", MAX_ELMO_STARTS), ("max_iter", MAX_ELMO_ITER),
+                         ("polish_iter", MAX_ELMO_ITER), ("pareto_iter", MAX_ELMO_ITER),
+                         ("pareto_masses", MAX_MASSES)):
+            if getattr(self, name) > hi:
+                raise StructureError(f"co-design options: {name} must be at most {hi} "
+                                     f"(lmi_codesign.sizes), found {getattr(self, name)}")
         if self.pareto_masses == 1:
             raise StructureError("co-design options: pareto_masses must be 0 or >= 2, found 1")
         for name in ("certify_rtol", "certify_time", "safety_time", "target",
@@ -144,6 +151,9 @@ class CodesignOptions:
                                             or not h > 0 or not math.isfinite(h)) for h in hz):
             raise StructureError(f"co-design options: reduced_hz must be a positive frequency, "
                                  f"None, or a non-empty tuple of them, found {self.reduced_hz!r}")
+        if len(hz) > MAX_SEARCH_MODELS:
+            raise StructureError(f"co-design options: at most {MAX_SEARCH_MODELS} search models "
+                                 f"(reduced_hz), found {len(hz)}")
         object.__setattr__(self, "reduced_hz", tuple(None if h is None else float(h) for h in hz))
 
     def local_solver(self) -> Callable[..., Any]:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable
 
 from ..errors import StructureError
+from ..sizes import MAX_MASSES, MAX_MODES
 from .codesign import codesign_all
 from .options import CodesignOptions
 from .simulation import ScenarioOptions, simulate
@@ -95,6 +96,15 @@ class RunOptions:
             raise StructureError(f"ELMO run: limit_evaluations must be a positive integer, "
                                  f"found {self.limit_evaluations!r}")
         object.__setattr__(self, "limit_masses", tuple(float(m) for m in self.limit_masses))
+        for name in ("limit_masses", "robust_codesign_masses"):
+            if len(getattr(self, name)) > MAX_MASSES:
+                raise StructureError(f"ELMO run: at most {MAX_MASSES} {name}, found "
+                                     f"{len(getattr(self, name))}")
+        m = self.modes
+        if m is not None and (isinstance(m, bool) or not isinstance(m, int)
+                              or not 1 <= m <= MAX_MODES):
+            raise StructureError(f"ELMO run: modes must be an integer in 1..{MAX_MODES} or None, "
+                                 f"found {m!r}")
 
 
 @dataclass(frozen=True, eq=False)

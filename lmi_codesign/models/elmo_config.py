@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ModelError
+from ..sizes import MAX_MODES, MAX_SEGMENTS
 from .fe import BeamSection
 from .piezo import PiezoPatch
 from .titop import BeamSegment, TitopOptions
@@ -145,8 +146,13 @@ class ElmoConfig:
     def __post_init__(self) -> None:
         if isinstance(self.segments, bool) or int(self.segments) != self.segments:
             raise ModelError(f"ELMO: segments must be an integer, found {self.segments!r}")
-        if self.segments < 1:
-            raise ModelError(f"ELMO: expected at least one mast segment, found {self.segments}")
+        if not 1 <= self.segments <= MAX_SEGMENTS:
+            raise ModelError(f"ELMO: expected 1..{MAX_SEGMENTS} mast segments, found "
+                             f"{self.segments}")
+        if self.modes is not None and not (isinstance(self.modes, (int, float))
+                                           and 1 <= self.modes <= MAX_MODES):
+            raise ModelError(f"ELMO: expected modes per segment in 1..{MAX_MODES} or None (all "
+                             f"FE modes), found {self.modes!r}")
         object.__setattr__(self, "segments", int(self.segments))
         if self.variant not in ("tabulated", "calibrated"):
             raise ModelError(f"ELMO: variant must be 'tabulated' or 'calibrated', found "

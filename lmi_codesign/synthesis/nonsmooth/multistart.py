@@ -19,6 +19,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ...errors import StabilizationError, StructureError
+from ...sizes import MAX_STARTS
 from .._threads import one_blas_thread
 from .optimizer import NonsmoothOptions, minimize
 from ..problem import TuningProblem
@@ -80,9 +81,9 @@ class TuneOptions:
     verbose: bool = False
 
     def __post_init__(self) -> None:
-        if int(self.starts) != self.starts or self.starts < 1:
-            raise StructureError(f"tune options: expected starts >= 1 (an integer), found "
-                                 f"{self.starts}")
+        if int(self.starts) != self.starts or not 1 <= self.starts <= MAX_STARTS:
+            raise StructureError(f"tune options: expected starts in 1..{MAX_STARTS} (an "
+                                 f"integer), found {self.starts}")
         if int(self.seed) != self.seed or self.seed < 0:
             raise StructureError(f"tune options: expected a non-negative integer seed, found "
                                  f"{self.seed}")

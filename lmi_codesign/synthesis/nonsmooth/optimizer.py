@@ -41,6 +41,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ...errors import StabilizationError, StructureError
+from ...sizes import MAX_ITER
 from .._threads import one_blas_thread
 from ._qp import direction as _direction
 from ._newton import newton_descent
@@ -123,7 +124,7 @@ class NonsmoothOptions:
     hessian_floor: float = HESSIAN_FLOOR
 
     def __post_init__(self) -> None:
-        checks = [("max_iter", self.max_iter >= 0), ("window", self.window >= 1),
+        checks = [("max_iter", 0 <= self.max_iter <= MAX_ITER), ("window", self.window >= 1),
                   ("tol", self.tol >= 0), ("stationarity_tol", self.stationarity_tol >= 0),
                   ("peak_tol", 0 <= self.peak_tol < 1), ("armijo", 0 < self.armijo < 0.5),
                   ("max_backtracks", self.max_backtracks >= 1),

@@ -232,7 +232,9 @@ def _metadata(fields: Mapping[str, Any], where: str) -> dict[str, Any]:
                                f"file), found {strictread.describe(meta)}")
     out = {str(k): v for k, v in meta.items()}
     out.update({k: fields[k] for k in _OLD_METADATA_FIELDS if k in fields})
-    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
+    # a MAT file returns every number as an array: one number back as a number
+    return {k: (v.item() if isinstance(v, np.ndarray) and v.size == 1 and v.dtype.kind in "iuf"
+                else v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
 
 
 def _check_hifoo_sizes(fields: Mapping[str, Any], where: str, sizes: dict[str, int]) -> None:

@@ -338,3 +338,299 @@ def test_help_imports_no_heavy_module():
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "[]", r.stdout[-500:]
+
+
+# ---------------------------------------------------------------------- issue 21, item 5
+# Every size option bounded and checked before any work. Before the fix each of these ran to
+# the attack campaign's 120 s cap with no error (limits --grid 1e9, a 1500-state plant, elmo
+# --modes 10000 / --max-iter 1e12 / --workers 100000, an invalid scheduler address), or was
+# silently ignored (--quick with --starts / --pareto-masses), or failed only after the whole
+# design (elmo --out on an unwritable path, 56 s). The bounds are those of lmi_codesign.sizes.
+from lmi_codesign import sizes  # noqa: E402
+
+
+def _fails_fast(capsys, argv, words) -> str:
+    """``main(argv)`` exits 2 with one 'bad input' line containing ``words``, in < 2 CPU s."""
+    t0 = time.process_time()
+    code = main(argv)
+    err = capsys.readouterr().err
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "bad input" in lines[0], err
+    assert words in lines[0], (words, err)
+    assert time.process_time() - t0 < 2.0
+    return lines[0]
+
+
+def _free_port() -> int:
+    """A loopback port nobody listens on (bound by the OS, then released)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _zeros_plant(path: Path, n: int) -> Path:
+    """An ``n``-state HIFOO plant file written compactly (integer zeros: a small file)."""
+    row = "[" + ",".join("0" for _ in range(n)) + "]"
+    col = "[" + ",".join("[0]" for _ in range(n)) + "]"
+    path.write_text('{"A": [' + ",".join([row] * n) + '], "B1": ' + col + ', "B2": ' + col
+                    + ', "C1": [' + row + '], "C2": [' + row + "]}")
+    return path
+
+
+BOUNDS = [
+    # (argv, fragment); the bound in the fragment is the constant of lmi_codesign.sizes
+    (["limits", "--compleib", "AC15", "--grid", "1000000000"],
+     f"--grid in 2..{sizes.MAX_GRID_POINTS}"),
+    (["elmo", "--modes", "10000"], f"--modes: expected 1..{sizes.MAX_MODES}"),
+    (["elmo", "--max-iter", "1000000000000"], f"--max-iter: expected 1..{sizes.MAX_ELMO_ITER}"),
+    (["elmo", "--workers", "100000"], f"--workers: expected 1..{sizes.MAX_WORKERS}"),
+    (["elmo", "--starts", "1000"], f"--starts: expected 0..{sizes.MAX_ELMO_STARTS}"),
+    (["elmo", "--pareto-masses", "1000"], f"--pareto-masses: expected 0..{sizes.MAX_MASSES}"),
+    (["elmo", "--limit-masses", ",".join(["60"] * (sizes.MAX_MASSES + 1))],
+     f"at most {sizes.MAX_MASSES} masses"),
+    (["elmo", "--robust-codesign", ",".join(["65"] * (sizes.MAX_MASSES + 1))],
+     "--robust-codesign: at most"),
+    (["elmo", "--search-hz", "10,20,30,40,50"], f"at most {sizes.MAX_SEARCH_MODELS} search"),
+    (["tune", "--compleib", "AC15", "--max-iter", "1000000000"],
+     f"--max-iter in 0..{sizes.MAX_ITER}"),
+    (["model", "elmo", "--modes", "51"], f"--modes in 1..{sizes.MAX_MODES}"),
+    (["compare", "--compleib", "AC15", *(["K.json"] * (sizes.MAX_DESIGNS + 1))],
+     f"at most {sizes.MAX_DESIGNS} designs"),
+    (["limits", "--compleib", "AC15", "--channels", *[f"c{i}=z1:w1" for i in range(65)]],
+     f"at most {sizes.MAX_CHANNELS} --channels"),
+    (["limits", "--compleib", "AC15", "--channels", "a=z1:w1", "a=z2:w1"], "distinct"),
+]
+
+
+@pytest.mark.parametrize("argv,words", BOUNDS, ids=[" ".join(a[:3])[:40] for a, _ in BOUNDS])
+def test_size_option_bounded(capsys, argv, words):
+    _fails_fast(capsys, argv, words)
+
+
+@pytest.mark.parametrize("address,words", [
+    ("tcp://999.999.1.1:99999", "expected a port in 1..65535, found '99999'"),
+    ("tcp://999.999.1.1:8786", "host '999.999.1.1' is not a host name, an IPv4 address"),
+    ("tcp://127.0.0.1:0", "expected a port in 1..65535"),
+    ("tcp://bad_host:8786", "is not a host name"),
+    ("http://127.0.0.1:8786", "expected a scheme among"),
+    ("tcp://127.0.0.1", "expected tcp://HOST:PORT"),
+    ("inproc://somewhere", "exists only inside the process"),
+])
+def test_scheduler_address_checked_syntactically(capsys, address, words):
+    _fails_fast(capsys, ["elmo", "--executor", address], words)
+
+
+@pytest.mark.parametrize("command", [["elmo"], ["tune", "--compleib", "AC15"]])
+def test_unreachable_scheduler_is_bad_input(capsys, command):
+    port = _free_port()
+    t0 = time.perf_counter()
+    line = _fails_fast(capsys, [*command, "--executor", f"tcp://127.0.0.1:{port}"],
+                       "cannot reach the Dask scheduler")
+    assert f"127.0.0.1:{port}" in line and time.perf_counter() - t0 < 2.0 + 1.0
+
+
+def test_reachable_scheduler_passes_the_check():
+    """A listening loopback socket (started here) is reached; closing it makes it refused."""
+    import socket
+
+    from lmi_codesign.errors import InputFormatError
+    from lmi_codesign.parallel import check_scheduler_reachable
+
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(1)
+        address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+        check_scheduler_reachable(address)               # no error
+    with pytest.raises(InputFormatError, match="cannot reach"):
+        check_scheduler_reachable(address)
+
+
+@pytest.mark.parametrize("extra,words", [
+    (["--starts", "3"], "--quick fixes --starts to 0"),
+    (["--pareto-masses", "4"], "--quick fixes --pareto-masses to 0"),
+    (["--max-iter", "100"], "--quick fixes --max-iter to 25"),
+    (["--search-hz", "30,100"], "--quick uses one search model"),
+    (["--limit-masses", "60,70"], "--quick uses one limit mass"),
+])
+def test_quick_refuses_the_options_it_fixes(capsys, extra, words):
+    _fails_fast(capsys, ["elmo", "--quick", *extra], words)
+
+
+def test_quick_accepts_its_own_values_and_keeps_a_given_range(tmp_path):
+    from lmi_codesign.cli import build_parser
+    from lmi_codesign.cli.elmo import _check, build_options
+
+    args = build_parser().parse_args(["elmo", "--quick", "--starts", "0", "--search-hz", "100",
+                                      "--robust-range", "60:70", "--out", str(tmp_path / "r")])
+    _check(args)
+    run = build_options(args)
+    assert run.codesign.starts == 0 and run.codesign.reduced_hz == (100.0,)
+    assert run.robust_range == (60.0, 70.0)             # given: kept (before: cut to 60:65)
+    assert run.limit_masses == (60.0,)
+    default = build_options(build_parser().parse_args(["elmo", "--quick"]))
+    assert default.robust_range == (60.0, 65.0) and default.codesign.pareto_masses == 0
+    assert not (tmp_path / "r").exists()                 # the --out probe left nothing behind
+
+
+def test_elmo_out_checked_before_any_model(capsys, tmp_path):
+    f = tmp_path / "somefile"
+    f.write_text("x")
+    _fails_fast(capsys, ["elmo", "--out", str(f)], "exists and is not a folder")
+    _fails_fast(capsys, ["elmo", "--out", str(f / "out")], "is a file, not a folder")
+    _fails_fast(capsys, ["elmo", "--out", "/proc/lmi_codesign_report"], "cannot write there")
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0,
+                    reason="root writes into read-only folders")
+def test_elmo_out_under_a_read_only_folder(capsys, tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        _fails_fast(capsys, ["elmo", "--out", str(ro / "report")], "cannot write there")
+    finally:
+        ro.chmod(0o700)
+
+
+@pytest.mark.parametrize("loops,words", [
+    (["y1:u1", "y1:u2"], "each measurement once"),
+    (["y1:u1", "y2:u1"], "each control once"),
+])
+def test_limits_integral_names_each_signal_once(capsys, loops, words):
+    _fails_fast(capsys, ["limits", "--compleib", "AC15", "--integral", *loops], words)
+
+
+def test_plant_state_bounds(capsys, tmp_path):
+    big = _zeros_plant(tmp_path / "big.json", sizes.MAX_PLANT_STATES + 1)
+    words = f"{sizes.MAX_PLANT_STATES + 1} states (rows of 'A'), more than the"
+    _fails_fast(capsys, ["limits", str(big)], words)
+    _fails_fast(capsys, ["certify", str(big), "K.json"], words)
+    _fails_fast(capsys, ["compare", "--plant", str(big), "K.json"], words)
+    tune = _zeros_plant(tmp_path / "tune.json", sizes.MAX_TUNE_STATES + 1)
+    _fails_fast(capsys, ["tune", str(tune)], f"more than the {sizes.MAX_TUNE_STATES}")
+
+
+def test_plant_file_size_bound(capsys, tmp_path):
+    f = tmp_path / "huge.json"
+    f.write_text(json.dumps(_hifoo()) + " " * sizes.MAX_PLANT_FILE_BYTES)
+    _fails_fast(capsys, ["limits", str(f)], f"more than the {sizes.MAX_PLANT_FILE_BYTES}")
+
+
+def test_certify_closed_loop_state_bound(capsys, tmp_path):
+    n, k = 250, sizes.MAX_LOOP_STATES - 250 + 1
+    plant = {"A": (-np.eye(n)).tolist(), "B1": np.ones((n, 1)).tolist(),
+             "B2": np.ones((n, 1)).tolist(), "C1": np.ones((1, n)).tolist(),
+             "C2": np.ones((1, n)).tolist()}
+    (tmp_path / "p.json").write_text(json.dumps(plant))
+    (tmp_path / "k.json").write_text(json.dumps({
+        "a": (-np.eye(k)).tolist(), "b": np.zeros((k, 1)).tolist(),
+        "c": np.zeros((1, k)).tolist(), "d": [[0.0]]}))
+    _fails_fast(capsys, ["certify", str(tmp_path / "p.json"), str(tmp_path / "k.json")],
+                f"closed loop has {n + k} states ({n} of the plant, {k} of the controller)")
+
+
+def test_plant_with_an_unknown_field_is_refused(capsys, files):
+    code, err = _certify(capsys, files, json.dumps({**_hifoo(), "D23": [[0.0]]}))
+    assert code == 2 and "unknown field(s) ['D23']" in err and "'D22'" in err, err
+
+
+def test_plant_metadata_round_trip_and_old_files(tmp_path):
+    from lmi_codesign.errors import InputFormatError
+    from lmi_codesign.io import PLANT_FIELDS, plant_from_dict, read_plant
+
+    p = plant_from_dict({**_hifoo(), "metadata": {"note": "n"}})
+    write_plant(p, tmp_path / "p.json")
+    doc = json.loads((tmp_path / "p.json").read_text())
+    assert set(doc) <= PLANT_FIELDS and doc["metadata"] == {"note": "n"}
+    assert read_plant(tmp_path / "p.json").metadata == {"note": "n"}
+    # a file of the previous write_plant (ELMO metadata at the top level) still reads
+    old = plant_from_dict({**_hifoo(), "model": "ELMO", "segments": 3, "strategy": "IV"})
+    assert old.metadata == {"model": "ELMO", "segments": 3, "strategy": "IV"}
+    # partition sizes next to the HIFOO fields must match them
+    assert plant_from_dict({**_hifoo(), "nw": 4, "nx": AC15.n_states}).n_states == 4
+    with pytest.raises(InputFormatError, match="'nu' = 3 does not match"):
+        plant_from_dict({**_hifoo(), "nu": 3})
+    with pytest.raises(InputFormatError, match="'metadata' must be an object"):
+        plant_from_dict({**_hifoo(), "metadata": [1]})
+
+
+def test_shipped_example_files_still_read():
+    from lmi_codesign.io import read_controller, read_plant
+
+    root = Path(__file__).resolve().parents[1]
+    plant = read_plant(root / "examples" / "data" / "ac15_plant.mat")
+    assert plant.n_states == AC15.n_states
+    read_controller(root / "lmi_codesign" / "data" / "ac15_example_controller.json", plant)
+
+
+def test_library_options_refuse_the_same_bounds():
+    from lmi_codesign.certify.limits import LimitOptions
+    from lmi_codesign.elmo.options import CodesignOptions
+    from lmi_codesign.elmo.pipeline import RunOptions
+    from lmi_codesign.errors import InputFormatError, ModelError, StructureError
+    from lmi_codesign.models.elmo_config import ElmoConfig
+    from lmi_codesign.parallel import ExecutorSpec, resolve_executor
+    from lmi_codesign.synthesis.nonsmooth.multistart import TuneOptions
+    from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions
+
+    cases = [
+        (lambda: CodesignOptions(starts=sizes.MAX_ELMO_STARTS + 1), StructureError, "starts"),
+        (lambda: CodesignOptions(max_iter=sizes.MAX_ELMO_ITER + 1), StructureError, "max_iter"),
+        (lambda: CodesignOptions(pareto_masses=sizes.MAX_MASSES + 1), StructureError,
+         "pareto_masses"),
+        (lambda: CodesignOptions(reduced_hz=(10.0, 20.0, 30.0, 40.0, 50.0)), StructureError,
+         "search models"),
+        (lambda: RunOptions(modes=sizes.MAX_MODES + 1), StructureError, "modes"),
+        (lambda: RunOptions(limit_masses=(60.0,) * (sizes.MAX_MASSES + 1)), StructureError,
+         "limit_masses"),
+        (lambda: ElmoConfig(segments=sizes.MAX_SEGMENTS + 1), ModelError, "mast segment"),
+        (lambda: ElmoConfig(modes=sizes.MAX_MODES + 1), ModelError, "modes"),
+        (lambda: LimitOptions(grid_points=sizes.MAX_GRID_POINTS + 1), InputFormatError,
+         "grid_points"),
+        (lambda: TuneOptions(starts=sizes.MAX_STARTS + 1), StructureError, "starts"),
+        (lambda: NonsmoothOptions(max_iter=sizes.MAX_ITER + 1), StructureError, "max_iter"),
+        (lambda: ExecutorSpec("processes", workers=sizes.MAX_WORKERS + 1), InputFormatError,
+         "workers"),
+        (lambda: resolve_executor("tcp://999.999.1.1:99999"), InputFormatError, "port"),
+        (lambda: ExecutorSpec("dask", address="tcp://host:0"), InputFormatError, "port"),
+    ]
+    for make, error, words in cases:
+        with pytest.raises(error, match=words):
+            make()
+    # the largest accepted values are accepted
+    CodesignOptions(starts=sizes.MAX_ELMO_STARTS, pareto_masses=sizes.MAX_MASSES)
+    LimitOptions(grid_points=sizes.MAX_GRID_POINTS)
+    ExecutorSpec("processes", workers=sizes.MAX_WORKERS)
+    assert resolve_executor("tcp://[::1]:8786").address == "tcp://[::1]:8786"
+
+
+def test_compare_skips_the_full_order_bound_of_a_large_plant(capsys):
+    from lmi_codesign.cli.compare import _gamma_full
+
+    n = sizes.MAX_FULL_ORDER_STATES + 1
+    plant = compleib.load("AC15")
+    big = type(plant).from_matrices(-np.eye(n), np.ones((n, 1)), np.ones((n, 1)),
+                                    np.ones((1, n)), np.ones((1, n)))
+    t0 = time.process_time()
+    assert _gamma_full(big) is None
+    assert "full-order bound skipped" in capsys.readouterr().err
+    assert time.process_time() - t0 < 1.0
+
+
+@pytest.mark.parametrize("case", ["limits-1500-states", "elmo-unreachable-scheduler"])
+def test_fail_fast_from_process_start(tmp_path, case):
+    """A whole process: start, imports, the check, one line, exit 2, within 2 s (wall)."""
+    if case == "limits-1500-states":
+        argv = ["limits", str(_zeros_plant(tmp_path / "p.json", 1500))]
+    else:
+        argv = ["elmo", "--executor", f"tcp://127.0.0.1:{_free_port()}"]
+    t0 = time.perf_counter()
+    p = _cli(*argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    out, err = p.communicate(timeout=60)
+    wall = time.perf_counter() - t0
+    lines = err.decode().strip().splitlines()
+    assert p.returncode == 2 and len(lines) == 1 and "bad input" in lines[0], err
+    assert wall < 2.0, (wall, lines)

@@ -147,8 +147,8 @@ class ElmoConfig:
         if isinstance(self.segments, bool) or int(self.segments) != self.segments:
             raise ModelError(f"ELMO: segments must be an integer, found {self.segments!r}")
         if not 1 <= self.segments <= MAX_SEGMENTS:
-            raise ModelError(f"ELMO: expected 1..{MAX_SEGMENTS} mast segments, found "
-                             f"{self.segments}")
+            raise ModelError(f"ELMO: expected at least one mast segment and at most "
+                             f"{MAX_SEGMENTS}, found {self.segments}")
         if self.modes is not None and not (isinstance(self.modes, (int, float))
                                            and 1 <= self.modes <= MAX_MODES):
             raise ModelError(f"ELMO: expected modes per segment in 1..{MAX_MODES} or None (all "

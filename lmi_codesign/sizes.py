@@ -36,6 +36,7 @@ __all__ = [
     "MAX_DESIGNS",
     "MAX_FULL_ORDER_STATES",
     "MAX_CHANNELS",
+    "MAX_WEIGHT_ORDER",
 ]
 
 #: States of a plant read by ``limits``, ``certify`` and ``compare``. Measured on a dense
@@ -122,3 +123,6 @@ MAX_FULL_ORDER_STATES = 20
 #: Channels of one ``limits`` run (``--channels``): each adds a convex program to the search.
 MAX_CHANNELS = 64
 
+#: Order of a high-pass weight of a structure file (``highpass = {..., order = K}``): each
+#: order adds a state to every channel the weight shapes; orders 1-3 are the usual ones.
+MAX_WEIGHT_ORDER = 10

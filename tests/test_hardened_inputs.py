@@ -402,6 +402,7 @@ BOUNDS = [
     (["limits", "--compleib", "AC15", "--channels", *[f"c{i}=z1:w1" for i in range(65)]],
      f"at most {sizes.MAX_CHANNELS} --channels"),
     (["limits", "--compleib", "AC15", "--channels", "a=z1:w1", "a=z2:w1"], "distinct"),
+    (["limits", "--compleib", "AC15", "-o", "/no/such/dir/c.json"], "does not exist"),
 ]
 
 
@@ -634,3 +635,30 @@ def test_fail_fast_from_process_start(tmp_path, case):
     lines = err.decode().strip().splitlines()
     assert p.returncode == 2 and len(lines) == 1 and "bad input" in lines[0], err
     assert wall < 2.0, (wall, lines)
+
+
+@pytest.mark.parametrize("block,words", [
+    ({"type": "ss", "name": "K", "inputs": list(AC15.y), "outputs": list(AC15.u),
+      "order": 1000000}, f"expected an integer in 0..{AC15.n_states}, found 1000000"),
+    ({"type": "ss", "name": "K", "inputs": list(AC15.y), "outputs": list(AC15.u),
+      "order": 1.5}, "expected an integer, found 1.5"),
+])
+def test_structure_file_controller_order_bounded(block, words):
+    """Before: int(order) (1.5 read as 1) and no bound (a 1e6-state block built its 1e12
+    parameters); the bound is the plant's state count, as for tune --order."""
+    from lmi_codesign.errors import InputFormatError
+    from lmi_codesign.synthesis.config import config_from_dict
+
+    with pytest.raises(InputFormatError, match=words.replace("(", r"\(").replace(".", r"\.")):
+        config_from_dict({"blocks": [block]}, AC15)
+
+
+def test_structure_file_weight_order_bounded():
+    from lmi_codesign.errors import InputFormatError
+    from lmi_codesign.synthesis.config import _weight
+
+    assert _weight({"highpass": {"crossover": 1.0, "low_gain": 0.1, "high_gain": 10.0,
+                                 "order": 2}}, "w").n_states == 2
+    with pytest.raises(InputFormatError, match=f"in 1..{sizes.MAX_WEIGHT_ORDER}"):
+        _weight({"highpass": {"crossover": 1.0, "low_gain": 0.1, "high_gain": 10.0,
+                              "order": 10 ** 9}}, "w")

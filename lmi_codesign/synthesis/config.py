@@ -61,7 +61,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .. import strictread
 from ..errors import InputFormatError, StructureError
+from ..sizes import MAX_WEIGHT_ORDER
 from ..requirements import (ControllerRollOff, HinfBound, ParameterMaximization, Requirement,
                             SotasTemplate, highpass_weight)
 from ..plants import Plant
@@ -150,6 +152,9 @@ def _weight(spec: Any, where: str) -> Any:
         if keys == {"highpass"}:
             hp = _take(spec["highpass"], {"crossover", "low_gain", "high_gain", "order"},
                        f"{where}.highpass")
+            if "order" in hp:
+                hp["order"] = strictread.exact_int(hp["order"], f"{where}.highpass.order", 1,
+                                                   MAX_WEIGHT_ORDER)
             return highpass_weight(float(hp.pop("crossover")), **hp)
     raise InputFormatError(f"{where}: a weight must be a number, a list of gains, {{num, den}}, "
                            f"{{A, B, C, D}} or {{highpass = {{...}}}}; found {spec!r}")
@@ -191,7 +196,11 @@ def _block(d: Mapping[str, Any], plant: Plant, where: str):
     if kind == "static":
         return StaticGain(name, ins, outs, mask=b.get("mask"), fixed=b.get("fixed"), **common)
     if kind == "ss":
-        return StateSpaceBlock(name, ins, outs, order=int(b.get("order", 1)),
+        # at most the plant's states: a full-order H-infinity controller needs no more
+        order = strictread.exact_int(b.get("order", 1), f"{where}: 'order' (a controller "
+                                     f"order, at most the plant's {plant.n_states} states)", 0,
+                                     max(plant.n_states, 1))
+        return StateSpaceBlock(name, ins, outs, order=order,
                                strictly_proper=bool(b.get("strictly_proper", False)), **common)
     cls = {"pi": PI, "pd": PD, "pid": PID}[kind]
     kw = {k: b[k] for k in ("tau", "tune_tau", "tau_bounds") if k in b}

@@ -42,9 +42,9 @@ __all__ = [
 #: States of a plant read by ``limits``, ``certify`` and ``compare``. Measured on a dense
 #: 400-state plant (lightly damped modes under a random orthogonal change of basis): the
 #: certified limit of performance took 20 s and the certificate of its open loop 107 s; the
-#: cost grows like n^3 (200 states: 4 s and 11 s; 800 states: the limit alone 66 s). The
-#: largest model of the package, ELMO with every FE mode kept (``model elmo --modes all``), has
-#: 200 states.
+#: cost grows like n^3 (200 states: 4 s and 11 s; a block-diagonal 800-state plant: the limit
+#: alone 66 s). The largest model of the package, ELMO with every FE mode kept
+#: (``model elmo --modes all``), has 200 states.
 MAX_PLANT_STATES = 400
 
 #: States of the closed loop a certificate is computed for (plant plus controller, ``certify``
@@ -54,44 +54,47 @@ MAX_LOOP_STATES = MAX_PLANT_STATES
 
 #: States of a plant read by ``tune``. A tuning run evaluates the closed-loop H-infinity norm
 #: and its gradient a few times per iteration for hundreds of iterations per start: one norm of
-#: a dense 200-state loop takes about 1 s (a 400-state one 6 s), so a start at this size takes
-#: minutes to an hour. 200 states is the untruncated ELMO model.
+#: a dense 200-state loop took 0.9 s (a 400-state one 6 s), so a start of a few hundred
+#: iterations at this size takes of the order of an hour. 200 states is the untruncated ELMO
+#: model.
 MAX_TUNE_STATES = 200
 
 #: Size of a plant, controller or design file read by the command-line program [bytes]. A
 #: dense 400-state plant as :func:`lmi_codesign.io.write_plant` writes it (JSON, 17 digits) is
 #: 3.7 MB, twice that leaves room for the LFR form's extra blocks. Parsing JSON costs about
 #: 0.05 s per MB here, so a larger file is refused before it is parsed (a dense 1500-state
-#: plant is 51 MB: 2.6 s to parse, 8 s to read); a smaller file with too many states is
+#: plant is 51 MB: 2.6 s to parse, 8 s to read and check); a smaller file with too many states is
 #: refused from the size of its ``A`` before its matrices are converted.
 MAX_PLANT_FILE_BYTES = 8 * 1024 * 1024
 
 #: Frequencies of the limit-of-performance search grid (``limits --grid``; default 120). Each
-#: point costs one complex solve of the plant's size: 5000 points on a 50-state plant take
-#: about a minute, on a 400-state plant most of an hour.
+#: point costs a few complex solves of the plant's size: 5000 points on a 50-state plant took
+#: 18 s (120 points: 1.5 s), and the cost per point grows like n^3.
 MAX_GRID_POINTS = 5000
 
-#: Random starts of ``tune`` (default 5): a start of a COMPleib problem takes about a second,
-#: so 1000 starts are about a quarter of an hour.
+#: Random starts of ``tune`` (default 5): ``tune --compleib AC15`` with its 5 starts took 17 s
+#: (certificate included), so 1000 starts are about an hour on a small problem.
 MAX_STARTS = 1000
 
-#: Iterations of one local run of ``tune`` (default 500); the optimizer stops far earlier on
-#: every problem of the package.
+#: Iterations of one local run of ``tune`` (default 500): a sanity bound 200 times the
+#: default.
 MAX_ITER = 100_000
 
-#: Random starts per strategy of the ELMO co-design (``elmo --starts``, default 2): one start
-#: runs on every search model for a minute or more, so 100 starts of the four strategies are
-#: already many hours.
+#: Random starts per strategy of the ELMO co-design (``elmo --starts``, default 2): every start
+#: runs on every search model; the default run (2 starts per strategy, two search models, the
+#: Pareto grid and the certificates) took 13 minutes (README), so 100 starts per strategy are
+#: many hours.
 MAX_ELMO_STARTS = 100
 
 #: Iterations of one local run of the ELMO co-design (``elmo --max-iter``, default 150; also
-#: the bound of the polish and Pareto iterations): an iteration on the 30 Hz search model takes
-#: tens of milliseconds to a second.
+#: the bound of the polish and Pareto iterations): a budget 67 times the default, whose run
+#: already takes minutes.
 MAX_ELMO_ITER = 10_000
 
 #: Local worker processes (``elmo --workers``, :class:`lmi_codesign.parallel.ExecutorSpec`):
-#: each worker imports the package (about 200 MB of memory); more processes than cores only
-#: add memory and start-up time (a cluster is reached through a Dask scheduler instead).
+#: each worker imports the package (100 MB resident measured after the imports of the ELMO
+#: pipeline, before any work); more processes than cores only add memory and start-up time (a
+#: cluster is reached through a Dask scheduler instead).
 MAX_WORKERS = 64
 
 #: Mast segments of the ELMO model (``model elmo --segments``; the paper's mast has 3). Each

@@ -77,8 +77,8 @@ def check_out_folder(command: str, option: str, path: str) -> None:
     while not parent.exists():
         parent = parent.parent
     if not parent.is_dir():
-        raise InputFormatError(f"{_prefix(command)}{option} {path}: {str(parent)!r} is a file, not a "
-                               "folder")
+        raise InputFormatError(f"{_prefix(command)}{option} {path}: {str(parent)!r} is a file, "
+                               "not a folder")
     why = _probe(out)
     if why is not None:
         raise InputFormatError(f"{_prefix(command)}{option} {path}: cannot write there ({why})")

@@ -68,8 +68,8 @@ MAX_TUNE_STATES = 200
 MAX_PLANT_FILE_BYTES = 8 * 1024 * 1024
 
 #: Frequencies of the limit-of-performance search grid (``limits --grid``; default 120). Each
-#: point costs a few complex solves of the plant's size: 5000 points on a 50-state plant took
-#: 18 s (120 points: 1.5 s), and the cost per point grows like n^3.
+#: point costs a few complex solves of the plant's size: 5000 points took 18 s on a 50-state
+#: plant (120 points: 1.5 s) and 119 s on a dense 200-state one (120 points: 4 s).
 MAX_GRID_POINTS = 5000
 
 #: Random starts of ``tune`` (default 5): ``tune --compleib AC15`` with its 5 starts took 17 s

@@ -621,11 +621,19 @@ def test_compare_skips_the_full_order_bound_of_a_large_plant(capsys):
     assert time.process_time() - t0 < 1.0
 
 
-@pytest.mark.parametrize("case", ["limits-1500-states", "elmo-unreachable-scheduler"])
+def test_attack_size_plant_is_refused_fast(capsys, tmp_path):
+    """The campaign's 1500-state plant (a 4.5 MB file, under the byte bound): refused from the
+    size of 'A' after parsing, < 2 CPU s (before: > 120 s). CPU time, not wall: the parse
+    alone is ~0.6 s and a busy machine can double wall times."""
+    _fails_fast(capsys, ["limits", str(_zeros_plant(tmp_path / "p.json", 1500))],
+                "the plant has 1500 states")
+
+
+@pytest.mark.parametrize("case", ["limits-over-the-state-bound", "elmo-unreachable-scheduler"])
 def test_fail_fast_from_process_start(tmp_path, case):
     """A whole process: start, imports, the check, one line, exit 2, within 2 s (wall)."""
-    if case == "limits-1500-states":
-        argv = ["limits", str(_zeros_plant(tmp_path / "p.json", 1500))]
+    if case == "limits-over-the-state-bound":
+        argv = ["limits", str(_zeros_plant(tmp_path / "p.json", sizes.MAX_PLANT_STATES + 1))]
     else:
         argv = ["elmo", "--executor", f"tcp://127.0.0.1:{_free_port()}"]
     t0 = time.perf_counter()

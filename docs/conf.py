@@ -70,7 +70,7 @@ _write_cli_reference()
 API_GROUPS = (
     ("core", ("lmi_codesign.errors", "lmi_codesign.systems", "lmi_codesign.plants",
               "lmi_codesign.norms", "lmi_codesign.io", "lmi_codesign.strictread", "lmi_codesign.jsonvalues",
-              "lmi_codesign.tolerances", "lmi_codesign.sizes",
+              "lmi_codesign.tolerances", "lmi_codesign.sizes", "lmi_codesign.channel_plants",
               "lmi_codesign.compleib")),
     ("models", ("lmi_codesign.models",)),
     ("tuning", ("lmi_codesign.requirements", "lmi_codesign.tunable")),

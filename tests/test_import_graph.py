@@ -25,7 +25,7 @@ LAYERS = (
     {"(root)", "errors", "jsonvalues", "strictread", "tolerances", "sizes", "data"},
     {"systems"},
     {"plants", "norms", "parallel"},
-    {"io", "compleib", "lmi", "models", "requirements", "tunable"},
+    {"io", "channel_plants", "compleib", "lmi", "models", "requirements", "tunable"},
     {"certify"},
     {"synthesis", "compare", "testing", "pytest_plugin"},
     {"elmo"},

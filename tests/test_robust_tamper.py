@@ -21,7 +21,8 @@ from lmi_codesign.certify.robust import certify_robust
 from lmi_codesign.certify.robust_max import MaxParameterResult, certified_max_parameter
 from lmi_codesign.certify.verify_data import plant_digest
 from lmi_codesign.certify.verify_robust import plant_set_identity, verify_robust_document
-from lmi_codesign.io import channel_lfr_blocks, read_channel_plants, write_channel_plants
+from lmi_codesign.channel_plants import (channel_lfr_blocks, read_channel_plants,
+                                         write_channel_plants)
 from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.systems import System
 
@@ -309,7 +310,7 @@ def test_cli_verify_with_the_channel_plant_set(cert, tmp_path, capsys):
 
 def test_cli_verify_plant_set_bad_input_exits_2(cert, tmp_path, capsys):
     from lmi_codesign.cli import main
-    from lmi_codesign.io import CHANNEL_PLANTS_FORMAT
+    from lmi_codesign.channel_plants import CHANNEL_PLANTS_FORMAT
 
     path = cert.write(tmp_path / "r.json")
     bad = tmp_path / "bad.plants.json"

@@ -34,7 +34,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 
 from ..errors import CertificationError, ChannelError
-from ..io import channel_lfr_blocks
+from ..channel_plants import channel_lfr_blocks
 from ..plants import Plant
 from ..systems import System
 from . import exact
@@ -56,7 +56,7 @@ def lfr_blocks(plant: Plant, parameter: str) -> tuple[dict[str, Any], int]:
 
     Returns ``(blocks, k)``. The plant must have exactly this one parameter (close the others
     with :meth:`~lmi_codesign.plants.Plant.with_parameters` first). The same extraction as
-    :func:`lmi_codesign.io.channel_lfr_blocks` (which ``lmi-codesign verify --plant`` uses).
+    :func:`lmi_codesign.channel_plants.channel_lfr_blocks` (which ``lmi-codesign verify --plant`` uses).
     """
     return channel_lfr_blocks(plant, parameter)
 

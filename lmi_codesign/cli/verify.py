@@ -3,7 +3,7 @@
 Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`, or
 :mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates). For a robust
 certificate, ``--plant`` takes a channel plant set file
-(:func:`lmi_codesign.io.read_channel_plants`) and the certificate must be about exactly those
+(:func:`lmi_codesign.channel_plants.read_channel_plants`) and the certificate must be about exactly those
 plants.
 Exit codes: 0 verified, 1 rejected (reason on stderr), 2 unreadable certificate or input files.
 """
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _is_plant_set(path: str) -> bool:
     """True for a channel plant set file (the ``--plant`` of robust certificates)."""
-    from ..io import is_channel_plant_file
+    from ..channel_plants import is_channel_plant_file
 
     return is_channel_plant_file(path)
 
@@ -92,7 +92,7 @@ def _robust(args: argparse.Namespace) -> int:
     from ..certify.format import UnreadableCertificate
     from ..certify.limits_exact import LIMIT_FORMAT
     from ..certify.verify_robust import verify_robust_document
-    from ..io import channel_lfr_blocks, read_channel_plants
+    from ..channel_plants import channel_lfr_blocks, read_channel_plants
 
     if args.controller:
         print("lmi-codesign verify: bad input: --controller does not apply to robust "

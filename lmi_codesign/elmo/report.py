@@ -8,7 +8,7 @@
   the limit is about, in the JSON plant layout of :mod:`lmi_codesign.io`), which
   ``lmi-codesign verify X.json --plant X.plant.json`` compares with the certificate's; next
   to each robust certificate ``R.json``, its channel plant set ``R.plants.json`` (the
-  normalized channel plants, :func:`lmi_codesign.io.write_channel_plants`), for
+  normalized channel plants, :func:`lmi_codesign.channel_plants.write_channel_plants`), for
   ``lmi-codesign verify R.json --plant R.plants.json``;
 * ``figures/``: templates, time responses, Pareto front (PNG and PDF);
 * ``summary.json``: every figure at full precision (:mod:`.summary`);

@@ -30,7 +30,7 @@ from ..certify.robust import RobustCertificate, RobustOptions, certify_robust
 from ..certify.robust_max import MaxParameterResult, certified_max_parameter
 from ..certify.verify_robust import verify_robust_document
 from ..errors import CertificationError, StructureError
-from ..io import channel_lfr_blocks, write_channel_plants
+from ..channel_plants import channel_lfr_blocks, write_channel_plants
 from ..plants import Plant
 from ..systems import System
 from .strategies import strategy_config

@@ -111,16 +111,40 @@ def _run(argv: Sequence[str] | None) -> int:
         return int(args.func(args))
     except BrokenPipeError:
         raise
-    except (InputFormatError, LmiCodesignError, ValueError, OSError) as exc:
-        if isinstance(exc, LmiCodesignError) and not isinstance(exc, (InputFormatError,
-                                                                       ValueError)):
-            print(f"lmi-codesign {args.command}: error: {exc}", file=sys.stderr)
-            return 1
-        print(f"lmi-codesign {args.command}: bad input: {exc}", file=sys.stderr)
-        return 2
+    except (ArithmeticError, ValueError) as exc:
+        if not _numerical_failure(exc):
+            return _input_error(args.command, exc)
+        # a floating-point failure inside a computation (not the user's input): a named error
+        # and exit 1, never a Python traceback
+        print(f"lmi-codesign {args.command}: error: numerical failure "
+              f"({type(exc).__name__}): {exc}", file=sys.stderr)
+        return 1
+    except (LmiCodesignError, OSError) as exc:
+        return _input_error(args.command, exc)
     except KeyboardInterrupt:
         print(f"lmi-codesign {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _numerical_failure(exc: BaseException) -> bool:
+    """True for a floating-point failure of a computation: an ``ArithmeticError`` (division by
+    zero, overflow) or numpy's ``LinAlgError`` (an eigenvalue or SVD iteration that did not
+    converge), as opposed to an error about the input."""
+    if isinstance(exc, LmiCodesignError):
+        return False
+    if isinstance(exc, ArithmeticError):
+        return True
+    np_mod = sys.modules.get("numpy")
+    return np_mod is not None and isinstance(exc, np_mod.linalg.LinAlgError)
+
+
+def _input_error(command: str, exc: BaseException) -> int:
+    """Report a named library error (exit 1) or bad input (exit 2) in one line."""
+    if isinstance(exc, LmiCodesignError) and not isinstance(exc, (InputFormatError, ValueError)):
+        print(f"lmi-codesign {command}: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"lmi-codesign {command}: bad input: {exc}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

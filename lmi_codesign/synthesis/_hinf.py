@@ -41,6 +41,7 @@ norm takes 0.8-1.6 times AB13DD's time at ``n = 30``, the reference 3-75 times).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -93,16 +94,42 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
 
     (``sigma_k = 0`` beyond the rank, a missing ``E_{k1}`` or ``E_{1k}`` counts as 0): the
     second-order perturbation of a simple eigenvalue of a Hermitian matrix, carried to
-    ``sigma = sqrt(lambda)``. Returns ``sigma'' = -inf`` when ``sigma_1`` is (numerically)
-    repeated.
+    ``sigma = sqrt(lambda)``. The three matrices are first divided by ``max |G_ij|`` (the
+    derivatives are homogeneous of degree one in ``(G, G', G'')``), so that a tiny or a huge
+    response neither underflows nor overflows in ``sigma^3``.
+
+    Degenerate points get a well-defined element of the subdifferential instead of a division
+    by a gap: where ``sigma_1`` is (numerically) repeated, ``sigma'`` along the computed top
+    pair and ``sigma'' = -inf`` (no second derivative); at ``G = 0`` (``sigma`` is a minimum
+    there) ``sigma = sigma' = sigma'' = 0`` with unit vectors; with non-finite entries in
+    ``G``, ``sigma = nan`` and zero derivatives (callers treat it as a failed evaluation), and
+    non-finite derivatives of a finite ``G`` give ``sigma' = sigma'' = 0``.
     """
+    p, m = G.shape
+    if not np.all(np.isfinite(G)):
+        return math.nan, 0.0, 0.0, _unit(p), _unit(m)
+    scale = float(np.max(np.abs(G))) if G.size else 0.0
+    if not scale > 0.0:
+        return 0.0, 0.0, 0.0, _unit(p), _unit(m)
+    s1, d1, d2, u, v = _sigma_derivatives_scaled(G / scale, G1 / scale, G2 / scale)
+    if not (math.isfinite(d1) and (math.isfinite(d2) or d2 == -math.inf)):
+        d1, d2 = 0.0, 0.0
+    return s1 * scale, d1 * scale, d2 * scale, u, v
+
+
+def _unit(k: int) -> np.ndarray:
+    """The unit vector ``(1, ..., 1) / sqrt(k)`` (a singular vector where any vector is one)."""
+    return np.ones(k, complex) / math.sqrt(max(k, 1))
+
+
+def _sigma_derivatives_scaled(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
+                              ) -> tuple[float, float, float, np.ndarray, np.ndarray]:
+    """:func:`sigma_derivatives` of a finite ``G`` with ``max |G_ij| = 1``."""
     if G.shape[0] == 1 or G.shape[1] == 1:
         # a row or a column: sigma = ||g||, sigma' = Re(g^H g')/sigma,
         # sigma'' = (||g'||^2 + Re(g^H g''))/sigma - sigma'^2/sigma
         g, g1, g2 = G.reshape(-1), G1.reshape(-1), G2.reshape(-1)
         s1 = float(np.sqrt(np.sum(g.real ** 2 + g.imag ** 2)))
-        if s1 <= 0.0:
-            return 0.0, 0.0, 0.0, np.ones(G.shape[0], complex), np.ones(G.shape[1], complex)
         d1 = float(np.vdot(g, g1).real) / s1
         d2 = (float(np.vdot(g1, g1).real) + float(np.vdot(g, g2).real)) / s1 - d1 * d1 / s1
         if G.shape[0] == 1:
@@ -112,16 +139,15 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
         return s1, d1, d2, u, v
     p, m = G.shape
     if m > p:          # work with the smaller Gram matrix: sigma(G) = sigma(G^H)
-        s1, d1, d2, u, v = sigma_derivatives(G.conj().T, G1.conj().T, G2.conj().T)
+        s1, d1, d2, u, v = _sigma_derivatives_scaled(G.conj().T, G1.conj().T, G2.conj().T)
         return s1, d1, d2, v, u
     # lambda = sigma^2, the largest eigenvalue of M = G^H G (m x m); with its eigenvectors w_k:
     # lambda' = 2 Re(Gv^H G'v), lambda'' = v^H M'' v + 2 sum_k |w_k^H M' v|^2 / (lambda - l_k)
+    # (max |G_ij| = 1, so lambda >= 1 and no division below is by a tiny number)
     Gh = G.conj().T
     lam, W = np.linalg.eigh(Gh @ G)
     l1 = float(lam[-1])
     v = W[:, -1]
-    if l1 <= 0.0:
-        return 0.0, 0.0, 0.0, np.ones(p, complex) / np.sqrt(p), v
     s1 = float(np.sqrt(l1))
     Gv, G1v = G @ v, G1 @ v
     lp = 2.0 * float(np.vdot(Gv, G1v).real)
@@ -129,7 +155,7 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
     den = l1 - lam[:-1]
     if den.size:
         if np.any(den <= SIGMA_GAP * l1):
-            return s1, lp / (2.0 * s1), -np.inf, Gv / s1, v
+            return s1, lp / (2.0 * s1), -math.inf, Gv / s1, v
         c = W[:, :-1].conj().T @ (G1.conj().T @ Gv + Gh @ G1v)
         lpp += 2.0 * float(np.sum((c.real ** 2 + c.imag ** 2) / den))
     d1 = lp / (2.0 * s1)
@@ -225,8 +251,8 @@ class ResponseEvaluator:
             return (w0, s0, None, None) if vectors else (w0, s0)
         w = float(w0)
         s, d1, d2, u, v = sigma_derivatives(*self.derivatives(w))
-        if s < s0:          # rounding: keep the caller's value as the one to beat
-            s, u, v = float(s0), None, None
+        if not s >= s0:     # rounding (or a failed evaluation): the caller's value to beat
+            s, u, v, d1 = float(s0), None, None, (d1 if math.isfinite(s) else 0.0)
         for _ in range(max_iter):
             if d1 == 0.0:
                 break

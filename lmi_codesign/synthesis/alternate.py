@@ -42,7 +42,7 @@ from .lmi_path.convex_concave import (ConvexConcaveOptions, LmiPathResult, conve
                                       prove_iterate, step_unknowns)
 from .nonsmooth.optimizer import LocalResult, NonsmoothOptions, minimize, stabilize
 from .problem import TuningProblem
-from .tolerances import ALT_TOL, LINE_SEARCH_XATOL, MIN_TIME_LIMIT
+from .tolerances import ALT_TOL, GAMMA_FLOOR, LINE_SEARCH_XATOL, MIN_TIME_LIMIT
 
 __all__ = ["AlternateOptions", "Handover", "AlternateResult", "lmi_problem", "alternate",
            "alternate_solver", "solver_options"]
@@ -440,12 +440,14 @@ class _Alternation:
                 self.safety.append(f"before round {rnd}")
                 return
             g_start = self.gamma
+            if not g_start > GAMMA_FLOOR:
+                return          # decoupled up to rounding: nothing a round could lower
             moved = self.run_lmi_phase(rnd)
             if moved is None:
                 return
             moved = self.parameter_search(rnd) or moved
             if opts.mode == "lmi":
-                if g_start - self.gamma <= opts.tol * g_start:
+                if g_start - self.gamma <= opts.tol * max(g_start, GAMMA_FLOOR):
                     return
                 continue
             if not moved:
@@ -455,7 +457,7 @@ class _Alternation:
             self.gamma = self.problem.objective(self.theta)
             if self.gamma < g_mid:
                 self.lmi_gamma = self.lmi_proven = None
-            if g_start - self.gamma <= opts.tol * g_start:
+            if g_start - self.gamma <= opts.tol * max(g_start, GAMMA_FLOOR):
                 return
         self.status = "round cap"
 

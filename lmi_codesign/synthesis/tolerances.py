@@ -35,6 +35,8 @@ __all__ = [
     "PSD_CHECK_TOL",
     # alternation (.alternate, .methods); the certification goal is certify's CERTIFY_RTOL
     "ALT_TOL", "LINE_SEARCH_XATOL", "MIN_TIME_LIMIT",
+    # absolute floors of the relative stopping tests (a problem whose optimal gamma is 0)
+    "GAMMA_FLOOR", "NS_F_FLOOR",
 ]
 
 # ====================================================================== interior point (.small_lmi)
@@ -199,3 +201,14 @@ ALT_TOL = 1e-4
 LINE_SEARCH_XATOL = 1e-9
 #: Smallest time limit (seconds) handed to a phase when the safety stop is near.
 MIN_TIME_LIMIT = 1e-3
+
+# ====================================================================== floors of relative tests
+#: Absolute floor of the relative stopping tests on gamma of the LMI path and the alternation:
+#: a decrease counts when it exceeds ``tol * max(gamma, GAMMA_FLOOR)``, and a phase does not
+#: start below it. Without it a plant whose optimal gamma is 0 (a gain that decouples ``w``
+#: from ``z``) keeps halving gamma (COMPleib AC1: from 1e-9 to 1e-185 in three rounds of 30
+#: LMI steps, until the LMI data overflowed).
+GAMMA_FLOOR = 1e-12
+#: Absolute floor of the nonsmooth optimizer's stopping tests (relative decrease over a window,
+#: predicted decrease of the model): ``tol * max(NS_F_FLOOR, |f|)``.
+NS_F_FLOOR = 1.0

@@ -48,7 +48,7 @@ from .lmi_iterate import (IterState, StepBuilder, StepOutcome, initial_certifica
                           prove_iterate, verify_iterate)
 from .lmi_step import DenseStep, HkmStep
 from .reduced_step import ReducedModelStep
-from ..tolerances import (LEVEL_RTOL, LMI_MARGIN, PATH_EPS_INIT, PATH_PROX_MIN,
+from ..tolerances import (GAMMA_FLOOR, LEVEL_RTOL, LMI_MARGIN, PATH_EPS_INIT, PATH_PROX_MIN,
                          PATH_RECENTER_EPS, PATH_RESTART_EPS_MIN, PATH_RTOL,
                          PATH_VERIFY_BUMPS, WHITEN_TAU)
 
@@ -206,7 +206,9 @@ class LmiPathResult:
         Every step, accepted or not (the start is iteration 0).
     stopped : str
         Why the loop ended: "stationary", "max_iter", "time_limit" (the safety stop),
-        "rejects", "unproductive" (see ``probe``).
+        "rejects", "unproductive" (see ``probe``), "zero level" (an accepted gamma at or
+        below :data:`~lmi_codesign.synthesis.tolerances.GAMMA_FLOOR`: ``w`` and ``z`` are
+        decoupled up to rounding, a relative decrease no longer means anything).
     """
 
     theta: np.ndarray
@@ -478,13 +480,13 @@ def convex_concave(problem: AffineLftProblem, theta0: np.ndarray,
             callback({"phase": "lmi", "iteration": it, "gamma": state.gamma / c,
                       "step_time": dt, "accepted": accepted, "status": status})
         log.info("LMI step %d: gamma %.8g (%s, %.3f s)", it, state.gamma / c, status, dt)
-        why = book.stop(sp, state, step_builder, accepted, iterates[-1].norm, it, target, opts)
+        why = ("zero level" if accepted and state.gamma / c <= GAMMA_FLOOR else
+               book.stop(sp, state, step_builder, accepted, iterates[-1].norm, it, target, opts))
         if why is not None:
             stopped = why
             break
-    final_norm = iterates[-1].norm
-    if not np.isfinite(final_norm):
-        final_norm = sp.objective(state.theta) / c
+    final_norm = iterates[-1].norm if np.isfinite(iterates[-1].norm) else (
+        sp.objective(state.theta) / c)
     return LmiPathResult(state.theta.copy(), state.gamma / c, to_user(state.P), final_norm,
                          iterates[0].gamma, tuple(iterates), stopped,
                          time.perf_counter() - t_start, kind)

@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from ._qp import direction
-from ..tolerances import MU_MAX, MU_MIN, NEWTON_ACTIVE_SHARE
+from ..tolerances import MU_MAX, MU_MIN, NEWTON_ACTIVE_SHARE, NS_F_FLOOR
 
 __all__ = ["newton_descent", "modified_inverse"]
 
@@ -110,7 +110,7 @@ def newton_descent(value: Callable[[np.ndarray], float],
             if not (pred2 < 0 and np.all(np.isfinite(d2))):
                 break
             H, d, pred, lam = Hn, d2, pred2, lam2
-        if not (pred < -opts.stationarity_tol * max(1.0, abs(f))) or not np.any(d):
+        if not (pred < -opts.stationarity_tol * max(NS_F_FLOOR, abs(f))) or not np.any(d):
             run.status = "stationary"
             break
         t, fnew, ev = _backtrack(value, x, f, d, pred, lb, ub, opts,

@@ -46,8 +46,8 @@ from ._qp import direction as _direction
 from ._newton import newton_descent
 from ..problem import Peak, TuningProblem
 from ..tolerances import (ARMIJO, BFGS_CURVATURE_TOL, BRACKET_RTOL, BUNDLE_WEIGHT_FLOOR,
-                         HESSIAN_FLOOR, NS_STATIONARITY_TOL, NS_TOL, QP_EPS, STAB_ACTIVE_TOL,
-                         STAB_MARGIN)
+                         HESSIAN_FLOOR, NS_F_FLOOR, NS_STATIONARITY_TOL, NS_TOL, QP_EPS,
+                         STAB_ACTIVE_TOL, STAB_MARGIN)
 
 __all__ = ["NonsmoothOptions", "LocalResult", "minimize", "stabilize"]
 
@@ -255,7 +255,7 @@ class _Run:
         self.iterations += 1
         self.history.append(f)
         if len(self.history) > window and (self.history[-window - 1] - f) <= tol * max(
-                1.0, abs(f)):
+                NS_F_FLOOR, abs(f)):
             self.status = "tolerance"
             return True
         return False
@@ -298,7 +298,7 @@ def _descent(value_grad: Callable[[np.ndarray], tuple[float, np.ndarray | None]]
         if run.out_of_budget(max_iter, deadline):
             break
         d, pred, lam = _direction(x, f, bundle, H, lb, ub, opts.qp_eps)
-        if not (pred < -opts.stationarity_tol * max(1.0, abs(f))) or not np.any(d):
+        if not (pred < -opts.stationarity_tol * max(NS_F_FLOOR, abs(f))) or not np.any(d):
             if not fresh:
                 H, fresh, first = _initial_metric(x, g), True, True
                 continue

@@ -39,10 +39,12 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from .systems import System
-from .tolerances import (D_MARGIN, HINF_RTOL, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, POLISH_BRACKET,
-                         POLISH_BRACKET_AT_ZERO, POLISH_XATOL, POLISH_XRTOL, TINY)
+from .tolerances import (D_MARGIN, HINF_RTOL, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, LEVEL_SCALE_HI,
+                         LEVEL_SCALE_LO, POLISH_BRACKET, POLISH_BRACKET_AT_ZERO, POLISH_XATOL,
+                         POLISH_XRTOL, TINY)
 
-__all__ = ["HinfNorm", "hinf_norm", "sigma_max", "sigma", "hamiltonian_crossings"]
+__all__ = ["HinfNorm", "hinf_norm", "sigma_max", "sigma", "hamiltonian_crossings",
+           "hamiltonian_matrix"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,6 +134,21 @@ def sigma(sys: System, omega) -> np.ndarray:
     return np.linalg.svd(resp, compute_uv=False)
 
 
+def hamiltonian_matrix(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                       gamma: float) -> np.ndarray:
+    """The Hamiltonian ``H(gamma)`` of the module docstring (``gamma > sigma_max(D)``).
+
+    For a level outside ``[LEVEL_SCALE_LO, LEVEL_SCALE_HI]``
+    (:mod:`lmi_codesign.tolerances`) it is formed for ``G / gamma`` at level 1
+    (``B / sqrt(gamma)``, ``C / sqrt(gamma)``, ``D / gamma``: the same matrix in exact
+    arithmetic), so that ``gamma^2`` neither underflows nor overflows.
+    """
+    if not LEVEL_SCALE_LO <= gamma <= LEVEL_SCALE_HI:
+        r = np.sqrt(gamma)
+        return _hamiltonian(A, B / r, C / r, D / gamma, 1.0)
+    return _hamiltonian(A, B, C, D, gamma)
+
+
 def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
     m, p = B.shape[1], C.shape[0]
     R = D.T @ D - gamma**2 * np.eye(m)
@@ -144,7 +161,9 @@ def _hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
 
 
 def _imag_frequencies(A, B, C, D, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray:
-    H = _hamiltonian(A, B, C, D, gamma)
+    H = hamiltonian_matrix(A, B, C, D, gamma)
+    if not np.all(np.isfinite(H)):
+        raise np.linalg.LinAlgError(f"the Hamiltonian at level {gamma:.6g} overflows")
     ev = np.linalg.eigvals(H)
     scale = max(1.0, float(np.max(np.abs(ev)))) if ev.size else 1.0
     hnorm = max(scale, float(np.max(np.abs(H)))) if H.size else 1.0
@@ -230,7 +249,7 @@ def hinf_norm(sys: System, rtol: float = HINF_RTOL, max_iter: int = 100) -> Hinf
     it = 0
     while not converged and it < max_iter:
         it += 1
-        if best <= 0:
+        if best <= TINY:    # zero up to the last normal doubles: nothing to refine
             break
         # Just above sigma_max(D) the Hamiltonian is too ill-conditioned to show its imaginary
         # eigenvalues (R = D'D - gamma^2 I is nearly singular): test at least D_MARGIN above it.

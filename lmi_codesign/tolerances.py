@@ -31,6 +31,8 @@ __all__ = [
     "REPORT_RTOL",
     "NO_POLE_GRID_LO",
     "NO_POLE_GRID_HI",
+    "LEVEL_SCALE_LO",
+    "LEVEL_SCALE_HI",
 ]
 
 #: Floor of a denominator or a scale (``max(x, TINY)``): keeps a ratio finite when the scale
@@ -86,3 +88,9 @@ REPORT_RTOL = 1e-4
 #: by (the grids otherwise span a decade around the poles' magnitudes).
 NO_POLE_GRID_LO = 1e-3
 NO_POLE_GRID_HI = 1e3
+#: Outside ``[LEVEL_SCALE_LO, LEVEL_SCALE_HI]`` a Hamiltonian test level ``gamma`` is divided
+#: out of the realization first (the test of ``G / gamma`` at level 1): ``gamma^2`` in
+#: ``R = D'D - gamma^2 I`` underflows below ~1e-154 and overflows above ~1e154 (a closed loop
+#: driven to gamma ~ 0, or a huge one); inside the range the usual form is used unchanged.
+LEVEL_SCALE_LO = 1e-100
+LEVEL_SCALE_HI = 1e100

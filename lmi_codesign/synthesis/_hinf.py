@@ -49,8 +49,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
 
-from ..tolerances import (D_MARGIN, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI,
-                          NO_POLE_GRID_LO, TINY)
+from ..norms import hamiltonian_matrix
+from ..tolerances import (D_MARGIN, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, LEVEL_SCALE_HI,
+                          LEVEL_SCALE_LO, NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY)
 from .tolerances import (HINF_RTOL, LOCAL_GRID_FLOOR, POLISH_GAIN_TOL, POLISH_XTOL, SIGMA_GAP)
 
 __all__ = ["FastNorm", "hinf_fast", "ResponseEvaluator", "make_evaluator", "sigma_derivatives",
@@ -332,13 +333,16 @@ class ResponseEvaluator:
         return out
 
     # ---------------------------------------------------------------- Hamiltonian
-    def crossings(self, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray:
+    def crossings(self, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray | None:
         """Frequencies ``w >= 0`` where a singular value of ``G(j w)`` crosses ``gamma``
         (imaginary eigenvalues of the Hamiltonian, ``gamma > sigma_max(D)``), accepted
         generously: a false candidate costs one evaluation, a missed one an underestimate
-        (the rounding allowance of :func:`lmi_codesign.norms._imag_frequencies`)."""
+        (the rounding allowance of :func:`lmi_codesign.norms._imag_frequencies`). None when
+        the Hamiltonian overflows (entries too large for doubles: no test is possible); a
+        singular ``R`` or ``S`` (a level so small that ``gamma^2`` underflows) raises
+        ``numpy.linalg.LinAlgError``."""
         A, B, C, D = self.A, self.B, self.C, self.D
-        if not np.any(D):
+        if not np.any(D) and LEVEL_SCALE_LO <= gamma <= LEVEL_SCALE_HI:
             if self._bbt is None:
                 self._bbt, self._ctc = B @ B.T, C.T @ C
             n = self.n
@@ -348,13 +352,9 @@ class ResponseEvaluator:
             H[n:, :n] = self._ctc / -gamma
             H[n:, n:] = -A.T
         else:
-            m, p = B.shape[1], C.shape[0]
-            R = D.T @ D - gamma**2 * np.eye(m)
-            S = D @ D.T - gamma**2 * np.eye(p)
-            RiDtC = np.linalg.solve(R, D.T @ C)
-            RiBt = np.linalg.solve(R, B.T)
-            H = np.block([[A - B @ RiDtC, -gamma * B @ RiBt],
-                          [gamma * C.T @ np.linalg.solve(S, C), -A.T + C.T @ D @ RiBt]])
+            H = hamiltonian_matrix(A, B, C, D, gamma)
+        if not np.all(np.isfinite(H)):
+            return None
         wr, wi, _, _, info = lapack.dgeev(H, compute_vl=0, compute_vr=0)
         ev = wr + 1j * wi if info == 0 else np.linalg.eigvals(H)
         if ev.size == 0:
@@ -370,7 +370,19 @@ class ResponseEvaluator:
 
 
 def _smax_stack(G: np.ndarray) -> np.ndarray:
-    """Largest singular value of each matrix of the stack ``G`` (shape ``(N, p, m)``)."""
+    """Largest singular value of each matrix of the stack ``G`` (shape ``(N, p, m)``); where
+    the Gram matrix overflows (entries beyond ~1e154), each matrix is first divided by its
+    largest entry."""
+    out = _smax_gram(G)
+    bad = ~np.isfinite(out) & np.all(np.isfinite(G), axis=(1, 2))
+    if np.any(bad):
+        c = np.max(np.abs(G[bad]), axis=(1, 2))
+        out[bad] = c * _smax_gram(G[bad] / c[:, None, None])
+    return out
+
+
+def _smax_gram(G: np.ndarray) -> np.ndarray:
+    """:func:`_smax_stack` by the smaller Gram matrix."""
     N, p, m = G.shape
     if p == 0 or m == 0:
         return np.zeros(N)
@@ -433,9 +445,26 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
               polish: bool = True) -> FastNorm:
     """H-infinity norm of ``(A, B, C, D)`` with warm-start frequencies ``warm`` (module
     docstring); ``polish`` refines the peak frequency by the Newton iteration (accurate peak
-    frequencies for the gradients; without it the value is still within ``~2 rtol``)."""
+    frequencies for the gradients; without it the value is still within ``~2 rtol``).
+
+    Never NaN: non-finite data, and responses or a Hamiltonian that overflow, give the value
+    ``inf`` (a failed evaluation, which a line search rejects); a level so small that its
+    square underflows ends the level-set loop at the evaluated best value."""
+    out = _hinf_fast(A, B, C, D, rtol, warm, max_iter, polish)
+    if math.isnan(out.value):
+        empty = np.zeros(0, complex)
+        return FastNorm(np.inf, np.nan, empty, empty, out.stable, out.spectral_abscissa,
+                        out.iterations, out.hamiltonians, out.evaluator)
+    return out
+
+
+def _hinf_fast(A, B, C, D, rtol, warm, max_iter, polish) -> FastNorm:
+    """The level-set loop of :func:`hinf_fast`."""
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     empty = np.zeros(0, complex)
+    if not all(np.all(np.isfinite(X)) for X in (A, B, C, D)):
+        # a NaN or an overflow from a solver or a line search: a failed evaluation
+        return FastNorm(np.inf, np.nan, empty, empty, False, np.nan, 0)
     if n:
         A, B, C = _balance(A, B, C)
         lam, V = _eig(A)
@@ -458,10 +487,15 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
     if polish and n:
         best_w, best, *uv = ev.polish(best_w, best, vectors=True)
     it = ham = 0
-    while n and it < max_iter and best > 0:
+    while n and it < max_iter and best > TINY:
         it += 1
         ham += 1
-        freqs = ev.crossings(max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm))
+        try:
+            freqs = ev.crossings(max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm))
+        except np.linalg.LinAlgError:
+            break           # gamma^2 underflows: the evaluated best is the estimate
+        if freqs is None:   # the Hamiltonian overflows: a failed evaluation
+            return FastNorm(np.inf, np.nan, empty, empty, True, alpha, it, ham, ev)
         if freqs.size == 0:
             break
         trial = freqs

@@ -126,6 +126,12 @@ class Evaluation:
         return [p.gradient for p in self.peaks]
 
 
+def _finite(cl) -> bool:
+    """True when every matrix of the closed-loop data ``cl`` is finite."""
+    return all(np.all(np.isfinite(X)) for X in (cl.A, cl.B, cl.C, cl.D, cl.Br, cl.Dzr, cl.Cy,
+                                                cl.Dyw))
+
+
 def _same_frequency(a: float, b: float, rtol: float = SAME_FREQ_RTOL) -> bool:
     if not (np.isfinite(a) and np.isfinite(b)):
         return a == b
@@ -272,9 +278,9 @@ class TuningProblem:
                 warm = self._warm or [() for _ in self.channels]
                 norms = [hinf_fast(cl.A, cl.B, cl.C, cl.D, rtol=self.hinf_rtol, warm=wj)
                          for cl, wj in zip(closed, warm)]
-            else:
-                norms = [hinf_norm(cl.system(ch), rtol=self.hinf_rtol)
-                         for cl, ch in zip(closed, self.channels)]
+            else:   # (hinf_fast returns a failed evaluation, inf, for non-finite loops)
+                norms = [hinf_norm(cl.system(ch), rtol=self.hinf_rtol) if _finite(cl) else
+                         hinf_fast(cl.A, cl.B, cl.C, cl.D) for cl, ch in zip(closed, self.channels)]
             memo["norms"] = norms
         return t, closed, memo["norms"]
 
@@ -376,9 +382,10 @@ class TuningProblem:
             found = []
             if lev < h.value * (1 - LEVEL_RTOL):
                 try:
-                    freqs = np.sort(ev.crossings(lev))
+                    freqs = ev.crossings(lev)
                 except (ValueError, np.linalg.LinAlgError):
-                    freqs = np.zeros(0)
+                    freqs = None
+                freqs = np.zeros(0) if freqs is None else np.sort(freqs)
                 edges = [0.0] + [float(x) for x in freqs if x > 0]
                 if np.isfinite(wp) and wp >= edges[-1]:
                     edges.append(2.0 * wp + 1.0)     # a peak beyond the last crossing
@@ -517,6 +524,8 @@ class TuningProblem:
         for ch, cl in zip(self.channels, closed):
             if cl.A.shape[0] == 0:
                 continue
+            if not _finite(cl):         # a NaN or an overflow: a failed point, never a result
+                return np.inf, []
             if gradients:
                 lam, vl, vr = sla.eig(cl.A, left=True, right=True)
             else:

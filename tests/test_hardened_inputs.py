@@ -115,8 +115,9 @@ def test_mat_fractional_size_and_logical_arrays(capsys, files, tmp_path):
 
 
 def test_library_never_raises_a_float_overflow():
-    # entries below the reader's bound, norm ~ 1e298: the float estimate overflows (gamma^2);
-    # before: OverflowError from the Hamiltonian test
+    # entries below the reader's bound, norm ~ 1e298: float64 cannot carry the certificate (the
+    # modal scale squared overflows; the float norm itself now works, its Hamiltonian being
+    # formed for G / gamma); before: OverflowError from the Hamiltonian test (gamma^2)
     b = certify_system(System([[-1.0]], [[1e149]], [[1e149]], [[0.0]]))
     assert not b.certified and b.gamma_hi is None and b.stable is None
     assert "floating-point computations failed" in b.reason and "rescale" in b.reason

@@ -203,7 +203,10 @@ class ModalCandidates:
             X = exact.arb_matrix(terms[0])
             for term in terms[1:]:
                 X = X + exact.arb_matrix(term)
-            s2 = arb(exact.to_fmpq(self.s * self.s))
+            s2f = self.s * self.s
+            if not np.isfinite(s2f):   # reported by certify_system as a float64 failure
+                raise OverflowError(f"modal scale {self.s:.3g} squared overflows float64")
+            s2 = arb(exact.to_fmpq(s2f))
             rest = self._Wa.transpose() * X * self._Wa * s2
             out = []
             for _ in range(n_terms):

@@ -54,6 +54,14 @@ __all__ = ["NonsmoothOptions", "LocalResult", "minimize", "stabilize"]
 log = logging.getLogger(__name__)
 
 
+#: A start at the centre of the box (or at the initial values) that does not stabilize is
+#: retried from ``center + 10^k * CENTRE_RETRY_SCALE * d``, ``k = 1..stab_rescale``, along the
+#: direction ``d`` of a random start drawn with the fixed seed ``CENTRE_RETRY_SEED`` (scaling the
+#: zero offset would repeat the same run).
+CENTRE_RETRY_SCALE = 1e-2
+CENTRE_RETRY_SEED = 0
+
+
 @dataclass(frozen=True)
 class NonsmoothOptions:
     """Options of the local optimizer (defaults in brackets).
@@ -92,7 +100,9 @@ class NonsmoothOptions:
         Eigenvalues within ``stab_tol * max(1, |alpha|)`` of the abscissa are active [1e-3].
     stab_rescale : int
         When the stabilization fails, retry from the start scaled away from the initial
-        values (or the box centre) by 10, 100, ... up to ``10^stab_rescale`` [3].
+        values (or the box centre) by 10, 100, ... up to ``10^stab_rescale`` [3]; a start at
+        the centre itself is moved along a fixed seeded direction instead
+        (``CENTRE_RETRY_SCALE``).
     qp_eps : float
         OSQP absolute/relative tolerance [1e-10].
     second_order : bool
@@ -422,6 +432,13 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
     boxed = np.isfinite(s.lower) & np.isfinite(s.upper)
     center = s.initial()
     center[boxed] = 0.5 * (s.lower[boxed] + s.upper[boxed])
+    away = start - center
+    if not np.any(away):
+        # a start at the centre (the default K = 0) does not move when scaled, and there the
+        # descent can stall at once (ROC1-ROC10: a multiple open-loop eigenvalue at 0, whose
+        # computed subgradient is 0): retry along a fixed seeded direction instead
+        away = CENTRE_RETRY_SCALE * (s.random_start(np.random.default_rng(CENTRE_RETRY_SEED))
+                                     - center)
     for k in range(1, opts.stab_rescale + 1):
         # a start too timid for a badly scaled plant (gains that must be large to move the
         # closed-loop poles): retry along the same direction, 10^k times farther
@@ -429,8 +446,7 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
             break
         if deadline is not None and time.monotonic() > deadline:
             break
-        x, alpha, it = stabilize(problem, s.clip(center + 10.0**k * (start - center)), opts,
-                                 deadline)
+        x, alpha, it = stabilize(problem, s.clip(center + 10.0**k * away), opts, deadline)
         stab_it += it
     if not alpha < 0 or not np.isfinite(problem.objective(x)):
         msg = (f"problem {problem.name!r}: no stabilizing parameters found: spectral abscissa "

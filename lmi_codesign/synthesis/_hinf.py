@@ -41,6 +41,7 @@ norm takes 0.8-1.6 times AB13DD's time at ``n = 30``, the reference 3-75 times).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -48,8 +49,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.linalg import lapack
 
-from ..tolerances import (D_MARGIN, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI,
-                          NO_POLE_GRID_LO, TINY)
+from ..norms import hamiltonian_matrix
+from ..tolerances import (D_MARGIN, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, LEVEL_SCALE_HI,
+                          LEVEL_SCALE_LO, NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY)
 from .tolerances import (HINF_RTOL, LOCAL_GRID_FLOOR, POLISH_GAIN_TOL, POLISH_XTOL, SIGMA_GAP)
 
 __all__ = ["FastNorm", "hinf_fast", "ResponseEvaluator", "make_evaluator", "sigma_derivatives",
@@ -93,16 +95,42 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
 
     (``sigma_k = 0`` beyond the rank, a missing ``E_{k1}`` or ``E_{1k}`` counts as 0): the
     second-order perturbation of a simple eigenvalue of a Hermitian matrix, carried to
-    ``sigma = sqrt(lambda)``. Returns ``sigma'' = -inf`` when ``sigma_1`` is (numerically)
-    repeated.
+    ``sigma = sqrt(lambda)``. The three matrices are first divided by ``max |G_ij|`` (the
+    derivatives are homogeneous of degree one in ``(G, G', G'')``), so that a tiny or a huge
+    response neither underflows nor overflows in ``sigma^3``.
+
+    Degenerate points get a well-defined element of the subdifferential instead of a division
+    by a gap: where ``sigma_1`` is (numerically) repeated, ``sigma'`` along the computed top
+    pair and ``sigma'' = -inf`` (no second derivative); at ``G = 0`` (``sigma`` is a minimum
+    there) ``sigma = sigma' = sigma'' = 0`` with unit vectors; with non-finite entries in
+    ``G``, ``sigma = nan`` and zero derivatives (callers treat it as a failed evaluation), and
+    non-finite derivatives of a finite ``G`` give ``sigma' = sigma'' = 0``.
     """
+    p, m = G.shape
+    if not np.all(np.isfinite(G)):
+        return math.nan, 0.0, 0.0, _unit(p), _unit(m)
+    scale = float(np.max(np.abs(G))) if G.size else 0.0
+    if not scale > 0.0:
+        return 0.0, 0.0, 0.0, _unit(p), _unit(m)
+    s1, d1, d2, u, v = _sigma_derivatives_scaled(G / scale, G1 / scale, G2 / scale)
+    if not (math.isfinite(d1) and (math.isfinite(d2) or d2 == -math.inf)):
+        d1, d2 = 0.0, 0.0
+    return s1 * scale, d1 * scale, d2 * scale, u, v
+
+
+def _unit(k: int) -> np.ndarray:
+    """The unit vector ``(1, ..., 1) / sqrt(k)`` (a singular vector where any vector is one)."""
+    return np.ones(k, complex) / math.sqrt(max(k, 1))
+
+
+def _sigma_derivatives_scaled(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
+                              ) -> tuple[float, float, float, np.ndarray, np.ndarray]:
+    """:func:`sigma_derivatives` of a finite ``G`` with ``max |G_ij| = 1``."""
     if G.shape[0] == 1 or G.shape[1] == 1:
         # a row or a column: sigma = ||g||, sigma' = Re(g^H g')/sigma,
         # sigma'' = (||g'||^2 + Re(g^H g''))/sigma - sigma'^2/sigma
         g, g1, g2 = G.reshape(-1), G1.reshape(-1), G2.reshape(-1)
         s1 = float(np.sqrt(np.sum(g.real ** 2 + g.imag ** 2)))
-        if s1 <= 0.0:
-            return 0.0, 0.0, 0.0, np.ones(G.shape[0], complex), np.ones(G.shape[1], complex)
         d1 = float(np.vdot(g, g1).real) / s1
         d2 = (float(np.vdot(g1, g1).real) + float(np.vdot(g, g2).real)) / s1 - d1 * d1 / s1
         if G.shape[0] == 1:
@@ -112,16 +140,15 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
         return s1, d1, d2, u, v
     p, m = G.shape
     if m > p:          # work with the smaller Gram matrix: sigma(G) = sigma(G^H)
-        s1, d1, d2, u, v = sigma_derivatives(G.conj().T, G1.conj().T, G2.conj().T)
+        s1, d1, d2, u, v = _sigma_derivatives_scaled(G.conj().T, G1.conj().T, G2.conj().T)
         return s1, d1, d2, v, u
     # lambda = sigma^2, the largest eigenvalue of M = G^H G (m x m); with its eigenvectors w_k:
     # lambda' = 2 Re(Gv^H G'v), lambda'' = v^H M'' v + 2 sum_k |w_k^H M' v|^2 / (lambda - l_k)
+    # (max |G_ij| = 1, so lambda >= 1 and no division below is by a tiny number)
     Gh = G.conj().T
     lam, W = np.linalg.eigh(Gh @ G)
     l1 = float(lam[-1])
     v = W[:, -1]
-    if l1 <= 0.0:
-        return 0.0, 0.0, 0.0, np.ones(p, complex) / np.sqrt(p), v
     s1 = float(np.sqrt(l1))
     Gv, G1v = G @ v, G1 @ v
     lp = 2.0 * float(np.vdot(Gv, G1v).real)
@@ -129,7 +156,7 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
     den = l1 - lam[:-1]
     if den.size:
         if np.any(den <= SIGMA_GAP * l1):
-            return s1, lp / (2.0 * s1), -np.inf, Gv / s1, v
+            return s1, lp / (2.0 * s1), -math.inf, Gv / s1, v
         c = W[:, :-1].conj().T @ (G1.conj().T @ Gv + Gh @ G1v)
         lpp += 2.0 * float(np.sum((c.real ** 2 + c.imag ** 2) / den))
     d1 = lp / (2.0 * s1)
@@ -225,8 +252,8 @@ class ResponseEvaluator:
             return (w0, s0, None, None) if vectors else (w0, s0)
         w = float(w0)
         s, d1, d2, u, v = sigma_derivatives(*self.derivatives(w))
-        if s < s0:          # rounding: keep the caller's value as the one to beat
-            s, u, v = float(s0), None, None
+        if not s >= s0:     # rounding (or a failed evaluation): the caller's value to beat
+            s, u, v, d1 = float(s0), None, None, (d1 if math.isfinite(s) else 0.0)
         for _ in range(max_iter):
             if d1 == 0.0:
                 break
@@ -306,13 +333,16 @@ class ResponseEvaluator:
         return out
 
     # ---------------------------------------------------------------- Hamiltonian
-    def crossings(self, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray:
+    def crossings(self, gamma: float, rel: float = IMAG_AXIS_RTOL) -> np.ndarray | None:
         """Frequencies ``w >= 0`` where a singular value of ``G(j w)`` crosses ``gamma``
         (imaginary eigenvalues of the Hamiltonian, ``gamma > sigma_max(D)``), accepted
         generously: a false candidate costs one evaluation, a missed one an underestimate
-        (the rounding allowance of :func:`lmi_codesign.norms._imag_frequencies`)."""
+        (the rounding allowance of :func:`lmi_codesign.norms._imag_frequencies`). None when
+        the Hamiltonian overflows (entries too large for doubles: no test is possible); a
+        singular ``R`` or ``S`` (a level so small that ``gamma^2`` underflows) raises
+        ``numpy.linalg.LinAlgError``."""
         A, B, C, D = self.A, self.B, self.C, self.D
-        if not np.any(D):
+        if not np.any(D) and LEVEL_SCALE_LO <= gamma <= LEVEL_SCALE_HI:
             if self._bbt is None:
                 self._bbt, self._ctc = B @ B.T, C.T @ C
             n = self.n
@@ -322,13 +352,9 @@ class ResponseEvaluator:
             H[n:, :n] = self._ctc / -gamma
             H[n:, n:] = -A.T
         else:
-            m, p = B.shape[1], C.shape[0]
-            R = D.T @ D - gamma**2 * np.eye(m)
-            S = D @ D.T - gamma**2 * np.eye(p)
-            RiDtC = np.linalg.solve(R, D.T @ C)
-            RiBt = np.linalg.solve(R, B.T)
-            H = np.block([[A - B @ RiDtC, -gamma * B @ RiBt],
-                          [gamma * C.T @ np.linalg.solve(S, C), -A.T + C.T @ D @ RiBt]])
+            H = hamiltonian_matrix(A, B, C, D, gamma)
+        if not np.all(np.isfinite(H)):
+            return None
         wr, wi, _, _, info = lapack.dgeev(H, compute_vl=0, compute_vr=0)
         ev = wr + 1j * wi if info == 0 else np.linalg.eigvals(H)
         if ev.size == 0:
@@ -344,7 +370,19 @@ class ResponseEvaluator:
 
 
 def _smax_stack(G: np.ndarray) -> np.ndarray:
-    """Largest singular value of each matrix of the stack ``G`` (shape ``(N, p, m)``)."""
+    """Largest singular value of each matrix of the stack ``G`` (shape ``(N, p, m)``); where
+    the Gram matrix overflows (entries beyond ~1e154), each matrix is first divided by its
+    largest entry."""
+    out = _smax_gram(G)
+    bad = ~np.isfinite(out) & np.all(np.isfinite(G), axis=(1, 2))
+    if np.any(bad):
+        c = np.max(np.abs(G[bad]), axis=(1, 2))
+        out[bad] = c * _smax_gram(G[bad] / c[:, None, None])
+    return out
+
+
+def _smax_gram(G: np.ndarray) -> np.ndarray:
+    """:func:`_smax_stack` by the smaller Gram matrix."""
     N, p, m = G.shape
     if p == 0 or m == 0:
         return np.zeros(N)
@@ -407,9 +445,26 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
               polish: bool = True) -> FastNorm:
     """H-infinity norm of ``(A, B, C, D)`` with warm-start frequencies ``warm`` (module
     docstring); ``polish`` refines the peak frequency by the Newton iteration (accurate peak
-    frequencies for the gradients; without it the value is still within ``~2 rtol``)."""
+    frequencies for the gradients; without it the value is still within ``~2 rtol``).
+
+    Never NaN: non-finite data, and responses or a Hamiltonian that overflow, give the value
+    ``inf`` (a failed evaluation, which a line search rejects); a level so small that its
+    square underflows ends the level-set loop at the evaluated best value."""
+    out = _hinf_fast(A, B, C, D, rtol, warm, max_iter, polish)
+    if math.isnan(out.value):
+        empty = np.zeros(0, complex)
+        return FastNorm(np.inf, np.nan, empty, empty, out.stable, out.spectral_abscissa,
+                        out.iterations, out.hamiltonians, out.evaluator)
+    return out
+
+
+def _hinf_fast(A, B, C, D, rtol, warm, max_iter, polish) -> FastNorm:
+    """The level-set loop of :func:`hinf_fast`."""
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     empty = np.zeros(0, complex)
+    if not all(np.all(np.isfinite(X)) for X in (A, B, C, D)):
+        # a NaN or an overflow from a solver or a line search: a failed evaluation
+        return FastNorm(np.inf, np.nan, empty, empty, False, np.nan, 0)
     if n:
         A, B, C = _balance(A, B, C)
         lam, V = _eig(A)
@@ -432,10 +487,15 @@ def hinf_fast(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, *,
     if polish and n:
         best_w, best, *uv = ev.polish(best_w, best, vectors=True)
     it = ham = 0
-    while n and it < max_iter and best > 0:
+    while n and it < max_iter and best > TINY:
         it += 1
         ham += 1
-        freqs = ev.crossings(max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm))
+        try:
+            freqs = ev.crossings(max((1.0 + 2.0 * rtol) * best, (1.0 + D_MARGIN) * dnorm))
+        except np.linalg.LinAlgError:
+            break           # gamma^2 underflows: the evaluated best is the estimate
+        if freqs is None:   # the Hamiltonian overflows: a failed evaluation
+            return FastNorm(np.inf, np.nan, empty, empty, True, alpha, it, ham, ev)
         if freqs.size == 0:
             break
         trial = freqs

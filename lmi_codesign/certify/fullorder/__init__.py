@@ -1,0 +1,9 @@
+"""Certified full-order bounds: the best any controller can do, bracketed as ``[L, U]``.
+
+* :mod:`.dual_exact` -- the exact check of a Farkas certificate of the elimination LMIs
+  (numpy and flint only);
+* :mod:`.dual` -- the dual SDP search for ``L``;
+* :mod:`.controller` -- a full-order controller from the primal LMIs, certified for ``U``;
+* :mod:`.bracket` -- :func:`certified_bracket` and :class:`Bracket`;
+* :mod:`.verify` -- the independent verifier of ``lmi_codesign.fullorder-certificate/1``.
+"""

@@ -1,0 +1,248 @@
+"""A certified full-order lower bound ``L``: the dual SDP of the elimination LMIs, rounded
+and proven by :mod:`.dual_exact`.
+
+Search (floating point; no claim rests on it): on a plant scaled by powers of two (states
+balanced, one factor each on ``w`` and ``z``: :func:`pow2_scaling`), the multipliers of
+:mod:`.dual_exact` are normalized by ``tr(Z1 H1) + tr(Z2 H2) = 1``, which makes the largest
+level they rule out equal to ``tr(Z1 G1) + tr(Z2 G2) - 2 tr(Z12)``, a linear function. Two SDPs
+(Clarabel through :mod:`lmi_codesign.lmi.solve`):
+
+1. maximize that level over ``Z1, Z2, Z3 >= 0``: the dual optimum ``g*`` (in exact arithmetic
+   the full-order optimum, by duality);
+2. keep the level above ``g* (1 - backoff)`` and maximize the smallest eigenvalue ``t`` of
+   ``Z1, Z2, Z3``: an interior point, so that the rounded multipliers stay definite.
+
+The solver works on orthonormal bases of the null spaces; its multipliers are mapped to the
+exact rational bases (:func:`.dual_exact.exact_null`) by the congruence relating the two, then
+rounded to floats (taken as exact rationals) and checked exactly. The certified level is the
+largest float below the exact ratio of the rounded multipliers (:func:`.dual_exact.check_dual`).
+If a check fails, the back-off is enlarged (:data:`BACKOFFS`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+from flint import fmpq
+
+from ...lmi.solve import solve_detailed
+from .. import exact
+from . import dual_exact as dx
+
+__all__ = ["DualResult", "pow2_scaling", "dual_lower_bound", "BACKOFFS"]
+
+#: Relative back-offs of the level from the dual optimum tried in turn (phase 2): a larger one
+#: gives the multipliers more room inside the cone, and a lower bound.
+BACKOFFS = (2e-5, 2e-4, 2e-3, 2e-2)
+#: Exponent limit of the power-of-two state balancing (keeps the exact data small).
+MAX_EXP = 60
+
+
+@dataclass(frozen=True)
+class DualResult:
+    """A proven lower bound and its data (``None`` level when nothing was proven).
+
+    Attributes
+    ----------
+    level : float or None
+        Proven: no controller of any order has ``||T||_inf < level``.
+    dual_optimum : float or None
+        The float dual optimum ``g*`` (original units; not proven).
+    scaling : tuple
+        ``(state exponents, w exponent, z exponent)``.
+    N12, N21, Z1, Z2, Z12 : flint.fmpq_mat or None
+        The certificate's exact bases and multipliers (scaled plant).
+    backoff : float or None
+    mode : str or None
+        "full" (coupled) or the one-sided relaxation "R" or "S" that was proven.
+    reason : str
+    """
+
+    level: float | None
+    dual_optimum: float | None
+    scaling: tuple
+    N12: object = None
+    N21: object = None
+    Z1: object = None
+    Z2: object = None
+    Z12: object = None
+    backoff: float | None = None
+    mode: str | None = None
+    reason: str = "ok"
+
+
+def _exp2(x: float) -> int:
+    return int(max(-MAX_EXP, min(MAX_EXP, round(math.log2(x))))) if x > 0 else 0
+
+
+def pow2_scaling(plant: dict) -> tuple[tuple[int, ...], int, int]:
+    """Power-of-two state balancing and ``w``/``z`` factors (a search aid only)."""
+    A = np.asarray(plant["A"], float)
+    B = np.hstack([plant["B1"], plant["B2"]])
+    C = np.vstack([plant["C1"], plant["C2"]])
+    n = A.shape[0]
+    e = np.zeros(n, dtype=int)
+    if n:
+        import scipy.linalg as sla
+        big = np.block([[np.abs(A), np.abs(B).sum(1, keepdims=True)],
+                        [np.abs(C).sum(0, keepdims=True), np.ones((1, 1))]])
+        big[np.arange(n), np.arange(n)] = 0.0
+        _, (sc, _) = sla.matrix_balance(big, permute=False, separate=True)
+        e = np.array([_exp2(v) for v in sc[:n] / sc[n]], dtype=int)
+    t = 2.0 ** e
+    B1, C1 = np.asarray(plant["B1"]) / t[:, None], np.asarray(plant["C1"]) * t[None, :]
+    nb = float(np.linalg.norm(np.vstack([B1, plant["D11"], plant["D21"]])))
+    nc = float(np.linalg.norm(np.hstack([C1, plant["D11"], plant["D12"]])))
+    return tuple(int(x) for x in e), _exp2(1.0 / nb) if nb else 0, _exp2(1.0 / nc) if nc else 0
+
+
+def _float(d: dx.ExactData):
+    return {k: exact.fmpq_to_float(getattr(d, k)) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                             "D12", "D21")}
+
+
+def _orth(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``N = Q Rq`` with orthonormal ``Q`` (reduced QR)."""
+    if N.shape[1] == 0:
+        return N, np.zeros((0, 0))
+    Q, Rq = np.linalg.qr(N)
+    return Q, Rq
+
+
+def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str):
+    """The normalized dual of ``mode`` ("full", "R" or "S"): variables, level, cones."""
+    A, B1, C1, D11 = f["A"], f["B1"], f["C1"], f["D11"]
+    n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
+    k1, k2 = Q12.shape[1], Q21.shape[1]
+    Nx, Nz, Mx, Mw = Q12[:n], Q12[n:], Q21[:n], Q21[n:]
+    Q1, Q2 = A.T @ Nx + C1.T @ Nz, A @ Mx + B1 @ Mw
+    Z1 = cp.Variable((k1 + nw, k1 + nw), symmetric=True) if mode != "S" else None
+    Z2 = cp.Variable((k2 + nz, k2 + nz), symmetric=True) if mode != "R" else None
+    Z12 = cp.Variable((n, n)) if mode == "full" else None
+    num, den, cones = 0, 0, []
+    if Z1 is not None:
+        T1 = Nx @ Z1[:k1, :k1] @ Q1.T
+        num = num + 2 * cp.sum(cp.multiply(Z1[:k1, k1:], Nx.T @ B1 + Nz.T @ D11))
+        den = den + cp.sum(cp.multiply(Z1[:k1, :k1], Nz.T @ Nz)) + cp.trace(Z1[k1:, k1:])
+        cones += [Z1, 0.5 * ((T1 + T1.T) + (T1 + T1.T).T)] if mode == "R" else [Z1]
+    if Z2 is not None:
+        T2 = Mx @ Z2[:k2, :k2] @ Q2.T
+        num = num + 2 * cp.sum(cp.multiply(Z2[:k2, k2:], Mx.T @ C1.T + Mw.T @ D11.T))
+        den = den + cp.sum(cp.multiply(Z2[:k2, :k2], Mw.T @ Mw)) + cp.trace(Z2[k2:, k2:])
+        cones += [Z2, 0.5 * ((T2 + T2.T) + (T2 + T2.T).T)] if mode == "S" else [Z2]
+    if mode == "full":
+        num = num - 2 * cp.trace(Z12)
+        Z3 = cp.bmat([[T1 + T1.T, Z12], [Z12.T, T2 + T2.T]])
+        cones.append(0.5 * (Z3 + Z3.T))
+    return (Z1, Z2, Z12), num, den, cones
+
+
+def _solve_dual(f, Q12, Q21, mode: str, backoff: float, solver: str, time_limit):
+    Zs, num, den, cones = _problem(f, Q12, Q21, mode)
+    base = [den == 1]
+    p1 = cp.Problem(cp.Maximize(num), base + [K >> 0 for K in cones])
+    out = solve_detailed(p1, solver, time_limit=time_limit)
+    if not out.ok or num.value is None:
+        return None, None, f"{mode} dual SDP: {out.status.value}"
+    gstar = float(num.value)
+    t = cp.Variable()
+    cons = [K >> t * np.eye(K.shape[0]) for K in cones] + [t <= 1.0]
+    p2 = cp.Problem(cp.Maximize(t), base + cons + [num >= gstar * (1 - backoff)])
+    out = solve_detailed(p2, solver, time_limit=time_limit)
+    if not out.ok or t.value is None:
+        return gstar, None, f"{mode} interior SDP: {out.status.value}"
+    k1, k2, n = Q12.shape[1], Q21.shape[1], f["A"].shape[0]
+    shapes = ((k1 + f["B1"].shape[1],) * 2, (k2 + f["C1"].shape[0],) * 2, (n, n))
+    vals = tuple(np.zeros(sh) if Z is None else np.asarray(Z.value) for Z, sh in zip(Zs, shapes))
+    return gstar, vals, "ok"
+
+
+def _to_exact(Zq: np.ndarray, Rq: np.ndarray, k: int):
+    """Multipliers on the exact basis ``N = Q Rq``: ``diag(Rq^-1, I) Zq diag(Rq^-1, I)^T``."""
+    m = Zq.shape[0]
+    G = np.eye(m)
+    if k:
+        G[:k, :k] = np.linalg.inv(Rq)
+    Z = G @ Zq @ G.T
+    Z = 0.5 * (Z + Z.T)
+    return exact.fmpq_matrix(Z)
+
+
+def _largest_float_below(q: fmpq) -> float:
+    x = float(int(q.p) / int(q.q))
+    while not exact.to_fmpq(x) < q:
+        x = math.nextafter(x, -math.inf)
+    return x
+
+
+def _attempt(d, N12, N21, mats, mode, backoffs, solver, time_limit):
+    """Phases 1-2 and the exact check for one mode; ``(level, dual optimum, Zs, backoff, why)``."""
+    f, Q12, R12, Q21, R21 = mats
+    fac = float(d.factor)
+    gstar, why = None, "not run"
+    for backoff in backoffs:
+        gs, Z, why = _solve_dual(f, Q12, Q21, mode, backoff, solver, time_limit)
+        if gs is not None:
+            gstar = gs / fac
+        if Z is None:
+            if gs is None:
+                break
+            continue
+        Zs = (_to_exact(Z[0], R12, N12.ncols()), _to_exact(Z[1], R21, N21.ncols()),
+              exact.fmpq_matrix(Z[2]))
+        probe = dx.check_dual(d, fmpq(0), N12, N21, *Zs)
+        if probe.ratio is None or not probe.ratio > 0:
+            why = f"{mode}: the rounded multipliers rule out no positive level"
+            continue
+        level = _largest_float_below(probe.ratio)
+        chk = dx.check_dual(d, exact.to_fmpq(level), N12, N21, *Zs)
+        if chk.ok:
+            return level, gstar, Zs, backoff, "ok"
+        why = (f"{mode}: exact check failed at back-off {backoff:g} (Z1 {chk.z1_pd}, "
+               f"Z2 {chk.z2_pd}, Z3 {chk.z3_pd})")
+    return None, gstar, None, None, why
+
+
+def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
+                     time_limit: float | None = None, backoffs=BACKOFFS,
+                     modes: tuple[str, ...] = ("full", "R", "S")) -> DualResult:
+    """A proven full-order lower bound for the plant blocks ``A .. D21`` (module docstring).
+
+    ``plant`` maps the block names to float arrays (``D22`` is not used). The coupled
+    certificate is tried first; when it cannot be proven (singular problems, see
+    :mod:`.dual_exact`), the one-sided ones, and the best proven level is returned.
+    """
+    scaling = pow2_scaling(plant)
+    d = dx.scaled_data(plant, *scaling)
+    M12, M21 = dx.null_matrices(d)
+    N12, N21 = dx.exact_null(M12), dx.exact_null(M21)
+    Q12, R12 = _orth(exact.fmpq_to_float(N12))
+    Q21, R21 = _orth(exact.fmpq_to_float(N21))
+    mats = (_float(d), Q12, R12, Q21, R21)
+    best, whys, gfull = None, [], None
+    x_ok = d.D12.rank() == d.D12.ncols()          # exact ranks: which conditions are regular
+    y_ok = d.D21.rank() == d.D21.nrows()
+    usable = {"full": x_ok and y_ok, "R": x_ok, "S": y_ok}
+    skipped = [m for m in modes if not usable[m]]
+    if skipped:
+        whys.append(f"skipped {skipped} (singular: D12 of full column rank {x_ok}, D21 of full "
+                    f"row rank {y_ok}; the multipliers of a singular condition are never "
+                    "definite)")
+    for mode in [m for m in modes if usable[m]]:
+        level, gstar, Zs, backoff, why = _attempt(d, N12, N21, mats, mode, backoffs, solver,
+                                                  time_limit)
+        if mode == "full":
+            gfull = gstar
+        if level is not None and (best is None or level > best[0]):
+            best = (level, gstar, Zs, backoff, mode)
+        whys.append(why)
+        if mode == "full" and level is not None:
+            break
+    if best is None:
+        return DualResult(None, gfull, scaling, reason="; ".join(whys))
+    level, gstar, Zs, backoff, mode = best
+    return DualResult(level, gstar, scaling, N12, N21, *Zs, backoff=backoff, mode=mode,
+                      reason="; ".join(whys))

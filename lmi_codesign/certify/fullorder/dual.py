@@ -28,7 +28,7 @@ import cvxpy as cp
 import numpy as np
 from flint import fmpq
 
-from ...lmi.solve import solve_detailed
+from ...lmi.solve import SolveStatus, solve_detailed
 from .. import exact
 from . import dual_exact as dx
 
@@ -140,19 +140,25 @@ def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str):
     return (Z1, Z2, Z12), num, den, cones
 
 
+def _usable(out) -> bool:
+    """A solve whose point is worth rounding: OPTIMAL, or OPTIMAL_INACCURATE (accepted here
+    only because the point is a search result that the exact check decides on)."""
+    return out.status in (SolveStatus.OPTIMAL, SolveStatus.OPTIMAL_INACCURATE)
+
+
 def _solve_dual(f, Q12, Q21, mode: str, backoff: float, solver: str, time_limit):
     Zs, num, den, cones = _problem(f, Q12, Q21, mode)
     base = [den == 1]
     p1 = cp.Problem(cp.Maximize(num), base + [K >> 0 for K in cones])
     out = solve_detailed(p1, solver, time_limit=time_limit)
-    if not out.ok or num.value is None:
+    if not _usable(out) or num.value is None:
         return None, None, f"{mode} dual SDP: {out.status.value}"
     gstar = float(num.value)
     t = cp.Variable()
     cons = [K >> t * np.eye(K.shape[0]) for K in cones] + [t <= 1.0]
     p2 = cp.Problem(cp.Maximize(t), base + cons + [num >= gstar * (1 - backoff)])
     out = solve_detailed(p2, solver, time_limit=time_limit)
-    if not out.ok or t.value is None:
+    if not _usable(out) or t.value is None:
         return gstar, None, f"{mode} interior SDP: {out.status.value}"
     k1, k2, n = Q12.shape[1], Q21.shape[1], f["A"].shape[0]
     shapes = ((k1 + f["B1"].shape[1],) * 2, (k2 + f["C1"].shape[0],) * 2, (n, n))

@@ -1,0 +1,196 @@
+"""Independent verifier of ``lmi_codesign.fullorder-certificate/1`` files (full-order bound).
+
+A full-order certificate claims that *every* internally stabilizing controller, of any order,
+of its plant gives ``||T||_inf >= gamma_lo_any_controller`` (``T`` the ``w -> z`` closed loop),
+because the elimination LMIs are infeasible at that level (:mod:`.dual_exact`). This module
+re-derives the proof from the file alone; it imports only the standard library, numpy,
+python-flint (through :mod:`lmi_codesign.certify.exact` and :mod:`.dual_exact`) and the format
+helpers -- no solver, no search code. Checks, in order:
+
+1. strict JSON and the SHA-256 digest (:mod:`lmi_codesign.certify.format`);
+2. the members, the claims (``certified`` true, the decimal equal to the proven hex value, the
+   statement and the mode one of the known ones), the plant, and ``verify_data.plant_digest``
+   equal to the identity of the file's plant (:func:`.verify_data.plant_digest`);
+3. the proof: integer power-of-two exponents, exact null-space columns, rational multipliers of
+   the right shapes; the mode agrees with the zero pattern of the multipliers;
+4. :func:`.dual_exact.check_dual` at the claimed level: exact null spaces, definiteness in ball
+   arithmetic, and a positive exact margin.
+
+``metadata`` is outside the claims (not checked, but covered by the digest).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from flint import fmpq_mat
+
+from .. import exact
+from .. import format as fmt
+from ..verify_data import Rejected, check_digest, get_field, plant_data, plant_digest
+from . import dual_exact as dx
+
+__all__ = ["FULLORDER_FORMAT", "STATEMENT", "MODES", "FullOrderVerification",
+           "verify_fullorder_document", "verify_fullorder_file", "loads_fullorder"]
+
+#: Format identifier of a full-order lower-bound certificate.
+FULLORDER_FORMAT = "lmi_codesign.fullorder-certificate/1"
+#: The claim, in words.
+STATEMENT = ("every internally stabilizing controller of any order gives ||T_zw||_inf >= "
+             "gamma_lo_any_controller: the elimination LMIs are infeasible at that level "
+             "(Farkas multipliers Z1, Z2, Z12)")
+#: Certificate modes: the coupled conditions, or a one-sided relaxation.
+MODES = ("full", "R", "S")
+
+_MEMBERS = {"format", "claims", "plant", "verify_data", "proof", "metadata", "digest"}
+_CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "mode", "statement"}
+_PROOF = {"state_exponents", "w_exponent", "z_exponent", "N12", "N21", "Z1", "Z2", "Z12"}
+#: Largest absolute power-of-two exponent a proof may use (keeps the exact data bounded).
+MAX_EXPONENT = 1000
+
+
+@dataclass(frozen=True)
+class FullOrderVerification:
+    """Outcome of verifying a full-order certificate.
+
+    Attributes
+    ----------
+    verified : bool
+    reason : str
+    checks : tuple of (str, bool)
+    gamma_lo : float or None
+    mode : str or None
+    time_s : float
+    """
+
+    verified: bool
+    reason: str
+    checks: tuple[tuple[str, bool], ...]
+    gamma_lo: float | None = None
+    mode: str | None = None
+    time_s: float = 0.0
+
+
+def loads_fullorder(text: str, where: str = "certificate") -> dict[str, Any]:
+    """Parse a full-order certificate under the strict reading rules."""
+    return fmt.loads(text, where, (FULLORDER_FORMAT,))
+
+
+def _exponent(v: Any, where: str) -> int:
+    if not (isinstance(v, int) and not isinstance(v, bool) and abs(v) <= MAX_EXPONENT):
+        raise fmt.UnreadableCertificate(f"{where}: expected an integer in [-{MAX_EXPONENT}, "
+                                        f"{MAX_EXPONENT}], found {v!r}")
+    return v
+
+
+def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
+    if set(doc) != _MEMBERS:
+        raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
+                                        f"{sorted(_MEMBERS)}, found {sorted(doc)}")
+    claims = get_field(doc, "claims", "certificate")
+    if not isinstance(claims, dict) or set(claims) != _CLAIMS:
+        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(_CLAIMS)}")
+    gamma = fmt.decode_float(claims["gamma_lo_any_controller"], "claims.gamma_lo_any_controller")
+    plant = plant_data(doc)
+    if plant is None:
+        raise fmt.UnreadableCertificate("plant: a full-order certificate must hold its plant")
+    vd = get_field(doc, "verify_data", "certificate")
+    if not isinstance(vd, dict) or set(vd) != {"plant_digest"}:
+        raise fmt.UnreadableCertificate("verify_data: expected exactly 'plant_digest'")
+    proof = get_field(doc, "proof", "certificate")
+    if not isinstance(proof, dict) or set(proof) != _PROOF:
+        raise fmt.UnreadableCertificate(f"proof: expected exactly {sorted(_PROOF)}")
+    n = plant["A"].shape[0]
+    e = proof["state_exponents"]
+    if not isinstance(e, list) or len(e) != n:
+        raise fmt.UnreadableCertificate(f"proof.state_exponents: expected {n} integers")
+    out = {"e": [_exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
+           "a": _exponent(proof["w_exponent"], "proof.w_exponent"),
+           "b": _exponent(proof["z_exponent"], "proof.z_exponent")}
+    for k in ("N12", "N21", "Z1", "Z2", "Z12"):
+        out[k] = fmt.decode_rational_matrix(proof[k], f"proof.{k}")
+    return claims, gamma, plant, out
+
+
+def _check_claims(claims: dict, gamma: float, plant: dict, vd: dict, proof: dict,
+                  checks: list[tuple[str, bool]]) -> None:
+    problems = []
+    if claims["certified"] is not True:
+        problems.append(f"certified is {claims['certified']!r}")
+    if not (math.isfinite(gamma) and gamma > 0):
+        problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
+    dec = claims["gamma_lo_decimal"]
+    if not (isinstance(dec, float) and dec == gamma):
+        problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
+    if claims["statement"] != STATEMENT:
+        problems.append("the statement is not the format's")
+    mode = claims["mode"]
+    zero = (lambda M: M == fmpq_mat(M.nrows(), M.ncols()))
+    pattern = ("R" if zero(proof["Z2"]) else "S" if zero(proof["Z1"]) else "full") \
+        if zero(proof["Z12"]) else "full"
+    if mode not in MODES:
+        problems.append(f"mode {mode!r} is not one of {list(MODES)}")
+    elif mode != pattern:
+        problems.append(f"mode {mode!r} does not match the multipliers (they are {pattern!r})")
+    if vd["plant_digest"] != plant_digest(plant):
+        problems.append("verify_data.plant_digest is not the identity of the file's plant")
+    checks.append(("claims consistent", not problems))
+    if problems:
+        raise Rejected("inconsistent claims: " + "; ".join(problems))
+
+
+def _check_proof(plant: dict, proof: dict, gamma: float, prec: int,
+                 checks: list[tuple[str, bool]]) -> str:
+    d = dx.scaled_data(plant, proof["e"], proof["a"], proof["b"])
+    try:
+        chk = dx.check_dual(d, exact.to_fmpq(gamma), proof["N12"], proof["N21"], proof["Z1"],
+                            proof["Z2"], proof["Z12"], prec=prec)
+    except ValueError as exc:
+        raise fmt.UnreadableCertificate(f"proof: {exc}") from exc
+    for name, ok in (("N12, N21 in the exact null spaces", chk.null_ok), ("Z1 > 0", chk.z1_pd),
+                     ("Z2 > 0", chk.z2_pd), ("Z3 > 0", chk.z3_pd),
+                     ("c(gamma) > 0", chk.margin is not None and chk.margin > 0)):
+        checks.append((name, bool(ok)))
+        if not ok:
+            raise Rejected(f"gamma_lo_any_controller = {gamma!r} is not proven: {name} fails")
+    return f"{float(chk.ratio):.9g}" if chk.ratio is not None else "-"
+
+
+def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
+                              ) -> FullOrderVerification:
+    """Verify a parsed full-order certificate (module docstring); ``UnreadableCertificate`` for
+    a malformed document, a :class:`FullOrderVerification` otherwise."""
+    t0 = time.perf_counter()
+    checks: list[tuple[str, bool]] = []
+    if not isinstance(doc, dict) or doc.get("format") != FULLORDER_FORMAT:
+        raise fmt.UnreadableCertificate(f"expected format {FULLORDER_FORMAT!r}")
+    fmt.check_digest_member(doc)
+    gamma = mode = None
+    try:
+        check_digest(doc, checks)
+        claims, gamma, plant, proof = _read(doc)
+        mode = claims["mode"] if isinstance(claims["mode"], str) else None
+        _check_claims(claims, gamma, plant, doc["verify_data"], proof, checks)
+        ratio = _check_proof(plant, proof, gamma, prec, checks)
+    except Rejected as exc:
+        ok, msg = False, str(exc)
+    else:
+        ok, msg = True, (f"verified: every stabilizing controller of any order has "
+                         f"||T_zw||_inf >= {gamma!r} ({mode} elimination conditions; the "
+                         f"multipliers rule out levels up to {ratio})")
+    return FullOrderVerification(ok, msg, tuple(checks), gamma, mode, time.perf_counter() - t0)
+
+
+def verify_fullorder_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC
+                          ) -> FullOrderVerification:
+    """Read and verify a full-order certificate file (``UnreadableCertificate`` if unreadable)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise fmt.UnreadableCertificate(f"{path}: cannot read ({exc})") from exc
+    return verify_fullorder_document(loads_fullorder(text, str(path)), prec=prec)

@@ -1,0 +1,164 @@
+"""A certified full-order upper bound ``U``: a controller built from the primal elimination
+LMIs and certified by :func:`lmi_codesign.certify.certify`.
+
+Search (floating point; the claim is the closed-loop certificate's):
+
+1. on the power-of-two scaled plant (:func:`.dual.pow2_scaling`), find ``R, S`` with
+   ``F1(R) <= -eps I``, ``F2(S) <= -eps I`` and ``[R I; I S] >= eps I`` at a fixed level
+   ``g`` (minimizing ``tr R + tr S`` keeps them bounded);
+2. the closed-loop Lyapunov matrix ``X = [S, N; N^T, I]`` with ``N N^T = S - R^{-1}``
+   (then the ``(1, 1)`` block of ``X^{-1}`` is ``R``; Gahinet & Apkarian 1994, section 4);
+3. with ``X`` fixed, the bounded-real LMI of the closed loop is affine in the controller
+   matrices ``Theta = [DK, CK; BK, AK]``: minimize its level over ``Theta``;
+4. the controller (``D22 = 0`` in the synthesis; for ``D22 != 0`` the loop is shifted,
+   ``u = (I + DK D22)^{-1} (CK xK + DK y)``) is certified on the original plant; its proven
+   ``gamma_hi`` is ``U``.
+
+The state, ``w`` and ``z`` scalings leave ``u`` and ``y`` unchanged, so a controller of the
+scaled plant is one of the original plant.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg as sla
+
+from ...lmi.solve import SolveStatus, solve_detailed
+from ...plants import Plant
+from ...systems import System
+from ..certificate import certify, plant_blocks
+from . import dual as dl
+from . import dual_exact as dx
+
+__all__ = ["FullOrderUpper", "certified_upper", "PRIMAL_MARGIN"]
+
+#: Definiteness margin of the primal LMIs (scaled plant; relative to the unit level scale).
+PRIMAL_MARGIN = 1e-7
+
+
+@dataclass(frozen=True)
+class FullOrderUpper:
+    """A certified full-order upper bound (``gamma_hi`` None: no controller was certified).
+
+    Attributes
+    ----------
+    gamma_hi : float or None
+        Proven closed-loop norm of ``controller``.
+    controller : System or None
+    certificate : Certificate or None
+        The closed-loop certificate (issued by :func:`lmi_codesign.certify.certify`).
+    level : float or None
+        The level of the primal LMIs the controller was built at.
+    gain : float or None
+        ``max |Theta|`` of the controller (large on singular plants).
+    reason : str
+    time_s : float
+    """
+
+    gamma_hi: float | None
+    controller: System | None
+    certificate: Any
+    level: float | None
+    gain: float | None = None
+    reason: str = "ok"
+    time_s: float = 0.0
+
+
+def _primal(f: dict, Q12: np.ndarray, Q21: np.ndarray, g: float, solver: str, time_limit):
+    A, B1, C1, D11 = f["A"], f["B1"], f["C1"], f["D11"]
+    n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    W1 = sla.block_diag(Q12, np.eye(nw))
+    W2 = sla.block_diag(Q21, np.eye(nz))
+    M1 = cp.bmat([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -g * np.eye(nz), D11],
+                  [B1.T, D11.T, -g * np.eye(nw)]])
+    M2 = cp.bmat([[A.T @ S + S @ A, S @ B1, C1.T], [B1.T @ S, -g * np.eye(nw), D11.T],
+                  [C1, D11, -g * np.eye(nz)]])
+    L1, L2 = W1.T @ M1 @ W1, W2.T @ M2 @ W2
+    L3 = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
+    cons = [0.5 * (L + L.T) << -PRIMAL_MARGIN * np.eye(L.shape[0]) for L in (L1, L2)]
+    cons.append(0.5 * (L3 + L3.T) >> PRIMAL_MARGIN * np.eye(2 * n))
+    out = solve_detailed(cp.Problem(cp.Minimize(cp.trace(R) + cp.trace(S)), cons), solver,
+                         time_limit=time_limit)
+    if out.status not in (SolveStatus.OPTIMAL, SolveStatus.OPTIMAL_INACCURATE) or R.value is None:
+        return None, None, out.status.value
+    return np.asarray(R.value), np.asarray(S.value), "ok"
+
+
+def _theta(f: dict, X: np.ndarray, solver: str, time_limit):
+    """Controller matrices minimizing the closed-loop bounded-real level for a fixed ``X``."""
+    A, B1, B2, C1, C2 = f["A"], f["B1"], f["B2"], f["C1"], f["C2"]
+    D11, D12, D21 = f["D11"], f["D12"], f["D21"]
+    n, nw, nu, nz, ny = A.shape[0], B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
+    Z = np.zeros
+    A0 = sla.block_diag(A, Z((n, n)))
+    B0, C0 = np.vstack([B1, Z((n, nw))]), np.hstack([C1, Z((nz, n))])
+    Bu = sla.block_diag(B2, np.eye(n))
+    Cy = sla.block_diag(C2, np.eye(n))
+    D12b, D21b = np.hstack([D12, Z((nz, n))]), np.vstack([D21, Z((n, nw))])
+    Th = cp.Variable((nu + n, ny + n))
+    g = cp.Variable()
+    Acl, Bcl = A0 + Bu @ Th @ Cy, B0 + Bu @ Th @ D21b
+    Ccl, Dcl = C0 + D12b @ Th @ Cy, D11 + D12b @ Th @ D21b
+    XA = X @ Acl
+    M = cp.bmat([[XA + XA.T, X @ Bcl, Ccl.T], [(X @ Bcl).T, -g * np.eye(nw), Dcl.T],
+                 [Ccl, Dcl, -g * np.eye(nz)]])
+    cons = [0.5 * (M + M.T) << -PRIMAL_MARGIN * np.eye(M.shape[0])]
+    out = solve_detailed(cp.Problem(cp.Minimize(g), cons), solver, time_limit=time_limit)
+    if out.status not in (SolveStatus.OPTIMAL, SolveStatus.OPTIMAL_INACCURATE) or Th.value is None:
+        return None, out.status.value
+    return np.asarray(Th.value), "ok"
+
+
+def _controller(theta: np.ndarray, pb: dict, nu: int, ny: int) -> System:
+    DK, CK = theta[:nu, :ny], theta[:nu, ny:]
+    BK, AK = theta[nu:, :ny], theta[nu:, ny:]
+    D22 = np.asarray(pb["D22"], float)
+    if np.any(D22 != 0):
+        # loop shift: the synthesis used D22 = 0, u = K0 (y - D22 u)
+        E = np.linalg.inv(np.eye(nu) + DK @ D22)
+        CK, DK = E @ CK, E @ DK
+        BK, AK = BK - BK @ D22 @ DK, AK - BK @ D22 @ CK
+    return System(AK, BK, CK, DK, inputs=list(pb["y"]), outputs=list(pb["u"]),
+                  name="full-order")
+
+
+def certified_upper(plant: Plant, level: float, *, solver: str = "CLARABEL",
+                    time_limit: float | None = None) -> FullOrderUpper:
+    """A full-order controller built at ``level`` (original units) and its certified norm."""
+    t0 = time.process_time()
+    pb = plant_blocks(plant)
+    scaling = dl.pow2_scaling(pb)
+    d = dx.scaled_data(pb, *scaling)
+    M12, M21 = dx.null_matrices(d)
+    Q12, _ = dl._orth(dl.exact.fmpq_to_float(dx.exact_null(M12)))
+    Q21, _ = dl._orth(dl.exact.fmpq_to_float(dx.exact_null(M21)))
+    f = dl._float(d)
+    g = float(level) * float(d.factor)
+    R, S, why = _primal(f, Q12, Q21, g, solver, time_limit)
+    if R is None:
+        return FullOrderUpper(None, None, None, level, reason=f"primal LMIs at {level:.6g}: "
+                              f"{why}", time_s=time.process_time() - t0)
+    w, V = np.linalg.eigh(0.5 * ((S - np.linalg.inv(R)) + (S - np.linalg.inv(R)).T))
+    N = V * np.sqrt(np.clip(w, 0.0, None))[None, :]
+    n = R.shape[0]
+    X = np.block([[S, N], [N.T, np.eye(n)]])
+    theta, why = _theta(f, X, solver, time_limit)
+    if theta is None:
+        return FullOrderUpper(None, None, None, level, reason=f"controller LMI: {why}",
+                              time_s=time.process_time() - t0)
+    nu, ny = f["B2"].shape[1], f["C2"].shape[0]
+    K = _controller(theta, pb, nu, ny)
+    cert = certify(plant, K)
+    gain = float(np.max(np.abs(theta))) if theta.size else 0.0
+    if not cert.certified:
+        return FullOrderUpper(None, K, cert, level, gain, f"not certified: {cert.bound.reason}",
+                              time.process_time() - t0)
+    return FullOrderUpper(float(cert.gamma_hi), K, cert, level, gain, "ok",
+                          time.process_time() - t0)

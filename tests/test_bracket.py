@@ -1,0 +1,165 @@
+"""The certified full-order bracket [L, U]: the Farkas lower bound, its verifier, the upper bound."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from lmi_codesign import compleib
+from lmi_codesign.certify import format as fmt
+from lmi_codesign.certify.fullorder import dual_exact as dx
+from lmi_codesign.certify.fullorder.dual import dual_lower_bound
+from lmi_codesign.certify.fullorder.lower import certified_lower
+from lmi_codesign.certify.fullorder.verify import verify_fullorder_document
+from lmi_codesign.certify.certificate import plant_blocks
+
+from _lmi_helpers import channel_plant, regular_random_plant
+
+
+def _no_authority_plant():
+    """x' = -x + w1, z = [x; u], y = x + w2: B2 = 0, so T_{z1 w1} = 1/(s + 1) whatever the
+    controller and ||T|| >= 1; K = 0 gives ||T|| = ||[1/(s+1); 0]|| = 1. The full-order
+    optimum is exactly 1 (attained). D12 = [0; 1] and D21 = [0, 1] have full rank: regular."""
+    return channel_plant([[-1.0]], [[1.0, 0.0]], [[0.0]], [[1.0], [0.0]], [[1.0]],
+                         D11=np.zeros((2, 2)), D12=[[0.0], [1.0]], D21=[[0.0, 1.0]])
+
+
+def _full_information_plant():
+    """x' = -x + w + u, z = [x; u], y = [x; w]: optimum 1/sqrt(2) (tests/test_fullorder.py
+    derives it from the full-information Riccati equation -2X + (1/g^2 - 1) X^2 + 1 = 0)."""
+    return channel_plant([[-1.0]], [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0], [0.0]],
+                         D11=np.zeros((2, 1)), D12=np.array([[0.0], [1.0]]),
+                         D21=np.array([[0.0], [1.0]]))
+
+
+def test_analytic_no_authority_plant_coupled_certificate():
+    r = certified_lower(_no_authority_plant())
+    assert r.level is not None, r.dual.reason
+    assert r.dual.mode == "full"
+    # optimum exactly 1 (docstring); the search backs off by at most 2e-2 (dual.BACKOFFS)
+    assert 1.0 * (1 - 2e-2) <= r.level <= 1.0
+    assert r.verification.verified
+
+
+def test_analytic_full_information_one_sided_certificate():
+    """D21 = [0; 1] is not of full row rank: only the R (state-feedback) side is certified;
+    its optimum is also 1/sqrt(2) here (the Riccati equation above is the state-feedback one)."""
+    r = certified_lower(_full_information_plant())
+    assert r.level is not None, r.dual.reason
+    assert r.dual.mode == "R"
+    assert 1 / np.sqrt(2) * (1 - 2e-2) <= r.level <= 1 / np.sqrt(2)
+
+
+def test_ac15_lower_bound_below_the_full_order_value():
+    """AC15: benchmarks/results/limits.md's full-order column reads 14.8555 (the regular R
+    relaxation, rounded to 6 digits: tolerance 1e-4 absolute); L must not exceed it and must
+    be within 1e-3 of it."""
+    r = certified_lower(compleib.load("AC15"))
+    assert r.level is not None, r.dual.reason
+    assert r.level <= 14.8555 + 1e-4
+    assert r.level >= 14.8555 * (1 - 1e-3)
+
+
+@pytest.fixture(scope="module")
+def issued():
+    r = certified_lower(_no_authority_plant())
+    assert r.document is not None
+    return r.document
+
+
+def _reseal(doc):
+    return fmt.seal(doc)
+
+
+def test_verifier_accepts_the_issued_file(issued, tmp_path):
+    from lmi_codesign.certify.fullorder.verify import verify_fullorder_file
+    path = tmp_path / "fo.json"
+    path.write_text(json.dumps(issued))
+    v = verify_fullorder_file(path)
+    assert v.verified, v.reason
+    assert v.mode == "full"
+
+
+def _tampered(doc, where, value):
+    d = copy.deepcopy(doc)
+    obj = d
+    for k in where[:-1]:
+        obj = obj[k]
+    obj[where[-1]] = value
+    return d
+
+
+def test_unsealed_tampering_is_rejected_by_the_digest(issued):
+    d = _tampered(issued, ("claims", "gamma_lo_decimal"), 0.5)
+    v = verify_fullorder_document(d)
+    assert not v.verified and "digest" in v.reason
+
+
+def _bump_rational(m, k, factor):
+    m = copy.deepcopy(m)
+    p, _, q = m["rational"][k].partition("/")
+    from flint import fmpq
+    val = (fmpq(int(p), int(q)) if q else fmpq(int(p))) * factor
+    m["rational"][k] = str(val)
+    return m
+
+
+def test_resealed_level_above_the_proof_is_rejected(issued):
+    g = 1.5       # above the optimum 1: the multipliers cannot rule it out
+    d = _tampered(issued, ("claims", "gamma_lo_any_controller"), fmt.encode_float(g))
+    d["claims"]["gamma_lo_decimal"] = g
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified and "c(gamma) > 0" in v.reason
+
+
+def test_resealed_multiplier_tampering_is_rejected(issued):
+    z1 = issued["proof"]["Z1"]
+    # flip the sign of a diagonal entry: Z1 is no longer positive definite
+    d = _tampered(issued, ("proof", "Z1"), _bump_rational(z1, 0, -1))
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified
+    # Z12[0, 0] raised to 10: -2 tr(Z12) drops the margin far below 0 (the multipliers are
+    # normalized to tr(Z1 H1) + tr(Z2 H2) = 1 times the scaling, so c ~ 1 - level)
+    z12 = copy.deepcopy(issued["proof"]["Z12"])
+    z12["rational"][0] = "10"
+    d = _tampered(issued, ("proof", "Z12"), z12)
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified and "fails" in v.reason
+
+
+def test_resealed_null_basis_tampering_is_rejected(issued):
+    n12 = issued["proof"]["N12"]
+    k = next(i for i, s in enumerate(n12["rational"]) if s != "0")
+    d = _tampered(issued, ("proof", "N12"), _bump_rational(n12, k, 2))
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified
+
+
+def test_resealed_plant_tampering_is_rejected(issued):
+    # a plant entry changed (and the digest and even the plant identity restated)
+    d = copy.deepcopy(issued)
+    d["plant"]["D11"]["hex"][0] = fmt.encode_float(5.0)
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified and "plant_digest" in v.reason
+    # with its identity restated too, a plant whose optimum is lower must be rejected
+    from lmi_codesign.certify.verify_data import plant_data, plant_digest
+    d = copy.deepcopy(issued)
+    d["plant"]["B1"]["hex"][0] = fmt.encode_float(0.25)     # T_{z1 w1} = 0.25/(s+1)
+    d["verify_data"]["plant_digest"] = plant_digest(plant_data(d))
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified, v.reason
+
+
+def test_level_above_the_optimum_gets_no_certificate():
+    """An infeasible claim: at g = 1.2 > 1 the LMIs are feasible (K = 0 reaches 1), so no
+    multipliers can exist; the exact check of the issued multipliers at 1.2 fails."""
+    pb = plant_blocks(_no_authority_plant())
+    r = dual_lower_bound(pb)
+    d = dx.scaled_data(pb, *r.scaling)
+    from lmi_codesign.certify import exact
+    chk = dx.check_dual(d, exact.to_fmpq(1.2), r.N12, r.N21, r.Z1, r.Z2, r.Z12)
+    assert not chk.ok and chk.margin < 0
+    assert dx.check_dual(d, exact.to_fmpq(r.level), r.N12, r.N21, r.Z1, r.Z2, r.Z12).ok

@@ -35,7 +35,7 @@ from ..certificate import certify, plant_blocks
 from . import dual as dl
 from . import dual_exact as dx
 
-__all__ = ["FullOrderUpper", "certified_upper", "PRIMAL_MARGIN"]
+__all__ = ["FullOrderUpper", "certified_upper", "primal_level", "PRIMAL_MARGIN"]
 
 #: Definiteness margin of the primal LMIs (scaled plant; relative to the unit level scale).
 PRIMAL_MARGIN = 1e-7
@@ -69,9 +69,14 @@ class FullOrderUpper:
     time_s: float = 0.0
 
 
-def _primal(f: dict, Q12: np.ndarray, Q21: np.ndarray, g: float, solver: str, time_limit):
+def _primal(f: dict, Q12: np.ndarray, Q21: np.ndarray, g, solver: str, time_limit):
+    """``R, S`` at the level ``g``; ``g = None``: minimize the level (returned as a third
+    value instead of the status)."""
     A, B1, C1, D11 = f["A"], f["B1"], f["C1"], f["D11"]
     n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
+    free = g is None
+    if free:
+        g = cp.Variable()
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     W1 = sla.block_diag(Q12, np.eye(nw))
@@ -84,11 +89,11 @@ def _primal(f: dict, Q12: np.ndarray, Q21: np.ndarray, g: float, solver: str, ti
     L3 = cp.bmat([[R, np.eye(n)], [np.eye(n), S]])
     cons = [0.5 * (L + L.T) << -PRIMAL_MARGIN * np.eye(L.shape[0]) for L in (L1, L2)]
     cons.append(0.5 * (L3 + L3.T) >> PRIMAL_MARGIN * np.eye(2 * n))
-    out = solve_detailed(cp.Problem(cp.Minimize(cp.trace(R) + cp.trace(S)), cons), solver,
-                         time_limit=time_limit)
+    obj = g if free else cp.trace(R) + cp.trace(S)
+    out = solve_detailed(cp.Problem(cp.Minimize(obj), cons), solver, time_limit=time_limit)
     if out.status not in (SolveStatus.OPTIMAL, SolveStatus.OPTIMAL_INACCURATE) or R.value is None:
         return None, None, out.status.value
-    return np.asarray(R.value), np.asarray(S.value), "ok"
+    return np.asarray(R.value), np.asarray(S.value), float(g.value) if free else "ok"
 
 
 def _theta(f: dict, X: np.ndarray, solver: str, time_limit):
@@ -129,17 +134,29 @@ def _controller(theta: np.ndarray, pb: dict, nu: int, ny: int) -> System:
                   name="full-order")
 
 
+def _setup(plant: Plant):
+    pb = plant_blocks(plant)
+    d = dx.scaled_data(pb, *dl.pow2_scaling(pb))
+    M12, M21 = dx.null_matrices(d)
+    Q12, _ = dl._orth(dl.exact.fmpq_to_float(dx.exact_null(M12)))
+    Q21, _ = dl._orth(dl.exact.fmpq_to_float(dx.exact_null(M21)))
+    return pb, d, dl._float(d), Q12, Q21
+
+
+def primal_level(plant: Plant, *, solver: str = "CLARABEL",
+                 time_limit: float | None = None) -> float | None:
+    """The float minimum level of the coupled primal LMIs (original units; not proven: a
+    starting level for the controller on singular plants)."""
+    _, d, f, Q12, Q21 = _setup(plant)
+    R, _, g = _primal(f, Q12, Q21, None, solver, time_limit)
+    return None if R is None else g / float(d.factor)
+
+
 def certified_upper(plant: Plant, level: float, *, solver: str = "CLARABEL",
                     time_limit: float | None = None) -> FullOrderUpper:
     """A full-order controller built at ``level`` (original units) and its certified norm."""
     t0 = time.process_time()
-    pb = plant_blocks(plant)
-    scaling = dl.pow2_scaling(pb)
-    d = dx.scaled_data(pb, *scaling)
-    M12, M21 = dx.null_matrices(d)
-    Q12, _ = dl._orth(dl.exact.fmpq_to_float(dx.exact_null(M12)))
-    Q21, _ = dl._orth(dl.exact.fmpq_to_float(dx.exact_null(M21)))
-    f = dl._float(d)
+    pb, d, f, Q12, Q21 = _setup(plant)
     g = float(level) * float(d.factor)
     R, S, why = _primal(f, Q12, Q21, g, solver, time_limit)
     if R is None:

@@ -1,0 +1,115 @@
+"""The certified bracket ``L <= inf_K ||T(K)||_inf <= U`` over controllers of any order.
+
+``L`` is proven by a Farkas certificate of the elimination LMIs (:mod:`.lower`, checked by
+:mod:`.verify`), ``U`` by the closed-loop certificate of a full-order controller (:mod:`.controller`).
+Controllers are built at the levels ``g0 (1 + r)``, ``r`` in :data:`UPPER_STEPS`, while the
+level is below the best certified norm so far, and the smallest certified norm is ``U``; ``g0`` is ``L`` when ``L`` is
+the coupled bound, else the larger of ``L`` and the float minimum of the coupled primal LMIs
+(:func:`.controller.primal_level`). On singular plants the
+infimum is in general not attained and ``L`` may come from a one-sided relaxation: ``U / L``
+is then larger and the controller's gains can be large (``Bracket.notes`` says so).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from ...plants import Plant
+from .controller import FullOrderUpper, certified_upper, primal_level
+from .lower import FullOrderLower, certified_lower
+
+__all__ = ["Bracket", "certified_bracket", "UPPER_STEPS"]
+
+#: Relative steps above ``L`` at which a controller is tried, in order.
+UPPER_STEPS = (5e-4, 2e-3, 1e-2, 5e-2, 0.2, 1.0)
+#: Controller gains above this are reported in the notes (singular plants).
+LARGE_GAIN = 1e4
+
+
+@dataclass(frozen=True)
+class Bracket:
+    """``L <= best ||T||_inf over all stabilizing controllers <= U``, both certified.
+
+    Attributes
+    ----------
+    L, U : float or None
+        The certified bounds (None: not proven).
+    lower : FullOrderLower
+        ``L``'s search and certificate (``lower.document``).
+    upper : FullOrderUpper or None
+        ``U``'s controller and closed-loop certificate (``upper.certificate``).
+    method : str
+        How each was proven.
+    notes : tuple of str
+    time_lower_s, time_upper_s : float
+        CPU seconds.
+    """
+
+    L: float | None
+    U: float | None
+    lower: FullOrderLower
+    upper: FullOrderUpper | None
+    method: str
+    notes: tuple[str, ...] = ()
+    time_lower_s: float = 0.0
+    time_upper_s: float = 0.0
+
+    @property
+    def ratio(self) -> float | None:
+        """``U / L`` (None unless both are proven)."""
+        if self.L is None or self.U is None or self.L <= 0:
+            return None
+        return self.U / self.L
+
+    @property
+    def lower_certificate(self) -> dict | None:
+        return self.lower.document
+
+    @property
+    def upper_certificate(self) -> Any:
+        return None if self.upper is None else self.upper.certificate
+
+
+def _best_upper(plant: Plant, base: float, solver: str, time_limit) -> FullOrderUpper:
+    """The smallest certified norm over the levels ``base (1 + r)`` below the best so far."""
+    best, last = None, None
+    for step in UPPER_STEPS:
+        level = base * (1 + step)
+        if best is not None and level >= best.gamma_hi:
+            break
+        last = certified_upper(plant, level, solver=solver, time_limit=time_limit)
+        if last.gamma_hi is not None and (best is None or last.gamma_hi < best.gamma_hi):
+            best = last
+    return best if best is not None else last
+
+
+def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
+                      time_limit: float | None = None, upper: bool = True) -> Bracket:
+    """Certified ``[L, U]`` for the full-order problem of ``plant`` (module docstring)."""
+    t0 = time.process_time()
+    lo = certified_lower(plant, solver=solver, time_limit=time_limit)
+    tl = time.process_time() - t0
+    notes = [] if lo.level is not None else [f"L not proven: {lo.dual.reason}"]
+    if lo.level is not None and lo.dual.mode != "full":
+        notes.append(f"L from the one-sided {lo.dual.mode} relaxation (singular plant)")
+    base = lo.level if lo.level is not None else lo.dual.dual_optimum
+    up = None
+    t1 = time.process_time()
+    if upper and (base is None or lo.dual.mode != "full"):
+        # no coupled dual optimum: start from the float primal minimum (not proven)
+        gp = primal_level(plant, solver=solver, time_limit=time_limit)
+        base = gp if base is None or (gp is not None and gp > base) else base
+    if upper and base:
+        up = _best_upper(plant, base, solver, time_limit)
+        if up.gamma_hi is None:
+            notes.append(f"U not proven: {up.reason}")
+        elif up.gain is not None and up.gain > LARGE_GAIN:
+            notes.append(f"controller gains up to {up.gain:.3g} (singular plant: the infimum "
+                         "is not attained)")
+    tu = time.process_time() - t1
+    method = (f"L: {lo.dual.mode or '-'} elimination-LMI Farkas certificate; U: full-order "
+              "controller from the primal LMIs, closed-loop certificate")
+    return Bracket(lo.level, None if up is None else up.gamma_hi, lo, up, method, tuple(notes),
+                   tl, tu)

@@ -1,0 +1,154 @@
+"""Certified full-order brackets [L, U] on the 34 COMPleib development problems.
+
+For every shipped problem: ``L`` (:func:`lmi_codesign.certify.fullorder.bracket.certified_bracket`:
+a Farkas certificate of the elimination LMIs, coupled or one-sided), ``L*`` = max(L, the proven
+frequency-wise limit of ``benchmarks/results/limits.json``), ``U`` (the certified norm of a
+full-order controller), ``U / L*``, the CPU and wall times of each, and three checks: the
+closed-loop norm of python-control's ``hinfsyn`` controller (taken with
+:func:`lmi_codesign.norms.hinf_norm`, not its reported gamma) must not be below ``L*``, and
+``U`` is compared with it; ``L*`` must not exceed the certified SOF gamma of ``limits.json``.
+
+    python benchmarks/bench_bracket.py --out benchmarks/results
+
+BLAS is limited to one thread, set before numpy is imported.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from lmi_codesign import compleib  # noqa: E402
+from lmi_codesign.certify.fullorder.bracket import certified_bracket  # noqa: E402
+from lmi_codesign.norms import hinf_norm  # noqa: E402
+from lmi_codesign.systems import System  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+
+
+def _fmt(x, d=7):
+    return "-" if x is None else (f"{x:.{d}g}" if math.isfinite(x) else "inf")
+
+
+#: Wall-clock limit of one hinfsyn run (slycot can loop on singular problems).
+HINFSYN_TIMEOUT_S = 30
+
+
+def _hinfsyn_norm(plant):
+    """:func:`_hinfsyn_child` in a child process, killed after :data:`HINFSYN_TIMEOUT_S`."""
+    import multiprocessing as mp
+    ctx = mp.get_context("fork")
+    q = ctx.Queue()
+    p = ctx.Process(target=lambda: q.put(_hinfsyn_child(plant)))
+    p.start()
+    p.join(HINFSYN_TIMEOUT_S)
+    if p.is_alive():
+        p.kill()
+        p.join()
+        return None, "timeout"
+    try:
+        return q.get(timeout=1)
+    except Exception:  # noqa: BLE001 -- a crashed child leaves nothing
+        return None, f"exit {p.exitcode}"
+
+
+def _hinfsyn_child(plant):
+    """Closed-loop norm of python-control's hinfsyn controller (None if it fails)."""
+    try:
+        import control
+        P = plant.to_control()
+        nmeas, ncon = len(plant.y), len(plant.u)
+        order = list(plant.w) + list(plant.u)
+        outs = list(plant.z) + list(plant.y)
+        ss = control.ss(P.A, P.B[:, [P.input_labels.index(s) for s in order]],
+                        P.C[[P.output_labels.index(s) for s in outs]],
+                        P.D[[P.output_labels.index(s) for s in outs]][
+                            :, [P.input_labels.index(s) for s in order]])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            K, _, _, _ = control.hinfsyn(ss, nmeas, ncon)
+        Ks = System(K.A, K.B, K.C, K.D, inputs=list(plant.y), outputs=list(plant.u),
+                    name="hinfsyn")
+        cl = plant.closed_loop(Ks)
+        if cl.A.size and max(ev.real for ev in __import__("numpy").linalg.eigvals(cl.A)) >= 0:
+            return None, "unstable"
+        return hinf_norm(cl).value, "ok"
+    except Exception as exc:  # noqa: BLE001 -- any failure of the reference is reported
+        return None, type(exc).__name__
+
+
+def _row(name, lim):
+    plant = compleib.load(name)
+    c0, t0 = time.process_time(), time.perf_counter()
+    b = certified_bracket(plant)
+    wall = time.perf_counter() - t0
+    ref = lim.get(name, {})
+    flim = ref.get("limit") if ref.get("verified") else None
+    Lstar = max([v for v in (b.L, flim) if v is not None], default=None)
+    hs, hs_why = _hinfsyn_norm(plant)
+    sof = ref.get("sof_gamma_hi")
+    return {"problem": name, "n": int(plant.A.shape[0]), "L": b.L,
+            "mode": b.lower.dual.mode, "limit": flim, "L_star": Lstar,
+            "L_by": ("dual" if b.L is not None and (flim is None or b.L >= flim) else
+                     "frequency-wise" if flim is not None else "-"),
+            "U": b.U, "ratio": (b.U / Lstar if b.U and Lstar else None),
+            "cpu_L": b.time_lower_s, "cpu_U": b.time_upper_s, "wall": wall,
+            "hinfsyn": hs, "hinfsyn_status": hs_why,
+            "L_le_hinfsyn": None if hs is None or Lstar is None else bool(Lstar <= hs),
+            "U_le_hinfsyn": None if hs is None or b.U is None else bool(b.U <= hs),
+            "L_le_sof": None if sof is None or Lstar is None else bool(Lstar <= sof),
+            "notes": "; ".join(b.notes), "cpu_total": time.process_time() - c0}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, default=None, help="directory for bracket.md/json")
+    ap.add_argument("--problems", nargs="*", default=None)
+    args = ap.parse_args()
+    lim = {r["problem"]: r for r in json.loads((HERE / "results" / "limits.json").read_text())}
+    rows = []
+    head = ("| problem | n | L (dual) | mode | L* | proved by | U | U/L* | CPU L (s) | CPU U (s) "
+            "| wall (s) | hinfsyn norm | L*<=hinfsyn | U<=hinfsyn | L*<=SOF |")
+    lines = [head, "|" + "---|" * 15]
+    for name in args.problems or compleib.names():
+        r = _row(name, lim)
+        rows.append(r)
+        yn = (lambda v: "-" if v is None else ("yes" if v else "NO"))
+        lines.append(f"| {name} | {r['n']} | {_fmt(r['L'])} | {r['mode'] or '-'} | "
+                     f"{_fmt(r['L_star'])} | {r['L_by']} | {_fmt(r['U'])} | "
+                     f"{_fmt(r['ratio'], 5)} | {r['cpu_L']:.2f} | {r['cpu_U']:.2f} | "
+                     f"{r['wall']:.2f} | {_fmt(r['hinfsyn'])} | {yn(r['L_le_hinfsyn'])} | "
+                     f"{yn(r['U_le_hinfsyn'])} | {yn(r['L_le_sof'])} |")
+        print(lines[-1], flush=True)
+    nL = sum(r["L"] is not None for r in rows)
+    nU = sum(r["U"] is not None for r in rows)
+    tight = sum(1 for r in rows if r["ratio"] is not None and r["ratio"] <= 1.001)
+    bad = [r["problem"] for r in rows if r["L_le_hinfsyn"] is False or r["L_le_sof"] is False]
+    summary = (f"\n{len(rows)} problems; L (dual) proven on {nL}, U on {nU}; U/L* <= 1.001 on "
+               f"{tight}; L* above a reference (must be none): {bad or 'none'}; total CPU "
+               f"{sum(r['cpu_total'] for r in rows):.1f} s.")
+    print(summary)
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        intro = ("# Certified full-order brackets on the COMPleib development set\n\n"
+                 "L: certified full-order lower bound (Farkas certificate of the elimination "
+                 "LMIs; mode full = coupled, R/S = one-sided relaxation on singular plants); "
+                 "L* = max(L, proven frequency-wise limit of limits.json); U: certified "
+                 "closed-loop norm of a full-order controller; hinfsyn norm: closed-loop norm "
+                 "of python-control's hinfsyn controller (lmi_codesign.norms); SOF: certified "
+                 "gamma_hi of limits.json. CPU per bound, one run, BLAS 1 thread.\n\n")
+        (args.out / "bracket.md").write_text(intro + "\n".join(lines) + "\n" + summary + "\n")
+        (args.out / "bracket.json").write_text(json.dumps(rows, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

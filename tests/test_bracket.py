@@ -163,3 +163,37 @@ def test_level_above_the_optimum_gets_no_certificate():
     chk = dx.check_dual(d, exact.to_fmpq(1.2), r.N12, r.N21, r.Z1, r.Z2, r.Z12)
     assert not chk.ok and chk.margin < 0
     assert dx.check_dual(d, exact.to_fmpq(r.level), r.N12, r.N21, r.Z1, r.Z2, r.Z12).ok
+
+
+def test_adjoints_and_constants_match_the_elimination_lmis():
+    """tr(Z1 F1(R)) = tr(Phi1*(Z1) R) + tr(Z1 (G1 - g H1)) (and the same for F2), with F1, F2
+    from the independent float implementation of synthesis/bounds/fullorder.py; random data,
+    double-precision agreement (rtol 1e-10)."""
+    from lmi_codesign.certify import exact
+    from lmi_codesign.synthesis.bounds.fullorder import _lmis
+    p = regular_random_plant()
+    pb = plant_blocks(p)
+    d = dx.scaled_data(pb, [0] * p.A.shape[0], 0, 0)
+    M12, M21 = dx.null_matrices(d)
+    N12, N21 = dx.exact_null(M12), dx.exact_null(M21)
+    f = {k: exact.fmpq_to_float(getattr(d, k)) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                           "D12", "D21")}
+    data = tuple(f[k] for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21"))
+    rng = np.random.default_rng(7)
+    n, g = p.A.shape[0], 1.7
+    R = rng.standard_normal((n, n))
+    R, S = R + R.T, np.eye(n) + 0.3 * np.outer(R[0], R[0])
+    F1, F2, _ = _lmis(data, R, S, g, exact.fmpq_to_float(N12), exact.fmpq_to_float(N21))
+    Z1 = rng.standard_normal(F1.shape)
+    Z1 = Z1 @ Z1.T
+    Z2 = rng.standard_normal(F2.shape)
+    Z2 = Z2 @ Z2.T
+    Z3 = exact.fmpq_to_float(dx.z3_matrix(d, N12, N21, exact.fmpq_matrix(Z1),
+                                          exact.fmpq_matrix(Z2), exact.fmpq_matrix(np.zeros((n, n)))))
+    G1, H1, G2, H2 = (exact.fmpq_to_float(M) for M in dx.constants(d, N12, N21))
+    lhs1 = np.trace(Z1 @ F1)
+    rhs1 = np.trace(Z3[:n, :n] @ R) + np.trace(Z1 @ (G1 - g * H1))
+    lhs2 = np.trace(Z2 @ F2)
+    rhs2 = np.trace(Z3[n:, n:] @ S) + np.trace(Z2 @ (G2 - g * H2))
+    assert lhs1 == pytest.approx(rhs1, rel=1e-10)
+    assert lhs2 == pytest.approx(rhs2, rel=1e-10)

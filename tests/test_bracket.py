@@ -197,3 +197,30 @@ def test_adjoints_and_constants_match_the_elimination_lmis():
     rhs2 = np.trace(Z3[n:, n:] @ S) + np.trace(Z2 @ (G2 - g * H2))
     assert lhs1 == pytest.approx(rhs1, rel=1e-10)
     assert lhs2 == pytest.approx(rhs2, rel=1e-10)
+
+
+def test_cli_limits_bracket_and_verify(tmp_path, capsys):
+    """``limits --bracket`` proves [L, U] on AC15 (L <= 14.8555 + 1e-4 <= U, see the AC15
+    test), writes both certificates, and ``verify`` accepts them (exit 0)."""
+    from lmi_codesign.cli import main
+    fo, kc = tmp_path / "fo.json", tmp_path / "k.json"
+    rc = main(["limits", "--compleib", "AC15", "--bracket", "--json", "--fullorder-output",
+               str(fo), "--controller-output", str(kc)])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert out["gamma_lo_any_controller"] <= 14.8555 + 1e-4 <= out["gamma_hi_any_controller"]
+    assert out["lower_method"].startswith("full-order dual")
+    assert out["controller_certificate"] == str(kc)
+    assert main(["verify", str(fo)]) == 0
+    assert main(["verify", str(kc)]) == 0
+    doc = json.loads(fo.read_text())
+    doc["proof"]["Z12"]["rational"][0] = "10"
+    fo.write_text(json.dumps(fmt.seal(doc)))
+    assert main(["verify", str(fo)]) == 1
+
+
+def test_cli_limits_bracket_refuses_channels(capsys):
+    from lmi_codesign.cli import main
+    rc = main(["limits", "--compleib", "AC15", "--bracket", "--channels", "a=z[0]:w[0]"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "bad input" in err and "--bracket" in err

@@ -38,6 +38,13 @@ def register(subparsers) -> None:
                    help="frequency grid points (default 120)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="CERT.json", help="write the certificate")
+    p.add_argument("--bracket", action="store_true",
+                   help="also prove the full-order bracket [L, U] (elimination-LMI Farkas "
+                        "certificate and a certified full-order controller; one channel)")
+    p.add_argument("--fullorder-output", metavar="CERT.json",
+                   help="with --bracket: write the full-order lower-bound certificate")
+    p.add_argument("--controller-output", metavar="CERT.json",
+                   help="with --bracket: write the controller's closed-loop certificate")
     p.set_defaults(func=run)
 
 
@@ -82,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
 
     opts = LimitOptions() if args.grid is None else LimitOptions(grid_points=args.grid)
     res = performance_limit(plant, channels, opts, integral_loops=loops or None)
+    if getattr(args, "bracket", False):
+        return _bracket(args, plant, res, bool(channels or loops))
     if args.output and res.certified:
         res.write(args.output)
     if args.json:
@@ -96,5 +105,50 @@ def run(args: argparse.Namespace) -> int:
               + (f"; certificate {args.output}" if args.output else ""))
     if not res.certified:
         print(f"lmi-codesign limits: not proven: {res.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _bracket(args: argparse.Namespace, plant, res, multi: bool) -> int:
+    """``--bracket``: ``L = max(frequency-wise limit, full-order dual)`` and ``U``."""
+    from ..errors import InputFormatError
+
+    if multi:
+        raise InputFormatError("limits: --bracket applies to one w -> z channel without "
+                               "--channels or --integral")
+    from ..certify.fullorder.bracket import certified_bracket
+
+    b = certified_bracket(plant)
+    lim = res.gamma_lo_any_controller if res.certified else None
+    cands = [(v, who) for v, who in ((lim, f"frequency-wise {res.method}"),
+                                     (b.L, f"full-order dual ({b.lower.dual.mode})"))
+             if v is not None]
+    L, who = max(cands) if cands else (None, "-")
+    if args.output and res.certified:
+        res.write(args.output)
+    if args.fullorder_output and b.L is not None:
+        b.lower.write(args.fullorder_output)
+    if args.controller_output and b.U is not None:
+        b.upper.certificate.write(args.controller_output)
+    if args.json:
+        out = res.to_dict()
+        out.update({"gamma_lo_any_controller": L, "lower_method": who,
+                    "gamma_lo_frequency_wise": lim, "gamma_lo_fullorder": b.L,
+                    "gamma_hi_any_controller": b.U, "upper_method": (
+                        "certified full-order controller" if b.U is not None else None),
+                    "certificate": args.output if (args.output and res.certified) else None,
+                    "fullorder_certificate": args.fullorder_output if b.L is not None else None,
+                    "controller_certificate": args.controller_output if b.U is not None
+                    else None, "bracket_notes": list(b.notes)})
+        print(json.dumps(out))
+    else:
+        fmt = (lambda v: "-" if v is None else f"{v:.8g}")
+        print(f"{plant.name}: best gamma of any controller in [{fmt(L)}, {fmt(b.U)}] "
+              f"(L: {who}; U: " + ("certified full-order controller" if b.U is not None
+                                   else "not proven") + ")"
+              + ("; " + "; ".join(b.notes) if b.notes else ""))
+    if L is None:
+        print("lmi-codesign limits: not proven: " + (res.reason or "no lower bound"),
+              file=sys.stderr)
         return 1
     return 0

@@ -1,7 +1,8 @@
 """``lmi-codesign verify CERT.json [--plant F --controller F]``.
 
 Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`, or
-:mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates).
+:mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates, or
+:mod:`lmi_codesign.certify.fullorder.verify` for full-order lower bounds).
 Exit codes: 0 verified, 1 rejected (reason on stderr), 2 unreadable certificate or input files.
 """
 
@@ -49,11 +50,15 @@ def run(args: argparse.Namespace) -> int:
         if args.controller:
             controller_blocks = kb(read_controller(args.controller, plant))
     try:
+        from ..certify.fullorder.verify import FULLORDER_FORMAT
         from ..certify.limits_exact import LIMIT_FORMAT
 
-        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT))
+        doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT,
+                                          FULLORDER_FORMAT))
         if doc["format"] == LIMIT_FORMAT:
             return _limit(args)
+        if doc["format"] == FULLORDER_FORMAT:
+            return _fullorder(args, doc, plant_blocks)
         if doc["format"] == fmt.ROBUST_FORMAT:
             if args.plant:
                 print("lmi-codesign verify: bad input: --plant/--controller apply to "
@@ -102,3 +107,29 @@ def _limit(args: argparse.Namespace) -> int:
     return _answer(args, report, {"gamma_lo_any_controller": report.gamma_lo,
                                   "frequency": json_number(report.frequency),
                                   "method": report.method})
+
+
+def _fullorder(args: argparse.Namespace, doc: dict, plant_blocks) -> int:
+    """Verify a ``lmi_codesign.fullorder-certificate/1`` document (its own verifier);
+    ``--plant`` compares the plant identity."""
+    from ..certify.format import UnreadableCertificate
+    from ..certify.fullorder.verify import verify_fullorder_document
+    from ..certify.verify_data import plant_digest
+
+    if args.controller:
+        print("lmi-codesign verify: bad input: --controller applies to controller "
+              "certificates, not to full-order bound certificates", file=sys.stderr)
+        return 2
+    try:
+        report = verify_fullorder_document(doc)
+    except UnreadableCertificate as exc:
+        print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
+        return 2
+    if plant_blocks is not None and report.verified:
+        stated = doc.get("verify_data", {}).get("plant_digest")
+        if stated != plant_digest(plant_blocks):
+            print("lmi-codesign verify: rejected: the certificate is about another plant than "
+                  f"{args.plant} (plant identities differ)", file=sys.stderr)
+            return 1
+    return _answer(args, report, {"gamma_lo_any_controller": report.gamma_lo,
+                                  "mode": report.mode})

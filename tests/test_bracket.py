@@ -224,3 +224,17 @@ def test_cli_limits_bracket_refuses_channels(capsys):
     rc = main(["limits", "--compleib", "AC15", "--bracket", "--channels", "a=z[0]:w[0]"])
     err = capsys.readouterr().err
     assert rc == 2 and "bad input" in err and "--bracket" in err
+
+
+def test_regular_random_plant_within_a_thousandth_of_the_float_optimum():
+    """tests/_lmi_helpers.regular_random_plant: gamma_full (float, trusted) 0.43337; L is
+    proven (coupled or one-sided) within 1e-3 below it and not above it (rtol 1e-6, the
+    float value's own rounding-down FULL_RTOL is smaller)."""
+    from lmi_codesign.synthesis.bounds.fullorder import gamma_full_channel
+    p = regular_random_plant()
+    r = certified_lower(p)
+    ref = gamma_full_channel(p)
+    assert ref.trustworthy
+    assert r.level is not None, r.dual.reason
+    assert r.level <= ref.gamma * (1 + 1e-6)
+    assert r.level >= ref.gamma * (1 - 1e-3)

@@ -37,6 +37,10 @@ __all__ = ["DualResult", "pow2_scaling", "dual_lower_bound", "BACKOFFS"]
 #: Relative back-offs of the level from the dual optimum tried in turn (phase 2): a larger one
 #: gives the multipliers more room inside the cone, and a lower bound.
 BACKOFFS = (2e-5, 2e-4, 2e-3, 2e-2)
+#: Clarabel tolerances of the interior phase: the interior can be thin (margins ~1e-9 of the
+#: normalized multipliers on some plants), so its point must be accurate beyond that.
+ACCURATE = {"tol_feas": 1e-13, "tol_gap_abs": 1e-13, "tol_gap_rel": 1e-13,
+            "tol_ktratio": 1e-10, "max_iter": 400}
 #: Exponent limit of the power-of-two state balancing (keeps the exact data small).
 MAX_EXP = 60
 
@@ -157,7 +161,8 @@ def _solve_dual(f, Q12, Q21, mode: str, backoff: float, solver: str, time_limit)
     t = cp.Variable()
     cons = [K >> t * np.eye(K.shape[0]) for K in cones] + [t <= 1.0]
     p2 = cp.Problem(cp.Maximize(t), base + cons + [num >= gstar * (1 - backoff)])
-    out = solve_detailed(p2, solver, time_limit=time_limit)
+    out = solve_detailed(p2, solver, time_limit=time_limit,
+                         **(ACCURATE if str(solver).upper() == "CLARABEL" else {}))
     if not _usable(out) or t.value is None:
         return gstar, None, f"{mode} interior SDP: {out.status.value}"
     k1, k2, n = Q12.shape[1], Q21.shape[1], f["A"].shape[0]

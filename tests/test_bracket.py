@@ -238,3 +238,25 @@ def test_regular_random_plant_within_a_thousandth_of_the_float_optimum():
     assert r.level is not None, r.dual.reason
     assert r.level <= ref.gamma * (1 + 1e-6)
     assert r.level >= ref.gamma * (1 - 1e-3)
+
+
+def test_the_verifier_imports_no_solver_or_search_code():
+    """fullorder/verify.py and dual_exact.py: standard library, numpy, flint, and only the
+    format helpers, exact arithmetic, the plant reader and the exact check of the package."""
+    import ast
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1] / "lmi_codesign" / "certify" / "fullorder"
+    stdlib = {"__future__", "math", "time", "dataclasses", "pathlib", "typing"}
+    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"}}
+    for name in ("verify.py", "dual_exact.py"):
+        for node in ast.walk(ast.parse((root / name).read_text())):
+            if isinstance(node, ast.Import):
+                assert all(a.name.split(".")[0] in stdlib | {"numpy", "flint"}
+                           for a in node.names), (name, ast.dump(node))
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                assert node.module.split(".")[0] in stdlib | {"numpy", "flint"}, node.module
+            elif isinstance(node, ast.ImportFrom):
+                key = (node.level, node.module)
+                assert key in local, (name, ast.dump(node))
+                if local[key] is not None:
+                    assert {a.name for a in node.names} <= local[key], (name, ast.dump(node))

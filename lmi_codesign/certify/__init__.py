@@ -10,6 +10,9 @@
 * :func:`certify_robust` -- bounds that hold for every value of a plant parameter in an
   interval (verified covering by robust bounded-real inequalities, :mod:`.robust`), checked
   independently by :mod:`.verify_robust`;
+* :func:`certified_bracket` -- certified ``L <= inf_K ||T(K)|| <= U`` over controllers of any
+  order (:mod:`.fullorder`: a Farkas certificate of the elimination LMIs for ``L``, checked by
+  :mod:`.fullorder.verify`, and a certified full-order controller for ``U``);
 * :mod:`.verify` -- the independent checker of a certificate file. It imports only numpy,
   python-flint, :mod:`.format`, :mod:`.exact` and :mod:`lmi_codesign.strictread`; this package
   (like the top-level one) therefore loads its other modules lazily, so that
@@ -23,7 +26,8 @@ from typing import Any
 
 __all__ = ["certify_system", "certify_exact", "CertifyOptions", "GammaBound", "certify",
            "Certificate", "system_certificate", "summary", "verify_file", "VerificationReport",
-           "certify_robust", "RobustOptions", "RobustCertificate", "verify_robust_file"]
+           "certify_robust", "RobustOptions", "RobustCertificate", "verify_robust_file",
+           "certified_bracket", "Bracket"]
 
 _LAZY = {
     "certify_system": ".bounds", "certify_exact": ".bounds", "CertifyOptions": ".bounds",
@@ -32,6 +36,7 @@ _LAZY = {
     "summary": ".report", "verify_file": ".verify", "VerificationReport": ".verify",
     "certify_robust": ".robust", "RobustOptions": ".robust", "RobustCertificate": ".robust",
     "verify_robust_file": ".verify_robust",
+    "certified_bracket": ".fullorder.bracket", "Bracket": ".fullorder.bracket",
 }
 
 

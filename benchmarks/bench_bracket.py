@@ -40,7 +40,7 @@ def _fmt(x, d=7):
 
 
 #: Wall-clock limit of one hinfsyn run (slycot can loop on singular problems).
-HINFSYN_TIMEOUT_S = 30
+HINFSYN_TIMEOUT_S = 10
 
 
 def _hinfsyn_norm(plant):

@@ -3,8 +3,8 @@
 ``L`` is proven by a Farkas certificate of the elimination LMIs (:mod:`.lower`, checked by
 :mod:`.verify`), ``U`` by the closed-loop certificate of a full-order controller (:mod:`.controller`).
 Controllers are built at the levels ``g0 (1 + r)``, ``r`` in :data:`UPPER_STEPS`, while the
-level is below the best certified norm so far, and the smallest certified norm is ``U``; ``g0`` is ``L`` when ``L`` is
-the coupled bound, else the larger of ``L`` and the float minimum of the coupled primal LMIs
+level is below the best certified norm so far, and the smallest certified norm is ``U``;
+``g0`` is the larger of ``L`` and the float minimum of the coupled primal LMIs
 (:func:`.controller.primal_level`). On singular plants the
 infimum is in general not attained and ``L`` may come from a one-sided relaxation: ``U / L``
 is then larger and the controller's gains can be large (``Bracket.notes`` says so).
@@ -23,7 +23,7 @@ from .lower import FullOrderLower, certified_lower
 __all__ = ["Bracket", "certified_bracket", "UPPER_STEPS"]
 
 #: Relative steps above ``L`` at which a controller is tried, in order.
-UPPER_STEPS = (5e-4, 2e-3, 1e-2, 5e-2, 0.2, 1.0)
+UPPER_STEPS = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 5e-2, 0.2, 1.0)
 #: Controller gains above this are reported in the notes (singular plants).
 LARGE_GAIN = 1e4
 
@@ -97,8 +97,9 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
     base = lo.level if lo.level is not None else lo.dual.dual_optimum
     up = None
     t1 = time.process_time()
-    if upper and (base is None or lo.dual.mode != "full"):
-        # no coupled dual optimum: start from the float primal minimum (not proven)
+    if upper:
+        # the float primal minimum (not proven) when it is above L: near L the primal LMIs
+        # are too thin for the solver, and on singular plants L may be a relaxation's
         gp = primal_level(plant, solver=solver, time_limit=time_limit)
         base = gp if base is None or (gp is not None and gp > base) else base
     if upper and base:

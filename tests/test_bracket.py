@@ -260,3 +260,10 @@ def test_the_verifier_imports_no_solver_or_search_code():
                 assert key in local, (name, ast.dump(node))
                 if local[key] is not None:
                     assert {a.name for a in node.names} <= local[key], (name, ast.dump(node))
+
+
+def test_cli_bracket_outputs_need_bracket(capsys):
+    from lmi_codesign.cli import main
+    rc = main(["limits", "--compleib", "AC15", "--fullorder-output", "x.json"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--fullorder-output needs --bracket" in err

@@ -66,6 +66,7 @@ def _channels(specs):
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputFormatError
 
+    _check_bracket_options(args)
     if bool(args.plant) == bool(args.compleib):
         raise InputFormatError("limits: give either a PLANT file or --compleib NAME")
     loops = []
@@ -90,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     opts = LimitOptions() if args.grid is None else LimitOptions(grid_points=args.grid)
     res = performance_limit(plant, channels, opts, integral_loops=loops or None)
     if getattr(args, "bracket", False):
-        return _bracket(args, plant, res, bool(channels or loops))
+        return _bracket(args, plant, res)
     if args.output and res.certified:
         res.write(args.output)
     if args.json:
@@ -109,14 +110,25 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bracket(args: argparse.Namespace, plant, res, multi: bool) -> int:
-    """``--bracket``: ``L = max(frequency-wise limit, full-order dual)`` and ``U``."""
+def _check_bracket_options(args: argparse.Namespace) -> None:
+    """The ``--bracket`` options, checked before any work."""
     from ..errors import InputFormatError
 
-    if multi:
+    bracket = getattr(args, "bracket", False)
+    for opt, val in (("--fullorder-output", getattr(args, "fullorder_output", None)),
+                     ("--controller-output", getattr(args, "controller_output", None))):
+        if val and not bracket:
+            raise InputFormatError(f"limits: {opt} needs --bracket, found {opt} {val!r} "
+                                   "without it")
+    if bracket and (args.channels or args.integral):
         raise InputFormatError("limits: --bracket applies to one w -> z channel without "
                                "--channels or --integral")
+
+
+def _bracket(args: argparse.Namespace, plant, res) -> int:
+    """``--bracket``: ``L = max(frequency-wise limit, full-order dual)`` and ``U``."""
     from ..certify.fullorder.bracket import certified_bracket
+
 
     b = certified_bracket(plant)
     lim = res.gamma_lo_any_controller if res.certified else None

@@ -267,3 +267,23 @@ def test_cli_bracket_outputs_need_bracket(capsys):
     rc = main(["limits", "--compleib", "AC15", "--fullorder-output", "x.json"])
     err = capsys.readouterr().err
     assert rc == 2 and "--fullorder-output needs --bracket" in err
+
+
+def test_state_unseen_by_z_gives_exact_zero_rows():
+    """The no-authority plant with a second state x2' = x1 - 2 x2 that y sees but neither z
+    nor x1 does: T_{z1 w1} = 1/(s + 1) still, K = 0 reaches 1, so the optimum is 1. The
+    search's N12 vanishes on x2 (dual.unseen_states), the certificate's Z3 has an exactly zero
+    row there, and the verifier accepts the file."""
+    from lmi_codesign.certify.fullorder.dual import unseen_states
+    p = channel_plant([[-1.0, 0.0], [1.0, -2.0]], [[1.0, 0.0], [0.0, 0.0]], [[0.0], [0.0]],
+                      [[1.0, 0.0], [0.0, 0.0]], [[1.0, 1.0]], D11=np.zeros((2, 2)),
+                      D12=[[0.0], [1.0]], D21=[[0.0, 1.0]])
+    pb = plant_blocks(p)
+    assert unseen_states(dx.scaled_data(pb, [0, 0], 0, 0), "R") == [1]
+    r = certified_lower(p)
+    assert r.level is not None, r.dual.reason
+    assert 1.0 * (1 - 2e-2) <= r.level <= 1.0
+    assert verify_fullorder_document(r.document).verified
+    Z3 = dx.z3_matrix(dx.scaled_data(pb, *r.dual.scaling), r.dual.N12, r.dual.N21, r.dual.Z1,
+                      r.dual.Z2, r.dual.Z12)
+    assert all(Z3[1, j] == 0 for j in range(Z3.ncols()))

@@ -217,6 +217,45 @@ def _attempt(d, N12, N21, mats, mode, backoffs, solver, time_limit):
     return None, gstar, None, None, why
 
 
+def unseen_states(d: dx.ExactData, side: str) -> list[int]:
+    """States that ``z`` and the other states never see ("R": ``C1[:, J] = 0``,
+    ``A[I, J] = 0``) or that ``w`` and the other states never drive ("S": ``B1[J] = 0``,
+    ``A[J, I] = 0``), exactly; the largest such set (``I`` its complement)."""
+    n = d.A.nrows()
+    if side == "R":
+        J = {j for j in range(n) if all(d.C1[i, j] == 0 for i in range(d.C1.nrows()))}
+        hit = (lambda i, j: d.A[i, j] != 0)
+    else:
+        J = {j for j in range(n) if all(d.B1[j, i] == 0 for i in range(d.B1.ncols()))}
+        hit = (lambda i, j: d.A[j, i] != 0)
+    changed = True
+    while changed:
+        changed = False
+        for j in sorted(J):
+            if any(hit(i, j) for i in range(n) if i not in J):
+                J.discard(j)
+                changed = True
+    return sorted(J)
+
+
+def _padded_null(M: "dx.fmpq_mat", J: list[int]):
+    """An exact null-space basis of ``M`` among the vectors that vanish on the coordinates
+    ``J`` (a subset of the null space: enough for the certificate, :mod:`.dual_exact`)."""
+    if not J:
+        return dx.exact_null(M)
+    keep = [k for k in range(M.ncols()) if k not in J]
+    Mk = dx.fmpq_mat(M.nrows(), len(keep))
+    for i in range(M.nrows()):
+        for a, k in enumerate(keep):
+            Mk[i, a] = M[i, k]
+    Nk = dx.exact_null(Mk)
+    N = dx.fmpq_mat(M.ncols(), Nk.ncols())
+    for a, k in enumerate(keep):
+        for c in range(Nk.ncols()):
+            N[k, c] = Nk[a, c]
+    return N
+
+
 def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
                      time_limit: float | None = None, backoffs=BACKOFFS,
                      modes: tuple[str, ...] = ("full", "R", "S")) -> DualResult:
@@ -229,7 +268,10 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
     scaling = pow2_scaling(plant)
     d = dx.scaled_data(plant, *scaling)
     M12, M21 = dx.null_matrices(d)
-    N12, N21 = dx.exact_null(M12), dx.exact_null(M21)
+    # unseen states: the certificate's bases vanish there, so that its Z3 has exactly zero
+    # rows instead of a numerically singular block (e.g. AC2's state 1)
+    N12 = _padded_null(M12, unseen_states(d, "R"))
+    N21 = _padded_null(M21, unseen_states(d, "S"))
     Q12, R12 = _orth(exact.fmpq_to_float(N12))
     Q21, R21 = _orth(exact.fmpq_to_float(N21))
     mats = (_float(d), Q12, R12, Q21, R21)

@@ -52,6 +52,11 @@ deficient) every coupled multiplier has ``Z3`` singular (the primal has recessio
 ``S -> S + s v v^T``, ``v`` in the range of ``C2^T`` restricted to ``D21^T y = 0``, which force
 ``Z3 v = 0``), so only a one-sided certificate can be proven there by a definiteness test.
 
+Exactly zero rows: a symmetric matrix with an exactly zero row (and column) is semidefinite
+exactly when the rest is, so the definiteness tests drop such rows first. They arise from bases
+``N12`` whose columns vanish on states that neither ``z`` nor the other states see (then
+``Phi1*(Z1)`` has zero rows there), which is how the search handles such states.
+
 Exactness: ``Phi1*(Z1)`` and ``Phi2*(Z2)`` are *defined* from the rational ``Z1, Z2`` in exact
 rational arithmetic (no projection onto the equality constraints), the trace ``c(g)`` is exact
 too, and only the three definiteness claims use ball arithmetic
@@ -210,6 +215,24 @@ def _trace_prod(X: fmpq_mat, Y: fmpq_mat) -> fmpq:
     return total
 
 
+def _drop_zero_rows(M: fmpq_mat) -> fmpq_mat:
+    """``M`` without its exactly zero rows and the matching columns (``M`` symmetric).
+
+    A symmetric matrix with a zero row ``i`` has a zero column ``i``; it is positive
+    semidefinite exactly when the matrix without row and column ``i`` is. (A matrix that is
+    all zero is returned empty, and the empty matrix counts as positive definite: callers
+    treat an all-zero multiplier separately.)
+    """
+    keep = [i for i in range(M.nrows()) if any(M[i, j] != 0 for j in range(M.ncols()))]
+    if len(keep) == M.nrows():
+        return M
+    out = fmpq_mat(len(keep), len(keep))
+    for a, i in enumerate(keep):
+        for b, j in enumerate(keep):
+            out[a, b] = M[i, j]
+    return out
+
+
 def z3_matrix(d: ExactData, N12: fmpq_mat, N21: fmpq_mat, Z1: fmpq_mat, Z2: fmpq_mat,
               Z12: fmpq_mat) -> fmpq_mat:
     """``Z3 = [Phi1*(Z1), Z12; Z12^T, Phi2*(Z2)]``, exactly."""
@@ -270,7 +293,7 @@ def check_dual(d: ExactData, level: fmpq, N12: fmpq_mat, N21: fmpq_mat, Z1: fmpq
     Z3 = z3_matrix(d, N12, N21, Z1, Z2, Z12)
     zero = (lambda M: M == fmpq_mat(M.nrows(), M.ncols()))
     with exact.working_precision(prec):
-        pd = (lambda M: exact.positive_definite(exact.arb_matrix(M)))
+        pd = (lambda M: exact.positive_definite(exact.arb_matrix(_drop_zero_rows(M))))
         if zero(Z12) and (zero(Z1) or zero(Z2)):
             # one-sided: Z3 = diag(Phi1*(Z1), 0) or diag(0, Phi2*(Z2)), semidefinite exactly
             # when its non-zero block is; the zero multiplier is semidefinite

@@ -40,6 +40,13 @@ def register(subparsers) -> None:
                    help=f"frequency grid points, 2..{MAX_GRID_POINTS} (default 120)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="CERT.json", help="write the certificate")
+    p.add_argument("--bracket", action="store_true",
+                   help="also prove the full-order bracket [L, U] (elimination-LMI Farkas "
+                        "certificate and a certified full-order controller; one channel)")
+    p.add_argument("--fullorder-output", metavar="CERT.json",
+                   help="with --bracket: write the full-order lower-bound certificate")
+    p.add_argument("--controller-output", metavar="CERT.json",
+                   help="with --bracket: write the controller's closed-loop certificate")
     p.set_defaults(func=run)
 
 
@@ -86,6 +93,7 @@ def _integral(specs) -> list[tuple[str, str]]:
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputFormatError
 
+    _check_bracket_options(args)
     if bool(args.plant) == bool(args.compleib):
         raise InputFormatError("limits: give either a PLANT file or --compleib NAME")
     loops = _integral(args.integral)
@@ -111,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
 
     opts = LimitOptions() if args.grid is None else LimitOptions(grid_points=args.grid)
     res = performance_limit(plant, channels, opts, integral_loops=loops or None)
+    if getattr(args, "bracket", False):
+        return _bracket(args, plant, res)
     if args.output and res.certified:
         res.write(args.output)
     if args.json:
@@ -125,5 +135,61 @@ def run(args: argparse.Namespace) -> int:
               + (f"; certificate {args.output}" if args.output else ""))
     if not res.certified:
         print(f"lmi-codesign limits: not proven: {res.reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _check_bracket_options(args: argparse.Namespace) -> None:
+    """The ``--bracket`` options, checked before any work."""
+    from ..errors import InputFormatError
+
+    bracket = getattr(args, "bracket", False)
+    for opt, val in (("--fullorder-output", getattr(args, "fullorder_output", None)),
+                     ("--controller-output", getattr(args, "controller_output", None))):
+        if val and not bracket:
+            raise InputFormatError(f"limits: {opt} needs --bracket, found {opt} {val!r} "
+                                   "without it")
+    if bracket and (args.channels or args.integral):
+        raise InputFormatError("limits: --bracket applies to one w -> z channel without "
+                               "--channels or --integral")
+
+
+def _bracket(args: argparse.Namespace, plant, res) -> int:
+    """``--bracket``: ``L = max(frequency-wise limit, full-order dual)`` and ``U``."""
+    from ..certify.fullorder.bracket import certified_bracket
+
+
+    b = certified_bracket(plant)
+    lim = res.gamma_lo_any_controller if res.certified else None
+    cands = [(v, who) for v, who in ((lim, f"frequency-wise {res.method}"),
+                                     (b.L, f"full-order dual ({b.lower.dual.mode})"))
+             if v is not None]
+    L, who = max(cands) if cands else (None, "-")
+    if args.output and res.certified:
+        res.write(args.output)
+    if args.fullorder_output and b.L is not None:
+        b.lower.write(args.fullorder_output)
+    if args.controller_output and b.U is not None:
+        b.upper.certificate.write(args.controller_output)
+    if args.json:
+        out = res.to_dict()
+        out.update({"gamma_lo_any_controller": L, "lower_method": who,
+                    "gamma_lo_frequency_wise": lim, "gamma_lo_fullorder": b.L,
+                    "gamma_hi_any_controller": b.U, "upper_method": (
+                        "certified full-order controller" if b.U is not None else None),
+                    "certificate": args.output if (args.output and res.certified) else None,
+                    "fullorder_certificate": args.fullorder_output if b.L is not None else None,
+                    "controller_certificate": args.controller_output if b.U is not None
+                    else None, "bracket_notes": list(b.notes)})
+        print(json.dumps(out))
+    else:
+        fmt = (lambda v: "-" if v is None else f"{v:.8g}")
+        print(f"{plant.name}: best gamma of any controller in [{fmt(L)}, {fmt(b.U)}] "
+              f"(L: {who}; U: " + ("certified full-order controller" if b.U is not None
+                                   else "not proven") + ")"
+              + ("; " + "; ".join(b.notes) if b.notes else ""))
+    if L is None:
+        print("lmi-codesign limits: not proven: " + (res.reason or "no lower bound"),
+              file=sys.stderr)
         return 1
     return 0

@@ -1,0 +1,289 @@
+"""The certified full-order bracket [L, U]: the Farkas lower bound, its verifier, the upper bound."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from lmi_codesign import compleib
+from lmi_codesign.certify import format as fmt
+from lmi_codesign.certify.fullorder import dual_exact as dx
+from lmi_codesign.certify.fullorder.dual import dual_lower_bound
+from lmi_codesign.certify.fullorder.lower import certified_lower
+from lmi_codesign.certify.fullorder.verify import verify_fullorder_document
+from lmi_codesign.certify.certificate import plant_blocks
+
+from _lmi_helpers import channel_plant, regular_random_plant
+
+
+def _no_authority_plant():
+    """x' = -x + w1, z = [x; u], y = x + w2: B2 = 0, so T_{z1 w1} = 1/(s + 1) whatever the
+    controller and ||T|| >= 1; K = 0 gives ||T|| = ||[1/(s+1); 0]|| = 1. The full-order
+    optimum is exactly 1 (attained). D12 = [0; 1] and D21 = [0, 1] have full rank: regular."""
+    return channel_plant([[-1.0]], [[1.0, 0.0]], [[0.0]], [[1.0], [0.0]], [[1.0]],
+                         D11=np.zeros((2, 2)), D12=[[0.0], [1.0]], D21=[[0.0, 1.0]])
+
+
+def _full_information_plant():
+    """x' = -x + w + u, z = [x; u], y = [x; w]: optimum 1/sqrt(2) (tests/test_fullorder.py
+    derives it from the full-information Riccati equation -2X + (1/g^2 - 1) X^2 + 1 = 0)."""
+    return channel_plant([[-1.0]], [[1.0]], [[1.0]], [[1.0], [0.0]], [[1.0], [0.0]],
+                         D11=np.zeros((2, 1)), D12=np.array([[0.0], [1.0]]),
+                         D21=np.array([[0.0], [1.0]]))
+
+
+def test_analytic_no_authority_plant_coupled_certificate():
+    r = certified_lower(_no_authority_plant())
+    assert r.level is not None, r.dual.reason
+    assert r.dual.mode == "full"
+    # optimum exactly 1 (docstring); the search backs off by at most 2e-2 (dual.BACKOFFS)
+    assert 1.0 * (1 - 2e-2) <= r.level <= 1.0
+    assert r.verification.verified
+
+
+def test_analytic_full_information_one_sided_certificate():
+    """D21 = [0; 1] is not of full row rank: only the R (state-feedback) side is certified;
+    its optimum is also 1/sqrt(2) here (the Riccati equation above is the state-feedback one)."""
+    r = certified_lower(_full_information_plant())
+    assert r.level is not None, r.dual.reason
+    assert r.dual.mode == "R"
+    assert 1 / np.sqrt(2) * (1 - 2e-2) <= r.level <= 1 / np.sqrt(2)
+
+
+def test_ac15_lower_bound_below_the_full_order_value():
+    """AC15: benchmarks/results/limits.md's full-order column reads 14.8555 (the regular R
+    relaxation, rounded to 6 digits: tolerance 1e-4 absolute); L must not exceed it and must
+    be within 1e-3 of it."""
+    r = certified_lower(compleib.load("AC15"))
+    assert r.level is not None, r.dual.reason
+    assert r.level <= 14.8555 + 1e-4
+    assert r.level >= 14.8555 * (1 - 1e-3)
+
+
+@pytest.fixture(scope="module")
+def issued():
+    r = certified_lower(_no_authority_plant())
+    assert r.document is not None
+    return r.document
+
+
+def _reseal(doc):
+    return fmt.seal(doc)
+
+
+def test_verifier_accepts_the_issued_file(issued, tmp_path):
+    from lmi_codesign.certify.fullorder.verify import verify_fullorder_file
+    path = tmp_path / "fo.json"
+    path.write_text(json.dumps(issued))
+    v = verify_fullorder_file(path)
+    assert v.verified, v.reason
+    assert v.mode == "full"
+
+
+def _tampered(doc, where, value):
+    d = copy.deepcopy(doc)
+    obj = d
+    for k in where[:-1]:
+        obj = obj[k]
+    obj[where[-1]] = value
+    return d
+
+
+def test_unsealed_tampering_is_rejected_by_the_digest(issued):
+    d = _tampered(issued, ("claims", "gamma_lo_decimal"), 0.5)
+    v = verify_fullorder_document(d)
+    assert not v.verified and "digest" in v.reason
+
+
+def _bump_rational(m, k, factor):
+    m = copy.deepcopy(m)
+    p, _, q = m["rational"][k].partition("/")
+    from flint import fmpq
+    val = (fmpq(int(p), int(q)) if q else fmpq(int(p))) * factor
+    m["rational"][k] = str(val)
+    return m
+
+
+def test_resealed_level_above_the_proof_is_rejected(issued):
+    g = 1.5       # above the optimum 1: the multipliers cannot rule it out
+    d = _tampered(issued, ("claims", "gamma_lo_any_controller"), fmt.encode_float(g))
+    d["claims"]["gamma_lo_decimal"] = g
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified and "c(gamma) > 0" in v.reason
+
+
+def test_resealed_multiplier_tampering_is_rejected(issued):
+    z1 = issued["proof"]["Z1"]
+    # flip the sign of a diagonal entry: Z1 is no longer positive definite
+    d = _tampered(issued, ("proof", "Z1"), _bump_rational(z1, 0, -1))
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified
+    # Z12[0, 0] raised to 10: -2 tr(Z12) drops the margin far below 0 (the multipliers are
+    # normalized to tr(Z1 H1) + tr(Z2 H2) = 1 times the scaling, so c ~ 1 - level)
+    z12 = copy.deepcopy(issued["proof"]["Z12"])
+    z12["rational"][0] = "10"
+    d = _tampered(issued, ("proof", "Z12"), z12)
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified and "fails" in v.reason
+
+
+def test_resealed_null_basis_tampering_is_rejected(issued):
+    n12 = issued["proof"]["N12"]
+    k = next(i for i, s in enumerate(n12["rational"]) if s != "0")
+    d = _tampered(issued, ("proof", "N12"), _bump_rational(n12, k, 2))
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified
+
+
+def test_resealed_plant_tampering_is_rejected(issued):
+    # a plant entry changed (and the digest and even the plant identity restated)
+    d = copy.deepcopy(issued)
+    d["plant"]["D11"]["hex"][0] = fmt.encode_float(5.0)
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified and "plant_digest" in v.reason
+    # with its identity restated too, a plant whose optimum is lower must be rejected
+    from lmi_codesign.certify.verify_data import plant_data, plant_digest
+    d = copy.deepcopy(issued)
+    d["plant"]["B1"]["hex"][0] = fmt.encode_float(0.25)     # T_{z1 w1} = 0.25/(s+1)
+    d["verify_data"]["plant_digest"] = plant_digest(plant_data(d))
+    v = verify_fullorder_document(_reseal(d))
+    assert not v.verified, v.reason
+
+
+def test_level_above_the_optimum_gets_no_certificate():
+    """An infeasible claim: at g = 1.2 > 1 the LMIs are feasible (K = 0 reaches 1), so no
+    multipliers can exist; the exact check of the issued multipliers at 1.2 fails."""
+    pb = plant_blocks(_no_authority_plant())
+    r = dual_lower_bound(pb)
+    d = dx.scaled_data(pb, *r.scaling)
+    from lmi_codesign.certify import exact
+    chk = dx.check_dual(d, exact.to_fmpq(1.2), r.N12, r.N21, r.Z1, r.Z2, r.Z12)
+    assert not chk.ok and chk.margin < 0
+    assert dx.check_dual(d, exact.to_fmpq(r.level), r.N12, r.N21, r.Z1, r.Z2, r.Z12).ok
+
+
+def test_adjoints_and_constants_match_the_elimination_lmis():
+    """tr(Z1 F1(R)) = tr(Phi1*(Z1) R) + tr(Z1 (G1 - g H1)) (and the same for F2), with F1, F2
+    from the independent float implementation of synthesis/bounds/fullorder.py; random data,
+    double-precision agreement (rtol 1e-10)."""
+    from lmi_codesign.certify import exact
+    from lmi_codesign.synthesis.bounds.fullorder import _lmis
+    p = regular_random_plant()
+    pb = plant_blocks(p)
+    d = dx.scaled_data(pb, [0] * p.A.shape[0], 0, 0)
+    M12, M21 = dx.null_matrices(d)
+    N12, N21 = dx.exact_null(M12), dx.exact_null(M21)
+    f = {k: exact.fmpq_to_float(getattr(d, k)) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                           "D12", "D21")}
+    data = tuple(f[k] for k in ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21"))
+    rng = np.random.default_rng(7)
+    n, g = p.A.shape[0], 1.7
+    R = rng.standard_normal((n, n))
+    R, S = R + R.T, np.eye(n) + 0.3 * np.outer(R[0], R[0])
+    F1, F2, _ = _lmis(data, R, S, g, exact.fmpq_to_float(N12), exact.fmpq_to_float(N21))
+    Z1 = rng.standard_normal(F1.shape)
+    Z1 = Z1 @ Z1.T
+    Z2 = rng.standard_normal(F2.shape)
+    Z2 = Z2 @ Z2.T
+    Z3 = exact.fmpq_to_float(dx.z3_matrix(d, N12, N21, exact.fmpq_matrix(Z1),
+                                          exact.fmpq_matrix(Z2), exact.fmpq_matrix(np.zeros((n, n)))))
+    G1, H1, G2, H2 = (exact.fmpq_to_float(M) for M in dx.constants(d, N12, N21))
+    lhs1 = np.trace(Z1 @ F1)
+    rhs1 = np.trace(Z3[:n, :n] @ R) + np.trace(Z1 @ (G1 - g * H1))
+    lhs2 = np.trace(Z2 @ F2)
+    rhs2 = np.trace(Z3[n:, n:] @ S) + np.trace(Z2 @ (G2 - g * H2))
+    assert lhs1 == pytest.approx(rhs1, rel=1e-10)
+    assert lhs2 == pytest.approx(rhs2, rel=1e-10)
+
+
+def test_cli_limits_bracket_and_verify(tmp_path, capsys):
+    """``limits --bracket`` proves [L, U] on AC15 (L <= 14.8555 + 1e-4 <= U, see the AC15
+    test), writes both certificates, and ``verify`` accepts them (exit 0)."""
+    from lmi_codesign.cli import main
+    fo, kc = tmp_path / "fo.json", tmp_path / "k.json"
+    rc = main(["limits", "--compleib", "AC15", "--bracket", "--json", "--fullorder-output",
+               str(fo), "--controller-output", str(kc)])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert out["gamma_lo_any_controller"] <= 14.8555 + 1e-4 <= out["gamma_hi_any_controller"]
+    assert out["lower_method"].startswith("full-order dual")
+    assert out["controller_certificate"] == str(kc)
+    assert main(["verify", str(fo)]) == 0
+    assert main(["verify", str(kc)]) == 0
+    doc = json.loads(fo.read_text())
+    doc["proof"]["Z12"]["rational"][0] = "10"
+    fo.write_text(json.dumps(fmt.seal(doc)))
+    assert main(["verify", str(fo)]) == 1
+
+
+def test_cli_limits_bracket_refuses_channels(capsys):
+    from lmi_codesign.cli import main
+    rc = main(["limits", "--compleib", "AC15", "--bracket", "--channels", "a=z[0]:w[0]"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "bad input" in err and "--bracket" in err
+
+
+def test_regular_random_plant_within_a_thousandth_of_the_float_optimum():
+    """tests/_lmi_helpers.regular_random_plant: gamma_full (float, trusted) 0.43337; L is
+    proven (coupled or one-sided) within 1e-3 below it and not above it (rtol 1e-6, the
+    float value's own rounding-down FULL_RTOL is smaller)."""
+    from lmi_codesign.synthesis.bounds.fullorder import gamma_full_channel
+    p = regular_random_plant()
+    r = certified_lower(p)
+    ref = gamma_full_channel(p)
+    assert ref.trustworthy
+    assert r.level is not None, r.dual.reason
+    assert r.level <= ref.gamma * (1 + 1e-6)
+    assert r.level >= ref.gamma * (1 - 1e-3)
+
+
+def test_the_verifier_imports_no_solver_or_search_code():
+    """fullorder/verify.py and dual_exact.py: standard library, numpy, flint, and only the
+    format helpers, exact arithmetic, the plant reader and the exact check of the package."""
+    import ast
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1] / "lmi_codesign" / "certify" / "fullorder"
+    stdlib = {"__future__", "math", "time", "dataclasses", "pathlib", "typing"}
+    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"}}
+    for name in ("verify.py", "dual_exact.py"):
+        for node in ast.walk(ast.parse((root / name).read_text())):
+            if isinstance(node, ast.Import):
+                assert all(a.name.split(".")[0] in stdlib | {"numpy", "flint"}
+                           for a in node.names), (name, ast.dump(node))
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                assert node.module.split(".")[0] in stdlib | {"numpy", "flint"}, node.module
+            elif isinstance(node, ast.ImportFrom):
+                key = (node.level, node.module)
+                assert key in local, (name, ast.dump(node))
+                if local[key] is not None:
+                    assert {a.name for a in node.names} <= local[key], (name, ast.dump(node))
+
+
+def test_cli_bracket_outputs_need_bracket(capsys):
+    from lmi_codesign.cli import main
+    rc = main(["limits", "--compleib", "AC15", "--fullorder-output", "x.json"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--fullorder-output needs --bracket" in err
+
+
+def test_state_unseen_by_z_gives_exact_zero_rows():
+    """The no-authority plant with a second state x2' = x1 - 2 x2 that y sees but neither z
+    nor x1 does: T_{z1 w1} = 1/(s + 1) still, K = 0 reaches 1, so the optimum is 1. The
+    search's N12 vanishes on x2 (dual.unseen_states), the certificate's Z3 has an exactly zero
+    row there, and the verifier accepts the file."""
+    from lmi_codesign.certify.fullorder.dual import unseen_states
+    p = channel_plant([[-1.0, 0.0], [1.0, -2.0]], [[1.0, 0.0], [0.0, 0.0]], [[0.0], [0.0]],
+                      [[1.0, 0.0], [0.0, 0.0]], [[1.0, 1.0]], D11=np.zeros((2, 2)),
+                      D12=[[0.0], [1.0]], D21=[[0.0, 1.0]])
+    pb = plant_blocks(p)
+    assert unseen_states(dx.scaled_data(pb, [0, 0], 0, 0), "R") == [1]
+    r = certified_lower(p)
+    assert r.level is not None, r.dual.reason
+    assert 1.0 * (1 - 2e-2) <= r.level <= 1.0
+    assert verify_fullorder_document(r.document).verified
+    Z3 = dx.z3_matrix(dx.scaled_data(pb, *r.dual.scaling), r.dual.N12, r.dual.N21, r.dual.Z1,
+                      r.dual.Z2, r.dual.Z12)
+    assert all(Z3[1, j] == 0 for j in range(Z3.ncols()))

@@ -50,6 +50,7 @@ from ..plants import Plant
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
+from . import limits_rank as lr
 from . import limits_search as ls
 from .tolerances import RANK_RTOL
 from .verify_data import plant_digest
@@ -249,16 +250,21 @@ def _merges(data, integral) -> dict[str, lx.Merge | None]:
             "dc": lx.control_merge(data, 0.0, integral) if integral is not None else None}
 
 
-def _evaluate(data, omega, chans, opts, integral=None, merges=None) -> tuple[float, list, Any]:
+def _evaluate(data, omega, chans, opts, integral=None, merges=None, poles=()
+              ) -> tuple[float, list, Any]:
+    """``(value, options per channel, point)`` of the float search at one point; a point
+    numerically on an axis pole has no value (the float plant there is rounding noise)."""
     mg = None
     if merges is not None:
         mg = merges["dc" if integral is not None else
                     "inf" if math.isinf(omega) else "finite"]
+    if integral is None and math.isfinite(omega) and ls.on_pole(poles, omega):
+        return 0.0, [], None
     pt = ls.float_point(data, omega, integral, mg)
     if pt is None:
         return 0.0, [], None
-    per = [ls.parrott_float(pt, z, w, opts.rank_rtol) for _, z, w in chans]
-    return max(p[0] for p in per), per, pt
+    per = [ls.parrott_options(pt, z, w, opts.rank_rtol) for _, z, w in chans]
+    return max((p[0][0] if p else 0.0) for p in per), per, pt
 
 
 def _local_maxima(values: np.ndarray, count: int) -> list[int]:
@@ -269,20 +275,54 @@ def _local_maxima(values: np.ndarray, count: int) -> list[int]:
     return idx[:count]
 
 
+def _search_points(ev, data, opts: LimitOptions, poles: list[float], multi: bool
+                   ) -> list[float]:
+    """The frequencies whose candidates are kept, in this order: the refined local maxima of
+    the grid (points on an axis pole left out), a coarse subset of the grid for several
+    channels, DC when the plant is finite there, the feedthrough, and last (they draw on the
+    budget of convex solves only after the others) points beside the axis poles."""
+    points: list[float] = []
+    side: list[float] = []
+    if opts.frequencies:
+        grid = ls.frequency_grid(data, opts.grid_points, opts.frequency_range)
+        grid = np.array([w for w in grid if not ls.on_pole(poles, w)])
+        vals = np.array([ev(w)[0] for w in grid])
+        for i in _local_maxima(vals, opts.refine_points):
+            a = grid[max(i - 1, 0)]
+            b = grid[min(i + 1, len(grid) - 1)]
+            if a < b and opts.refine_steps >= 2:
+                w_best, _ = ls.golden_refine(lambda w: ev(w)[0], a, b, opts.refine_steps)
+                points.append(w_best)
+            points.append(float(grid[i]))
+        if multi:   # the joint value can peak where no single channel does: a coarse look
+            points += [float(w) for w in grid[:: max(1, len(grid) // 12)]]
+        side = ls.pole_side_points(poles, float(grid[0]) if grid.size else 1.0)
+        if opts.frequency_range is not None:
+            lo, hi = opts.frequency_range
+            side = [w for w in side if lo <= w <= hi]
+    if opts.include_dc and data["A"].size and np.linalg.matrix_rank(data["A"]) == len(data["A"]):
+        points.append(0.0)
+    if opts.include_infinity:
+        points.append(math.inf)
+    return points + side
+
+
 def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]:
     cands: list[ls.Candidate] = []
     multi = len(chans) > 1
     solves = [0]
     merges = _merges(data, integral)
+    poles = ls.axis_poles(data["A"])
 
     def ev(omega, integ=None):
-        return _evaluate(data, omega, chans, opts, integ, merges)
+        return _evaluate(data, omega, chans, opts, integ, merges, poles)
 
     def parrott_cands(omega, per, dc=False):
-        for k, (v, side, vec) in enumerate(per):
-            if v > 0 and vec is not None:
+        values = tuple((p[0][0] if p else 0.0) for p in per)
+        for k, options in enumerate(per):
+            for v, side, vec, basis in options:
                 cands.append(ls.Candidate(v, omega, "parrott", dc, k, side, vec,
-                                          per_channel=tuple(p[0] for p in per)))
+                                          per_channel=values, basis=basis))
 
     def dual_cand(omega, pt, per, dc=False):
         if not multi or pt is None or solves[0] >= opts.max_convex_solves:
@@ -300,28 +340,11 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
             if res is None:
                 continue
             cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1], merged=merged,
-                                      per_channel=tuple(p[0] for p in per)))
+                                      per_channel=tuple((p[0][0] if p else 0.0) for p in per)))
             best = max(best, res[0])
         return best
 
-    points: list[float] = []
-    if opts.frequencies:
-        grid = ls.frequency_grid(data, opts.grid_points, opts.frequency_range)
-        vals = np.array([ev(w)[0] for w in grid])
-        for i in _local_maxima(vals, opts.refine_points):
-            a = grid[max(i - 1, 0)]
-            b = grid[min(i + 1, len(grid) - 1)]
-            if a < b and opts.refine_steps >= 2:
-                w_best, _ = ls.golden_refine(lambda w: ev(w)[0], a, b, opts.refine_steps)
-                points.append(w_best)
-            points.append(float(grid[i]))
-        if multi:   # the joint value can peak where no single channel does: a coarse look
-            coarse = list(grid[:: max(1, len(grid) // 12)])
-            points += [float(w) for w in coarse]
-    if opts.include_dc and data["A"].size and np.linalg.matrix_rank(data["A"]) == len(data["A"]):
-        points.append(0.0)
-    if opts.include_infinity:
-        points.append(math.inf)
+    points = _search_points(ev, data, opts, poles, multi)
     seen = set()
     for omega in points:
         if omega in seen:
@@ -368,7 +391,14 @@ def _prove(data, chans, c: ls.Candidate, integral, prec: int) -> float | None:
                 pt = lx.plant_point(data, c.frequency, integral if c.dc_floor else None)
                 if c.kind == "parrott":
                     _, z, w = chans[c.channel]
-                    ball = lx.parrott_bound(pt, z, w, c.side, c.vector)
+                    if c.basis is not None:
+                        problem = (lr.check_side_basis(data, c.frequency, c.side, z, w,
+                                                       pt.u_kept, pt.y_kept, _basis(pt, c))
+                                   if not c.dc_floor else "no basis at the DC floor")
+                        if problem:
+                            log.debug("basis at %r refused: %s", c.frequency, problem)
+                            return None
+                    ball = lx.parrott_bound(pt, z, w, c.side, c.vector, c.basis)
                 else:
                     ball = lx.dual_bound(pt, [(z, w) for _, z, w in chans], c.Z, c.merged)
             except lx.PointError as exc:
@@ -377,6 +407,14 @@ def _prove(data, chans, c: ls.Candidate, integral, prec: int) -> float | None:
             if ball.lower() > 0:
                 return exact.float_below(ball)
     return None
+
+
+def _basis(pt: lx.Point | lx.Merge, c: ls.Candidate) -> list[int]:
+    """The plant indices of the candidate's basis (kept controls or measurements)."""
+    kept = pt.u_kept if isinstance(pt, lx.Point) else pt.u_basis
+    if c.side != "left":
+        kept = pt.y_kept if isinstance(pt, lx.Point) else pt.y_basis
+    return [kept[i] for i in (c.basis or ())]
 
 
 def _method(c: ls.Candidate) -> str:
@@ -402,8 +440,10 @@ def _document(plant: Plant, data, chans, loops, integral, c: ls.Candidate, gamma
     else:
         proof = {"kind": "dual", "merged": c.merged, "Z": [_cmat(Z) for Z in c.Z]}
     use_loops = loops if c.dc_floor else []
-    proof["merge"] = encode_merge(lx.control_merge(data, c.frequency,
-                                                   integral if c.dc_floor else None))
+    mg = lx.control_merge(data, c.frequency, integral if c.dc_floor else None)
+    if c.kind == "parrott" and c.basis is not None:
+        proof["basis"] = _basis(mg, c)
+    proof["merge"] = encode_merge(mg)
     names = {"w": list(plant.w), "u": list(plant.u), "z": list(plant.z), "y": list(plant.y)}
     doc = {
         "format": LIMIT_FORMAT,

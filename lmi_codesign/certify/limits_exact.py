@@ -391,19 +391,25 @@ def _projector(M: acb_mat) -> acb_mat:
 
 
 def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
-                  vector: np.ndarray) -> arb:
+                  vector: np.ndarray, basis: Sequence[int] | None = None) -> arb:
     """Ball whose lower end is a proven lower bound of ``min_Q ||T_j||`` (module docstring).
 
     ``side`` "left" uses ``v`` (``len(w)`` entries) in ``||Pi_L P11_j v|| / ||v||``; "right"
-    uses ``u`` (``len(z)`` entries) in ``||u^H P11_j Pi_R|| / ||u||``.
+    uses ``u`` (``len(z)`` entries) in ``||u^H P11_j Pi_R|| / ||u||``. ``basis`` (positions
+    among the point's kept controls for "left", kept measurements for "right") builds the
+    projector from those columns of ``P12_j`` (rows of ``P21_j``) only: the bound then holds
+    only if they span the whole block exactly, which the caller must have proven
+    (:func:`.limits_rank.check_rank_basis`).
     """
+    if basis is not None and side == "right-merged":
+        raise ValueError("parrott_bound: a basis goes with side 'left' or 'right'")
     P11 = _sub(point.P11, z, w)
     vec = np.asarray(vector, dtype=complex).reshape(-1)
     if side == "left":
         if vec.size != len(w):
             raise ValueError(f"parrott_bound: expected a vector of {len(w)} entries, found "
                              f"{vec.size}")
-        Pi = _projector(_sub(point.P12, z, None))
+        Pi = _projector(_sub(point.P12, z, basis))
         v = to_acb(vec.reshape(-1, 1))
         Mv = Pi * (P11 * v) if len(w) else acb_mat(len(z), 1)
         num = _norm2(Mv.entries())
@@ -412,7 +418,7 @@ def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
             raise ValueError(f"parrott_bound: expected a vector of {len(z)} entries, found "
                              f"{vec.size}")
         if side == "right":
-            Pi = _projector(_herm(_sub(point.P21, None, w)))
+            Pi = _projector(_herm(_sub(point.P21, basis, w)))
         else:   # P21_j = L E_j: null(E_j) lies in null(P21_j); E_j's nonzero rows are exact
             Ej = _sub(point.E, None, w)
             rows = [i for i in range(Ej.nrows()) if any(Ej[i, k] != 0 for k in range(len(w)))]

@@ -22,12 +22,14 @@ import scipy.linalg as sla
 from ..tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY
 from .limits_exact import Merge, control_merge, merge_columns
 from .peaks import golden_section
-from .tolerances import ZERO_EIGENVALUE_RTOL
+from .tolerances import (AXIS_POLE_RTOL, DC_OFFSETS, ON_POLE_RTOL, POLE_OFFSETS,
+                         ZERO_EIGENVALUE_RTOL)
 
 log = logging.getLogger(__name__)
 
-__all__ = ["FloatPoint", "float_point", "parrott_float", "dual_float", "frequency_grid",
-           "golden_refine", "Candidate"]
+__all__ = ["FloatPoint", "float_point", "parrott_float", "parrott_options", "dual_float",
+           "frequency_grid", "golden_refine", "Candidate", "axis_poles", "on_pole",
+           "pole_side_points"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +56,9 @@ class Candidate:
     Z: tuple[np.ndarray, ...] = ()
     merged: bool = False
     per_channel: tuple[float, ...] = ()
+    # positions, among the point's kept controls ("left") or measurements ("right"), of a
+    # basis of the channel's P12 columns or P21 rows (None: the whole block has full rank)
+    basis: tuple[int, ...] | None = None
 
 
 def float_point(plant: Mapping[str, np.ndarray], omega: float,
@@ -105,37 +110,82 @@ def _merge(W: np.ndarray) -> np.ndarray:
                     dtype=complex).reshape(E.nrows(), E.ncols())
 
 
-def _complement(M: np.ndarray, rtol: float) -> np.ndarray:
-    """Orthonormal basis of ``range(M)^perp`` (numerical rank with relative tolerance)."""
+def _numerical_rank(M: np.ndarray, rtol: float) -> int:
+    if M.size == 0:
+        return 0
+    s = np.linalg.svd(M, compute_uv=False)
+    return int(np.sum(s > rtol * max(s[0], TINY)))
+
+
+def _complement(M: np.ndarray, rank: int) -> np.ndarray:
+    """Orthonormal basis of the complement of the ``rank`` leading left singular vectors."""
     if M.shape[1] == 0:
         return np.eye(M.shape[0], dtype=complex)
-    U, s, _ = np.linalg.svd(M, full_matrices=True)
-    r = int(np.sum(s > rtol * max(s[0], TINY))) if s.size else 0
-    return U[:, r:]
+    U = np.linalg.svd(M, full_matrices=True)[0]
+    return U[:, rank:]
+
+
+def _pivots(M: np.ndarray, rank: int) -> tuple[int, ...]:
+    """``rank`` columns of ``M`` chosen by QR with column pivoting (sorted)."""
+    if rank == 0:
+        return ()
+    piv = sla.qr(M, pivoting=True, mode="r")[1]
+    return tuple(sorted(int(i) for i in piv[:rank]))
+
+
+def _ranks(M: np.ndarray, rtol: float) -> list[tuple[int, tuple[int, ...] | None]]:
+    """``(rank, basis)`` to try for the columns of ``M``: the numerical rank with a pivoted
+    basis when the columns are numerically dependent (the proof then needs the exact rank),
+    and the full column rank (no basis) whenever its complement is not empty."""
+    r = _numerical_rank(M, rtol)
+    out: list[tuple[int, tuple[int, ...] | None]] = []
+    if r < M.shape[1]:
+        out.append((r, _pivots(M, r)))
+    if M.shape[1] < M.shape[0] or not out:
+        out.append((M.shape[1], None))
+    return out
+
+
+def parrott_options(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: float
+                    ) -> list[tuple[float, str, np.ndarray, tuple[int, ...] | None]]:
+    """The positive single-channel Parrott values at a point, best first, as
+    ``(value, side, vector, basis)``: each side with the numerical rank of its block (and a
+    basis of it) and, where they differ, with the full rank (the proof's projector of the
+    whole block); "right-merged" uses the exact merge of disturbances instead."""
+    P11 = pt.P11[np.ix_(z, w)]
+    out = []
+    P12 = pt.P12[list(z)]
+    for rank, basis in _ranks(P12, rtol):
+        Ul = _complement(P12, min(rank, P12.shape[0]))
+        if Ul.shape[1]:
+            _, s, vh = np.linalg.svd(Ul.conj().T @ P11)
+            if s.size and s[0] > 0:
+                out.append((float(s[0]), "left", vh[0].conj(), basis))
+    P21 = pt.P21[:, list(w)]
+    for rank, basis in _ranks(P21.conj().T, rtol):
+        Vr = _complement(P21.conj().T, min(rank, P21.shape[1]))
+        if Vr.shape[1]:
+            u, s, _ = np.linalg.svd(P11 @ Vr)
+            if s.size and s[0] > 0:
+                out.append((float(s[0]), "right", u[:, 0], basis))
+    if P21.shape[0] and _numerical_rank(P21, rtol) < P21.shape[0] and pt.E is not None:
+        Ej = pt.E[:, list(w)]           # rank-deficient P21: the exact merge of disturbances
+        Em = Ej[np.any(Ej != 0, axis=1)]
+        Vr = _complement(Em.conj().T, _numerical_rank(Em.conj().T, rtol))
+        if Vr.shape[1]:
+            u, s, _ = np.linalg.svd(P11 @ Vr)
+            if s.size and s[0] > 0:
+                out.append((float(s[0]), "right-merged", u[:, 0], None))
+    # best first; at equal values the proof without a basis (no exact rank needed) first
+    out.sort(key=lambda o: (-o[0], o[3] is not None))
+    return out
 
 
 def parrott_float(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: float
                   ) -> tuple[float, str, np.ndarray | None]:
-    """``(value, side, vector)`` of the single-channel Parrott value at a point."""
-    P11 = pt.P11[np.ix_(z, w)]
-    best: tuple[float, str, np.ndarray | None] = (0.0, "left", None)
-    Ul = _complement(pt.P12[list(z)], rtol)
-    if Ul.shape[1]:
-        _, s, vh = np.linalg.svd(Ul.conj().T @ P11)
-        if s.size and s[0] > best[0]:
-            best = (float(s[0]), "left", vh[0].conj())
-    P21 = pt.P21[:, list(w)]
-    side = "right"
-    if P21.shape[0] and np.linalg.matrix_rank(P21, tol=rtol * max(np.abs(P21).max(), TINY)
-                                              ) < P21.shape[0] and pt.E is not None:
-        Ej = pt.E[:, list(w)]           # rank-deficient P21: the exact merge of disturbances
-        P21, side = Ej[np.any(Ej != 0, axis=1)], "right-merged"
-    Vr = _complement(P21.conj().T, rtol)
-    if Vr.shape[1]:
-        u, s, _ = np.linalg.svd(P11 @ Vr)
-        if s.size and s[0] > best[0]:
-            best = (float(s[0]), side, u[:, 0])
-    return best
+    """``(value, side, vector)`` of the best single-channel Parrott value at a point."""
+    opts = parrott_options(pt, z, w, rtol)
+    return (opts[0][0], opts[0][1], opts[0][2]) if opts else (0.0, "left", None)
 
 
 def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
@@ -251,6 +301,34 @@ def frequency_grid(plant: Mapping[str, np.ndarray], points: int,
     grid = np.geomspace(lo, hi, max(int(points), 2))
     extra = [x for x in extra if lo <= x <= hi]
     return np.unique(np.concatenate([grid, np.asarray(extra, dtype=float)]))
+
+
+def axis_poles(A: np.ndarray) -> list[float]:
+    """Frequencies ``omega_p >= 0`` of the eigenvalues of ``A`` on the imaginary axis (within
+    :data:`~lmi_codesign.certify.tolerances.AXIS_POLE_RTOL`), sorted, without repeats."""
+    ev = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    out = sorted({abs(float(e.imag)) for e in ev
+                  if abs(e.real) <= AXIS_POLE_RTOL * max(1.0, abs(e))})
+    return out
+
+
+def on_pole(poles: Sequence[float], omega: float) -> bool:
+    """``omega`` is numerically on one of the axis poles (the float plant is noise there)."""
+    return any(abs(omega - p) <= ON_POLE_RTOL * max(1.0, omega) for p in poles)
+
+
+def pole_side_points(poles: Sequence[float], low: float) -> list[float]:
+    """Frequencies beside each axis pole: ``omega_p (1 +- d)`` for the offsets ``d`` of
+    :data:`~lmi_codesign.certify.tolerances.POLE_OFFSETS`, and, for a pole at 0, fractions
+    (:data:`~lmi_codesign.certify.tolerances.DC_OFFSETS`) of the grid's lowest frequency
+    ``low``."""
+    pts: list[float] = []
+    for p in poles:
+        if p == 0.0:
+            pts += [low * f for f in DC_OFFSETS]
+        else:
+            pts += [p * (1 + s * d) for d in POLE_OFFSETS for s in (-1.0, 1.0)]
+    return [float(x) for x in pts if x > 0]
 
 
 def golden_refine(f: Callable[[float], float], a: float, b: float, steps: int

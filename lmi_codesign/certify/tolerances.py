@@ -18,7 +18,8 @@ from __future__ import annotations
 __all__ = [
     "CERTIFY_RTOL", "NORM_RTOL", "NORM_RTOL_MAX", "TIGHTEN_LOWER_RATIO", "LMI_MARGINS",
     "LMI_INFLATIONS", "ZERO_GAIN_SCALE", "POLE_WINDOW_FLOOR", "RANK_RTOL",
-    "ZERO_EIGENVALUE_RTOL", "GRID_FREQUENCY_FLOOR", "SEARCH_NORM_RTOL", "PEAK_FREQUENCY_RTOL",
+    "ZERO_EIGENVALUE_RTOL", "AXIS_POLE_RTOL", "ON_POLE_RTOL", "POLE_OFFSETS",
+    "DC_OFFSETS", "GRID_FREQUENCY_FLOOR", "SEARCH_NORM_RTOL", "PEAK_FREQUENCY_RTOL",
     "WIDTH_SLACK", "SPLIT_TOL_MULTIPLIER", "SPLIT_TOL_DSCALING", "SCALING_XATOL",
     "SCALING_FATOL", "LEVEL_MARGIN", "LEVEL_RTOL", "GRID_LEVEL_SLACK", "POINT_LEVEL_RTOL_FLOOR",
     "PIECE_CERTIFY_RTOL", "POINT_BUMPS", "PIECE_BUMPS", "MAX_PARAMETER_RTOL",
@@ -59,6 +60,18 @@ RANK_RTOL = 1e-10
 #: An eigenvalue below this fraction of the largest one is taken as 0 when the frequency
 #: grid's span is chosen (an integrator does not set the lowest frequency).
 ZERO_EIGENVALUE_RTOL = 1e-9
+#: An eigenvalue with ``|Re| <=`` this times ``max(1, |lambda|)`` is treated by the search as a
+#: pole on the imaginary axis (the plant is infinite there; candidates go beside it).
+AXIS_POLE_RTOL = 1e-9
+#: A frequency closer than this (relative to ``max(1, omega)``) to an eigenvalue is "on the
+#: pole": the float plant there is rounding noise, so the search gives it no value.
+ON_POLE_RTOL = 1e-9
+#: Relative offsets ``omega_p (1 +- d)`` of the points searched beside an axis pole
+#: ``j omega_p`` (the bound can tend to a finite limit, or grow, as the pole is approached).
+POLE_OFFSETS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+#: Points below the grid, as fractions of its lowest frequency, searched when ``A`` has an
+#: eigenvalue at 0 (the plant is infinite at DC, so DC itself is not a candidate).
+DC_OFFSETS = (1e-1, 1e-2, 1e-3)
 
 # -- frequency grids (limits_search, robust_dscale, robust_multiplier) -----------------------
 

@@ -20,7 +20,10 @@ and the file format helpers (:mod:`.format`); no solver and no synthesis code. C
 3. the proof's ``merge`` (bases of the controls and measurements, with exact rational
    coefficients) is an exact factorization of the plant's control and measurement maps
    (:func:`.limits_exact.check_merge`), so the kept controls span the range of ``P12`` and
-   the kept measurements the row space of ``P21``;
+   the kept measurements the row space of ``P21``; a Parrott proof's optional ``basis`` (some
+   of the kept controls, side "left", or measurements, side "right") spans the channel's
+   block exactly at the frequency, decided in rational arithmetic
+   (:func:`.limits_rank.check_side_basis`: exact ranks of Rosenbrock matrices);
 4. the plant is evaluated at the frequency in ball arithmetic
    (:func:`.limits_exact.plant_point`), and the proof (a Parrott vector or dual matrices) is
    re-checked (:func:`.limits_exact.parrott_bound`, :func:`.limits_exact.dual_bound`): the
@@ -44,6 +47,7 @@ from flint import arb
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
+from . import limits_rank as lr
 from .verify_data import PLANT_KEYS, Rejected, check_digest, get_field, plant_data, plant_digest
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
@@ -250,9 +254,10 @@ def _read_proof(doc: dict[str, Any], channels: list) -> dict[str, Any]:
     proof = get_field(doc, "proof", "certificate")
     kind = get_field(proof, "kind", "proof")
     if kind == "parrott":
-        if set(proof) != {"kind", "channel", "side", "vector", "merge"}:
+        if set(proof) - {"basis"} != {"kind", "channel", "side", "vector", "merge"}:
             raise fmt.UnreadableCertificate("proof: a Parrott proof has exactly 'kind', "
-                                            "'channel', 'side', 'vector' and 'merge'")
+                                            "'channel', 'side', 'vector' and 'merge' (and "
+                                            "optionally 'basis')")
         k, side = proof["channel"], proof["side"]
         if not (isinstance(k, int) and not isinstance(k, bool) and 0 <= k < len(channels)):
             raise fmt.UnreadableCertificate(f"proof.channel: expected an index in [0, "
@@ -262,7 +267,13 @@ def _read_proof(doc: dict[str, Any], channels: list) -> dict[str, Any]:
                                             f"'right-merged', found {side!r}")
         size = len(channels[k][2]) if side == "left" else len(channels[k][1])
         vec = _complex_vector(proof["vector"], size, "proof.vector")
-        return {"kind": kind, "k": k, "side": side, "vec": vec, "merge": _read_merge(proof)}
+        basis = proof.get("basis")
+        if basis is not None and not (isinstance(basis, list) and all(
+                isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in basis)):
+            raise fmt.UnreadableCertificate(f"proof.basis: expected a list of signal indices, "
+                                            f"found {basis!r}")
+        return {"kind": kind, "k": k, "side": side, "vec": vec, "merge": _read_merge(proof),
+                "basis": basis}
     if kind == "dual":
         if (set(proof) != {"kind", "merged", "Z", "merge"}
                 or not isinstance(proof["merged"], bool)):
@@ -317,6 +328,26 @@ def _check_claims(claims: dict[str, Any], gamma: float, omega: float, kind: str,
         raise Rejected("inconsistent claims: " + "; ".join(problems))
 
 
+def _check_basis(plant: dict[str, Any], channels: list, loops: list[tuple[str, str]],
+                 proof: dict[str, Any], omega: float, checks: list[tuple[str, bool]]
+                 ) -> list[int] | None:
+    """3. a Parrott proof's ``basis`` spans its block exactly (:mod:`.limits_rank`); its
+    positions among the kept controls / measurements (None without a basis)."""
+    basis = proof.get("basis")
+    if basis is None:
+        return None
+    mg = proof["merge"]
+    kept = list(mg.u_basis if proof["side"] == "left" else mg.y_basis)
+    _, z, w = channels[proof["k"]]
+    problem = ("a basis is not allowed with integral loops (the DC floor)" if loops else
+               lr.check_side_basis(plant, omega, proof["side"], z, w, mg.u_basis, mg.y_basis,
+                                   basis))
+    checks.append(("basis of the projected block exact", problem is None))
+    if problem:
+        raise Rejected(f"wrong basis in proof.basis: {problem}")
+    return [kept.index(i) for i in basis]
+
+
 def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, str]],
                  proof: dict[str, Any], gamma: float, omega: float, prec: int,
                  checks: list[tuple[str, bool]]) -> None:
@@ -331,6 +362,7 @@ def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, s
     checks.append(("merge of controls / measurements exact", problem is None))
     if problem:
         raise Rejected(f"wrong merge in proof.merge: {problem}")
+    positions = _check_basis(plant, channels, loops, proof, omega, checks)
     below = False
     why = ""
     for bits in (prec, 2 * prec):
@@ -339,7 +371,8 @@ def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, s
                 point = lx.plant_point(plant, omega, integral, proof["merge"])
                 if kind == "parrott":
                     _, z, w = channels[proof["k"]]
-                    ball = lx.parrott_bound(point, z, w, proof["side"], proof["vec"])
+                    ball = lx.parrott_bound(point, z, w, proof["side"], proof["vec"],
+                                            positions)
                 else:
                     ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], proof["Zs"],
                                          proof["merged"])

@@ -243,3 +243,122 @@ def _ac15_json(tmp_path):
     path = tmp_path / "ac15.json"
     write_plant(compleib.load("AC15"), path)
     return path
+
+
+# ------------------------------------------------------------------ axis poles, exact ranks
+def _oscillator(e: float) -> Plant:
+    """An undamped pole pair at +-j (x1, x2) and a stable state x3 that only u[1] drives and
+    z does not see: ``z = [x1; e u0 + w]``, ``y = [x1 + w; x3]``, so
+    ``P12(j omega) = [[a, 0], [e, 0]]`` with ``a = 1 / (1 - omega^2)`` (rank 1 at every
+    frequency although the control map [B2; D12] has independent columns),
+    ``P11 = [0; 1]`` and ``P21 = [1; 0]`` (full column rank: no right complement). The left
+    complement of ``range P12`` is spanned by ``(e, -a) / sqrt(a^2 + e^2)``, so the
+    frequency-wise value is ``|a| / sqrt(a^2 + e^2) = 1 / sqrt(1 + e^2 (1 - omega^2)^2)``: below
+    1 everywhere, tending to 1 at the pole (the plant is infinite there), ``1 / sqrt(1 + e^2)``
+    at DC and 0 at infinity."""
+    A = [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]]
+    return Plant.from_matrices(A, np.zeros((3, 1)), [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+                               [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0],
+                                                                     [0.0, 0.0, 1.0]],
+                               [[0.0], [1.0]], [[0.0, 0.0], [e, 0.0]], [[1.0], [0.0]],
+                               name="oscillator")
+
+
+def test_axis_pole_pair_limit_closed_form():
+    """The version before the exact bases proved nothing here ('parrott at 1: not proven',
+    the candidate on the pole, then the same refusal of the projector of the rank-1 P12
+    beside it); the closed form (``_oscillator``) bounds the value by 1 and, at the proven
+    frequency, by ``1 / sqrt(1 + e^2 (1 - omega^2)^2)`` (relative slack 1e-12: the proof's
+    float is the largest one below a ball around that value)."""
+    e = 2.0
+    r = performance_limit(_oscillator(e))
+    assert r.certified and r.method == "parrott", r.reason
+    w = r.frequency
+    assert w != 1.0 and abs(w - 1.0) < 1e-2                 # beside the pole, not on it
+    closed = 1.0 / math.sqrt(1.0 + e ** 2 * (1.0 - w ** 2) ** 2)
+    assert r.gamma_lo_any_controller <= closed * (1 + 1e-12) and closed <= 1.0
+    # the search reaches within 1e-6 of the pole: the value there is 1 - 2e-12 (closed form)
+    assert r.gamma_lo_any_controller >= 1.0 / math.sqrt(1.0 + e ** 2 * (2e-6) ** 2)
+    assert r.certificate["proof"]["basis"] == [0]          # u[0] spans P12, u[1] acts on none
+    assert verify_limit_document(json.loads(json.dumps(r.certificate))).verified
+
+
+def test_integrator_limit_near_dc():
+    """``x' = u``, ``z = [x; e u + w]``, ``y = x + w``: ``P12 = [1/(j omega); e]``,
+    ``P11 = [0; 1]``, so the value is ``1 / sqrt(1 + e^2 omega^2)`` (same derivation as
+    ``_oscillator``), tending to 1 at DC, where the plant is infinite. Before the points
+    below the grid, the proof stopped at the grid's lowest frequency (1e-3: 0.999998)."""
+    e = 2.0
+    p = Plant.from_matrices([[0.0]], [[0.0]], [[1.0]], [[1.0], [0.0]], [[1.0]], [[0.0], [1.0]],
+                            [[0.0], [e]], [[1.0]], name="integrator")
+    r = performance_limit(p)
+    assert r.certified, r.reason
+    assert 0 < r.frequency < 1e-4
+    assert r.gamma_lo_any_controller <= 1.0 / math.sqrt(1.0 + (e * r.frequency) ** 2) * (1 + 1e-12)
+    assert r.gamma_lo_any_controller >= 1.0 / math.sqrt(1.0 + (e * 1e-5) ** 2)
+
+
+# COMPleib ROC7 (F. Leibfritz, "COMPleib: COnstrained Matrix-optimization Problem library",
+# Universitaet Trier, 2004), the matrices as given there
+ROC7 = {"A": [[0.0, 1.0, 0.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.02, 0.0],
+              [0.2, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0]],
+        "B1": [[0.0], [1.0], [0.0], [-0.2], [0.0]],
+        "B2": [[0.0, 0.0], [0.0, -0.2], [0.0, 0.0], [0.0, 1.0], [1.0, 0.0]],
+        "C1": [[0.1, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.1, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0]],
+        "C2": [[0.0, 0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0, 0.0]],
+        "D11": [[0.0], [0.0], [0.0]], "D12": [[0.0, 0.0], [0.0, 0.0], [0.0, 0.2]],
+        "D21": [[0.0], [0.0], [0.0]]}
+
+
+def _roc7() -> Plant:
+    m = ROC7
+    return Plant.from_matrices(m["A"], m["B1"], m["B2"], m["C1"], m["C2"], m["D11"], m["D12"],
+                               m["D21"], name="ROC7")
+
+
+def test_roc7_limit_proven_with_an_exact_basis():
+    """ROC7 has poles at +-j and a triple pole at 0, and rank P12 = 1 of 2 columns at every
+    frequency (u[0] drives x5, which z does not see). Before: 0 ('parrott at 0.995108: not
+    proven; parrott at 1: not proven; ...'). The proven value must not exceed the search's
+    float estimate (relative slack 1e-9) and reaches our fine-grid float value (3000 points,
+    1e-4..1e3 rad/s: 1.115 at 0.996) to 1e-3."""
+    r = performance_limit(_roc7())
+    assert r.certified, r.reason
+    assert r.certificate["proof"]["basis"] == [1]
+    assert r.gamma_lo_any_controller <= r.estimate * (1 + 1e-9)
+    assert r.gamma_lo_any_controller >= 1.115 * (1 - 1e-3)
+    assert abs(r.frequency - 1.0) > 1e-9
+    assert verify_limit_document(json.loads(json.dumps(r.certificate))).verified
+
+
+def test_wrong_basis_is_rejected():
+    from lmi_codesign.certify import format as fmt
+
+    doc = performance_limit(_roc7()).certificate
+    for basis, why in (([], "wrong basis"), ([0], "wrong basis"), ([0, 1], "wrong basis"),
+                       ([7], "wrong basis"), (None, "not proven")):
+        bad = json.loads(json.dumps(doc))
+        if basis is None:
+            del bad["proof"]["basis"]
+        else:
+            bad["proof"]["basis"] = basis
+        del bad["digest"]
+        rep = verify_limit_document(fmt.seal(bad))
+        assert not rep.verified and why in rep.reason, (basis, rep.reason)
+
+
+def test_exact_block_rank():
+    from lmi_codesign.certify import limits_rank as lr
+
+    # [[1, j], [j, -1]]: the second row is j times the first
+    assert lr.complex_rank(np.array([[1.0, 0.0], [0.0, -1.0]]),
+                           np.array([[0.0, 1.0], [1.0, 0.0]])) == 1
+    assert lr.complex_rank(np.eye(2), np.zeros((2, 2))) == 2
+    p = _oscillator(2.0)
+    data = {k: np.asarray(getattr(p, k), float) for k in ("A", "B1", "B2", "C1", "C2", "D11",
+                                                           "D12", "D21", "D22")}
+    assert lr.block_rank(data, 1.0, "P12", [0, 1], [0, 1]) is None     # j I - A singular
+    assert lr.block_rank(data, 0.5, "P12", [0, 1], [0, 1]) == 1
+    assert lr.block_rank(data, 0.5, "P21", [0, 1], [0]) == 1
+    assert lr.check_rank_basis(data, 0.5, "P12", [0, 1], [0, 1], [0]) is None
+    assert "rank" in lr.check_rank_basis(data, 0.5, "P12", [0, 1], [0, 1], [1])

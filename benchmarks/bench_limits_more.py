@@ -7,9 +7,10 @@ proven, CPU and wall time, and, independently of the search, our best float esti
 frequency-wise (Parrott) value: the single-channel value of
 :func:`lmi_codesign.certify.limits_search.parrott_float` on a fine logarithmic grid (default
 4000 points over 1/100 of the search grid's lowest frequency to 10 times its highest), plus
-points beside every pole on the imaginary axis (relative offsets 1e-2 .. 1e-8) and DC when the
-plant is finite there. The estimate is a float, not a bound: near a pole, or where a block is
-numerically rank-deficient, it carries rounding errors.
+points beside every pole on the imaginary axis (relative offsets 1e-2 .. 1e-7; for a pole at
+0, 1/10 and 1/100 of the lowest grid frequency) and DC when the plant is finite there; points
+where ``j omega I - A`` has a condition number above 1e10 are skipped (the float plant is
+rounding there). The estimate is a float, not a bound.
 
 ``--before FILE`` takes the JSON written by an earlier run (for example with the code before
 a change: ``PYTHONPATH=<old tree> python benchmarks/bench_limits_more.py ... --no-fine``) and
@@ -41,13 +42,19 @@ import numpy as np  # noqa: E402
 
 from lmi_codesign.certify import limits_search as ls  # noqa: E402
 from lmi_codesign.certify.limits import performance_limit  # noqa: E402
+from lmi_codesign.certify.tolerances import RANK_RTOL  # noqa: E402
 from lmi_codesign.plants import Plant  # noqa: E402
 
 KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
 #: Relative offsets of the estimate's points beside an axis pole.
-SIDE_OFFSETS = tuple(10.0 ** -k for k in range(2, 9))
+SIDE_OFFSETS = tuple(10.0 ** -k for k in range(2, 8))
+#: Fractions of the fine grid's lowest frequency added for a pole at 0.
+DC_FRACTIONS = (1e-1, 1e-2)
 #: |Re lambda| / max(1, |lambda|) below which an eigenvalue counts as on the axis.
 AXIS = 1e-9
+#: Points where ``j omega I - A`` has a condition number above this are skipped: the float
+#: plant there is mostly rounding (a multiple pole at 0 makes ``P`` grow like 1/omega^k).
+MAX_CONDITION = 1e10
 
 
 def _plant(name: str, v: dict) -> Plant:
@@ -64,7 +71,7 @@ def fine_estimate(plant: Plant, points: int) -> tuple[float, float | None]:
     poles = sorted({abs(float(e.imag)) for e in ev if abs(e.real) <= AXIS * max(1.0, abs(e))})
     grid = list(np.geomspace(span[0] / 100, span[-1] * 10, points))
     for p in poles:
-        grid += ([span[0] / 100 * f for f in SIDE_OFFSETS] if p == 0 else
+        grid += ([span[0] / 100 * f for f in DC_FRACTIONS] if p == 0 else
                  [p * (1 + s * d) for d in SIDE_OFFSETS for s in (-1, 1)])
     if not poles or 0.0 not in poles:
         grid.append(0.0)
@@ -74,10 +81,14 @@ def fine_estimate(plant: Plant, points: int) -> tuple[float, float | None]:
     for omega in grid:
         if math.isfinite(omega) and any(abs(omega - p) <= AXIS * max(1, omega) for p in poles):
             continue
+        near = any((omega < span[0]) if p == 0 else abs(omega - p) <= 0.01 * p for p in poles)
+        if math.isfinite(omega) and near and np.linalg.cond(
+                1j * omega * np.eye(len(A)) - A) > MAX_CONDITION:
+            continue
         pt = ls.float_point(data, float(omega))
         if pt is None:
             continue
-        v = ls.parrott_float(pt, z, w, 1e-10)[0]
+        v = ls.parrott_float(pt, z, w, RANK_RTOL)[0]
         if v > best[0]:
             best = (v, float(omega))
     return best

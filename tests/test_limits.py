@@ -362,3 +362,49 @@ def test_exact_block_rank():
     assert lr.block_rank(data, 0.5, "P21", [0, 1], [0]) == 1
     assert lr.check_rank_basis(data, 0.5, "P12", [0, 1], [0, 1], [0]) is None
     assert "rank" in lr.check_rank_basis(data, 0.5, "P12", [0, 1], [0, 1], [1])
+
+
+def test_two_channels_dual_with_an_exact_basis():
+    """Two channels sharing one loop: ``T1 = 3 h + g q``, ``T2 = h - g q`` with
+    ``q = Q0 + Q1`` free, ``g = 1/(s + 1)`` (u[0] and u[1] drive two identical first-order
+    states, x1 + x2 enters both outputs: ``P12 = g [[1, 1], [-1, -1]]`` has rank 1 at every
+    frequency, with independent columns of [B2; D12]) and ``h = 1/(s^2 + 2 zeta s + 1)``.
+    Each channel alone can be made 0; jointly ``min_x max(|3h + x|, |h - x|) = 2 |h|``, whose
+    supremum is ``1 / (zeta sqrt(1 - zeta^2))`` at ``omega = sqrt(1 - 2 zeta^2)`` (closed
+    form; relative slack 1e-12 at the proven frequency). Before the bases: 0 ('dual at
+    0.989694: not proven; ...', the projection system singular)."""
+    zeta = 0.1
+    A = np.zeros((6, 6))
+    A[0, 0] = A[1, 1] = -1.0
+    A[2:4, 2:4] = A[4:6, 4:6] = [[0.0, 1.0], [-1.0, -2 * zeta]]
+    B1 = np.zeros((6, 2))
+    B1[3, 0] = B1[5, 1] = 1.0
+    B2 = np.zeros((6, 2))
+    B2[0, 0] = B2[1, 1] = 1.0
+    C1 = np.zeros((2, 6))
+    C1[0, :3] = [1.0, 1.0, 3.0]
+    C1[1, [0, 1, 4]] = [-1.0, -1.0, 1.0]
+    p = Plant.from_matrices(A, B1, B2, C1, np.zeros((1, 6)), np.zeros((2, 2)),
+                            np.zeros((2, 2)), [[1.0, 1.0]], name="two-dual")
+    r = performance_limit(p, [("one", ["z[0]"], ["w[0]"]), ("two", ["z[1]"], ["w[1]"])])
+    assert r.certified and r.method == "dual", r.reason
+    w = r.frequency
+    closed = 2.0 / math.sqrt((1 - w * w) ** 2 + (2 * zeta * w) ** 2)
+    assert r.gamma_lo_any_controller <= closed * (1 + 1e-12)
+    assert closed <= 1.0 / (zeta * math.sqrt(1 - zeta ** 2))
+    assert r.gamma_lo_any_controller >= 0.999 / (zeta * math.sqrt(1 - zeta ** 2))
+    assert r.certificate["proof"]["basis"]["y"] is None
+    assert len(r.certificate["proof"]["basis"]["u"]) == 1
+    doc = json.loads(json.dumps(r.certificate))
+    assert verify_limit_document(doc).verified
+    from lmi_codesign.certify import format as fmt
+
+    for bad_basis in ({"u": [], "y": None}, {"u": None, "y": None}, {"u": [0, 1], "y": None}):
+        bad = json.loads(json.dumps(doc))
+        bad["proof"]["basis"] = bad_basis
+        del bad["digest"]
+        assert not verify_limit_document(fmt.seal(bad)).verified, bad_basis
+    bad["proof"]["basis"] = [0]                       # a Parrott basis in a dual proof
+    bad.pop("digest", None)
+    with pytest.raises(fmt.UnreadableCertificate, match="proof.basis"):
+        verify_limit_document(fmt.seal(bad))

@@ -342,6 +342,17 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
             cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1], merged=merged,
                                       per_channel=tuple((p[0][0] if p else 0.0) for p in per)))
             best = max(best, res[0])
+        # numerically dependent columns of P12 or rows of P21 (over all channels) make the
+        # proof's projection singular: the same program on bases of them, whose exact rank
+        # the proof checks (limits_rank)
+        bases = ls.dual_bases(pt, [(z, w) for _, z, w in chans], opts.rank_rtol)
+        if bases is not None and not dc and math.isfinite(omega):
+            res = ls.dual_float(pt, [(z, w) for _, z, w in chans], False, bases)
+            if res is not None:
+                cands.append(ls.Candidate(res[0], omega, "dual", Z=res[1], dual_basis=bases,
+                                          per_channel=tuple((p[0][0] if p else 0.0)
+                                                            for p in per)))
+                best = max(best, res[0])
         return best
 
     points = _search_points(ev, data, opts, poles, multi)
@@ -400,6 +411,14 @@ def _prove(data, chans, c: ls.Candidate, integral, prec: int) -> float | None:
                             return None
                     ball = lx.parrott_bound(pt, z, w, c.side, c.vector, c.basis)
                 else:
+                    if c.dual_basis is not None:
+                        problem = lr.check_dual_basis(
+                            data, c.frequency, [(z, w) for _, z, w in chans], pt.u_kept,
+                            pt.y_kept, *_dual_signals(pt.u_kept, pt.y_kept, c))
+                        if problem:
+                            log.debug("bases at %r refused: %s", c.frequency, problem)
+                            return None
+                        pt = lx.restrict(pt, *c.dual_basis)
                     ball = lx.dual_bound(pt, [(z, w) for _, z, w in chans], c.Z, c.merged)
             except lx.PointError as exc:
                 log.debug("proof at %r failed: %s", c.frequency, exc)
@@ -415,6 +434,13 @@ def _basis(pt: lx.Point | lx.Merge, c: ls.Candidate) -> list[int]:
     if c.side != "left":
         kept = pt.y_kept if isinstance(pt, lx.Point) else pt.y_basis
     return [kept[i] for i in (c.basis or ())]
+
+
+def _dual_signals(u_kept, y_kept, c: ls.Candidate) -> tuple[list[int] | None, list[int] | None]:
+    """The plant indices of a dual candidate's bases (None: the whole block)."""
+    ub, yb = c.dual_basis or (None, None)
+    return (None if ub is None else [u_kept[i] for i in ub],
+            None if yb is None else [y_kept[i] for i in yb])
 
 
 def _method(c: ls.Candidate) -> str:
@@ -443,6 +469,9 @@ def _document(plant: Plant, data, chans, loops, integral, c: ls.Candidate, gamma
     mg = lx.control_merge(data, c.frequency, integral if c.dc_floor else None)
     if c.kind == "parrott" and c.basis is not None:
         proof["basis"] = _basis(mg, c)
+    if c.kind == "dual" and c.dual_basis is not None:
+        ub, yb = _dual_signals(mg.u_basis, mg.y_basis, c)
+        proof["basis"] = {"u": ub, "y": yb}
     proof["merge"] = encode_merge(mg)
     names = {"w": list(plant.w), "u": list(plant.u), "z": list(plant.z), "y": list(plant.y)}
     doc = {
@@ -538,11 +567,19 @@ def performance_limit(plant: Plant, channels: Any = None, options: LimitOptions 
                     certified=False, reason="no positive candidate: every point searched gives "
                     "a zero bound", assumption=assumption_text([]))
     why = []
+    proven: list[tuple[float, ls.Candidate]] = []
     for c in cands[:opts.max_proof_attempts]:
+        # a candidate proven below its float value (beside a pole the float plant is less
+        # accurate) does not end the search: the next ones are tried while their float value
+        # could beat it, and the best proven one is kept
+        if proven and c.value <= max(g for g, _ in proven):
+            break
         gamma = _prove(data, chans, c, integral, opts.precision)
         if gamma is None:
             why.append(f"{_method(c)} at {c.frequency:g}: not proven")
             continue
+        proven.append((gamma, c))
+    for gamma, c in sorted(proven, key=lambda t: -t[0]):
         meta = {"note": "outside the claims", "estimate": c.value,
                 "per_channel_parrott": list(c.per_channel), "search_candidates": len(cands),
                 "options": {k: (list(v) if isinstance(v, tuple) else v)

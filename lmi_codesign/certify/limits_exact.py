@@ -62,7 +62,7 @@ from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 from . import exact
 
 __all__ = ["LIMIT_FORMAT", "PointError", "MergeError", "Merge", "Point", "plant_point",
-           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound",
+           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound", "restrict",
            "nuclear_upper", "to_acb", "acb_to_numpy"]
 
 #: Format identifier of limit certificates.
@@ -374,6 +374,21 @@ def _dc_floor_point(plant: Mapping[str, np.ndarray],
     P21 = _sub(G, ry, range(nw))
     return Point(_sub(G, range(nz), range(nw)), _sub(G, range(nz), cu), P21, tuple(uk),
                  tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis), mg)
+
+def restrict(point: Point, u_pos: Sequence[int] | None, y_pos: Sequence[int] | None) -> Point:
+    """The point with only the kept controls at positions ``u_pos`` (columns of ``P12``) and
+    measurements at ``y_pos`` (rows of ``P21``); None keeps them all. A bound proven on it
+    holds for the plant only if those columns and rows span ``P12`` and ``P21`` exactly,
+    which the caller must have proven (:func:`.limits_rank.check_dual_basis`)."""
+    P12, P21, L = point.P12, point.P21, point.L
+    uk, yk = point.u_kept, point.y_kept
+    if u_pos is not None:
+        P12, uk = _sub(P12, None, u_pos), tuple(uk[i] for i in u_pos)
+    if y_pos is not None:
+        P21, yk = _sub(P21, y_pos, None), tuple(yk[i] for i in y_pos)
+        L = None if L is None else _sub(L, y_pos, None)
+    return Point(point.P11, P12, P21, uk, yk, point.E, L, point.merge)
+
 
 # ---------------------------------------------------------------------- Parrott
 def _projector(M: acb_mat) -> acb_mat:

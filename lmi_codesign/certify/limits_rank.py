@@ -35,7 +35,8 @@ from typing import Mapping, Sequence
 import numpy as np
 from . import exact
 
-__all__ = ["complex_rank", "block_rank", "check_rank_basis", "check_side_basis", "BLOCKS"]
+__all__ = ["complex_rank", "block_rank", "check_rank_basis", "check_side_basis",
+           "check_dual_basis", "BLOCKS"]
 
 #: The blocks whose bases can be checked: "P12" (rows: performance outputs, columns:
 #: controls) and "P21" (rows: measurements, columns: disturbances).
@@ -136,3 +137,26 @@ def check_side_basis(plant: Mapping[str, np.ndarray], omega: float, side: str,
     if side == "right":
         return check_rank_basis(plant, omega, "P21", y_kept, w, basis)
     return f"a basis goes with side 'left' or 'right', found {side!r}"
+
+
+def check_dual_basis(plant: Mapping[str, np.ndarray], omega: float,
+                     channels: Sequence[tuple[Sequence[int], Sequence[int]]],
+                     u_kept: Sequence[int], y_kept: Sequence[int],
+                     u_basis: Sequence[int] | None, y_basis: Sequence[int] | None
+                     ) -> str | None:
+    """:func:`check_rank_basis` for a dual proof over ``channels`` (``(z, w)`` index lists):
+    the controls ``u_basis`` span the columns of ``P12[Z, u_kept]`` and the measurements
+    ``y_basis`` the rows of ``P21[y_kept, W]``, ``Z`` and ``W`` being all the channels' outputs
+    and disturbances (then ``P12[z_j, :] Q P21[:, w_j] = P12[z_j, b] Q' P21[b', w_j]`` with one
+    ``Q'`` for every channel). None (for a basis) keeps the whole block unchecked."""
+    if not (math.isfinite(omega) and omega >= 0):
+        return f"a basis of a block is proven only at a finite frequency, found {omega!r}"
+    Z = sorted({i for z, _ in channels for i in z})
+    W = sorted({i for _, w in channels for i in w})
+    if u_basis is not None:
+        problem = check_rank_basis(plant, omega, "P12", Z, u_kept, u_basis)
+        if problem:
+            return problem
+    if y_basis is not None:
+        return check_rank_basis(plant, omega, "P21", y_kept, W, y_basis)
+    return None

@@ -28,6 +28,7 @@ from .tolerances import (AXIS_POLE_RTOL, DC_OFFSETS, ON_POLE_RTOL, POLE_OFFSETS,
 log = logging.getLogger(__name__)
 
 __all__ = ["FloatPoint", "float_point", "parrott_float", "parrott_options", "dual_float",
+           "dual_bases",
            "frequency_grid", "golden_refine", "Candidate", "axis_poles", "on_pole",
            "pole_side_points"]
 
@@ -59,6 +60,9 @@ class Candidate:
     # positions, among the point's kept controls ("left") or measurements ("right"), of a
     # basis of the channel's P12 columns or P21 rows (None: the whole block has full rank)
     basis: tuple[int, ...] | None = None
+    # a dual proof's bases: positions of kept controls spanning P12 over every channel's
+    # outputs and of kept measurements spanning P21 (None: that block whole)
+    dual_basis: tuple[tuple[int, ...] | None, tuple[int, ...] | None] | None = None
 
 
 def float_point(plant: Mapping[str, np.ndarray], omega: float,
@@ -188,8 +192,24 @@ def parrott_float(pt: FloatPoint, z: Sequence[int], w: Sequence[int], rtol: floa
     return (opts[0][0], opts[0][1], opts[0][2]) if opts else (0.0, "left", None)
 
 
+def dual_bases(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
+               rtol: float) -> tuple[tuple[int, ...] | None, tuple[int, ...] | None] | None:
+    """Pivoted bases of the columns of ``P12`` over every channel's outputs and of the rows
+    of ``P21`` over every channel's disturbances, where they are numerically dependent (None
+    for a block of full rank; None overall when both are)."""
+    Z = sorted({i for z, _ in channels for i in z})
+    W = sorted({i for _, w in channels for i in w})
+    P12, P21h = pt.P12[Z], pt.P21[:, W].conj().T
+    ru, ry = _numerical_rank(P12, rtol), _numerical_rank(P21h, rtol)
+    ub = _pivots(P12, ru) if ru < P12.shape[1] else None
+    yb = _pivots(P21h, ry) if ry < P21h.shape[1] else None
+    return None if ub is None and yb is None else (ub, yb)
+
+
 def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[int]]],
-               merged: bool = False) -> tuple[float, tuple[np.ndarray, ...]] | None:
+               merged: bool = False,
+               bases: tuple[tuple[int, ...] | None, tuple[int, ...] | None] | None = None
+               ) -> tuple[float, tuple[np.ndarray, ...]] | None:
     """Float optimum and dual matrices ``Z_j`` of the several-channel problem (cvxpy +
     Clarabel): maximize ``Re sum tr(Z_j^H P11_j)`` over ``sum ||Z_j||_* <= 1`` and
     ``sum_j P12_j^H Z_j P21_j^H = 0``. None when the solver fails.
@@ -197,10 +217,15 @@ def dual_float(pt: FloatPoint, channels: Sequence[tuple[Sequence[int], Sequence[
     The program has the same shape at every frequency of a search: it is compiled once per
     shape with the data as cvxpy parameters (DPP; ``vec(A Z B) = (B^T kron A) vec(Z)`` keeps
     every product parameter-times-variable) and re-solved with new values, which cuts the
-    compile time that dominated (0.2 s per solve on the ELMO problems).
+    compile time that dominated (0.2 s per solve on the ELMO problems). ``bases`` (from
+    :func:`dual_bases`) keeps only those columns of ``P12`` and rows of ``P21``.
     """
     import cvxpy as cp
 
+    if bases is not None:    # the basis controls / measurements only (dual_bases)
+        ub, yb = bases
+        pt = FloatPoint(pt.P11, pt.P12 if ub is None else pt.P12[:, list(ub)],
+                        pt.P21 if yb is None else pt.P21[list(yb)], pt.E)
     s11 = max(float(np.abs(pt.P11).max()), TINY)
     s12 = max(float(np.abs(pt.P12).max()) if pt.P12.size else 1.0, TINY)
     right = pt.E if merged else pt.P21

@@ -23,7 +23,10 @@ and the file format helpers (:mod:`.format`); no solver and no synthesis code. C
    the kept measurements the row space of ``P21``; a Parrott proof's optional ``basis`` (some
    of the kept controls, side "left", or measurements, side "right") spans the channel's
    block exactly at the frequency, decided in rational arithmetic
-   (:func:`.limits_rank.check_side_basis`: exact ranks of Rosenbrock matrices);
+   (:func:`.limits_rank.check_side_basis`: exact ranks of Rosenbrock matrices); a dual
+   proof's optional ``basis`` (``u`` and ``y``, each a list or null) spans ``P12`` over all
+   the channels' outputs and ``P21`` over all their disturbances
+   (:func:`.limits_rank.check_dual_basis`);
 4. the plant is evaluated at the frequency in ball arithmetic
    (:func:`.limits_exact.plant_point`), and the proof (a Parrott vector or dual matrices) is
    re-checked (:func:`.limits_exact.parrott_bound`, :func:`.limits_exact.dual_bound`): the
@@ -212,6 +215,12 @@ _CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "frequenc
 _MERGE = {"u", "u_coef", "y", "y_coef"}
 
 
+def _index_list(v: Any) -> bool:
+    """``v`` is None or a list of non-negative integers (signal indices)."""
+    return v is None or (isinstance(v, list) and all(
+        isinstance(i, int) and not isinstance(i, bool) and i >= 0 for i in v))
+
+
 def _check_format(doc: dict[str, Any]) -> None:
     """The format identifier and exactly the members of the format (else unreadable)."""
     if doc.get("format") != lx.LIMIT_FORMAT:
@@ -275,17 +284,24 @@ def _read_proof(doc: dict[str, Any], channels: list) -> dict[str, Any]:
         return {"kind": kind, "k": k, "side": side, "vec": vec, "merge": _read_merge(proof),
                 "basis": basis}
     if kind == "dual":
-        if (set(proof) != {"kind", "merged", "Z", "merge"}
+        if (set(proof) - {"basis"} != {"kind", "merged", "Z", "merge"}
                 or not isinstance(proof["merged"], bool)):
             raise fmt.UnreadableCertificate("proof: a dual proof has exactly 'kind', 'merged' "
-                                            "(a boolean), 'Z' and 'merge'")
+                                            "(a boolean), 'Z' and 'merge' (and optionally "
+                                            "'basis')")
         Zraw = proof["Z"]
         if not isinstance(Zraw, list) or len(Zraw) != len(channels):
             raise fmt.UnreadableCertificate(f"proof.Z: expected {len(channels)} matrices (one "
                                             "per channel)")
         Zs = [_complex_matrix(zr, (len(c[1]), len(c[2])), f"proof.Z[{i}]")
               for i, (zr, c) in enumerate(zip(Zraw, channels))]
-        return {"kind": kind, "merged": proof["merged"], "Zs": Zs, "merge": _read_merge(proof)}
+        basis = proof.get("basis")
+        if basis is not None and not (isinstance(basis, dict) and set(basis) == {"u", "y"}
+                                      and all(_index_list(basis[k]) for k in ("u", "y"))):
+            raise fmt.UnreadableCertificate(f"proof.basis: expected {{'u': indices or null, "
+                                            f"'y': indices or null}}, found {basis!r}")
+        return {"kind": kind, "merged": proof["merged"], "Zs": Zs, "merge": _read_merge(proof),
+                "basis": basis}
     raise fmt.UnreadableCertificate(f"proof.kind: expected 'parrott' or 'dual', found "
                                     f"{kind!r}")
 
@@ -330,21 +346,30 @@ def _check_claims(claims: dict[str, Any], gamma: float, omega: float, kind: str,
 
 def _check_basis(plant: dict[str, Any], channels: list, loops: list[tuple[str, str]],
                  proof: dict[str, Any], omega: float, checks: list[tuple[str, bool]]
-                 ) -> list[int] | None:
-    """3. a Parrott proof's ``basis`` spans its block exactly (:mod:`.limits_rank`); its
-    positions among the kept controls / measurements (None without a basis)."""
+                 ) -> list | None:
+    """3. a proof's ``basis`` spans its block exactly (:mod:`.limits_rank`); its positions
+    among the kept controls / measurements (a Parrott proof), or ``[(u positions, y
+    positions)]`` (a dual proof); None without a basis."""
     basis = proof.get("basis")
     if basis is None:
         return None
     mg = proof["merge"]
-    kept = list(mg.u_basis if proof["side"] == "left" else mg.y_basis)
-    _, z, w = channels[proof["k"]]
-    problem = ("a basis is not allowed with integral loops (the DC floor)" if loops else
-               lr.check_side_basis(plant, omega, proof["side"], z, w, mg.u_basis, mg.y_basis,
-                                   basis))
+    if loops:
+        problem = "a basis is not allowed with integral loops (the DC floor)"
+    elif proof["kind"] == "dual":
+        problem = lr.check_dual_basis(plant, omega, [(c[1], c[2]) for c in channels],
+                                      mg.u_basis, mg.y_basis, basis["u"], basis["y"])
+    else:
+        _, z, w = channels[proof["k"]]
+        problem = lr.check_side_basis(plant, omega, proof["side"], z, w, mg.u_basis,
+                                      mg.y_basis, basis)
     checks.append(("basis of the projected block exact", problem is None))
     if problem:
         raise Rejected(f"wrong basis in proof.basis: {problem}")
+    if proof["kind"] == "dual":
+        return [[None if basis[k] is None else [list(kept).index(i) for i in basis[k]]
+                 for k, kept in (("u", mg.u_basis), ("y", mg.y_basis))]]
+    kept = list(mg.u_basis if proof["side"] == "left" else mg.y_basis)
     return [kept.index(i) for i in basis]
 
 
@@ -374,6 +399,8 @@ def _check_bound(plant: dict[str, Any], channels: list, loops: list[tuple[str, s
                     ball = lx.parrott_bound(point, z, w, proof["side"], proof["vec"],
                                             positions)
                 else:
+                    if positions is not None:
+                        point = lx.restrict(point, *positions[0])
                     ball = lx.dual_bound(point, [(c[1], c[2]) for c in channels], proof["Zs"],
                                          proof["merged"])
             except lx.PointError as exc:

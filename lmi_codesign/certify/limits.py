@@ -267,46 +267,6 @@ def _evaluate(data, omega, chans, opts, integral=None, merges=None, poles=()
     return max((p[0][0] if p else 0.0) for p in per), per, pt
 
 
-def _local_maxima(values: np.ndarray, count: int) -> list[int]:
-    idx = [i for i in range(len(values))
-           if values[i] > 0 and (i == 0 or values[i] >= values[i - 1])
-           and (i == len(values) - 1 or values[i] >= values[i + 1])]
-    idx.sort(key=lambda i: -values[i])
-    return idx[:count]
-
-
-def _search_points(ev, data, opts: LimitOptions, poles: list[float], multi: bool
-                   ) -> list[float]:
-    """The frequencies whose candidates are kept, in this order: the refined local maxima of
-    the grid (points on an axis pole left out), a coarse subset of the grid for several
-    channels, DC when the plant is finite there, the feedthrough, and last (they draw on the
-    budget of convex solves only after the others) points beside the axis poles."""
-    points: list[float] = []
-    side: list[float] = []
-    if opts.frequencies:
-        grid = ls.frequency_grid(data, opts.grid_points, opts.frequency_range)
-        grid = np.array([w for w in grid if not ls.on_pole(poles, w)])
-        vals = np.array([ev(w)[0] for w in grid])
-        for i in _local_maxima(vals, opts.refine_points):
-            a = grid[max(i - 1, 0)]
-            b = grid[min(i + 1, len(grid) - 1)]
-            if a < b and opts.refine_steps >= 2:
-                w_best, _ = ls.golden_refine(lambda w: ev(w)[0], a, b, opts.refine_steps)
-                points.append(w_best)
-            points.append(float(grid[i]))
-        if multi:   # the joint value can peak where no single channel does: a coarse look
-            points += [float(w) for w in grid[:: max(1, len(grid) // 12)]]
-        side = ls.pole_side_points(poles, float(grid[0]) if grid.size else 1.0)
-        if opts.frequency_range is not None:
-            lo, hi = opts.frequency_range
-            side = [w for w in side if lo <= w <= hi]
-    if opts.include_dc and data["A"].size and np.linalg.matrix_rank(data["A"]) == len(data["A"]):
-        points.append(0.0)
-    if opts.include_infinity:
-        points.append(math.inf)
-    return points + side
-
-
 def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]:
     cands: list[ls.Candidate] = []
     multi = len(chans) > 1
@@ -344,7 +304,8 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
             best = max(best, res[0])
         # numerically dependent columns of P12 or rows of P21 (over all channels) make the
         # proof's projection singular: the same program on bases of them, whose exact rank
-        # the proof checks (limits_rank)
+        # the proof checks (limits_rank); at most one per counted solve, and not counted, so
+        # that the budget of the search before the bases existed is unchanged
         bases = ls.dual_bases(pt, [(z, w) for _, z, w in chans], opts.rank_rtol)
         if bases is not None and not dc and math.isfinite(omega):
             res = ls.dual_float(pt, [(z, w) for _, z, w in chans], False, bases)
@@ -355,15 +316,19 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
                 best = max(best, res[0])
         return best
 
-    points = _search_points(ev, data, opts, poles, multi)
-    seen = set()
-    for omega in points:
-        if omega in seen:
-            continue
-        seen.add(omega)
-        _, per, pt = ev(omega)
-        parrott_cands(omega, per)
-        dual_cand(omega, pt, per)
+    points, beside = ls.search_points(ev, data, opts, poles, multi)
+    seen: set[float] = set()
+
+    def visit(omegas):
+        for omega in omegas:
+            if omega in seen:
+                continue
+            seen.add(omega)
+            _, per, pt = ev(omega)
+            parrott_cands(omega, per)
+            dual_cand(omega, pt, per)
+
+    visit(points)
     if multi and opts.frequencies:   # refine the joint value around its best finite point
         duals = [c for c in cands if c.kind == "dual" and 0 < c.frequency < math.inf]
         if duals and solves[0] < opts.max_convex_solves:
@@ -379,6 +344,7 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
         _, per, pt = ev(0.0, integral)
         parrott_cands(0.0, per, dc=True)
         dual_cand(0.0, pt, per, dc=True)
+    visit(beside)
     cands.sort(key=lambda c: -c.value)
     return cands
 

@@ -30,7 +30,7 @@ log = logging.getLogger(__name__)
 __all__ = ["FloatPoint", "float_point", "parrott_float", "parrott_options", "dual_float",
            "dual_bases",
            "frequency_grid", "golden_refine", "Candidate", "axis_poles", "on_pole",
-           "pole_side_points"]
+           "pole_side_points", "local_maxima", "search_points"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -369,3 +369,48 @@ def golden_refine(f: Callable[[float], float], a: float, b: float, steps: int
     for x1, f1, x2, f2 in states:
         best = max(best, (f1, x1), (f2, x2))
     return math.exp(best[1]), best[0]
+
+
+def local_maxima(values: np.ndarray, count: int) -> list[int]:
+    """Indices of the ``count`` largest positive local maxima of ``values``."""
+    idx = [i for i in range(len(values))
+           if values[i] > 0 and (i == 0 or values[i] >= values[i - 1])
+           and (i == len(values) - 1 or values[i] >= values[i + 1])]
+    idx.sort(key=lambda i: -values[i])
+    return idx[:count]
+
+
+def search_points(ev: Callable[[float], tuple], data: Mapping[str, np.ndarray], opts,
+                  poles: Sequence[float], multi: bool) -> tuple[list[float], list[float]]:
+    """``(points, beside)``: the frequencies whose candidates are kept (``ev(omega)[0]`` is
+    the float value at ``omega``, ``opts`` a :class:`~lmi_codesign.certify.limits.LimitOptions`).
+
+    ``points``: the refined local maxima of the grid (points on an axis pole left out), a
+    coarse subset of the grid for several channels, DC when the plant is finite there, the
+    feedthrough; ``beside``: points beside the axis poles (searched last, so that they draw
+    on the budget of convex solves only after everything the search did before them).
+    """
+    points: list[float] = []
+    side: list[float] = []
+    if opts.frequencies:
+        grid = frequency_grid(data, opts.grid_points, opts.frequency_range)
+        grid = np.array([w for w in grid if not on_pole(poles, w)])
+        vals = np.array([ev(w)[0] for w in grid])
+        for i in local_maxima(vals, opts.refine_points):
+            a = grid[max(i - 1, 0)]
+            b = grid[min(i + 1, len(grid) - 1)]
+            if a < b and opts.refine_steps >= 2:
+                w_best, _ = golden_refine(lambda w: ev(w)[0], a, b, opts.refine_steps)
+                points.append(w_best)
+            points.append(float(grid[i]))
+        if multi:   # the joint value can peak where no single channel does: a coarse look
+            points += [float(w) for w in grid[:: max(1, len(grid) // 12)]]
+        side = pole_side_points(poles, float(grid[0]) if grid.size else 1.0)
+        if opts.frequency_range is not None:
+            lo, hi = opts.frequency_range
+            side = [w for w in side if lo <= w <= hi]
+    if opts.include_dc and data["A"].size and np.linalg.matrix_rank(data["A"]) == len(data["A"]):
+        points.append(0.0)
+    if opts.include_infinity:
+        points.append(math.inf)
+    return points, side

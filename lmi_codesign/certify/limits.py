@@ -27,6 +27,11 @@ channel, and ``max_j ||T_j||_inf >= min_Q max_j ||P11_j + P12_j Q P21_j||`` for 
   steady state has ``y_I = 0`` and the remaining loops have free DC gains: the same bounds on
   the constrained DC plant (method "dc-floor", :mod:`.limits_exact`).
 
+A block ``P12`` (``P21``) whose columns (rows) are dependent at every frequency has no exact
+projector; the proof then uses a basis of them whose exact rank :mod:`.limits_rank` decides in
+rational arithmetic. The plant is infinite at a pole on the imaginary axis: candidates go
+beside such poles (and below the grid for a pole at 0), never on them.
+
 One frequency suffices, so the proof is finite: :mod:`.limits_search` finds candidates in
 floating point and :mod:`.limits_exact` proves the best one in ball arithmetic; the certificate
 (format ``lmi_codesign.limit-certificate/1``) is issued only after the independent verifier

@@ -27,6 +27,11 @@ channel, and ``max_j ||T_j||_inf >= min_Q max_j ||P11_j + P12_j Q P21_j||`` for 
   steady state has ``y_I = 0`` and the remaining loops have free DC gains: the same bounds on
   the constrained DC plant (method "dc-floor", :mod:`.limits_exact`).
 
+A block ``P12`` (``P21``) whose columns (rows) are dependent at every frequency has no exact
+projector; the proof then uses a basis of them whose exact rank :mod:`.limits_rank` decides in
+rational arithmetic. The plant is infinite at a pole on the imaginary axis: candidates go
+beside such poles (and below the grid for a pole at 0), never on them.
+
 One frequency suffices, so the proof is finite: :mod:`.limits_search` finds candidates in
 floating point and :mod:`.limits_exact` proves the best one in ball arithmetic; the certificate
 (format ``lmi_codesign.limit-certificate/1``) is issued only after the independent verifier
@@ -51,6 +56,7 @@ from ..sizes import MAX_GRID_POINTS
 from . import exact
 from . import format as fmt
 from . import limits_exact as lx
+from . import limits_rank as lr
 from . import limits_search as ls
 from .tolerances import RANK_RTOL
 from .verify_data import plant_digest
@@ -253,24 +259,21 @@ def _merges(data, integral) -> dict[str, lx.Merge | None]:
             "dc": lx.control_merge(data, 0.0, integral) if integral is not None else None}
 
 
-def _evaluate(data, omega, chans, opts, integral=None, merges=None) -> tuple[float, list, Any]:
+def _evaluate(data, omega, chans, opts, integral=None, merges=None, poles=()
+              ) -> tuple[float, list, Any]:
+    """``(value, options per channel, point)`` of the float search at one point; a point
+    numerically on an axis pole has no value (the float plant there is rounding noise)."""
     mg = None
     if merges is not None:
         mg = merges["dc" if integral is not None else
                     "inf" if math.isinf(omega) else "finite"]
+    if integral is None and math.isfinite(omega) and ls.on_pole(poles, omega):
+        return 0.0, [], None
     pt = ls.float_point(data, omega, integral, mg)
     if pt is None:
         return 0.0, [], None
-    per = [ls.parrott_float(pt, z, w, opts.rank_rtol) for _, z, w in chans]
-    return max(p[0] for p in per), per, pt
-
-
-def _local_maxima(values: np.ndarray, count: int) -> list[int]:
-    idx = [i for i in range(len(values))
-           if values[i] > 0 and (i == 0 or values[i] >= values[i - 1])
-           and (i == len(values) - 1 or values[i] >= values[i + 1])]
-    idx.sort(key=lambda i: -values[i])
-    return idx[:count]
+    per = [ls.parrott_options(pt, z, w, opts.rank_rtol) for _, z, w in chans]
+    return max((p[0][0] if p else 0.0) for p in per), per, pt
 
 
 def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]:
@@ -278,15 +281,17 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
     multi = len(chans) > 1
     solves = [0]
     merges = _merges(data, integral)
+    poles = ls.axis_poles(data["A"])
 
     def ev(omega, integ=None):
-        return _evaluate(data, omega, chans, opts, integ, merges)
+        return _evaluate(data, omega, chans, opts, integ, merges, poles)
 
     def parrott_cands(omega, per, dc=False):
-        for k, (v, side, vec) in enumerate(per):
-            if v > 0 and vec is not None:
+        values = tuple((p[0][0] if p else 0.0) for p in per)
+        for k, options in enumerate(per):
+            for v, side, vec, basis in options:
                 cands.append(ls.Candidate(v, omega, "parrott", dc, k, side, vec,
-                                          per_channel=tuple(p[0] for p in per)))
+                                          per_channel=values, basis=basis))
 
     def dual_cand(omega, pt, per, dc=False):
         if not multi or pt is None or solves[0] >= opts.max_convex_solves:
@@ -304,36 +309,35 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
             if res is None:
                 continue
             cands.append(ls.Candidate(res[0], omega, "dual", dc, Z=res[1], merged=merged,
-                                      per_channel=tuple(p[0] for p in per)))
+                                      per_channel=tuple((p[0][0] if p else 0.0) for p in per)))
             best = max(best, res[0])
+        # numerically dependent columns of P12 or rows of P21 (over all channels) make the
+        # proof's projection singular: the same program on bases of them, whose exact rank
+        # the proof checks (limits_rank); at most one per counted solve, and not counted, so
+        # that the budget of the search before the bases existed is unchanged
+        bases = ls.dual_bases(pt, [(z, w) for _, z, w in chans], opts.rank_rtol)
+        if bases is not None and not dc and math.isfinite(omega):
+            res = ls.dual_float(pt, [(z, w) for _, z, w in chans], False, bases)
+            if res is not None:
+                cands.append(ls.Candidate(res[0], omega, "dual", Z=res[1], dual_basis=bases,
+                                          per_channel=tuple((p[0][0] if p else 0.0)
+                                                            for p in per)))
+                best = max(best, res[0])
         return best
 
-    points: list[float] = []
-    if opts.frequencies:
-        grid = ls.frequency_grid(data, opts.grid_points, opts.frequency_range)
-        vals = np.array([ev(w)[0] for w in grid])
-        for i in _local_maxima(vals, opts.refine_points):
-            a = grid[max(i - 1, 0)]
-            b = grid[min(i + 1, len(grid) - 1)]
-            if a < b and opts.refine_steps >= 2:
-                w_best, _ = ls.golden_refine(lambda w: ev(w)[0], a, b, opts.refine_steps)
-                points.append(w_best)
-            points.append(float(grid[i]))
-        if multi:   # the joint value can peak where no single channel does: a coarse look
-            coarse = list(grid[:: max(1, len(grid) // 12)])
-            points += [float(w) for w in coarse]
-    if opts.include_dc and data["A"].size and np.linalg.matrix_rank(data["A"]) == len(data["A"]):
-        points.append(0.0)
-    if opts.include_infinity:
-        points.append(math.inf)
-    seen = set()
-    for omega in points:
-        if omega in seen:
-            continue
-        seen.add(omega)
-        _, per, pt = ev(omega)
-        parrott_cands(omega, per)
-        dual_cand(omega, pt, per)
+    points, beside = ls.search_points(ev, data, opts, poles, multi)
+    seen: set[float] = set()
+
+    def visit(omegas):
+        for omega in omegas:
+            if omega in seen:
+                continue
+            seen.add(omega)
+            _, per, pt = ev(omega)
+            parrott_cands(omega, per)
+            dual_cand(omega, pt, per)
+
+    visit(points)
     if multi and opts.frequencies:   # refine the joint value around its best finite point
         duals = [c for c in cands if c.kind == "dual" and 0 < c.frequency < math.inf]
         if duals and solves[0] < opts.max_convex_solves:
@@ -349,6 +353,7 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
         _, per, pt = ev(0.0, integral)
         parrott_cands(0.0, per, dc=True)
         dual_cand(0.0, pt, per, dc=True)
+    visit(beside)
     cands.sort(key=lambda c: -c.value)
     return cands
 
@@ -372,8 +377,23 @@ def _prove(data, chans, c: ls.Candidate, integral, prec: int) -> float | None:
                 pt = lx.plant_point(data, c.frequency, integral if c.dc_floor else None)
                 if c.kind == "parrott":
                     _, z, w = chans[c.channel]
-                    ball = lx.parrott_bound(pt, z, w, c.side, c.vector)
+                    if c.basis is not None:
+                        problem = (lr.check_side_basis(data, c.frequency, c.side, z, w,
+                                                       pt.u_kept, pt.y_kept, _basis(pt, c))
+                                   if not c.dc_floor else "no basis at the DC floor")
+                        if problem:
+                            log.debug("basis at %r refused: %s", c.frequency, problem)
+                            return None
+                    ball = lx.parrott_bound(pt, z, w, c.side, c.vector, c.basis)
                 else:
+                    if c.dual_basis is not None:
+                        problem = lr.check_dual_basis(
+                            data, c.frequency, [(z, w) for _, z, w in chans], pt.u_kept,
+                            pt.y_kept, *_dual_signals(pt.u_kept, pt.y_kept, c))
+                        if problem:
+                            log.debug("bases at %r refused: %s", c.frequency, problem)
+                            return None
+                        pt = lx.restrict(pt, *c.dual_basis)
                     ball = lx.dual_bound(pt, [(z, w) for _, z, w in chans], c.Z, c.merged)
             except lx.PointError as exc:
                 log.debug("proof at %r failed: %s", c.frequency, exc)
@@ -381,6 +401,21 @@ def _prove(data, chans, c: ls.Candidate, integral, prec: int) -> float | None:
             if ball.lower() > 0:
                 return exact.float_below(ball)
     return None
+
+
+def _basis(pt: lx.Point | lx.Merge, c: ls.Candidate) -> list[int]:
+    """The plant indices of the candidate's basis (kept controls or measurements)."""
+    kept = pt.u_kept if isinstance(pt, lx.Point) else pt.u_basis
+    if c.side != "left":
+        kept = pt.y_kept if isinstance(pt, lx.Point) else pt.y_basis
+    return [kept[i] for i in (c.basis or ())]
+
+
+def _dual_signals(u_kept, y_kept, c: ls.Candidate) -> tuple[list[int] | None, list[int] | None]:
+    """The plant indices of a dual candidate's bases (None: the whole block)."""
+    ub, yb = c.dual_basis or (None, None)
+    return (None if ub is None else [u_kept[i] for i in ub],
+            None if yb is None else [y_kept[i] for i in yb])
 
 
 def _method(c: ls.Candidate) -> str:
@@ -406,8 +441,13 @@ def _document(plant: Plant, data, chans, loops, integral, c: ls.Candidate, gamma
     else:
         proof = {"kind": "dual", "merged": c.merged, "Z": [_cmat(Z) for Z in c.Z]}
     use_loops = loops if c.dc_floor else []
-    proof["merge"] = encode_merge(lx.control_merge(data, c.frequency,
-                                                   integral if c.dc_floor else None))
+    mg = lx.control_merge(data, c.frequency, integral if c.dc_floor else None)
+    if c.kind == "parrott" and c.basis is not None:
+        proof["basis"] = _basis(mg, c)
+    if c.kind == "dual" and c.dual_basis is not None:
+        ub, yb = _dual_signals(mg.u_basis, mg.y_basis, c)
+        proof["basis"] = {"u": ub, "y": yb}
+    proof["merge"] = encode_merge(mg)
     names = {"w": list(plant.w), "u": list(plant.u), "z": list(plant.z), "y": list(plant.y)}
     doc = {
         "format": LIMIT_FORMAT,
@@ -502,11 +542,19 @@ def performance_limit(plant: Plant, channels: Any = None, options: LimitOptions 
                     certified=False, reason="no positive candidate: every point searched gives "
                     "a zero bound", assumption=assumption_text([]))
     why = []
+    proven: list[tuple[float, ls.Candidate]] = []
     for c in cands[:opts.max_proof_attempts]:
+        # a candidate proven below its float value (beside a pole the float plant is less
+        # accurate) does not end the search: the next ones are tried while their float value
+        # could beat it, and the best proven one is kept
+        if proven and c.value <= max(g for g, _ in proven):
+            break
         gamma = _prove(data, chans, c, integral, opts.precision)
         if gamma is None:
             why.append(f"{_method(c)} at {c.frequency:g}: not proven")
             continue
+        proven.append((gamma, c))
+    for gamma, c in sorted(proven, key=lambda t: -t[0]):
         meta = {"note": "outside the claims", "estimate": c.value,
                 "per_channel_parrott": list(c.per_channel), "search_candidates": len(cands),
                 "options": {k: (list(v) if isinstance(v, tuple) else v)

@@ -62,7 +62,7 @@ from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 from . import exact
 
 __all__ = ["LIMIT_FORMAT", "PointError", "MergeError", "Merge", "Point", "plant_point",
-           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound",
+           "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound", "restrict",
            "nuclear_upper", "to_acb", "acb_to_numpy"]
 
 #: Format identifier of limit certificates.
@@ -375,6 +375,21 @@ def _dc_floor_point(plant: Mapping[str, np.ndarray],
     return Point(_sub(G, range(nz), range(nw)), _sub(G, range(nz), cu), P21, tuple(uk),
                  tuple(yk), acb_mat(arb_mat(E)), _sub(P21, None, basis), mg)
 
+def restrict(point: Point, u_pos: Sequence[int] | None, y_pos: Sequence[int] | None) -> Point:
+    """The point with only the kept controls at positions ``u_pos`` (columns of ``P12``) and
+    measurements at ``y_pos`` (rows of ``P21``); None keeps them all. A bound proven on it
+    holds for the plant only if those columns and rows span ``P12`` and ``P21`` exactly,
+    which the caller must have proven (:func:`.limits_rank.check_dual_basis`)."""
+    P12, P21, L = point.P12, point.P21, point.L
+    uk, yk = point.u_kept, point.y_kept
+    if u_pos is not None:
+        P12, uk = _sub(P12, None, u_pos), tuple(uk[i] for i in u_pos)
+    if y_pos is not None:
+        P21, yk = _sub(P21, y_pos, None), tuple(yk[i] for i in y_pos)
+        L = None if L is None else _sub(L, y_pos, None)
+    return Point(point.P11, P12, P21, uk, yk, point.E, L, point.merge)
+
+
 # ---------------------------------------------------------------------- Parrott
 def _projector(M: acb_mat) -> acb_mat:
     """``I - M (M^H M)^{-1} M^H`` (exact projector onto range(M)^perp; M of full column rank)."""
@@ -391,19 +406,25 @@ def _projector(M: acb_mat) -> acb_mat:
 
 
 def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
-                  vector: np.ndarray) -> arb:
+                  vector: np.ndarray, basis: Sequence[int] | None = None) -> arb:
     """Ball whose lower end is a proven lower bound of ``min_Q ||T_j||`` (module docstring).
 
     ``side`` "left" uses ``v`` (``len(w)`` entries) in ``||Pi_L P11_j v|| / ||v||``; "right"
-    uses ``u`` (``len(z)`` entries) in ``||u^H P11_j Pi_R|| / ||u||``.
+    uses ``u`` (``len(z)`` entries) in ``||u^H P11_j Pi_R|| / ||u||``. ``basis`` (positions
+    among the point's kept controls for "left", kept measurements for "right") builds the
+    projector from those columns of ``P12_j`` (rows of ``P21_j``) only: the bound then holds
+    only if they span the whole block exactly, which the caller must have proven
+    (:func:`.limits_rank.check_rank_basis`).
     """
+    if basis is not None and side == "right-merged":
+        raise ValueError("parrott_bound: a basis goes with side 'left' or 'right'")
     P11 = _sub(point.P11, z, w)
     vec = np.asarray(vector, dtype=complex).reshape(-1)
     if side == "left":
         if vec.size != len(w):
             raise ValueError(f"parrott_bound: expected a vector of {len(w)} entries, found "
                              f"{vec.size}")
-        Pi = _projector(_sub(point.P12, z, None))
+        Pi = _projector(_sub(point.P12, z, basis))
         v = to_acb(vec.reshape(-1, 1))
         Mv = Pi * (P11 * v) if len(w) else acb_mat(len(z), 1)
         num = _norm2(Mv.entries())
@@ -412,7 +433,7 @@ def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
             raise ValueError(f"parrott_bound: expected a vector of {len(z)} entries, found "
                              f"{vec.size}")
         if side == "right":
-            Pi = _projector(_herm(_sub(point.P21, None, w)))
+            Pi = _projector(_herm(_sub(point.P21, basis, w)))
         else:   # P21_j = L E_j: null(E_j) lies in null(P21_j); E_j's nonzero rows are exact
             Ej = _sub(point.E, None, w)
             rows = [i for i in range(Ej.nrows()) if any(Ej[i, k] != 0 for k in range(len(w)))]

@@ -148,7 +148,7 @@ def test_resealed_plant_tampering_is_rejected(issued):
     from lmi_codesign.certify.verify_data import plant_data, plant_digest
     d = copy.deepcopy(issued)
     d["plant"]["B1"]["hex"][0] = fmt.encode_float(0.25)     # T_{z1 w1} = 0.25/(s+1)
-    d["verify_data"]["plant_digest"] = plant_digest(plant_data(d))
+    d["claims"]["plant_digest"] = plant_digest(plant_data(d))
     v = verify_fullorder_document(_reseal(d))
     assert not v.verified, v.reason
 
@@ -214,6 +214,21 @@ def test_cli_limits_bracket_and_verify(tmp_path, capsys):
     assert main(["verify", str(fo)]) == 0
     assert main(["verify", str(kc)]) == 0
     doc = json.loads(fo.read_text())
+    assert set(doc) == {"format", "claims", "plant", "proof", "metadata", "digest"}
+    assert len(doc["claims"]["plant_digest"]) == 64
+    # the plant the certificate is about, and another one: the first differing block is named
+    pf = tmp_path / "ac15.json"
+    other = tmp_path / "other.json"
+    from lmi_codesign.io import plant_to_dict, write_plant
+    write_plant(compleib.load("AC15"), pf)
+    assert main(["verify", str(fo), "--plant", str(pf)]) == 0
+    d = plant_to_dict(compleib.load("AC15"))
+    d["A"][0][1] += 1.0
+    other.write_text(json.dumps(d))
+    capsys.readouterr()
+    assert main(["verify", str(fo), "--plant", str(other)]) == 1
+    err = capsys.readouterr().err
+    assert "another plant" in err and "block A differs at entry (0, 1)" in err, err
     doc["proof"]["Z12"]["rational"][0] = "10"
     fo.write_text(json.dumps(fmt.seal(doc)))
     assert main(["verify", str(fo)]) == 1
@@ -247,7 +262,8 @@ def test_the_verifier_imports_no_solver_or_search_code():
     from pathlib import Path
     root = Path(__file__).resolve().parents[1] / "lmi_codesign" / "certify" / "fullorder"
     stdlib = {"__future__", "math", "time", "dataclasses", "pathlib", "typing"}
-    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"}}
+    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"},
+             (2, "verify_limits"): {"plant_difference"}}
     for name in ("verify.py", "dual_exact.py"):
         for node in ast.walk(ast.parse((root / name).read_text())):
             if isinstance(node, ast.Import):

@@ -173,25 +173,19 @@ def _limit(args: argparse.Namespace, plant_blocks: dict | None) -> int:
 
 def _fullorder(args: argparse.Namespace, doc: dict, plant_blocks) -> int:
     """Verify a ``lmi_codesign.fullorder-certificate/1`` document (its own verifier);
-    ``--plant`` compares the plant identity."""
+    with ``--plant`` the stored plant must be that file's (the first differing block is
+    named)."""
     from ..certify.format import UnreadableCertificate
     from ..certify.fullorder.verify import verify_fullorder_document
-    from ..certify.verify_data import plant_digest
 
     if args.controller:
         print("lmi-codesign verify: bad input: --controller applies to controller "
               "certificates, not to full-order bound certificates", file=sys.stderr)
         return 2
     try:
-        report = verify_fullorder_document(doc)
+        report = verify_fullorder_document(doc, plant=plant_blocks)
     except UnreadableCertificate as exc:
         print(f"lmi-codesign verify: unreadable certificate: {exc}", file=sys.stderr)
         return 2
-    if plant_blocks is not None and report.verified:
-        stated = doc.get("verify_data", {}).get("plant_digest")
-        if stated != plant_digest(plant_blocks):
-            print("lmi-codesign verify: rejected: the certificate is about another plant than "
-                  f"{args.plant} (plant identities differ)", file=sys.stderr)
-            return 1
     return _answer(args, report, {"gamma_lo_any_controller": report.gamma_lo,
                                   "mode": report.mode})

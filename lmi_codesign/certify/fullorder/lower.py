@@ -69,9 +69,8 @@ def _document(pb: dict, r: DualResult) -> dict[str, Any]:
         "format": fv.FULLORDER_FORMAT,
         "claims": {"certified": True, "gamma_lo_any_controller": fmt.encode_float(r.level),
                    "gamma_lo_decimal": float(r.level), "mode": r.mode,
-                   "statement": fv.STATEMENT},
+                   "plant_digest": plant_digest(pb), "statement": fv.STATEMENT},
         "plant": _encode_plant(pb),
-        "verify_data": {"plant_digest": plant_digest(pb)},
         "proof": {"state_exponents": [int(x) for x in e], "w_exponent": int(a),
                   "z_exponent": int(b),
                   **{k: fmt.encode_rational_matrix(getattr(r, k))

@@ -9,8 +9,10 @@ helpers -- no solver, no search code. Checks, in order:
 
 1. strict JSON and the SHA-256 digest (:mod:`lmi_codesign.certify.format`);
 2. the members, the claims (``certified`` true, the decimal equal to the proven hex value, the
-   statement and the mode one of the known ones), the plant, and ``verify_data.plant_digest``
-   equal to the identity of the file's plant (:func:`.verify_data.plant_digest`);
+   statement and the mode one of the known ones), the plant, and ``claims.plant_digest``
+   equal to the identity of the file's plant (:func:`.verify_data.plant_digest`), as in limit
+   and closed-loop certificates; when the caller gives a plant, the stored plant must equal it
+   bit for bit (the first differing block is named, :func:`.verify_limits.plant_difference`);
 3. the proof: integer power-of-two exponents, exact null-space columns, rational multipliers of
    the right shapes; the mode agrees with the zero pattern of the multipliers;
 4. :func:`.dual_exact.check_dual` at the claimed level: exact null spaces, definiteness in ball
@@ -25,13 +27,14 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 from flint import fmpq_mat
 
 from .. import exact
 from .. import format as fmt
 from ..verify_data import Rejected, check_digest, get_field, plant_data, plant_digest
+from ..verify_limits import plant_difference
 from . import dual_exact as dx
 
 __all__ = ["FULLORDER_FORMAT", "STATEMENT", "MODES", "FullOrderVerification",
@@ -46,8 +49,9 @@ STATEMENT = ("every internally stabilizing controller of any order gives ||T_zw|
 #: Certificate modes: the coupled conditions, or a one-sided relaxation.
 MODES = ("full", "R", "S")
 
-_MEMBERS = {"format", "claims", "plant", "verify_data", "proof", "metadata", "digest"}
-_CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "mode", "statement"}
+_MEMBERS = {"format", "claims", "plant", "proof", "metadata", "digest"}
+_CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "mode", "plant_digest",
+           "statement"}
 _PROOF = {"state_exponents", "w_exponent", "z_exponent", "N12", "N21", "Z1", "Z2", "Z12"}
 #: Largest absolute power-of-two exponent a proof may use (keeps the exact data bounded).
 MAX_EXPONENT = 1000
@@ -98,9 +102,9 @@ def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
     plant = plant_data(doc)
     if plant is None:
         raise fmt.UnreadableCertificate("plant: a full-order certificate must hold its plant")
-    vd = get_field(doc, "verify_data", "certificate")
-    if not isinstance(vd, dict) or set(vd) != {"plant_digest"}:
-        raise fmt.UnreadableCertificate("verify_data: expected exactly 'plant_digest'")
+    if not isinstance(claims["plant_digest"], str):
+        raise fmt.UnreadableCertificate("claims.plant_digest: expected a string of 64 hex "
+                                        f"digits, found {claims['plant_digest']!r}")
     proof = get_field(doc, "proof", "certificate")
     if not isinstance(proof, dict) or set(proof) != _PROOF:
         raise fmt.UnreadableCertificate(f"proof: expected exactly {sorted(_PROOF)}")
@@ -116,7 +120,7 @@ def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
     return claims, gamma, plant, out
 
 
-def _check_claims(claims: dict, gamma: float, plant: dict, vd: dict, proof: dict,
+def _check_claims(claims: dict, gamma: float, plant: dict, proof: dict,
                   checks: list[tuple[str, bool]]) -> None:
     problems = []
     if claims["certified"] is not True:
@@ -136,8 +140,8 @@ def _check_claims(claims: dict, gamma: float, plant: dict, vd: dict, proof: dict
         problems.append(f"mode {mode!r} is not one of {list(MODES)}")
     elif mode != pattern:
         problems.append(f"mode {mode!r} does not match the multipliers (they are {pattern!r})")
-    if vd["plant_digest"] != plant_digest(plant):
-        problems.append("verify_data.plant_digest is not the identity of the file's plant")
+    if claims["plant_digest"] != plant_digest(plant):
+        problems.append("claims.plant_digest is not the identity of the file's plant")
     checks.append(("claims consistent", not problems))
     if problems:
         raise Rejected("inconsistent claims: " + "; ".join(problems))
@@ -160,10 +164,38 @@ def _check_proof(plant: dict, proof: dict, gamma: float, prec: int,
     return f"{float(chk.ratio):.9g}" if chk.ratio is not None else "-"
 
 
-def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC
-                              ) -> FullOrderVerification:
-    """Verify a parsed full-order certificate (module docstring); ``UnreadableCertificate`` for
-    a malformed document, a :class:`FullOrderVerification` otherwise."""
+def _check_given_plant(plant: dict, given: Mapping[str, Any] | None,
+                       checks: list[tuple[str, bool]]) -> None:
+    """The stored plant is the caller's, bit for bit (when one is given)."""
+    if given is None:
+        return
+    diff = plant_difference(plant, given)
+    checks.append(("plant equals the given plant", diff is None))
+    if diff:
+        raise Rejected(f"the certificate is about another plant (sha256 "
+                       f"{plant_digest(plant)[:16]}..., the file's {plant_digest(given)[:16]}"
+                       f"...): {diff}")
+
+
+def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC,
+                              plant: Mapping[str, Any] | None = None) -> FullOrderVerification:
+    """Verify a parsed full-order certificate (module docstring).
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed document (:func:`loads_fullorder`).
+    prec : int
+        Ball-arithmetic precision [bits].
+    plant : mapping, optional
+        Plant blocks (:func:`lmi_codesign.certify.certificate.plant_blocks`) the certificate
+        must be about; the first differing block is named when it is not.
+
+    Returns
+    -------
+    FullOrderVerification
+        ``UnreadableCertificate`` is raised for a malformed document instead.
+    """
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
     if not isinstance(doc, dict) or doc.get("format") != FULLORDER_FORMAT:
@@ -172,10 +204,11 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
     gamma = mode = None
     try:
         check_digest(doc, checks)
-        claims, gamma, plant, proof = _read(doc)
+        claims, gamma, stored, proof = _read(doc)
         mode = claims["mode"] if isinstance(claims["mode"], str) else None
-        _check_claims(claims, gamma, plant, doc["verify_data"], proof, checks)
-        ratio = _check_proof(plant, proof, gamma, prec, checks)
+        _check_claims(claims, gamma, stored, proof, checks)
+        _check_given_plant(stored, plant, checks)
+        ratio = _check_proof(stored, proof, gamma, prec, checks)
     except Rejected as exc:
         ok, msg = False, str(exc)
     else:
@@ -185,12 +218,12 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
     return FullOrderVerification(ok, msg, tuple(checks), gamma, mode, time.perf_counter() - t0)
 
 
-def verify_fullorder_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC
-                          ) -> FullOrderVerification:
+def verify_fullorder_file(path: str | Path, *, prec: int = exact.DEFAULT_PREC,
+                          plant: Mapping[str, Any] | None = None) -> FullOrderVerification:
     """Read and verify a full-order certificate file (``UnreadableCertificate`` if unreadable)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise fmt.UnreadableCertificate(f"{path}: cannot read ({exc})") from exc
-    return verify_fullorder_document(loads_fullorder(text, str(path)), prec=prec)
+    return verify_fullorder_document(loads_fullorder(text, str(path)), prec=prec, plant=plant)

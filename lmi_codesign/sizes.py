@@ -34,6 +34,7 @@ __all__ = [
     "MAX_MASSES",
     "MAX_SEARCH_MODELS",
     "MAX_DESIGNS",
+    "MAX_BRACKET_STATES",
     "MAX_FULL_ORDER_STATES",
     "MAX_CHANNELS",
     "MAX_WEIGHT_ORDER",
@@ -118,10 +119,19 @@ MAX_SEARCH_MODELS = 4
 #: Designs compared by one ``compare`` run (each is certified, seconds to minutes).
 MAX_DESIGNS = 100
 
-#: States of a plant whose full-order optimum ``compare`` computes for its gap reference (an
-#: LMI with about n^2 unknowns: 10 states took 1.2 s, 20 states 8.5 s, 30 states 88 s). Above
-#: it ``compare`` says so and uses the proven limit alone as the reference.
-MAX_FULL_ORDER_STATES = 20
+#: States of a plant whose certified full-order bracket ``[L, U]``
+#: (:func:`lmi_codesign.certify.fullorder.bracket.certified_bracket`) ``limits``, ``compare``
+#: and ``tune`` compute by default (``--bracket`` forces it above, ``--no-bracket`` skips it).
+#: Measured CPU (benchmarks/bench_bracket_sizes.py, random regular plants): 10 states 2.3 s,
+#: 20 states 19.7 s, 30 states about 10 times more (the dual search has about n^2 unknowns
+#: and its cost grows like n^6); the largest shipped COMPleib problems (12 states) take a few
+#: seconds. Above 20 states a default run would spend minutes before answering.
+MAX_BRACKET_STATES = 20
+
+#: States of a plant whose float full-order optimum (an estimate, never a bound) ``compare``
+#: also prints: the same LMI size as the bracket (10 states took 1.2 s, 20 states 8.5 s, 30
+#: states 88 s), so the same bound.
+MAX_FULL_ORDER_STATES = MAX_BRACKET_STATES
 
 #: Channels of one ``limits`` run (``--channels``): each adds a convex program to the search.
 MAX_CHANNELS = 64

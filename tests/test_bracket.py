@@ -280,9 +280,59 @@ def test_the_verifier_imports_no_solver_or_search_code():
 
 def test_cli_bracket_outputs_need_bracket(capsys):
     from lmi_codesign.cli import main
-    rc = main(["limits", "--compleib", "AC15", "--fullorder-output", "x.json"])
+    rc = main(["limits", "--compleib", "AC15", "--no-bracket", "--fullorder-output", "x.json"])
     err = capsys.readouterr().err
-    assert rc == 2 and "--fullorder-output needs --bracket" in err
+    assert rc == 2 and "--fullorder-output needs the full-order bracket" in err, err
+    rc = main(["limits", "--compleib", "AC15", "--no-bracket", "--bracket"])
+    assert rc == 2 and "at most one of --bracket and --no-bracket" in capsys.readouterr().err
+
+
+def test_cli_limits_brackets_by_default_and_no_bracket_skips(capsys):
+    """AC15 (4 states, under sizes.MAX_BRACKET_STATES): the default run gives the bracket; L is
+    the larger bound (full-order 14.8553 > frequency-wise 14.8549, benchmarks/results/
+    bracket.md) and U/L is U / L; --no-bracket gives the frequency-wise limit alone."""
+    from lmi_codesign.cli import main
+    assert main(["limits", "--compleib", "AC15", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["gamma_lo_any_controller"] == max(out["gamma_lo_frequency_wise"],
+                                                 out["gamma_lo_fullorder"])
+    assert out["lower_method"] == "full-order dual (R)"
+    assert out["upper_method"] == "certified full-order controller"
+    assert out["ratio"] == out["gamma_hi_any_controller"] / out["gamma_lo_any_controller"]
+    assert main(["limits", "--compleib", "AC15"]) == 0
+    line = capsys.readouterr().out
+    assert "best gamma of any controller in [" in line and "U/L = " in line
+    assert main(["limits", "--compleib", "AC15", "--json", "--no-bracket"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "gamma_hi_any_controller" not in out and out["method"] == "parrott"
+
+
+def test_cli_limits_skips_the_bracket_above_the_state_bound(tmp_path, capsys):
+    """A plant of MAX_BRACKET_STATES + 1 states: the frequency-wise limit alone, a one-line
+    note on stderr, quickly (no full-order work); an output of the bracket is refused."""
+    import time
+    from lmi_codesign import sizes
+    from lmi_codesign.cli import main
+    from lmi_codesign.io import write_plant
+    from lmi_codesign.plants import Plant
+    n = sizes.MAX_BRACKET_STATES + 1
+    A = -np.diag(np.arange(1.0, n + 1))
+    p = Plant.from_matrices(A, np.ones((n, 1)), np.ones((n, 1)), np.ones((1, n)),
+                            np.ones((1, n)), np.zeros((1, 1)), np.ones((1, 1)),
+                            np.ones((1, 1)), None, name="big")
+    f = tmp_path / "big.json"
+    write_plant(p, f)
+    t0 = time.process_time()
+    rc = main(["limits", str(f), "--json"])
+    cap = capsys.readouterr()
+    assert time.process_time() - t0 < 10.0
+    assert rc in (0, 1)
+    assert "gamma_hi_any_controller" not in json.loads(cap.out)
+    note = [ln for ln in cap.err.splitlines() if "bracket skipped" in ln]
+    assert len(note) == 1 and f"{n} states, more than {n - 1}" in note[0]
+    assert "--bracket forces it" in note[0]
+    rc = main(["limits", str(f), "--fullorder-output", str(tmp_path / "fo.json")])
+    assert rc == 2 and "add --bracket" in capsys.readouterr().err
 
 
 def test_state_unseen_by_z_gives_exact_zero_rows():

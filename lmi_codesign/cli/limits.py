@@ -6,8 +6,16 @@ controller (:func:`lmi_codesign.certify.limits.performance_limit`) and writes it
 several channels sharing the loop as ``NAME=z1,z2:w1,w2`` (the bound is then on the largest
 channel norm); ``--integral y:u`` adds the DC floor of a loop that every admissible controller
 integrates. JSON keys: ``gamma_lo_any_controller``, ``frequency``, ``certificate``, ``method``
-(and the rest of :meth:`PerformanceLimit.to_dict`). Exit codes: 0 proven, 1 not proven, 2 bad
-input.
+(and the rest of :meth:`PerformanceLimit.to_dict`).
+
+On one ``w -> z`` channel of a plant of at most :data:`~lmi_codesign.sizes.MAX_BRACKET_STATES`
+states the certified full-order bracket ``[L, U]`` is computed too
+(:mod:`lmi_codesign.certify.fullorder.place`; ``--no-bracket`` skips it, ``--bracket`` forces
+it above the bound, where a one-line note on stderr says it was skipped): then
+``gamma_lo_any_controller`` is ``L``, the larger of the frequency-wise and the full-order
+bound, ``lower_method`` names the one that proved it, and ``gamma_hi_any_controller``,
+``upper_method``, ``controller_certificate`` and ``ratio`` (``U / L``) are added. Exit codes:
+0 proven, 1 not proven, 2 bad input.
 """
 
 from __future__ import annotations
@@ -17,7 +25,8 @@ import json
 import math
 import sys
 
-from ..sizes import MAX_CHANNELS, MAX_GRID_POINTS, MAX_PLANT_FILE_BYTES, MAX_PLANT_STATES
+from ..sizes import (MAX_BRACKET_STATES, MAX_CHANNELS, MAX_GRID_POINTS, MAX_PLANT_FILE_BYTES,
+                     MAX_PLANT_STATES)
 
 __all__ = ["register", "run"]
 
@@ -41,12 +50,15 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="CERT.json", help="write the certificate")
     p.add_argument("--bracket", action="store_true",
-                   help="also prove the full-order bracket [L, U] (elimination-LMI Farkas "
-                        "certificate and a certified full-order controller; one channel)")
+                   help="prove the full-order bracket [L, U] (elimination-LMI Farkas "
+                        "certificate and a certified full-order controller; one channel) even "
+                        f"above {MAX_BRACKET_STATES} states, where it is skipped by default")
+    p.add_argument("--no-bracket", action="store_true",
+                   help="skip the full-order bracket (only the frequency-wise limit)")
     p.add_argument("--fullorder-output", metavar="CERT.json",
-                   help="with --bracket: write the full-order lower-bound certificate")
+                   help="write the full-order lower-bound certificate (needs the bracket)")
     p.add_argument("--controller-output", metavar="CERT.json",
-                   help="with --bracket: write the controller's closed-loop certificate")
+                   help="write the controller's closed-loop certificate (needs the bracket)")
     p.set_defaults(func=run)
 
 
@@ -119,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
 
     opts = LimitOptions() if args.grid is None else LimitOptions(grid_points=args.grid)
     res = performance_limit(plant, channels, opts, integral_loops=loops or None)
-    if getattr(args, "bracket", False):
+    if _wants_bracket(args, plant):
         return _bracket(args, plant, res)
     if args.output and res.certified:
         res.write(args.output)
@@ -139,32 +151,57 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _outputs(args: argparse.Namespace) -> list[tuple[str, str]]:
+    return [(opt, val) for opt, val in
+            (("--fullorder-output", getattr(args, "fullorder_output", None)),
+             ("--controller-output", getattr(args, "controller_output", None))) if val]
+
+
 def _check_bracket_options(args: argparse.Namespace) -> None:
-    """The ``--bracket`` options, checked before any work."""
+    """The bracket options, checked before any work."""
     from ..errors import InputFormatError
 
-    bracket = getattr(args, "bracket", False)
-    for opt, val in (("--fullorder-output", getattr(args, "fullorder_output", None)),
-                     ("--controller-output", getattr(args, "controller_output", None))):
-        if val and not bracket:
-            raise InputFormatError(f"limits: {opt} needs --bracket, found {opt} {val!r} "
-                                   "without it")
-    if bracket and (args.channels or args.integral):
+    bracket, skip = getattr(args, "bracket", False), getattr(args, "no_bracket", False)
+    if bracket and skip:
+        raise InputFormatError("limits: expected at most one of --bracket and --no-bracket, "
+                               "found both")
+    one_channel = not (args.channels or args.integral)
+    for opt, val in _outputs(args):
+        if skip or not one_channel:
+            raise InputFormatError(f"limits: {opt} needs the full-order bracket, found {opt} "
+                                   f"{val!r} with " + ("--no-bracket" if skip else
+                                                       "--channels or --integral"))
+    if bracket and not one_channel:
         raise InputFormatError("limits: --bracket applies to one w -> z channel without "
                                "--channels or --integral")
 
 
-def _bracket(args: argparse.Namespace, plant, res) -> int:
-    """``--bracket``: ``L = max(frequency-wise limit, full-order dual)`` and ``U``."""
-    from ..certify.fullorder.bracket import certified_bracket
+def _wants_bracket(args: argparse.Namespace, plant) -> bool:
+    """Whether the bracket runs (one channel; the size rule of
+    :func:`~lmi_codesign.certify.fullorder.place.bracket_decision`)."""
+    from ..certify.fullorder.place import bracket_decision
+    from ..errors import InputFormatError
 
+    if args.channels or args.integral:
+        return False
+    run, note = bracket_decision(plant.n_states, force=getattr(args, "bracket", False),
+                                 skip=getattr(args, "no_bracket", False))
+    if note:
+        for opt, val in _outputs(args):
+            raise InputFormatError(f"limits: {opt} {val!r} needs the full-order bracket, "
+                                   f"which is skipped above {MAX_BRACKET_STATES} states "
+                                   f"({plant.n_states} here): add --bracket")
+        print(f"lmi-codesign limits: {note}", file=sys.stderr)
+    return run
+
+
+def _bracket(args: argparse.Namespace, plant, res) -> int:
+    """The bracket: ``L = max(frequency-wise limit, full-order L)`` and ``U``."""
+    from ..certify.fullorder.bracket import certified_bracket
+    from ..certify.fullorder.place import combine
 
     b = certified_bracket(plant)
-    lim = res.gamma_lo_any_controller if res.certified else None
-    cands = [(v, who) for v, who in ((lim, f"frequency-wise {res.method}"),
-                                     (b.L, f"full-order dual ({b.lower.dual.mode})"))
-             if v is not None]
-    L, who = max(cands) if cands else (None, "-")
+    ac = combine(res, b)
     if args.output and res.certified:
         res.write(args.output)
     if args.fullorder_output and b.L is not None:
@@ -173,10 +210,10 @@ def _bracket(args: argparse.Namespace, plant, res) -> int:
         b.upper.certificate.write(args.controller_output)
     if args.json:
         out = res.to_dict()
-        out.update({"gamma_lo_any_controller": L, "lower_method": who,
-                    "gamma_lo_frequency_wise": lim, "gamma_lo_fullorder": b.L,
-                    "gamma_hi_any_controller": b.U, "upper_method": (
-                        "certified full-order controller" if b.U is not None else None),
+        out.update({"gamma_lo_any_controller": ac.lo, "lower_method": ac.lower_method,
+                    "gamma_lo_frequency_wise": ac.lo_frequency_wise,
+                    "gamma_lo_fullorder": b.L, "gamma_hi_any_controller": ac.hi,
+                    "upper_method": ac.upper_method, "ratio": ac.ratio,
                     "certificate": args.output if (args.output and res.certified) else None,
                     "fullorder_certificate": args.fullorder_output if b.L is not None else None,
                     "controller_certificate": args.controller_output if b.U is not None
@@ -184,11 +221,10 @@ def _bracket(args: argparse.Namespace, plant, res) -> int:
         print(json.dumps(out))
     else:
         fmt = (lambda v: "-" if v is None else f"{v:.8g}")
-        print(f"{plant.name}: best gamma of any controller in [{fmt(L)}, {fmt(b.U)}] "
-              f"(L: {who}; U: " + ("certified full-order controller" if b.U is not None
-                                   else "not proven") + ")"
-              + ("; " + "; ".join(b.notes) if b.notes else ""))
-    if L is None:
+        print(f"{plant.name}: best gamma of any controller in [{fmt(ac.lo)}, {fmt(ac.hi)}] "
+              f"(L: {ac.lower_method or 'not proven'}; U: {ac.upper_method or 'not proven'}); "
+              f"U/L = {fmt(ac.ratio)}" + ("; " + "; ".join(b.notes) if b.notes else ""))
+    if ac.lo is None:
         print("lmi-codesign limits: not proven: " + (res.reason or "no lower bound"),
               file=sys.stderr)
         return 1

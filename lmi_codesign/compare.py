@@ -19,6 +19,13 @@ Design files (``.mat`` or ``.json``, read without evaluating code): HIFOO/ss fie
 (a static gain may give ``d`` alone) or PID block values as MATLAB's ``getBlockValue`` gives them
 (``Kp, Ki, Kd, Tf``), plus optional ``gamma`` (the reported value), ``tool``, ``inputs`` and
 ``outputs`` (signal names). See ``docs/compare.rst`` for the MATLAB ``save`` calls.
+
+Each design is also placed in the certified bracket ``[L, U]`` of the best norm any controller
+reaches (:class:`lmi_codesign.certify.fullorder.place.AnyControllerBracket`, when given): with
+``D`` its certified ``gamma_hi``, ``cost_vs_U = D / U - 1`` is an upper estimate of what its
+structure and its search cost, ``gap_vs_L = D / L - 1`` a proven bound of its gap to the best
+possible. The float full-order optimum ``gamma_full`` may be shown next to them, labelled as an
+estimate; it is never used as a bound.
 """
 
 from __future__ import annotations
@@ -66,7 +73,8 @@ class ComparisonRow:
     stable: bool | None
     agreement: str
     relative_difference: float | None
-    gap: float | None
+    cost_vs_U: float | None
+    gap_vs_L: float | None
     controller_states: int
     time_s: float
 
@@ -78,18 +86,24 @@ class ComparisonRow:
 
 @dataclass(frozen=True)
 class Comparison:
-    """All rows, the plant name, and the full-order lower bound used for the gaps."""
+    """All rows, the plant name, the certified bracket of any controller and notes.
+
+    ``any_controller`` is the bracket ``[L, U]`` the rows are placed in (None: not computed);
+    ``gamma_full`` the float full-order optimum, an estimate shown for information only.
+    """
 
     plant: str
     rows: tuple[ComparisonRow, ...]
     gamma_full: float | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
-    #: what ``gamma_full`` (the gap reference) is, e.g. the proven limit or the full-order value
-    gap_reference: str = "full-order LMI value"
+    any_controller: Any = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"plant": self.plant, "gamma_full": self.gamma_full,
-                "gap_reference": self.gap_reference, "notes": list(self.notes),
+        ac = self.any_controller
+        return {"plant": self.plant,
+                "any_controller": ac.to_dict() if ac is not None else
+                {"lo": None, "hi": None, "lower_method": None, "upper_method": None},
+                "gamma_full_float_estimate": self.gamma_full, "notes": list(self.notes),
                 "rows": [dict(asdict(r), flagged=r.flagged) for r in self.rows]}
 
     def to_json(self) -> str:
@@ -107,18 +121,23 @@ class Comparison:
     def table(self) -> str:
         """A fixed-width text table for the terminal."""
         head = (f"{'tool':<14} {'reported':>12} {'gamma_lo':>14} {'gamma_hi':>14} "
-                f"{'agreement':<13} {'rel.diff':>9} {'stable':<7} {'gap':>8}  source")
-        lines = [f"plant {self.plant}" + (f"   gap reference = {self.gamma_full:.6g} "
-                                          f"({self.gap_reference})"
-                                          if self.gamma_full is not None else
-                                          "   gap reference: not available"), head,
-                 "-" * len(head)]
+                f"{'agreement':<13} {'rel.diff':>9} {'stable':<7} {'D/U-1':>8} {'D/L-1':>8}"
+                "  source")
+        ac = self.any_controller
+        lines = [f"plant {self.plant}   " + (ac.interval_text() if ac is not None else
+                                              "any controller: not available")]
+        if self.gamma_full is not None:
+            lines.append(f"full-order optimum (float estimate, not a bound): "
+                         f"{self.gamma_full:.6g}")
+        lines += [head, "-" * len(head)]
         for r in self.rows:
             lines.append(
                 f"{r.tool[:14]:<14} {_fmt(r.reported_gamma):>12} {_fmt(r.gamma_lo, 10):>14} "
                 f"{_fmt(r.gamma_hi, 10):>14} {r.agreement + ('!' if r.flagged else ''):<13} "
-                f"{_fmt(r.relative_difference, 3):>9} {str(r.stable):<7} {_fmt(r.gap, 3):>8}"
-                f"  {r.source}")
+                f"{_fmt(r.relative_difference, 3):>9} {str(r.stable):<7} "
+                f"{_fmt(r.cost_vs_U, 3):>8} {_fmt(r.gap_vs_L, 3):>8}  {r.source}")
+        if ac is not None:
+            lines += [f"{r.tool}: {ac.design_text(r.gamma_hi)}" for r in self.rows]
         lines += list(self.notes)
         return "\n".join(lines)
 
@@ -201,9 +220,9 @@ def _agreement(reported: float | None, lo: float | None, hi: float | None, certi
     return "unverified", (reported / lo - 1) if lo else None
 
 
-def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None = None,
-            report_rtol: float = REPORT_RTOL, certify: Callable[..., Any] | None = None,
-            gap_reference: str = "full-order LMI value", **certify_opts: Any) -> Comparison:
+def compare(plant: Plant, designs: Sequence[Design], *, any_controller: Any = None,
+            gamma_full: float | None = None, report_rtol: float = REPORT_RTOL,
+            certify: Callable[..., Any] | None = None, **certify_opts: Any) -> Comparison:
     """Certify each design on ``plant`` and compare with what its tool reported.
 
     Parameters
@@ -211,12 +230,13 @@ def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None
     plant : Plant
         The common plant (its ``w -> z`` channel is the performance measure).
     designs : sequence of Design
+    any_controller : AnyControllerBracket, optional
+        The certified bracket ``[L, U]`` of any controller
+        (:func:`lmi_codesign.certify.fullorder.place.any_controller_bracket`); each row gets
+        ``cost_vs_U = gamma_hi / U - 1`` and ``gap_vs_L = gamma_hi / L - 1`` (None when that
+        side is not proven or the design not certified).
     gamma_full : float, optional
-        The full-order optimum (a lower bound for every controller); gaps are
-        ``gamma_hi / gamma_full - 1``.
-    gap_reference : str
-        What ``gamma_full`` is (the CLI passes the larger of the proven limit of
-        :mod:`lmi_codesign.certify.limits` and the full-order value, and says which).
+        The float full-order optimum, shown as an estimate (never used as a bound).
     report_rtol : float
         Relative rounding allowed on reported values (tools print 4-6 digits; default
         :data:`~lmi_codesign.tolerances.REPORT_RTOL`).
@@ -233,14 +253,17 @@ def compare(plant: Plant, designs: Sequence[Design], *, gamma_full: float | None
         b = certify(cl, **certify_opts)
         agreement, rel = _agreement(d.reported_gamma, b.gamma_lo, b.gamma_hi, b.certified,
                                     b.stable, report_rtol)
-        gap = (b.gamma_hi / gamma_full - 1) if (gamma_full and b.certified
-                                                 and b.gamma_hi is not None) else None
+        hi = b.gamma_hi if b.certified else None
+        cost = any_controller.cost_vs_U(hi) if any_controller is not None else None
+        gap = any_controller.gap_vs_L(hi) if any_controller is not None else None
         rows.append(ComparisonRow(d.tool, d.source, d.reported_gamma, b.gamma_lo,
-                                  b.gamma_hi if b.certified else None, bool(b.certified),
-                                  b.stable, agreement, rel, gap, d.controller.n_states,
+                                  hi, bool(b.certified),
+                                  b.stable, agreement, rel, cost, gap, d.controller.n_states,
                                   float(getattr(b, "time_s", float("nan")))))
     notes = []
     if any(r.flagged for r in rows):
         notes.append("! contradicted: the certificate proves the reported gamma wrong "
                      "(below the proven lower bound, or the loop is not stable)")
-    return Comparison(plant.name, tuple(rows), gamma_full, tuple(notes), gap_reference)
+    if any_controller is not None:
+        notes += list(any_controller.notes)
+    return Comparison(plant.name, tuple(rows), gamma_full, tuple(notes), any_controller)

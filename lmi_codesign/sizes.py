@@ -123,9 +123,9 @@ MAX_DESIGNS = 100
 #: (:func:`lmi_codesign.certify.fullorder.bracket.certified_bracket`) ``limits``, ``compare``
 #: and ``tune`` compute by default (``--bracket`` forces it above, ``--no-bracket`` skips it).
 #: Measured CPU (benchmarks/bench_bracket_sizes.py, random regular plants): 10 states 2.3 s,
-#: 20 states 19.7 s, 30 states about 10 times more (the dual search has about n^2 unknowns
-#: and its cost grows like n^6); the largest shipped COMPleib problems (12 states) take a few
-#: seconds. Above 20 states a default run would spend minutes before answering.
+#: 20 states 19.7 s, 30 states 132.6 s (the dual search has about n^2 unknowns); the shipped
+#: COMPleib problems of 10-12 states take 2-4 s (AC9 1.8 s, REA3 4.0 s). Above 20 states a
+#: default run would spend minutes before answering.
 MAX_BRACKET_STATES = 20
 
 #: States of a plant whose float full-order optimum (an estimate, never a bound) ``compare``

@@ -78,16 +78,53 @@ def test_cli_table_json_and_exit_codes(ac15, tmp_path, capsys):
     assert main(["compare", "--compleib", "AC15", str(tmp_path / "missing.mat")]) == 2
 
 
-def test_cli_gap_column_uses_full_order_bound(ac15, tmp_path, capsys):
-    # regression: the gap column was always empty (the full-order import failed silently).
-    # gamma_full is a lower bound for every controller, so 0 < gamma_full <= gamma_lo.
+def test_cli_places_each_design_in_the_certified_bracket(ac15, tmp_path, capsys):
+    """AC15 (4 states): [L, U] is the certified bracket of any controller (L the full-order
+    Farkas bound 14.8553 > the frequency-wise limit 14.8549, benchmarks/results/bracket.md),
+    each design gets D/U - 1 and D/L - 1 from its certified gamma_hi, and the float full-order
+    value is shown only as an estimate. --no-bracket drops all of it."""
     plant, K = ac15
     scipy.io.savemat(tmp_path / "k.mat", {"d": np.array(K.D)})
     assert main(["compare", "--compleib", "AC15", str(tmp_path / "k.mat"), "--json"]) == 0
     captured = capsys.readouterr()
     out = json.loads(captured.out)
-    row = out["rows"][0]
-    assert out["gamma_full"] is not None and 0 < out["gamma_full"] <= row["gamma_lo"]
-    assert row["gap"] == pytest.approx(row["gamma_hi"] / out["gamma_full"] - 1, rel=1e-12)
-    # AC15 is singular (D21 of deficient row rank): the user is told the bound is a relaxation
+    ac, row = out["any_controller"], out["rows"][0]
+    assert set(ac) == {"lo", "hi", "lower_method", "upper_method"}
+    assert ac["lower_method"] == "full-order dual (R)"
+    assert ac["upper_method"] == "certified full-order controller"
+    assert 0 < ac["lo"] <= ac["hi"] <= row["gamma_hi"]
+    assert row["cost_vs_U"] == row["gamma_hi"] / ac["hi"] - 1
+    assert row["gap_vs_L"] == row["gamma_hi"] / ac["lo"] - 1
+    assert "gap" not in row and "gamma_full" not in out
+    assert out["gamma_full_float_estimate"] is not None
+    # AC15 is singular (D21 of deficient row rank): the float estimate is a relaxation's
     assert "relaxation" in captured.err and "singular" in captured.err
+    assert main(["compare", "--compleib", "AC15", str(tmp_path / "k.mat")]) == 0
+    text = capsys.readouterr().out
+    assert f"any controller: [{ac['lo']:.8g}, {ac['hi']:.8g}]" in text
+    assert "structure and search cost at most" in text
+    assert "proven gap to the best possible at most" in text
+    assert "float estimate, not a bound" in text
+    assert main(["compare", "--compleib", "AC15", str(tmp_path / "k.mat"), "--json",
+                 "--no-bracket"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["any_controller"]["lo"] is None and out["rows"][0]["gap_vs_L"] is None
+
+
+def test_cli_skips_the_bracket_above_the_state_bound(tmp_path, capsys):
+    """A plant of MAX_BRACKET_STATES + 1 states: a note says the bracket was skipped; U and
+    D/U - 1 are "not available" while L (the frequency-wise limit) still places the design."""
+    from lmi_codesign import sizes
+    from lmi_codesign.io import write_plant
+    n = sizes.MAX_BRACKET_STATES + 1
+    A = -np.diag(np.arange(1.0, n + 1))
+    p = Plant.from_matrices(A, np.ones((n, 1)), np.ones((n, 1)), np.ones((1, n)),
+                            np.ones((1, n)), np.zeros((1, 1)), np.ones((1, 1)),
+                            np.ones((1, 1)), None, name="big")
+    write_plant(p, tmp_path / "big.json")
+    scipy.io.savemat(tmp_path / "k.mat", {"d": np.array([[-0.5]])})
+    assert main(["compare", "--plant", str(tmp_path / "big.json"), str(tmp_path / "k.mat")]) == 0
+    cap = capsys.readouterr()
+    assert f"full-order bracket skipped ({n} states, more than {n - 1}" in cap.err
+    assert "structure and search cost at most not available" in cap.out
+    assert "any controller: [" in cap.out and "U: not proven" in cap.out

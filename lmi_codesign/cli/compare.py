@@ -1,4 +1,10 @@
-"""``lmi-codesign compare``: certify several designs on one plant and tabulate the verdicts."""
+"""``lmi-codesign compare``: certify several designs on one plant and tabulate the verdicts.
+
+Each design is placed in the certified bracket ``[L, U]`` of any controller
+(:mod:`lmi_codesign.certify.fullorder.place`), computed by default on plants of at most
+:data:`~lmi_codesign.sizes.MAX_BRACKET_STATES` states (``--bracket`` forces it above, where a
+note says it was skipped; ``--no-bracket`` skips it and the float full-order estimate).
+"""
 
 from __future__ import annotations
 
@@ -7,7 +13,8 @@ import math
 import sys
 from pathlib import Path
 
-from ..sizes import MAX_DESIGNS, MAX_FULL_ORDER_STATES, MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES
+from ..sizes import (MAX_BRACKET_STATES, MAX_DESIGNS, MAX_FULL_ORDER_STATES, MAX_LOOP_STATES,
+                     MAX_PLANT_FILE_BYTES)
 
 __all__ = ["register", "run"]
 
@@ -25,9 +32,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="design files: .mat/.json with a,b,c,d (or d) or Kp,Ki,Kd,Tf, and an "
                         "optional 'gamma' (reported) and 'tool'; TOOL=FILE sets the tool name; "
                         "a SynthesisResult JSON from 'lmi-codesign tune -o' is accepted too")
-    p.add_argument("--no-gap", action="store_true",
-                   help="skip the gap reference (the larger of the proven limit for every "
-                        "controller and the full-order lower bound)")
+    p.add_argument("--no-bracket", "--no-gap", dest="no_bracket", action="store_true",
+                   help="skip the certified bracket [L, U] of any controller (and the float "
+                        "full-order estimate)")
+    p.add_argument("--bracket", action="store_true",
+                   help=f"compute the bracket even above {MAX_BRACKET_STATES} states")
     p.add_argument("--json", action="store_true", help="print the table as JSON")
     p.add_argument("--csv", type=Path, metavar="FILE", help="also write the table as CSV")
     p.set_defaults(func=run)
@@ -99,14 +108,20 @@ def run(args: argparse.Namespace) -> int:
         from ..io import read_plant
 
         plant = read_plant(args.plant, MAX_LOOP_STATES, MAX_PLANT_FILE_BYTES)
+    if args.bracket and args.no_bracket:
+        raise InputFormatError("compare: expected at most one of --bracket and --no-bracket, "
+                               "found both")
     designs = [_load_design(s, plant) for s in args.designs]
-    gamma_ref, kind = None, "none"
-    if not args.no_gap:
+    ac, gf = None, None
+    if not args.no_bracket:
+        from ..certify.fullorder.place import any_controller_bracket
         from ..certify.limits import performance_limit
-        from ..synthesis.bounds.limits_problem import gap_reference
 
-        gamma_ref, kind = gap_reference(performance_limit(plant), _gamma_full(plant))
-    result = compare(plant, designs, gamma_full=gamma_ref, gap_reference=kind)
+        ac = any_controller_bracket(plant, performance_limit(plant), force=args.bracket)
+        for note in ac.notes[:1] if ac.bracket is None else ():
+            print(f"lmi-codesign compare: {note}", file=sys.stderr)
+        gf = _gamma_full(plant)
+    result = compare(plant, designs, any_controller=ac, gamma_full=gf)
     if args.csv:
         args.csv.write_text(result.to_csv())
     print(result.to_json() if args.json else result.table())
@@ -114,28 +129,29 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _gamma_full(plant) -> float | None:
-    """The trustworthy full-order optimum of the plant's w -> z channel, or None."""
+    """The float full-order optimum of the plant's w -> z channel (an estimate shown for
+    information, never a bound), or None."""
     if plant.n_states > MAX_FULL_ORDER_STATES:
         print(f"lmi-codesign compare: full-order bound skipped ({plant.n_states} states, more "
-              f"than {MAX_FULL_ORDER_STATES}: its LMI would take hours); the gap reference is "
-              "the proven limit", file=sys.stderr)
+              f"than {MAX_FULL_ORDER_STATES}: its float estimate is not computed)",
+              file=sys.stderr)
         return None
     try:
         from ..synthesis.bounds.fullorder import gamma_full
     except ImportError as exc:  # cvxpy missing: the comparison itself still runs
-        print(f"lmi-codesign compare: full-order bound unavailable ({exc})", file=sys.stderr)
+        print(f"lmi-codesign compare: full-order estimate unavailable ({exc})", file=sys.stderr)
         return None
     try:
         res = gamma_full(plant)
     except Exception as exc:  # a failed bound must not hide the comparison itself
-        print(f"lmi-codesign compare: full-order bound unavailable ({exc})", file=sys.stderr)
+        print(f"lmi-codesign compare: full-order estimate unavailable ({exc})", file=sys.stderr)
         return None
     if not res.trustworthy:
-        print(f"lmi-codesign compare: full-order bound not trustworthy ({res.reason})",
+        print(f"lmi-codesign compare: full-order float estimate not trustworthy ({res.reason})",
               file=sys.stderr)
     elif res.details.get("method", "full") != "full" or any(
             b.details.get("method", "full") != "full" for b in res.per_channel):
-        # a singular plant: the bound is a relaxation of gamma_full, the gaps are upper bounds
-        print(f"lmi-codesign compare: gamma_full is bounded below by a relaxation "
+        # a singular plant: the float value is that of a relaxation of gamma_full
+        print(f"lmi-codesign compare: the float estimate gamma_full is a relaxation's "
               f"({res.reason})", file=sys.stderr)
     return res.value

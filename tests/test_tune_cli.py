@@ -35,6 +35,26 @@ def test_ac15_done_when_command(capsys):
     assert set(d["controller"]) >= {"a", "b", "c", "d"}
     assert np.array(d["controller"]["d"]).shape == (2, 3)
     assert err.count("start ") >= 5            # one progress line per start
+    # the design placed in the certified bracket [L, U] of any controller (AC15: 4 states)
+    ac = d["any_controller"]
+    assert set(ac) == {"lo", "hi", "lower_method", "upper_method"}
+    assert ac["upper_method"] == "certified full-order controller"
+    assert 0 < ac["lo"] <= ac["hi"] and ac["lo"] <= d["gamma_hi"]
+    assert d["gap_vs_L"] == d["gamma_hi"] / ac["lo"] - 1
+    assert d["cost_vs_U"] == d["gamma_hi"] / ac["hi"] - 1
+
+
+def test_text_output_places_the_design_and_no_bracket_skips(capsys):
+    code, out, _ = run_cli(capsys, "--compleib", "AC15", "--starts", "1", "--seed", "1", "-q")
+    assert code == 0
+    assert "any controller: [" in out and "structure and search cost at most" in out
+    assert "proven gap to the best possible at most" in out
+    code, out, _ = run_cli(capsys, "--compleib", "AC15", "--starts", "1", "--seed", "1", "-q",
+                           "--no-bracket", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["any_controller"] is None and d["gap_vs_L"] is None
+    code, _, err = run_cli(capsys, "--compleib", "AC15", "--bracket", "--no-bracket")
+    assert code == 2 and "at most one of --bracket and --no-bracket" in err
 
 
 def test_nonsmooth_method_reaches_hifoo_on_ac15(capsys):

@@ -60,6 +60,12 @@ def register(subparsers) -> None:
                    help="where starts run: serial, processes, or a Dask scheduler address "
                         "tcp://HOST:PORT (--scheduler is the same option)")
     p.add_argument("--no-certify", action="store_true", help="skip the certification")
+    p.add_argument("--no-bracket", action="store_true",
+                   help="do not place the design in the certified bracket [L, U] of any "
+                        "controller")
+    p.add_argument("--bracket", action="store_true",
+                   help="compute the full-order bracket even above the state bound "
+                        "(lmi_codesign.sizes.MAX_BRACKET_STATES)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="RESULT.json", help="write the full result")
     p.add_argument("--controller-out", metavar="K.mat|K.json",
@@ -76,6 +82,9 @@ def _plant(args):
 
     if bool(args.plant) == bool(args.compleib):
         raise InputFormatError("tune: give either a PLANT file or --compleib NAME")
+    if getattr(args, "bracket", False) and getattr(args, "no_bracket", False):
+        raise InputFormatError("tune: expected at most one of --bracket and --no-bracket, "
+                               "found both")
     if args.compleib:
         from .. import compleib
 
@@ -199,7 +208,7 @@ def run(args: argparse.Namespace) -> int:
         result.write(args.output)
     if args.controller_out:
         result.write_controller(args.controller_out)
-    ref, kind = _gap_reference(problem, result)
+    ac = _any_controller(problem, args)
     if args.json:
         d = result.to_dict()
         keys = ("gamma_lo", "gamma_hi", "certified", "gamma", "stable", "controller", "time_s",
@@ -213,28 +222,41 @@ def run(args: argparse.Namespace) -> int:
         for k in ("gamma_full", "gap", "phase_iterations"):
             if k in d["extra"]:
                 out[k] = d["extra"][k]
-        out["gap_reference"], out["gap_reference_kind"] = ref, kind
-        out["gap_to_reference"] = (result.gamma_hi / ref - 1 if (ref and result.certified)
-                                   else None)
+        design = result.gamma_hi if result.certified else None
+        out["any_controller"] = None if ac is None else ac.to_dict()
+        out["cost_vs_U"] = None if ac is None else ac.cost_vs_U(design)
+        out["gap_vs_L"] = None if ac is None else ac.gap_vs_L(design)
         print(json.dumps(out))
     else:
         print(result.summary())
-        if ref:
-            gap = (f"; gap {result.gamma_hi / ref - 1:.3g}" if result.certified else "")
-            print(f"gap reference: {ref:.6g} ({kind}){gap}")
+        if ac is not None:
+            print(ac.interval_text())
+            print(ac.design_text(result.gamma_hi if result.certified else None))
+    if ac is not None and ac.bracket is None and ac.notes and not args.quiet:
+        print(f"tune {problem.name}: {ac.notes[0]}", file=sys.stderr)
     return 0 if result.certified and result.stable else 1
 
 
-def _gap_reference(problem, result):
-    """The larger of the proven limit and the full-order value (when the method gave one)."""
+def _any_controller(problem, args):
+    """The certified bracket ``[L, U]`` the tuned design is placed in (None with
+    ``--no-bracket``): the proven limit of the problem and, for one channel of a plant of at
+    most :data:`~lmi_codesign.sizes.MAX_BRACKET_STATES` states (or with ``--bracket``), the
+    full-order bracket of that channel."""
     import logging
 
-    from ..synthesis.bounds.limits_problem import gap_reference, problem_limit
+    from ..certify.fullorder.place import any_controller_bracket, combine
     from ..errors import LmiCodesignError
+    from ..synthesis.bounds.limits_problem import combined_plant, problem_limit
 
+    if getattr(args, "no_bracket", False):
+        return None
     try:
         lim = problem_limit(problem)
+        plant, _ = combined_plant(problem)
     except LmiCodesignError as exc:   # e.g. a tuned plant parameter or an open-loop channel
         logging.getLogger(__name__).info("no performance limit: %s", exc)
-        lim = None
-    return gap_reference(lim, result.extra.get("gamma_full"))
+        return combine(None, None, (f"no bound for every controller: {exc}",))
+    if len(problem.channels) != 1:
+        return combine(lim, None, ("full-order bracket skipped: it applies to one channel, "
+                                   f"the problem has {len(problem.channels)}",))
+    return any_controller_bracket(plant, lim, force=getattr(args, "bracket", False))

@@ -16,8 +16,9 @@ produces the same MAT-file variables), so that the example runs without MATLAB:
   one control), for COMPleib AC17 (one control, two measurements; the PID reads ``y[0]``).
 
 Then ``lmi-codesign compare`` (called in-process) prints the verdicts: ``agrees``,
-``contradicted`` (flagged with ``!``; exit code 1), ``conservative`` or ``unverified``, and the
-gap to the full-order lower bound.
+``contradicted`` (flagged with ``!``; exit code 1), ``conservative`` or ``unverified``, and
+each design's place in the certified bracket ``[L, U]`` of any controller (``D/U-1``, an upper
+estimate of what the structure costs, and ``D/L-1``, the proven gap to the best possible).
 """
 
 from __future__ import annotations

@@ -5,5 +5,7 @@
 * :mod:`.dual` -- the dual SDP search for ``L``;
 * :mod:`.controller` -- a full-order controller from the primal LMIs, certified for ``U``;
 * :mod:`.bracket` -- :func:`certified_bracket` and :class:`Bracket`;
+* :mod:`.place` -- ``L = max(frequency-wise limit, full-order L)`` with ``U``, the state bound
+  of the default runs, and a design's place in the bracket;
 * :mod:`.verify` -- the independent verifier of ``lmi_codesign.fullorder-certificate/1``.
 """

@@ -90,7 +90,7 @@ TARGETS = [
     ("lmi_codesign.synthesis.alternate", "_gamma_full", "full-order bound"),
     ("lmi_codesign.synthesis.methods", "_gamma_full", "full-order bound"),
     ("lmi_codesign.synthesis.methods", "prove_iterate", "LMI: ball-arithmetic proof of iterates"),
-    ("lmi_codesign.cli.tune", "_gap_reference", "performance limit (lmi-codesign limits)"),
+    ("lmi_codesign.cli.tune", "_any_controller", "performance limit and bracket [L, U]"),
     ("lmi_codesign.synthesis.result", "_certify_channel", "certification"),
 ]
 

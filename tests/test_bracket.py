@@ -148,7 +148,7 @@ def test_resealed_plant_tampering_is_rejected(issued):
     from lmi_codesign.certify.verify_data import plant_data, plant_digest
     d = copy.deepcopy(issued)
     d["plant"]["B1"]["hex"][0] = fmt.encode_float(0.25)     # T_{z1 w1} = 0.25/(s+1)
-    d["verify_data"]["plant_digest"] = plant_digest(plant_data(d))
+    d["claims"]["plant_digest"] = plant_digest(plant_data(d))
     v = verify_fullorder_document(_reseal(d))
     assert not v.verified, v.reason
 
@@ -214,6 +214,21 @@ def test_cli_limits_bracket_and_verify(tmp_path, capsys):
     assert main(["verify", str(fo)]) == 0
     assert main(["verify", str(kc)]) == 0
     doc = json.loads(fo.read_text())
+    assert set(doc) == {"format", "claims", "plant", "proof", "metadata", "digest"}
+    assert len(doc["claims"]["plant_digest"]) == 64
+    # the plant the certificate is about, and another one: the first differing block is named
+    pf = tmp_path / "ac15.json"
+    other = tmp_path / "other.json"
+    from lmi_codesign.io import plant_to_dict, write_plant
+    write_plant(compleib.load("AC15"), pf)
+    assert main(["verify", str(fo), "--plant", str(pf)]) == 0
+    d = plant_to_dict(compleib.load("AC15"))
+    d["A"][0][1] += 1.0
+    other.write_text(json.dumps(d))
+    capsys.readouterr()
+    assert main(["verify", str(fo), "--plant", str(other)]) == 1
+    err = capsys.readouterr().err
+    assert "another plant" in err and "block A differs at entry (0, 1)" in err, err
     doc["proof"]["Z12"]["rational"][0] = "10"
     fo.write_text(json.dumps(fmt.seal(doc)))
     assert main(["verify", str(fo)]) == 1
@@ -247,7 +262,8 @@ def test_the_verifier_imports_no_solver_or_search_code():
     from pathlib import Path
     root = Path(__file__).resolve().parents[1] / "lmi_codesign" / "certify" / "fullorder"
     stdlib = {"__future__", "math", "time", "dataclasses", "pathlib", "typing"}
-    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"}}
+    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"},
+             (2, "verify_limits"): {"plant_difference"}}
     for name in ("verify.py", "dual_exact.py"):
         for node in ast.walk(ast.parse((root / name).read_text())):
             if isinstance(node, ast.Import):
@@ -264,9 +280,59 @@ def test_the_verifier_imports_no_solver_or_search_code():
 
 def test_cli_bracket_outputs_need_bracket(capsys):
     from lmi_codesign.cli import main
-    rc = main(["limits", "--compleib", "AC15", "--fullorder-output", "x.json"])
+    rc = main(["limits", "--compleib", "AC15", "--no-bracket", "--fullorder-output", "x.json"])
     err = capsys.readouterr().err
-    assert rc == 2 and "--fullorder-output needs --bracket" in err
+    assert rc == 2 and "--fullorder-output needs the full-order bracket" in err, err
+    rc = main(["limits", "--compleib", "AC15", "--no-bracket", "--bracket"])
+    assert rc == 2 and "at most one of --bracket and --no-bracket" in capsys.readouterr().err
+
+
+def test_cli_limits_brackets_by_default_and_no_bracket_skips(capsys):
+    """AC15 (4 states, under sizes.MAX_BRACKET_STATES): the default run gives the bracket; L is
+    the larger bound (full-order 14.8553 > frequency-wise 14.8549, benchmarks/results/
+    bracket.md) and U/L is U / L; --no-bracket gives the frequency-wise limit alone."""
+    from lmi_codesign.cli import main
+    assert main(["limits", "--compleib", "AC15", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["gamma_lo_any_controller"] == max(out["gamma_lo_frequency_wise"],
+                                                 out["gamma_lo_fullorder"])
+    assert out["lower_method"] == "full-order dual (R)"
+    assert out["upper_method"] == "certified full-order controller"
+    assert out["ratio"] == out["gamma_hi_any_controller"] / out["gamma_lo_any_controller"]
+    assert main(["limits", "--compleib", "AC15"]) == 0
+    line = capsys.readouterr().out
+    assert "best gamma of any controller in [" in line and "U/L = " in line
+    assert main(["limits", "--compleib", "AC15", "--json", "--no-bracket"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "gamma_hi_any_controller" not in out and out["method"] == "parrott"
+
+
+def test_cli_limits_skips_the_bracket_above_the_state_bound(tmp_path, capsys):
+    """A plant of MAX_BRACKET_STATES + 1 states: the frequency-wise limit alone, a one-line
+    note on stderr, quickly (no full-order work); an output of the bracket is refused."""
+    import time
+    from lmi_codesign import sizes
+    from lmi_codesign.cli import main
+    from lmi_codesign.io import write_plant
+    from lmi_codesign.plants import Plant
+    n = sizes.MAX_BRACKET_STATES + 1
+    A = -np.diag(np.arange(1.0, n + 1))
+    p = Plant.from_matrices(A, np.ones((n, 1)), np.ones((n, 1)), np.ones((1, n)),
+                            np.ones((1, n)), np.zeros((1, 1)), np.ones((1, 1)),
+                            np.ones((1, 1)), None, name="big")
+    f = tmp_path / "big.json"
+    write_plant(p, f)
+    t0 = time.process_time()
+    rc = main(["limits", str(f), "--json"])
+    cap = capsys.readouterr()
+    assert time.process_time() - t0 < 10.0
+    assert rc in (0, 1)
+    assert "gamma_hi_any_controller" not in json.loads(cap.out)
+    note = [ln for ln in cap.err.splitlines() if "bracket skipped" in ln]
+    assert len(note) == 1 and f"{n} states, more than {n - 1}" in note[0]
+    assert "--bracket forces it" in note[0]
+    rc = main(["limits", str(f), "--fullorder-output", str(tmp_path / "fo.json")])
+    assert rc == 2 and "add --bracket" in capsys.readouterr().err
 
 
 def test_state_unseen_by_z_gives_exact_zero_rows():

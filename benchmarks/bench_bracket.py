@@ -3,7 +3,9 @@
 For every shipped problem: ``L`` (:func:`lmi_codesign.certify.fullorder.bracket.certified_bracket`:
 a Farkas certificate of the elimination LMIs, coupled or one-sided), ``L*`` = max(L, the proven
 frequency-wise limit of ``benchmarks/results/limits.json``), ``U`` (the certified norm of a
-full-order controller), ``U / L*``, the CPU and wall times of each, and three checks: the
+full-order controller: the LMI one, refined by the nonsmooth optimizer from it when that is
+smaller, :mod:`lmi_codesign.synthesis.bounds.upper_polish`; ``U (LMI)`` is the unrefined one),
+``U / L*``, the CPU and wall times of each, and three checks: the
 closed-loop norm of python-control's ``hinfsyn`` controller (taken with
 :func:`lmi_codesign.norms.hinf_norm`, not its reported gamma) must not be below ``L*``, and
 ``U`` is compared with it; ``L*`` must not exceed the certified SOF gamma of ``limits.json``.
@@ -30,6 +32,7 @@ from pathlib import Path  # noqa: E402
 from lmi_codesign import compleib  # noqa: E402
 from lmi_codesign.certify.fullorder.bracket import certified_bracket  # noqa: E402
 from lmi_codesign.norms import hinf_norm  # noqa: E402
+from lmi_codesign.synthesis.bounds.upper_polish import polished_bracket  # noqa: E402
 from lmi_codesign.systems import System  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -89,7 +92,8 @@ def _hinfsyn_child(plant):
 def _row(name, lim):
     plant = compleib.load(name)
     c0, t0 = time.process_time(), time.perf_counter()
-    b = certified_bracket(plant)
+    b0 = certified_bracket(plant)
+    b, _ = polished_bracket(plant, b0)
     wall = time.perf_counter() - t0
     ref = lim.get(name, {})
     flim = ref.get("limit") if ref.get("verified") else None
@@ -100,7 +104,7 @@ def _row(name, lim):
             "mode": b.lower.dual.mode, "limit": flim, "L_star": Lstar,
             "L_by": ("dual" if b.L is not None and (flim is None or b.L >= flim) else
                      "frequency-wise" if flim is not None else "-"),
-            "U": b.U, "ratio": (b.U / Lstar if b.U and Lstar else None),
+            "U_lmi": b0.U, "U": b.U, "ratio": (b.U / Lstar if b.U and Lstar else None),
             "cpu_L": b.time_lower_s, "cpu_U": b.time_upper_s, "wall": wall,
             "hinfsyn": hs, "hinfsyn_status": hs_why,
             "L_le_hinfsyn": None if hs is None or Lstar is None else bool(Lstar <= hs),
@@ -116,15 +120,15 @@ def main() -> None:
     args = ap.parse_args()
     lim = {r["problem"]: r for r in json.loads((HERE / "results" / "limits.json").read_text())}
     rows = []
-    head = ("| problem | n | L (dual) | mode | L* | proved by | U | U/L* | CPU L (s) | CPU U (s) "
+    head = ("| problem | n | L (dual) | mode | L* | proved by | U (LMI) | U | U/L* | CPU L (s) | CPU U (s) "
             "| wall (s) | hinfsyn norm | L*<=hinfsyn | U<=hinfsyn | L*<=SOF |")
-    lines = [head, "|" + "---|" * 15]
+    lines = [head, "|" + "---|" * 16]
     for name in args.problems or compleib.names():
         r = _row(name, lim)
         rows.append(r)
         yn = (lambda v: "-" if v is None else ("yes" if v else "NO"))
         lines.append(f"| {name} | {r['n']} | {_fmt(r['L'])} | {r['mode'] or '-'} | "
-                     f"{_fmt(r['L_star'])} | {r['L_by']} | {_fmt(r['U'])} | "
+                     f"{_fmt(r['L_star'])} | {r['L_by']} | {_fmt(r['U_lmi'])} | {_fmt(r['U'])} | "
                      f"{_fmt(r['ratio'], 5)} | {r['cpu_L']:.2f} | {r['cpu_U']:.2f} | "
                      f"{r['wall']:.2f} | {_fmt(r['hinfsyn'])} | {yn(r['L_le_hinfsyn'])} | "
                      f"{yn(r['U_le_hinfsyn'])} | {yn(r['L_le_sof'])} |")
@@ -143,7 +147,8 @@ def main() -> None:
                  "L: certified full-order lower bound (Farkas certificate of the elimination "
                  "LMIs; mode full = coupled, R/S = one-sided relaxation on singular plants); "
                  "L* = max(L, proven frequency-wise limit of limits.json); U: certified "
-                 "closed-loop norm of a full-order controller; hinfsyn norm: closed-loop norm "
+                 "closed-loop norm of a full-order controller (U (LMI): built from the primal LMIs; "
+                 "U: the smaller of it and its refinement by the nonsmooth optimizer); hinfsyn norm: closed-loop norm "
                  "of python-control's hinfsyn controller (lmi_codesign.norms); SOF: certified "
                  "gamma_hi of limits.json. CPU per bound, one run, BLAS 1 thread.\n\n")
         (args.out / "bracket.md").write_text(intro + "\n".join(lines) + "\n" + summary + "\n")

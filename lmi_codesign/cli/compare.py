@@ -116,8 +116,10 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_bracket:
         from ..certify.fullorder.place import any_controller_bracket
         from ..certify.limits import performance_limit
+        from ..synthesis.bounds.upper_polish import refined_bracket
 
-        ac = any_controller_bracket(plant, performance_limit(plant), force=args.bracket)
+        ac = any_controller_bracket(plant, performance_limit(plant), force=args.bracket,
+                                    refine=refined_bracket)
         for note in ac.notes[:1] if ac.bracket is None else ():
             print(f"lmi-codesign compare: {note}", file=sys.stderr)
         gf = _gamma_full(plant)

@@ -199,8 +199,9 @@ def _bracket(args: argparse.Namespace, plant, res) -> int:
     """The bracket: ``L = max(frequency-wise limit, full-order L)`` and ``U``."""
     from ..certify.fullorder.bracket import certified_bracket
     from ..certify.fullorder.place import combine
+    from ..synthesis.bounds.upper_polish import refined_bracket
 
-    b = certified_bracket(plant)
+    b = refined_bracket(plant, certified_bracket(plant))
     ac = combine(res, b)
     if args.output and res.certified:
         res.write(args.output)

@@ -247,6 +247,7 @@ def _any_controller(problem, args):
     from ..certify.fullorder.place import any_controller_bracket, combine
     from ..errors import LmiCodesignError
     from ..synthesis.bounds.limits_problem import combined_plant, problem_limit
+    from ..synthesis.bounds.upper_polish import refined_bracket
 
     if getattr(args, "no_bracket", False):
         return None
@@ -259,4 +260,5 @@ def _any_controller(problem, args):
     if len(problem.channels) != 1:
         return combine(lim, None, ("full-order bracket skipped: it applies to one channel, "
                                    f"the problem has {len(problem.channels)}",))
-    return any_controller_bracket(plant, lim, force=getattr(args, "bracket", False))
+    return any_controller_bracket(plant, lim, force=getattr(args, "bracket", False),
+                                  refine=refined_bracket)

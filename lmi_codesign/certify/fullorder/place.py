@@ -20,7 +20,7 @@ states (:func:`bracket_decision`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from ...plants import Plant
 from ...sizes import MAX_BRACKET_STATES
@@ -155,8 +155,17 @@ def bracket_decision(n_states: int, *, force: bool = False, skip: bool = False
 
 
 def any_controller_bracket(plant: Plant, limit: Any, *, force: bool = False,
-                           skip: bool = False, solver: str = "CLARABEL") -> AnyControllerBracket:
-    """The combined bracket of ``plant`` under the size rule of :func:`bracket_decision`."""
+                           skip: bool = False, solver: str = "CLARABEL",
+                           refine: Callable[[Plant, Bracket], Bracket] | None = None
+                           ) -> AnyControllerBracket:
+    """The combined bracket of ``plant`` under the size rule of :func:`bracket_decision`.
+
+    ``refine`` may replace the bracket by one with a smaller certified ``U`` (the commands pass
+    :func:`lmi_codesign.synthesis.bounds.upper_polish.refined_bracket`, which this layer cannot
+    import); ``L`` and its certificate are never changed by it.
+    """
     run, note = bracket_decision(plant.n_states, force=force, skip=skip)
     b = certified_bracket(plant, solver=solver) if run else None
+    if b is not None and refine is not None:
+        b = refine(plant, b)
     return combine(limit, b, () if note is None else (note,))

@@ -29,7 +29,8 @@ from ...tunable.structure import ControllerStructure
 from ..nonsmooth.optimizer import NonsmoothOptions, minimize
 from ..problem import TuningProblem
 
-__all__ = ["PolishedUpper", "polish_upper", "polished_bracket", "POLISH_MAX_ITER"]
+__all__ = ["PolishedUpper", "polish_upper", "polished_bracket", "refined_bracket",
+           "POLISH_MAX_ITER"]
 
 #: Iterations of the nonsmooth optimizer from the LMI controller.
 POLISH_MAX_ITER = 200
@@ -122,3 +123,9 @@ def polished_bracket(plant: Plant, bracket: Bracket, *, max_iter: int = POLISH_M
                              f"({pol.iterations} iterations)",)
     return dataclasses.replace(bracket, U=pol.gamma_hi, upper=upper, method=method,
                                notes=notes, time_upper_s=bracket.time_upper_s + pol.time_s), pol
+
+
+def refined_bracket(plant: Plant, bracket: Bracket) -> Bracket:
+    """:func:`polished_bracket` with the default budget, the bracket alone (the ``refine``
+    hook of :func:`lmi_codesign.certify.fullorder.place.any_controller_bracket`)."""
+    return polished_bracket(plant, bracket)[0]

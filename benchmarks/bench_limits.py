@@ -34,6 +34,7 @@ from pathlib import Path  # noqa: E402
 
 from lmi_codesign import compleib  # noqa: E402
 from lmi_codesign.certify.fullorder.bracket import certified_bracket  # noqa: E402
+from lmi_codesign.synthesis.bounds.upper_polish import refined_bracket  # noqa: E402
 from lmi_codesign.certify.fullorder.place import combine  # noqa: E402
 from lmi_codesign.certify.limits import performance_limit  # noqa: E402
 from lmi_codesign.certify.verify_limits import verify_limit_document  # noqa: E402
@@ -59,7 +60,7 @@ def _row(name: str, sof: dict, fullorder: bool, bracket: bool) -> dict:
 
         gf = gamma_full(plant).value
     c2 = time.process_time()
-    ac = combine(r, certified_bracket(plant) if bracket else None)
+    ac = combine(r, refined_bracket(plant, certified_bracket(plant)) if bracket else None)
     bcpu = time.process_time() - c2
     s = sof.get(name, {})
     ghi = s.get("gamma_hi") if s.get("certified") else None

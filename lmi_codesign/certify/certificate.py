@@ -31,7 +31,7 @@ from .bounds import CertifyOptions, GammaBound, certify_exact
 from .tolerances import CERTIFY_RTOL
 from .verify_data import plant_digest
 
-__all__ = ["Certificate", "certify", "system_certificate", "INEQUALITY"]
+__all__ = ["Certificate", "certify", "system_certificate", "encode_plant", "INEQUALITY"]
 
 #: Text of the verified inequality, stored in every certificate (defined with the format).
 INEQUALITY = fmt.BRL_INEQUALITY
@@ -91,7 +91,7 @@ class Certificate:
                 "gamma_lo_decimal": fmt.decimal(b.gamma_lo),
                 "gamma_hi_decimal": fmt.decimal(b.gamma_hi),
             },
-            "plant": _encode_plant(self.plant) if self.plant is not None else None,
+            "plant": encode_plant(self.plant) if self.plant is not None else None,
             "controller": (_encode_controller(self.controller) if self.controller is not None
                            else None),
             "closed_loop": {"A": fmt.encode_rational_matrix(A), "B": fmt.encode_rational_matrix(B),
@@ -124,7 +124,9 @@ class Certificate:
         return path
 
 
-def _encode_plant(p: dict) -> dict[str, Any]:
+def encode_plant(p: dict) -> dict[str, Any]:
+    """The ``plant`` member of a certificate: the nine blocks in exact (hex) encoding, the
+    signal names and the name (read back by :func:`.verify_data.plant_data`)."""
     out: dict[str, Any] = {k: fmt.encode_matrix(p[k]) for k in
                            ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")}
     out.update({k: list(p[k]) for k in ("w", "u", "z", "y")})

@@ -15,7 +15,7 @@ from typing import Any
 
 from ...plants import Plant
 from .. import format as fmt
-from ..certificate import plant_blocks
+from ..certificate import encode_plant, plant_blocks
 from ..verify_data import plant_digest
 from . import verify as fv
 from .dual import DualResult, dual_lower_bound
@@ -55,14 +55,6 @@ class FullOrderLower:
         return path
 
 
-def _encode_plant(pb: dict) -> dict[str, Any]:
-    out: dict[str, Any] = {k: fmt.encode_matrix(pb[k]) for k in
-                           ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")}
-    out.update({k: list(pb[k]) for k in ("w", "u", "z", "y")})
-    out["name"] = str(pb.get("name", ""))
-    return out
-
-
 def _document(pb: dict, r: DualResult) -> dict[str, Any]:
     e, a, b = r.scaling
     doc = {
@@ -70,7 +62,7 @@ def _document(pb: dict, r: DualResult) -> dict[str, Any]:
         "claims": {"certified": True, "gamma_lo_any_controller": fmt.encode_float(r.level),
                    "gamma_lo_decimal": float(r.level), "mode": r.mode,
                    "plant_digest": plant_digest(pb), "statement": fv.STATEMENT},
-        "plant": _encode_plant(pb),
+        "plant": encode_plant(pb),
         "proof": {"state_exponents": [int(x) for x in e], "w_exponent": int(a),
                   "z_exponent": int(b),
                   **{k: fmt.encode_rational_matrix(getattr(r, k))

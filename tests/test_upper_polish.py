@@ -11,17 +11,17 @@ from lmi_codesign.synthesis.bounds.upper_polish import polish_upper, polished_br
 
 
 @pytest.fixture(scope="module")
-def he5():
-    plant = compleib.load("HE5")
+def ac4():
+    plant = compleib.load("AC4")
     return plant, certified_bracket(plant)
 
 
-def test_polished_u_is_smaller_certified_and_independently_verified(he5):
-    # HE5: the LMI controller certifies at 2.893 (benchmarks/results/bracket.md), while
-    # python-control's hinfsyn controller reaches 1.766 (its closed-loop norm, same table): the
-    # polished controller must be certified below the LMI one and can never go below what any
-    # controller can do
-    plant, b = he5
+def test_polished_u_is_smaller_certified_and_independently_verified(ac4):
+    # AC4: the LMI controllers certify at 0.56037 (benchmarks/results/bracket.md, U (LMI)),
+    # while python-control's hinfsyn controller reaches 0.5573145 (its closed-loop norm, same
+    # table): the polished controller must be certified below the LMI one, and no certified
+    # norm can go below L
+    plant, b = ac4
     assert b.U is not None
     b2, pol = polished_bracket(plant, b)
     assert pol is not None and pol.gamma_hi is not None, pol
@@ -32,10 +32,11 @@ def test_polished_u_is_smaller_certified_and_independently_verified(he5):
     assert rep.verified, rep.reason
     assert rep.gamma_hi == pytest.approx(b2.U, rel=0, abs=0)
     assert b2.upper.controller.n_states == plant.n_states
+    assert b2.L is None or b2.L <= b2.U
 
 
-def test_no_improvement_keeps_the_bracket(he5):
-    plant, b = he5
+def test_no_improvement_keeps_the_bracket(ac4):
+    plant, b = ac4
     # a start claimed far below its true norm: the optimizer cannot beat it, so nothing changes
     pol = polish_upper(plant, b.upper.controller, 1e-9, max_iter=5)
     assert pol.gamma_hi is None and "no improvement" in pol.status
@@ -46,3 +47,25 @@ def test_bracket_without_u_is_returned_unchanged():
     b = certified_bracket(plant, upper=False)
     b2, pol = polished_bracket(plant, b)
     assert b2 is b and pol is None
+
+
+def test_linearized_route_reaches_near_the_riccati_controller_on_he5():
+    # HE5: python-control's hinfsyn controller has closed-loop norm 1.7664 and the proven
+    # frequency-wise limit is 1.3712 (benchmarks/results/bracket.md); the elimination route
+    # certified nothing below 2.893 there (solver errors at every level below 2.1), the
+    # linearized route certifies 1.8276 at 1.05 times the float primal minimum (measured)
+    from lmi_codesign.certify.fullorder.controller import certified_upper, primal_level
+    from lmi_codesign.certify.verify import verify_document
+
+    plant = compleib.load("HE5")
+    up = certified_upper(plant, 1.05 * primal_level(plant), route="linearized")
+    assert up.gamma_hi is not None, up.reason
+    assert 1.3712 <= up.gamma_hi < 1.9
+    assert verify_document(up.certificate.to_dict()).verified
+
+
+def test_unknown_route_is_refused():
+    from lmi_codesign.certify.fullorder.controller import certified_upper
+
+    with pytest.raises(ValueError, match="route"):
+        certified_upper(compleib.load("AC15"), 15.0, route="riccati")

@@ -20,10 +20,14 @@ from ...plants import Plant
 from .controller import FullOrderUpper, certified_upper, primal_level
 from .lower import FullOrderLower, certified_lower
 
-__all__ = ["Bracket", "certified_bracket", "UPPER_STEPS"]
+__all__ = ["Bracket", "certified_bracket", "UPPER_STEPS", "UPPER_ROUTES"]
 
 #: Relative steps above ``L`` at which a controller is tried, in order.
 UPPER_STEPS = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 5e-2, 0.2, 1.0)
+#: The constructions of the controller tried at each level (:func:`.controller.certified_upper`):
+#: measured on the dev set, neither is always the better one (HE5: 2.893 by elimination, 1.828
+#: linearized; AC15: 14.870 by elimination, 15.578 linearized).
+UPPER_ROUTES = ("elimination", "linearized")
 #: Controller gains above this are reported in the notes (singular plants).
 LARGE_GAIN = 1e4
 
@@ -73,15 +77,18 @@ class Bracket:
 
 
 def _best_upper(plant: Plant, base: float, solver: str, time_limit) -> FullOrderUpper:
-    """The smallest certified norm over the levels ``base (1 + r)`` below the best so far."""
+    """The smallest certified norm over the levels ``base (1 + r)`` below the best so far,
+    each level by both routes of :func:`.controller.certified_upper`."""
     best, last = None, None
     for step in UPPER_STEPS:
         level = base * (1 + step)
         if best is not None and level >= best.gamma_hi:
             break
-        last = certified_upper(plant, level, solver=solver, time_limit=time_limit)
-        if last.gamma_hi is not None and (best is None or last.gamma_hi < best.gamma_hi):
-            best = last
+        for route in UPPER_ROUTES:
+            last = certified_upper(plant, level, solver=solver, time_limit=time_limit,
+                                   route=route)
+            if last.gamma_hi is not None and (best is None or last.gamma_hi < best.gamma_hi):
+                best = last
     return best if best is not None else last
 
 

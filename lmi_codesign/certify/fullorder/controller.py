@@ -121,6 +121,46 @@ def _theta(f: dict, X: np.ndarray, solver: str, time_limit):
     return np.asarray(Th.value), "ok"
 
 
+def _linearized(f: dict, g: float, solver: str, time_limit):
+    """Controller matrices ``Theta`` at the level ``g`` from the synthesis LMI in linearizing
+    variables (Scherer, Gahinet & Chilali, IEEE TAC 42(7), 1997, section IV): one LMI, jointly
+    convex in ``X, Y`` and the transformed controller ``(A^, B^, C^, D^)``, then the controller
+    by the inverse change of variables with ``M = I``, ``N = I - X Y`` (``D22 = 0`` here, as in
+    :func:`_theta`). It needs no factorization of ``S - R^{-1}``, which is what makes the route
+    of :func:`_theta` fail near the optimum (solver errors on COMPleib HE5 at every level below
+    2.1)."""
+    A, B1, B2, C1, C2 = f["A"], f["B1"], f["B2"], f["C1"], f["C2"]
+    D11, D12, D21 = f["D11"], f["D12"], f["D21"]
+    n, nw, nu, nz, ny = A.shape[0], B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
+    X, Y = cp.Variable((n, n), symmetric=True), cp.Variable((n, n), symmetric=True)
+    Ah, Bh = cp.Variable((n, n)), cp.Variable((n, ny))
+    Ch, Dh = cp.Variable((nu, n)), cp.Variable((nu, ny))
+    M21 = Ah + (A + B2 @ Dh @ C2).T
+    M31, M32 = (B1 + B2 @ Dh @ D21).T, (X @ B1 + Bh @ D21).T
+    M41, M42, M43 = C1 @ Y + D12 @ Ch, C1 + D12 @ Dh @ C2, D11 + D12 @ Dh @ D21
+    M = cp.bmat([[A @ Y + Y @ A.T + B2 @ Ch + (B2 @ Ch).T, M21.T, M31.T, M41.T],
+                 [M21, X @ A + A.T @ X + Bh @ C2 + (Bh @ C2).T, M32.T, M42.T],
+                 [M31, M32, -g * np.eye(nw), M43.T], [M41, M42, M43, -g * np.eye(nz)]])
+    P = cp.bmat([[Y, np.eye(n)], [np.eye(n), X]])
+    cons = [0.5 * (M + M.T) << -PRIMAL_MARGIN * np.eye(M.shape[0]),
+            0.5 * (P + P.T) >> PRIMAL_MARGIN * np.eye(2 * n)]
+    out = solve_detailed(cp.Problem(cp.Minimize(cp.trace(X) + cp.trace(Y)), cons), solver,
+                         time_limit=time_limit)
+    if out.status not in (SolveStatus.OPTIMAL, SolveStatus.OPTIMAL_INACCURATE) or X.value is None:
+        return None, out.status.value
+    Xv, Yv = np.asarray(X.value), np.asarray(Y.value)
+    N = np.eye(n) - Xv @ Yv
+    DK = np.asarray(Dh.value)
+    CK = np.asarray(Ch.value) - DK @ C2 @ Yv
+    try:
+        BK = np.linalg.solve(N, np.asarray(Bh.value) - Xv @ B2 @ DK)
+        AK = np.linalg.solve(N, np.asarray(Ah.value) - N @ BK @ C2 @ Yv - Xv @ B2 @ CK
+                             - Xv @ (A + B2 @ DK @ C2) @ Yv)
+    except np.linalg.LinAlgError:
+        return None, "I - X Y is singular"
+    return np.block([[DK, CK], [BK, AK]]), "ok"
+
+
 def _controller(theta: np.ndarray, pb: dict, nu: int, ny: int) -> System:
     DK, CK = theta[:nu, :ny], theta[:nu, ny:]
     BK, AK = theta[nu:, :ny], theta[nu:, ny:]
@@ -153,11 +193,23 @@ def primal_level(plant: Plant, *, solver: str = "CLARABEL",
 
 
 def certified_upper(plant: Plant, level: float, *, solver: str = "CLARABEL",
-                    time_limit: float | None = None) -> FullOrderUpper:
-    """A full-order controller built at ``level`` (original units) and its certified norm."""
+                    time_limit: float | None = None, route: str = "elimination"
+                    ) -> FullOrderUpper:
+    """A full-order controller built at ``level`` (original units) and its certified norm.
+
+    ``route``: ``"elimination"`` (module docstring, steps 1-3) or ``"linearized"`` (one LMI
+    in linearizing variables, :func:`_linearized`); the claim is the closed-loop certificate's
+    either way.
+    """
     t0 = time.process_time()
     pb, d, f, Q12, Q21 = _setup(plant)
     g = float(level) * float(d.factor)
+    if route == "linearized":
+        theta, why = _linearized(f, g, solver, time_limit)
+        return _certified(plant, pb, f, theta, why, level, t0)
+    if route != "elimination":
+        raise ValueError(f"certified_upper: expected route 'elimination' or 'linearized', "
+                         f"found {route!r}")
     R, S, why = _primal(f, Q12, Q21, g, solver, time_limit)
     if R is None:
         return FullOrderUpper(None, None, None, level, reason=f"primal LMIs at {level:.6g}: "
@@ -167,6 +219,12 @@ def certified_upper(plant: Plant, level: float, *, solver: str = "CLARABEL",
     n = R.shape[0]
     X = np.block([[S, N], [N.T, np.eye(n)]])
     theta, why = _theta(f, X, solver, time_limit)
+    return _certified(plant, pb, f, theta, why, level, t0)
+
+
+def _certified(plant: Plant, pb: dict, f: dict, theta, why: str, level: float, t0: float
+               ) -> FullOrderUpper:
+    """The controller of ``theta`` (None: the LMI failed, ``why``) and its certificate."""
     if theta is None:
         return FullOrderUpper(None, None, None, level, reason=f"controller LMI: {why}",
                               time_s=time.process_time() - t0)

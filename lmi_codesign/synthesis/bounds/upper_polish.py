@@ -1,10 +1,11 @@
 """A smaller certified ``U``: the full-order LMI controller refined by the nonsmooth optimizer.
 
 The controller behind the bracket's ``U`` (:mod:`lmi_codesign.certify.fullorder.controller`)
-is rebuilt from the primal elimination LMIs at a level a little above ``L``; its certified
-closed-loop norm can stay well above the full-order optimum when those LMIs are thin or badly
-conditioned (measured on the COMPleib dev set before this module: HE5 2.893 against 1.766 for
-python-control's ``hinfsyn`` controller, AC4 0.56037 against 0.55731). Any controller of the
+is built from the synthesis LMIs at a level a little above ``L``; its certified closed-loop
+norm can stay above the full-order optimum when those LMIs are thin or badly conditioned
+(measured on the COMPleib dev set: AC4 0.56037 against 0.5573145 for python-control's
+``hinfsyn`` controller; HE5 2.893 with the elimination route alone, refined here to 2.236,
+before the linearized route gave 1.789). Any controller of the
 plant's order is a valid ``U`` once its closed loop is certified, so this module starts the
 local nonsmooth optimizer (:func:`lmi_codesign.synthesis.nonsmooth.optimizer.minimize`, the
 same one as ``lmi-codesign tune``) from that controller, over every entry of a state-space

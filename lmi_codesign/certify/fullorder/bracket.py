@@ -24,9 +24,10 @@ __all__ = ["Bracket", "certified_bracket", "UPPER_STEPS", "UPPER_ROUTES"]
 
 #: Relative steps above ``L`` at which a controller is tried, in order.
 UPPER_STEPS = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 5e-2, 0.2, 1.0)
-#: The constructions of the controller tried at each level (:func:`.controller.certified_upper`):
-#: measured on the dev set, neither is always the better one (HE5: 2.893 by elimination, 1.828
-#: linearized; AC15: 14.870 by elimination, 15.578 linearized).
+#: The constructions of the controller tried at each level (:func:`.controller.certified_upper`),
+#: the second where the first certifies nothing: on the dev set the elimination route is the
+#: better one where it works (AC15: 14.870 against 15.578 linearized), the linearized one
+#: where it fails (HE5: solver errors below 2.1; 1.828 linearized).
 UPPER_ROUTES = ("elimination", "linearized")
 #: Controller gains above this are reported in the notes (singular plants).
 LARGE_GAIN = 1e4
@@ -77,8 +78,9 @@ class Bracket:
 
 
 def _best_upper(plant: Plant, base: float, solver: str, time_limit) -> FullOrderUpper:
-    """The smallest certified norm over the levels ``base (1 + r)`` below the best so far,
-    each level by both routes of :func:`.controller.certified_upper`."""
+    """The smallest certified norm over the levels ``base (1 + r)`` below the best so far; at
+    each level the routes of :data:`UPPER_ROUTES` in order, the next one only where the
+    previous one certified nothing at that level."""
     best, last = None, None
     for step in UPPER_STEPS:
         level = base * (1 + step)
@@ -87,8 +89,10 @@ def _best_upper(plant: Plant, base: float, solver: str, time_limit) -> FullOrder
         for route in UPPER_ROUTES:
             last = certified_upper(plant, level, solver=solver, time_limit=time_limit,
                                    route=route)
-            if last.gamma_hi is not None and (best is None or last.gamma_hi < best.gamma_hi):
-                best = last
+            if last.gamma_hi is not None:
+                if best is None or last.gamma_hi < best.gamma_hi:
+                    best = last
+                break
     return best if best is not None else last
 
 

@@ -37,7 +37,7 @@ from lmi_codesign.certify.fullorder.bracket import certified_bracket  # noqa: E4
 from lmi_codesign.synthesis.bounds.upper_polish import refined_bracket  # noqa: E402
 from lmi_codesign.certify.fullorder.place import combine  # noqa: E402
 from lmi_codesign.certify.limits import performance_limit  # noqa: E402
-from lmi_codesign.certify.verify_limits import verify_limit_document  # noqa: E402
+from lmi_codesign.certify.limits.verify import verify_limit_document  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 

@@ -5,7 +5,7 @@ the proven lower bound for every controller
 (:func:`lmi_codesign.certify.limits.performance_limit`, default options), where and how it was
 proven, CPU and wall time, and, independently of the search, our best float estimate of the
 frequency-wise (Parrott) value: the single-channel value of
-:func:`lmi_codesign.certify.limits_search.parrott_float` on a fine logarithmic grid (default
+:func:`lmi_codesign.certify.limits.search.parrott_float` on a fine logarithmic grid (default
 4000 points over 1/100 of the search grid's lowest frequency to 10 times its highest), plus
 points beside every pole on the imaginary axis (relative offsets 1e-2 .. 1e-7; for a pole at
 0, 1/10 and 1/100 of the lowest grid frequency) and DC when the plant is finite there; points
@@ -40,7 +40,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from lmi_codesign.certify import limits_search as ls  # noqa: E402
+from lmi_codesign.certify.limits import search as ls  # noqa: E402
 from lmi_codesign.certify.limits import performance_limit  # noqa: E402
 from lmi_codesign.certify.tolerances import RANK_RTOL  # noqa: E402
 from lmi_codesign.plants import Plant  # noqa: E402

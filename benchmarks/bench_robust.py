@@ -48,7 +48,7 @@ def _design(strategy: str, model, entry: dict, mass: float):
 
 def _run(design, rng, method):
     from lmi_codesign.certify.robust import RobustOptions
-    from lmi_codesign.certify.verify_robust import verify_robust_document
+    from lmi_codesign.certify.robust.verify import verify_robust_document
     from lmi_codesign.elmo.robust import robust_mass_certificate
 
     c0, w0 = time.process_time(), time.perf_counter()

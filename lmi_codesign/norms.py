@@ -297,7 +297,7 @@ def _polish(ev: _Evaluator, best: float, w0: float) -> tuple[float, float]:
         return best, w0
     # Brent's bounded search in linear w on a +-0.1 % bracket, to a frequency tolerance near
     # the spacing of doubles: a last polish of a peak the level set has already isolated. The
-    # certifier's golden-section searches (certify.limits_search.golden_refine, certify.peaks)
+    # certifier's golden-section searches (certify.limits.search.golden_refine, certify.peaks)
     # differ on purpose: they scan wide brackets in log w with a fixed evaluation budget, since
     # each evaluation there is costlier and a bounded count matters more than the last digit.
     lo, hi = ((0.0, POLISH_BRACKET_AT_ZERO) if w0 == 0 else

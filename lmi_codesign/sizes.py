@@ -4,7 +4,7 @@ A count typed by mistake (``--grid 1000000000``, ``--workers 100000``) or a plan
 than the algorithms can handle must be refused before any work starts, not discovered after
 hours. The command-line program checks its options against these bounds before it reads a
 file or builds a model, and the library's option classes (:class:`lmi_codesign.elmo.options.
-CodesignOptions`, :class:`lmi_codesign.certify.limits.LimitOptions`,
+CodesignOptions`, :class:`lmi_codesign.certify.limits.prove.LimitOptions`,
 :class:`lmi_codesign.parallel.ExecutorSpec`, ...) refuse the same values with an
 :class:`~lmi_codesign.errors.InputFormatError` or a :class:`~lmi_codesign.errors.
 StructureError`, so that both interfaces agree.

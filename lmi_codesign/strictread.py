@@ -1,7 +1,7 @@
 """Strict reading of input documents: the rules every file reader of the package shares.
 
 The certificate formats (:mod:`lmi_codesign.certify.format`, checked by
-:mod:`lmi_codesign.certify.verify` and :mod:`lmi_codesign.certify.verify_robust`) and the plant
+:mod:`lmi_codesign.certify.verify` and :mod:`lmi_codesign.certify.robust.verify`) and the plant
 and controller files (:mod:`lmi_codesign.io`) are read with the same rules, so that a document
 means one thing to every reader, or is refused with a message naming the file and the field:
 

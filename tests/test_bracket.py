@@ -263,7 +263,7 @@ def test_the_verifier_imports_no_solver_or_search_code():
     root = Path(__file__).resolve().parents[1] / "lmi_codesign" / "certify" / "fullorder"
     stdlib = {"__future__", "math", "time", "dataclasses", "pathlib", "typing"}
     local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"},
-             (2, "verify_limits"): {"plant_difference"}}
+             (2, "limits.verify"): {"plant_difference"}}
     for name in ("verify.py", "dual_exact.py"):
         for node in ast.walk(ast.parse((root / name).read_text())):
             if isinstance(node, ast.Import):

@@ -22,7 +22,7 @@ from lmi_codesign.certify.example import example_ac15
 from lmi_codesign.certify.robust import certify_robust
 from lmi_codesign.certify.certificate import certify
 from lmi_codesign.certify.verify import verify_document
-from lmi_codesign.certify.verify_robust import verify_robust_document
+from lmi_codesign.certify.robust.verify import verify_robust_document
 from lmi_codesign.cli import main
 from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.systems import System
@@ -210,8 +210,21 @@ def test_robust_malformed_is_unreadable(robust_doc, edit, words):
 
 
 # ---------------------------------------------------------------------- import isolation
-@pytest.mark.parametrize("module", ["lmi_codesign.certify.verify",
-                                    "lmi_codesign.certify.verify_robust"])
+# each verifier with its own exact modules (a proof kind's package __init__ loads its names
+# lazily, so importing its verifier runs only that light __init__)
+OWN_MODULES = {
+    "lmi_codesign.certify.verify": set(),
+    "lmi_codesign.certify.robust.verify": {"lmi_codesign.certify.robust",
+                                           "lmi_codesign.certify.robust.verify",
+                                           "lmi_codesign.certify.robust.exact"},
+    "lmi_codesign.certify.limits.verify": {"lmi_codesign.certify.limits",
+                                           "lmi_codesign.certify.limits.verify",
+                                           "lmi_codesign.certify.limits.exact",
+                                           "lmi_codesign.certify.limits.rank"},
+}
+
+
+@pytest.mark.parametrize("module", sorted(OWN_MODULES))
 def test_verifier_process_loads_only_numpy_flint_and_verifier_modules(module):
     code = (f"import sys, {module}; "
             "top = sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'cvxpy', "
@@ -226,8 +239,7 @@ def test_verifier_process_loads_only_numpy_flint_and_verifier_modules(module):
     allowed = {"lmi_codesign", "lmi_codesign.errors", "lmi_codesign.strictread",
                "lmi_codesign.certify", "lmi_codesign.certify.exact",
                "lmi_codesign.certify.format", "lmi_codesign.certify.verify",
-               "lmi_codesign.certify.verify_data",
-               "lmi_codesign.certify.verify_robust", "lmi_codesign.certify.robust_exact"}
+               "lmi_codesign.certify.verify_data"} | OWN_MODULES[module]
     assert set(own) <= allowed, sorted(set(own) - allowed)
 
 

@@ -13,7 +13,7 @@ import json
 import pytest
 
 from lmi_codesign.certify.verify import verify_file
-from lmi_codesign.certify.verify_limits import verify_limit_file
+from lmi_codesign.certify.limits.verify import verify_limit_file
 from lmi_codesign.cli import main
 from lmi_codesign.cli.elmo import EXIT_MISSING, _check, run_elmo
 from lmi_codesign.elmo.report import SECTIONS
@@ -104,7 +104,7 @@ def test_report_sections_and_every_certificate_verifies(run):
 
 def test_robust_certificates_and_max_mass_verify(run):
     """--quick certifies every design over [60, 65] kg (one certificate each) and M*."""
-    from lmi_codesign.certify.verify_robust import verify_robust_file
+    from lmi_codesign.certify.robust.verify import verify_robust_file
 
     out, summary, _ = run
     for s, r in summary["strategies"].items():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lmi_codesign.certify.robust import RobustOptions
-from lmi_codesign.certify.verify_robust import verify_robust_document
+from lmi_codesign.certify.robust.verify import verify_robust_document
 from lmi_codesign.elmo.codesign import CodesignOptions, design_strategy
 from lmi_codesign.elmo.design import certify_design
 from lmi_codesign.elmo.robust import (_channel_rows, is_limit_channel, mass_channel_plants,
@@ -80,7 +80,7 @@ def test_cli_robust_range_is_checked():
 
 
 def test_whole_mass_range_by_multipliers_is_sound_and_written_verified(design, tmp_path):
-    from lmi_codesign.certify.verify_robust import verify_robust_file
+    from lmi_codesign.certify.robust.verify import verify_robust_file
 
     rep = robust_mass_report(design, (60.0, 70.0), path=tmp_path / "robust.json")
     assert rep.certified, rep.status
@@ -111,7 +111,7 @@ def test_whole_mass_range_by_multipliers_is_sound_and_written_verified(design, t
 
 @pytest.mark.slow
 def test_max_payload_mass_is_bracketed_and_certified(design, tmp_path):
-    from lmi_codesign.certify.verify_robust import verify_robust_file
+    from lmi_codesign.certify.robust.verify import verify_robust_file
 
     rep = robust_mass_report(design, (60.0, 70.0))
     # a target between the bound at 60 kg and the range's bound: M* strictly inside

@@ -14,7 +14,7 @@ from lmi_codesign import compleib
 from lmi_codesign.certify import certify
 from lmi_codesign.certify.example import example_ac15
 from lmi_codesign.certify.limits import LimitOptions, performance_limit
-from lmi_codesign.certify.verify_limits import verify_limit_document, verify_limit_file
+from lmi_codesign.certify.limits.verify import verify_limit_document, verify_limit_file
 from lmi_codesign.errors import ChannelError, StructureError
 from lmi_codesign.plants import Plant
 from lmi_codesign.synthesis.bounds.fullorder import feedthrough_bound
@@ -165,7 +165,7 @@ def test_rank_deficient_controls_and_measurements_merged():
     at 0: not proven', ...; two channels: 'dual at 0: not proven', ...); the reference is the
     same tool on the de-duplicated plant, which has the same closed-loop set (any controller
     of one is a controller of the other), run in the same test."""
-    from lmi_codesign.certify import limits_exact as lx
+    from lmi_codesign.certify.limits import exact as lx
 
     A, B1, B2, C1, C2, D11, D12, D21 = _integer_plant()
     Tu = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
@@ -198,7 +198,7 @@ def test_merge_keeps_full_rank_plants_unchanged():
     p = compleib.load("AC15")
     data = {k: np.asarray(getattr(p, k), float) for k in ("A", "B1", "B2", "C1", "C2", "D11",
                                                            "D12", "D21", "D22")}
-    from lmi_codesign.certify import limits_exact as lx
+    from lmi_codesign.certify.limits import exact as lx
     mg = lx.control_merge(data, 1.0)
     assert mg.u_basis == (0, 1) and mg.y_basis == (0, 1, 2)
     assert mg.u_coef == fmpq_mat([[1, 0], [0, 1]])
@@ -348,7 +348,7 @@ def test_wrong_basis_is_rejected():
 
 
 def test_exact_block_rank():
-    from lmi_codesign.certify import limits_rank as lr
+    from lmi_codesign.certify.limits import rank as lr
 
     # [[1, j], [j, -1]]: the second row is j times the first
     assert lr.complex_rank(np.array([[1.0, 0.0], [0.0, -1.0]]),

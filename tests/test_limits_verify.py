@@ -13,7 +13,7 @@ from flint import fmpq_mat
 from lmi_codesign import compleib
 from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.limits import performance_limit
-from lmi_codesign.certify.verify_limits import (loads_limit, verify_limit_document,
+from lmi_codesign.certify.limits.verify import (loads_limit, verify_limit_document,
                                                 verify_limit_file)
 from lmi_codesign.cli import main
 from lmi_codesign.plants import Plant

@@ -15,7 +15,7 @@ import pytest
 
 from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.robust import RobustOptions, certify_robust
-from lmi_codesign.certify.verify_robust import verify_robust_document, verify_robust_file
+from lmi_codesign.certify.robust.verify import verify_robust_document, verify_robust_file
 from lmi_codesign.errors import CertificationError, ChannelError
 from lmi_codesign.norms import hinf_norm
 from lmi_codesign.plants import Plant, PlantParameter

@@ -18,10 +18,10 @@ import pytest
 
 from lmi_codesign.certify import exact
 from lmi_codesign.certify import format as fmt
-from lmi_codesign.certify import robust_exact as rx
+from lmi_codesign.certify.robust import exact as rx
 from lmi_codesign.certify.robust import RobustOptions, certify_robust
-from lmi_codesign.certify.robust_max import certified_max_parameter
-from lmi_codesign.certify.verify_robust import verify_robust_document
+from lmi_codesign.certify.robust.max import certified_max_parameter
+from lmi_codesign.certify.robust.verify import verify_robust_document
 from lmi_codesign.errors import ChannelError, StructureError
 from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.systems import System

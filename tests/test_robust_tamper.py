@@ -18,9 +18,9 @@ import pytest
 
 from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.robust import certify_robust
-from lmi_codesign.certify.robust_max import MaxParameterResult, certified_max_parameter
+from lmi_codesign.certify.robust.max import MaxParameterResult, certified_max_parameter
 from lmi_codesign.certify.verify_data import plant_digest
-from lmi_codesign.certify.verify_robust import plant_set_identity, verify_robust_document
+from lmi_codesign.certify.robust.verify import plant_set_identity, verify_robust_document
 from lmi_codesign.channel_plants import (channel_lfr_blocks, read_channel_plants,
                                          write_channel_plants)
 from lmi_codesign.plants import Plant, PlantParameter
@@ -341,7 +341,7 @@ def _softening(k0: float = 2.0, s: float = 0.2, zeta: float = 0.01) -> Plant:
 
 
 def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
-    from lmi_codesign.certify import robust_max
+    from lmi_codesign.certify.robust import max as robust_max
     from lmi_codesign.certify.robust import RobustOptions
 
     calls = []

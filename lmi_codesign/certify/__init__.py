@@ -9,7 +9,7 @@
 * :func:`summary` -- a short human-readable account (:mod:`.report`);
 * :func:`certify_robust` -- bounds that hold for every value of a plant parameter in an
   interval (verified covering by robust bounded-real inequalities, :mod:`.robust`), checked
-  independently by :mod:`.verify_robust`;
+  independently by :mod:`.robust.verify`;
 * :func:`certified_bracket` -- certified ``L <= inf_K ||T(K)|| <= U`` over controllers of any
   order (:mod:`.fullorder`: a Farkas certificate of the elimination LMIs for ``L``, checked by
   :mod:`.fullorder.verify`, and a certified full-order controller for ``U``);
@@ -34,8 +34,9 @@ _LAZY = {
     "GammaBound": ".bounds", "certify": ".certificate", "Certificate": ".certificate",
     "system_certificate": ".certificate",
     "summary": ".report", "verify_file": ".verify", "VerificationReport": ".verify",
-    "certify_robust": ".robust", "RobustOptions": ".robust", "RobustCertificate": ".robust",
-    "verify_robust_file": ".verify_robust",
+    "certify_robust": ".robust.prove", "RobustOptions": ".robust.prove",
+    "RobustCertificate": ".robust.prove",
+    "verify_robust_file": ".robust.verify",
     "certified_bracket": ".fullorder.bracket", "Bracket": ".fullorder.bracket",
 }
 

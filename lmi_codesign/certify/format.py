@@ -78,7 +78,8 @@ __all__ = [
 
 #: Format identifier written in every certificate.
 FORMAT = "lmi_codesign.certificate/1"
-#: Format of the robust (parameter-interval) certificates, checked by :mod:`.verify_robust`.
+#: Format of the robust (parameter-interval) certificates, checked by
+#: :mod:`.robust.verify`.
 ROBUST_FORMAT = "lmi_codesign.robust-certificate/2"
 #: The first robust format: its parameter nominal and scale were bound to no proof, so its
 #: files are no longer read (unreadable, with the advice to re-issue them).
@@ -96,7 +97,9 @@ ROBUST_STATEMENT = ("for every parameter value p = nominal + scale * delta, delt
                     "(physical units) and the controller is stable and every channel norm is "
                     "<= gamma_hi; gamma_lo <= the largest channel norm at some p in the "
                     "interval")
-#: The inequality of each piece of a robust certificate (stored and checked).
+#: The inequality of each piece of a robust certificate (stored and checked). Its text is part
+#: of the format and frozen: it names the exact module by its name when the format was fixed
+#: (now :mod:`.robust.exact`); another text would reject every issued file.
 ROBUST_INEQUALITY = ("per piece: d-scaling: P > 0 and BRL(scaled_system(piece), P, 1) < 0; "
                      "dg-multiplier: X > 0, P_0 > 0 and L(P; X, Y, gamma) < 0 "
                      "(lmi_codesign.certify.robust_exact)")

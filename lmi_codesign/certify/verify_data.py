@@ -1,7 +1,7 @@
 """Reading the plant and controller members shared by the certificate verifiers.
 
-:mod:`.verify` (closed-loop certificates), :mod:`.verify_robust` (robust certificates) and
-:mod:`.verify_limits` (limit certificates, plant only) read the same ``plant`` and
+:mod:`.verify` (closed-loop certificates), :mod:`.robust.verify` (robust certificates) and
+:mod:`.limits.verify` (limit certificates, plant only) read the same ``plant`` and
 ``controller`` members; they use these functions, which depend only on numpy, python-flint
 (through :mod:`.exact`) and the strict reader of :mod:`.format` -- the same trust boundary as
 the verifiers themselves.

@@ -1,7 +1,7 @@
 """``lmi-codesign limits (PLANT | --compleib NAME) [--channels ...] [--json] [-o CERT]``.
 
 Proves a lower bound of the closed-loop H-infinity norm that holds for *every* stabilizing
-controller (:func:`lmi_codesign.certify.limits.performance_limit`) and writes its certificate
+controller (:func:`lmi_codesign.certify.limits.prove.performance_limit`) and writes its certificate
 (``lmi_codesign.limit-certificate/1``, checked by ``lmi-codesign verify``). ``--channels`` gives
 several channels sharing the loop as ``NAME=z1,z2:w1,w2`` (the bound is then on the largest
 channel norm); ``--integral y:u`` adds the DC floor of a loop that every admissible controller

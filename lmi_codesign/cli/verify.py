@@ -1,7 +1,7 @@
 """``lmi-codesign verify CERT.json [--plant F --controller F]``.
 
 Re-checks a certificate with the independent verifier (:mod:`lmi_codesign.certify.verify`, or
-:mod:`lmi_codesign.certify.verify_robust` for parameter-interval certificates, or
+:mod:`lmi_codesign.certify.robust.verify` for parameter-interval certificates, or
 :mod:`lmi_codesign.certify.fullorder.verify` for full-order lower bounds). For a robust
 certificate, ``--plant`` takes a channel plant set file
 (:func:`lmi_codesign.channel_plants.read_channel_plants`) and the certificate must be about
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from ..certify import format as fmt
     from ..certify.format import UnreadableCertificate
     from ..certify.verify import verify_document
-    from ..certify.verify_robust import verify_robust_document
+    from ..certify.robust.verify import verify_robust_document
 
     plant_blocks = controller_blocks = None
     if args.plant and _is_plant_set(args.plant):
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
             controller_blocks = kb(read_controller(args.controller, plant))
     try:
         from ..certify.fullorder.verify import FULLORDER_FORMAT
-        from ..certify.limits_exact import LIMIT_FORMAT
+        from ..certify.limits.exact import LIMIT_FORMAT
 
         doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT,
                                           fmt.ROBUST_FORMAT_V1, FULLORDER_FORMAT))
@@ -94,8 +94,8 @@ def _robust(args: argparse.Namespace) -> int:
     """Verify a robust certificate against a channel plant set file (``--plant``)."""
     from ..certify import format as fmt
     from ..certify.format import UnreadableCertificate
-    from ..certify.limits_exact import LIMIT_FORMAT
-    from ..certify.verify_robust import verify_robust_document
+    from ..certify.limits.exact import LIMIT_FORMAT
+    from ..certify.robust.verify import verify_robust_document
     from ..channel_plants import channel_lfr_blocks, read_channel_plants
 
     if args.controller:
@@ -152,7 +152,7 @@ def _limit(args: argparse.Namespace, plant_blocks: dict | None) -> int:
     """Verify a ``lmi_codesign.limit-certificate/1`` file (strict reading, own verifier);
     with ``--plant`` the certificate must be about that plant (same identity)."""
     from ..certify.format import UnreadableCertificate
-    from ..certify.verify_limits import verify_limit_file
+    from ..certify.limits.verify import verify_limit_file
     from ..jsonvalues import json_number
 
     if args.controller:

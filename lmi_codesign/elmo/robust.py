@@ -2,7 +2,7 @@
 
 A design is tuned at one mass (the co-designed value, or a Pareto grid mass); this module proves
 its channels for **every** mass of an interval (default: the model's whole range, [60, 70] kg)
-with :func:`lmi_codesign.certify.robust.certify_robust`: the channel plants keep the
+with :func:`lmi_codesign.certify.robust.prove.certify_robust`: the channel plants keep the
 payload-mass LFR channel open (the model's exact LFR in the mass, see
 :mod:`lmi_codesign.models.elmo`), the controller ``C(s)`` is the design's without the mass
 ``delta`` block, and each channel is bounded by D-G multiplier certificates for the real
@@ -27,8 +27,8 @@ from pathlib import Path
 from typing import Callable, Sequence
 
 from ..certify.robust import RobustCertificate, RobustOptions, certify_robust
-from ..certify.robust_max import MaxParameterResult, certified_max_parameter
-from ..certify.verify_robust import verify_robust_document
+from ..certify.robust.max import MaxParameterResult, certified_max_parameter
+from ..certify.robust.verify import verify_robust_document
 from ..errors import CertificationError, StructureError
 from ..channel_plants import channel_lfr_blocks, write_channel_plants
 from ..plants import Plant
@@ -287,7 +287,7 @@ def max_payload_mass(design, target: float, *, start: float | None = None,
     """Largest ``M*`` with every performance channel ``<= target`` on ``[start, M*]`` kg.
 
     One robust certificate over ``[start, M*]`` proves it
-    (:func:`lmi_codesign.certify.robust_max.certified_max_parameter`: bisection on ``M*``,
+    (:func:`lmi_codesign.certify.robust.max.certified_max_parameter`: bisection on ``M*``,
     each candidate proven or refuted by a proven lower bound, a failed one retried with a
     finer covering). The upper end ``first refuted/failed`` is reported with its status: only
     a refuted one misses the target; after a failed one the result is "proven up to M*, not

@@ -1,10 +1,10 @@
 """Place a design in the certified bracket ``[L, U]`` of the best norm any controller reaches.
 
 Two proven lower bounds exist for every stabilizing controller of any order: the
-frequency-wise limit (:func:`lmi_codesign.certify.limits.performance_limit`) and the full-order
-Farkas bound of :mod:`.bracket`; ``L`` is the larger of the two and the result says which one
-proved it. ``U`` is the certified norm of a full-order controller (:mod:`.controller`). For a
-design whose certified norm is ``D``:
+frequency-wise limit (:func:`lmi_codesign.certify.limits.prove.performance_limit`) and the
+full-order Farkas bound of :mod:`.bracket`; ``L`` is the larger of the two and the result says
+which one proved it. ``U`` is the certified norm of a full-order controller
+(:mod:`.controller`). For a design whose certified norm is ``D``:
 
 * ``D / U - 1`` is an *upper estimate* of what the design's structure and its search cost: a
   controller of any order is known to reach ``U``, so the design is at most that much worse
@@ -107,7 +107,7 @@ def combine(limit: Any, bracket: Bracket | None, notes: tuple[str, ...] = ()
     Parameters
     ----------
     limit : PerformanceLimit or None
-        The frequency-wise limit (:func:`lmi_codesign.certify.limits.performance_limit`).
+        The frequency-wise limit (:func:`lmi_codesign.certify.limits.prove.performance_limit`).
     bracket : Bracket or None
         The full-order bracket (None: not computed).
     notes : tuple of str

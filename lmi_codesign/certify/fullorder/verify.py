@@ -12,7 +12,7 @@ helpers -- no solver, no search code. Checks, in order:
    statement and the mode one of the known ones), the plant, and ``claims.plant_digest``
    equal to the identity of the file's plant (:func:`.verify_data.plant_digest`), as in limit
    and closed-loop certificates; when the caller gives a plant, the stored plant must equal it
-   bit for bit (the first differing block is named, :func:`.verify_limits.plant_difference`);
+   bit for bit (the first differing block is named, :func:`.limits.verify.plant_difference`);
 3. the proof: integer power-of-two exponents, exact null-space columns, rational multipliers of
    the right shapes; the mode agrees with the zero pattern of the multipliers;
 4. :func:`.dual_exact.check_dual` at the claimed level: exact null spaces, definiteness in ball
@@ -34,7 +34,7 @@ from flint import fmpq_mat
 from .. import exact
 from .. import format as fmt
 from ..verify_data import Rejected, check_digest, get_field, plant_data, plant_digest
-from ..verify_limits import plant_difference
+from ..limits.verify import plant_difference
 from . import dual_exact as dx
 
 __all__ = ["FULLORDER_FORMAT", "STATEMENT", "MODES", "FullOrderVerification",

@@ -1,8 +1,8 @@
 """Independent verifier of ``lmi_codesign.robust-certificate/2`` files (parameter intervals).
 
-Like :mod:`.verify`, it imports only numpy, python-flint (through :mod:`.exact`), the file
-format and the exact LFR algebra of :mod:`.robust_exact`; nothing that produced the design or
-the certificate. The checks, in order:
+Like :mod:`.certify.verify`, it imports only numpy, python-flint (through
+:mod:`.certify.exact`), the file format and the exact LFR algebra of :mod:`.robust.exact`;
+nothing that produced the design or the certificate. The checks, in order:
 
 0. **readable** -- exactly the members of the format, each well formed, the parameter's
    ``scale`` positive (otherwise the document is *unreadable*, whatever its digest says;
@@ -14,7 +14,7 @@ the certificate. The checks, in order:
    controller data of the file. The plants are stored in **physical units** (the parameter
    channel closes as ``w_delta = p z_delta``, ``p`` in the parameter's unit); the loop in the
    normalized ``delta`` is derived from them exactly with the file's ``nominal`` and ``scale``
-   (:func:`.robust_exact.normalized_loop`: ``p = nominal + scale * delta``), so the pieces and
+   (:func:`.robust.exact.normalized_loop`: ``p = nominal + scale * delta``), so the pieces and
    samples below prove statements about the physical values, and an edit of ``nominal`` or
    ``scale`` changes the loop they must prove;
 3. **the covering** -- the pieces of every channel are contiguous (each ends exactly where the
@@ -22,11 +22,12 @@ the certificate. The checks, in order:
    range ``[-1, 1]``;
 4. **the upper bound** -- on every piece, by its ``method``: ``"d-scaling"`` (the default when
    the field is absent): ``P > 0`` and the bounded-real matrix of the exact scaled, re-centred
-   loop at level 1 is ``< 0`` (:func:`.exact.brl_holds`); ``"dg-multiplier"``: ``X > 0``, the
-   leading block ``P_0 > 0`` and the multiplier matrix ``L(P; X, Y, gamma) < 0`` of the exact
-   augmented loop (:func:`.robust_exact.multiplier_holds`; ``Y`` is rebuilt exactly skew from
-   its upper triangle). Ball arithmetic, with the piece's optional congruence hint. By the
-   theorems of :mod:`.robust_exact` this proves stability and
+   loop at level 1 is ``< 0`` (:func:`.certify.exact.brl_holds`); ``"dg-multiplier"``:
+   ``X > 0``, the leading block ``P_0 > 0`` and the multiplier matrix
+   ``L(P; X, Y, gamma) < 0`` of the exact augmented loop
+   (:func:`.robust.exact.multiplier_holds`; ``Y`` is rebuilt exactly skew from its upper
+   triangle). Ball arithmetic, with the piece's optional congruence hint. By the theorems of
+   :mod:`.robust.exact` this proves stability and
    ``||T_j(delta)||_inf <= gamma_piece`` for every ``delta`` of the piece;
 5. **the lower bound** -- at each sample ``delta`` of the interval, a ball enclosing
    ``||T_j(delta, j omega) v|| / ||v||`` lies above the sample's bound; the claimed
@@ -48,12 +49,12 @@ from typing import Any, Mapping
 import numpy as np
 from flint import arb
 
-from . import exact
-from . import format as fmt
-from . import robust_exact as rx
-from .verify import VerificationReport
-from .verify_data import (PLANT_KEYS, Rejected, check_digest, check_format, controller_data,
-                          plant_data, plant_digest, widened)
+from .. import exact
+from .. import format as fmt
+from . import exact as rx
+from ..verify import VerificationReport
+from ..verify_data import (PLANT_KEYS, Rejected, check_digest, check_format, controller_data,
+                           plant_data, plant_digest, widened)
 
 __all__ = ["ROBUST_FORMAT", "verify_robust_document", "verify_robust_file",
            "plant_set_identity", "IDENTITY_PREFIX"]
@@ -94,7 +95,7 @@ def _vector(d: dict, key: str, where: str, count: int) -> np.ndarray:
 
 
 def _proves(data, P, prec: int, congruence=None) -> tuple[bool, bool]:
-    # the certifier's retry at twice the precision (:mod:`.bounds`), kept as the verifier's own
+    # the certifier's retry at twice the precision (certify.bounds), kept as the verifier's own
     # few lines: a verifier reads only the modules of its trust boundary
     # the congruence hint only helps the definiteness tests; any hint gives a sound proof
     pos = neg = False
@@ -129,7 +130,7 @@ def _multiplier(mult: Any, where: str, k: int) -> tuple:
 
 def _proves_multiplier(M, k: int, ends, mult, gamma: float, P, prec: int, congruence=None
                        ) -> tuple[bool, bool]:
-    """The D-G multiplier inequality of a piece (:func:`.robust_exact.multiplier_holds`)."""
+    """The D-G multiplier inequality of a piece (:func:`.robust.exact.multiplier_holds`)."""
     poles, order, X, y = mult
     Xq, Y = exact.fmpq_matrix(X), rx.skew_from_upper(list(y), X.shape[0])
     ok = (False, False, False)

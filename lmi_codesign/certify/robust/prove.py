@@ -5,25 +5,25 @@ in LFR form with one real parameter ``delta`` (value ``nominal + scale delta``) 
 controller, that **for every parameter value in an interval** the closed loop is stable and
 each channel's norm is ``<= gamma_hi``, and that ``gamma_lo <= sup_delta ||T(delta)||_inf``.
 
-Method, per channel (:mod:`.robust_cover`):
+Method, per channel (:mod:`.cover`):
 
 1. the interval is covered by as few pieces as possible; on each piece a **dynamic D-G
    multiplier** for the real repeated parameter (Fan, Tits & Doyle, IEEE TAC 36(1), 1991; in
    the factorized IQC form of Megretski & Rantzer, IEEE TAC 42(6), 1997) and a level
    ``gamma`` are found by a frequency-grid SDP (Clarabel through cvxpy) with cutting planes,
-   and a storage matrix ``P`` by a Riccati equation (:mod:`.robust_multiplier`);
-2. the inequality :func:`.robust_exact.multiplier_holds` is **proven** in ball arithmetic on
+   and a storage matrix ``P`` by a Riccati equation (:mod:`.multiplier`);
+2. the inequality :func:`.robust.exact.multiplier_holds` is **proven** in ball arithmetic on
    the exact rational loop: it implies well-posedness, stability and the bound for every
-   ``delta`` of the piece (theorem in :mod:`.robust_exact` and the docs' robust page);
+   ``delta`` of the piece (theorem in :mod:`.robust.exact` and the docs' robust page);
 3. a piece with no proven multiplier falls back to the constant D-scaling of
-   :mod:`.robust_dscale`, and is split in two when neither proves it (or when its bound is far
+   :mod:`.dscale`, and is split in two when neither proves it (or when its bound is far
    above the sampled norms and the binding level);
 4. lower bound: the closed loop at the sampled parameter value with the largest norm is formed
    exactly and ``||T(j omega) v|| / ||v||`` enclosed in ball arithmetic.
 
 Soundness rests on the verified inequalities only; every floating-point step just picks
 candidates. The file written by :class:`RobustCertificate` is re-checked by
-:mod:`.verify_robust`, which re-derives the loop from the plant and controller data.
+:mod:`.robust.verify`, which re-derives the loop from the plant and controller data.
 """
 
 from __future__ import annotations
@@ -33,16 +33,16 @@ import math
 from typing import Any, Callable, Mapping, Sequence
 
 
-from ..errors import CertificationError, ChannelError
-from ..channel_plants import channel_lfr_blocks
-from ..plants import Plant
-from ..systems import System
-from . import exact
-from . import robust_exact as rx
-from .certificate import controller_blocks
-from .robust_cover import Nominal, robust_channel
-from .robust_result import (ROBUST_FORMAT, LowerSample, RobustCertificate, RobustChannel,
-                            RobustOptions, RobustPiece)
+from ...errors import CertificationError, ChannelError
+from ...channel_plants import channel_lfr_blocks
+from ...plants import Plant
+from ...systems import System
+from .. import exact
+from . import exact as rx
+from ..certificate import controller_blocks
+from .cover import Nominal, robust_channel
+from .result import (ROBUST_FORMAT, LowerSample, RobustCertificate, RobustChannel,
+                     RobustOptions, RobustPiece)
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
            "certify_robust", "lfr_blocks", "parameter_loops", "ROBUST_FORMAT"]
@@ -65,10 +65,10 @@ def parameter_loops(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                     controller: System, parameter: str):
     """Exact closed loops of the channel plants with the parameter channel left open.
 
-    Each plant is first put in physical units (:func:`.robust_exact.physical_lfr`, rounded
+    Each plant is first put in physical units (:func:`.robust.exact.physical_lfr`, rounded
     once to floats): those blocks are what a certificate stores and what is proven. The loop
     ``M`` is then derived from them exactly in the normalized ``delta``
-    (:func:`.robust_exact.normalized_loop`), as the verifier derives it.
+    (:func:`.robust.exact.normalized_loop`), as the verifier derives it.
 
     Returns ``(par, kb, loops, p)``: the parameter's description (name, nominal, scale, unit),
     the controller blocks, one ``(name, M, M_float, k, blocks)`` per channel (``M`` exact,

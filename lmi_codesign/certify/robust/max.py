@@ -2,13 +2,13 @@
 
 For channel plants in LFR form in one parameter (e.g. the payload mass), a controller, a start
 value ``v0`` and a target ``gamma*``, :func:`certified_max_parameter` finds the largest ``v*``
-such that **one** robust certificate (:func:`.robust.certify_robust`) proves every listed
+such that **one** robust certificate (:func:`.robust.prove.certify_robust`) proves every listed
 channel ``<= gamma*`` for every parameter value in ``[v0, v*]``. Since
 ``sup_{[v0, v]} ||T||`` grows with ``v``, the candidates are ordered: each candidate ``v`` is
 
 * **proven** -- the robust certificate over ``[v0, v]`` holds with bound ``<= gamma*``;
 * **refuted** -- at some sampled value in ``[v0, v]`` a proven lower bound (ball enclosure of
-  ``||T(j w) u|| / ||u||``, :func:`.exact.gain_lower_bound`) exceeds ``gamma*``: no
+  ``||T(j w) u|| / ||u||``, :func:`.certify.exact.gain_lower_bound`) exceeds ``gamma*``: no
   certificate can hold there;
 * **failed** -- neither (the certificate's bound lies above ``gamma*`` but no sample proves
   the excess).
@@ -38,15 +38,15 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ChannelError, StructureError
-from ..plants import Plant
-from ..systems import System
-from . import exact
-from . import robust_exact as rx
-from .robust import certify_robust, parameter_loops
-from .robust_cover import Nominal
-from .robust_result import RobustCertificate, RobustOptions
-from .tolerances import MAX_PARAMETER_RTOL, RETRY_SPLIT_TOL_MIN
+from ...errors import ChannelError, StructureError
+from ...plants import Plant
+from ...systems import System
+from .. import exact
+from . import exact as rx
+from .prove import certify_robust, parameter_loops
+from .cover import Nominal
+from .result import RobustCertificate, RobustOptions
+from ..tolerances import MAX_PARAMETER_RTOL, RETRY_SPLIT_TOL_MIN
 
 #: A retried candidate allows this many times more pieces for tightness.
 RETRY_TIGHT_FACTOR = 4
@@ -263,7 +263,7 @@ def certified_max_parameter(plants: Mapping[str, Plant] | Sequence[tuple[str, Pl
     Parameters
     ----------
     plants, controller, parameter
-        As for :func:`.robust.certify_robust`.
+        As for :func:`.robust.prove.certify_robust`.
     start : float
         The lower end of every candidate interval (e.g. the nominal payload mass).
     target : float

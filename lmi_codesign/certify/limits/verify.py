@@ -4,8 +4,9 @@ A limit certificate claims that *every* internally stabilizing controller of its
 for a DC floor, every one with an integrator on the listed loops) gives
 ``max_j ||T_j||_inf >= gamma_lo_any_controller``, where ``T_j`` is the ``(z_j, w_j)`` block of
 the closed loop ``F_l(P, K)``. This module re-derives the proof from the file alone. It imports
-only the standard library, numpy, python-flint (through :mod:`.exact` and :mod:`.limits_exact`)
-and the file format helpers (:mod:`.format`); no solver and no synthesis code. Checks, in order:
+only the standard library, numpy, python-flint (through :mod:`.certify.exact` and
+:mod:`.limits.exact`) and the file format helpers (:mod:`.format`); no solver and no synthesis
+code. Checks, in order:
 
 1. the document is strict JSON (duplicate keys, NaN/Infinity literals and non-canonical numbers
    make it unreadable) and its SHA-256 digest matches;
@@ -19,17 +20,17 @@ and the file format helpers (:mod:`.format`); no solver and no synthesis code. C
    otherwise the first block or signal list that differs is named);
 3. the proof's ``merge`` (bases of the controls and measurements, with exact rational
    coefficients) is an exact factorization of the plant's control and measurement maps
-   (:func:`.limits_exact.check_merge`), so the kept controls span the range of ``P12`` and
+   (:func:`.limits.exact.check_merge`), so the kept controls span the range of ``P12`` and
    the kept measurements the row space of ``P21``; a Parrott proof's optional ``basis`` (some
    of the kept controls, side "left", or measurements, side "right") spans the channel's
    block exactly at the frequency, decided in rational arithmetic
-   (:func:`.limits_rank.check_side_basis`: exact ranks of Rosenbrock matrices); a dual
+   (:func:`.rank.check_side_basis`: exact ranks of Rosenbrock matrices); a dual
    proof's optional ``basis`` (``u`` and ``y``, each a list or null) spans ``P12`` over all
    the channels' outputs and ``P21`` over all their disturbances
-   (:func:`.limits_rank.check_dual_basis`);
+   (:func:`.rank.check_dual_basis`);
 4. the plant is evaluated at the frequency in ball arithmetic
-   (:func:`.limits_exact.plant_point`), and the proof (a Parrott vector or dual matrices) is
-   re-checked (:func:`.limits_exact.parrott_bound`, :func:`.limits_exact.dual_bound`): the
+   (:func:`.limits.exact.plant_point`), and the proof (a Parrott vector or dual matrices) is
+   re-checked (:func:`.limits.exact.parrott_bound`, :func:`.limits.exact.dual_bound`): the
    claimed bound must lie certainly below the enclosure.
 
 ``metadata`` is outside the claims (not checked, but covered by the digest).
@@ -47,11 +48,11 @@ from typing import Any, Mapping
 import numpy as np
 from flint import arb
 
-from . import exact
-from . import format as fmt
-from . import limits_exact as lx
-from . import limits_rank as lr
-from .verify_data import PLANT_KEYS, Rejected, check_digest, get_field, plant_data, plant_digest
+from .. import exact
+from .. import format as fmt
+from . import exact as lx
+from . import rank as lr
+from ..verify_data import PLANT_KEYS, Rejected, check_digest, get_field, plant_data, plant_digest
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
            "assumption_text", "plant_difference", "METHODS"]
@@ -347,7 +348,7 @@ def _check_claims(claims: dict[str, Any], gamma: float, omega: float, kind: str,
 def _check_basis(plant: dict[str, Any], channels: list, loops: list[tuple[str, str]],
                  proof: dict[str, Any], omega: float, checks: list[tuple[str, bool]]
                  ) -> list | None:
-    """3. a proof's ``basis`` spans its block exactly (:mod:`.limits_rank`); its positions
+    """3. a proof's ``basis`` spans its block exactly (:mod:`.rank`); its positions
     among the kept controls / measurements (a Parrott proof), or ``[(u positions, y
     positions)]`` (a dual proof); None without a basis."""
     basis = proof.get("basis")

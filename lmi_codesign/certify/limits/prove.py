@@ -25,17 +25,17 @@ channel, and ``max_j ||T_j||_inf >= min_Q max_j ||P11_j + P12_j Q P21_j||`` for 
 * ``omega = inf`` gives the feedthrough bound on ``D`` (method "feedthrough");
 * with integral loops ``y_I -> u_I`` (every admissible controller integrates ``y_I``), the
   steady state has ``y_I = 0`` and the remaining loops have free DC gains: the same bounds on
-  the constrained DC plant (method "dc-floor", :mod:`.limits_exact`).
+  the constrained DC plant (method "dc-floor", :mod:`.limits.exact`).
 
 A block ``P12`` (``P21``) whose columns (rows) are dependent at every frequency has no exact
-projector; the proof then uses a basis of them whose exact rank :mod:`.limits_rank` decides in
+projector; the proof then uses a basis of them whose exact rank :mod:`.rank` decides in
 rational arithmetic. The plant is infinite at a pole on the imaginary axis: candidates go
 beside such poles (and below the grid for a pole at 0), never on them.
 
-One frequency suffices, so the proof is finite: :mod:`.limits_search` finds candidates in
-floating point and :mod:`.limits_exact` proves the best one in ball arithmetic; the certificate
+One frequency suffices, so the proof is finite: :mod:`.limits.search` finds candidates in
+floating point and :mod:`.limits.exact` proves the best one in ball arithmetic; the certificate
 (format ``lmi_codesign.limit-certificate/1``) is issued only after the independent verifier
-(:mod:`.verify_limits`) accepts it.
+(:mod:`.limits.verify`) accepts it.
 """
 
 from __future__ import annotations
@@ -50,17 +50,17 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ChannelError, InputFormatError, StructureError
-from ..plants import Plant
-from ..sizes import MAX_GRID_POINTS
-from . import exact
-from . import format as fmt
-from . import limits_exact as lx
-from . import limits_rank as lr
-from . import limits_search as ls
-from .tolerances import RANK_RTOL
-from .verify_data import plant_digest
-from .verify_limits import assumption_text, verify_limit_document
+from ...errors import ChannelError, InputFormatError, StructureError
+from ...plants import Plant
+from ...sizes import MAX_GRID_POINTS
+from .. import exact
+from .. import format as fmt
+from . import exact as lx
+from . import rank as lr
+from . import search as ls
+from ..tolerances import RANK_RTOL
+from ..verify_data import plant_digest
+from .verify import assumption_text, verify_limit_document
 
 __all__ = ["LimitOptions", "PerformanceLimit", "performance_limit", "plant_channels",
            "encode_merge", "LIMIT_FORMAT"]

@@ -1,7 +1,7 @@
 """Floating-point search for the frequency of a performance limit (candidates only).
 
-Nothing computed here is a proof: :mod:`.limits` proves the best candidates in ball arithmetic
-(:mod:`.limits_exact`). The search evaluates the single-channel Parrott value (closed form, a
+Nothing computed here is a proof: :mod:`.limits.prove` proves the best candidates in ball arithmetic
+(:mod:`.limits.exact`). The search evaluates the single-channel Parrott value (closed form, a
 float SVD) on a frequency grid, refines around the best local maxima, and, for several
 channels sharing one loop, solves the dual convex program (cvxpy + Clarabel) at a few
 frequencies. Every loop is bounded by a count (grid size, refinement steps, number of convex
@@ -19,11 +19,11 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 import scipy.linalg as sla
 
-from ..tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY
-from .limits_exact import Merge, control_merge, merge_columns
-from .peaks import golden_section
-from .tolerances import (AXIS_POLE_RTOL, DC_OFFSETS, ON_POLE_RTOL, POLE_OFFSETS,
-                         ZERO_EIGENVALUE_RTOL)
+from ...tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY
+from .exact import Merge, control_merge, merge_columns
+from ..peaks import golden_section
+from ..tolerances import (AXIS_POLE_RTOL, DC_OFFSETS, ON_POLE_RTOL, POLE_OFFSETS,
+                          ZERO_EIGENVALUE_RTOL)
 
 log = logging.getLogger(__name__)
 
@@ -71,7 +71,7 @@ def float_point(plant: Mapping[str, np.ndarray], omega: float,
     """The blocks at ``omega`` (``inf``: feedthrough; ``integral``: the DC floor), or None
     when the plant is not finite there (singular or non-finite solve). ``P12`` and ``P21``
     keep the basis controls and measurements of ``merge`` (default
-    :func:`.limits_exact.control_merge` of the point's kind, as the proof does)."""
+    :func:`.limits.exact.control_merge` of the point's kind, as the proof does)."""
     A, B1, B2 = plant["A"], plant["B1"], plant["B2"]
     C1, C2 = plant["C1"], plant["C2"]
     D11, D12, D21, D22 = plant["D11"], plant["D12"], plant["D21"], plant["D22"]
@@ -383,7 +383,7 @@ def local_maxima(values: np.ndarray, count: int) -> list[int]:
 def search_points(ev: Callable[[float], tuple], data: Mapping[str, np.ndarray], opts,
                   poles: Sequence[float], multi: bool) -> tuple[list[float], list[float]]:
     """``(points, beside)``: the frequencies whose candidates are kept (``ev(omega)[0]`` is
-    the float value at ``omega``, ``opts`` a :class:`~lmi_codesign.certify.limits.LimitOptions`).
+    the float value at ``omega``, ``opts`` a :class:`~.limits.prove.LimitOptions`).
 
     ``points``: the refined local maxima of the grid (points on an axis pole left out), a
     coarse subset of the grid for several channels, DC when the plant is finite there, the

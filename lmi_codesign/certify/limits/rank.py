@@ -1,9 +1,9 @@
 """Exact rank of the plant's control and measurement blocks at one frequency.
 
-Shared by the prover (:mod:`.limits`) and the independent verifier (:mod:`.verify_limits`);
-imports only numpy, python-flint and :mod:`.exact`.
+Shared by the prover (:mod:`.limits.prove`) and the independent verifier (:mod:`.limits.verify`);
+imports only numpy, python-flint and :mod:`.certify.exact`.
 
-Why. The Parrott bound of :func:`.limits_exact.parrott_bound` projects ``P11`` onto the
+Why. The Parrott bound of :func:`.limits.exact.parrott_bound` projects ``P11`` onto the
 orthogonal complement of ``range(P12_j)`` (or of the row space of ``P21_j``). The projector
 ``I - M (M^H M)^{-1} M^H`` needs a matrix ``M`` of full column rank with the same range. Many
 plants have a ``P12`` whose columns are dependent at *every* frequency although the control
@@ -33,7 +33,7 @@ import math
 from typing import Mapping, Sequence
 
 import numpy as np
-from . import exact
+from .. import exact
 
 __all__ = ["complex_rank", "block_rank", "check_rank_basis", "check_side_basis",
            "check_dual_basis", "BLOCKS"]

@@ -1,9 +1,9 @@
-"""Ball-arithmetic proofs of performance limits (the solver-free core of :mod:`.limits`).
+"""Ball-arithmetic proofs of performance limits (the solver-free core of :mod:`.limits.prove`).
 
-Everything here is shared by the prover (:mod:`.limits`) and the independent verifier
-(:mod:`.verify_limits`); it imports only numpy, python-flint and :mod:`.exact`. Plant data are
-float64 matrices taken as *exact* rationals; every derived quantity is a complex ball matrix
-(``acb_mat``) that contains the exact value.
+Everything here is shared by the prover (:mod:`.limits.prove`) and the independent verifier
+(:mod:`.limits.verify`); it imports only numpy, python-flint and :mod:`.certify.exact`. Plant
+data are float64 matrices taken as *exact* rationals; every derived quantity is a complex ball
+matrix (``acb_mat``) that contains the exact value.
 
 The plant at one point
 ----------------------
@@ -36,7 +36,7 @@ stored merge by the exact products (the verifier's side).
 The bounds
 ----------
 For every controller the closed loop at the point is ``T = P11 + P12 Q P21`` for some complex
-``Q`` (:mod:`.limits` gives the argument). :func:`parrott_bound` encloses, for one channel
+``Q`` (:mod:`.limits.prove` gives the argument). :func:`parrott_bound` encloses, for one channel
 ``(z_j, w_j)``, ``||Pi_L P11_j v|| / ||v||`` with the exact orthogonal projector
 ``Pi_L = I - P12_j (P12_j^H P12_j)^{-1} P12_j^H`` onto ``range(P12_j)^perp`` (side "left"), or
 ``||u^H P11_j Pi_R|| / ||u||`` with ``Pi_R = I - P21_j^H (P21_j P21_j^H)^{-1} P21_j`` (side
@@ -59,7 +59,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 
-from . import exact
+from .. import exact
 
 __all__ = ["LIMIT_FORMAT", "PointError", "MergeError", "Merge", "Point", "plant_point",
            "control_merge", "check_merge", "signal_maps", "parrott_bound", "dual_bound", "restrict",
@@ -379,7 +379,7 @@ def restrict(point: Point, u_pos: Sequence[int] | None, y_pos: Sequence[int] | N
     """The point with only the kept controls at positions ``u_pos`` (columns of ``P12``) and
     measurements at ``y_pos`` (rows of ``P21``); None keeps them all. A bound proven on it
     holds for the plant only if those columns and rows span ``P12`` and ``P21`` exactly,
-    which the caller must have proven (:func:`.limits_rank.check_dual_basis`)."""
+    which the caller must have proven (:func:`.rank.check_dual_basis`)."""
     P12, P21, L = point.P12, point.P21, point.L
     uk, yk = point.u_kept, point.y_kept
     if u_pos is not None:
@@ -414,7 +414,7 @@ def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
     among the point's kept controls for "left", kept measurements for "right") builds the
     projector from those columns of ``P12_j`` (rows of ``P21_j``) only: the bound then holds
     only if they span the whole block exactly, which the caller must have proven
-    (:func:`.limits_rank.check_rank_basis`).
+    (:func:`.rank.check_rank_basis`).
     """
     if basis is not None and side == "right-merged":
         raise ValueError("parrott_bound: a basis goes with side 'left' or 'right'")

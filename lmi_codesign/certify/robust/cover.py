@@ -1,8 +1,8 @@
 """The covering of a parameter interval by proven pieces, for one channel (floating point search).
 
 Left to right (depth first), each piece ``[a, b]`` is proven with the D-G multiplier test of
-:mod:`.robust_multiplier` (orders tried in turn), or, where that fails or with
-``method="d-scaling"``, with the constant D-scaling of :mod:`.robust_dscale`. A piece is split
+:mod:`.multiplier` (orders tried in turn), or, where that fails or with
+``method="d-scaling"``, with the constant D-scaling of :mod:`.dscale`. A piece is split
 in two only when it cannot be proven (down to a width of ``(hi - lo) / max_pieces``), or when
 its bound exceeds both the sampled nominal norms on it by more than ``split_tol`` and the level
 that matters (the largest nominal norm over the channels of its group: performance or limits)
@@ -21,17 +21,17 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import CertificationError
-from ..norms import hinf_norm
-from ..systems import System
-from . import exact
-from . import robust_exact as rx
-from .peaks import golden_section
-from .robust_dscale import (best_scaling, certify_dscaled_piece, closed_float,
-                            closed_scaled_response, recentred_float)
-from .robust_multiplier import multiplier_candidate
-from .robust_result import LowerSample, RobustChannel, RobustOptions, RobustPiece
-from .tolerances import PEAK_FREQUENCY_RTOL, SEARCH_NORM_RTOL, WIDTH_SLACK
+from ...errors import CertificationError
+from ...norms import hinf_norm
+from ...systems import System
+from .. import exact
+from . import exact as rx
+from ..peaks import golden_section
+from .dscale import (best_scaling, certify_dscaled_piece, closed_float,
+                     closed_scaled_response, recentred_float)
+from .multiplier import multiplier_candidate
+from .result import LowerSample, RobustChannel, RobustOptions, RobustPiece
+from ..tolerances import PEAK_FREQUENCY_RTOL, SEARCH_NORM_RTOL, WIDTH_SLACK
 
 __all__ = ["Nominal", "robust_channel", "critical_frequency"]
 

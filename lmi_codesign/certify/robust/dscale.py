@@ -2,11 +2,11 @@
 
 On a piece ``[c - r, c + r]`` a diagonal D-scaling ``T`` and a level ``gamma`` are chosen
 (frequency-grid search for ``T``, bisection on ``gamma`` with :func:`lmi_codesign.norms.hinf_norm`)
-so that the scaled, re-centred loop of :func:`.robust_exact.scaled_system` has norm ``< 1``;
-that exact rational system is then certified with :func:`.bounds.certify_exact`. The test
+so that the scaled, re-centred loop of :func:`.robust.exact.scaled_system` has norm ``< 1``;
+that exact rational system is then certified with :func:`.certify.bounds.certify_exact`. The test
 covers complex and time-varying parameters too, so for a real mass next to a lightly damped
 mode its pieces are narrow (docs' robust page); the D-G multipliers of
-:mod:`.robust_multiplier` replace it by default.
+:mod:`.multiplier` replace it by default.
 """
 
 from __future__ import annotations
@@ -17,16 +17,16 @@ import time
 import numpy as np
 import scipy.optimize as sopt
 
-from ..norms import hinf_norm
-from ..systems import System
-from ..tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO
-from . import exact
-from . import robust_exact as rx
-from .bounds import CertifyOptions, certify_exact
-from .robust_result import RobustPiece
-from .tolerances import (GRID_FREQUENCY_FLOOR, GRID_LEVEL_SLACK, LEVEL_MARGIN, LEVEL_RTOL, PIECE_BUMPS,
-                         PIECE_CERTIFY_RTOL, POINT_BUMPS, POINT_LEVEL_RTOL_FLOOR, SCALING_FATOL,
-                         SCALING_XATOL, SEARCH_NORM_RTOL)
+from ...norms import hinf_norm
+from ...systems import System
+from ...tolerances import NO_POLE_GRID_HI, NO_POLE_GRID_LO
+from .. import exact
+from . import exact as rx
+from ..bounds import CertifyOptions, certify_exact
+from .result import RobustPiece
+from ..tolerances import (GRID_FREQUENCY_FLOOR, GRID_LEVEL_SLACK, LEVEL_MARGIN, LEVEL_RTOL,
+                          PIECE_BUMPS, PIECE_CERTIFY_RTOL, POINT_BUMPS, POINT_LEVEL_RTOL_FLOOR,
+                          SCALING_FATOL, SCALING_XATOL, SEARCH_NORM_RTOL)
 
 __all__ = ["certify_dscaled_piece", "recentred_float", "closed_float", "frequencies",
            "best_scaling", "closed_scaled_response"]

@@ -1,15 +1,15 @@
 """Options and results of the robust (parameter-interval) certificates, and their file.
 
 The certificate document written by :meth:`RobustCertificate.to_dict` is the format
-``lmi_codesign.robust-certificate/2`` checked by :mod:`.verify_robust`: each channel plant is
+``lmi_codesign.robust-certificate/2`` checked by :mod:`.robust.verify`: each channel plant is
 stored with its parameter channel in physical units (``w_delta = p z_delta``,
-:func:`.robust_exact.physical_lfr`), the claims state the plants' identities
-(:func:`.verify_data.plant_digest` per channel and :func:`.verify_robust.plant_set_identity`),
+:func:`.robust.exact.physical_lfr`), the claims state the plants' identities
+(:func:`.verify_data.plant_digest` per channel and :func:`.robust.verify.plant_set_identity`),
 the declared requirement set (channels and hard limits) and, for a max-parameter certificate,
 the target. Each piece carries the
 method of its proof: ``"d-scaling"`` (constant D-scaled bounded-real inequality,
-:func:`.robust_exact.scaled_system`; a piece without a ``method`` field is one) or
-``"dg-multiplier"`` (dynamic D-G multiplier inequality, :func:`.robust_exact.multiplier_holds`).
+:func:`.robust.exact.scaled_system`; a piece without a ``method`` field is one) or
+``"dg-multiplier"`` (dynamic D-G multiplier inequality, :func:`.robust.exact.multiplier_holds`).
 """
 
 from __future__ import annotations
@@ -22,12 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import CertificationError, StructureError
-from . import format as fmt
-from . import robust_exact as rx
-from .verify_data import plant_digest
-from .verify_robust import plant_set_identity
-from .tolerances import CERTIFY_RTOL, SPLIT_TOL_DSCALING, SPLIT_TOL_MULTIPLIER
+from ...errors import CertificationError, StructureError
+from .. import format as fmt
+from . import exact as rx
+from ..verify_data import plant_digest
+from .verify import plant_set_identity
+from ..tolerances import CERTIFY_RTOL, SPLIT_TOL_DSCALING, SPLIT_TOL_MULTIPLIER
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
            "ROBUST_FORMAT", "METHODS"]
@@ -130,9 +130,9 @@ class RobustPiece:
     ``gamma`` is the proven bound on the piece (None when not certified); ``P_terms`` prove it
     (``P = sum(P_terms)`` exactly), with ``congruence`` the optional hint of the definiteness
     tests. ``method`` says which inequality: ``"d-scaling"`` (``scaling`` holds ``T``;
-    :func:`.robust_exact.scaled_system` at level 1, :func:`.exact.brl_holds`) or
+    :func:`.robust.exact.scaled_system` at level 1, :func:`.certify.exact.brl_holds`) or
     ``"dg-multiplier"`` (``poles``, ``order``, ``X``, ``Y_upper``;
-    :func:`.robust_exact.multiplier_holds` at level ``gamma``).
+    :func:`.robust.exact.multiplier_holds` at level ``gamma``).
     """
 
     lo: float
@@ -205,7 +205,7 @@ class RobustChannel:
         Proven bound for every ``delta`` in ``[lo, hi]`` (None unless all pieces certified).
     plant : dict
         The LFR plant blocks in physical units (first ``k`` ``w``/``z`` are the parameter
-        channel, closed by ``w_delta = p z_delta``; :func:`.robust_exact.physical_lfr`): what
+        channel, closed by ``w_delta = p z_delta``; :func:`.robust.exact.physical_lfr`): what
         the certificate stores and proves.
     k : int
         Size of the parameter channel (``delta`` repeated ``k`` times).

@@ -1,7 +1,7 @@
 """Candidates for the D-G multiplier test of one piece (floating point; nothing here proves).
 
-The inequality proven per piece is :func:`.robust_exact.multiplier_holds` (theorem in
-:mod:`.robust_exact` and in the docs' robust page). This module finds its ingredients:
+The inequality proven per piece is :func:`.robust.exact.multiplier_holds` (theorem in
+:mod:`.robust.exact` and in the docs' robust page). This module finds its ingredients:
 
 1. **the multiplier** ``(X, Y)`` and the level ``gamma`` from the frequency-domain form of the
    inequality (by the KYP lemma, the state-space inequality with some ``P`` is equivalent to
@@ -43,16 +43,16 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb, fmpq
 
-from ..lmi.solve import solve_detailed
-from ..systems import System
-from ..tolerances import IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI, NO_POLE_GRID_LO
-from . import exact
-from . import robust_exact as rx
-from .modal import ModalCandidates
-from .tolerances import (BALANCE_LIMIT, CUT_OFFSET, FACE_WEIGHT, GRID_FREQUENCY_FLOOR,
-                         GRID_MARGIN_REL, LEVEL2_FLOOR, MULTIPLIER_BOX, MULTIPLIER_BUMPS,
-                         MULTIPLIER_CLARABEL, MULTIPLIER_X_MARGIN, PERFORMANCE_SCALE_FLOOR,
-                         RICCATI_REGULARIZATIONS, SDP_MARGIN, SUPPLY_INFLATION)
+from ...lmi.solve import solve_detailed
+from ...systems import System
+from ...tolerances import IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI, NO_POLE_GRID_LO
+from .. import exact
+from . import exact as rx
+from ..modal import ModalCandidates
+from ..tolerances import (BALANCE_LIMIT, CUT_OFFSET, FACE_WEIGHT, GRID_FREQUENCY_FLOOR,
+                          GRID_MARGIN_REL, LEVEL2_FLOOR, MULTIPLIER_BOX, MULTIPLIER_BUMPS,
+                          MULTIPLIER_CLARABEL, MULTIPLIER_X_MARGIN, PERFORMANCE_SCALE_FLOOR,
+                          RICCATI_REGULARIZATIONS, SDP_MARGIN, SUPPLY_INFLATION)
 
 __all__ = ["MultiplierCandidate", "multiplier_candidate", "basis_response", "lag_basis_float"]
 
@@ -85,7 +85,7 @@ def _pow2(x: float) -> float:
 
 
 def lag_basis_float(poles, order: int, k: int) -> tuple[np.ndarray, ...]:
-    """Float realization of :func:`.robust_exact.lag_basis` (same ordering)."""
+    """Float realization of :func:`.robust.exact.lag_basis` (same ordering)."""
     return tuple(exact.fmpq_to_float(X) for X in rx.lag_basis(poles, order, k))
 
 
@@ -253,7 +253,7 @@ def _active_set(coef, F0, q, mu, start: np.ndarray, rounds: int, deadline, omega
 
 
 def _augmented(work, k: int, r: float, basis, m: int):
-    """Float ``(A_a, B_a, C_o)`` of :func:`.robust_exact.multiplier_system` (work coordinates)."""
+    """Float ``(A_a, B_a, C_o)`` of :func:`.robust.exact.multiplier_system` (work coordinates)."""
     A, B, C, D = work
     n = A.shape[0]
     Bh, Bw, Cd, Cz = B[:, :k], B[:, k:], C[:k], C[k:]
@@ -539,7 +539,7 @@ def multiplier_candidate(M, k: int, lo: float, hi: float, poles: tuple, order: i
 
     ``M`` is the exact closed loop (parameter channel first, ``k`` copies). Returns a
     :class:`MultiplierCandidate` whose ``ok`` is True only when
-    :func:`.robust_exact.multiplier_holds` proved it; ``gamma`` is then the proven bound.
+    :func:`.robust.exact.multiplier_holds` proved it; ``gamma`` is then the proven bound.
     """
     t0 = time.monotonic()
     centred = _centre_loop(M, k, lo, hi)

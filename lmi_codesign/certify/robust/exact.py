@@ -1,7 +1,7 @@
 """Exact algebra of the robust (parameter-interval) bound: re-centring and scaling an LFR.
 
-Used by both the issuer (:mod:`.robust`) and the independent verifier (:mod:`.verify_robust`),
-so it imports only python-flint and :mod:`.exact`. All operations are on exact rationals.
+Used by both the issuer (:mod:`.robust.prove`) and the independent verifier (:mod:`.robust.verify`),
+so it imports only python-flint and :mod:`.certify.exact`. All operations are on exact rationals.
 
 Setting
 -------
@@ -25,9 +25,9 @@ With ``E = (I - c D_dd)^{-1}`` the loop re-centred at ``c`` is
 (a D-scaling, which commutes with ``delta I``) and ``gamma`` the claimed bound.
 
 Theorem (what a verified certificate proves). If ``P > 0`` and the bounded-real matrix of the
-scaled system at level 1 is ``< 0`` (:func:`.exact.brl_holds`), then for every real ``delta``
-in ``[c - r, c + r]`` the loop ``w_delta = delta z_delta`` is well posed, the closed loop is
-stable, and its ``w -> z`` norm is ``<= gamma``. Proof: the inequality states that for all
+scaled system at level 1 is ``< 0`` (:func:`.certify.exact.brl_holds`), then for every real
+``delta`` in ``[c - r, c + r]`` the loop ``w_delta = delta z_delta`` is well posed, the closed
+loop is stable, and its ``w -> z`` norm is ``<= gamma``. Proof: the inequality states that for all
 ``(x, w_hat, w) != 0``, with ``x' `` and the outputs given by the re-centred equations,
 ``2 x^T P x' + r^2 |T z_delta|^2 + |z|^2 - |T w_hat|^2 - gamma^2 |w|^2 < 0``. Along the loop,
 ``T w_hat = (delta - c) T z_delta`` (``T`` commutes with the scalar), so
@@ -80,8 +80,8 @@ from typing import Sequence
 import numpy as np
 from flint import arb_mat, fmpq, fmpq_mat
 
-from .exact import (DEFAULT_PREC, arb_matrix, fmpq_matrix, fmpq_to_float, positive_definite,
-                    to_fmpq, working_precision)
+from ..exact import (DEFAULT_PREC, arb_matrix, fmpq_matrix, fmpq_to_float, positive_definite,
+                     to_fmpq, working_precision)
 
 __all__ = ["submatrix", "hstack", "vstack", "diagonal", "recentered", "scaled_system",
            "closed_at", "lag_basis", "skew_from_upper", "multiplier_system",
@@ -441,7 +441,7 @@ def multiplier_holds(M: Exact, k: int, lo: float, hi: float, poles: Sequence[flo
     ``gamma``. All three ``True`` prove, for every ``delta`` in ``[lo, hi]``, that the loop is
     well posed and stable and that its ``w -> z`` norm is ``<= gamma`` (theorem in the module
     docstring). ``congruence`` (optional float ``G`` of the augmented state's size) is a hint
-    for the definiteness tests of ``P_0`` and ``L`` (:func:`.exact.positive_definite`).
+    for the definiteness tests of ``P_0`` and ``L`` (:func:`.certify.exact.positive_definite`).
     """
     A_a, B_a, C_o, n0, q, m = multiplier_system(M, k, lo, hi, poles, order)
     n = A_a.nrows()

@@ -321,6 +321,36 @@ def test_verify_module_imports_only_allowed_modules():
                 assert name.split(".")[0] in stdlib | {"numpy", "flint"}, (dep, name)
 
 
+#: The verifiers of the limit and robust proof kinds and their exact modules: the relative
+#: imports each may make, as ``(level, module) -> names`` (``None``: any name). Level 1 is the
+#: proof kind's own package (its exact modules only), level 2 the shared modules of certify/.
+PROOF_KIND_IMPORTS = {
+    "limits/verify.py": {(2, None): {"exact", "format"}, (1, None): {"exact", "rank"},
+                         (2, "verify_data"): None},
+    "limits/exact.py": {(2, None): {"exact"}},
+    "limits/rank.py": {(2, None): {"exact"}},
+    "robust/verify.py": {(2, None): {"exact", "format"}, (1, None): {"exact"},
+                         (2, "verify"): {"VerificationReport"}, (2, "verify_data"): None},
+    "robust/exact.py": {(2, "exact"): None},
+}
+
+
+@pytest.mark.parametrize("name", sorted(PROOF_KIND_IMPORTS))
+def test_proof_kind_verifiers_import_only_their_exact_modules(name):
+    stdlib = {"__future__", "json", "math", "re", "time", "dataclasses", "pathlib", "typing"}
+    local = PROOF_KIND_IMPORTS[name]
+    for node in ast.walk(ast.parse((VERIFY_PY.parent / name).read_text())):
+        if isinstance(node, ast.Import):
+            assert all(a.name.split(".")[0] in stdlib | {"numpy", "flint"}
+                       for a in node.names), (name, ast.dump(node))
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            assert node.module.split(".")[0] in stdlib | {"numpy", "flint"}, (name, node.module)
+        elif isinstance(node, ast.ImportFrom):
+            key = (node.level, node.module)
+            assert key in local, (name, ast.dump(node))
+            if local[key] is not None:
+                assert {a.name for a in node.names} <= local[key], (name, ast.dump(node))
+
 def test_importing_verifier_pulls_no_solver_or_certifier():
     code = ("import sys, lmi_codesign.certify.verify; "
             "bad = [m for m in sys.modules if m.split('.')[0] == 'cvxpy' or m in "

@@ -106,7 +106,7 @@ def pole_peak(sys: System, gamma: float, max_poles: int = 40, steps: int = 40,
         lo_w = max(lo_w, hi_w * POLE_WINDOW_FLOOR) * (1.0 - min(0.5, 2.0 * float(-p.real / abs(p))))
         a, b = math.log(lo_w), math.log(hi_w * (1.0 + min(0.5, 2.0 * float(-p.real / abs(p)))))
         # the better point of the last bracket (not the best seen, as golden_refine of
-        # limits_search keeps): one peak per pole, restarted from and proven afterwards
+        # limits.search keeps): one peak per pole, restarted from and proven afterwards
         for c, fc, d, fd in golden_section(sig, a, b, steps, rank=lambda s: s[0]):
             pass
         top, lw = (fc, c) if fc[0] >= fd[0] else (fd, d)

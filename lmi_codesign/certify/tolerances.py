@@ -54,7 +54,7 @@ ZERO_GAIN_SCALE = 2.0 ** -40
 #: Lower end of a pole's peak search, relative to ``|p|``, for a pole with ``Im p ~ 0``.
 POLE_WINDOW_FLOOR = 1e-3
 
-# -- performance limits (limits, limits_search) ----------------------------------------------
+# -- performance limits (limits.prove, limits.search) ----------------------------------------
 
 #: Relative rank threshold of the float search for the limits (the proof never uses it).
 RANK_RTOL = 1e-10
@@ -74,13 +74,13 @@ POLE_OFFSETS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 #: eigenvalue at 0 (the plant is infinite at DC, so DC itself is not a candidate).
 DC_OFFSETS = (1e-1, 1e-2, 1e-3)
 
-# -- frequency grids (limits_search, robust_dscale, robust_multiplier) -----------------------
+# -- frequency grids (limits.search, robust.dscale, robust.multiplier) -----------------------
 
 #: Lowest frequency (rad/s) of the robust certifier's grids (a pole at the origin must not
 #: stretch the logarithmic grid without limit).
 GRID_FREQUENCY_FLOOR = 1e-6
 
-# -- robust certificates (robust_cover, robust_dscale, robust_result, robust_max) ------------
+# -- robust certificates (robust.cover, robust.dscale, robust.result, robust.max) ------------
 
 #: Relative tolerance of the float norms evaluated inside the robust searches (nominal
 #: samples of the covering, scaled norms of the level bisection).
@@ -121,7 +121,7 @@ MAX_PARAMETER_RTOL = 1e-9
 #: asked for half the room between the sampled norms and the target, but not below this).
 RETRY_SPLIT_TOL_MIN = 1e-4
 
-# -- D-G multipliers (robust_multiplier) -----------------------------------------------------
+# -- D-G multipliers (robust.multiplier) -----------------------------------------------------
 
 #: Clarabel settings: the lag basis makes some multiplier directions redundant (e.g.
 #: ``g + conj(g) = 2 |g|^2`` for ``g = p / (j w + p)``), which leaves the KKT systems nearly

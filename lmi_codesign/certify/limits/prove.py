@@ -313,7 +313,7 @@ def _candidates(data, chans, opts: LimitOptions, integral) -> list[ls.Candidate]
             best = max(best, res[0])
         # numerically dependent columns of P12 or rows of P21 (over all channels) make the
         # proof's projection singular: the same program on bases of them, whose exact rank
-        # the proof checks (limits_rank); at most one per counted solve, and not counted, so
+        # the proof checks (limits.rank); at most one per counted solve, and not counted, so
         # that the budget of the search before the bases existed is unchanged
         bases = ls.dual_bases(pt, [(z, w) for _, z, w in chans], opts.rank_rtol)
         if bases is not None and not dc and math.isfinite(omega):

@@ -40,7 +40,7 @@ class FloatPoint:
     P11: np.ndarray
     P12: np.ndarray
     P21: np.ndarray
-    E: np.ndarray | None = None     # P21 = P21[:, basis] E (limits_exact.merge_columns)
+    E: np.ndarray | None = None     # P21 = P21[:, basis] E (limits.exact.merge_columns)
 
 
 @dataclass(frozen=True, eq=False)

@@ -212,9 +212,11 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
     except Rejected as exc:
         ok, msg = False, str(exc)
     else:
-        ok, msg = True, (f"verified: every stabilizing controller of any order has "
-                         f"||T_zw||_inf >= {gamma!r} ({mode} elimination conditions; the "
-                         f"multipliers rule out levels up to {ratio})")
+        name = doc["plant"].get("name", "") if isinstance(doc["plant"], dict) else ""
+        ok, msg = True, (f"verified: plant {name or '(unnamed)'} [sha256 "
+                         f"{claims['plant_digest'][:16]}...]: every stabilizing controller of "
+                         f"any order has ||T_zw||_inf >= {gamma!r} ({mode} elimination "
+                         f"conditions; the multipliers rule out levels up to {ratio})")
     return FullOrderVerification(ok, msg, tuple(checks), gamma, mode, time.perf_counter() - t0)
 
 

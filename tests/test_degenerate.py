@@ -44,7 +44,10 @@ def _check_result(res) -> None:
     assert 0.0 <= res.gamma_lo <= res.gamma_hi
 
 
-@settings(max_examples=5, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomized: the same examples on every run, so a CI failure reproduces (a wider random
+# search belongs in a local run with the database on)
+@settings(max_examples=5, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), n=st.integers(1, 4), nu=st.integers(1, 2),
        ny=st.integers(1, 2), nw=st.integers(1, 2))
 def test_tuner_on_plants_whose_optimum_is_zero(seed, n, nu, ny, nw):

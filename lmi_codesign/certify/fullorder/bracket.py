@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...plants import Plant
-from .controller import FullOrderUpper, certified_upper, primal_level
+from .controller import FullOrderUpper, certified_upper, primal_level, setup
 from .lower import FullOrderLower, certified_lower
 
 __all__ = ["Bracket", "certified_bracket", "UPPER_STEPS", "UPPER_ROUTES"]
@@ -77,7 +77,8 @@ class Bracket:
         return None if self.upper is None else self.upper.certificate
 
 
-def _best_upper(plant: Plant, base: float, solver: str, time_limit) -> FullOrderUpper:
+def _best_upper(plant: Plant, base: float, solver: str, time_limit, data: tuple
+                ) -> FullOrderUpper:
     """The smallest certified norm over the levels ``base (1 + r)`` below the best so far; at
     each level the routes of :data:`UPPER_ROUTES` in order, the next one only where the
     previous one certified nothing at that level."""
@@ -88,7 +89,7 @@ def _best_upper(plant: Plant, base: float, solver: str, time_limit) -> FullOrder
             break
         for route in UPPER_ROUTES:
             last = certified_upper(plant, level, solver=solver, time_limit=time_limit,
-                                   route=route)
+                                   route=route, data=data)
             if last.gamma_hi is not None:
                 if best is None or last.gamma_hi < best.gamma_hi:
                     best = last
@@ -111,10 +112,11 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
     if upper:
         # the float primal minimum (not proven) when it is above L: near L the primal LMIs
         # are too thin for the solver, and on singular plants L may be a relaxation's
-        gp = primal_level(plant, solver=solver, time_limit=time_limit)
+        data = setup(plant)
+        gp = primal_level(plant, solver=solver, time_limit=time_limit, data=data)
         base = gp if base is None or (gp is not None and gp > base) else base
     if upper and base:
-        up = _best_upper(plant, base, solver, time_limit)
+        up = _best_upper(plant, base, solver, time_limit, data)
         if up.gamma_hi is None:
             notes.append(f"U not proven: {up.reason}")
         elif up.gain is not None and up.gain > LARGE_GAIN:

@@ -35,7 +35,7 @@ from ..certificate import certify, plant_blocks
 from . import dual as dl
 from . import dual_exact as dx
 
-__all__ = ["FullOrderUpper", "certified_upper", "primal_level", "PRIMAL_MARGIN"]
+__all__ = ["FullOrderUpper", "certified_upper", "primal_level", "setup", "PRIMAL_MARGIN"]
 
 #: Definiteness margin of the primal LMIs (scaled plant; relative to the unit level scale).
 PRIMAL_MARGIN = 1e-7
@@ -174,7 +174,11 @@ def _controller(theta: np.ndarray, pb: dict, nu: int, ny: int) -> System:
                   name="full-order")
 
 
-def _setup(plant: Plant):
+def setup(plant: Plant) -> tuple:
+    """The data every controller construction of ``plant`` starts from (the blocks, the
+    power-of-two scaled data, their floats and the orthonormal null-space bases); computed once
+    per plant by :func:`lmi_codesign.certify.fullorder.bracket.certified_bracket` and passed to
+    each :func:`certified_upper` call."""
     pb = plant_blocks(plant)
     d = dx.scaled_data(pb, *dl.pow2_scaling(pb))
     M12, M21 = dx.null_matrices(d)
@@ -184,25 +188,25 @@ def _setup(plant: Plant):
 
 
 def primal_level(plant: Plant, *, solver: str = "CLARABEL",
-                 time_limit: float | None = None) -> float | None:
+                 time_limit: float | None = None, data: tuple | None = None) -> float | None:
     """The float minimum level of the coupled primal LMIs (original units; not proven: a
-    starting level for the controller on singular plants)."""
-    _, d, f, Q12, Q21 = _setup(plant)
+    starting level for the controller on singular plants); ``data``: :func:`setup`'s."""
+    _, d, f, Q12, Q21 = setup(plant) if data is None else data
     R, _, g = _primal(f, Q12, Q21, None, solver, time_limit)
     return None if R is None else g / float(d.factor)
 
 
 def certified_upper(plant: Plant, level: float, *, solver: str = "CLARABEL",
-                    time_limit: float | None = None, route: str = "elimination"
-                    ) -> FullOrderUpper:
+                    time_limit: float | None = None, route: str = "elimination",
+                    data: tuple | None = None) -> FullOrderUpper:
     """A full-order controller built at ``level`` (original units) and its certified norm.
 
     ``route``: ``"elimination"`` (module docstring, steps 1-3) or ``"linearized"`` (one LMI
     in linearizing variables, :func:`_linearized`); the claim is the closed-loop certificate's
-    either way.
+    either way. ``data``: :func:`setup`'s for this plant (computed here when absent).
     """
     t0 = time.process_time()
-    pb, d, f, Q12, Q21 = _setup(plant)
+    pb, d, f, Q12, Q21 = setup(plant) if data is None else data
     g = float(level) * float(d.factor)
     if route == "linearized":
         theta, why = _linearized(f, g, solver, time_limit)

@@ -17,7 +17,8 @@ from . import exact
 from . import format as fmt
 
 __all__ = ["Rejected", "check_format", "check_digest", "get_field", "plant_data",
-           "controller_data", "widened", "plant_digest", "PLANT_KEYS", "PLANT_MEMBERS"]
+           "controller_data", "widened", "plant_digest", "lower_bound_claim_problems",
+           "PLANT_KEYS", "PLANT_MEMBERS"]
 
 #: The matrices of a plant member, and all its members.
 PLANT_KEYS = ("A", "B1", "B2", "C1", "C2", "D11", "D12", "D21", "D22")
@@ -89,6 +90,22 @@ def plant_digest(plant: Mapping[str, Any]) -> str:
                             for k in PLANT_KEYS}
     body.update({k: [str(x) for x in plant[k]] for k in ("w", "u", "z", "y")})
     return fmt.compute_digest(body)
+
+
+def lower_bound_claim_problems(claims: Mapping[str, Any], gamma: float) -> list[str]:
+    """What is wrong with the claims of a bound for every controller (limit and full-order
+    certificates): ``certified`` must be true, ``gamma_lo_any_controller`` (decoded as
+    ``gamma``) a positive number and ``gamma_lo_decimal`` exactly that number. Empty when all
+    hold."""
+    problems = []
+    if claims["certified"] is not True:
+        problems.append(f"certified is {claims['certified']!r}")
+    if not (np.isfinite(gamma) and gamma > 0):
+        problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
+    dec = claims["gamma_lo_decimal"]
+    if not (isinstance(dec, float) and dec == gamma):
+        problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
+    return problems
 
 
 def controller_data(doc: dict) -> dict[str, Any] | None:

@@ -23,7 +23,6 @@ helpers -- no solver, no search code. Checks, in order:
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +32,8 @@ from flint import fmpq_mat
 
 from .. import exact
 from .. import format as fmt
-from ..verify_data import Rejected, check_digest, get_field, plant_data, plant_digest
+from ..verify_data import (Rejected, check_digest, get_field, lower_bound_claim_problems,
+                           plant_data, plant_digest)
 from ..limits.verify import plant_difference
 from . import dual_exact as dx
 
@@ -122,14 +122,7 @@ def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
 
 def _check_claims(claims: dict, gamma: float, plant: dict, proof: dict,
                   checks: list[tuple[str, bool]]) -> None:
-    problems = []
-    if claims["certified"] is not True:
-        problems.append(f"certified is {claims['certified']!r}")
-    if not (math.isfinite(gamma) and gamma > 0):
-        problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
-    dec = claims["gamma_lo_decimal"]
-    if not (isinstance(dec, float) and dec == gamma):
-        problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
+    problems = lower_bound_claim_problems(claims, gamma)
     if claims["statement"] != STATEMENT:
         problems.append("the statement is not the format's")
     mode = claims["mode"]

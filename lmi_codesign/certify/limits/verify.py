@@ -52,7 +52,8 @@ from .. import exact
 from .. import format as fmt
 from . import exact as lx
 from . import rank as lr
-from ..verify_data import PLANT_KEYS, Rejected, check_digest, get_field, plant_data, plant_digest
+from ..verify_data import (PLANT_KEYS, Rejected, check_digest, get_field,
+                           lower_bound_claim_problems, plant_data, plant_digest)
 
 __all__ = ["LimitVerification", "loads_limit", "verify_limit_document", "verify_limit_file",
            "assumption_text", "plant_difference", "METHODS"]
@@ -312,14 +313,7 @@ def _check_claims(claims: dict[str, Any], gamma: float, omega: float, kind: str,
                   checks: list[tuple[str, bool]]) -> None:
     """2. the claims are consistent with the data and the proof."""
     method = claims["method"]
-    problems = []
-    if claims["certified"] is not True:
-        problems.append(f"certified is {claims['certified']!r}")
-    if not (math.isfinite(gamma) and gamma > 0):
-        problems.append(f"gamma_lo_any_controller = {gamma!r} is not a positive number")
-    dec = claims["gamma_lo_decimal"]
-    if not (isinstance(dec, float) and dec == gamma):
-        problems.append(f"gamma_lo_decimal {dec!r} is not the proven value {gamma!r}")
+    problems = lower_bound_claim_problems(claims, gamma)
     if claims["channels"] != [c[0] for c in channels]:
         problems.append(f"claims.channels {claims['channels']!r} are not the file's "
                         f"channels {[c[0] for c in channels]!r}")

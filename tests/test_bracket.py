@@ -53,14 +53,17 @@ def test_analytic_full_information_one_sided_certificate():
     assert 1 / np.sqrt(2) * (1 - 2e-2) <= r.level <= 1 / np.sqrt(2)
 
 
-def test_ac15_lower_bound_below_the_full_order_value():
-    """AC15: benchmarks/results/limits.md's full-order column reads 14.8555 (the regular R
-    relaxation, rounded to 6 digits: tolerance 1e-4 absolute); L must not exceed it and must
-    be within 1e-3 of it."""
+def test_ac15_lower_bound_between_the_relaxation_and_a_controller():
+    """AC15 (D21 rank deficient): the coupled certificate on the restricted bases
+    (dual.restricted_bases) must beat the one-sided R relaxation, 14.855319 (its proven level
+    before the restricted bases, benchmarks/results/bracket.md of stop 28; tolerance 1e-6
+    relative), and stay below 14.870250, the certified closed-loop norm of a full-order
+    controller (the same table's U, a different proof kind; tolerance 1e-6 relative)."""
     r = certified_lower(compleib.load("AC15"))
     assert r.level is not None, r.dual.reason
-    assert r.level <= 14.8555 + 1e-4
-    assert r.level >= 14.8555 * (1 - 1e-3)
+    assert r.dual.mode == "full"
+    assert r.level > 14.855319 * (1 + 1e-6)
+    assert r.level <= 14.870250 * (1 + 1e-6)
 
 
 @pytest.fixture(scope="module")
@@ -200,15 +203,16 @@ def test_adjoints_and_constants_match_the_elimination_lmis():
 
 
 def test_cli_limits_bracket_and_verify(tmp_path, capsys):
-    """``limits --bracket`` proves [L, U] on AC15 (L <= 14.8555 + 1e-4 <= U, see the AC15
-    test), writes both certificates, and ``verify`` accepts them (exit 0)."""
+    """``limits --bracket`` proves [L, U] on AC15 (L above the R relaxation's 14.855319 and
+    at most U, see the AC15 test), writes both certificates, and ``verify`` accepts them
+    (exit 0)."""
     from lmi_codesign.cli import main
     fo, kc = tmp_path / "fo.json", tmp_path / "k.json"
     rc = main(["limits", "--compleib", "AC15", "--bracket", "--json", "--fullorder-output",
                str(fo), "--controller-output", str(kc)])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0
-    assert out["gamma_lo_any_controller"] <= 14.8555 + 1e-4 <= out["gamma_hi_any_controller"]
+    assert 14.855319 < out["gamma_lo_any_controller"] <= out["gamma_hi_any_controller"]
     assert out["lower_method"].startswith("full-order dual")
     assert out["controller_certificate"] == str(kc)
     assert main(["verify", str(fo)]) == 0
@@ -332,14 +336,14 @@ def test_cli_bracket_outputs_need_bracket(capsys):
 
 def test_cli_limits_brackets_by_default_and_no_bracket_skips(capsys):
     """AC15 (4 states, under sizes.MAX_BRACKET_STATES): the default run gives the bracket; L is
-    the larger bound (full-order 14.8553 > frequency-wise 14.8549, benchmarks/results/
-    bracket.md) and U/L is U / L; --no-bracket gives the frequency-wise limit alone."""
+    the larger bound (the coupled full-order bound > frequency-wise 14.8549, benchmarks/
+    results/bracket.md) and U/L is U / L; --no-bracket gives the frequency-wise limit alone."""
     from lmi_codesign.cli import main
     assert main(["limits", "--compleib", "AC15", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["gamma_lo_any_controller"] == max(out["gamma_lo_frequency_wise"],
                                                  out["gamma_lo_fullorder"])
-    assert out["lower_method"] == "full-order dual (R)"
+    assert out["lower_method"] == "full-order dual (full)"
     assert out["upper_method"] == "certified full-order controller"
     assert out["ratio"] == out["gamma_hi_any_controller"] / out["gamma_lo_any_controller"]
     assert main(["limits", "--compleib", "AC15"]) == 0

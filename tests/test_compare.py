@@ -79,8 +79,9 @@ def test_cli_table_json_and_exit_codes(ac15, tmp_path, capsys):
 
 
 def test_cli_places_each_design_in_the_certified_bracket(ac15, tmp_path, capsys):
-    """AC15 (4 states): [L, U] is the certified bracket of any controller (L the full-order
-    Farkas bound 14.8553 > the frequency-wise limit 14.8549, benchmarks/results/bracket.md),
+    """AC15 (4 states): [L, U] is the certified bracket of any controller (L the coupled
+    full-order Farkas bound, above the frequency-wise limit 14.8549, benchmarks/results/
+    bracket.md),
     each design gets D/U - 1 and D/L - 1 from its certified gamma_hi, and the float full-order
     value is shown only as an estimate. --no-bracket drops all of it."""
     plant, K = ac15
@@ -90,7 +91,7 @@ def test_cli_places_each_design_in_the_certified_bracket(ac15, tmp_path, capsys)
     out = json.loads(captured.out)
     ac, row = out["any_controller"], out["rows"][0]
     assert set(ac) == {"lo", "hi", "lower_method", "upper_method"}
-    assert ac["lower_method"] == "full-order dual (R)"
+    assert ac["lower_method"] == "full-order dual (full)"
     assert ac["upper_method"] == "certified full-order controller"
     assert 0 < ac["lo"] <= ac["hi"] <= row["gamma_hi"]
     assert row["cost_vs_U"] == row["gamma_hi"] / ac["hi"] - 1

@@ -80,9 +80,10 @@ def test_ac15_split_bracket_and_designs(ac15):
     assert b.lo == max(c.L for c in b.channels)
     assert b.binding == max(b.channels, key=lambda c: c.L).name
     assert b.hi is not None and b.lo <= b.hi
-    # each channel is a block of AC15's one channel: nothing beats the whole plant's optimum,
-    # so L stays below the single-channel full-order L (14.855319, benchmarks/results)
-    assert b.lo <= 14.8554
+    # each channel is a block of AC15's one channel, so no channel's optimum exceeds the whole
+    # plant's, which is at most 14.870253: the certified closed-loop norm of a full-order
+    # controller of the whole plant (benchmarks/results/bracket.md, U; tolerance 1e-6 rel.)
+    assert b.lo <= 14.870253 * (1 + 1e-6)
     # every controller tried is certified at or above L (U >= L on every route)
     for t in b.tried:
         assert t.gamma_hi is not None and t.gamma_hi >= b.lo

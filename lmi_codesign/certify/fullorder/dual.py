@@ -12,11 +12,16 @@ level they rule out equal to ``tr(Z1 G1) + tr(Z2 G2) - 2 tr(Z12)``, a linear fun
 2. keep the level above ``g* (1 - backoff)`` and maximize the smallest eigenvalue ``t`` of
    ``Z1, Z2, Z3``: an interior point, so that the rounded multipliers stay definite.
 
+On singular plants every multiplier's ``Z3`` is singular along the directions in which the
+primal grows without bound; the bases are then restricted so that it vanishes there exactly
+(:func:`restricted_bases`), and the check works on its range.
+
 The solver works on orthonormal bases of the null spaces; its multipliers are mapped to the
 exact rational bases (:func:`.dual_exact.exact_null`) by the congruence relating the two, then
 rounded to floats (taken as exact rationals) and checked exactly. The certified level is the
 largest float below the exact ratio of the rounded multipliers (:func:`.dual_exact.check_dual`).
-If a check fails, the back-off is enlarged (:data:`BACKOFFS`).
+If a check fails, the back-off is enlarged (:data:`BACKOFFS`); after the first success a
+few bisection steps (:data:`REFINE_STEPS`) look for a smaller back-off.
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ BACKOFFS = (2e-5, 2e-4, 2e-3, 2e-2)
 #: Back-offs from a given target level (``dual_lower_bound(target=...)``): the target is the
 #: float optimum itself, so the first steps can be smaller.
 TARGET_BACKOFFS = (2e-5, 1e-4, 4e-4, 2e-3, 2e-2)
+#: Bisection steps between the first back-off that proves a level and the last that failed.
+REFINE_STEPS = 2
 #: Clarabel tolerances of the interior phase: the interior can be thin (margins ~1e-9 of the
 #: normalized multipliers on some plants), so its point must be accurate beyond that.
 ACCURATE = {"tol_feas": 1e-13, "tol_gap_abs": 1e-13, "tol_gap_rel": 1e-13,
@@ -119,8 +126,12 @@ def _orth(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return Q, Rq
 
 
-def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str):
-    """The normalized dual of ``mode`` ("full", "R" or "S"): variables, level, cones."""
+def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str, ker=None):
+    """The normalized dual of ``mode`` ("full", "R" or "S"): variables, level, cones.
+
+    ``ker = (BR, BS)``: orthonormal bases of the complements of the subspaces on which the
+    coupled multiplier must vanish (:func:`restricted_bases`); then ``Z12 = BR Y BS^T`` and the
+    cone of ``Z3`` is its restriction ``E^T Z3 E``, ``E = diag(BR, BS)``."""
     A, B1, C1, D11 = f["A"], f["B1"], f["C1"], f["D11"]
     n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
     k1, k2 = Q12.shape[1], Q21.shape[1]
@@ -128,7 +139,12 @@ def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str):
     Q1, Q2 = A.T @ Nx + C1.T @ Nz, A @ Mx + B1 @ Mw
     Z1 = cp.Variable((k1 + nw, k1 + nw), symmetric=True) if mode != "S" else None
     Z2 = cp.Variable((k2 + nz, k2 + nz), symmetric=True) if mode != "R" else None
-    Z12 = cp.Variable((n, n)) if mode == "full" else None
+    Y = None
+    if mode == "full" and ker is not None:
+        Y = cp.Variable((ker[0].shape[1], ker[1].shape[1]))
+        Z12 = ker[0] @ Y @ ker[1].T
+    else:
+        Z12 = cp.Variable((n, n)) if mode == "full" else None
     num, den, cones = 0, 0, []
     if Z1 is not None:
         T1 = Nx @ Z1[:k1, :k1] @ Q1.T
@@ -143,6 +159,10 @@ def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str):
     if mode == "full":
         num = num - 2 * cp.trace(Z12)
         Z3 = cp.bmat([[T1 + T1.T, Z12], [Z12.T, T2 + T2.T]])
+        if ker is not None:
+            E = np.block([[ker[0], np.zeros((n, ker[1].shape[1]))],
+                          [np.zeros((n, ker[0].shape[1])), ker[1]]])
+            Z3 = E.T @ Z3 @ E
         cones.append(0.5 * (Z3 + Z3.T))
     return (Z1, Z2, Z12), num, den, cones
 
@@ -154,10 +174,10 @@ def _usable(out) -> bool:
 
 
 def _solve_dual(f, Q12, Q21, mode: str, backoff: float, solver: str, time_limit,
-                target: float | None = None):
+                target: float | None = None, phase1_only: bool = False, ker=None):
     """Phases 1-2 (module docstring); with ``target`` (scaled level) phase 1 is skipped and
-    the interior is sought at ``target (1 - backoff)``."""
-    Zs, num, den, cones = _problem(f, Q12, Q21, mode)
+    the interior is sought at ``target (1 - backoff)``; ``phase1_only`` stops after phase 1."""
+    Zs, num, den, cones = _problem(f, Q12, Q21, mode, ker)
     base = [den == 1]
     if target is None:
         p1 = cp.Problem(cp.Maximize(num), base + [K >> 0 for K in cones])
@@ -165,6 +185,8 @@ def _solve_dual(f, Q12, Q21, mode: str, backoff: float, solver: str, time_limit,
         if not _usable(out) or num.value is None:
             return None, None, f"{mode} dual SDP: {out.status.value}"
         gstar = float(num.value)
+        if phase1_only:
+            return gstar, None, "ok"
     else:
         gstar = float(target)
     t = cp.Variable()
@@ -198,34 +220,155 @@ def _largest_float_below(q: fmpq) -> float:
     return x
 
 
-def _attempt(d, N12, N21, mats, mode, backoffs, solver, time_limit, target=None):
+@dataclass(frozen=True)
+class _Bases:
+    """Exact bases of one search (and their float orthonormal forms ``N = Q R``)."""
+
+    N12: object
+    N21: object
+    Q12: np.ndarray
+    R12: np.ndarray
+    Q21: np.ndarray
+    R21: np.ndarray
+    ker: tuple | None = None      # float (BR, BS) of _problem
+    PR: object = None             # exact projectors onto the complements of V_R and V_S
+    PS: object = None
+
+
+def _bases(N12, N21, ker=None, PR=None, PS=None) -> _Bases:
+    Q12, R12 = _orth(exact.fmpq_to_float(N12))
+    Q21, R21 = _orth(exact.fmpq_to_float(N21))
+    return _Bases(N12, N21, Q12, R12, Q21, R21, ker, PR, PS)
+
+
+def _check(d, bs: _Bases, mode, Z):
+    """Round the float multipliers ``Z`` to the exact bases and check them; ``(level, Zs,
+    why)`` with ``level`` None when the exact check fails."""
+    Z12 = exact.fmpq_matrix(Z[2])
+    if bs.PR is not None:
+        Z12 = bs.PR * Z12 * bs.PS
+    Zs = (_to_exact(Z[0], bs.R12, bs.N12.ncols()), _to_exact(Z[1], bs.R21, bs.N21.ncols()), Z12)
+    probe = dx.check_dual(d, fmpq(0), bs.N12, bs.N21, *Zs)
+    if probe.ratio is None or not probe.ratio > 0:
+        return None, None, f"{mode}: the rounded multipliers rule out no positive level"
+    level = _largest_float_below(probe.ratio)
+    chk = dx.check_dual(d, exact.to_fmpq(level), bs.N12, bs.N21, *Zs)
+    if chk.ok:
+        return level, Zs, "ok"
+    return None, None, (f"{mode}: exact check failed (Z1 {chk.z1_pd}, Z2 {chk.z2_pd}, "
+                        f"Z3 {chk.z3_pd})")
+
+
+def _attempt(d, bs: _Bases, f, mode, backoffs, solver, time_limit, target=None,
+             floor: float | None = None):
     """Phases 1-2 and the exact check for one mode; ``(level, dual optimum, Zs, backoff, why)``.
-    ``target``: the level (original units) of phase 2 instead of phase 1's optimum."""
-    f, Q12, R12, Q21, R21 = mats
+
+    The base level is phase 1's optimum, or ``target`` (original units) when it is given and
+    below it (phase 1 can overestimate; a one-sided optimum is at most the coupled one, which
+    ``target`` estimates). The back-offs are tried in turn from the base; after the first one
+    that proves a level, :data:`REFINE_STEPS` bisection steps (geometric, between it and the
+    last back-off that failed) look for a smaller one that still proves. Back-offs whose
+    level is at most ``floor`` (a level already proven) are not tried."""
     fac = float(d.factor)
-    gstar, why = None, "not run"
-    tg = None if target is None else float(target) * fac
-    for backoff in backoffs:
-        gs, Z, why = _solve_dual(f, Q12, Q21, mode, backoff, solver, time_limit, tg)
-        if gs is not None:
+    gstar = None
+    if target is None or mode != "full":
+        gs, _, why = _solve_dual(f, bs.Q12, bs.Q21, mode, 0.0, solver, time_limit, None,
+                                 phase1_only=True, ker=bs.ker)
+        if gs is None:
+            if target is None:
+                return None, None, None, None, why
+        else:
             gstar = gs / fac
+    base = gstar if target is None else (target if gstar is None else min(gstar, target))
+    tg = base * fac
+    if floor is not None:
+        backoffs = [b for b in backoffs if base * (1 - b) > floor]
+        if not backoffs:
+            return None, gstar, None, None, f"{mode}: cannot beat the level already proven"
+
+    def trial(backoff):
+        _, Z, why = _solve_dual(f, bs.Q12, bs.Q21, mode, backoff, solver, time_limit, tg,
+                                ker=bs.ker)
         if Z is None:
-            if gs is None:
-                break
+            return None, None, why
+        return _check(d, bs, mode, Z)
+
+    failed, why = 0.0, "not run"
+    for backoff in backoffs:
+        level, Zs, why = trial(backoff)
+        if level is None:
+            failed = backoff
             continue
-        Zs = (_to_exact(Z[0], R12, N12.ncols()), _to_exact(Z[1], R21, N21.ncols()),
-              exact.fmpq_matrix(Z[2]))
-        probe = dx.check_dual(d, fmpq(0), N12, N21, *Zs)
-        if probe.ratio is None or not probe.ratio > 0:
-            why = f"{mode}: the rounded multipliers rule out no positive level"
-            continue
-        level = _largest_float_below(probe.ratio)
-        chk = dx.check_dual(d, exact.to_fmpq(level), N12, N21, *Zs)
-        if chk.ok:
-            return level, gstar, Zs, backoff, "ok"
-        why = (f"{mode}: exact check failed at back-off {backoff:g} (Z1 {chk.z1_pd}, "
-               f"Z2 {chk.z2_pd}, Z3 {chk.z3_pd})")
-    return None, gstar, None, None, why
+        best = (level, Zs, backoff)
+        lo, hi = failed, backoff
+        for _ in range(REFINE_STEPS if lo > 0 else 0):
+            mid = math.sqrt(lo * hi)
+            lv, Zm, _ = trial(mid)
+            if lv is None:
+                lo = mid
+            else:
+                hi = mid
+                if lv > best[0]:
+                    best = (lv, Zm, mid)
+        return best[0], (gstar if gstar is not None else base), best[1], best[2], "ok"
+    return None, (gstar if gstar is not None else base), None, None, f"{why} at back-off {failed:g}"
+
+
+def forced_restriction(N, F, G, n: int, max_steps: int = 64):
+    """Restrict a null-space basis until the multiplier's adjoint vanishes exactly on the
+    directions that every Farkas multiplier must annihilate; ``(N', W)``.
+
+    ``N`` (columns ``[x; e]``, ``n`` state rows) is the basis of one elimination condition and
+    ``[F; G]`` the map of its adjoint (``[A; C1]`` for the R side, ``[A^T; B1^T]`` for the S
+    side). A state direction ``v`` with ``N_x^T v = 0`` is a recession direction of the primal
+    (``R`` or ``S -> + s v v^T`` leaves the condition unchanged), so every valid multiplier has
+    ``Phi*(Z) v = 0``, i.e. ``Z_k N^T [F v; G v] = 0`` when ``N_x`` has full column rank: the
+    basis loses the columns that see ``[F v; G v]`` -- a subset of the null space, so the
+    certificate stays valid (:mod:`.dual_exact`). Repeated until no new direction appears;
+    ``W`` is the exact basis of the directions, on which ``Phi*`` then vanishes exactly.
+    """
+    W = dx.fmpq_mat(n, 0)
+    for _ in range(max_steps):
+        W = dx.exact_null(dx._rows(N, 0, n).transpose()) if N.ncols() else exact._eye(n)
+        if W.ncols() == 0 or N.ncols() == 0:
+            return N, W
+        U = dx._vcat(F * W, G * W)
+        T = dx.exact_null(U.transpose() * N)
+        if T.ncols() == N.ncols():
+            return N, W
+        N = N * T
+    raise ValueError("forced_restriction: no fixed point within the step limit")
+
+
+def _complement_projector(V):
+    """Exact ``I - V (V^T V)^-1 V^T`` and a float orthonormal basis of ``V``'s complement."""
+    n = V.nrows()
+    P = exact._eye(n) - V * (V.transpose() * V).inv() * V.transpose()
+    W = exact.fmpq_to_float(dx.exact_null(V.transpose()))
+    return P, (np.linalg.qr(W)[0] if W.shape[1] else W)
+
+
+def restricted_bases(d: dx.ExactData, N12, N21) -> _Bases | None:
+    """Bases for a coupled certificate whose ``Z3`` vanishes exactly on ``[V_R; 0]`` and
+    ``[0; V_S]``: ``(N12, N21)`` (the plain bases) restricted by :func:`forced_restriction`
+    on each side, and ``Z12`` projected exactly onto the complements of ``V_R`` (rows) and
+    ``V_S`` (columns); the verifier's test on the range of ``Z3``
+    (:func:`.dual_exact.check_dual`) then applies. None when there is nothing to restrict,
+    or when one side is free on every state (the coupling is then void: the one-sided
+    certificate says everything). This is what proves a coupled bound on singular plants
+    (COMPleib HE4: 22.8377 against the one-sided 8.1295; the certified controller reaches
+    22.8382).
+    """
+    n = d.A.nrows()
+    N12, VR = forced_restriction(N12, d.A, d.C1, n)
+    N21, VS = forced_restriction(N21, d.A.transpose(), d.B1.transpose(), n)
+    if (VR.ncols() == 0 and VS.ncols() == 0) or n in (VR.ncols(), VS.ncols()):
+        # nothing to restrict, or one side free on every state: the coupling is void and the
+        # one-sided certificate is the whole story
+        return None
+    PR, BR = _complement_projector(VR) if VR.ncols() else (exact._eye(n), np.eye(n))
+    PS, BS = _complement_projector(VS) if VS.ncols() else (exact._eye(n), np.eye(n))
+    return _bases(N12, N21, (BR, BS), PR, PS)
 
 
 def unseen_states(d: dx.ExactData, side: str) -> list[int]:
@@ -274,12 +417,15 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
     """A proven full-order lower bound for the plant blocks ``A .. D21`` (module docstring).
 
     ``plant`` maps the block names to float arrays (``D22`` is not used). The coupled
-    certificate is tried first; when it cannot be proven (singular problems, see
-    :mod:`.dual_exact`), the one-sided ones, and the best proven level is returned.
+    certificate is tried first (on the plain bases when the plant is regular, then on the
+    restricted ones of :func:`restricted_bases`), then the one-sided ones; the best proven
+    level is returned.
     ``target`` (original units): a float estimate of the full-order optimum (the Riccati
     level of a regular plant, :func:`.controller.riccati_level`); the coupled search then
     skips phase 1, whose optimum the solver can overestimate (COMPleib AC8: 1.6227 against
-    1.6165 achieved), and tries the back-offs of :data:`TARGET_BACKOFFS` from it.
+    1.6165 achieved), and tries the back-offs of :data:`TARGET_BACKOFFS` from it; the
+    one-sided searches back off from the smaller of it and their phase-1 optimum (AC4: R's
+    phase 1 reads 0.5598, above the 0.55729 achieved).
     """
     scaling = pow2_scaling(plant)
     d = dx.scaled_data(plant, *scaling)
@@ -288,32 +434,37 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
     # rows instead of a numerically singular block (e.g. AC2's state 1)
     N12 = _padded_null(M12, unseen_states(d, "R"))
     N21 = _padded_null(M21, unseen_states(d, "S"))
-    Q12, R12 = _orth(exact.fmpq_to_float(N12))
-    Q21, R21 = _orth(exact.fmpq_to_float(N21))
-    mats = (_float(d), Q12, R12, Q21, R21)
+    plain = _bases(N12, N21)
+    f = _float(d)
     best, whys, gfull = None, [], None
     x_ok = d.D12.rank() == d.D12.ncols()          # exact ranks: which conditions are regular
     y_ok = d.D21.rank() == d.D21.nrows()
-    usable = {"full": x_ok and y_ok, "R": x_ok, "S": y_ok}
-    skipped = [m for m in modes if not usable[m]]
-    if skipped:
-        whys.append(f"skipped {skipped} (singular: D12 of full column rank {x_ok}, D21 of full "
-                    f"row rank {y_ok}; the multipliers of a singular condition are never "
-                    "definite)")
-    for mode in [m for m in modes if usable[m]]:
-        tg = target if mode == "full" else None
+    # (mode, bases): the coupled certificate on the plain bases (regular plants), then on the
+    # restricted ones (restricted_bases), then the one-sided relaxations
+    runs = []
+    if "full" in modes:
+        if x_ok and y_ok:
+            runs.append(("full", plain))
+        else:
+            whys.append(f"coupled certificate on the plain bases skipped (singular: D12 of full "
+                        f"column rank {x_ok}, D21 of full row rank {y_ok})")
+        rb = restricted_bases(d, N12, N21)
+        if rb is not None:
+            runs.append(("full", rb))
+    runs += [(m, plain) for m in ("R", "S") if m in modes and (x_ok if m == "R" else y_ok)]
+    for mode, bs in runs:
         level, gstar, Zs, backoff, why = _attempt(
-            d, N12, N21, mats, mode, backoffs if tg is None else TARGET_BACKOFFS, solver,
-            time_limit, tg)
-        if mode == "full":
-            gfull = gstar
+            d, bs, f, mode, backoffs if target is None else TARGET_BACKOFFS, solver,
+            time_limit, target, None if best is None else best[0])
+        if mode == "full" and gstar is not None:
+            gfull = gstar if gfull is None else max(gfull, gstar)
         if level is not None and (best is None or level > best[0]):
-            best = (level, gstar, Zs, backoff, mode)
-        whys.append(why)
-        if mode == "full" and level is not None:
+            best = (level, gstar, Zs, backoff, mode, bs)
+        whys.append(why if bs is plain else f"restricted bases: {why}")
+        if mode == "full" and level is not None and backoff <= backoffs[0]:
             break
     if best is None:
         return DualResult(None, gfull, scaling, reason="; ".join(whys))
-    level, gstar, Zs, backoff, mode = best
-    return DualResult(level, gstar, scaling, N12, N21, *Zs, backoff=backoff, mode=mode,
+    level, gstar, Zs, backoff, mode, bs = best
+    return DualResult(level, gstar, scaling, bs.N12, bs.N21, *Zs, backoff=backoff, mode=mode,
                       reason="; ".join(whys))

@@ -47,21 +47,24 @@ One-sided certificates: with ``Z12 = 0`` and ``Z2 = 0`` the matrix ``Z3`` is
 ``diag(Phi1*(Z1), 0)``, semidefinite exactly when ``Phi1*(Z1)`` is; this proves the
 infeasibility of ``F1(R) < 0, R >= 0`` alone, a relaxation of the coupled conditions (the
 state-feedback condition), and the check then proves ``Z1 > 0`` and ``Phi1*(Z1) > 0`` only
-(symmetrically for ``Z1 = 0``, ``Z12 = 0``). On singular problems (``D21`` or ``D12`` rank
-deficient) every coupled multiplier has ``Z3`` singular (the primal has recession directions
-``S -> S + s v v^T``, ``v`` in the range of ``C2^T`` restricted to ``D21^T y = 0``, which force
-``Z3 v = 0``), so only a one-sided certificate can be proven there by a definiteness test.
+(symmetrically for ``Z1 = 0``, ``Z12 = 0``).
 
-Exactly zero rows: a symmetric matrix with an exactly zero row (and column) is semidefinite
-exactly when the rest is, so the definiteness tests drop such rows first. They arise from bases
-``N12`` whose columns vanish on states that neither ``z`` nor the other states see (then
-``Phi1*(Z1)`` has zero rows there), which is how the search handles such states.
+Singular multipliers. A state direction ``v`` along which the primal can grow without bound
+(``S -> S + s v v^T`` with ``Phi2(v v^T) = 0``: on singular problems ``v = C2^T y`` with
+``D21^T y = 0``; symmetrically for ``R``) forces ``Z3 [0; v] = 0`` for *every* valid
+multiplier, so ``Z3`` cannot be definite. The test therefore works on the range of each
+matrix: a symmetric ``M`` whose exact kernel (computed here, in rationals, from its RREF) has
+the basis ``K`` is semidefinite exactly when its principal submatrix off the kernel's
+identity rows is (:func:`_restrict_to_range`). The search builds multipliers whose ``Z3``
+vanishes exactly on such directions (:func:`.dual.restricted_bases`); the check does not rely
+on how: it computes the kernel itself. Exactly zero rows (e.g. states that neither ``z`` nor
+the other states see, :func:`.dual.unseen_states`) are the simplest case.
 
 Exactness: ``Phi1*(Z1)`` and ``Phi2*(Z2)`` are *defined* from the rational ``Z1, Z2`` in exact
 rational arithmetic (no projection onto the equality constraints), the trace ``c(g)`` is exact
 too, and only the three definiteness claims use ball arithmetic
-(:func:`lmi_codesign.certify.exact.positive_definite`; positive definiteness is proven, which
-implies the semidefiniteness the proof needs).
+(:func:`lmi_codesign.certify.exact.positive_definite` on the range; positive definiteness
+there is proven, which implies the semidefiniteness the proof needs).
 
 Scaling: the check runs on the plant with states scaled by ``t_i = 2^{e_i}`` (``A -> T^-1 A T``,
 ``B -> T^-1 B``, ``C -> C T``), ``w`` by ``2^alpha`` and ``z`` by ``2^beta``; the scaled plant's
@@ -215,21 +218,32 @@ def _trace_prod(X: fmpq_mat, Y: fmpq_mat) -> fmpq:
     return total
 
 
-def _drop_zero_rows(M: fmpq_mat) -> fmpq_mat:
-    """``M`` without its exactly zero rows and the matching columns (``M`` symmetric).
+def _restrict_to_range(M: fmpq_mat) -> fmpq_mat:
+    """The principal submatrix of the symmetric ``M`` off the pivots of its exact kernel.
 
-    A symmetric matrix with a zero row ``i`` has a zero column ``i``; it is positive
-    semidefinite exactly when the matrix without row and column ``i`` is. (A matrix that is
-    all zero is returned empty, and the empty matrix counts as positive definite: callers
-    treat an all-zero multiplier separately.)
+    Let ``K`` be the exact null-space basis of ``M`` from its RREF (:func:`exact_null`): its
+    rows at the free columns ``f`` of the RREF form an identity, so ``[K, E]`` is invertible,
+    with ``E`` the unit vectors at the remaining coordinates ``q``. Every ``x`` is
+    ``K a + E b``, and ``M K = 0`` gives ``x^T M x = b^T M[q, q] b``: ``M`` is positive
+    semidefinite exactly when ``M[q, q]`` is. (Exactly zero rows are the simplest kernel
+    vectors. A matrix that is all zero is returned empty, and the empty matrix counts as
+    positive definite: callers treat an all-zero multiplier separately.)
     """
-    keep = [i for i in range(M.nrows()) if any(M[i, j] != 0 for j in range(M.ncols()))]
-    if len(keep) == M.nrows():
+    n = M.nrows()
+    if n == 0:
         return M
+    if M.numer_denom()[0].rank() == n:      # the usual case: no kernel (multimodular rank)
+        return M
+    R, rank = M.rref()
+    pivots = []
+    for i in range(rank):
+        pivots.append(next(j for j in range(n) if R[i, j] != 0))
+    # the kernel's identity rows are the RREF's free columns; keep the pivot columns
+    keep = pivots
     out = fmpq_mat(len(keep), len(keep))
-    for a, i in enumerate(keep):
-        for b, j in enumerate(keep):
-            out[a, b] = M[i, j]
+    for a_, i in enumerate(keep):
+        for b_, j in enumerate(keep):
+            out[a_, b_] = M[i, j]
     return out
 
 
@@ -293,7 +307,7 @@ def check_dual(d: ExactData, level: fmpq, N12: fmpq_mat, N21: fmpq_mat, Z1: fmpq
     Z3 = z3_matrix(d, N12, N21, Z1, Z2, Z12)
     zero = (lambda M: M == fmpq_mat(M.nrows(), M.ncols()))
     with exact.working_precision(prec):
-        pd = (lambda M: exact.positive_definite(exact.arb_matrix(_drop_zero_rows(M))))
+        pd = (lambda M: exact.positive_definite(exact.arb_matrix(_restrict_to_range(M))))
         if zero(Z12) and (zero(Z1) or zero(Z2)):
             # one-sided: Z3 = diag(Phi1*(Z1), 0) or diag(0, Phi2*(Z2)), semidefinite exactly
             # when its non-zero block is; the zero multiplier is semidefinite

@@ -137,8 +137,10 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
     notes = [] if lo.level is not None else [f"L not proven: {lo.dual.reason}"]
     if lo.level is not None and lo.dual.mode != "full":
         notes.append(f"L from the one-sided {lo.dual.mode} relaxation ("
-                     + ("regular plant: no definite coupled multiplier was found" if gr is not
-                        None else "singular plant") + ")")
+                     + (lo.dual.free_directions or
+                        ("regular plant: no definite coupled multiplier was found" if gr is not
+                         None else "singular plant: no definite coupled multiplier was found"))
+                     + ")")
     base = lo.level if lo.level is not None else lo.dual.dual_optimum
     up = None
     t1 = time.process_time()

@@ -47,6 +47,8 @@ BACKOFFS = (2e-5, 2e-4, 2e-3, 2e-2)
 TARGET_BACKOFFS = (2e-5, 1e-4, 4e-4, 2e-3, 2e-2)
 #: Bisection steps between the first back-off that proves a level and the last that failed.
 REFINE_STEPS = 2
+#: Smallest successful back-off worth refining (below it the gain is under 0.1 %).
+REFINE_FROM = 1e-3
 #: Clarabel tolerances of the interior phase: the interior can be thin (margins ~1e-9 of the
 #: normalized multipliers on some plants), so its point must be accurate beyond that.
 ACCURATE = {"tol_feas": 1e-13, "tol_gap_abs": 1e-13, "tol_gap_rel": 1e-13,
@@ -73,6 +75,8 @@ class DualResult:
     mode : str or None
         "full" (coupled) or the one-sided relaxation "R" or "S" that was proven.
     reason : str
+    free_directions : str
+        Which state directions a side is free along (:func:`restricted_bases`), "" if none.
     """
 
     level: float | None
@@ -86,6 +90,7 @@ class DualResult:
     backoff: float | None = None
     mode: str | None = None
     reason: str = "ok"
+    free_directions: str = ""
 
 
 def _exp2(x: float) -> int:
@@ -126,12 +131,21 @@ def _orth(N: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return Q, Rq
 
 
+def _on(T, ker, side: int):
+    """``T`` restricted to the complement ``ker[side]`` (``T`` itself without one)."""
+    if ker is None or ker[side] is None:
+        return T
+    E = ker[side]
+    return 0.5 * ((E.T @ T @ E) + (E.T @ T @ E).T)
+
+
 def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str, ker=None):
     """The normalized dual of ``mode`` ("full", "R" or "S"): variables, level, cones.
 
     ``ker = (BR, BS)``: orthonormal bases of the complements of the subspaces on which the
-    coupled multiplier must vanish (:func:`restricted_bases`); then ``Z12 = BR Y BS^T`` and the
-    cone of ``Z3`` is its restriction ``E^T Z3 E``, ``E = diag(BR, BS)``."""
+    multiplier must vanish (:func:`restricted_bases`); then ``Z12 = BR Y BS^T`` and the cone of
+    ``Z3`` is its restriction ``E^T Z3 E``, ``E = diag(BR, BS)`` (one-sided: ``BR^T Phi1* BR``
+    or ``BS^T Phi2* BS``)."""
     A, B1, C1, D11 = f["A"], f["B1"], f["C1"], f["D11"]
     n, nw, nz = A.shape[0], B1.shape[1], C1.shape[0]
     k1, k2 = Q12.shape[1], Q21.shape[1]
@@ -150,12 +164,14 @@ def _problem(f: dict, Q12: np.ndarray, Q21: np.ndarray, mode: str, ker=None):
         T1 = Nx @ Z1[:k1, :k1] @ Q1.T
         num = num + 2 * cp.sum(cp.multiply(Z1[:k1, k1:], Nx.T @ B1 + Nz.T @ D11))
         den = den + cp.sum(cp.multiply(Z1[:k1, :k1], Nz.T @ Nz)) + cp.trace(Z1[k1:, k1:])
-        cones += [Z1, 0.5 * ((T1 + T1.T) + (T1 + T1.T).T)] if mode == "R" else [Z1]
+        cones += [Z1, _on(0.5 * ((T1 + T1.T) + (T1 + T1.T).T), ker, 0)] if mode == "R" \
+            else [Z1]
     if Z2 is not None:
         T2 = Mx @ Z2[:k2, :k2] @ Q2.T
         num = num + 2 * cp.sum(cp.multiply(Z2[:k2, k2:], Mx.T @ C1.T + Mw.T @ D11.T))
         den = den + cp.sum(cp.multiply(Z2[:k2, :k2], Mw.T @ Mw)) + cp.trace(Z2[k2:, k2:])
-        cones += [Z2, 0.5 * ((T2 + T2.T) + (T2 + T2.T).T)] if mode == "S" else [Z2]
+        cones += [Z2, _on(0.5 * ((T2 + T2.T) + (T2 + T2.T).T), ker, 1)] if mode == "S" \
+            else [Z2]
     if mode == "full":
         num = num - 2 * cp.trace(Z12)
         Z3 = cp.bmat([[T1 + T1.T, Z12], [Z12.T, T2 + T2.T]])
@@ -301,7 +317,7 @@ def _attempt(d, bs: _Bases, f, mode, backoffs, solver, time_limit, target=None,
             continue
         best = (level, Zs, backoff)
         lo, hi = failed, backoff
-        for _ in range(REFINE_STEPS if lo > 0 else 0):
+        for _ in range(REFINE_STEPS if lo > 0 and hi >= REFINE_FROM else 0):
             mid = math.sqrt(lo * hi)
             lv, Zm, _ = trial(mid)
             if lv is None:
@@ -340,6 +356,78 @@ def forced_restriction(N, F, G, n: int, max_steps: int = 64):
     raise ValueError("forced_restriction: no fixed point within the step limit")
 
 
+def output_nulling_subspace(A, B, C, D):
+    """Exact basis (columns) of the largest ``V`` with ``[A; C] V`` in
+    ``[V; 0] + range([B; D])`` (the weakly unobservable subspace: the states from which some
+    input keeps the output at zero; Trentelman, Stoorvogel & Hautus, *Control Theory for
+    Linear Systems*, 2001, Ch. 7), by ``V_{k+1} = {x in V_k : [A; C] x in [V_k; 0] +
+    range([B; D])}``."""
+    n, p = A.nrows(), C.nrows()
+    AC = dx._vcat(A, C)
+    V = exact._eye(n)
+    while V.ncols():
+        k = V.ncols()
+        L = dx.exact_null(exact._blocks([[V, B], [dx.fmpq_mat(p, k), D]]).transpose())
+        rows = ([L.transpose() * AC] if L.ncols() else []) + \
+            ([dx.exact_null(V.transpose()).transpose()] if k < n else [])
+        if not rows:
+            return V
+        V_next = dx.exact_null(rows[0] if len(rows) == 1 else dx._vcat(*rows))
+        if V_next.ncols() == k:
+            return V
+        V = V_next
+    return V
+
+
+def _poly_at(coeffs, M):
+    """``f(M)`` exactly by Horner (``coeffs`` from the constant term up)."""
+    n = M.nrows()
+    out = dx.fmpq_mat(n, n)
+    for c in reversed(coeffs):
+        out = out * M + exact._eye(n) * fmpq(c)
+    return out
+
+
+def stable_zero_directions(A, B, C, D):
+    """``(W, companions)``: ``W`` an exact basis of the smallest rational subspace holding the
+    state directions of the
+    invariant zeros of ``(A, B, C, D)`` in the closed left half-plane (empty when ``[V; 0],
+    [B; D]`` of :func:`output_nulling_subspace` are dependent: singular structure, left to
+    :func:`forced_restriction`).
+
+    On the output-nulling subspace ``V`` the zero dynamics ``A V = V M - B U``, ``C V = D U``
+    are a rational ``M``; its characteristic polynomial is factored over the rationals and
+    every factor with a root of real part <= 0 contributes the kernel of ``f(M)``. A factor
+    that also has unstable roots brings their directions along (they cannot be split off in
+    rationals): a relaxation, never an error; ``companions`` counts those unstable roots. For
+    such a zero ``lambda`` with direction ``v``,
+    ``Phi1(v v^T) = 2 Re(lambda) (N_x^T v)(N_x^T v)^* <= 0``: the primal can grow along it,
+    so the multiplier must vanish there (:func:`forced_restriction`).
+    """
+    V = output_nulling_subspace(A, B, C, D)
+    k, n = V.ncols(), A.nrows()
+    if k == 0:
+        return V, 0
+    G = exact._blocks([[V, B], [dx.fmpq_mat(C.nrows(), k), D]])
+    if G.rank() < G.ncols():
+        return dx.fmpq_mat(n, 0), 0
+    X = (G.transpose() * G).inv() * G.transpose() * dx._vcat(A * V, C * V)
+    M = dx._sub(X, 0, k, 0, k)
+    _, factors = M.charpoly().factor()
+    keep, companions = [], 0
+    for f, _ in factors:
+        co = [float(c) for c in f.coeffs()]
+        roots = np.roots(co[::-1]) if len(co) > 1 else np.array([])
+        tol = 1e-9 * max(1.0, float(np.max(np.abs(roots)))) if roots.size else 0.0
+        if roots.size and np.min(roots.real) <= tol:
+            keep.append(dx.exact_null(_poly_at(list(f.coeffs()), M)))
+            companions += int(np.sum(roots.real > tol))
+    if not keep:
+        return dx.fmpq_mat(n, 0), 0
+    K = exact._blocks([keep]) if len(keep) > 1 else keep[0]
+    return V * K, companions
+
+
 def _complement_projector(V):
     """Exact ``I - V (V^T V)^-1 V^T`` and a float orthonormal basis of ``V``'s complement."""
     n = V.nrows()
@@ -348,27 +436,51 @@ def _complement_projector(V):
     return P, (np.linalg.qr(W)[0] if W.shape[1] else W)
 
 
-def restricted_bases(d: dx.ExactData, N12, N21) -> _Bases | None:
-    """Bases for a coupled certificate whose ``Z3`` vanishes exactly on ``[V_R; 0]`` and
-    ``[0; V_S]``: ``(N12, N21)`` (the plain bases) restricted by :func:`forced_restriction`
-    on each side, and ``Z12`` projected exactly onto the complements of ``V_R`` (rows) and
-    ``V_S`` (columns); the verifier's test on the range of ``Z3``
-    (:func:`.dual_exact.check_dual`) then applies. None when there is nothing to restrict,
-    or when one side is free on every state (the coupling is then void: the one-sided
-    certificate says everything). This is what proves a coupled bound on singular plants
-    (COMPleib HE4: 22.8377 against the one-sided 8.1295; the certified controller reaches
-    22.8382).
+def restricted_bases(d: dx.ExactData, N12, N21) -> tuple[dict[str, _Bases], str]:
+    """Bases on which the multipliers vanish exactly along the forced directions, by mode,
+    and a sentence on what was given up.
+
+    On each side the plain basis (``N12`` or ``N21``) is restricted to be orthogonal to
+    ``[z; 0]`` for the stable zero directions ``z`` (:func:`stable_zero_directions`), then by
+    :func:`forced_restriction`, which leaves ``W_R`` (``W_S``): the multiplier's
+    ``Phi1*(Z1) W_R = 0`` (``Phi2*(Z2) W_S = 0``) holds exactly. "full": both sides, with
+    ``Z12`` projected exactly onto the complements of ``W_R`` (rows) and ``W_S`` (columns);
+    "R"/"S": one side. The verifier's test on the range (:func:`.dual_exact.check_dual`) then
+    applies. A mode is left out when there is nothing to restrict, or when a side it needs is
+    free on every state (then the coupling is void: the other one-sided certificate says
+    everything). This is what proves coupled bounds on singular plants (COMPleib HE4: 22.8377
+    against the one-sided 8.1295; the certified controller reaches 22.8382).
     """
     n = d.A.nrows()
-    N12, VR = forced_restriction(N12, d.A, d.C1, n)
-    N21, VS = forced_restriction(N21, d.A.transpose(), d.B1.transpose(), n)
-    if (VR.ncols() == 0 and VS.ncols() == 0) or n in (VR.ncols(), VS.ncols()):
-        # nothing to restrict, or one side free on every state: the coupling is void and the
-        # one-sided certificate is the whole story
-        return None
+    zR, cR = stable_zero_directions(d.A, d.B2, d.C1, d.D12)
+    zS, cS = stable_zero_directions(d.A.transpose(), d.C2.transpose(), d.B1.transpose(),
+                                    d.D21.transpose())
+
+    def cut(N, z, extra):
+        if not z.ncols():
+            return N
+        return N * dx.exact_null(exact._blocks([[z.transpose(),
+                                                 dx.fmpq_mat(z.ncols(), extra)]]) * N)
+    N12r, VR = forced_restriction(cut(N12, zR, d.C1.nrows()), d.A, d.C1, n)
+    N21r, VS = forced_restriction(cut(N21, zS, d.B1.ncols()), d.A.transpose(),
+                                  d.B1.transpose(), n)
     PR, BR = _complement_projector(VR) if VR.ncols() else (exact._eye(n), np.eye(n))
     PS, BS = _complement_projector(VS) if VS.ncols() else (exact._eye(n), np.eye(n))
-    return _bases(N12, N21, (BR, BS), PR, PS)
+    out = {}
+    if (VR.ncols() or VS.ncols()) and n not in (VR.ncols(), VS.ncols()):
+        out["full"] = _bases(N12r, N21r, (BR, BS), PR, PS)
+    if 0 < VR.ncols() < n:
+        out["R"] = _bases(N12r, N21, (BR, None))
+    if 0 < VS.ncols() < n:
+        out["S"] = _bases(N12, N21r, (None, BS))
+    words = []
+    for side, W, c in (("R", VR, cR), ("S", VS, cS)):
+        if W.ncols():
+            words.append(f"{side} side free along {W.ncols()} of {n} state directions"
+                         + (f" ({c} unstable zeros among them: they share an irreducible "
+                            "factor with stable ones, so rational multipliers give them up)"
+                            if c else ""))
+    return out, "; ".join(words)
 
 
 def unseen_states(d: dx.ExactData, side: str) -> list[int]:
@@ -441,17 +553,20 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
     y_ok = d.D21.rank() == d.D21.nrows()
     # (mode, bases): the coupled certificate on the plain bases (regular plants), then on the
     # restricted ones (restricted_bases), then the one-sided relaxations
+    rb, given_up = restricted_bases(d, N12, N21)
+    if given_up:
+        whys.append(given_up)
     runs = []
-    if "full" in modes:
-        if x_ok and y_ok:
-            runs.append(("full", plain))
-        else:
-            whys.append(f"coupled certificate on the plain bases skipped (singular: D12 of full "
-                        f"column rank {x_ok}, D21 of full row rank {y_ok})")
-        rb = restricted_bases(d, N12, N21)
-        if rb is not None:
-            runs.append(("full", rb))
-    runs += [(m, plain) for m in ("R", "S") if m in modes and (x_ok if m == "R" else y_ok)]
+    for m in ("full", "R", "S"):
+        if m not in modes:
+            continue
+        if {"full": x_ok and y_ok, "R": x_ok, "S": y_ok}[m]:
+            runs.append((m, plain))
+        if m in rb:
+            runs.append((m, rb[m]))
+    if not (x_ok and y_ok):
+        whys.append(f"plain bases only for the regular conditions (D12 of full column rank "
+                    f"{x_ok}, D21 of full row rank {y_ok})")
     for mode, bs in runs:
         level, gstar, Zs, backoff, why = _attempt(
             d, bs, f, mode, backoffs if target is None else TARGET_BACKOFFS, solver,
@@ -464,7 +579,8 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
         if mode == "full" and level is not None and backoff <= backoffs[0]:
             break
     if best is None:
-        return DualResult(None, gfull, scaling, reason="; ".join(whys))
+        return DualResult(None, gfull, scaling, reason="; ".join(whys),
+                          free_directions=given_up)
     level, gstar, Zs, backoff, mode, bs = best
     return DualResult(level, gstar, scaling, bs.N12, bs.N21, *Zs, backoff=backoff, mode=mode,
-                      reason="; ".join(whys))
+                      reason="; ".join(whys), free_directions=given_up)

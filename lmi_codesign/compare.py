@@ -127,8 +127,11 @@ class Comparison:
         lines = [f"plant {self.plant}   " + (ac.interval_text() if ac is not None else
                                               "any controller: not available")]
         if self.gamma_full is not None:
+            below = ac is not None and ac.lo is not None and self.gamma_full < ac.lo
             lines.append(f"full-order optimum (float estimate, not a bound): "
-                         f"{self.gamma_full:.6g}")
+                         f"{self.gamma_full:.6g}"
+                         + (" -- below the proven L, so a relaxation's value that L supersedes"
+                            if below else ""))
         lines += [head, "-" * len(head)]
         for r in self.rows:
             lines.append(

@@ -7,7 +7,6 @@ from __future__ import annotations
 import copy
 import json
 
-import numpy as np
 import pytest
 from flint import fmpq, fmpq_mat
 
@@ -16,6 +15,7 @@ from lmi_codesign.certify import exact
 from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.certificate import plant_blocks
 from lmi_codesign.certify.fullorder import dual as du
+from lmi_codesign.certify.fullorder import recession as rc
 from lmi_codesign.certify.fullorder import dual_exact as dx
 from lmi_codesign.certify.fullorder.lower import certified_lower
 from lmi_codesign.certify.fullorder.verify import verify_fullorder_document
@@ -42,13 +42,34 @@ def test_definiteness_on_the_range(rows, expected):
     assert _psd(rows) is expected
 
 
+def _q(rows):
+    return fmpq_mat([[fmpq(x) for x in r] for r in rows])
+
+
+@pytest.mark.parametrize("A, dim, companions", [
+    ([[-1, 0], [0, 3]], 1, 0),     # zeros -1 and 3 (rational): only the stable direction
+    ([[0, 1], [2, 0]], 2, 1),      # zeros +-sqrt(2): one irreducible factor, both kept
+    ([[1, 0], [0, 3]], 0, 0),      # no stable zero
+    ([[0, 1], [-2, -3]], 2, 0),    # zeros -1, -2
+])
+def test_stable_zero_directions_by_hand(A, dim, companions):
+    """(A, I, 0, I): z = u, so z = 0 needs u = 0; every state is output-nulling and the zero
+    dynamics are x' = A x, so the invariant zeros are eig(A) with its eigenvectors as
+    directions (dimensions and companions computed by hand)."""
+    W, c = rc.stable_zero_directions(_q(A), _q([[1, 0], [0, 1]]), _q([[0, 0], [0, 0]]),
+                                     _q([[1, 0], [0, 1]]))
+    assert W.ncols() == dim and c == companions
+    if dim == 1:
+        assert W[1, 0] == 0 and W[0, 0] != 0      # e1, the direction of the zero -1
+
+
 def test_forced_directions_of_a_singular_measurement():
     """D21 = 0 (NN2): every direction C2^T y is free for S, so the S basis is restricted and
     W spans at least the range of C2^T (exact)."""
     pb = plant_blocks(compleib.load("NN2"))
     d = dx.scaled_data(pb, *du.pow2_scaling(pb))
     _, M21 = dx.null_matrices(d)
-    N21, W = du.forced_restriction(dx.exact_null(M21), d.A.transpose(), d.B1.transpose(),
+    N21, W = rc.forced_restriction(dx.exact_null(M21), d.A.transpose(), d.B1.transpose(),
                                    d.A.nrows())
     assert W.ncols() >= d.C2.rank()
     # the restriction is exact: Mx^T W = 0 and N21 still in the null space
@@ -97,7 +118,7 @@ def test_resealed_coupling_tampering_is_rejected(nn2):
     pb = plant_blocks(compleib.load("NN2"))
     d = dx.scaled_data(pb, *nn2.dual.scaling)
     _, M21 = dx.null_matrices(d)
-    _, W = du.forced_restriction(dx.exact_null(M21), d.A.transpose(), d.B1.transpose(),
+    _, W = rc.forced_restriction(dx.exact_null(M21), d.A.transpose(), d.B1.transpose(),
                                  d.A.nrows())
     n = d.A.nrows()
     Z12 = fmpq_mat(nn2.dual.Z12)

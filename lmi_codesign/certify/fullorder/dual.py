@@ -36,6 +36,7 @@ from flint import fmpq
 from ...lmi.solve import SolveStatus, solve_detailed
 from .. import exact
 from . import dual_exact as dx
+from . import recession as rc
 
 __all__ = ["DualResult", "pow2_scaling", "dual_lower_bound", "BACKOFFS"]
 
@@ -330,119 +331,12 @@ def _attempt(d, bs: _Bases, f, mode, backoffs, solver, time_limit, target=None,
     return None, (gstar if gstar is not None else base), None, None, f"{why} at back-off {failed:g}"
 
 
-def forced_restriction(N, F, G, n: int, max_steps: int = 64):
-    """Restrict a null-space basis until the multiplier's adjoint vanishes exactly on the
-    directions that every Farkas multiplier must annihilate; ``(N', W)``.
-
-    ``N`` (columns ``[x; e]``, ``n`` state rows) is the basis of one elimination condition and
-    ``[F; G]`` the map of its adjoint (``[A; C1]`` for the R side, ``[A^T; B1^T]`` for the S
-    side). A state direction ``v`` with ``N_x^T v = 0`` is a recession direction of the primal
-    (``R`` or ``S -> + s v v^T`` leaves the condition unchanged), so every valid multiplier has
-    ``Phi*(Z) v = 0``, i.e. ``Z_k N^T [F v; G v] = 0`` when ``N_x`` has full column rank: the
-    basis loses the columns that see ``[F v; G v]`` -- a subset of the null space, so the
-    certificate stays valid (:mod:`.dual_exact`). Repeated until no new direction appears;
-    ``W`` is the exact basis of the directions, on which ``Phi*`` then vanishes exactly.
-    """
-    W = dx.fmpq_mat(n, 0)
-    for _ in range(max_steps):
-        W = dx.exact_null(dx._rows(N, 0, n).transpose()) if N.ncols() else exact._eye(n)
-        if W.ncols() == 0 or N.ncols() == 0:
-            return N, W
-        U = dx._vcat(F * W, G * W)
-        T = dx.exact_null(U.transpose() * N)
-        if T.ncols() == N.ncols():
-            return N, W
-        N = N * T
-    raise ValueError("forced_restriction: no fixed point within the step limit")
-
-
-def output_nulling_subspace(A, B, C, D):
-    """Exact basis (columns) of the largest ``V`` with ``[A; C] V`` in
-    ``[V; 0] + range([B; D])`` (the weakly unobservable subspace: the states from which some
-    input keeps the output at zero; Trentelman, Stoorvogel & Hautus, *Control Theory for
-    Linear Systems*, 2001, Ch. 7), by ``V_{k+1} = {x in V_k : [A; C] x in [V_k; 0] +
-    range([B; D])}``."""
-    n, p = A.nrows(), C.nrows()
-    AC = dx._vcat(A, C)
-    V = exact._eye(n)
-    while V.ncols():
-        k = V.ncols()
-        L = dx.exact_null(exact._blocks([[V, B], [dx.fmpq_mat(p, k), D]]).transpose())
-        rows = ([L.transpose() * AC] if L.ncols() else []) + \
-            ([dx.exact_null(V.transpose()).transpose()] if k < n else [])
-        if not rows:
-            return V
-        V_next = dx.exact_null(rows[0] if len(rows) == 1 else dx._vcat(*rows))
-        if V_next.ncols() == k:
-            return V
-        V = V_next
-    return V
-
-
-def _poly_at(coeffs, M):
-    """``f(M)`` exactly by Horner (``coeffs`` from the constant term up)."""
-    n = M.nrows()
-    out = dx.fmpq_mat(n, n)
-    for c in reversed(coeffs):
-        out = out * M + exact._eye(n) * fmpq(c)
-    return out
-
-
-def stable_zero_directions(A, B, C, D):
-    """``(W, companions)``: ``W`` an exact basis of the smallest rational subspace holding the
-    state directions of the
-    invariant zeros of ``(A, B, C, D)`` in the closed left half-plane (empty when ``[V; 0],
-    [B; D]`` of :func:`output_nulling_subspace` are dependent: singular structure, left to
-    :func:`forced_restriction`).
-
-    On the output-nulling subspace ``V`` the zero dynamics ``A V = V M - B U``, ``C V = D U``
-    are a rational ``M``; its characteristic polynomial is factored over the rationals and
-    every factor with a root of real part <= 0 contributes the kernel of ``f(M)``. A factor
-    that also has unstable roots brings their directions along (they cannot be split off in
-    rationals): a relaxation, never an error; ``companions`` counts those unstable roots. For
-    such a zero ``lambda`` with direction ``v``,
-    ``Phi1(v v^T) = 2 Re(lambda) (N_x^T v)(N_x^T v)^* <= 0``: the primal can grow along it,
-    so the multiplier must vanish there (:func:`forced_restriction`).
-    """
-    V = output_nulling_subspace(A, B, C, D)
-    k, n = V.ncols(), A.nrows()
-    if k == 0:
-        return V, 0
-    G = exact._blocks([[V, B], [dx.fmpq_mat(C.nrows(), k), D]])
-    if G.rank() < G.ncols():
-        return dx.fmpq_mat(n, 0), 0
-    X = (G.transpose() * G).inv() * G.transpose() * dx._vcat(A * V, C * V)
-    M = dx._sub(X, 0, k, 0, k)
-    _, factors = M.charpoly().factor()
-    keep, companions = [], 0
-    for f, _ in factors:
-        co = [float(c) for c in f.coeffs()]
-        roots = np.roots(co[::-1]) if len(co) > 1 else np.array([])
-        tol = 1e-9 * max(1.0, float(np.max(np.abs(roots)))) if roots.size else 0.0
-        if roots.size and np.min(roots.real) <= tol:
-            keep.append(dx.exact_null(_poly_at(list(f.coeffs()), M)))
-            companions += int(np.sum(roots.real > tol))
-    if not keep:
-        return dx.fmpq_mat(n, 0), 0
-    K = exact._blocks([keep]) if len(keep) > 1 else keep[0]
-    return V * K, companions
-
-
-def _complement_projector(V):
-    """Exact ``I - V (V^T V)^-1 V^T`` and a float orthonormal basis of ``V``'s complement."""
-    n = V.nrows()
-    P = exact._eye(n) - V * (V.transpose() * V).inv() * V.transpose()
-    W = exact.fmpq_to_float(dx.exact_null(V.transpose()))
-    return P, (np.linalg.qr(W)[0] if W.shape[1] else W)
-
-
 def restricted_bases(d: dx.ExactData, N12, N21) -> tuple[dict[str, _Bases], str]:
     """Bases on which the multipliers vanish exactly along the forced directions, by mode,
     and a sentence on what was given up.
 
-    On each side the plain basis (``N12`` or ``N21``) is restricted to be orthogonal to
-    ``[z; 0]`` for the stable zero directions ``z`` (:func:`stable_zero_directions`), then by
-    :func:`forced_restriction`, which leaves ``W_R`` (``W_S``): the multiplier's
+    On each side the plain basis (``N12`` or ``N21``) is restricted by
+    :func:`.recession.restrict`, which leaves ``W_R`` (``W_S``): the multiplier's
     ``Phi1*(Z1) W_R = 0`` (``Phi2*(Z2) W_S = 0``) holds exactly. "full": both sides, with
     ``Z12`` projected exactly onto the complements of ``W_R`` (rows) and ``W_S`` (columns);
     "R"/"S": one side. The verifier's test on the range (:func:`.dual_exact.check_dual`) then
@@ -452,20 +346,9 @@ def restricted_bases(d: dx.ExactData, N12, N21) -> tuple[dict[str, _Bases], str]
     against the one-sided 8.1295; the certified controller reaches 22.8382).
     """
     n = d.A.nrows()
-    zR, cR = stable_zero_directions(d.A, d.B2, d.C1, d.D12)
-    zS, cS = stable_zero_directions(d.A.transpose(), d.C2.transpose(), d.B1.transpose(),
-                                    d.D21.transpose())
-
-    def cut(N, z, extra):
-        if not z.ncols():
-            return N
-        return N * dx.exact_null(exact._blocks([[z.transpose(),
-                                                 dx.fmpq_mat(z.ncols(), extra)]]) * N)
-    N12r, VR = forced_restriction(cut(N12, zR, d.C1.nrows()), d.A, d.C1, n)
-    N21r, VS = forced_restriction(cut(N21, zS, d.B1.ncols()), d.A.transpose(),
-                                  d.B1.transpose(), n)
-    PR, BR = _complement_projector(VR) if VR.ncols() else (exact._eye(n), np.eye(n))
-    PS, BS = _complement_projector(VS) if VS.ncols() else (exact._eye(n), np.eye(n))
+    (N12r, VR, cR), (N21r, VS, cS) = rc.restrict(d, N12, N21)
+    PR, BR = rc.complement_projector(VR) if VR.ncols() else (exact._eye(n), np.eye(n))
+    PS, BS = rc.complement_projector(VS) if VS.ncols() else (exact._eye(n), np.eye(n))
     out = {}
     if (VR.ncols() or VS.ncols()) and n not in (VR.ncols(), VS.ncols()):
         out["full"] = _bases(N12r, N21r, (BR, BS), PR, PS)

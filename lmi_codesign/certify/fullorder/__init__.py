@@ -3,6 +3,8 @@
 * :mod:`.dual_exact` -- the exact check of a Farkas certificate of the elimination LMIs
   (numpy and flint only);
 * :mod:`.dual` -- the dual SDP search for ``L``;
+* :mod:`.recession` -- the state directions along which every multiplier must vanish (singular
+  structure, stable zeros), in exact rationals, and the bases restricted to them;
 * :mod:`.controller` -- a full-order controller (primal LMIs, or the central controller of
   :mod:`.central` on regular plants), certified for ``U``;
 * :mod:`.central` -- the Riccati level test and central controller of a regular plant;

@@ -45,6 +45,7 @@ from ...sizes import MAX_ITER
 from .._threads import one_blas_thread
 from ._qp import direction as _direction
 from ._newton import newton_descent
+from .smoothed import stabilize_smoothed
 from ..problem import Peak, TuningProblem
 from ..tolerances import (ARMIJO, BFGS_CURVATURE_TOL, BRACKET_RTOL, BUNDLE_WEIGHT_FLOOR,
                          HESSIAN_FLOOR, NS_F_FLOOR, NS_STATIONARITY_TOL, NS_TOL, QP_EPS,
@@ -108,6 +109,9 @@ class NonsmoothOptions:
         values (or the box centre) by 10, 100, ... up to ``10^stab_rescale`` [3]; a start at
         the centre itself is moved along a fixed seeded direction instead
         (``CENTRE_RETRY_SCALE``).
+    stab_smoothed : bool
+        When those retries fail too, minimize the smoothed spectral abscissa in boxes of
+        growing radius around the centre (:func:`.smoothed.stabilize_smoothed`) [True].
     qp_eps : float
         OSQP absolute/relative tolerance [1e-10].
     second_order : bool
@@ -140,6 +144,7 @@ class NonsmoothOptions:
     stab_margin: float = STAB_MARGIN
     stab_tol: float = STAB_ACTIVE_TOL
     stab_rescale: int = 3
+    stab_smoothed: bool = True
     qp_eps: float = QP_EPS
     second_order: bool = True
     hessian_floor: float = HESSIAN_FLOOR
@@ -451,6 +456,14 @@ def _stabilize_rescaled(problem: TuningProblem, start: np.ndarray, opts: Nonsmoo
             break
         x, alpha, it = stabilize(problem, s.clip(center + 10.0**k * away), opts, deadline)
         stab_it += it
+    if opts.stab_smoothed and not (alpha < 0 and np.isfinite(problem.objective(x))) and (
+            deadline is None or time.monotonic() <= deadline):
+        # the abscissa's descent stalled at local minima (NN10: at high gain, where the poles
+        # approach unstable transmission zeros): the smoothed abscissa in bounded boxes
+        xs, alpha_s, it = stabilize_smoothed(problem, start, opts, deadline)
+        stab_it += it
+        if alpha_s < alpha or (alpha_s < 0 and np.isfinite(problem.objective(xs))):
+            x, alpha = xs, alpha_s
     return x, alpha, stab_it
 
 

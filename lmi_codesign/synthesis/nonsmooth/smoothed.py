@@ -34,6 +34,7 @@ import scipy.linalg as sla
 
 from ...errors import StructureError
 from ..problem import TuningProblem
+from ._descent import _Run, _descent
 
 __all__ = ["SMOOTH_RADII", "SMOOTH_ROUNDS", "smoothed_abscissa_matrix", "smoothed_abscissa",
            "stabilize_smoothed"]
@@ -47,6 +48,9 @@ SMOOTH_ROUNDS = 6
 #: Newton steps at most of the root finding of ``f(A, s) = 1/eps``, and its relative tolerance.
 ROOT_MAX_STEPS = 100
 ROOT_RTOL = 1e-10
+#: The root finding's first shift is at least this times ``max(1, |alpha|)`` right of ``alpha``
+#: (above the rounding of the spectrum).
+ROOT_FIRST_SHIFT = 1e-12
 
 
 def _lyapunov_pair(T: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -100,7 +104,7 @@ def smoothed_abscissa_matrix(A: np.ndarray, eps: float) -> tuple[float, np.ndarr
     # Newton on h(s) = 1/f(s) (increasing, h(alpha) = 0, nearly linear near alpha), kept
     # inside the bracket (lo, hi) of the root; f > target left of the root
     lo, hi = alpha, np.inf
-    s = alpha + max(0.5 * n * eps, 1e-12 * max(1.0, abs(alpha)))
+    s = alpha + max(0.5 * n * eps, ROOT_FIRST_SHIFT * max(1.0, abs(alpha)))
     for _ in range(ROOT_MAX_STEPS):
         Y, Z = _lyapunov_pair(T, s)
         f = float(np.trace(Y).real)
@@ -173,7 +177,7 @@ def stabilize_smoothed(problem: TuningProblem, theta0: Sequence[float], options,
     problem : TuningProblem
     theta0 : sequence of float
         Start (clipped to each box).
-    options : NonsmoothOptions
+    options : .optimizer.NonsmoothOptions
         ``stab_max_iter`` (iterations per round), ``stab_margin`` and the descent's options.
     deadline : float or None
         ``time.monotonic()`` safety stop.
@@ -185,8 +189,6 @@ def stabilize_smoothed(problem: TuningProblem, theta0: Sequence[float], options,
         closed-loop norm), else the point of smallest abscissa reached; ``alpha`` its
         spectral abscissa; the descent iterations spent. Does not raise for a failure.
     """
-    from .optimizer import _descent, _Run    # the optimizer imports this module
-
     s = problem.structure
     margin = max(options.stab_margin, 0.0)
     boxed = np.isfinite(s.lower) & np.isfinite(s.upper)

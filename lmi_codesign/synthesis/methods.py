@@ -29,7 +29,7 @@ from . import register_method
 from .alternate import AlternateOptions, alternate
 from .lmi_path.convex_concave import ConvexConcaveOptions
 from .bounds.fullorder import gamma_full
-from .nonsmooth.multistart import run_starts, start_point
+from .nonsmooth.multistart import run_starts, scaled_restarts, start_point
 from .problem import TuningProblem
 from .result import make_result
 from .tolerances import MIN_TIME_LIMIT
@@ -68,6 +68,12 @@ class MethodOptions:
         problem (COMPleib, 3 starts, seed 1: modified Newton AC12 0.311 against 1.228; BFGS
         ROC8 3.39 against 4.20, ROC10 0.0764 against 0.0916, HE2 3.90 against 4.25); about
         twice the CPU of one chain.
+    gain_scales : tuple of float
+        ``"alternate"``: after each chain's multistart, a local run from its best start's
+        result scaled away from the box centre by each factor, where the closed loop there
+        is stable (:func:`.multistart.scaled_restarts`); its result competes with the
+        starts' [(10.0,)]. DIS2 (3 starts, seed 1): every start ends at the local minimum
+        1.05477 (``||K|| = 8.3``), the restart from 10 times it at 1.0227.
     """
 
     alternate_starts: int = 1
@@ -78,6 +84,7 @@ class MethodOptions:
     gamma_full: bool = True
     gamma_full_time_limit: float | None = 60.0
     quasi_newton_chain: bool = True
+    gain_scales: tuple[float, ...] = (10.0,)
 
     def __post_init__(self) -> None:
         def bad(what: str, found) -> StructureError:
@@ -91,6 +98,13 @@ class MethodOptions:
             raise bad("lmi_options as ConvexConcaveOptions", type(self.lmi_options).__name__)
         if not self.tol > 0:
             raise bad("tol > 0", self.tol)
+        if not isinstance(self.gain_scales, (tuple, list)):
+            raise bad("gain_scales as a tuple of factors", self.gain_scales)
+        scales = tuple(self.gain_scales)
+        if not all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                   and math.isfinite(c) and c > 0 and c != 1 for c in scales):
+            raise bad("gain_scales as finite positive factors other than 1", self.gain_scales)
+        object.__setattr__(self, "gain_scales", tuple(float(c) for c in scales))
         if self.gamma_full_time_limit is not None and not self.gamma_full_time_limit > 0:
             raise bad("a positive gamma_full_time_limit (or None)", self.gamma_full_time_limit)
 
@@ -126,6 +140,7 @@ def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOpt
     """The nonsmooth multistart and the alternation's seeds from its best results:
     ``(seeds, fallback, history, safety)``."""
     starts = run_starts(problem, options, progress)
+    starts += scaled_restarts(problem, options, starts, mopts.gain_scales, progress)
     history = [r.to_dict() for r in starts]
     safety = [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
     ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),

@@ -17,7 +17,7 @@ import numpy as np
 from ._qp import direction as _direction
 from ..tolerances import (BFGS_CURVATURE_TOL, BRACKET_RTOL, BUNDLE_WEIGHT_FLOOR, NS_F_FLOOR)
 
-__all__ = ["_Run", "_descent", "_line_search", "_initial_metric"]
+__all__ = ["_Run", "_descent", "_line_search", "_initial_metric", "box_centre"]
 
 
 def _initial_metric(x: np.ndarray, g: np.ndarray | None, rel: float = 0.1) -> np.ndarray:
@@ -202,3 +202,13 @@ def _line_search(value_grad, x, f, d, pred, lb, ub, opts, c2: float = 0.5
         if hi < np.inf and hi - lo <= BRACKET_RTOL * max(1.0, hi):
             break
     return best_t, best_f, ev
+
+
+def box_centre(structure) -> np.ndarray:
+    """The point the restarts scale from: the initial values, with every parameter bounded on
+    both sides at the middle of its bounds (``structure``: a ``ControllerStructure``)."""
+    s = structure
+    boxed = np.isfinite(s.lower) & np.isfinite(s.upper)
+    center = s.initial()
+    center[boxed] = 0.5 * (s.lower[boxed] + s.upper[boxed])
+    return center

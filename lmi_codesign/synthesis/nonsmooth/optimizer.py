@@ -43,7 +43,7 @@ import numpy as np
 from ...errors import StabilizationError, StructureError
 from ...sizes import MAX_ITER
 from .._threads import one_blas_thread
-from ._descent import _Run, _descent, _initial_metric
+from ._descent import _Run, _descent, _initial_metric, box_centre
 from ._newton import newton_descent
 from .smoothed import stabilize_smoothed
 from ..problem import Peak, TuningProblem
@@ -253,9 +253,7 @@ def _stabilize_rescaled(problem: TuningProblem, start: np.ndarray, opts: Nonsmoo
     ``(x, spectral abscissa, stabilization iterations)``."""
     s = problem.structure
     x, alpha, stab_it = stabilize(problem, start, opts, deadline)
-    boxed = np.isfinite(s.lower) & np.isfinite(s.upper)
-    center = s.initial()
-    center[boxed] = 0.5 * (s.lower[boxed] + s.upper[boxed])
+    center = box_centre(s)
     away = start - center
     if not np.any(away):
         # a start at the centre (the default K = 0) does not move when scaled, and there the

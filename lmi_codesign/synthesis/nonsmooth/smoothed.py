@@ -34,7 +34,7 @@ import scipy.linalg as sla
 
 from ...errors import StructureError
 from ..problem import TuningProblem
-from ._descent import _Run, _descent
+from ._descent import _Run, _descent, box_centre
 
 __all__ = ["SMOOTH_RADII", "SMOOTH_ROUNDS", "smoothed_abscissa_matrix", "smoothed_abscissa",
            "stabilize_smoothed"]
@@ -191,9 +191,7 @@ def stabilize_smoothed(problem: TuningProblem, theta0: Sequence[float], options,
     """
     s = problem.structure
     margin = max(options.stab_margin, 0.0)
-    boxed = np.isfinite(s.lower) & np.isfinite(s.upper)
-    center = s.initial()
-    center[boxed] = 0.5 * (s.lower[boxed] + s.upper[boxed])
+    center = box_centre(s)
     scale = np.array([p.scale for p in s.parameters], float)
     x0 = s.clip(theta0)
     best_x, best_alpha = x0, float(problem.stability(x0, gradients=False)[0])

@@ -40,11 +40,12 @@ def test_dis2_restart_leaves_the_moderate_gain_minimum():
     opts = TuneOptions(starts=3, seed=1)
     starts = run_starts(prob, opts)
     assert min(r.gamma for r in starts) > 1.05
-    extra = scaled_restarts(prob, opts, starts, (10.0,))
+    best = min(starts, key=lambda r: r.gamma)
+    extra = scaled_restarts(prob, opts, best.theta, (10.0,))
     assert [r.index for r in extra] == [3] and extra[0].stable
     assert extra[0].gamma < 1.03 and np.linalg.norm(extra[0].theta) > 100
-    assert scaled_restarts(prob, opts, [], (10.0,)) == []      # no stabilizing start
-    assert scaled_restarts(prob, opts, starts, ()) == []
+    assert np.allclose(extra[0].theta0, 10.0 * best.theta)     # the box centre is K = 0
+    assert scaled_restarts(prob, opts, best.theta, ()) == []
 
 
 def test_no_run_where_the_scaled_point_is_unstable():
@@ -55,16 +56,19 @@ def test_no_run_where_the_scaled_point_is_unstable():
     starts = run_starts(prob, opts)
     best = min(starts, key=lambda r: r.gamma)
     assert not np.isfinite(prob.objective(10.0 * best.theta))
-    assert scaled_restarts(prob, opts, starts, (10.0,)) == []
+    assert scaled_restarts(prob, opts, best.theta, (10.0,)) == []
 
 
 @pytest.mark.slow
 def test_dis2_default_method_within_one_percent_of_hifoo():
     """The default method (3 starts, seed 1), certified, at most 1.01 x HIFOO's best on DIS2
-    (issue 24); without the restart it stays at 1.05477 (x 1.027)."""
+    (issue 24), from the restart (its progress line); without the restart it stays at
+    1.05477 (x 1.027)."""
     prob = _problem("DIS2")
-    res = run_method("alternate", prob, TuneOptions(starts=3, seed=1))
-    assert res.certified and res.gamma_hi <= 1.01 * HIFOO_DIS2
+    lines: list[str] = []
+    res = run_method("alternate", prob, TuneOptions(starts=3, seed=1), progress=lines.append)
+    assert any(line.startswith("restart from start") for line in lines)
+    assert res.best_start == 3 and res.certified and res.gamma_hi <= 1.01 * HIFOO_DIS2
     plain = run_method("alternate", prob, TuneOptions(
         starts=3, seed=1, certify=False, method_options=MethodOptions(gain_scales=())))
     assert plain.gamma > 1.05

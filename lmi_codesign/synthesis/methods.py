@@ -71,8 +71,8 @@ class MethodOptions:
     gain_scales : tuple of float
         ``"alternate"``: after each chain's multistart, a local run from its best start's
         result scaled away from the box centre by each factor, where the closed loop there
-        is stable (:func:`.multistart.scaled_restarts`); its result competes with the
-        starts' [(10.0,)]. DIS2 (3 starts, seed 1): every start ends at the local minimum
+        is stable (:func:`.multistart.scaled_restarts`), after both chains; one whose result
+        beats every result so far is alternated too [(10.0,)]. DIS2 (3 starts, seed 1): every start ends at the local minimum
         1.05477 (``||K|| = 8.3``), the restart from 10 times it at 1.0227.
     """
 
@@ -140,7 +140,6 @@ def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOpt
     """The nonsmooth multistart and the alternation's seeds from its best results:
     ``(seeds, fallback, history, safety)``."""
     starts = run_starts(problem, options, progress)
-    starts += scaled_restarts(problem, options, starts, mopts.gain_scales, progress)
     history = [r.to_dict() for r in starts]
     safety = [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
     ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
@@ -174,14 +173,16 @@ def _chain_options(options, mopts: MethodOptions) -> list:
 def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOptions,
                       t0: float, safety: list[str]):
     """Every chain of the ``"alternate"`` method (:func:`_chain_options`): its multistart
-    and its alternation from its best starts. Returns ``(seeds, fallback, results,
-    history)`` over the chains (the results' seed numbers count across them); raises
+    and its alternation from its best starts, then the scaled restarts
+    (:func:`_scaled_restarts`). Returns ``(seeds, fallback, results, history)`` over the
+    chains (the results' seed numbers count across them); raises
     :class:`StabilizationError` only when no chain found a stabilizing start."""
     seeds: list = []
     results: list = []
     history: list[dict] = []
     fallback = None
     errors = []
+    bests = []
     chains = _chain_options(options, mopts)
     for c, opts in enumerate(chains):
         label = "modified-Newton" if opts.nonsmooth.second_order else "BFGS"
@@ -202,11 +203,44 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
         rs = _run_seeds(problem, opts, progress, "alternate", sd, tc, mopts, safety)
         results += [(k + len(seeds), r) for k, r in rs]
         seeds += sd
+        bests.append((opts, label, fb))
         if fallback is None or fb[0] < fallback[0]:
             fallback = fb
     if fallback is None:
         raise StabilizationError("; ".join(errors))
+    for cand in _scaled_restarts(problem, progress, mopts, bests, seeds, results, history,
+                                 safety):
+        fallback = min(fallback, cand, key=lambda f: f[0])
     return seeds, fallback, results, history
+
+
+def _scaled_restarts(problem: TuningProblem, progress, mopts: MethodOptions, bests: list,
+                     seeds: list, results: list, history: list[dict],
+                     safety: list[str]) -> list[tuple]:
+    """After every chain (so that the chains' own runs are those without it): from each
+    chain's best start, the restarts of :func:`.multistart.scaled_restarts`; one whose
+    nonsmooth result beats every result so far is alternated too (appended to ``seeds`` and
+    ``results``) and returned as a fallback candidate ``(gamma, index, theta)``. The chains'
+    results stay candidates: never worse than without the restarts."""
+    cands = []
+    for opts, label, (_, idx, theta) in bests:
+        rs = scaled_restarts(problem, opts, theta, mopts.gain_scales, progress,
+                             origin=f"start {idx + 1} ({label})")
+        history += [{**r.to_dict(), "chain": label, "restart_from": idx} for r in rs]
+        safety += [f"restart {r.index + 1}" for r in rs if r.status == "time limit"]
+        for r in rs:
+            so_far = min([g for g, _, _ in (b[2] for b in bests)]
+                         + [res.gamma for _, res in results])
+            if not (r.stable and math.isfinite(r.gamma) and r.gamma < so_far):
+                continue
+            cands.append((r.gamma, r.index, np.asarray(r.theta, float)))
+            sd = [(r.index, np.asarray(r.theta, float), "lmi",
+                   f"its nonsmooth result (scaled restart), {label}")]
+            rr = _run_seeds(problem, opts, progress, "alternate", sd, time.monotonic(), mopts,
+                            safety)
+            results += [(k + len(seeds), x) for k, x in rr]
+            seeds += sd
+    return cands
 
 
 def _run_seeds(problem: TuningProblem, options, progress, mode: str, seeds, t0: float,

@@ -190,28 +190,25 @@ def run_starts(problem: TuningProblem, options: TuneOptions,
 
 
 @one_blas_thread
-def scaled_restarts(problem: TuningProblem, options: TuneOptions, results: list[StartResult],
-                    scales: tuple[float, ...],
-                    progress: Callable[[str], None] | None = None) -> list[StartResult]:
-    """Local runs from the best stabilizing result of ``results`` scaled away from the box
-    centre by each factor of ``scales``, for those where the scaled point's closed loops are
-    stable (one norm evaluation screens it; an unstable one costs no run).
+def scaled_restarts(problem: TuningProblem, options: TuneOptions, theta: np.ndarray,
+                    scales: tuple[float, ...], progress: Callable[[str], None] | None = None,
+                    origin: str = "the best start") -> list[StartResult]:
+    """Local runs from ``theta`` (a start's result) scaled away from the box centre by each
+    factor of ``scales``, for those where the scaled point's closed loops are stable (one norm
+    evaluation screens it; an unstable one costs no run).
 
     A local minimum at moderate gain can hide lower values along a high-gain direction (DIS2:
     every start of seed 1 ends at 1.05477 with ``||K|| = 8.3``; from ten times that point the
     descent goes on to 1.0227 at ``||K|| ~ 7e3``). The restarts are numbered after the starts
     (``options.starts + k``) and carry ``options.seed``; deterministic like the starts.
+    ``origin`` names ``theta`` in the progress lines.
     """
-    ok = [r for r in results if r.stable and math.isfinite(r.gamma)]
-    if not ok or not scales:
-        return []
-    best = min(ok, key=lambda r: (r.gamma, r.index))
     s = problem.structure
     centre = box_centre(s)
     job_opts = options.job_options()
     out = []
     for k, c in enumerate(scales):
-        theta0 = s.clip(centre + float(c) * (np.asarray(best.theta, float) - centre))
+        theta0 = s.clip(centre + float(c) * (np.asarray(theta, float) - centre))
         if not math.isfinite(problem.objective(theta0)):
             continue
         t0 = time.monotonic()
@@ -220,8 +217,7 @@ def scaled_restarts(problem: TuningProblem, options: TuneOptions, results: list[
                           float(r.gamma), bool(r.stable), int(r.iterations),
                           int(r.stab_iterations), int(r.evaluations), r.status,
                           time.monotonic() - t0, tuple(float(v) for v in r.history))
-        line = (f"restart from start {best.index + 1} scaled by {c:g}: "
-                + res.summary().split(": ", 1)[1])
+        line = f"restart from {origin} scaled by {c:g}: " + res.summary().split(": ", 1)[1]
         log.info(line)
         if progress:
             progress(line)

@@ -69,10 +69,10 @@ class MethodOptions:
         ROC8 3.39 against 4.20, ROC10 0.0764 against 0.0916, HE2 3.90 against 4.25); about
         twice the CPU of one chain.
     gain_scales : tuple of float
-        ``"alternate"``: after each chain's multistart, a local run from its best start's
-        result scaled away from the box centre by each factor, where the closed loop there
-        is stable (:func:`.multistart.scaled_restarts`), after both chains; one whose result
-        beats every result so far is alternated too [(10.0,)]. DIS2 (3 starts, seed 1): every start ends at the local minimum
+        ``"alternate"``: after the chains, a local run from the best start's result scaled
+        away from the box centre by each factor, where the closed loop there is stable
+        (:func:`.multistart.scaled_restarts`); one whose result beats every result so far is
+        alternated too [(10.0,)]. DIS2 (3 starts, seed 1): every start ends at the local minimum
         1.05477 (``||K|| = 8.3``), the restart from 10 times it at 1.0227.
     """
 
@@ -217,13 +217,16 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
 def _scaled_restarts(problem: TuningProblem, progress, mopts: MethodOptions, bests: list,
                      seeds: list, results: list, history: list[dict],
                      safety: list[str]) -> list[tuple]:
-    """After every chain (so that the chains' own runs are those without it): from each
-    chain's best start, the restarts of :func:`.multistart.scaled_restarts`; one whose
-    nonsmooth result beats every result so far is alternated too (appended to ``seeds`` and
-    ``results``) and returned as a fallback candidate ``(gamma, index, theta)``. The chains'
-    results stay candidates: never worse than without the restarts."""
+    """After every chain (so that the chains' own runs are those without it): from the best
+    start over the chains (the first chain's on a tie), with that chain's options, the
+    restarts of :func:`.multistart.scaled_restarts`; one whose nonsmooth result beats every
+    result so far is alternated too (appended to ``seeds`` and ``results``) and returned as a
+    fallback candidate ``(gamma, index, theta)``. The chains' results stay candidates: never
+    worse than without the restarts. One restart, not one per chain: on AC4 a restart that
+    returns to the same minimum costs a quarter of the chains' CPU."""
     cands = []
-    for opts, label, (_, idx, theta) in bests:
+    first = min(range(len(bests)), key=lambda c: (bests[c][2][0], c))
+    for opts, label, (_, idx, theta) in bests[first:first + 1]:
         rs = scaled_restarts(problem, opts, theta, mopts.gain_scales, progress,
                              origin=f"start {idx + 1} ({label})")
         history += [{**r.to_dict(), "chain": label, "restart_from": idx} for r in rs]

@@ -136,10 +136,12 @@ def _gamma_full(problem: TuningProblem, extra: dict, mopts: MethodOptions) -> No
     extra["gamma_full_reason"] = b.reason
 
 
-def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOptions):
+def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOptions,
+                     stabilized: list | None = None):
     """The nonsmooth multistart and the alternation's seeds from its best results:
-    ``(seeds, fallback, history, safety)``."""
-    starts = run_starts(problem, options, progress)
+    ``(seeds, fallback, history, safety, stabilized)``, the last the starts' stabilization
+    outcomes (``stabilized``: those of an earlier chain, reused)."""
+    starts = run_starts(problem, options, progress, stabilized)
     history = [r.to_dict() for r in starts]
     safety = [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
     ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
@@ -156,7 +158,7 @@ def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOpt
         if mopts.lmi_first:
             seeds.append((r.index, np.asarray(r.theta0, float), "lmi", "its start point"))
     fallback = (ok[0].gamma, ok[0].index, np.asarray(ok[0].theta, float))
-    return seeds, fallback, history, safety
+    return seeds, fallback, history, safety, [r.stabilized for r in starts]
 
 
 def _chain_options(options, mopts: MethodOptions) -> list:
@@ -183,6 +185,7 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
     fallback = None
     errors = []
     bests = []
+    stab = None
     chains = _chain_options(options, mopts)
     for c, opts in enumerate(chains):
         label = "modified-Newton" if opts.nonsmooth.second_order else "BFGS"
@@ -193,10 +196,13 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
             opts = replace(opts, time_limit=left / (len(chains) - c))
         tc = time.monotonic()
         try:
-            sd, fb, hist, sf = _alternate_seeds(problem, opts, progress, mopts)
+            # the chains differ in the H-infinity phase only: the first chain's stabilization
+            # of each start serves the others
+            sd, fb, hist, sf, stab = _alternate_seeds(problem, opts, progress, mopts, stab)
         except StabilizationError as exc:
+            # no start stabilized: the other chains' stabilization is the same, and fails too
             errors.append(str(exc))
-            continue
+            break
         safety += sf
         history += [{**h, "chain": label} for h in hist]
         sd = [(i, th, first, f"{what}, {label}") for i, th, first, what in sd]

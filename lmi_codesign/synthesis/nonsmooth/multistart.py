@@ -113,7 +113,8 @@ class TuneOptions:
 
 @dataclass(frozen=True, eq=False)
 class StartResult:
-    """Outcome of one start (picklable, executor-independent)."""
+    """Outcome of one start (picklable, executor-independent); ``stabilized``: its
+    stabilization phase's outcome (:attr:`.optimizer.LocalResult.stabilized`)."""
 
     index: int
     seed: int
@@ -127,6 +128,7 @@ class StartResult:
     status: str
     time_s: float
     trace: tuple[float, ...]
+    stabilized: tuple | None = None
 
     def summary(self, starts: int | None = None) -> str:
         """One line, as hinfstruct's ``Display='final'``."""
@@ -157,24 +159,37 @@ def start_point(problem: TuningProblem, index: int, seed: int,
 
 @one_blas_thread
 def run_start(problem: TuningProblem, options: NonsmoothOptions, index: int, seed: int,
-              include_initial: bool = True, trace_every: int = 1) -> StartResult:
-    """One start: a pure function of its arguments (a job for any executor)."""
+              include_initial: bool = True, trace_every: int = 1,
+              stabilized: tuple | None = None) -> StartResult:
+    """One start: a pure function of its arguments (a job for any executor).
+    ``stabilized``: the :attr:`StartResult.stabilized` of the same start under options that
+    differ at most in the H-infinity phase (:func:`.optimizer.minimize`)."""
     theta0 = start_point(problem, index, seed, include_initial)
     t0 = time.monotonic()
-    r = minimize(problem, theta0, options, raise_unstable=False)
+    r = minimize(problem, theta0, options, raise_unstable=False, stabilized=stabilized)
     trace = tuple(float(v) for v in r.history[::max(1, trace_every)])
     return StartResult(int(index), int(seed), theta0, np.asarray(r.theta, float), float(r.gamma),
                        bool(r.stable), int(r.iterations), int(r.stab_iterations),
-                       int(r.evaluations), r.status, time.monotonic() - t0, trace)
+                       int(r.evaluations), r.status, time.monotonic() - t0, trace,
+                       r.stabilized)
 
 
 def run_starts(problem: TuningProblem, options: TuneOptions,
-               progress: Callable[[str], None] | None = None) -> list[StartResult]:
-    """Run every start (on ``options.executor``) and return them in start order."""
+               progress: Callable[[str], None] | None = None,
+               stabilized: list | None = None) -> list[StartResult]:
+    """Run every start (on ``options.executor``) and return them in start order.
+
+    ``stabilized``: per start, the :attr:`StartResult.stabilized` of a run of the same starts
+    whose options differ at most in the H-infinity phase (the stabilization is not repeated).
+    """
     from ...parallel import run_jobs
 
     job_opts = options.job_options()
-    jobs = [(problem, job_opts, i, options.seed, options.include_initial)
+    stab = list(stabilized) if stabilized is not None else [None] * options.starts
+    if len(stab) != options.starts:
+        raise StructureError(f"run_starts: expected {options.starts} stabilization outcomes, "
+                             f"found {len(stab)}")
+    jobs = [(problem, job_opts, i, options.seed, options.include_initial, 1, stab[i])
             for i in range(options.starts)]
 
     def report(_i: int, res: StartResult) -> None:

@@ -195,6 +195,9 @@ class LocalResult:
     phases : tuple of (str, float, float, int, str)
         For a composite run (:func:`.alternate.alternate_solver`): per phase its name, gamma
         in, gamma out, iterations or steps, and status; empty for a plain nonsmooth run.
+    stabilized : tuple (ndarray, float, int) or None
+        The stabilization phase's outcome ``(point, spectral abscissa, iterations)``, which
+        :func:`minimize` accepts again as ``stabilized`` (None for a composite run).
     """
 
     theta: np.ndarray
@@ -209,6 +212,7 @@ class LocalResult:
     history: tuple[float, ...] = field(default=())
     spectral_abscissa: float = math.nan
     phases: tuple[tuple[str, float, float, int, str], ...] = field(default=())
+    stabilized: tuple | None = None
 
 
 # ====================================================================== the two phases
@@ -283,8 +287,8 @@ def _stabilize_rescaled(problem: TuningProblem, start: np.ndarray, opts: Nonsmoo
 
 @one_blas_thread
 def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
-             options: NonsmoothOptions | None = None, *, raise_unstable: bool = True
-             ) -> LocalResult:
+             options: NonsmoothOptions | None = None, *, raise_unstable: bool = True,
+             stabilized: tuple | None = None) -> LocalResult:
     """Local nonsmooth minimization of ``max_j gamma_j`` from ``theta0`` (both phases).
 
     Parameters
@@ -296,13 +300,19 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
     raise_unstable : bool
         Raise :class:`~lmi_codesign.errors.StabilizationError` when no stabilizing point is
         found (otherwise return a result with ``stable=False``).
+    stabilized : tuple, optional
+        The :attr:`LocalResult.stabilized` of a run from the same ``theta0`` whose options
+        differ at most in the H-infinity phase's (``second_order``, ``polish``, its budgets):
+        its stabilization phase is taken instead of repeated (the same point).
     """
     opts = options or NonsmoothOptions()
     t0 = time.monotonic()
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
     s = problem.structure
     start = s.initial() if theta0 is None else s.clip(theta0)
-    x, alpha, stab_it = _stabilize_rescaled(problem, start, opts, deadline)
+    x, alpha, stab_it = (_stabilize_rescaled(problem, start, opts, deadline)
+                         if stabilized is None else stabilized)
+    stab = (np.array(x, float), float(alpha), int(stab_it))
     if not alpha < 0 or not np.isfinite(problem.objective(x)):
         msg = (f"problem {problem.name!r}: no stabilizing parameters found: spectral abscissa "
                f"{alpha:.6g} after {stab_it} stabilization iterations (cap "
@@ -311,7 +321,7 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
             raise StabilizationError(msg)
         return LocalResult(x, math.inf, tuple(math.inf for _ in problem.channels), False, 0,
                            stab_it, stab_it, "not stabilized", time.monotonic() - t0, (),
-                           float(alpha))
+                           float(alpha), stabilized=stab)
 
     def value_grad(x):
         ev = problem.evaluate(x)
@@ -349,4 +359,5 @@ def minimize(problem: TuningProblem, theta0: Sequence[float] | None = None,
     alpha = problem.stability(run.x, gradients=False)[0]
     return LocalResult(run.x, ev.objective, ev.values, bool(ev.stable and alpha < 0),
                        run.iterations, stab_it, run.evaluations, run.status,
-                       time.monotonic() - t0, tuple(run.history), float(alpha))
+                       time.monotonic() - t0, tuple(run.history), float(alpha),
+                       stabilized=stab)

@@ -102,3 +102,22 @@ def test_nn10_is_stabilized_only_with_the_smoothed_fallback():
     p = compleib_sets.load("NN10")
     K = res.theta.reshape(p.B2.shape[1], p.C2.shape[0])
     assert np.max(np.linalg.eigvals(p.A + p.B2 @ K @ p.C2).real) < 0
+
+
+def test_a_reused_stabilization_gives_the_same_run():
+    """The chains of the "alternate" method share each start's stabilization phase: a run
+    given the stabilization outcome of a run with the other metric ends where a run that
+    stabilizes itself ends (AC4, seed 1's start 2, which needs stabilization iterations)."""
+    from lmi_codesign import compleib
+
+    p = compleib.load("AC4")
+    prob = TuningProblem(p, default_structure(p, 0))
+    th0 = start_point(prob, 1, 1)
+    newton = minimize(prob, th0, NonsmoothOptions(second_order=True))
+    fresh = minimize(prob, th0, NonsmoothOptions(second_order=False))
+    reused = minimize(prob, th0, NonsmoothOptions(second_order=False),
+                      stabilized=newton.stabilized)
+    assert fresh.stab_iterations > 0 and reused.stab_iterations == fresh.stab_iterations
+    assert np.array_equal(newton.stabilized[0], fresh.stabilized[0])
+    assert reused.gamma == pytest.approx(fresh.gamma, rel=1e-12)
+    assert np.allclose(reused.theta, fresh.theta, rtol=1e-9, atol=0)

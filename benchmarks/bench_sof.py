@@ -43,7 +43,7 @@ HERE = Path(__file__).resolve().parent
 sys.path[:0] = [str(HERE.parent), str(HERE)]  # this tree's package and benchmarks
 
 import compleib_sets  # noqa: E402
-from lmi_codesign.certify.tolerances import ZERO_GAIN_SCALE  # noqa: E402
+from lmi_codesign.certify.tolerances import CERTIFY_RTOL, ZERO_GAIN_SCALE  # noqa: E402
 
 HIFOO_FILE = HERE / "data" / "hifoo_compleib.json"
 #: A miss: our certified gamma above HIFOO's best by more than this fraction.
@@ -152,8 +152,9 @@ def _flags(r: dict, h: dict) -> tuple[float | None, bool]:
     if g is None or not r.get("stable"):
         return None, True
     # HIFOO's best 0 (a zero closed loop, NN10: B1 = 0): the certifier proves a zero system at
-    # its level ZERO_GAIN_SCALE (2^-40), not at 0, so that bound counts as 0
-    zero = g <= ZERO_GAIN_SCALE
+    # its level ZERO_GAIN_SCALE (2^-40, rounded up within its tightness CERTIFY_RTOL), not at
+    # 0, so that bound counts as 0
+    zero = g <= ZERO_GAIN_SCALE * (1 + CERTIFY_RTOL)
     ratio = g / h["best"] if h["best"] > 0 else (1.0 if zero else math.inf)
     return ratio, ratio > 1 + MISS_FRACTION
 

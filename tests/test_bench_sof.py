@@ -54,11 +54,11 @@ def test_miss_and_crash_flags():
     assert bench_sof._crash(unstab) == ""                            # a clean stop
     assert bench_sof._crash({"crash": "exit 1: ZeroDivisionError"})
     assert bench_sof._flags(ok, {"best": None, "stable": False}) == (None, False)
-    # HIFOO's 0 (a zero closed loop): the certifier's bound of a zero system, 2^-40, is no
-    # miss; anything above it is
+    # HIFOO's 0 (a zero closed loop): the certifier's bound of a zero system, 2^-40 rounded up
+    # (NN10's certificate: 9.094947028513042e-13), is no miss; anything clearly above it is
     zero = {"best": 0.0, "stable": True, "cpu": 1.0, "seeds": 3, "capped": 0}
-    assert bench_sof._flags({**ok, "gamma_hi": 2.0 ** -40}, zero) == (1.0, False)
-    assert bench_sof._flags({**ok, "gamma_hi": 1e-9}, zero)[1]
+    assert bench_sof._flags({**ok, "gamma_hi": 9.094947028513042e-13}, zero) == (1.0, False)
+    assert bench_sof._flags({**ok, "gamma_hi": 1e-12}, zero)[1]
 
 
 def _table():

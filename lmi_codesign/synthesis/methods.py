@@ -29,7 +29,7 @@ from . import register_method
 from .alternate import AlternateOptions, alternate
 from .lmi_path.convex_concave import ConvexConcaveOptions
 from .bounds.fullorder import gamma_full
-from .nonsmooth.multistart import run_starts, start_point
+from .nonsmooth.multistart import run_starts, scaled_restarts, start_point
 from .problem import TuningProblem
 from .result import make_result
 from .tolerances import MIN_TIME_LIMIT
@@ -68,6 +68,12 @@ class MethodOptions:
         problem (COMPleib, 3 starts, seed 1: modified Newton AC12 0.311 against 1.228; BFGS
         ROC8 3.39 against 4.20, ROC10 0.0764 against 0.0916, HE2 3.90 against 4.25); about
         twice the CPU of one chain.
+    gain_scales : tuple of float
+        ``"alternate"``: after the chains, a local run from the best start's result scaled
+        away from the box centre by each factor, where the closed loop there is stable
+        (:func:`.multistart.scaled_restarts`); one whose result beats every result so far is
+        alternated too [(10.0,)]. DIS2 (3 starts, seed 1): every start ends at the local minimum
+        1.05477 (``||K|| = 8.3``), the restart from 10 times it at 1.0227.
     """
 
     alternate_starts: int = 1
@@ -78,6 +84,7 @@ class MethodOptions:
     gamma_full: bool = True
     gamma_full_time_limit: float | None = 60.0
     quasi_newton_chain: bool = True
+    gain_scales: tuple[float, ...] = (10.0,)
 
     def __post_init__(self) -> None:
         def bad(what: str, found) -> StructureError:
@@ -91,6 +98,13 @@ class MethodOptions:
             raise bad("lmi_options as ConvexConcaveOptions", type(self.lmi_options).__name__)
         if not self.tol > 0:
             raise bad("tol > 0", self.tol)
+        if not isinstance(self.gain_scales, (tuple, list)):
+            raise bad("gain_scales as a tuple of factors", self.gain_scales)
+        scales = tuple(self.gain_scales)
+        if not all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                   and math.isfinite(c) and c > 0 and c != 1 for c in scales):
+            raise bad("gain_scales as finite positive factors other than 1", self.gain_scales)
+        object.__setattr__(self, "gain_scales", tuple(float(c) for c in scales))
         if self.gamma_full_time_limit is not None and not self.gamma_full_time_limit > 0:
             raise bad("a positive gamma_full_time_limit (or None)", self.gamma_full_time_limit)
 
@@ -122,10 +136,12 @@ def _gamma_full(problem: TuningProblem, extra: dict, mopts: MethodOptions) -> No
     extra["gamma_full_reason"] = b.reason
 
 
-def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOptions):
+def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOptions,
+                     stabilized: list | None = None):
     """The nonsmooth multistart and the alternation's seeds from its best results:
-    ``(seeds, fallback, history, safety)``."""
-    starts = run_starts(problem, options, progress)
+    ``(seeds, fallback, history, safety, stabilized)``, the last the starts' stabilization
+    outcomes (``stabilized``: those of an earlier chain, reused)."""
+    starts = run_starts(problem, options, progress, stabilized)
     history = [r.to_dict() for r in starts]
     safety = [f"start {r.index + 1}" for r in starts if r.status == "time limit"]
     ok = sorted((r for r in starts if r.stable and math.isfinite(r.gamma)),
@@ -142,7 +158,7 @@ def _alternate_seeds(problem: TuningProblem, options, progress, mopts: MethodOpt
         if mopts.lmi_first:
             seeds.append((r.index, np.asarray(r.theta0, float), "lmi", "its start point"))
     fallback = (ok[0].gamma, ok[0].index, np.asarray(ok[0].theta, float))
-    return seeds, fallback, history, safety
+    return seeds, fallback, history, safety, [r.stabilized for r in starts]
 
 
 def _chain_options(options, mopts: MethodOptions) -> list:
@@ -159,14 +175,17 @@ def _chain_options(options, mopts: MethodOptions) -> list:
 def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOptions,
                       t0: float, safety: list[str]):
     """Every chain of the ``"alternate"`` method (:func:`_chain_options`): its multistart
-    and its alternation from its best starts. Returns ``(seeds, fallback, results,
-    history)`` over the chains (the results' seed numbers count across them); raises
+    and its alternation from its best starts, then the scaled restarts
+    (:func:`_scaled_restarts`). Returns ``(seeds, fallback, results, history)`` over the
+    chains (the results' seed numbers count across them); raises
     :class:`StabilizationError` only when no chain found a stabilizing start."""
     seeds: list = []
     results: list = []
     history: list[dict] = []
     fallback = None
     errors = []
+    bests = []
+    stab = None
     chains = _chain_options(options, mopts)
     for c, opts in enumerate(chains):
         label = "modified-Newton" if opts.nonsmooth.second_order else "BFGS"
@@ -177,21 +196,60 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
             opts = replace(opts, time_limit=left / (len(chains) - c))
         tc = time.monotonic()
         try:
-            sd, fb, hist, sf = _alternate_seeds(problem, opts, progress, mopts)
+            # the chains differ in the H-infinity phase only: the first chain's stabilization
+            # of each start serves the others
+            sd, fb, hist, sf, stab = _alternate_seeds(problem, opts, progress, mopts, stab)
         except StabilizationError as exc:
+            # no start stabilized: the other chains' stabilization is the same, and fails too
             errors.append(str(exc))
-            continue
+            break
         safety += sf
         history += [{**h, "chain": label} for h in hist]
         sd = [(i, th, first, f"{what}, {label}") for i, th, first, what in sd]
         rs = _run_seeds(problem, opts, progress, "alternate", sd, tc, mopts, safety)
         results += [(k + len(seeds), r) for k, r in rs]
         seeds += sd
+        bests.append((opts, label, fb))
         if fallback is None or fb[0] < fallback[0]:
             fallback = fb
     if fallback is None:
         raise StabilizationError("; ".join(errors))
+    for cand in _scaled_restarts(problem, progress, mopts, bests, seeds, results, history,
+                                 safety):
+        fallback = min(fallback, cand, key=lambda f: f[0])
     return seeds, fallback, results, history
+
+
+def _scaled_restarts(problem: TuningProblem, progress, mopts: MethodOptions, bests: list,
+                     seeds: list, results: list, history: list[dict],
+                     safety: list[str]) -> list[tuple]:
+    """After every chain (so that the chains' own runs are those without it): from the best
+    start over the chains (the first chain's on a tie), with that chain's options, the
+    restarts of :func:`.multistart.scaled_restarts`; one whose nonsmooth result beats every
+    result so far is alternated too (appended to ``seeds`` and ``results``) and returned as a
+    fallback candidate ``(gamma, index, theta)``. The chains' results stay candidates: never
+    worse than without the restarts. One restart, not one per chain: on AC4 a restart that
+    returns to the same minimum costs a quarter of the chains' CPU."""
+    cands = []
+    first = min(range(len(bests)), key=lambda c: (bests[c][2][0], c))
+    for opts, label, (_, idx, theta) in bests[first:first + 1]:
+        rs = scaled_restarts(problem, opts, theta, mopts.gain_scales, progress,
+                             origin=f"start {idx + 1} ({label})")
+        history += [{**r.to_dict(), "chain": label, "restart_from": idx} for r in rs]
+        safety += [f"restart {r.index + 1}" for r in rs if r.status == "time limit"]
+        for r in rs:
+            so_far = min([g for g, _, _ in (b[2] for b in bests)]
+                         + [res.gamma for _, res in results])
+            if not (r.stable and math.isfinite(r.gamma) and r.gamma < so_far):
+                continue
+            cands.append((r.gamma, r.index, np.asarray(r.theta, float)))
+            sd = [(r.index, np.asarray(r.theta, float), "lmi",
+                   f"its nonsmooth result (scaled restart), {label}")]
+            rr = _run_seeds(problem, opts, progress, "alternate", sd, time.monotonic(), mopts,
+                            safety)
+            results += [(k + len(seeds), x) for k, x in rr]
+            seeds += sd
+    return cands
 
 
 def _run_seeds(problem: TuningProblem, options, progress, mode: str, seeds, t0: float,

@@ -24,6 +24,10 @@ from flint import fmpq
 from .. import exact
 from . import dual_exact as dx
 
+#: Relative real part (of the largest root modulus) below which a zero counts as stable: a
+#: borderline factor kept by mistake only weakens the bound, never the proof.
+STABLE_RTOL = 1e-9
+
 __all__ = ["forced_restriction", "output_nulling_subspace", "stable_zero_directions",
            "complement_projector", "restrict"]
 
@@ -119,7 +123,7 @@ def stable_zero_directions(A, B, C, D):
         re = np.array([float(r.real.mid()) for r, _ in f.complex_roots()])
         if not re.size:
             continue
-        tol = 1e-9 * max(1.0, float(np.max(np.abs(re))))
+        tol = STABLE_RTOL * max(1.0, float(np.max(np.abs(re))))
         if np.min(re) <= tol:
             keep.append(dx.exact_null(_poly_at(list(f.coeffs()), M)))
             companions += int(np.sum(re > tol))

@@ -16,7 +16,7 @@ import pytest
 from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.robust import RobustOptions, certify_robust
 from lmi_codesign.certify.robust.verify import verify_robust_document, verify_robust_file
-from lmi_codesign.errors import CertificationError, ChannelError
+from lmi_codesign.errors import CertificationError, ChannelError, StructureError
 from lmi_codesign.norms import hinf_norm
 from lmi_codesign.plants import Plant, PlantParameter
 from lmi_codesign.systems import System
@@ -144,6 +144,9 @@ def test_bad_inputs_get_named_errors():
         certify_robust({"ch": plant}, _static(-0.5), "a", (3.0, 1.0))
     with pytest.raises(Exception, match="max_pieces"):
         RobustOptions(max_pieces=0)
+    for bad in (0.0, 1.0, -1e-3, float("nan"), True, "1e-3"):
+        with pytest.raises(StructureError, match="margin must be in"):
+            RobustOptions(margin=bad)
 
 
 def test_cli_verify_dispatches_robust_certificates(tmp_path, capsys):

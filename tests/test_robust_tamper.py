@@ -373,6 +373,28 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
     assert res0.bad_status == "failed" and "misses" not in res0.statement
 
 
+def test_target_closer_than_the_default_margin_is_proven_with_the_room_margin():
+    # the softening plant's peak grows with v (analytic, above); the target is 2e-4 above the
+    # peak at v = 1.2, closer than the 5e-4 a multiplier bound keeps from the norm with the
+    # default grid margin (1e-3)
+    from lmi_codesign.certify.robust import RobustOptions
+
+    peak = 1.0 / (0.04 * np.sqrt(3.0 - 1.2 - 0.04 ** 2 / 4))
+    target = peak * (1.0 + 2e-4)
+    plants = {"q": _softening()}
+    # the default margin cannot prove it on one piece: its bound stays about 5e-4 above
+    rc = certify_robust(plants, _static(-0.02), "v", (1.19, 1.2), target=target)
+    assert rc.certified and rc.gamma_hi > target
+    assert rc.gamma_hi >= peak * (1.0 + 0.5 * RobustOptions().margin) * (1.0 - 1e-5)
+    # the search asks for a margin below the room, and proves the whole range in one covering
+    res = certified_max_parameter(plants, _static(-0.02), "v", 1.19, target, steps=0, grid=2)
+    assert res.status == "whole range proven" and res.value == 1.2
+    step = res.steps[0]
+    assert step["outcome"] == "proven" and step["coverings"] == 1
+    assert step["margin"] < 2e-4 and peak <= res.certificate.gamma_hi <= target
+    assert verify_robust_document(res.certificate.to_dict()).verified
+
+
 def test_cli_plant_set_with_another_format_or_the_first_format_exits_2(doc, tmp_path, capsys):
     from lmi_codesign.cli import main
 

@@ -23,7 +23,7 @@ __all__ = [
     "WIDTH_SLACK", "SPLIT_TOL_MULTIPLIER", "SPLIT_TOL_DSCALING", "SCALING_XATOL",
     "SCALING_FATOL", "LEVEL_MARGIN", "LEVEL_RTOL", "GRID_LEVEL_SLACK", "POINT_LEVEL_RTOL_FLOOR",
     "PIECE_CERTIFY_RTOL", "POINT_BUMPS", "PIECE_BUMPS", "MAX_PARAMETER_RTOL",
-    "RETRY_SPLIT_TOL_MIN",
+    "RETRY_SPLIT_TOL_MIN", "ROOM_MARGIN_FRACTION", "RETRY_MARGIN_FRACTION", "ROOM_MARGIN_MIN",
     "MULTIPLIER_CLARABEL", "MULTIPLIER_X_MARGIN", "MULTIPLIER_BOX", "FACE_WEIGHT", "SDP_MARGIN",
     "GRID_MARGIN_REL", "CUT_OFFSET", "PERFORMANCE_SCALE_FLOOR", "LEVEL2_FLOOR",
     "SUPPLY_INFLATION", "MULTIPLIER_BUMPS", "RICCATI_REGULARIZATIONS", "BALANCE_LIMIT",
@@ -120,6 +120,17 @@ MAX_PARAMETER_RTOL = 1e-9
 #: Smallest split tolerance of a failed max-parameter candidate's retry (a finer covering is
 #: asked for half the room between the sampled norms and the target, but not below this).
 RETRY_SPLIT_TOL_MIN = 1e-4
+#: A max-parameter candidate's covering uses the multiplier grid margin (``RobustOptions.
+#: margin``) this fraction of the room ``target / sampled - 1`` when that is below the default
+#: margin: a multiplier bound stays about ``margin / 2`` above the norm, so with the default
+#: (1e-3) a target within 5e-4 of the sampled norms could never be proven (measured on ELMO
+#: strategy III, target 3.4e-4 above its norm at 60 kg: every piece 5e-4 above).
+ROOM_MARGIN_FRACTION = 0.5
+#: The same fraction for a failed candidate's retry.
+RETRY_MARGIN_FRACTION = 0.25
+#: Smallest grid margin the max-parameter search asks for (measured on ELMO strategy III's
+#: tip channel: multipliers still found and proven at 1e-5).
+ROOM_MARGIN_MIN = 1e-6
 
 # -- D-G multipliers (robust.multiplier) -----------------------------------------------------
 

@@ -107,7 +107,7 @@ def _multiplier_piece(M, k, a, b, parts, opts: RobustOptions, deadline, ref, lev
         if left is not None and left <= 0:
             return best, "time limit reached"
         cand = multiplier_candidate(M, k, a, b, (pole,) if order else (), order,
-                                    max_cuts=opts.max_cuts, time_limit=left)
+                                    max_cuts=opts.max_cuts, rel=opts.margin, time_limit=left)
         if not cand.ok:
             reason = f"order {order}: {cand.reason}"
             continue

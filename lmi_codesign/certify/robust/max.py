@@ -13,11 +13,18 @@ channel ``<= gamma*`` for every parameter value in ``[v0, v*]``. Since
 * **failed** -- neither (the certificate's bound lies above ``gamma*`` but no sample proves
   the excess).
 
+Each candidate's covering asks the multiplier search for a grid margin
+(:attr:`RobustOptions.margin`) below the room ``target / sampled - 1`` between the sampled
+norms on ``[v0, v]`` and the target (half of it, when that is below the default margin): a
+multiplier bound stays about ``margin / 2`` above the norm, so the default margin alone would
+leave every candidate whose norm is within 5e-4 of the target unprovable.
+
 A failed candidate is not evidence that the target is missed: before it is taken as the upper
 end, it is retried (``retries`` times) with a finer covering -- the split tolerance shrunk to
 half the room between the sampled norms and the target, four times more pieces allowed for
-tightness -- since a covering tuned for tightness relative to the sampled norms may leave a
-bound a fraction of a percent above a target that the true norm meets.
+tightness, the grid margin a quarter of the room -- since a covering tuned for tightness
+relative to the sampled norms may leave a bound a fraction of a percent above a target that
+the true norm meets.
 
 The search starts from the floating-point estimate (the last grid value whose sampled norms
 stay below the target, and the next one), then bisects between the largest proven and the
@@ -46,7 +53,8 @@ from . import exact as rx
 from .prove import certify_robust, parameter_loops
 from .cover import Nominal
 from .result import RobustCertificate, RobustOptions
-from ..tolerances import MAX_PARAMETER_RTOL, RETRY_SPLIT_TOL_MIN
+from ..tolerances import (MAX_PARAMETER_RTOL, RETRY_MARGIN_FRACTION, RETRY_SPLIT_TOL_MIN,
+                          ROOM_MARGIN_FRACTION, ROOM_MARGIN_MIN)
 
 #: A retried candidate allows this many times more pieces for tightness.
 RETRY_TIGHT_FACTOR = 4
@@ -197,14 +205,35 @@ class _Search:
                               name=self.name or f"max {self.parameter} at target "
                                                 f"{self.target:g}")
 
-    def _finer(self, rc: RobustCertificate) -> RobustOptions:
+    def sampled(self, v: float) -> float:
+        """The largest finite sampled norm over the channels on ``[start, v]`` (0 if none)."""
+        f = self.p.to_delta(v)
+        return max((val for fn, _, _ in self.samplers for d, (val, _, _) in fn.samples.items()
+                    if self.d0 <= d <= f and math.isfinite(val)), default=0.0)
+
+    def margined(self, v: float, fraction: float,
+                 options: RobustOptions | None = None) -> RobustOptions:
+        """``options`` (default the search's) with the grid margin ``fraction`` of the room
+        between the sampled norms on ``[start, v]`` and the target, when that is smaller than
+        their margin (not below :data:`ROOM_MARGIN_MIN`)."""
+        opts = options or self.options or RobustOptions()
+        sampled = self.sampled(v)
+        if not 0.0 < sampled < self.target:
+            return opts
+        margin = max(ROOM_MARGIN_MIN, float(fraction * (self.target / sampled - 1.0)))
+        return replace(opts, margin=margin) if margin < opts.margin else opts
+
+    def _finer(self, rc: RobustCertificate, v: float) -> RobustOptions:
         """Options of a failed candidate's retry: split tolerance half the room between the
-        sampled norms and the target, four times the pieces for tightness."""
+        sampled norms and the target, four times the pieces for tightness, grid margin a
+        quarter of the room."""
         opts = self.options or RobustOptions()
         sampled = max((s.gamma_lo for c in rc.channels for s in c.samples), default=0.0)
         room = self.target / sampled - 1.0 if sampled > 0 else opts.split_tol
         tol = max(RETRY_SPLIT_TOL_MIN, min(opts.split_tol, 0.5 * room))
-        return replace(opts, split_tol=tol, tight_pieces=opts.tight_pieces * RETRY_TIGHT_FACTOR)
+        return self.margined(v, RETRY_MARGIN_FRACTION,
+                             replace(opts, split_tol=tol,
+                                     tight_pieces=opts.tight_pieces * RETRY_TIGHT_FACTOR))
 
     def attempt(self, v: float) -> str:
         """Refute or certify ``[start, v]`` (a failure retried with a finer covering);
@@ -217,7 +246,7 @@ class _Search:
         gone, g_lo = self.refuted(v)
         g_hi, tries = None, 0
         outcome = "refuted" if gone else "failed"
-        opts = self.options
+        opts = self.margined(v, ROOM_MARGIN_FRACTION)
         while not gone and outcome == "failed" and tries <= self.retries:
             rc = self._certify(v, opts)
             tries += 1
@@ -229,13 +258,14 @@ class _Search:
             elif g_lo is not None and g_lo > target:
                 outcome = "refuted"
             else:
-                opts = self._finer(rc)
+                opts = self._finer(rc, v)
         if outcome != "proven" and (self.bad is None or v < self.bad[0]):
             self.bad = (v, outcome, g_lo if outcome == "refuted" else None)
         if outcome == "refuted" and (self.refuted_at is None or v < self.refuted_at[0]):
             self.refuted_at = (v, g_lo)
         self.record.append({"value": v, "outcome": outcome, "gamma_lo": g_lo, "gamma_hi": g_hi,
-                            "coverings": tries, "time_s": time.monotonic() - ts})
+                            "coverings": tries, "margin": opts.margin if tries else None,
+                            "time_s": time.monotonic() - ts})
         self.say(f"  max {parameter}: [{start:g}, {v:.6g}] {self.p.unit} -> {outcome} "
                  f"(gamma in [{g_lo}, {g_hi}], target {target:g}, {tries} coverings)")
         return outcome

@@ -132,7 +132,7 @@ def _metadata(opts: RobustOptions) -> dict[str, Any]:
                        "inequalities") + " (lmi_codesign.certify.robust)",
             "options": {"method": opts.method, "orders": list(opts.orders),
                         "max_pieces": opts.max_pieces, "split_tol": opts.split_tol,
-                        "certify_rtol": opts.certify_rtol}}
+                        "certify_rtol": opts.certify_rtol, "margin": opts.margin}}
 
 
 def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],

@@ -27,7 +27,7 @@ from .. import format as fmt
 from . import exact as rx
 from ..verify_data import plant_digest
 from .verify import plant_set_identity
-from ..tolerances import CERTIFY_RTOL, SPLIT_TOL_DSCALING, SPLIT_TOL_MULTIPLIER
+from ..tolerances import CERTIFY_RTOL, GRID_MARGIN_REL, SPLIT_TOL_DSCALING, SPLIT_TOL_MULTIPLIER
 
 __all__ = ["RobustOptions", "RobustPiece", "LowerSample", "RobustChannel", "RobustCertificate",
            "ROBUST_FORMAT", "METHODS"]
@@ -74,6 +74,13 @@ class RobustOptions:
     time_limit : float or None
         Seconds per channel (search + proofs) [300]; pieces left when it runs out are reported
         as not certified.
+    margin : float
+        Relative margin of the multiplier search's grid SDP (the factor ``1 - margin`` of its
+        negative terms, :func:`.robust.multiplier.multiplier_candidate`'s ``rel``), in (0, 1)
+        [:data:`~lmi_codesign.certify.tolerances.GRID_MARGIN_REL`, 1e-3]. A multiplier bound
+        does not come closer than about ``margin / 2`` (relative) to the piece's norm, so a
+        target within that of the norm needs a smaller margin (the max-parameter search sets
+        it from the room to its target). Only the search uses it: the proof is exact.
     """
 
     method: str = "dg-multiplier"
@@ -85,6 +92,7 @@ class RobustOptions:
     grid: int = 300
     certify_rtol: float = CERTIFY_RTOL
     time_limit: float | None = 300.0
+    margin: float = GRID_MARGIN_REL
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -118,6 +126,10 @@ class RobustOptions:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise StructureError(f"robust options: {name} must be positive, found {v!r}")
+        if isinstance(self.margin, bool) or not isinstance(self.margin, (int, float)) \
+                or not 0.0 < self.margin < 1.0:
+            raise StructureError(f"robust options: margin must be in (0, 1), found "
+                                 f"{self.margin!r}")
         if self.time_limit is not None and not self.time_limit > 0:
             raise StructureError(f"robust options: time_limit must be positive or None, found "
                                  f"{self.time_limit!r}")

@@ -16,8 +16,11 @@ with its default executor: two local worker processes, one BLAS thread each) and
 * the wall time of the phases as this process saw them (the stages overlap: the limits,
   robust certificates and max masses run beside the searches, so the phase after the
   co-design is only the wait for what is left of them);
-* the total wall and CPU (this process and its reaped children, ``getrusage``) and the ratio
-  to a stored before-figure (``--before``, JSON with ``wall_s`` and ``cpu_s``);
+* the total wall and CPU (this process and its children, ``getrusage``) and the ratio to a
+  stored before-figure (``--before``, JSON with ``wall_s`` and ``cpu_s``). The worker
+  processes are children of multiprocessing's fork server, not of this process: it is stopped
+  and reaped after the job (:func:`reap_forkserver`), so that ``RUSAGE_CHILDREN`` holds
+  every worker's CPU;
 * every certified number of ``summary.json`` (design gamma, limits, robust interval, ``M*``),
   so that two runs can be compared.
 
@@ -49,6 +52,25 @@ def _cpu() -> float:
     me = resource.getrusage(resource.RUSAGE_SELF)
     ch = resource.getrusage(resource.RUSAGE_CHILDREN)
     return me.ru_utime + me.ru_stime + ch.ru_utime + ch.ru_stime
+
+
+def reap_forkserver() -> bool:
+    """Stop multiprocessing's fork server and wait for it (True if one was running).
+
+    The local workers of :mod:`lmi_codesign.parallel` are started by the fork server
+    (start method ``"forkserver"``), which reaps them; their CPU reaches this process's
+    ``RUSAGE_CHILDREN`` only once the fork server itself is reaped, which otherwise happens
+    at exit, after the total is read. The pools are shut down (workers joined) when the job
+    returns, so only the idle server is stopped here. Uses the standard library's
+    ``ForkServer._stop`` (the method its own tests use; there is no public one).
+    """
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    if server is None or getattr(server, "_forkserver_pid", None) is None:
+        return False
+    server._stop()
+    return True
 
 
 def startup(args: list[str], repeat: int = 3) -> float:
@@ -92,7 +114,9 @@ def run_job(out: str, extra: list[str]) -> tuple[dict, list, float, float]:
         print(f"[{marks[-1][1]:7.1f} s] {msg}", flush=True)
 
     summary, _ = run_elmo(args, say=say)
-    return summary, marks, time.perf_counter() - t0, _cpu() - c0
+    wall = time.perf_counter() - t0
+    reap_forkserver()
+    return summary, marks, wall, _cpu() - c0
 
 
 def phase_walls(marks: list, total: float) -> list[tuple[str, float]]:

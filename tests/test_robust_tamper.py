@@ -373,6 +373,31 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
     assert res0.bad_status == "failed" and "misses" not in res0.statement
 
 
+def test_reused_channels_are_kept_only_when_they_meet_the_target():
+    # perf's sup over [60, 62] kg is 1 / (2.5 - 0.1 (62 - 65)) = 0.3571 (analytic, above),
+    # voltage's half of it: with target 0.3 only voltage meets it
+    from lmi_codesign.errors import ChannelError
+
+    first = certify_robust(_PLANTS, _K, "payload_mass", (60.0, 62.0), target=0.3)
+    by = {c.name: c for c in first.channels}
+    assert by["voltage"].gamma_hi <= 0.3 < by["perf"].gamma_lo
+    again = certify_robust(_PLANTS, _K, "payload_mass", (60.0, 62.0), target=0.3, reuse=first)
+    by2 = {c.name: c for c in again.channels}
+    assert by2["voltage"] is by["voltage"] and by2["perf"] is not by["perf"]
+    assert [c.name for c in again.channels] == [c.name for c in first.channels]
+    assert verify_robust_document(certify_robust(
+        _PLANTS, _K, "payload_mass", (60.0, 62.0), reuse=first).to_dict()).verified
+    # another interval or another controller: refused
+    with pytest.raises(ChannelError, match="another controller or parameter interval"):
+        certify_robust(_PLANTS, _K, "payload_mass", (60.0, 61.0), target=0.3, reuse=first)
+    with pytest.raises(ChannelError, match="another controller or parameter interval"):
+        certify_robust(_PLANTS, _static(-0.4), "payload_mass", (60.0, 62.0), reuse=first)
+    # another plant under the same name is covered again
+    other = {"perf": _PLANTS["perf"], "voltage": _mass_plant(0.4)}
+    third = certify_robust(other, _K, "payload_mass", (60.0, 62.0), reuse=first)
+    assert {c.name: c for c in third.channels}["voltage"] is not by["voltage"]
+
+
 def test_target_closer_than_the_default_margin_is_proven_with_the_room_margin():
     # the softening plant's peak grows with v (analytic, above); the target is 2e-4 above the
     # peak at v = 1.2, closer than the 5e-4 a multiplier bound keeps from the norm with the
@@ -382,10 +407,16 @@ def test_target_closer_than_the_default_margin_is_proven_with_the_room_margin():
     peak = 1.0 / (0.04 * np.sqrt(3.0 - 1.2 - 0.04 ** 2 / 4))
     target = peak * (1.0 + 2e-4)
     plants = {"q": _softening()}
-    # the default margin cannot prove it on one piece: its bound stays about 5e-4 above
+    # the default margin cannot prove it, even split for the target down to tight_pieces:
+    # its bound stays about margin / 2 above the norm (measured: 5.0e-4 on one piece, 4.0e-4
+    # on the top piece of eight)
     rc = certify_robust(plants, _static(-0.02), "v", (1.19, 1.2), target=target)
     assert rc.certified and rc.gamma_hi > target
-    assert rc.gamma_hi >= peak * (1.0 + 0.5 * RobustOptions().margin) * (1.0 - 1e-5)
+    ch = rc.channels[0]
+    top = max(ch.pieces, key=lambda p: p.hi)
+    assert top.gamma > target and len(ch.pieces) > 1
+    assert top.hi - top.lo == pytest.approx((ch.hi - ch.lo) / RobustOptions().tight_pieces,
+                                            rel=1e-9)
     # the search asks for a margin below the room, and proves the whole range in one covering
     res = certified_max_parameter(plants, _static(-0.02), "v", 1.19, target, steps=0, grid=2)
     assert res.status == "whole range proven" and res.value == 1.2

@@ -134,8 +134,14 @@ def _dscaled_piece(M, k, a, b, parts, opts, deadline, t_prev):
 
 def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: float,
                    hi: float, opts: RobustOptions, say: Callable[[str], None],
-                   blocks: dict, level: float, nominal: Nominal) -> RobustChannel:
-    """Covering of ``[lo, hi]`` for one channel (module docstring)."""
+                   blocks: dict, level: float, nominal: Nominal,
+                   target: float | None = None) -> RobustChannel:
+    """Covering of ``[lo, hi]`` for one channel (module docstring).
+
+    With a ``target`` (a level the channel must meet), a proven piece whose bound is above it
+    is split for tightness too (down to ``1 / tight_pieces`` of the interval), however close
+    its bound is to the sampled norms.
+    """
     t0 = time.monotonic()
     deadline = None if opts.time_limit is None else t0 + opts.time_limit
     min_width = (hi - lo) / opts.max_pieces
@@ -163,6 +169,8 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
             continue
         ref = max(nominal(a), nominal(c), nominal(b))
         bar = max((1.0 + opts.split_tol) * ref, level)
+        if target is not None:
+            bar = min(bar, target)
         piece, why = None, ""
         if opts.method == "dg-multiplier" and b > a:
             # (a single parameter value needs no multiplier: the D-scaled test is then the

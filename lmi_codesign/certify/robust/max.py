@@ -22,9 +22,9 @@ leave every candidate whose norm is within 5e-4 of the target unprovable.
 A failed candidate is not evidence that the target is missed: before it is taken as the upper
 end, it is retried (``retries`` times) with a finer covering -- the split tolerance shrunk to
 half the room between the sampled norms and the target, four times more pieces allowed for
-tightness, the grid margin a quarter of the room -- since a covering tuned for tightness
-relative to the sampled norms may leave a bound a fraction of a percent above a target that
-the true norm meets.
+tightness, the grid margin a quarter of the room, the channels that met the target kept from
+the first covering -- since a covering tuned for tightness relative to the sampled norms may
+leave a bound a fraction of a percent above a target that the true norm meets.
 
 The search starts from the floating-point estimate (the last grid value whose sampled norms
 stay below the target, and the next one), then bisects between the largest proven and the
@@ -199,9 +199,10 @@ class _Search:
                         return True, lo
         return False, best
 
-    def _certify(self, v: float, options: RobustOptions | None) -> RobustCertificate:
+    def _certify(self, v: float, options: RobustOptions | None,
+                 reuse: RobustCertificate | None = None) -> RobustCertificate:
         return certify_robust(self.items, self.controller, self.parameter, (self.start, v),
-                              options=options, target=self.target,
+                              options=options, target=self.target, reuse=reuse,
                               name=self.name or f"max {self.parameter} at target "
                                                 f"{self.target:g}")
 
@@ -247,8 +248,10 @@ class _Search:
         g_hi, tries = None, 0
         outcome = "refuted" if gone else "failed"
         opts = self.margined(v, ROOM_MARGIN_FRACTION)
+        rc = None
         while not gone and outcome == "failed" and tries <= self.retries:
-            rc = self._certify(v, opts)
+            # (a retry covers again only the channels whose bound missed the target)
+            rc = self._certify(v, opts, rc)
             tries += 1
             g_hi, g_lo = rc.gamma_hi, rc.gamma_lo
             if rc.certified and g_hi <= target:

@@ -32,6 +32,7 @@ import logging
 import math
 from typing import Any, Callable, Mapping, Sequence
 
+import numpy as np
 
 from ...errors import CertificationError, ChannelError
 from ...channel_plants import channel_lfr_blocks
@@ -40,6 +41,7 @@ from ...systems import System
 from .. import exact
 from . import exact as rx
 from ..certificate import controller_blocks
+from ..verify_data import plant_digest
 from .cover import Nominal, robust_channel
 from .result import (ROBUST_FORMAT, LowerSample, RobustCertificate, RobustChannel,
                      RobustOptions, RobustPiece)
@@ -124,6 +126,27 @@ def _declared(loops, requirements: Sequence[str] | None, target: float | None) -
     return names
 
 
+def _reusable(reuse: RobustCertificate | None, kb: dict, d_lo: float, d_hi: float,
+              target: float | None) -> dict:
+    """The channels of ``reuse`` that can be kept (by name): certified, meeting ``target``."""
+    if reuse is None:
+        return {}
+    same_k = set(reuse.controller) == set(kb) and all(
+        np.array_equal(reuse.controller[x], kb[x]) if isinstance(kb[x], np.ndarray) else
+        reuse.controller[x] == kb[x] for x in kb)
+    if not same_k or any((c.lo, c.hi) != (d_lo, d_hi) for c in reuse.channels):
+        raise ChannelError("robust certificate: the certificate to reuse is of another "
+                           "controller or parameter interval")
+    return {c.name: c for c in reuse.channels if c.certified and
+            (target is None or c.gamma_hi <= target)}
+
+
+def _same_plant(channel: RobustChannel | None, blocks: dict, k: int) -> bool:
+    """True when ``channel`` was proven for exactly these physical plant blocks."""
+    return channel is not None and channel.k == k and \
+        plant_digest(channel.plant) == plant_digest(blocks)
+
+
 def _metadata(opts: RobustOptions) -> dict[str, Any]:
     """The certificate's provenance (method and options; outside the claims)."""
     return {"method": ("verified covering by D-G multiplier inequalities (constant "
@@ -140,6 +163,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    options: RobustOptions | None = None, name: str = "",
                    limit_channels: Sequence[str] | Mapping[str, float] = (),
                    requirements: Sequence[str] | None = None, target: float | None = None,
+                   reuse: RobustCertificate | None = None,
                    progress: Callable[[str], None] | None = None) -> RobustCertificate:
     """Prove channel bounds of ``controller`` for every parameter value in ``value_range``.
 
@@ -166,6 +190,12 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     target : float, optional
         A level every channel must meet (max-parameter certificates): the certificate states
         it, and can only be written when ``gamma_hi <= target``.
+    reuse : RobustCertificate, optional
+        An earlier certificate of the same controller over the same interval (e.g. the first
+        covering of a candidate retried with finer options): each of its certified channels
+        whose plant blocks are the ones derived here, and whose bound meets ``target`` when
+        one is given, is kept as it is instead of being covered again. A certificate of
+        another controller or interval is refused (named error).
     progress : callable, optional
         Receives one line per piece.
 
@@ -202,9 +232,12 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     levels = {False: level_of(False),
               True: max([level_of(True)] + [float(v) for v in floors.values()])}
     if target is not None:   # a bound above the target is refined even when near the samples
+        # (the level here; robust_channel also splits a piece above the target itself)
         levels = {g: min(v, float(target)) for g, v in levels.items()}
-    channels = [robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,
-                               levels[cname in limits], f)
+    kept = _reusable(reuse, kb, d_lo, d_hi, target)
+    channels = [kept[cname] if _same_plant(kept.get(cname), blocks, k) else
+                robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,
+                               levels[cname in limits], f, target)
                 for (cname, M, Mf, k, blocks), f in zip(loops, samplers)]
     meta = _metadata(opts)
     sources = dict(plants.items()) if isinstance(plants, Mapping) else dict(plants)

@@ -129,7 +129,7 @@ ROOM_MARGIN_FRACTION = 0.5
 #: The same fraction for a failed candidate's retry.
 RETRY_MARGIN_FRACTION = 0.25
 #: Smallest grid margin the max-parameter search asks for (measured on ELMO strategy III's
-#: tip channel: multipliers still found and proven at 1e-5).
+#: channels: multipliers still found and proven at 1e-5, and at 5.1e-6 over [60, 60.0234] kg).
 ROOM_MARGIN_MIN = 1e-6
 
 # -- D-G multipliers (robust.multiplier) -----------------------------------------------------

@@ -344,16 +344,18 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
     from lmi_codesign.certify.robust import max as robust_max
     from lmi_codesign.certify.robust import RobustOptions
 
-    calls = []
+    calls, reused, made = [], [], []
     real = robust_max.certify_robust
 
     def first_fails(*args, options=None, **kw):
         # the first covering of every candidate is made to fail (no time for any piece); the
-        # retry runs with the options the search chose
+        # retry runs with the options the search chose, and is handed the first covering
         calls.append(options)
+        reused.append(kw.get("reuse"))
         if len(calls) % 2 == 1:
             options = RobustOptions(time_limit=1e-9)
-        return real(*args, options=options, **kw)
+        made.append(real(*args, options=options, **kw))
+        return made[-1]
 
     monkeypatch.setattr(robust_max, "certify_robust", first_fails)
     peak = 1.0 / (0.04 * np.sqrt(3.0 - 1.2 - 0.04 ** 2 / 4))   # analytic, at v = 1.2
@@ -363,6 +365,7 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
     assert res.status == "whole range proven" and res.value == 1.2
     assert res.steps[0]["outcome"] == "proven" and res.steps[0]["coverings"] == 2
     finer = calls[1]
+    assert reused[0] is None and reused[1] is made[0] and not made[0].certified
     assert finer.tight_pieces == 4 * RobustOptions().tight_pieces
     assert finer.split_tol <= RobustOptions().split_tol
     # without the retry the same candidate is only "failed": not proven beyond, not missed

@@ -344,16 +344,18 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
     from lmi_codesign.certify.robust import max as robust_max
     from lmi_codesign.certify.robust import RobustOptions
 
-    calls = []
+    calls, reused, made = [], [], []
     real = robust_max.certify_robust
 
     def first_fails(*args, options=None, **kw):
         # the first covering of every candidate is made to fail (no time for any piece); the
-        # retry runs with the options the search chose
+        # retry runs with the options the search chose, and is handed the first covering
         calls.append(options)
+        reused.append(kw.get("reuse"))
         if len(calls) % 2 == 1:
             options = RobustOptions(time_limit=1e-9)
-        return real(*args, options=options, **kw)
+        made.append(real(*args, options=options, **kw))
+        return made[-1]
 
     monkeypatch.setattr(robust_max, "certify_robust", first_fails)
     peak = 1.0 / (0.04 * np.sqrt(3.0 - 1.2 - 0.04 ** 2 / 4))   # analytic, at v = 1.2
@@ -363,6 +365,7 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
     assert res.status == "whole range proven" and res.value == 1.2
     assert res.steps[0]["outcome"] == "proven" and res.steps[0]["coverings"] == 2
     finer = calls[1]
+    assert reused[0] is None and reused[1] is made[0] and not made[0].certified
     assert finer.tight_pieces == 4 * RobustOptions().tight_pieces
     assert finer.split_tol <= RobustOptions().split_tol
     # without the retry the same candidate is only "failed": not proven beyond, not missed
@@ -371,6 +374,59 @@ def test_failed_candidate_is_retried_with_a_finer_covering(monkeypatch):
                                    steps=0, grid=2, retries=0)
     assert res0.steps[0]["outcome"] == "failed" and res0.bad == 1.2
     assert res0.bad_status == "failed" and "misses" not in res0.statement
+
+
+def test_reused_channels_are_kept_only_when_they_meet_the_target():
+    # perf's sup over [60, 62] kg is 1 / (2.5 - 0.1 (62 - 65)) = 0.3571 (analytic, above),
+    # voltage's half of it: with target 0.3 only voltage meets it
+    from lmi_codesign.errors import ChannelError
+
+    first = certify_robust(_PLANTS, _K, "payload_mass", (60.0, 62.0), target=0.3)
+    by = {c.name: c for c in first.channels}
+    assert by["voltage"].gamma_hi <= 0.3 < by["perf"].gamma_lo
+    again = certify_robust(_PLANTS, _K, "payload_mass", (60.0, 62.0), target=0.3, reuse=first)
+    by2 = {c.name: c for c in again.channels}
+    assert by2["voltage"] is by["voltage"] and by2["perf"] is not by["perf"]
+    assert [c.name for c in again.channels] == [c.name for c in first.channels]
+    assert verify_robust_document(certify_robust(
+        _PLANTS, _K, "payload_mass", (60.0, 62.0), reuse=first).to_dict()).verified
+    # another interval or another controller: refused
+    with pytest.raises(ChannelError, match="another controller or parameter interval"):
+        certify_robust(_PLANTS, _K, "payload_mass", (60.0, 61.0), target=0.3, reuse=first)
+    with pytest.raises(ChannelError, match="another controller or parameter interval"):
+        certify_robust(_PLANTS, _static(-0.4), "payload_mass", (60.0, 62.0), reuse=first)
+    # another plant under the same name is covered again
+    other = {"perf": _PLANTS["perf"], "voltage": _mass_plant(0.4)}
+    third = certify_robust(other, _K, "payload_mass", (60.0, 62.0), reuse=first)
+    assert {c.name: c for c in third.channels}["voltage"] is not by["voltage"]
+
+
+def test_target_closer_than_the_default_margin_is_proven_with_the_room_margin():
+    # the softening plant's peak grows with v (analytic, above); the target is 2e-4 above the
+    # peak at v = 1.2, closer than the 5e-4 a multiplier bound keeps from the norm with the
+    # default grid margin (1e-3)
+    from lmi_codesign.certify.robust import RobustOptions
+
+    peak = 1.0 / (0.04 * np.sqrt(3.0 - 1.2 - 0.04 ** 2 / 4))
+    target = peak * (1.0 + 2e-4)
+    plants = {"q": _softening()}
+    # the default margin cannot prove it, even split for the target down to tight_pieces:
+    # its bound stays about margin / 2 above the norm (measured: 5.0e-4 on one piece, 4.0e-4
+    # on the top piece of eight)
+    rc = certify_robust(plants, _static(-0.02), "v", (1.19, 1.2), target=target)
+    assert rc.certified and rc.gamma_hi > target
+    ch = rc.channels[0]
+    top = max(ch.pieces, key=lambda p: p.hi)
+    assert top.gamma > target and len(ch.pieces) > 1
+    assert top.hi - top.lo == pytest.approx((ch.hi - ch.lo) / RobustOptions().tight_pieces,
+                                            rel=1e-9)
+    # the search asks for a margin below the room, and proves the whole range in one covering
+    res = certified_max_parameter(plants, _static(-0.02), "v", 1.19, target, steps=0, grid=2)
+    assert res.status == "whole range proven" and res.value == 1.2
+    step = res.steps[0]
+    assert step["outcome"] == "proven" and step["coverings"] == 1
+    assert step["margin"] < 2e-4 and peak <= res.certificate.gamma_hi <= target
+    assert verify_robust_document(res.certificate.to_dict()).verified
 
 
 def test_cli_plant_set_with_another_format_or_the_first_format_exits_2(doc, tmp_path, capsys):

@@ -200,14 +200,16 @@ def test_a_start_at_a_defective_eigenvalue_is_moved_off_the_centre():
     """A double integrator with ``y = x1 + x2``: at ``K = 0`` the open loop has a Jordan block
     at 0, its eigenvalue derivative does not exist and the stabilization stops at once (as on
     COMPleib ROC1-ROC10 at their default start). Scaling the zero start cannot move it; the
-    retry along a fixed seeded direction does (any ``k < 0`` stabilizes: ``s^2 - k s - k``)."""
+    retry along a fixed seeded direction does (any ``k < 0`` stabilizes: ``s^2 - k s - k``),
+    and so does the smoothed-abscissa fallback; without both, the start stays stuck."""
     from lmi_codesign.synthesis.nonsmooth.optimizer import NonsmoothOptions, minimize
 
     p = Plant.from_matrices([[0.0, 1.0], [0.0, 0.0]], [[1.0], [1.0]], [[0.0], [1.0]],
                             [[1.0, 0.0]], [[1.0, 1.0]], [[0.0]], [[1.0]], [[0.0]], None,
                             name="jordan")
     prob = TuningProblem(p, default_structure(p, 0))
-    stuck = minimize(prob, None, NonsmoothOptions(stab_rescale=0), raise_unstable=False)
+    stuck = minimize(prob, None, NonsmoothOptions(stab_rescale=0, stab_smoothed=False),
+                     raise_unstable=False)
     assert not stuck.stable and stuck.stab_iterations == 0
     res = minimize(prob, None, NonsmoothOptions(), raise_unstable=False)
     assert res.stable and math.isfinite(res.gamma) and res.theta[0] < 0

@@ -197,6 +197,14 @@ def robust_channel(name: str, M: tuple, Mf: tuple[np.ndarray, ...], k: int, lo: 
         pieces.append(piece)
         say(f"    {name}: delta in [{a:+.5f}, {b:+.5f}] -> gamma <= {piece.gamma} "
             f"({piece.reason})")
+    return _channel_result(name, M, k, lo, hi, pieces, nominal, blocks, t0)
+
+
+def _channel_result(name: str, M: tuple, k: int, lo: float, hi: float,
+                    pieces: list[RobustPiece], nominal: Nominal, blocks: dict,
+                    t0: float) -> RobustChannel:
+    """The channel's result from its pieces: the proven bound, one proven lower bound at the
+    sampled value with the largest norm, and the check that the two are ordered."""
     samples = []
     finite = [(v[0], d) for d, v in nominal.samples.items()
               if math.isfinite(v[0]) and np.any(v[2])]

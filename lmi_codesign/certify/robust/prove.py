@@ -158,6 +158,31 @@ def _metadata(opts: RobustOptions) -> dict[str, Any]:
                         "certify_rtol": opts.certify_rtol, "margin": opts.margin}}
 
 
+def _levels(loops, samplers, limit_channels, opts: RobustOptions,
+            target: float | None) -> tuple[set, dict]:
+    """The limit channels and the levels below which no channel needs refining: the largest
+    sampled nominal norm of the performance channels (key False) and of the limits (True, at
+    least each limit's own level), capped by ``target``."""
+    floors = dict(limit_channels) if isinstance(limit_channels, Mapping) else {}
+    limits = set(limit_channels)
+    unknown = limits - {c[0] for c in loops}
+    if unknown:
+        raise ChannelError(f"robust certificate: limit channels {sorted(unknown)} are not "
+                           f"among the channel plants {[c[0] for c in loops]}")
+
+    def level_of(group: bool) -> float:
+        norms = [v[0] for (cname, *_), f in zip(loops, samplers) if (cname in limits) == group
+                 for v in f.samples.values()]
+        return max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
+
+    levels = {False: level_of(False),
+              True: max([level_of(True)] + [float(v) for v in floors.values()])}
+    if target is not None:   # a bound above the target is refined even when near the samples
+        # (the level here; robust_channel also splits a piece above the target itself)
+        levels = {g: min(v, float(target)) for g, v in levels.items()}
+    return limits, levels
+
+
 def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
                    controller: System, parameter: str, value_range: tuple[float, float], *,
                    options: RobustOptions | None = None, name: str = "",
@@ -217,23 +242,7 @@ def certify_robust(plants: Mapping[str, Plant] | Sequence[tuple[str, Plant]],
     samplers = [Nominal(Mf, k) for _, _, Mf, k, _ in loops]
     for f in samplers:   # where the sup over the interval is (for the lower bound)
         f.refine(d_lo, d_hi)
-    floors = dict(limit_channels) if isinstance(limit_channels, Mapping) else {}
-    limits = set(limit_channels)
-    unknown = limits - {c[0] for c in loops}
-    if unknown:
-        raise ChannelError(f"robust certificate: limit channels {sorted(unknown)} are not "
-                           f"among the channel plants {[c[0] for c in loops]}")
-
-    def level_of(group: bool) -> float:
-        norms = [v[0] for (cname, *_), f in zip(loops, samplers) if (cname in limits) == group
-                 for v in f.samples.values()]
-        return max([v for v in norms if math.isfinite(v)], default=0.0) * (1.0 + opts.split_tol)
-
-    levels = {False: level_of(False),
-              True: max([level_of(True)] + [float(v) for v in floors.values()])}
-    if target is not None:   # a bound above the target is refined even when near the samples
-        # (the level here; robust_channel also splits a piece above the target itself)
-        levels = {g: min(v, float(target)) for g, v in levels.items()}
+    limits, levels = _levels(loops, samplers, limit_channels, opts, target)
     kept = _reusable(reuse, kb, d_lo, d_hi, target)
     channels = [kept[cname] if _same_plant(kept.get(cname), blocks, k) else
                 robust_channel(cname, M, Mf, k, d_lo, d_hi, opts, say, blocks,

@@ -141,3 +141,23 @@ def test_resealed_level_above_the_proof_is_rejected(nn2):
     d["claims"]["gamma_lo_decimal"] = g
     v = verify_fullorder_document(fmt.seal(d))
     assert not v.verified
+
+
+def test_he4_coupled_bound_is_close_to_the_controller():
+    """HE4 (D21 rank deficient): before the restricted bases only the one-sided R relaxation
+    was proven, 8.129521 (benchmarks/results/bracket.md of stop 28); the coupled certificate
+    reaches within 1e-4 (relative) of 22.838171, the certified closed-loop norm of a
+    full-order controller (same table, U), and never above it (tolerance 1e-6 relative)."""
+    r = certified_lower(compleib.load("HE4"))
+    assert r.dual.mode == "full" and r.document is not None
+    assert 22.838171 * (1 - 1e-4) <= r.level <= 22.838171 * (1 + 1e-6)
+
+
+def test_bracket_notes_say_which_side_is_free():
+    """AC2: the output-injection side is free along every state direction (the coupling is
+    void), so L is the state-feedback certificate's, and the bracket's notes say so."""
+    from lmi_codesign.certify.fullorder.bracket import certified_bracket
+
+    b = certified_bracket(compleib.load("AC2"), upper=False)
+    assert b.lower.dual.mode == "R"
+    assert any("S side free along 5 of 5 state directions" in n for n in b.notes), b.notes

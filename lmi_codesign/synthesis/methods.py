@@ -231,24 +231,23 @@ def _scaled_restarts(problem: TuningProblem, progress, mopts: MethodOptions, bes
     worse than without the restarts. One restart, not one per chain: on AC4 a restart that
     returns to the same minimum costs a quarter of the chains' CPU."""
     cands = []
-    first = min(range(len(bests)), key=lambda c: (bests[c][2][0], c))
-    for opts, label, (_, idx, theta) in bests[first:first + 1]:
-        rs = scaled_restarts(problem, opts, theta, mopts.gain_scales, progress,
-                             origin=f"start {idx + 1} ({label})")
-        history += [{**r.to_dict(), "chain": label, "restart_from": idx} for r in rs]
-        safety += [f"restart {r.index + 1}" for r in rs if r.status == "time limit"]
-        for r in rs:
-            so_far = min([g for g, _, _ in (b[2] for b in bests)]
-                         + [res.gamma for _, res in results])
-            if not (r.stable and math.isfinite(r.gamma) and r.gamma < so_far):
-                continue
-            cands.append((r.gamma, r.index, np.asarray(r.theta, float)))
-            sd = [(r.index, np.asarray(r.theta, float), "lmi",
-                   f"its nonsmooth result (scaled restart), {label}")]
-            rr = _run_seeds(problem, opts, progress, "alternate", sd, time.monotonic(), mopts,
-                            safety)
-            results += [(k + len(seeds), x) for k, x in rr]
-            seeds += sd
+    first = min(range(len(bests)), key=lambda c: (bests[c][2][0], c))   # first chain on a tie
+    opts, label, (_, idx, theta) = bests[first]
+    rs = scaled_restarts(problem, opts, theta, mopts.gain_scales, progress,
+                         origin=f"start {idx + 1} ({label})")
+    history += [{**r.to_dict(), "chain": label, "restart_from": idx} for r in rs]
+    safety += [f"restart {r.index + 1}" for r in rs if r.status == "time limit"]
+    for r in rs:
+        so_far = min([b[2][0] for b in bests] + [res.gamma for _, res in results])
+        if not (r.stable and math.isfinite(r.gamma) and r.gamma < so_far):
+            continue
+        cands.append((r.gamma, r.index, np.asarray(r.theta, float)))
+        sd = [(r.index, np.asarray(r.theta, float), "lmi",
+               f"its nonsmooth result (scaled restart), {label}")]
+        rr = _run_seeds(problem, opts, progress, "alternate", sd, time.monotonic(), mopts,
+                        safety)
+        results += [(k + len(seeds), x) for k, x in rr]
+        seeds += sd
     return cands
 
 

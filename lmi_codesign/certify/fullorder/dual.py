@@ -265,12 +265,14 @@ def _check(d, bs: _Bases, mode, Z):
     if bs.PR is not None:
         Z12 = bs.PR * Z12 * bs.PS
     Zs = (_to_exact(Z[0], bs.R12, bs.N12.ncols()), _to_exact(Z[1], bs.R21, bs.N21.ncols()), Z12)
-    probe = dx.check_dual(d, fmpq(0), bs.N12, bs.N21, *Zs)
-    if probe.ratio is None or not probe.ratio > 0:
+    chk = dx.check_dual(d, fmpq(0), bs.N12, bs.N21, *Zs)
+    if chk.ratio is None or not chk.ratio > 0:
         return None, None, f"{mode}: the rounded multipliers rule out no positive level"
-    level = _largest_float_below(probe.ratio)
-    chk = dx.check_dual(d, exact.to_fmpq(level), bs.N12, bs.N21, *Zs)
-    if chk.ok:
+    # the definiteness claims do not depend on the level, and c(g) > 0 exactly for g below
+    # the ratio (its denominator is positive once they hold): one check serves every level;
+    # the issued file is checked again by the independent verifier
+    level = _largest_float_below(chk.ratio)
+    if chk.null_ok and chk.z1_pd and chk.z2_pd and chk.z3_pd:
         return level, Zs, "ok"
     return None, None, (f"{mode}: exact check failed (Z1 {chk.z1_pd}, Z2 {chk.z2_pd}, "
                         f"Z3 {chk.z3_pd})")

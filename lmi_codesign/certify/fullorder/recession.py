@@ -45,7 +45,6 @@ def forced_restriction(N, F, G, n: int, max_steps: int = 64):
     certificate stays valid (:mod:`.dual_exact`). Repeated until no new direction appears;
     ``W`` is the exact basis of the directions, on which ``Phi*`` then vanishes exactly.
     """
-    W = dx.fmpq_mat(n, 0)
     for _ in range(max_steps):
         W = dx.exact_null(dx._rows(N, 0, n).transpose()) if N.ncols() else exact._eye(n)
         if W.ncols() == 0 or N.ncols() == 0:

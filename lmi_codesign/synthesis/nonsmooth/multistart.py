@@ -167,11 +167,17 @@ def run_start(problem: TuningProblem, options: NonsmoothOptions, index: int, see
     theta0 = start_point(problem, index, seed, include_initial)
     t0 = time.monotonic()
     r = minimize(problem, theta0, options, raise_unstable=False, stabilized=stabilized)
+    return _start_result(index, seed, theta0, r, time.monotonic() - t0, trace_every)
+
+
+def _start_result(index: int, seed: int, theta0: np.ndarray, r, time_s: float,
+                  trace_every: int = 1) -> StartResult:
+    """The :class:`StartResult` of a local run ``r`` (:func:`.optimizer.minimize`) from
+    ``theta0``."""
     trace = tuple(float(v) for v in r.history[::max(1, trace_every)])
     return StartResult(int(index), int(seed), theta0, np.asarray(r.theta, float), float(r.gamma),
                        bool(r.stable), int(r.iterations), int(r.stab_iterations),
-                       int(r.evaluations), r.status, time.monotonic() - t0, trace,
-                       r.stabilized)
+                       int(r.evaluations), r.status, time_s, trace, r.stabilized)
 
 
 def run_starts(problem: TuningProblem, options: TuneOptions,
@@ -228,10 +234,7 @@ def scaled_restarts(problem: TuningProblem, options: TuneOptions, theta: np.ndar
             continue
         t0 = time.monotonic()
         r = minimize(problem, theta0, job_opts, raise_unstable=False)
-        res = StartResult(options.starts + k, options.seed, theta0, np.asarray(r.theta, float),
-                          float(r.gamma), bool(r.stable), int(r.iterations),
-                          int(r.stab_iterations), int(r.evaluations), r.status,
-                          time.monotonic() - t0, tuple(float(v) for v in r.history))
+        res = _start_result(options.starts + k, options.seed, theta0, r, time.monotonic() - t0)
         line = f"restart from {origin} scaled by {c:g}: " + res.summary().split(": ", 1)[1]
         log.info(line)
         if progress:

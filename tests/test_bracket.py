@@ -303,15 +303,19 @@ def test_regular_random_plant_within_a_thousandth_of_the_float_optimum():
 
 
 def test_the_verifier_imports_no_solver_or_search_code():
-    """fullorder/verify.py and dual_exact.py: standard library, numpy, flint, and only the
-    format helpers, exact arithmetic, the plant reader and the exact check of the package."""
+    """fullorder/verify.py, dual_exact.py and the Riccati kind's verify_riccati.py and
+    riccati_exact.py: standard library, numpy, flint, and only the format helpers, exact
+    arithmetic, the plant reader and the exact checks of the package (each other)."""
     import ast
     from pathlib import Path
     root = Path(__file__).resolve().parents[1] / "lmi_codesign" / "certify" / "fullorder"
     stdlib = {"__future__", "math", "time", "dataclasses", "pathlib", "typing"}
-    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None, (1, None): {"dual_exact"},
-             (2, "limits.verify"): {"plant_difference"}}
-    for name in ("verify.py", "dual_exact.py"):
+    local = {(2, None): {"exact", "format"}, (2, "verify_data"): None,
+             (1, None): {"dual_exact", "riccati_exact"},
+             (2, "limits.verify"): {"plant_difference"},
+             (1, "verify_riccati"): {"RICCATI_FORMAT", "verify_riccati_document"},
+             (1, "verify"): {"FullOrderVerification", "_check_given_plant", "_exponent"}}
+    for name in ("verify.py", "dual_exact.py", "verify_riccati.py", "riccati_exact.py"):
         for node in ast.walk(ast.parse((root / name).read_text())):
             if isinstance(node, ast.Import):
                 assert all(a.name.split(".")[0] in stdlib | {"numpy", "flint"}

@@ -62,12 +62,11 @@ def test_u_at_or_below_the_hinfsyn_controller(name, hinfsyn):
 
 
 def test_eb2_bracket_within_a_thousandth():
-    # EB2 (regular, coupled certificate): before the Riccati target L was 1.764144 and U
-    # 1.768493 (ratio 1.0025, benchmarks/results/bracket.md); the target level lets the
-    # coupled search prove L within 2e-5 of the float optimum and the central controller
-    # certifies U within 1e-6 of it
+    # EB2 (regular): before the Riccati target L was 1.764144 and U 1.768493 (ratio 1.0025,
+    # benchmarks/results/bracket.md); the Riccati proof at the float optimum makes the
+    # coupled Farkas search unnecessary, and the central controller certifies U within 1e-6
     b = certified_bracket(compleib.load("EB2"))
-    assert b.lower.dual.mode == "full"
+    assert b.lower.mode == "riccati" and b.lower.dual is None
     assert b.ratio is not None and b.ratio <= 1.001
 
 

@@ -59,14 +59,15 @@ def run(args: argparse.Namespace) -> int:
     try:
         from ..certify.fullorder.verify import FULLORDER_FORMAT
         from ..certify.fullorder.verify_multi import MULTICHANNEL_FORMAT
+        from ..certify.fullorder.verify_riccati import RICCATI_FORMAT
         from ..certify.limits.exact import LIMIT_FORMAT
 
         doc = fmt.load(args.certificate, (fmt.FORMAT, fmt.ROBUST_FORMAT, LIMIT_FORMAT,
                                           fmt.ROBUST_FORMAT_V1, FULLORDER_FORMAT,
-                                          MULTICHANNEL_FORMAT))
+                                          RICCATI_FORMAT, MULTICHANNEL_FORMAT))
         if doc["format"] == LIMIT_FORMAT:
             return _limit(args, plant_blocks)
-        if doc["format"] == FULLORDER_FORMAT:
+        if doc["format"] in (FULLORDER_FORMAT, RICCATI_FORMAT):
             return _fullorder(args, doc, plant_blocks)
         if doc["format"] == MULTICHANNEL_FORMAT:
             return _multichannel(args, doc, plant_blocks)
@@ -176,7 +177,8 @@ def _limit(args: argparse.Namespace, plant_blocks: dict | None) -> int:
 
 
 def _fullorder(args: argparse.Namespace, doc: dict, plant_blocks) -> int:
-    """Verify a ``lmi_codesign.fullorder-certificate/1`` document (its own verifier);
+    """Verify a full-order bound document (``lmi_codesign.fullorder-certificate/1`` or
+    ``lmi_codesign.fullorder-riccati-certificate/1``, their own verifiers);
     with ``--plant`` the stored plant must be that file's (the first differing block is
     named)."""
     from ..certify.format import UnreadableCertificate

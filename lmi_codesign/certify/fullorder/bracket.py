@@ -1,7 +1,8 @@
 """The certified bracket ``L <= inf_K ||T(K)||_inf <= U`` over controllers of any order.
 
-``L`` is proven by a Farkas certificate of the elimination LMIs (:mod:`.lower`, checked by
-:mod:`.verify`), ``U`` by the closed-loop certificate of a full-order controller (:mod:`.controller`).
+``L`` is proven by a Farkas certificate of the elimination LMIs or, on regular plants, by a
+Riccati-characterization certificate (:mod:`.lower`, both checked by :mod:`.verify`), ``U`` by
+the closed-loop certificate of a full-order controller (:mod:`.controller`).
 
 Regular plants (``D12`` of full column rank, ``D21`` of full row rank): the float optimum
 ``g_r`` of the Riccati level test (:func:`.controller.riccati_level`) steers the coupled dual
@@ -134,14 +135,14 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
     t0 = time.process_time()
     lo = certified_lower(plant, solver=solver, time_limit=time_limit, target=gr)
     tl = time.process_time() - t0
-    notes = [] if lo.level is not None else [f"L not proven: {lo.dual.reason}"]
-    if lo.level is not None and lo.dual.mode != "full":
-        notes.append(f"L from the one-sided {lo.dual.mode} relaxation ("
-                     + (lo.dual.free_directions or
+    notes = [] if lo.level is not None else [f"L not proven: {lo.reason}"]
+    if lo.level is not None and lo.mode in ("R", "S"):
+        notes.append(f"L from the one-sided {lo.mode} relaxation ("
+                     + (lo.free_directions or
                         ("regular plant: no definite coupled multiplier was found" if gr is not
                          None else "singular plant: no definite coupled multiplier was found"))
                      + ")")
-    base = lo.level if lo.level is not None else lo.dual.dual_optimum
+    base = lo.level if lo.level is not None or lo.dual is None else lo.dual.dual_optimum
     up = None
     t1 = time.process_time()
     if upper and gr is not None:
@@ -164,7 +165,8 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
     tu = time.process_time() - t1 + tr
     how = ("the central (Riccati) controller" if up is not None and up.route == "riccati"
            else "a full-order controller from the primal LMIs")
-    method = (f"L: {lo.dual.mode or '-'} elimination-LMI Farkas certificate; U: {how}, "
-              "closed-loop certificate")
+    lower = ("Riccati-characterization certificate (regular plant)" if lo.mode == "riccati"
+             else f"{lo.mode or '-'} elimination-LMI Farkas certificate")
+    method = f"L: {lower}; U: {how}, closed-loop certificate"
     return Bracket(lo.level, None if up is None else up.gamma_hi, lo, up, method, tuple(notes),
                    tl, tu)

@@ -1,8 +1,16 @@
-"""Issue a ``lmi_codesign.fullorder-certificate/1``: the certified full-order lower bound ``L``.
+"""Issue the certified full-order lower bound ``L``: a Farkas or a Riccati certificate.
 
-The search is :func:`.dual.dual_lower_bound`; the document is sealed
-(:func:`lmi_codesign.certify.format.seal`) and issued only after the independent verifier
-(:mod:`.verify`) accepted it.
+Two proof kinds, both sealed (:func:`lmi_codesign.certify.format.seal`) and issued only after
+the independent verifier (:mod:`.verify`) accepted the issued text:
+
+* ``lmi_codesign.fullorder-certificate/1``: infeasibility of the elimination LMIs
+  (:func:`.dual.dual_lower_bound`), any plant;
+* ``lmi_codesign.fullorder-riccati-certificate/1``: a failing condition of the Riccati
+  characterization (:func:`.riccati_lower.riccati_lower_bound`), regular plants only.
+
+With a float Riccati optimum ``target`` (regular plants) the Riccati proof is tried first;
+when it proves a level within :data:`RICCATI_ENOUGH` of the target the Farkas search is
+skipped, otherwise both run and the larger verified level is ``L``.
 """
 
 from __future__ import annotations
@@ -13,14 +21,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from flint import fmpq_mat
+
 from ...plants import Plant
 from .. import format as fmt
 from ..certificate import encode_plant, plant_blocks
 from ..verify_data import plant_digest
 from . import verify as fv
+from . import verify_riccati as vr
 from .dual import DualResult, dual_lower_bound
+from .riccati_lower import RiccatiLower, riccati_lower_bound
 
-__all__ = ["FullOrderLower", "certified_lower"]
+__all__ = ["FullOrderLower", "certified_lower", "RICCATI_ENOUGH"]
+
+#: Relative distance to the float Riccati optimum within which a verified Riccati bound makes
+#: the Farkas search unnecessary (it cannot prove more than the optimum).
+RICCATI_ENOUGH = 1e-5
 
 
 @dataclass(frozen=True)
@@ -33,18 +49,42 @@ class FullOrderLower:
         Every stabilizing controller of any order has ``||T||_inf >= level`` (verified).
     document : dict or None
         The sealed certificate (only when verified).
-    dual : DualResult
-        The search result (dual optimum, mode, back-off, why it failed).
+    dual : DualResult or None
+        The Farkas search result (dual optimum, mode, back-off, why it failed); None when it
+        was skipped (a Riccati bound at the optimum).
     verification : FullOrderVerification or None
     time_s : float
         CPU time of search, proof and verification.
+    riccati : RiccatiLower or None
+        The Riccati search result (regular plants).
     """
 
     level: float | None
     document: dict | None
-    dual: DualResult
+    dual: DualResult | None
     verification: Any = None
     time_s: float = 0.0
+    riccati: RiccatiLower | None = None
+
+    @property
+    def mode(self) -> str | None:
+        """``"riccati"``, or the Farkas certificate's mode (``full``, ``R``, ``S``); None
+        when nothing is proven."""
+        if self.document is not None and self.document["format"] == vr.RICCATI_FORMAT:
+            return "riccati"
+        return None if self.dual is None or self.level is None else self.dual.mode
+
+    @property
+    def reason(self) -> str:
+        """Why each search stopped (both, when both ran)."""
+        out = [] if self.dual is None else [f"Farkas: {self.dual.reason}"]
+        if self.riccati is not None:
+            out.append(f"Riccati: {self.riccati.reason}")
+        return "; ".join(out)
+
+    @property
+    def free_directions(self) -> str:
+        return "" if self.dual is None else self.dual.free_directions
 
     def write(self, path: str | Path) -> Path:
         """Write the certificate (only a verified one exists)."""
@@ -73,26 +113,67 @@ def _document(pb: dict, r: DualResult) -> dict[str, Any]:
     return fmt.seal(doc)
 
 
+def _riccati_document(pb: dict, r: RiccatiLower) -> dict[str, Any]:
+    e, a, b = r.scaling
+
+    def side(k: str):
+        s = r.sides.get(k)
+        return None if s is None else {
+            "solution": fmt.encode_rational_matrix(s.X), "lyapunov": fmt.encode_rational_matrix(s.P),
+            **{m: fmt.encode_rational_matrix(fmpq_mat(1, 1, [getattr(s, m)]))
+               for m in ("kappa", "bound")}}
+
+    doc = {
+        "format": vr.RICCATI_FORMAT,
+        "claims": {"certified": True, "gamma_lo_any_controller": fmt.encode_float(r.level),
+                   "gamma_lo_decimal": float(r.level), "mode": "riccati", "kind": r.kind,
+                   "plant_digest": plant_digest(pb), "statement": vr.RICCATI_STATEMENT},
+        "plant": encode_plant(pb),
+        "proof": {"state_exponents": [int(x) for x in e], "w_exponent": int(a),
+                  "z_exponent": int(b), "X": side("X"), "Y": side("Y"),
+                  "vector": fmt.encode_rational_matrix(r.vector)},
+        "metadata": {"step_below_float_optimum": r.step, "enclosure_radii": list(r.radii)},
+    }
+    return fmt.seal(doc)
+
+
+def _issued(doc: dict):
+    """The verifier's report on the issued text of ``doc``."""
+    return fv.verify_fullorder_document(fv.loads_fullorder(json.dumps(doc)))
+
+
 def certified_lower(plant: Plant, *, solver: str = "CLARABEL",
                     time_limit: float | None = None, target: float | None = None
                     ) -> FullOrderLower:
     """The certified full-order lower bound of ``plant`` (module docstring).
 
-    ``target``: a float estimate of the optimum for the coupled search
-    (:func:`.dual.dual_lower_bound`); it only steers the search.
+    ``target``: the float Riccati optimum of a regular plant (it also steers the coupled
+    Farkas search, :func:`.dual.dual_lower_bound`); None: the Farkas search alone.
 
     Returns a :class:`FullOrderLower`; ``level`` is None when no level could be proven
-    (``dual.reason`` says why). The certificate is issued only after :mod:`.verify` accepted
-    it.
+    (``reason`` says why). A certificate is issued only after :mod:`.verify` accepted it.
     """
     t0 = time.process_time()
     pb = plant_blocks(plant)
+    ric, rdoc, rver = None, None, None
+    if target is not None:
+        ric = riccati_lower_bound(pb, target)
+        if ric.level is not None:
+            rdoc = _riccati_document(pb, ric)
+            rver = _issued(rdoc)
+            if not rver.verified:
+                rdoc = None
+            elif ric.level >= target * (1.0 - RICCATI_ENOUGH):
+                return FullOrderLower(ric.level, rdoc, None, rver, time.process_time() - t0,
+                                      ric)
     r = dual_lower_bound(pb, solver=solver, time_limit=time_limit, target=target)
-    if r.level is None:
-        return FullOrderLower(None, None, r, None, time.process_time() - t0)
-    doc = _document(pb, r)
-    # the issued text is what the verifier reads
-    ver = fv.verify_fullorder_document(fv.loads_fullorder(json.dumps(doc)))
-    if not ver.verified:
-        return FullOrderLower(None, None, r, ver, time.process_time() - t0)
-    return FullOrderLower(r.level, doc, r, ver, time.process_time() - t0)
+    doc = ver = None
+    if r.level is not None:
+        doc = _document(pb, r)
+        ver = _issued(doc)
+    fl = r.level if ver is not None and ver.verified else None
+    if rdoc is not None and (fl is None or ric.level > fl):
+        return FullOrderLower(ric.level, rdoc, r, rver, time.process_time() - t0, ric)
+    if fl is None:
+        return FullOrderLower(None, None, r, ver, time.process_time() - t0, ric)
+    return FullOrderLower(r.level, doc, r, ver, time.process_time() - t0, ric)

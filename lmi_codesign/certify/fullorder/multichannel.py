@@ -64,7 +64,7 @@ class ChannelLower:
         The channel's performance outputs and disturbances.
     L : float or None
         Certified: every stabilizing controller has ``||T_{w -> z}||_inf >= L`` (None: not
-        proven; ``lower.dual.reason`` says why).
+        proven; ``lower.reason`` says why).
     lower : FullOrderLower
         The search and its certificate (``lower.document``, verified before it was issued).
     """
@@ -372,7 +372,7 @@ def _lower_side(lows: tuple[ChannelLower, ...], limit: Any
     if top is None:
         return None, None, fw, None, ""
     return (fo, fo, fw, top.name, "max over channels of the full-order elimination-LMI "
-            f"Farkas bounds (binding: {top.name}, {top.lower.dual.mode})")
+            f"Farkas bounds (binding: {top.name}, {top.lower.mode})")
 
 
 def multichannel_bracket(plant: Plant, channels: Any = None, *, solver: str = "CLARABEL",
@@ -430,7 +430,7 @@ def multichannel_bracket(plant: Plant, channels: Any = None, *, solver: str = "C
     lows = _lowers(chans, solver, time_limit)
     tl = time.process_time() - t0
     lo, fo, fw, binding, lower_method = _lower_side(lows, limit)
-    notes = [f"L_{c.name} not proven: {c.lower.dual.reason}" for c in lows if c.L is None]
+    notes = [f"L_{c.name} not proven: {c.lower.reason}" for c in lows if c.L is None]
     t1 = time.process_time()
     best, tried = None, ()
     if upper:

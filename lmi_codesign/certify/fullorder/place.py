@@ -95,6 +95,11 @@ class AnyControllerBracket:
                 f"{_pct(c)}; proven gap to the best possible at most {_pct(g)}")
 
 
+def _kind(mode: str | None) -> str:
+    """How a full-order ``L`` was proven, in words."""
+    return "Riccati characterization" if mode == "riccati" else f"dual ({mode})"
+
+
 def _num(x: float | None) -> str:
     return "not available" if x is None else f"{x:.8g}"
 
@@ -126,7 +131,7 @@ def combine(limit: Any, bracket: Bracket | None, notes: tuple[str, ...] = ()
     if lim is not None:
         cands.append((lim, f"frequency-wise {limit.method}"))
     if fo is not None:
-        cands.append((fo, f"full-order dual ({bracket.lower.dual.mode})"))
+        cands.append((fo, f"full-order {_kind(bracket.lower.mode)}"))
     lo, who = max(cands) if cands else (None, None)
     hi = None if bracket is None else bracket.U
     all_notes = tuple(notes) + (() if bracket is None else tuple(bracket.notes))

@@ -80,8 +80,10 @@ class FullOrderVerification:
 
 
 def loads_fullorder(text: str, where: str = "certificate") -> dict[str, Any]:
-    """Parse a full-order certificate under the strict reading rules."""
-    return fmt.loads(text, where, (FULLORDER_FORMAT,))
+    """Parse a full-order certificate (either proof kind) under the strict reading rules."""
+    from .verify_riccati import RICCATI_FORMAT
+
+    return fmt.loads(text, where, (FULLORDER_FORMAT, RICCATI_FORMAT))
 
 
 def _exponent(v: Any, where: str) -> int:
@@ -188,7 +190,14 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
     -------
     FullOrderVerification
         ``UnreadableCertificate`` is raised for a malformed document instead.
+
+    A document of the Riccati proof kind (``lmi_codesign.fullorder-riccati-certificate/1``)
+    goes to :func:`.verify_riccati.verify_riccati_document`.
     """
+    from .verify_riccati import RICCATI_FORMAT, verify_riccati_document
+
+    if isinstance(doc, dict) and doc.get("format") == RICCATI_FORMAT:
+        return verify_riccati_document(doc, prec=prec, plant=plant)
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
     if not isinstance(doc, dict) or doc.get("format") != FULLORDER_FORMAT:

@@ -104,8 +104,8 @@ def fullorder_lowers(model, strategy: str, mass: float,
             continue
         t0 = time.process_time()
         r = certified_lower(ch.plant, time_limit=time_limit)
-        out.append(ChannelLower(ch.name, r.level, r.dual.mode if r.level is not None else None,
-                                "ok" if r.level is not None else r.dual.reason,
+        out.append(ChannelLower(ch.name, r.level, r.mode,
+                                "ok" if r.level is not None else r.reason,
                                 time.process_time() - t0, r))
     return tuple(out)
 

@@ -1,0 +1,201 @@
+"""Search for a Riccati full-order lower bound of a regular plant (a search aid: the claim
+rests on :mod:`.riccati_exact`, checked by the verifier).
+
+Below the float Riccati optimum ``g_r`` (:func:`.controller.riccati_level`) one of the
+necessary conditions of the Glover-Doyle theorem fails; at the levels ``g_r (1 - eps)``,
+``eps`` in :data:`STEPS` (largest level first), the float stabilizing solutions are computed,
+refined by Newton steps on their *exact* residual, and the failing condition is read off:
+``X`` or ``Y`` indefinite, else the coupling ``rho(X Y) >= g^2`` with ``w = Y v``, ``v`` the
+top eigenvector of ``X Y`` (for which the Rayleigh quotient of :mod:`.riccati_exact` equals the
+top eigenvalue). The Lyapunov matrix of each enclosure solves ``A0^T P + P A0 = -I`` in floats,
+with ``kappa = 1/2`` and ``bound`` the next power of two above ``lambda_max(P)``. The first
+level whose exact check passes is returned. This is where the Farkas route of :mod:`.dual` can
+stall: a stable invariant zero whose minimal polynomial also has unstable roots makes every
+coupled multiplier singular on an irrational subspace (COMPleib HE5), and the Riccati solutions
+``X, Y`` are merely semidefinite there, which costs the enclosure nothing.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from flint import fmpq
+
+from .. import exact
+from . import dual_exact as dx
+from . import riccati_exact as rx
+from .dual import pow2_scaling
+
+__all__ = ["RiccatiLower", "riccati_lower_bound", "STEPS"]
+
+#: Relative steps below the float Riccati optimum, tried in order (largest level first).
+STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1)
+#: Newton steps on the exact residual before the enclosure (a float solution's residual can
+#: be far above what the enclosure tolerates on badly scaled plants).
+NEWTON_STEPS = 2
+#: Geometric bisection steps between the last step that failed and the first that proved.
+REFINE_STEPS = 4
+#: Relative size below which an eigenvalue of ``X`` counts as zero when the kind is chosen.
+INDEFINITE_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class RiccatiLower:
+    """A Riccati lower-bound proof (``level`` None: nothing proven; ``reason`` says why).
+
+    ``scaling`` is the power-of-two scaling ``(state exponents, w, z)``; ``sides`` maps
+    ``"X"``/``"Y"`` to :class:`.riccati_exact.SideProof`; ``radii`` the enclosure radii.
+    """
+
+    level: float | None
+    kind: str | None
+    scaling: tuple
+    sides: dict
+    vector: object
+    radii: tuple = ()
+    reason: str = ""
+    step: float | None = None
+
+
+def _float(M) -> np.ndarray:
+    return exact.fmpq_to_float(M)
+
+
+def _side(data: tuple, g: fmpq) -> rx.SideProof | None:
+    """The enclosure data of one equation (module docstring), or None when the float solution
+    fails."""
+    Ab, G, Q = rx.are_blocks(*data, g)
+    B1, B2, C1 = _float(data[1]), _float(data[2]), _float(data[3])
+    D1 = np.hstack([_float(data[4]), _float(data[5])])
+    gf = float(g.p) / float(g.q)
+    R = D1.T @ D1 - sla.block_diag(gf * gf * np.eye(B1.shape[1]), np.zeros((B2.shape[1],) * 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_continuous_are(_float(data[0]), np.hstack([B1, B2]), C1.T @ C1, R,
+                                         s=C1.T @ D1)
+            X = _newton(Ab, G, Q, 0.5 * (X + X.T))
+            return None if X is None else _lyapunov(Ab, G, X)
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+
+
+def _newton(Ab, G, Q, X: np.ndarray) -> np.ndarray | None:
+    """:data:`NEWTON_STEPS` Newton steps on the exact residual (float corrections)."""
+    A, Gf = _float(Ab), _float(G)
+    for _ in range(NEWTON_STEPS):
+        Xq = exact.fmpq_matrix(X)
+        F = _float(Ab.transpose() * Xq + Xq * Ab - Xq * G * Xq + Q)
+        dX = sla.solve_continuous_lyapunov((A - Gf @ X).T, -F)
+        X = X + 0.5 * (dX + dX.T)
+    return X if np.all(np.isfinite(X)) else None
+
+
+def _lyapunov(Ab, G, X: np.ndarray) -> rx.SideProof | None:
+    """``P`` with ``A0^T P + P A0 = -I``, ``kappa = 1/2`` and the power-of-two ``bound``."""
+    A0 = _float(Ab) - _float(G) @ X
+    if not np.linalg.eigvals(A0).real.max() < 0:
+        return None
+    P = sla.solve_continuous_lyapunov(A0.T, -np.eye(A0.shape[0]))
+    P = 0.5 * (P + P.T)
+    top = float(np.linalg.eigvalsh(P).max()) if np.all(np.isfinite(P)) else -1.0
+    if not top > 0:
+        return None
+    k = math.ceil(math.log2(top)) + 1
+    bound = fmpq(2) ** k if k >= 0 else fmpq(1, 2 ** -k)
+    return rx.SideProof(exact.fmpq_matrix(X), exact.fmpq_matrix(P), fmpq(1, 2), bound)
+
+
+def _kind(sides: dict):
+    """The failing condition read off the float solutions, and its vector."""
+    Xf, Yf = (_float(sides[k].X) for k in ("X", "Y"))
+    for name, M in (("X_indefinite", Xf), ("Y_indefinite", Yf)):
+        w, V = np.linalg.eigh(M)
+        if w[0] < -INDEFINITE_RTOL * max(1.0, float(np.abs(w).max())):
+            return name, V[:, :1]
+    lam, V = np.linalg.eig(Xf @ Yf)
+    v = np.real(V[:, [int(np.argmax(lam.real))]])
+    return "coupling", Yf @ v
+
+
+def _largest_float_below(q: fmpq) -> float:
+    f = float(q.p) / float(q.q)
+    while exact.to_fmpq(f) > q:
+        f = math.nextafter(f, -math.inf)
+    return f
+
+
+def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int):
+    g = exact.to_fmpq(level) * d.factor
+    try:
+        sides = {"X": _side((d.A, d.B1, d.B2, d.C1, d.D11, d.D12), g),
+                 "Y": _side(rx.dual_side(d), g)}
+    except ValueError:
+        return None, None, None, "the Riccati weight is singular"
+    if any(s is None for s in sides.values()):
+        return None, None, None, "no stabilizing Riccati solution"
+    kind, vec = _kind(sides)
+    if kind != "coupling":
+        sides = {kind[0]: sides[kind[0]]}
+    v = exact.fmpq_matrix(vec)
+    chk = rx.check_riccati(d, exact.to_fmpq(level), kind, sides, v, prec=prec)
+    return chk, kind, (sides, v), "ok" if chk.ok else _why(chk)
+
+
+def _why(chk: rx.RiccatiCheck) -> str:
+    if not chk.regular:
+        return "D12 or D21 is rank deficient"
+    if not chk.axis_free:
+        return "an invariant zero on the imaginary axis (the theorem does not apply)"
+    if not chk.enclosed:
+        return "the stabilizing solutions could not be enclosed"
+    return "the failing condition could not be proven"
+
+
+def riccati_lower_bound(pb: dict, target: float, *, prec: int = exact.DEFAULT_PREC,
+                        steps: tuple = STEPS) -> RiccatiLower:
+    """The largest level ``target (1 - eps)``, ``eps`` in ``steps``, proven by
+    :func:`.riccati_exact.check_riccati` (module docstring). ``pb``: float plant blocks;
+    ``target``: the float Riccati optimum in original units."""
+    scaling = pow2_scaling(pb)
+    d = dx.scaled_data(pb, *scaling)
+    why = "no step tried"
+    if not (target > 0 and math.isfinite(target)):
+        return RiccatiLower(None, None, scaling, {}, None, reason="no Riccati optimum")
+    if not (d.D12.rank() == d.D12.ncols() and d.D21.rank() == d.D21.nrows()):
+        return RiccatiLower(None, None, scaling, {}, None,
+                            reason="D12 or D21 is rank deficient")
+    best, failed = None, None
+    for eps in steps:
+        got, why = _try(pb, d, target, eps, prec)
+        if got is not None:
+            best = got
+            break
+        if why.startswith(("D12", "an invariant zero")):
+            return RiccatiLower(None, None, scaling, {}, None, reason=why)
+        failed = eps
+    if best is None:
+        return RiccatiLower(None, None, scaling, {}, None, reason=why)
+    lo, hi = failed, best.step
+    for _ in range(REFINE_STEPS if lo is not None else 0):
+        mid = math.sqrt(lo * hi)
+        got, _ = _try(pb, d, target, mid, prec)
+        if got is not None:
+            best, hi = got, mid
+        else:
+            lo = mid
+    return best
+
+
+def _try(pb, d, target: float, eps: float, prec: int):
+    """``(RiccatiLower, "ok")`` at ``target (1 - eps)`` when proven, else ``(None, why)``."""
+    level = _largest_float_below(exact.to_fmpq(target * (1.0 - eps)))
+    chk, kind, proof, why = _attempt(pb, d, level, prec)
+    if chk is None or not chk.ok:
+        return None, why
+    return RiccatiLower(level, kind, pow2_scaling(pb), proof[0], proof[1], chk.radii, "ok",
+                        eps), why

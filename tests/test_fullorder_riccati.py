@@ -1,0 +1,187 @@
+"""The Riccati proof kind of the full-order lower bound (certify.fullorder.riccati_exact,
+riccati_lower, verify_riccati): the exact assumption tests, an analytic optimum, the COMPleib
+problems where the Farkas route stalled, and resealed tampering."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+from flint import fmpq, fmpq_mat, fmpq_poly
+from scipy.optimize import brentq
+
+from lmi_codesign import compleib
+from lmi_codesign.certify import format as fmt
+from lmi_codesign.certify.certificate import plant_blocks
+from lmi_codesign.certify.fullorder import dual_exact as dx
+from lmi_codesign.certify.fullorder import riccati_exact as rx
+from lmi_codesign.certify.fullorder.bracket import certified_bracket
+from lmi_codesign.certify.fullorder.controller import riccati_level
+from lmi_codesign.certify.fullorder.lower import certified_lower
+from lmi_codesign.certify.fullorder.verify import loads_fullorder, verify_fullorder_document
+from lmi_codesign.certify.fullorder.verify_riccati import RICCATI_FORMAT
+from lmi_codesign.plants import Plant
+
+
+def _q(rows) -> fmpq_mat:
+    rows = [list(r) for r in rows]
+    return fmpq_mat(len(rows), len(rows[0]) if rows else 0, [fmpq(x) for r in rows for x in r])
+
+
+@pytest.mark.parametrize("coeffs, axis", [
+    ([1, 0, 1], True),          # s^2 + 1: +-j
+    ([0, 1], True),             # s: 0
+    ([0, 1, 0, 1], True),       # s^3 + s
+    ([2, 2, 1], False),         # s^2 + 2 s + 2: -1 +- j
+    ([-1, 0, 1], False),        # s^2 - 1: +-1
+    ([1, 0, 0, 0, 1], False),   # s^4 + 1: exp(j pi/4 (2k+1))
+    ([4, 0, 5, 0, 1], True),    # (s^2 + 1)(s^2 + 4)
+])
+def test_axis_roots_exact(coeffs, axis):
+    assert rx._has_axis_root(fmpq_poly(coeffs)) is axis
+
+
+def test_axis_zero_of_the_control_channel_is_found():
+    # G(s) = C (s - A)^-1 B + D with A = -1, B = 1, D = 1: C = -1 gives s / (s + 1), a zero
+    # at 0 (the theorem does not apply); C = 1 gives (s + 2) / (s + 1), a zero at -2
+    A, B, D = _q([[-1]]), _q([[1]]), _q([[1]])
+    assert rx.no_axis_zeros(A, B, _q([[-1]]), D) is False
+    assert rx.no_axis_zeros(A, B, _q([[1]]), D) is True
+    # rank-deficient D: not regular
+    assert rx.no_axis_zeros(A, B, _q([[1]]), _q([[0]])) is False
+
+
+def _first_order(a: float) -> Plant:
+    """``x' = a x + w1 + u``, ``z = [x; u]``, ``y = x + w2``."""
+    return Plant.from_matrices(np.array([[a]]), np.array([[1.0, 0.0]]), np.array([[1.0]]),
+                               np.array([[1.0], [0.0]]), np.array([[1.0]]), np.zeros((2, 2)),
+                               np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), None,
+                               name=f"first-order a={a}")
+
+
+def test_first_order_plant_bound_meets_the_analytic_optimum():
+    """For the first-order plant both Riccati equations are
+    ``2 a X + 1 - (1 - g^-2) X^2 = 0`` (Doyle, Glover, Khargonekar & Francis, IEEE TAC 34(8),
+    1989, with D12' C1 = 0, B1 D21' = 0), so ``X = Y`` and the optimum solves
+    ``X(g) = g``. The proven L lies within 1e-5 (relative) below it and never above
+    (1e-9 relative: the root is computed in floats)."""
+    a = 1.0
+    xg = (lambda g: (a + math.sqrt(a * a + 1 - g ** -2)) / (1 - g ** -2))
+    g_opt = brentq(lambda g: xg(g) - g, 1.0001, 100.0, xtol=1e-14)
+    p = _first_order(a)
+    r = certified_lower(p, target=riccati_level(p))
+    assert r.mode == "riccati" and r.document is not None
+    assert g_opt * (1 - 1e-5) <= r.level <= g_opt * (1 + 1e-9)
+
+
+@pytest.fixture(scope="module")
+def he5():
+    return certified_lower(compleib.load("HE5"), target=riccati_level(compleib.load("HE5")))
+
+
+@pytest.mark.parametrize("name, hinfsyn", [("AC8", 1.616482785516271),
+                                           ("HE5", 1.7664091401997217),
+                                           ("EB2", 25.34911)])
+def test_regular_brackets_within_a_thousandth(name, hinfsyn):
+    """AC8, HE5 and EB2 are regular; before the Riccati proof L was 0.4998 (AC8, one-sided),
+    not proven (HE5: the stable zeros of the control channel share an irreducible factor with
+    unstable ones) and 1.767595 (EB2) (benchmarks/results/bracket.md of stop 29). Now
+    ``U / L <= 1.001`` (the issue's target on regular plants), and ``L`` is at most the
+    closed-loop norm of python-control's hinfsyn controller (the same table)."""
+    b = certified_bracket(compleib.load(name))
+    assert b.lower.mode == "riccati"
+    assert b.ratio is not None and b.ratio <= 1.001
+    assert b.L <= hinfsyn
+    v = verify_fullorder_document(loads_fullorder(json.dumps(b.lower.document)))
+    assert v.verified and v.gamma_lo == b.L and v.mode == "riccati"
+
+
+def _reseal(doc: dict, edit) -> dict:
+    d = copy.deepcopy(doc)
+    edit(d)
+    return fmt.seal({k: v for k, v in d.items() if k != "digest"})
+
+
+def _level(doc: dict, g: float) -> dict:
+    def edit(d):
+        d["claims"]["gamma_lo_any_controller"] = fmt.encode_float(g)
+        d["claims"]["gamma_lo_decimal"] = g
+    return _reseal(doc, edit)
+
+
+def test_resealed_level_above_the_optimum_is_rejected(he5):
+    # HE5's certified central controller reaches 1.7650368 (bracket.md): a level above it is
+    # false, and the stored solutions belong to another level, so the enclosure fails
+    doc = he5.document
+    assert doc["format"] == RICCATI_FORMAT
+    for g in (1.7650369, 1.77, 2.0):
+        v = verify_fullorder_document(_level(doc, g))
+        assert not v.verified, g
+
+
+def test_resealed_kind_and_sides_are_rejected(he5):
+    doc = he5.document
+    # a coupling proof relabelled as an indefinite X: X is semidefinite, so no v^T X v < 0
+    def relabel(d):
+        d["claims"]["kind"] = "X_indefinite"
+        d["proof"]["Y"] = None
+    assert not verify_fullorder_document(_reseal(doc, relabel)).verified
+    # Y dropped from a coupling proof: the proof does not fit its kind
+    def drop(d):
+        d["proof"]["Y"] = None
+    with pytest.raises(fmt.UnreadableCertificate):
+        verify_fullorder_document(_reseal(doc, drop))
+    # another mode, or an unknown kind
+    for key, val in (("mode", "full"), ("kind", "parrott")):
+        def edit(d, key=key, val=val):
+            d["claims"][key] = val
+        assert not verify_fullorder_document(_reseal(doc, edit)).verified
+
+
+def test_resealed_vector_and_solution_are_rejected(he5):
+    doc = he5.document
+    n = doc["proof"]["vector"]["rows"]
+    # the zero vector proves nothing (w^T X w > 0 fails)
+    def zero(d):
+        d["proof"]["vector"] = fmt.encode_rational_matrix(fmpq_mat(n, 1))
+    assert not verify_fullorder_document(_reseal(doc, zero)).verified
+    # a solution that is not the Riccati solution: X0 scaled by 2 (its residual is large)
+    def scale(d):
+        X = fmt.decode_rational_matrix(d["proof"]["X"]["solution"], "X")
+        d["proof"]["X"]["solution"] = fmt.encode_rational_matrix(X * fmpq(2))
+    assert not verify_fullorder_document(_reseal(doc, scale)).verified
+    # a non-symmetric solution is unreadable
+    def skew(d):
+        X = fmt.decode_rational_matrix(d["proof"]["X"]["solution"], "X")
+        X[0, 1] += fmpq(1, 1024)
+        d["proof"]["X"]["solution"] = fmt.encode_rational_matrix(X)
+    with pytest.raises(fmt.UnreadableCertificate):
+        verify_fullorder_document(_reseal(doc, skew))
+
+
+def test_axis_zero_blocks_the_proof_whatever_the_sides():
+    """A plant whose control channel has a zero at s = 0 (``s / (s + 1)``): the theorem does
+    not apply, and the check refuses before it looks at the solutions."""
+    pb = {"A": np.array([[-1.0]]), "B1": np.array([[1.0, 0.0]]), "B2": np.array([[1.0]]),
+          "C1": np.array([[-1.0]]), "C2": np.array([[1.0]]), "D11": np.zeros((1, 2)),
+          "D12": np.array([[1.0]]), "D21": np.array([[0.0, 1.0]])}
+    d = dx.scaled_data(pb, [0], 0, 0)
+    side = rx.SideProof(_q([[1]]), _q([[1]]), fmpq(1, 2), fmpq(2))
+    chk = rx.check_riccati(d, fmpq(1), "coupling", {"X": side, "Y": side}, _q([[1]]))
+    assert chk.regular and not chk.axis_free and not chk.ok
+
+
+def test_issued_file_verifies_from_disk(he5, tmp_path):
+    from lmi_codesign.cli import main
+    path = he5.write(tmp_path / "he5.json")
+    assert main(["verify", str(path)]) == 0
+    # the plant checked bit for bit
+    v = verify_fullorder_document(loads_fullorder(path.read_text()),
+                                  plant=plant_blocks(compleib.load("HE5")))
+    assert v.verified
+    v = verify_fullorder_document(loads_fullorder(path.read_text()),
+                                  plant=plant_blocks(compleib.load("HE4")))
+    assert not v.verified

@@ -1,7 +1,8 @@
 """Certified full-order brackets [L, U] on the 34 COMPleib development problems.
 
 For every shipped problem: ``L`` (:func:`lmi_codesign.certify.fullorder.bracket.certified_bracket`:
-a Farkas certificate of the elimination LMIs, coupled or one-sided), ``L*`` = max(L, the proven
+a Riccati-characterization certificate on regular plants, else a Farkas certificate of the
+elimination LMIs, coupled or one-sided), ``L*`` = max(L, the proven
 frequency-wise limit of ``benchmarks/results/limits.json``), ``U`` (the certified norm of a
 full-order controller: the LMI one, refined by the nonsmooth optimizer from it when that is
 smaller, :mod:`lmi_codesign.synthesis.bounds.upper_polish`; ``U (LMI)`` is the unrefined one),
@@ -110,8 +111,8 @@ def _row(name, lim):
     hs, hs_why = _hinfsyn_norm(plant)
     sof = ref.get("sof_gamma_hi")
     return {"problem": name, "n": int(plant.A.shape[0]), "L": b.L,
-            "mode": b.lower.dual.mode, "limit": flim, "L_star": Lstar,
-            "L_by": ("dual" if b.L is not None and (flim is None or b.L >= flim) else
+            "mode": b.lower.mode, "limit": flim, "L_star": Lstar,
+            "L_by": ("full-order" if b.L is not None and (flim is None or b.L >= flim) else
                      "frequency-wise" if flim is not None else "-"),
             "U_lmi": b0.U, "U": b.U, "ratio": (b.U / Lstar if b.U and Lstar else None),
             "cpu_L": b.time_lower_s, "cpu_U": b.time_upper_s, "wall": wall,
@@ -129,7 +130,7 @@ def main() -> None:
     args = ap.parse_args()
     lim = {r["problem"]: r for r in json.loads((HERE / "results" / "limits.json").read_text())}
     rows = []
-    head = ("| problem | n | L (dual) | mode | L* | proved by | U (LMI) | U | U/L* | CPU L (s) | CPU U (s) "
+    head = ("| problem | n | L (full order) | mode | L* | proved by | U (LMI) | U | U/L* | CPU L (s) | CPU U (s) "
             "| wall (s) | hinfsyn norm | L*<=hinfsyn | U<=hinfsyn | L*<=SOF |")
     lines = [head, "|" + "---|" * 16]
     for name in args.problems or compleib.names():
@@ -146,15 +147,16 @@ def main() -> None:
     nU = sum(r["U"] is not None for r in rows)
     tight = sum(1 for r in rows if r["ratio"] is not None and r["ratio"] <= 1.001)
     bad = [r["problem"] for r in rows if r["L_le_hinfsyn"] is False or r["L_le_sof"] is False]
-    summary = (f"\n{len(rows)} problems; L (dual) proven on {nL}, U on {nU}; U/L* <= 1.001 on "
+    summary = (f"\n{len(rows)} problems; L (full order) proven on {nL}, U on {nU}; U/L* <= 1.001 on "
                f"{tight}; L* above a reference (must be none): {bad or 'none'}; total CPU "
                f"{sum(r['cpu_total'] for r in rows):.1f} s.")
     print(summary)
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
         intro = ("# Certified full-order brackets on the COMPleib development set\n\n"
-                 "L: certified full-order lower bound (Farkas certificate of the elimination "
-                 "LMIs; mode full = coupled, R/S = one-sided relaxation on singular plants); "
+                 "L: certified full-order lower bound (mode riccati = a failing condition of the "
+                 "Riccati characterization, regular plants; else a Farkas certificate of the "
+                 "elimination LMIs: mode full = coupled, R/S = one-sided relaxation); "
                  "L* = max(L, proven frequency-wise limit of limits.json); U: certified "
                  "closed-loop norm of a full-order controller (U (LMI): built from the primal LMIs; "
                  "U: the smaller of it and its refinement by the nonsmooth optimizer); hinfsyn norm: closed-loop norm "

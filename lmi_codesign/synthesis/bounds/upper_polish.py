@@ -84,9 +84,13 @@ def polish_upper(plant: Plant, start: System, start_gamma_hi: float, *,
     block = StateSpaceBlock("K", tuple(start.inputs), tuple(start.outputs),
                             order=start.n_states, initial=start)
     problem = TuningProblem(plant, ControllerStructure([block]))
+    # the start is certified stabilizing; where the optimizer's own norm refuses it (a
+    # closed-loop pole within its relative axis margin), there is nothing to refine, and its
+    # stabilization retries (rescaled starts, the smoothed abscissa in boxes) would only
+    # search far from the controller: AC9 spent minutes there for no improvement
+    opts = NonsmoothOptions(max_iter=max_iter, stab_rescale=0, stab_smoothed=False)
     try:
-        res = minimize(problem, None, NonsmoothOptions(max_iter=max_iter),
-                       raise_unstable=False)
+        res = minimize(problem, None, opts, raise_unstable=False)
     except (LmiCodesignError, ArithmeticError, ValueError) as exc:
         return PolishedUpper(None, None, None, start_gamma_hi, 0, f"optimizer failed: {exc}",
                              time.process_time() - t0)

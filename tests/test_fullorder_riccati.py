@@ -185,3 +185,57 @@ def test_issued_file_verifies_from_disk(he5, tmp_path):
     v = verify_fullorder_document(loads_fullorder(path.read_text()),
                                   plant=plant_blocks(compleib.load("HE4")))
     assert not v.verified
+
+
+def test_floor_skips_levels_already_proven():
+    """A floor above every provable level (NN2: U = 1.7662 in benchmarks/results/bracket.md;
+    floor 10) leaves the Farkas search nothing to try: no full-order level is claimed, and the
+    reason says why. Without the floor the coupled certificate is proven (1.76434, same
+    table; 1e-4 relative)."""
+    p = compleib.load("NN2")
+    r = certified_lower(p, floor=10.0)
+    assert r.level is None and r.document is None
+    assert "cannot beat the level already proven" in r.reason
+    r = certified_lower(p)
+    assert r.level == pytest.approx(1.76434, rel=1e-4)
+
+
+@pytest.fixture(scope="module")
+def he1():
+    return certified_lower(compleib.load("HE1"))
+
+
+def test_singular_plant_gets_the_full_information_bound(he1):
+    """HE1 (D21 rank deficient, D11 = 0): the full-information Riccati bound. Before it, L was
+    the output-injection Farkas bound 0.05569784 (benchmarks/results/bracket.md of stop 29);
+    the state-feedback side's multipliers had to give up three unstable zeros. Now L is above
+    0.0600, and at most U = 0.07394635 (the certified full-order controller, same table)."""
+    assert he1.mode == "riccati" and he1.document["claims"]["kind"] == "X_indefinite"
+    assert 0.0600 < he1.level <= 0.07394635
+    v = verify_fullorder_document(loads_fullorder(json.dumps(he1.document)))
+    assert v.verified
+
+
+def test_one_sided_proof_needs_d11_zero_on_a_singular_plant(he1):
+    """The full-information theorem is used only with D11 = 0: the same proof resealed with a
+    plant whose D11 is not zero (and a matching digest) is rejected, since the other side is
+    singular and the output-feedback theorem does not apply either."""
+    from lmi_codesign.certify.certificate import encode_plant
+    from lmi_codesign.certify.verify_data import plant_data, plant_digest
+    doc = he1.document
+    pb = plant_data(doc)
+    pb = {k: (np.array(v, dtype=float) if k in ("A", "B1", "B2", "C1", "C2", "D11", "D12",
+                                                 "D21", "D22") else v) for k, v in pb.items()}
+    pb["D11"][0, 0] = 1.0 / 1024
+
+    def edit(d):
+        d["plant"] = encode_plant(pb)
+        d["claims"]["plant_digest"] = plant_digest(pb)
+    v = verify_fullorder_document(_reseal(doc, edit))
+    assert not v.verified
+    assert "rank conditions" in v.reason
+    # relabelled as a coupling proof: the Y side is missing (unreadable)
+    def couple(d):
+        d["claims"]["kind"] = "coupling"
+    with pytest.raises(fmt.UnreadableCertificate):
+        verify_fullorder_document(_reseal(doc, couple))

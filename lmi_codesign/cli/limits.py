@@ -227,7 +227,11 @@ def _bracket(args: argparse.Namespace, plant, res) -> int:
     from ..certify.fullorder.place import combine
     from ..synthesis.bounds.upper_polish import refined_bracket
 
-    b = refined_bracket(plant, certified_bracket(plant))
+    # without --fullorder-output only the larger bound matters: the proven limit is the floor
+    # of the Farkas search (levels at or below it are not tried)
+    floor = res.gamma_lo_any_controller if (res.certified and not args.fullorder_output) \
+        else None
+    b = refined_bracket(plant, certified_bracket(plant, floor=floor))
     ac = combine(res, b)
     if args.output and res.certified:
         res.write(args.output)

@@ -126,16 +126,26 @@ def _best_central(plant: Plant, base: float, data: tuple) -> FullOrderUpper | No
 
 
 def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
-                      time_limit: float | None = None, upper: bool = True) -> Bracket:
-    """Certified ``[L, U]`` for the full-order problem of ``plant`` (module docstring)."""
+                      time_limit: float | None = None, upper: bool = True,
+                      floor: float | None = None) -> Bracket:
+    """Certified ``[L, U]`` for the full-order problem of ``plant`` (module docstring).
+
+    ``floor``: a lower bound already proven otherwise (the frequency-wise limit); the Farkas
+    search skips the levels at or below it (:func:`.lower.certified_lower`)."""
     t0 = time.process_time()
     data = setup(plant)
     gr = riccati_level(plant, data=data)
     tr = time.process_time() - t0
     t0 = time.process_time()
-    lo = certified_lower(plant, solver=solver, time_limit=time_limit, target=gr)
+    lo = certified_lower(plant, solver=solver, time_limit=time_limit, target=gr, floor=floor)
     tl = time.process_time() - t0
     notes = [] if lo.level is not None else [f"L not proven: {lo.reason}"]
+    if lo.mode == "riccati" and gr is None:
+        which = {"X_indefinite": "full-information (state-feedback)",
+                 "Y_indefinite": "full-control (output-injection)"}.get(lo.riccati.kind, "")
+        notes.append(f"L from the {which} Riccati bound (singular plant: the other side's "
+                     "condition is not used" + (f"; {lo.free_directions}" if lo.free_directions
+                                                else "") + ")")
     if lo.level is not None and lo.mode in ("R", "S"):
         notes.append(f"L from the one-sided {lo.mode} relaxation ("
                      + (lo.free_directions or

@@ -410,7 +410,7 @@ def _padded_null(M: "dx.fmpq_mat", J: list[int]):
 def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
                      time_limit: float | None = None, backoffs=BACKOFFS,
                      modes: tuple[str, ...] = ("full", "R", "S"),
-                     target: float | None = None) -> DualResult:
+                     target: float | None = None, floor: float | None = None) -> DualResult:
     """A proven full-order lower bound for the plant blocks ``A .. D21`` (module docstring).
 
     ``plant`` maps the block names to float arrays (``D22`` is not used). The coupled
@@ -423,6 +423,9 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
     1.6165 achieved), and tries the back-offs of :data:`TARGET_BACKOFFS` from it; the
     one-sided searches back off from the smaller of it and their phase-1 optimum (AC4: R's
     phase 1 reads 0.5598, above the 0.55729 achieved).
+    ``floor`` (original units): a level already proven by other means (the frequency-wise
+    limit); back-offs whose level is not above it are not tried (COMPleib REA3 and AGS: the
+    frequency-wise limit binds, and each interior solve costs about a second).
     """
     scaling = pow2_scaling(plant)
     d = dx.scaled_data(plant, *scaling)
@@ -455,7 +458,8 @@ def dual_lower_bound(plant: dict, *, solver: str = "CLARABEL",
     for mode, bs in runs:
         level, gstar, Zs, backoff, why = _attempt(
             d, bs, f, mode, backoffs if target is None else TARGET_BACKOFFS, solver,
-            time_limit, target, None if best is None else best[0])
+            time_limit, target, max([v for v in (floor, None if best is None else best[0])
+                                     if v is not None], default=None))
         if mode == "full" and gstar is not None:
             gfull = gstar if gfull is None else max(gfull, gstar)
         if level is not None and (best is None or level > best[0]):

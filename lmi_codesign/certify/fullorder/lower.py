@@ -8,9 +8,11 @@ the independent verifier (:mod:`.verify`) accepted the issued text:
 * ``lmi_codesign.fullorder-riccati-certificate/1``: a failing condition of the Riccati
   characterization (:func:`.riccati_lower.riccati_lower_bound`), regular plants only.
 
-With a float Riccati optimum ``target`` (regular plants) the Riccati proof is tried first;
-when it proves a level within :data:`RICCATI_ENOUGH` of the target the Farkas search is
-skipped, otherwise both run and the larger verified level is ``L``.
+The Riccati proof is tried first: with the float Riccati optimum ``target`` of a regular plant
+on both sides (when it proves a level within :data:`RICCATI_ENOUGH` of the target the Farkas
+search is skipped), and on singular plants with ``D11 = 0`` on each regular side alone (the
+full-information or full-control bound). Otherwise both run, the Farkas search above the
+Riccati level, and the larger verified level is ``L``.
 """
 
 from __future__ import annotations
@@ -142,31 +144,51 @@ def _issued(doc: dict):
     return fv.verify_fullorder_document(fv.loads_fullorder(json.dumps(doc)))
 
 
+def _riccati(pb: dict, target: float | None):
+    """The best verified Riccati bound: both sides at the float optimum ``target`` of a regular
+    plant, else each side alone where ``D11 = 0`` and that side is regular (the
+    full-information or full-control bound); ``(RiccatiLower, document, verification)``, the
+    last two None when nothing was verified."""
+    import numpy as np
+
+    if target is not None:
+        runs = [riccati_lower_bound(pb, target)]
+    elif not np.any(np.asarray(pb["D11"], float)):
+        runs = [riccati_lower_bound(pb, None, side=k) for k in ("X", "Y")]
+    else:
+        return None, None, None
+    best = max((r for r in runs if r.level is not None), key=lambda r: r.level, default=None)
+    if best is None:
+        return runs[0], None, None
+    doc = _riccati_document(pb, best)
+    ver = _issued(doc)
+    return (best, doc, ver) if ver.verified else (best, None, ver)
+
+
 def certified_lower(plant: Plant, *, solver: str = "CLARABEL",
-                    time_limit: float | None = None, target: float | None = None
-                    ) -> FullOrderLower:
+                    time_limit: float | None = None, target: float | None = None,
+                    floor: float | None = None) -> FullOrderLower:
     """The certified full-order lower bound of ``plant`` (module docstring).
 
     ``target``: the float Riccati optimum of a regular plant (it also steers the coupled
     Farkas search, :func:`.dual.dual_lower_bound`); None: the Farkas search alone.
+    ``floor``: a level already proven otherwise (the frequency-wise limit); no certificate at
+    or below it is issued (the Farkas search does not try such levels), so ``level`` can be
+    None where only such levels would have been proven.
 
     Returns a :class:`FullOrderLower`; ``level`` is None when no level could be proven
     (``reason`` says why). A certificate is issued only after :mod:`.verify` accepted it.
     """
     t0 = time.process_time()
     pb = plant_blocks(plant)
-    ric, rdoc, rver = None, None, None
-    if target is not None:
-        ric = riccati_lower_bound(pb, target)
-        if ric.level is not None:
-            rdoc = _riccati_document(pb, ric)
-            rver = _issued(rdoc)
-            if not rver.verified:
-                rdoc = None
-            elif ric.level >= target * (1.0 - RICCATI_ENOUGH):
-                return FullOrderLower(ric.level, rdoc, None, rver, time.process_time() - t0,
-                                      ric)
-    r = dual_lower_bound(pb, solver=solver, time_limit=time_limit, target=target)
+    ric, rdoc, rver = _riccati(pb, target)
+    if rdoc is not None and floor is not None and not ric.level > floor:
+        rdoc = None          # a level at or below the floor is not worth a certificate
+    if rdoc is not None and target is not None and ric.level >= target * (1.0 - RICCATI_ENOUGH):
+        return FullOrderLower(ric.level, rdoc, None, rver, time.process_time() - t0, ric)
+    if rdoc is not None:
+        floor = ric.level if floor is None else max(floor, ric.level)
+    r = dual_lower_bound(pb, solver=solver, time_limit=time_limit, target=target, floor=floor)
     doc = ver = None
     if r.level is not None:
         doc = _document(pb, r)

@@ -170,10 +170,13 @@ def any_controller_bracket(plant: Plant, limit: Any, *, force: bool = False,
 
     ``refine`` may replace the bracket by one with a smaller certified ``U`` (the commands pass
     :func:`lmi_codesign.synthesis.bounds.upper_polish.refined_bracket`, which this layer cannot
-    import); ``L`` and its certificate are never changed by it.
+    import); ``L`` and its certificate are never changed by it. The proven frequency-wise
+    ``limit`` is the Farkas search's floor (levels at or below it are not tried: the combined
+    bracket keeps the larger one anyway).
     """
     run, note = bracket_decision(plant.n_states, force=force, skip=skip)
-    b = certified_bracket(plant, solver=solver) if run else None
+    floor = limit.gamma_lo_any_controller if (limit is not None and limit.certified) else None
+    b = certified_bracket(plant, solver=solver, floor=floor) if run else None
     if b is not None and refine is not None:
         b = refine(plant, b)
     return combine(limit, b, () if note is None else (note,))

@@ -22,6 +22,17 @@ loop shift that maps well-posed controllers one to one, so the statement holds a
 Stabilizability of ``(A, B2)`` and detectability of ``(C2, A)`` are not checked: they are
 implied by the existence of any stabilizing controller.)
 
+**One side** (Doyle, Glover, Khargonekar & Francis, IEEE TAC 34(8), 1989, the full-information
+problem; Zhou, Doyle & Glover, ch. 16). An output-feedback controller is a full-information
+one (``u`` a causal function of ``x`` and ``w``), so a controller with ``||T||_inf < g``
+exists only if the full-information problem is solvable at ``g``. With ``D11 = 0``, ``D12`` of
+full column rank and no imaginary-axis zero of ``(A, B2, C1, D12)``, that requires the
+stabilizing solution ``X >= 0`` of the same equation (``R = diag(-g^2 I, D12^T D12)``), whatever
+``C2`` and ``D21`` are; dually the full-control problem requires ``Y >= 0`` when ``D11 = 0``
+and ``D21`` has full row rank with no imaginary-axis zero of ``(A, B1, C2, D21)``. So the
+one-sided kinds below need only their own side's assumptions when ``D11 = 0``
+(:func:`applies`): they prove the state-feedback (output-injection) bound of a singular plant.
+
 **Certificate** at level ``g``: one of the necessary conditions is proven false.
 
 * ``coupling``: both stabilizing solutions are enclosed and ``w^T X Y X w > g^2 w^T X w > 0``
@@ -254,6 +265,30 @@ def dual_side(d: dx.ExactData) -> tuple[fmpq_mat, ...]:
             d.D11.transpose(), d.D21.transpose())
 
 
+def applies(d: dx.ExactData, kind: str) -> tuple[bool, bool]:
+    """``(ranks, axis)``: whether the theorem behind ``kind`` applies to the scaled plant,
+    exactly (module docstring). Coupling: both sides' ranks and axis conditions (the
+    output-feedback theorem). One side's kind: that side's rank and axis conditions, and either
+    the other side's as well (the output-feedback theorem again) or ``D11 = 0`` (the
+    full-information or full-control theorem, which every output-feedback controller is a
+    case of)."""
+    yd = dual_side(d)
+    rank = {"X": d.D12.rank() == d.D12.ncols(), "Y": d.D21.rank() == d.D21.nrows()}
+    zeros = {"X": lambda: no_axis_zeros(d.A, d.B2, d.C1, d.D12),
+             "Y": lambda: no_axis_zeros(yd[0], yd[2], yd[3], yd[5])}
+    if kind == "coupling":
+        return (rank["X"] and rank["Y"]), (rank["X"] and rank["Y"] and zeros["X"]()
+                                           and zeros["Y"]())
+    own, other = kind[0], "Y" if kind[0] == "X" else "X"
+    if not rank[own]:
+        return False, False
+    if not zeros[own]():
+        return True, False
+    if d.D11 == fmpq_mat(d.D11.nrows(), d.D11.ncols()):
+        return True, True
+    return rank[other], rank[other] and zeros[other]()
+
+
 def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, SideProof],
                   vector: fmpq_mat, prec: int = exact.DEFAULT_PREC) -> RiccatiCheck:
     """Check a Riccati certificate at the *original* level ``level`` (module docstring; the
@@ -271,11 +306,9 @@ def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, S
         raise ValueError(f"expected a nonzero plant and a {n} x 1 vector")
     g = level * d.factor
     yd = dual_side(d)
-    regular = d.D12.rank() == d.D12.ncols() and d.D21.rank() == d.D21.nrows()
+    regular, axis = applies(d, kind)
     if not regular:
         return RiccatiCheck(False, False, False, False)
-    axis = (no_axis_zeros(d.A, d.B2, d.C1, d.D12)
-            and no_axis_zeros(yd[0], yd[2], yd[3], yd[5]))
     if not axis:
         return RiccatiCheck(True, False, False, False)
     data = {"X": (d.A, d.B1, d.B2, d.C1, d.D11, d.D12), "Y": yd}

@@ -36,9 +36,15 @@ __all__ = ["RiccatiLower", "riccati_lower_bound", "STEPS"]
 STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1)
 #: Newton steps on the exact residual before the enclosure (a float solution's residual can
 #: be far above what the enclosure tolerates on badly scaled plants).
-NEWTON_STEPS = 2
+NEWTON_STEPS = 3
 #: Geometric bisection steps between the last step that failed and the first that proved.
 REFINE_STEPS = 4
+#: Relative width of the bisection for a one-sided float optimum.
+BISECTION_RTOL = 1e-10
+#: Largest number of level doublings when looking for a level a side passes.
+MAX_DOUBLINGS = 60
+#: Stability margin of the float test, relative to ``max |A_ij|`` (as in :mod:`.central`).
+STABLE_RTOL = 1e-8
 #: Relative size below which an eigenvalue of ``X`` counts as zero when the kind is chosen.
 INDEFINITE_RTOL = 1e-8
 
@@ -84,19 +90,27 @@ def _side(data: tuple, g: fmpq) -> rx.SideProof | None:
             return None
 
 
-def _newton(Ab, G, Q, X: np.ndarray) -> np.ndarray | None:
-    """:data:`NEWTON_STEPS` Newton steps on the exact residual (float corrections)."""
+def _newton(Ab, G, Q, X: np.ndarray):
+    """:data:`NEWTON_STEPS` Newton steps on the exact residual; the float corrections are
+    summed exactly (rationals), so the solution can be more accurate than a float matrix
+    (near a side's optimum ``X`` is large and a rounded one leaves too large a residual).
+    ``(X0 exact, X0 as floats)`` or None."""
     A, Gf = _float(Ab), _float(G)
+    Xq = exact.fmpq_matrix(X)
     for _ in range(NEWTON_STEPS):
-        Xq = exact.fmpq_matrix(X)
         F = _float(Ab.transpose() * Xq + Xq * Ab - Xq * G * Xq + Q)
         dX = sla.solve_continuous_lyapunov((A - Gf @ X).T, -F)
-        X = X + 0.5 * (dX + dX.T)
-    return X if np.all(np.isfinite(X)) else None
+        dX = 0.5 * (dX + dX.T)
+        if not np.all(np.isfinite(dX)):
+            return None
+        Xq = Xq + exact.fmpq_matrix(dX)
+        X = _float(Xq)
+    return Xq, X
 
 
-def _lyapunov(Ab, G, X: np.ndarray) -> rx.SideProof | None:
+def _lyapunov(Ab, G, sol) -> rx.SideProof | None:
     """``P`` with ``A0^T P + P A0 = -I``, ``kappa = 1/2`` and the power-of-two ``bound``."""
+    Xq, X = sol
     A0 = _float(Ab) - _float(G) @ X
     if not np.linalg.eigvals(A0).real.max() < 0:
         return None
@@ -107,7 +121,7 @@ def _lyapunov(Ab, G, X: np.ndarray) -> rx.SideProof | None:
         return None
     k = math.ceil(math.log2(top)) + 1
     bound = fmpq(2) ** k if k >= 0 else fmpq(1, 2 ** -k)
-    return rx.SideProof(exact.fmpq_matrix(X), exact.fmpq_matrix(P), fmpq(1, 2), bound)
+    return rx.SideProof(Xq, exact.fmpq_matrix(P), fmpq(1, 2), bound)
 
 
 def _kind(sides: dict):
@@ -129,18 +143,26 @@ def _largest_float_below(q: fmpq) -> float:
     return f
 
 
-def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int):
+def _data(d: dx.ExactData, side: str) -> tuple:
+    return (d.A, d.B1, d.B2, d.C1, d.D11, d.D12) if side == "X" else rx.dual_side(d)
+
+
+def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int, side: str | None = None):
+    """The check at ``level``: both sides (the kind read off the solutions), or only ``side``
+    (``"X"``/``"Y"``: its indefinite kind)."""
     g = exact.to_fmpq(level) * d.factor
     try:
-        sides = {"X": _side((d.A, d.B1, d.B2, d.C1, d.D11, d.D12), g),
-                 "Y": _side(rx.dual_side(d), g)}
+        sides = {k: _side(_data(d, k), g) for k in ((side,) if side else ("X", "Y"))}
     except ValueError:
         return None, None, None, "the Riccati weight is singular"
     if any(s is None for s in sides.values()):
         return None, None, None, "no stabilizing Riccati solution"
-    kind, vec = _kind(sides)
-    if kind != "coupling":
-        sides = {kind[0]: sides[kind[0]]}
+    if side is None:
+        kind, vec = _kind(sides)
+        if kind != "coupling":
+            sides = {kind[0]: sides[kind[0]]}
+    else:
+        kind, vec = f"{side}_indefinite", np.linalg.eigh(_float(sides[side].X))[1][:, :1]
     v = exact.fmpq_matrix(vec)
     chk = rx.check_riccati(d, exact.to_fmpq(level), kind, sides, v, prec=prec)
     return chk, kind, (sides, v), "ok" if chk.ok else _why(chk)
@@ -148,7 +170,7 @@ def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int):
 
 def _why(chk: rx.RiccatiCheck) -> str:
     if not chk.regular:
-        return "D12 or D21 is rank deficient"
+        return "the theorem's rank conditions fail (D12, D21; D11 = 0 for one side alone)"
     if not chk.axis_free:
         return "an invariant zero on the imaginary axis (the theorem does not apply)"
     if not chk.enclosed:
@@ -156,26 +178,32 @@ def _why(chk: rx.RiccatiCheck) -> str:
     return "the failing condition could not be proven"
 
 
-def riccati_lower_bound(pb: dict, target: float, *, prec: int = exact.DEFAULT_PREC,
-                        steps: tuple = STEPS) -> RiccatiLower:
+def riccati_lower_bound(pb: dict, target: float | None, *, prec: int = exact.DEFAULT_PREC,
+                        steps: tuple = STEPS, side: str | None = None) -> RiccatiLower:
     """The largest level ``target (1 - eps)``, ``eps`` in ``steps``, proven by
     :func:`.riccati_exact.check_riccati` (module docstring). ``pb``: float plant blocks;
-    ``target``: the float Riccati optimum in original units."""
+    ``target``: the float Riccati optimum in original units. ``side`` (``"X"``, ``"Y"``):
+    only that side's indefinite kind, from the float optimum of that side alone
+    (:func:`one_sided_level`; ``target`` is then ignored)."""
     scaling = pow2_scaling(pb)
     d = dx.scaled_data(pb, *scaling)
     why = "no step tried"
-    if not (target > 0 and math.isfinite(target)):
+    if side is not None:
+        g1 = one_sided_level(d, side)
+        target = None if g1 is None else g1 / float(d.factor)
+    if target is None or not (target > 0 and math.isfinite(target)):
         return RiccatiLower(None, None, scaling, {}, None, reason="no Riccati optimum")
-    if not (d.D12.rank() == d.D12.ncols() and d.D21.rank() == d.D21.nrows()):
+    ranks = {"X": d.D12.rank() == d.D12.ncols(), "Y": d.D21.rank() == d.D21.nrows()}
+    if not all(ranks[k] for k in ((side,) if side else ("X", "Y"))):
         return RiccatiLower(None, None, scaling, {}, None,
                             reason="D12 or D21 is rank deficient")
     best, failed = None, None
     for eps in steps:
-        got, why = _try(pb, d, target, eps, prec)
+        got, why = _try(pb, d, target, eps, prec, side)
         if got is not None:
             best = got
             break
-        if why.startswith(("D12", "an invariant zero")):
+        if why.startswith(("the theorem's rank", "an invariant zero")):
             return RiccatiLower(None, None, scaling, {}, None, reason=why)
         failed = eps
     if best is None:
@@ -183,7 +211,7 @@ def riccati_lower_bound(pb: dict, target: float, *, prec: int = exact.DEFAULT_PR
     lo, hi = failed, best.step
     for _ in range(REFINE_STEPS if lo is not None else 0):
         mid = math.sqrt(lo * hi)
-        got, _ = _try(pb, d, target, mid, prec)
+        got, _ = _try(pb, d, target, mid, prec, side)
         if got is not None:
             best, hi = got, mid
         else:
@@ -191,11 +219,53 @@ def riccati_lower_bound(pb: dict, target: float, *, prec: int = exact.DEFAULT_PR
     return best
 
 
-def _try(pb, d, target: float, eps: float, prec: int):
+def _try(pb, d, target: float, eps: float, prec: int, side: str | None = None):
     """``(RiccatiLower, "ok")`` at ``target (1 - eps)`` when proven, else ``(None, why)``."""
     level = _largest_float_below(exact.to_fmpq(target * (1.0 - eps)))
-    chk, kind, proof, why = _attempt(pb, d, level, prec)
+    chk, kind, proof, why = _attempt(pb, d, level, prec, side)
     if chk is None or not chk.ok:
         return None, why
     return RiccatiLower(level, kind, pow2_scaling(pb), proof[0], proof[1], chk.radii, "ok",
                         eps), why
+
+
+def _side_passes(d: dx.ExactData, side: str, g: float) -> bool:
+    """Float test at the scaled level ``g``: the side's stabilizing solution exists and is
+    semidefinite (:data:`INDEFINITE_RTOL`)."""
+    data = tuple(_float(M) for M in _data(d, side))
+    A, B1, B2, C1, D11, D12 = data
+    B, D1 = np.hstack([B1, B2]), np.hstack([D11, D12])
+    R = D1.T @ D1 - sla.block_diag(g * g * np.eye(B1.shape[1]), np.zeros((B2.shape[1],) * 2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            X = sla.solve_continuous_are(A, B, C1.T @ C1, R, s=C1.T @ D1)
+            A0 = A - B @ np.linalg.solve(R, B.T @ X + D1.T @ C1)
+        except (np.linalg.LinAlgError, ValueError):
+            return False
+    scale = max(1.0, float(np.abs(A).max()))
+    if not (np.all(np.isfinite(X)) and np.linalg.eigvals(A0).real.max() < -STABLE_RTOL * scale):
+        return False
+    w = np.linalg.eigvalsh(0.5 * (X + X.T))
+    return bool(w[0] >= -INDEFINITE_RTOL * max(1.0, float(np.abs(w).max())))
+
+
+def one_sided_level(d: dx.ExactData, side: str) -> float | None:
+    """The float optimum of one side alone (scaled units): the smallest level at which its
+    stabilizing solution is semidefinite, by doubling and bisection (relative
+    :data:`BISECTION_RTOL`); None when no level up to ``2^MAX_DOUBLINGS`` passes."""
+    hi = 1.0
+    for _ in range(MAX_DOUBLINGS):
+        if _side_passes(d, side, hi):
+            break
+        hi *= 2.0
+    else:
+        return None
+    lo = 0.0
+    while hi - lo > BISECTION_RTOL * hi:
+        mid = 0.5 * (lo + hi)
+        if _side_passes(d, side, mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi

@@ -17,8 +17,9 @@ format helpers; no solver). Checks, in order:
    solution ``X0``, a rational symmetric ``P`` and positive rationals ``kappa``, ``bound``,
    and a rational column ``vector``;
 4. :func:`.riccati_exact.check_riccati` at the claimed level: the exact rank and
-   imaginary-axis zero conditions under which the theorem applies, the enclosures of the
-   stabilizing solutions, and the failing condition.
+   imaginary-axis zero conditions under which the theorem applies (for a one-sided kind on a
+   singular plant, that side's and ``D11 = 0``: :func:`.riccati_exact.applies`), the
+   enclosures of the stabilizing solutions, and the failing condition.
 
 ``metadata`` is outside the claims (not checked, but covered by the digest).
 """
@@ -123,7 +124,8 @@ def _check_proof(plant: dict, proof: dict, gamma: float, kind: str, prec: int,
                                prec=prec)
     except ValueError as exc:
         raise fmt.UnreadableCertificate(f"proof: {exc}") from exc
-    names = (("D12 full column rank, D21 full row rank", chk.regular),
+    names = (("the theorem's rank conditions (D12 full column rank, D21 full row rank; one "
+              "side alone: its own and D11 = 0)", chk.regular),
              ("no invariant zero on the imaginary axis", chk.axis_free),
              ("stabilizing solutions enclosed", chk.enclosed),
              (f"{kind}: the condition fails", chk.fails))

@@ -12,6 +12,13 @@ closed-loop norm of python-control's ``hinfsyn`` controller (taken with
 ``U`` is compared with it; ``L*`` must not exceed the certified SOF gamma of ``limits.json``.
 
     python benchmarks/bench_bracket.py --out benchmarks/results
+    python benchmarks/bench_bracket.py --set more --max-states 20 --out benchmarks/results
+
+``--set more``: the other COMPleib problems of ``benchmarks/compleib_sets.py`` (up to
+``--max-states``), written to ``bracket_more.md``/``.json``; there the references are our
+certified SOF gamma of ``results/sof_compleib.json`` and HIFOO's best stable gain of
+``data/hifoo_compleib.json`` (no frequency-wise limit: ``L* = L``), and ``L`` must not exceed
+either.
 
 BLAS is limited to one thread, set before numpy is imported.
 """
@@ -30,7 +37,10 @@ import time  # noqa: E402
 import warnings  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from lmi_codesign import compleib  # noqa: E402
+import sys  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import compleib_sets  # noqa: E402
 from lmi_codesign.certify.fullorder.bracket import certified_bracket  # noqa: E402
 from lmi_codesign.norms import hinf_norm  # noqa: E402
 from lmi_codesign.synthesis.bounds.upper_polish import polished_bracket  # noqa: E402
@@ -100,7 +110,7 @@ def _hinfsyn_child(plant):
 
 
 def _row(name, lim):
-    plant = compleib.load(name)
+    plant = compleib_sets.load(name)
     c0, t0 = time.process_time(), time.perf_counter()
     b0 = certified_bracket(plant)
     b, _ = polished_bracket(plant, b0)
@@ -123,17 +133,44 @@ def _row(name, lim):
             "notes": "; ".join(b.notes), "cpu_total": time.process_time() - c0}
 
 
+def _dev_references() -> dict:
+    """``{problem: {limit, verified, sof_gamma_hi}}`` of the development set (limits.json)."""
+    return {r["problem"]: r for r in json.loads((HERE / "results" / "limits.json").read_text())}
+
+
+def _more_references() -> dict:
+    """``{problem: {sof_gamma_hi}}``: the smaller of our certified SOF gamma and HIFOO's best
+    stable gain (no proven frequency-wise limit here)."""
+    from bench_sof import HIFOO_FILE, read_hifoo
+
+    ours = {r["problem"]: r for r in json.loads((HERE / "results" / "sof_compleib.json")
+                                                  .read_text())}
+    hifoo = read_hifoo(HIFOO_FILE)
+    out = {}
+    for name in set(ours) | set(hifoo):
+        vals = [v for v in ((ours.get(name) or {}).get("gamma_hi")
+                            if (ours.get(name) or {}).get("certified") else None,
+                            (hifoo.get(name) or {}).get("best")
+                            if (hifoo.get(name) or {}).get("stable") else None)
+                if v is not None]
+        out[name] = {"sof_gamma_hi": min(vals) if vals else None}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=None, help="directory for bracket.md/json")
     ap.add_argument("--problems", nargs="*", default=None)
+    ap.add_argument("--set", default="dev", choices=("dev", "more"))
+    ap.add_argument("--max-states", type=int, default=compleib_sets.MAX_STATES)
     args = ap.parse_args()
-    lim = {r["problem"]: r for r in json.loads((HERE / "results" / "limits.json").read_text())}
+    lim = (_dev_references() if args.set == "dev" else _more_references())
+    names = args.problems or compleib_sets.names(args.set, args.max_states)
     rows = []
     head = ("| problem | n | L (full order) | mode | L* | proved by | U (LMI) | U | U/L* | CPU L (s) | CPU U (s) "
             "| wall (s) | hinfsyn norm | L*<=hinfsyn | U<=hinfsyn | L*<=SOF |")
     lines = [head, "|" + "---|" * 16]
-    for name in args.problems or compleib.names():
+    for name in names:
         r = _row(name, lim)
         rows.append(r)
         yn = (lambda v: "-" if v is None else ("yes" if v else "NO"))
@@ -162,8 +199,15 @@ def main() -> None:
                  "U: the smaller of it and its refinement by the nonsmooth optimizer); hinfsyn norm: closed-loop norm "
                  "of python-control's hinfsyn controller (lmi_codesign.norms); SOF: certified "
                  "gamma_hi of limits.json. CPU per bound, one run, BLAS 1 thread.\n\n")
-        (args.out / "bracket.md").write_text(intro + "\n".join(lines) + "\n" + summary + "\n")
-        (args.out / "bracket.json").write_text(json.dumps(rows, indent=1) + "\n")
+        stem = "bracket" if args.set == "dev" else "bracket_more"
+        if args.set == "more":
+            intro = intro.replace("on the COMPleib development set", "on the other COMPleib "
+                                  f"problems (n <= {args.max_states})").replace(
+                "SOF: certified gamma_hi of limits.json", "SOF: the smaller of our certified "
+                "gamma_hi (results/sof_compleib.json) and HIFOO's best stable gain "
+                "(data/hifoo_compleib.json); no frequency-wise limit (L* = L)")
+        (args.out / f"{stem}.md").write_text(intro + "\n".join(lines) + "\n" + summary + "\n")
+        (args.out / f"{stem}.json").write_text(json.dumps(rows, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -42,6 +42,15 @@ UPPER_STEPS = (5e-4, 1e-3, 2e-3, 5e-3, 1e-2, 5e-2, 0.2, 1.0)
 #: better one where it works (AC15: 14.870 against 15.578 linearized), the linearized one
 #: where it fails (HE5: solver errors below 2.1; 1.828 linearized).
 UPPER_ROUTES = ("elimination", "linearized")
+#: When no level ``base (1 + r)`` certifies anything (a base far below what the primal LMIs
+#: can realize: COMPleib AC12, whose float primal minimum is 3e-5 while the first controller
+#: certified comes from level 1, 0.548), the levels ``base * LADDER_FACTOR^k``,
+#: ``k = 1 .. LADDER_STEPS``, are tried in turn until one certifies.
+LADDER_FACTOR = 10 ** 0.5
+LADDER_STEPS = 16
+#: Rungs tried after the first certified one (its controller's norm can be far above the
+#: level; AC12: level 0.03 certified 4.97, level 1 certified 0.548).
+LADDER_AFTER = 4
 #: Controller gains above this are reported in the notes (singular plants).
 LARGE_GAIN = 1e4
 
@@ -94,7 +103,9 @@ def _best_upper(plant: Plant, base: float, solver: str, time_limit, data: tuple
                 ) -> FullOrderUpper:
     """The smallest certified norm over the levels ``base (1 + r)`` below the best so far; at
     each level the routes of :data:`UPPER_ROUTES` in order, the next one only where the
-    previous one certified nothing at that level."""
+    previous one certified nothing at that level; when none certifies, the ladder
+    :data:`LADDER_FACTOR`, :data:`LADDER_STEPS` up to :data:`LADDER_AFTER` rungs past the first
+    certified one (and below the best norm so far), keeping the smallest norm."""
     best, last = None, None
     for step in UPPER_STEPS:
         level = base * (1 + step)
@@ -107,6 +118,19 @@ def _best_upper(plant: Plant, base: float, solver: str, time_limit, data: tuple
                 if best is None or last.gamma_hi < best.gamma_hi:
                     best = last
                 break
+    if best is None:
+        found = None
+        for k in range(1, LADDER_STEPS + 1):
+            if found is not None and k > found + LADDER_AFTER:
+                break
+            level = base * LADDER_FACTOR ** k
+            if best is not None and level >= best.gamma_hi:
+                break
+            for route in UPPER_ROUTES:
+                last = certified_upper(plant, level, solver=solver, time_limit=time_limit,
+                                       route=route, data=data)
+                if last.gamma_hi is not None and (best is None or last.gamma_hi < best.gamma_hi):
+                    best, found = last, k if found is None else found
     return best if best is not None else last
 
 

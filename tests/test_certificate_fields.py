@@ -225,6 +225,9 @@ OWN_MODULES = {
     "lmi_codesign.certify.fullorder.verify": {"lmi_codesign.certify.fullorder",
                                               "lmi_codesign.certify.fullorder.verify",
                                               "lmi_codesign.certify.fullorder.dual_exact",
+                                              "lmi_codesign.certify.fullorder.verify_common",
+                                              "lmi_codesign.certify.fullorder.verify_riccati",
+                                              "lmi_codesign.certify.fullorder.riccati_exact",
                                               "lmi_codesign.certify.limits",
                                               "lmi_codesign.certify.limits.verify",
                                               "lmi_codesign.certify.limits.exact",
@@ -232,10 +235,16 @@ OWN_MODULES = {
     "lmi_codesign.certify.fullorder.verify_riccati": {
         "lmi_codesign.certify.fullorder", "lmi_codesign.certify.fullorder.verify_riccati",
         "lmi_codesign.certify.fullorder.riccati_exact",
-        "lmi_codesign.certify.fullorder.dual_exact"},
+        "lmi_codesign.certify.fullorder.dual_exact",
+        "lmi_codesign.certify.fullorder.verify_common", "lmi_codesign.certify.limits",
+        "lmi_codesign.certify.limits.verify", "lmi_codesign.certify.limits.exact",
+        "lmi_codesign.certify.limits.rank"},
     "lmi_codesign.certify.fullorder.verify_multi": {
         "lmi_codesign.certify.fullorder", "lmi_codesign.certify.fullorder.verify",
         "lmi_codesign.certify.fullorder.verify_multi", "lmi_codesign.certify.fullorder.dual_exact",
+        "lmi_codesign.certify.fullorder.verify_common",
+        "lmi_codesign.certify.fullorder.verify_riccati",
+        "lmi_codesign.certify.fullorder.riccati_exact",
         "lmi_codesign.certify.limits", "lmi_codesign.certify.limits.verify",
         "lmi_codesign.certify.limits.exact", "lmi_codesign.certify.limits.rank"},
 }

@@ -24,7 +24,6 @@ helpers -- no solver, no search code. Checks, in order:
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -34,8 +33,9 @@ from .. import exact
 from .. import format as fmt
 from ..verify_data import (Rejected, check_digest, get_field, lower_bound_claim_problems,
                            plant_data, plant_digest)
-from ..limits.verify import plant_difference
 from . import dual_exact as dx
+from .verify_common import FullOrderVerification, check_given_plant, exponent
+from .verify_riccati import RICCATI_FORMAT, verify_riccati_document
 
 __all__ = ["FULLORDER_FORMAT", "STATEMENT", "MODES", "FullOrderVerification",
            "verify_fullorder_document", "verify_fullorder_file", "loads_fullorder"]
@@ -53,44 +53,9 @@ _MEMBERS = {"format", "claims", "plant", "proof", "metadata", "digest"}
 _CLAIMS = {"certified", "gamma_lo_any_controller", "gamma_lo_decimal", "mode", "plant_digest",
            "statement"}
 _PROOF = {"state_exponents", "w_exponent", "z_exponent", "N12", "N21", "Z1", "Z2", "Z12"}
-#: Largest absolute power-of-two exponent a proof may use (keeps the exact data bounded).
-MAX_EXPONENT = 1000
-
-
-@dataclass(frozen=True)
-class FullOrderVerification:
-    """Outcome of verifying a full-order certificate.
-
-    Attributes
-    ----------
-    verified : bool
-    reason : str
-    checks : tuple of (str, bool)
-    gamma_lo : float or None
-    mode : str or None
-    time_s : float
-    """
-
-    verified: bool
-    reason: str
-    checks: tuple[tuple[str, bool], ...]
-    gamma_lo: float | None = None
-    mode: str | None = None
-    time_s: float = 0.0
-
-
 def loads_fullorder(text: str, where: str = "certificate") -> dict[str, Any]:
     """Parse a full-order certificate (either proof kind) under the strict reading rules."""
-    from .verify_riccati import RICCATI_FORMAT
-
     return fmt.loads(text, where, (FULLORDER_FORMAT, RICCATI_FORMAT))
-
-
-def _exponent(v: Any, where: str) -> int:
-    if not (isinstance(v, int) and not isinstance(v, bool) and abs(v) <= MAX_EXPONENT):
-        raise fmt.UnreadableCertificate(f"{where}: expected an integer in [-{MAX_EXPONENT}, "
-                                        f"{MAX_EXPONENT}], found {v!r}")
-    return v
 
 
 def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
@@ -114,9 +79,9 @@ def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
     e = proof["state_exponents"]
     if not isinstance(e, list) or len(e) != n:
         raise fmt.UnreadableCertificate(f"proof.state_exponents: expected {n} integers")
-    out = {"e": [_exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
-           "a": _exponent(proof["w_exponent"], "proof.w_exponent"),
-           "b": _exponent(proof["z_exponent"], "proof.z_exponent")}
+    out = {"e": [exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
+           "a": exponent(proof["w_exponent"], "proof.w_exponent"),
+           "b": exponent(proof["z_exponent"], "proof.z_exponent")}
     for k in ("N12", "N21", "Z1", "Z2", "Z12"):
         out[k] = fmt.decode_rational_matrix(proof[k], f"proof.{k}")
     return claims, gamma, plant, out
@@ -159,19 +124,6 @@ def _check_proof(plant: dict, proof: dict, gamma: float, prec: int,
     return f"{float(chk.ratio):.9g}" if chk.ratio is not None else "-"
 
 
-def _check_given_plant(plant: dict, given: Mapping[str, Any] | None,
-                       checks: list[tuple[str, bool]]) -> None:
-    """The stored plant is the caller's, bit for bit (when one is given)."""
-    if given is None:
-        return
-    diff = plant_difference(plant, given)
-    checks.append(("plant equals the given plant", diff is None))
-    if diff:
-        raise Rejected(f"the certificate is about another plant (sha256 "
-                       f"{plant_digest(plant)[:16]}..., the file's {plant_digest(given)[:16]}"
-                       f"...): {diff}")
-
-
 def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PREC,
                               plant: Mapping[str, Any] | None = None) -> FullOrderVerification:
     """Verify a parsed full-order certificate (module docstring).
@@ -194,8 +146,6 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
     A document of the Riccati proof kind (``lmi_codesign.fullorder-riccati-certificate/1``)
     goes to :func:`.verify_riccati.verify_riccati_document`.
     """
-    from .verify_riccati import RICCATI_FORMAT, verify_riccati_document
-
     if isinstance(doc, dict) and doc.get("format") == RICCATI_FORMAT:
         return verify_riccati_document(doc, prec=prec, plant=plant)
     t0 = time.perf_counter()
@@ -209,7 +159,7 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
         claims, gamma, stored, proof = _read(doc)
         mode = claims["mode"] if isinstance(claims["mode"], str) else None
         _check_claims(claims, gamma, stored, proof, checks)
-        _check_given_plant(stored, plant, checks)
+        check_given_plant(stored, plant, checks)
         ratio = _check_proof(stored, proof, gamma, prec, checks)
     except Rejected as exc:
         ok, msg = False, str(exc)

@@ -35,6 +35,7 @@ from ..verify_data import (Rejected, check_digest, get_field, lower_bound_claim_
                            plant_data, plant_digest)
 from . import dual_exact as dx
 from . import riccati_exact as rx
+from .verify_common import FullOrderVerification, check_given_plant, exponent
 
 __all__ = ["RICCATI_FORMAT", "RICCATI_STATEMENT", "verify_riccati_document"]
 
@@ -72,8 +73,6 @@ def _side(d: Any, where: str) -> rx.SideProof | None:
 
 
 def _read(doc: dict[str, Any]):
-    from .verify import _exponent
-
     if set(doc) != _MEMBERS:
         raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
                                         f"{sorted(_MEMBERS)}, found {sorted(doc)}")
@@ -91,9 +90,9 @@ def _read(doc: dict[str, Any]):
     e = proof["state_exponents"]
     if not isinstance(e, list) or len(e) != n:
         raise fmt.UnreadableCertificate(f"proof.state_exponents: expected {n} integers")
-    out = {"e": [_exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
-           "a": _exponent(proof["w_exponent"], "proof.w_exponent"),
-           "b": _exponent(proof["z_exponent"], "proof.z_exponent"),
+    out = {"e": [exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
+           "a": exponent(proof["w_exponent"], "proof.w_exponent"),
+           "b": exponent(proof["z_exponent"], "proof.z_exponent"),
            "sides": {k: s for k in ("X", "Y")
                      if (s := _side(proof[k], f"proof.{k}")) is not None},
            "vector": fmt.decode_rational_matrix(proof["vector"], "proof.vector")}
@@ -140,8 +139,6 @@ def verify_riccati_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PR
     """Verify a parsed Riccati full-order certificate (module docstring); a
     :class:`.verify.FullOrderVerification` (``mode`` ``"riccati"``), or
     ``UnreadableCertificate`` for a malformed document."""
-    from .verify import FullOrderVerification, _check_given_plant
-
     t0 = time.perf_counter()
     checks: list[tuple[str, bool]] = []
     if not isinstance(doc, dict) or doc.get("format") != RICCATI_FORMAT:
@@ -152,7 +149,7 @@ def verify_riccati_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PR
         check_digest(doc, checks)
         claims, gamma, stored, proof = _read(doc)
         _check_claims(claims, gamma, stored, checks)
-        _check_given_plant(stored, plant, checks)
+        check_given_plant(stored, plant, checks)
         _check_proof(stored, proof, gamma, claims["kind"], prec, checks)
     except Rejected as exc:
         ok, msg = False, str(exc)

@@ -4,10 +4,22 @@ The CLI is thin: each sub-command module in this package parses its options, mak
 the library and writes the result. Sub-command modules define ``register(subparsers)``, which adds
 their parser and sets ``func`` (a callable ``args -> exit code``).
 
-Exit codes common to every command: 0 success, 1 a negative answer (not certified, rejected,
-specifications not met where the command says so), 2 bad input, 130 interrupted (Ctrl-C),
-141 the output pipe was closed by its reader (``lmi-codesign model elmo --json | head -1``;
-128 + SIGPIPE, as other Unix tools report it; nothing more is written).
+Exit codes common to every command:
+
+* 0 success;
+* 1 a negative answer (not certified, rejected, specifications not met where the command says
+  so), a failed computation (a named error of the package that is not about the input, or a
+  floating-point failure: ``lmi-codesign CMD: error: ...``), or an internal error (a built-in
+  ``ValueError``, ``TypeError``, ``IndexError``, ``KeyError``, ... that is not one of the
+  package's named errors, i.e. a bug: ``lmi-codesign CMD: internal error (ValueError): ...
+  (please report; -v shows the traceback)``, the traceback logged when ``-v`` is given);
+* 2 bad input: a named error of the package that is also a ``ValueError``
+  (:class:`~lmi_codesign.errors.InputFormatError`, ``DimensionError``, ``OptionError``, ...),
+  an ``OSError`` on a file, or a usage error found by the argument parser
+  (``lmi-codesign CMD: bad input: ...``);
+* 130 interrupted (Ctrl-C);
+* 141 the output pipe was closed by its reader (``lmi-codesign model elmo --json | head -1``;
+  128 + SIGPIPE, as other Unix tools report it; nothing more is written).
 
 The parser and the sub-command modules import only the standard library at module level (the
 library is imported inside each command's ``run``), so that ``lmi-codesign --help`` and
@@ -24,9 +36,11 @@ import os
 import sys
 from typing import Sequence
 
-from ..errors import InputFormatError, LmiCodesignError
+from ..errors import LmiCodesignError
 
-__all__ = ["main", "COMMANDS", "EXIT_BROKEN_PIPE"]
+__all__ = ["main", "COMMANDS", "EXIT_BROKEN_PIPE", "INTERNAL_ERRORS"]
+
+log = logging.getLogger(__name__)
 
 #: Sub-command modules, in the order shown by ``--help``.
 COMMANDS = ("certify", "verify", "limits", "model", "tune", "elmo", "compare")
@@ -111,19 +125,26 @@ def _run(argv: Sequence[str] | None) -> int:
         return int(args.func(args))
     except BrokenPipeError:
         raise
-    except (ArithmeticError, ValueError) as exc:
-        if not _numerical_failure(exc):
-            return _input_error(args.command, exc)
-        # a floating-point failure inside a computation (not the user's input): a named error
-        # and exit 1, never a Python traceback
-        print(f"lmi-codesign {args.command}: error: numerical failure "
-              f"({type(exc).__name__}): {exc}", file=sys.stderr)
-        return 1
-    except (LmiCodesignError, OSError) as exc:
-        return _input_error(args.command, exc)
     except KeyboardInterrupt:
         print(f"lmi-codesign {args.command}: interrupted", file=sys.stderr)
         return 130
+    except (LmiCodesignError, OSError) as exc:
+        return _input_error(args.command, exc)
+    except Exception as exc:
+        if _numerical_failure(exc):
+            # a floating-point failure inside a computation (not the user's input): a named
+            # error and exit 1, never a Python traceback
+            print(f"lmi-codesign {args.command}: error: numerical failure "
+                  f"({type(exc).__name__}): {exc}", file=sys.stderr)
+            return 1
+        if isinstance(exc, INTERNAL_ERRORS):
+            return _internal_error(args.command, exc)
+        raise
+
+
+#: Built-in exceptions that, raised by the package and not one of its named errors, mean a bug of
+#: the package: reported as an internal error (exit 1), never blamed on the input.
+INTERNAL_ERRORS = (ValueError, TypeError, LookupError, AssertionError, AttributeError)
 
 
 def _numerical_failure(exc: BaseException) -> bool:
@@ -141,14 +162,28 @@ def _numerical_failure(exc: BaseException) -> bool:
 def _input_error(command: str, exc: BaseException) -> int:
     """Report a named library error (exit 1) or bad input (exit 2) in one line.
 
-    A message that already starts with the command's name (the checks of a subcommand name
-    themselves, e.g. ``limits: expected --grid ...``) is printed without that name repeated."""
+    Bad input is a named error that is also a ``ValueError`` (:class:`~lmi_codesign.errors.
+    InputFormatError`, :class:`~lmi_codesign.errors.DimensionError`, ...) or an ``OSError`` (a
+    file that cannot be read or written). A message that already starts with the command's
+    name (the checks of a subcommand name themselves, e.g. ``limits: expected --grid ...``) is
+    printed without that name repeated."""
     text = _without_prefix(str(exc), command)
-    if isinstance(exc, LmiCodesignError) and not isinstance(exc, (InputFormatError, ValueError)):
+    if isinstance(exc, LmiCodesignError) and not isinstance(exc, ValueError):
         print(f"lmi-codesign {command}: error: {text}", file=sys.stderr)
         return 1
     print(f"lmi-codesign {command}: bad input: {text}", file=sys.stderr)
     return 2
+
+
+def _internal_error(command: str, exc: BaseException) -> int:
+    """Report a built-in exception escaping the package (a bug, not bad input): exit 1.
+
+    One line on standard error; the traceback is logged at INFO level, so that ``-v`` shows it."""
+    log.info("lmi-codesign %s: traceback of the internal error", command, exc_info=exc)
+    text = _without_prefix(str(exc), command)
+    print(f"lmi-codesign {command}: internal error ({type(exc).__name__}): {text} "
+          f"(please report; -v shows the traceback)", file=sys.stderr)
+    return 1
 
 
 def _without_prefix(text: str, command: str) -> str:

@@ -38,6 +38,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
+from .errors import OptionError
 from .systems import System
 from .tolerances import (D_MARGIN, HINF_RTOL, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, LEVEL_SCALE_HI,
                          LEVEL_SCALE_LO, POLISH_BRACKET, POLISH_BRACKET_AT_ZERO, POLISH_XATOL,
@@ -189,8 +190,8 @@ def hamiltonian_crossings(sys: System, gamma: float) -> np.ndarray:
     A, B, C, D = _balanced(sys)
     dn = np.linalg.norm(D, 2) if D.size else 0.0
     if gamma <= dn:
-        raise ValueError(f"hamiltonian_crossings: expected gamma > sigma_max(D) = {dn}, found "
-                         f"{gamma}")
+        raise OptionError(f"hamiltonian_crossings: expected gamma > sigma_max(D) = {dn}, found "
+                          f"{gamma}")
     return _imag_frequencies(A, B, C, D, gamma)
 
 
@@ -227,7 +228,7 @@ def hinf_norm(sys: System, rtol: float = HINF_RTOL, max_iter: int = 100) -> Hinf
         For an unstable system (spectral abscissa >= 0): ``value = inf``, ``stable = False``.
     """
     if not rtol > 0:
-        raise ValueError(f"hinf_norm: expected rtol > 0, found {rtol}")
+        raise OptionError(f"hinf_norm: expected rtol > 0, found {rtol}")
     poles = sys.poles()
     alpha = float(np.max(poles.real)) if poles.size else -np.inf
     if alpha >= 0:

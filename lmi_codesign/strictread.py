@@ -71,7 +71,8 @@ def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def _no_constant(name: str) -> Any:
-    raise ValueError(f"the JSON literal {name} is not allowed (non-finite numbers are refused)")
+    raise InputFormatError(f"the JSON literal {name} is not allowed (non-finite numbers are "
+                           "refused)")
 
 
 def _depth(value: Any, limit: int) -> int:

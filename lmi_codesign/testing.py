@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from .errors import ArgumentTypeError
 from .plants import Plant
 from .systems import System
 
@@ -43,11 +44,11 @@ def certified_interval(plant: Plant | System, controller: System | None = None, 
 
     if isinstance(plant, Plant):
         if controller is None:
-            raise TypeError("certified_interval: a Plant needs a controller")
+            raise ArgumentTypeError("certified_interval: a Plant needs a controller")
         cl = plant.closed_loop(controller)
     else:
         if controller is not None:
-            raise TypeError("certified_interval: give a controller only with a Plant")
+            raise ArgumentTypeError("certified_interval: give a controller only with a Plant")
         cl = plant
     return certify_system(cl, **opts)
 

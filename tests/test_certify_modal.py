@@ -19,6 +19,7 @@ from lmi_codesign.certify import CertifyOptions, certify_system, exact
 from lmi_codesign.certify import format as fmt
 from lmi_codesign.certify.certificate import system_certificate
 from lmi_codesign.certify.verify import verify_document, verify_file
+from lmi_codesign.errors import SolverError
 from lmi_codesign.systems import System
 
 DATA = Path(__file__).parent / "data" / "elmo_iv_loops.json"
@@ -165,7 +166,7 @@ def test_modal_route_refuses_a_defective_matrix_and_certify_still_works():
     A = np.array([[-1.0, 1.0], [0.0, -1.0]])
     B, C, D = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.array([[0.0]])
     data = tuple(exact.fmpq_matrix(M) for M in (A, B, C, D))
-    with pytest.raises(ValueError, match="modal route"):
+    with pytest.raises(SolverError, match="modal route"):
         ModalCandidates(A, B, C, D, data, 1.0)
     b = certify_system(System(A, B, C, D), target_rtol=1e-6)
     # G(s) = 1 / (s + 1)^2: ||G||_inf = 1 at w = 0

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lmi_codesign.errors import InternalError
 from lmi_codesign.synthesis.lmi_path.lyapunov_block import ArrowSchur, LyapunovBlock
 from lmi_codesign.synthesis.lmi_path.small_lmi import LmiBlock, solve_small_lmi
 
@@ -67,7 +68,7 @@ def test_structured_block_products_match_the_dense_block(n, N, k):
 
 
 def test_structured_block_rejects_a_wrong_variable_count():
-    with pytest.raises(ValueError, match="LyapunovBlock"):
+    with pytest.raises(InternalError, match="LyapunovBlock"):
         LyapunovBlock(-np.eye(4), np.ones((2, 4)), np.zeros((1, 4, 4)), np.arange(3))
 
 
@@ -107,7 +108,7 @@ def test_arrow_solve_matches_the_dense_solve():
 
 
 def test_arrow_rejects_overlapping_groups():
-    with pytest.raises(ValueError, match="overlap"):
+    with pytest.raises(InternalError, match="overlap"):
         ArrowSchur(5, [np.array([0, 1]), np.array([1, 2])])
 
 

@@ -38,7 +38,7 @@ from typing import Callable
 import numpy as np
 from flint import fmpq_mat
 
-from ..errors import DimensionError
+from ..errors import DimensionError, OptionError
 from ..jsonvalues import json_number
 from ..norms import hinf_norm
 from ..systems import System
@@ -105,23 +105,23 @@ class CertifyOptions:
 
     def __post_init__(self) -> None:
         if not (self.target_rtol > 0 and math.isfinite(self.target_rtol)):
-            raise ValueError(f"CertifyOptions: expected target_rtol > 0, found {self.target_rtol}")
+            raise OptionError(f"CertifyOptions: expected target_rtol > 0, found {self.target_rtol}")
         if self.time_limit is not None and not (self.time_limit > 0
                                                 and math.isfinite(self.time_limit)):
-            raise ValueError(f"CertifyOptions: expected time_limit > 0 or None, found "
-                             f"{self.time_limit}")
+            raise OptionError(f"CertifyOptions: expected time_limit > 0 or None, found "
+                              f"{self.time_limit}")
         if not self.max_inflation > self.target_rtol:
-            raise ValueError(f"CertifyOptions: expected max_inflation > target_rtol, found "
-                             f"{self.max_inflation}")
+            raise OptionError(f"CertifyOptions: expected max_inflation > target_rtol, found "
+                              f"{self.max_inflation}")
         if (self.tighten_steps < 0 or self.prec < 53 or self.lmi_fallback_states < 0
                 or self.newton_steps < 0):
-            raise ValueError("CertifyOptions: expected tighten_steps >= 0, prec >= 53, "
-                             "lmi_fallback_states >= 0, newton_steps >= 0, found "
-                             f"{self.tighten_steps}, {self.prec}, {self.lmi_fallback_states}, "
-                             f"{self.newton_steps}")
+            raise OptionError("CertifyOptions: expected tighten_steps >= 0, prec >= 53, "
+                              "lmi_fallback_states >= 0, newton_steps >= 0, found "
+                              f"{self.tighten_steps}, {self.prec}, {self.lmi_fallback_states}, "
+                              f"{self.newton_steps}")
         if not 0 < self.norm_rtol < NORM_RTOL_MAX:
-            raise ValueError(f"CertifyOptions: expected 0 < norm_rtol < 1e-3, found "
-                             f"{self.norm_rtol}")
+            raise OptionError(f"CertifyOptions: expected 0 < norm_rtol < 1e-3, found "
+                              f"{self.norm_rtol}")
 
 
 @dataclass(frozen=True, eq=False)

@@ -60,6 +60,8 @@ from typing import Iterator, Sequence
 import numpy as np
 from flint import acb, acb_mat, arb, arb_mat, ctx, fmpq, fmpq_mat
 
+from ..errors import ChannelError, DimensionError, OptionError
+
 __all__ = [
     "DEFAULT_PREC",
     "working_precision",
@@ -100,7 +102,7 @@ def to_fmpq(x: float) -> fmpq:
     """The exact rational value of a finite float."""
     x = float(x)
     if not math.isfinite(x):
-        raise ValueError(f"expected a finite number, found {x}")
+        raise OptionError(f"expected a finite number, found {x}")
     num, den = x.as_integer_ratio()
     return fmpq(num, den)
 
@@ -109,7 +111,7 @@ def fmpq_matrix(a: np.ndarray | Sequence) -> fmpq_mat:
     """Exact rational matrix of a 2-D float array (each entry its exact binary value)."""
     arr = np.asarray(a, dtype=float)
     if arr.ndim != 2:
-        raise ValueError(f"expected a 2-D matrix, found shape {arr.shape}")
+        raise DimensionError(f"expected a 2-D matrix, found shape {arr.shape}")
     r, c = arr.shape
     return fmpq_mat(r, c, [to_fmpq(x) for x in arr.reshape(-1)])
 
@@ -198,8 +200,8 @@ def expand_controller(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray
     ui = {name: k for k, name in enumerate(u)}
     missing = [n for n in inputs if n not in yi] + [n for n in outputs if n not in ui]
     if missing:
-        raise ValueError(f"controller signals {missing} are not plant measurements {list(y)} "
-                         f"or controls {list(u)}")
+        raise ChannelError(f"controller signals {missing} are not plant measurements {list(y)} "
+                           f"or controls {list(u)}")
     nk = a.shape[0]
     B = np.zeros((nk, len(y)))
     C = np.zeros((len(u), nk))
@@ -268,15 +270,15 @@ def positive_definite(S: arb_mat, stages: int = 3, congruence: np.ndarray | None
     """
     n = S.nrows()
     if S.ncols() != n:
-        raise ValueError(f"positive_definite: expected a square matrix, found {n}x{S.ncols()}")
+        raise DimensionError(f"positive_definite: expected a square matrix, found {n}x{S.ncols()}")
     if n == 0:
         return True
     T = S
     if congruence is not None:
         G = np.asarray(congruence, dtype=float)
         if G.shape != (n, n) or not np.all(np.isfinite(G)):
-            raise ValueError(f"positive_definite: expected a finite {n}x{n} congruence, found "
-                             f"shape {G.shape}")
+            raise DimensionError(f"positive_definite: expected a finite {n}x{n} congruence, found "
+                                 f"shape {G.shape}")
         Ga = arb_mat(G.tolist())
         T = Ga.transpose() * S * Ga
     eye = arb_mat(n, n)
@@ -337,7 +339,7 @@ def brl_matrix(A: arb_mat, B: arb_mat, C: arb_mat, D: arb_mat, P: arb_mat, gamma
 def exact_sum(terms: Sequence[np.ndarray]) -> fmpq_mat:
     """The exact rational sum of float matrices (a candidate kept as ``X_0 + dX_1 + ...``)."""
     if not terms:
-        raise ValueError("exact_sum: expected at least one term")
+        raise OptionError("exact_sum: expected at least one term")
     total = fmpq_matrix(terms[0])
     for t in terms[1:]:
         total = total + fmpq_matrix(t)
@@ -362,17 +364,17 @@ def brl_holds(A: fmpq_mat, B: fmpq_mat, C: fmpq_mat, D: fmpq_mat,
         P = np.asarray(P, dtype=float)
         shape, symmetric = P.shape, bool(np.array_equal(P, P.T))
     if shape != (n, n):
-        raise ValueError(f"brl_holds: expected P of shape {(n, n)}, found {shape}")
+        raise DimensionError(f"brl_holds: expected P of shape {(n, n)}, found {shape}")
     if not symmetric:
-        raise ValueError("brl_holds: P must be exactly symmetric")
+        raise OptionError("brl_holds: P must be exactly symmetric")
     if not (math.isfinite(gamma) and gamma > 0):
-        raise ValueError(f"brl_holds: expected a finite gamma > 0, found {gamma}")
+        raise OptionError(f"brl_holds: expected a finite gamma > 0, found {gamma}")
     G = GM = None
     if congruence is not None:
         G = np.asarray(congruence, dtype=float)
         if G.shape != (n, n):
-            raise ValueError(f"brl_holds: expected a congruence of shape {(n, n)}, found "
-                             f"{G.shape}")
+            raise DimensionError(f"brl_holds: expected a congruence of shape {(n, n)}, found "
+                                 f"{G.shape}")
         m = B.ncols()
         GM = np.zeros((n + m, n + m))
         GM[:n, :n] = G
@@ -401,7 +403,7 @@ def gain_lower_bound(A: fmpq_mat, B: fmpq_mat, C: fmpq_mat, D: fmpq_mat, omega: 
     v = np.asarray(v, dtype=complex).reshape(-1)
     m = B.ncols()
     if v.size != m:
-        raise ValueError(f"gain_lower_bound: expected a vector of {m} entries, found {v.size}")
+        raise DimensionError(f"gain_lower_bound: expected a vector of {m} entries, found {v.size}")
     with working_precision(prec):
         va = acb_mat([[acb(float(x.real), float(x.imag))] for x in v]) if m else acb_mat(0, 1)
         w = acb_mat(arb_matrix(D)) * va
@@ -414,7 +416,7 @@ def gain_lower_bound(A: fmpq_mat, B: fmpq_mat, C: fmpq_mat, D: fmpq_mat, omega: 
             x = lhs.solve(acb_mat(arb_matrix(B)) * va)
             w = w + acb_mat(arb_matrix(C)) * x
         elif not math.isfinite(omega) and not (omega > 0):
-            raise ValueError(f"gain_lower_bound: omega must be a float or +inf, found {omega}")
+            raise OptionError(f"gain_lower_bound: omega must be a float or +inf, found {omega}")
         num = arb(0)
         for i in range(w.nrows()):
             num += abs(w[i, 0]) ** 2
@@ -422,7 +424,7 @@ def gain_lower_bound(A: fmpq_mat, B: fmpq_mat, C: fmpq_mat, D: fmpq_mat, omega: 
         for i in range(va.nrows()):
             den += abs(va[i, 0]) ** 2
         if not den > 0:
-            raise ValueError("gain_lower_bound: v must be nonzero")
+            raise OptionError("gain_lower_bound: v must be nonzero")
         return (num / den).sqrt()
 
 

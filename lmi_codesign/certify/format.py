@@ -64,7 +64,7 @@ import numpy as np
 from flint import fmpq, fmpq_mat
 
 from .. import strictread
-from ..errors import InputFormatError
+from ..errors import InputFormatError, InternalError
 
 __all__ = [
     "FORMAT", "ROBUST_FORMAT", "ROBUST_FORMAT_V1", "BRL_INEQUALITY", "LOWER_STATEMENT",
@@ -123,7 +123,7 @@ def encode_float(x: float) -> str:
     """Exact text of a float (``float.hex``; ``"inf"``/``"-inf"`` for infinities)."""
     x = float(x)
     if math.isnan(x):
-        raise ValueError("encode_float: NaN cannot be encoded")
+        raise InternalError("encode_float: NaN cannot be encoded")
     if math.isinf(x):
         return "inf" if x > 0 else "-inf"
     return x.hex()
@@ -169,7 +169,7 @@ def encode_matrix(a: np.ndarray) -> dict[str, Any]:
     """Exact encoding of a float matrix."""
     arr = np.asarray(a, dtype=float)
     if arr.ndim != 2:
-        raise ValueError(f"encode_matrix: expected a 2-D array, found shape {arr.shape}")
+        raise InternalError(f"encode_matrix: expected a 2-D array, found shape {arr.shape}")
     return {"rows": int(arr.shape[0]), "cols": int(arr.shape[1]),
             "hex": [encode_float(x) for x in arr.reshape(-1)]}
 
@@ -213,11 +213,13 @@ def decode_rational_matrix(d: Any, where: str) -> fmpq_mat:
                                         f"'p', found {s!r}")
         num, _, den = s.partition("/")
         try:
-            if den and int(den) == 0:
-                raise ValueError("zero denominator")
-            q = fmpq(int(num), int(den)) if den else fmpq(int(num))
-        except ValueError as exc:  # also Python's limit on the digits of an int
+            n_, d_ = int(num), (int(den) if den else 1)
+        except ValueError as exc:  # Python's limit on the digits of an int
             raise UnreadableCertificate(f"{where}[{k}]: cannot read {s[:40]!r} ({exc})") from exc
+        if d_ == 0:
+            raise UnreadableCertificate(f"{where}[{k}]: cannot read {s[:40]!r} (zero "
+                                        "denominator)")
+        q = fmpq(n_, d_)
         if str(q) != s:
             raise UnreadableCertificate(f"{where}[{k}]: {s!r} is not a rational in lowest terms "
                                         f"with a positive denominator")

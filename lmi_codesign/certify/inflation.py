@@ -21,6 +21,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..errors import SolverError
 from ..systems import System
 from . import exact
 from .modal import ModalCandidates
@@ -106,7 +107,7 @@ class InflationSearch:
             a = self.approx
             try:
                 self.modal = ModalCandidates(a.A, a.B, a.C, a.D, self.data, g_hat, self.opts.prec)
-            except ValueError as exc:
+            except (SolverError, ValueError) as exc:
                 log.info("certify: no modal route (%s)", exc)
                 self.modal_ok = False
         return self.modal

@@ -47,6 +47,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb, fmpq_mat
 
+from ..errors import SolverError
 from . import exact
 from .riccati import _pow2, regularization, regularized_are, riccati_residual
 
@@ -97,7 +98,7 @@ class ModalCandidates:
 
     Raises
     ------
-    ValueError
+    SolverError
         When no usable modal basis exists (defective or clustered eigenvalues, unstable or
         singular data): the caller then skips this route.
     """
@@ -107,23 +108,23 @@ class ModalCandidates:
                  prec: int = exact.DEFAULT_PREC) -> None:
         n, m = B.shape
         if n == 0 or n > _MAX_STATES:
-            raise ValueError(f"modal route: {n} states (expected 1 to {_MAX_STATES})")
+            raise SolverError(f"modal route: {n} states (expected 1 to {_MAX_STATES})")
         _, (t, _perm) = sla.matrix_balance(A, permute=False, separate=True)
         t = np.asarray(t, dtype=float)
         Ab = A * t[None, :] / t[:, None]
         basis = _modal_basis(Ab)
         if basis is None:
-            raise ValueError("modal route: eigen-decomposition failed")
+            raise SolverError("modal route: eigen-decomposition failed")
         V, sizes, lam = basis
         if np.max(lam.real) >= 0:
-            raise ValueError("modal route: not stable in floating point")
+            raise SolverError("modal route: not stable in floating point")
         try:
             cond = float(np.linalg.cond(V))
             Wm = np.linalg.inv(V)
         except np.linalg.LinAlgError as exc:
-            raise ValueError("modal route: singular eigenvector matrix") from exc
+            raise SolverError("modal route: singular eigenvector matrix") from exc
         if not (math.isfinite(cond) and cond < _MAX_COND):
-            raise ValueError(f"modal route: eigenvector matrix condition {cond:.3g}")
+            raise SolverError(f"modal route: eigenvector matrix condition {cond:.3g}")
         Bm, Cm = Wm @ (B / t[:, None]), (C * t[None, :]) @ V
         d = np.ones(n)
         k = 0
@@ -135,7 +136,7 @@ class ModalCandidates:
         # z = W x in the original coordinates: W = diag(1/d) V^{-1} diag(1/t)
         W = (Wm / d[:, None]) / t[None, :]
         if not np.all(np.isfinite(W)):
-            raise ValueError("modal route: transformation overflow")
+            raise SolverError("modal route: transformation overflow")
         self.s = _pow2(gain)
         self.W = W
         self.prec = prec
@@ -145,7 +146,7 @@ class ModalCandidates:
             try:
                 Wia = Wa.inv()
             except (ZeroDivisionError, ValueError) as exc:
-                raise ValueError("modal route: W not proven invertible") from exc
+                raise SolverError("modal route: W not proven invertible") from exc
             Aa, Ba, Ca, Da = (exact.arb_matrix(M) for M in exact_data)
             inv_s = arb(exact.to_fmpq(1.0 / self.s))
             self._work = (Wa * Aa * Wia, Wa * Ba, Ca * Wia * inv_s, Da * inv_s)
@@ -155,7 +156,7 @@ class ModalCandidates:
         self._Wa = None
         if not all(np.all(np.isfinite(M)) for M in (self.A, self.B, self.C, self.D,
                                                     self.congruence)):
-            raise ValueError("modal route: work realization not finite")
+            raise SolverError("modal route: work realization not finite")
 
     # ------------------------------------------------------------------ candidates
     def regularization(self, gamma: float, delta: float, peak_frequency: float,

@@ -31,7 +31,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import DimensionError
+from ..errors import DimensionError, OptionError
 from ..systems import System
 from .solve import SolveStatus, solve_detailed
 from .tolerances import BRL_MARGIN, GAIN_RTOL, GRAMIAN_REGULARIZATION
@@ -166,7 +166,7 @@ def brl_analysis(sys: System, *, solver: str = "CLARABEL", margin: float = BRL_M
         raise DimensionError(f"brl_analysis: {n} states exceed max_states={max_states} (the "
                              "dense LMI would take too long); use the Riccati certificate")
     if not margin >= 0:
-        raise ValueError(f"brl_analysis: expected margin >= 0, found {margin}")
+        raise OptionError(f"brl_analysis: expected margin >= 0, found {margin}")
     A, B, C, D = sys.A, sys.B, sys.C, sys.D
     T, Ti, s = np.eye(n), np.eye(n), 1.0
     if scale:

@@ -44,7 +44,7 @@ import importlib.util
 import logging
 from typing import Callable
 
-from ..errors import InputFormatError
+from ..errors import ArgumentTypeError, InputFormatError
 
 __all__ = ["register_method", "run_method", "available_methods", "default_method",
            "KNOWN_METHODS"]
@@ -62,7 +62,7 @@ _OPTIONAL_MODULES = ("lmi_codesign.synthesis.methods",)
 def register_method(name: str, fn: Callable, *, default: bool = False) -> None:
     """Register ``fn(problem, options, progress) -> SynthesisResult`` under ``name``."""
     if not callable(fn):
-        raise TypeError(f"register_method: expected a callable for {name!r}")
+        raise ArgumentTypeError(f"register_method: expected a callable for {name!r}")
     _METHODS[str(name)] = fn
     if default:
         _DEFAULT[:] = [str(name)]

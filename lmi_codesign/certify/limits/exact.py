@@ -59,6 +59,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat
 
+from ...errors import DimensionError, LmiCodesignError, OptionError
 from .. import exact
 
 __all__ = ["LIMIT_FORMAT", "PointError", "MergeError", "Merge", "Point", "plant_point",
@@ -73,7 +74,7 @@ class PointError(ValueError):
     """The plant cannot be evaluated (proven finite) at the requested point."""
 
 
-class MergeError(ValueError):
+class MergeError(LmiCodesignError, ValueError):
     """A given merge of controls or measurements is not an exact factorization of the plant's
     control or measurement map (:func:`check_merge`)."""
 
@@ -417,21 +418,21 @@ def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
     (:func:`.rank.check_rank_basis`).
     """
     if basis is not None and side == "right-merged":
-        raise ValueError("parrott_bound: a basis goes with side 'left' or 'right'")
+        raise OptionError("parrott_bound: a basis goes with side 'left' or 'right'")
     P11 = _sub(point.P11, z, w)
     vec = np.asarray(vector, dtype=complex).reshape(-1)
     if side == "left":
         if vec.size != len(w):
-            raise ValueError(f"parrott_bound: expected a vector of {len(w)} entries, found "
-                             f"{vec.size}")
+            raise DimensionError(f"parrott_bound: expected a vector of {len(w)} entries, found "
+                                 f"{vec.size}")
         Pi = _projector(_sub(point.P12, z, basis))
         v = to_acb(vec.reshape(-1, 1))
         Mv = Pi * (P11 * v) if len(w) else acb_mat(len(z), 1)
         num = _norm2(Mv.entries())
     elif side in ("right", "right-merged"):
         if vec.size != len(z):
-            raise ValueError(f"parrott_bound: expected a vector of {len(z)} entries, found "
-                             f"{vec.size}")
+            raise DimensionError(f"parrott_bound: expected a vector of {len(z)} entries, found "
+                                 f"{vec.size}")
         if side == "right":
             Pi = _projector(_herm(_sub(point.P21, basis, w)))
         else:   # P21_j = L E_j: null(E_j) lies in null(P21_j); E_j's nonzero rows are exact
@@ -442,11 +443,11 @@ def parrott_bound(point: Point, z: Sequence[int], w: Sequence[int], side: str,
         uM = (v.conjugate() * P11) * Pi if len(z) else acb_mat(1, len(w))
         num = _norm2(uM.entries())
     else:
-        raise ValueError(f"parrott_bound: side must be 'left', 'right' or 'right-merged', "
-                         f"found {side!r}")
+        raise OptionError(f"parrott_bound: side must be 'left', 'right' or 'right-merged', "
+                          f"found {side!r}")
     den = _norm2(v.entries())
     if not den > 0:
-        raise ValueError("parrott_bound: the vector must be nonzero")
+        raise OptionError("parrott_bound: the vector must be nonzero")
     return num / den
 
 
@@ -495,19 +496,19 @@ def dual_bound(point: Point, channels: Sequence[tuple[Sequence[int], Sequence[in
     nonsingular, ``ValueError`` for wrong shapes.
     """
     if len(Z) != len(channels):
-        raise ValueError(f"dual_bound: expected {len(channels)} dual matrices, found {len(Z)}")
+        raise DimensionError(f"dual_bound: expected {len(channels)} dual matrices, found {len(Z)}")
     nu, ny = point.P12.ncols(), point.P21.nrows()
     right = point.P21
     if merged:
         if point.E is None:
-            raise ValueError("dual_bound: this point has no disturbance merge")
+            raise OptionError("dual_bound: this point has no disturbance merge")
         right, ny = point.E, (point.E.nrows() if ny else 0)
     P11s, P12s, P21s, Zs = [], [], [], []
     for (z, w), Zj in zip(channels, Z):
         Zj = np.asarray(Zj, dtype=complex)
         if Zj.shape != (len(z), len(w)):
-            raise ValueError(f"dual_bound: expected a {len(z)}x{len(w)} dual matrix, found "
-                             f"{Zj.shape}")
+            raise DimensionError(f"dual_bound: expected a {len(z)}x{len(w)} dual matrix, found "
+                                 f"{Zj.shape}")
         P11s.append(_sub(point.P11, z, w))
         P12s.append(_sub(point.P12, z, None))
         P21s.append(_sub(right, None, w))

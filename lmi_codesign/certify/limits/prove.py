@@ -50,7 +50,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ...errors import ChannelError, InputFormatError, StructureError
+from ...errors import (CertificationError, ChannelError, InputFormatError, InternalError,
+                       StructureError)
 from ...plants import Plant
 from ...sizes import MAX_GRID_POINTS
 from .. import exact
@@ -192,10 +193,10 @@ class PerformanceLimit:
     def __post_init__(self) -> None:
         g = self.gamma_lo_any_controller
         if not (math.isfinite(g) and g >= 0):
-            raise ValueError(f"PerformanceLimit: expected a finite bound >= 0, found {g!r}")
+            raise InternalError(f"PerformanceLimit: expected a finite bound >= 0, found {g!r}")
         if self.certified and (self.certificate is None or g <= 0):
-            raise ValueError("PerformanceLimit: a certified limit needs its certificate and a "
-                             "positive bound")
+            raise InternalError("PerformanceLimit: a certified limit needs its certificate and a "
+                                "positive bound")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (the CLI's ``--json`` keys, without the certificate body)."""
@@ -208,9 +209,10 @@ class PerformanceLimit:
                 "time_s": self.time_s, "cpu_s": self.cpu_s}
 
     def write(self, path: str | Path) -> None:
-        """Write the certificate (raises ``ValueError`` when there is none)."""
+        """Write the certificate (raises :class:`~lmi_codesign.errors.CertificationError` when
+        there is none: the limit was not proven)."""
         if self.certificate is None:
-            raise ValueError(f"no certificate to write: {self.reason}")
+            raise CertificationError(f"no certificate to write: {self.reason}")
         Path(path).write_text(json.dumps(self.certificate, indent=1, sort_keys=True) + "\n")
 
 

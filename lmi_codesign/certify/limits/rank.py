@@ -33,6 +33,7 @@ import math
 from typing import Mapping, Sequence
 
 import numpy as np
+from ...errors import OptionError
 from .. import exact
 
 __all__ = ["complex_rank", "block_rank", "check_rank_basis", "check_side_basis",
@@ -73,9 +74,9 @@ def block_rank(plant: Mapping[str, np.ndarray], omega: float, block: str,
     the imaginary axis exactly at ``omega``: the block is not finite there).
     """
     if block not in BLOCKS:
-        raise ValueError(f"block_rank: block must be one of {list(BLOCKS)}, found {block!r}")
+        raise OptionError(f"block_rank: block must be one of {list(BLOCKS)}, found {block!r}")
     if not (math.isfinite(omega) and omega >= 0):
-        raise ValueError(f"block_rank: expected a finite frequency >= 0, found {omega!r}")
+        raise OptionError(f"block_rank: expected a finite frequency >= 0, found {omega!r}")
     rows, cols = list(rows), list(cols)
     A = np.asarray(plant["A"], dtype=float)
     n = A.shape[0]

@@ -108,13 +108,13 @@ def _pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in items:
         if k in out:
-            raise ValueError(f"duplicate key {k!r}")
+            raise fmt.UnreadableCertificate(f"duplicate key {k!r}")
         out[k] = v
     return out
 
 
 def _no_constants(name: str) -> Any:
-    raise ValueError(f"the JSON literal {name} is not allowed in a certificate")
+    raise fmt.UnreadableCertificate(f"the JSON literal {name} is not allowed in a certificate")
 
 
 def loads_limit(text: str, where: str = "certificate") -> dict[str, Any]:

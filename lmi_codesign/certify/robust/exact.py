@@ -80,6 +80,7 @@ from typing import Sequence
 import numpy as np
 from flint import arb_mat, fmpq, fmpq_mat
 
+from ...errors import DimensionError, OptionError
 from ..exact import (DEFAULT_PREC, arb_matrix, fmpq_matrix, fmpq_to_float, positive_definite,
                      to_fmpq, working_precision)
 
@@ -110,7 +111,7 @@ def hstack(blocks: Sequence[fmpq_mat]) -> fmpq_mat:
     c0 = 0
     for b in blocks:
         if b.nrows() != r:
-            raise ValueError("hstack: blocks with different numbers of rows")
+            raise DimensionError("hstack: blocks with different numbers of rows")
         for i in range(r):
             for j in range(b.ncols()):
                 out[i, c0 + j] = b[i, j]
@@ -141,9 +142,9 @@ def _split(M: Exact, k: int) -> tuple[fmpq_mat, ...]:
     n, m, p = A.nrows(), B.ncols(), C.nrows()
     if not (0 < k < m + 1 and k < p + 1) or (A.ncols(), B.nrows(), C.ncols()) != (n, n, n) \
             or (D.nrows(), D.ncols()) != (p, m):
-        raise ValueError(f"LFR: inconsistent shapes or parameter channel size {k} "
-                         f"(A {n}x{A.ncols()}, B {B.nrows()}x{m}, C {p}x{C.ncols()}, "
-                         f"D {D.nrows()}x{D.ncols()})")
+        raise DimensionError(f"LFR: inconsistent shapes or parameter channel size {k} "
+                             f"(A {n}x{A.ncols()}, B {B.nrows()}x{m}, C {p}x{C.ncols()}, "
+                             f"D {D.nrows()}x{D.ncols()})")
     rn, rk, rz, rw = range(n), range(k), range(k, p), range(k, m)
     return (A, submatrix(B, rn, rk), submatrix(B, rn, rw), submatrix(C, rk, rn),
             submatrix(C, rz, rn), submatrix(D, rk, rk), submatrix(D, rk, rw),
@@ -172,11 +173,11 @@ def scaled_system(M: Exact, k: int, lo: float, hi: float, scaling: Sequence[floa
     entries of ``T``, ``gamma > 0`` the claimed bound (all floats taken as exact).
     """
     if not lo <= hi:
-        raise ValueError(f"scaled_system: expected lo <= hi, found [{lo}, {hi}]")
+        raise OptionError(f"scaled_system: expected lo <= hi, found [{lo}, {hi}]")
     if len(scaling) != k or any(not (t > 0) for t in scaling):
-        raise ValueError(f"scaled_system: expected {k} positive scalings, found {list(scaling)}")
+        raise OptionError(f"scaled_system: expected {k} positive scalings, found {list(scaling)}")
     if not gamma > 0:
-        raise ValueError(f"scaled_system: expected gamma > 0, found {gamma}")
+        raise OptionError(f"scaled_system: expected gamma > 0, found {gamma}")
     a, b = to_fmpq(lo), to_fmpq(hi)
     c, r = (a + b) / 2, (b - a) / 2
     T = diagonal([to_fmpq(t) for t in scaling])
@@ -210,8 +211,8 @@ def physical_lfr(blocks, k: int, nominal: float, scale: float) -> dict[str, np.n
     plant is not well posed at ``p = 0`` and ``ValueError`` for a non-positive scale.
     """
     if not (math.isfinite(scale) and scale > 0 and math.isfinite(nominal)):
-        raise ValueError(f"physical_lfr: expected a finite nominal and a positive scale, found "
-                         f"{nominal!r}, {scale!r}")
+        raise OptionError(f"physical_lfr: expected a finite nominal and a positive scale, found "
+                          f"{nominal!r}, {scale!r}")
     q = {key: fmpq_matrix(np.asarray(blocks[key], dtype=float)) for key in PLANT_BLOCKS}
     nw, nz = q["B1"].ncols(), q["C1"].nrows()
     B = hstack([q["B1"], q["B2"]])
@@ -254,8 +255,8 @@ def normalized_loop(M: Exact, k: int, nominal: float, scale: float) -> Exact:
     on the result is a proof for the physical values ``nominal + scale * delta``.
     """
     if not (math.isfinite(scale) and scale > 0 and math.isfinite(nominal)):
-        raise ValueError(f"normalized_loop: expected a finite nominal and a positive scale, "
-                         f"found {nominal!r}, {scale!r}")
+        raise OptionError(f"normalized_loop: expected a finite nominal and a positive scale, "
+                          f"found {nominal!r}, {scale!r}")
     Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = recentered(M, k, to_fmpq(nominal))
     s = to_fmpq(scale)
     return (Ac, hstack([Bh, Bw]), vstack([Cd * s, Cz]),
@@ -312,12 +313,12 @@ def lag_basis(poles: Sequence[float], order: int, k: int) -> Exact:
     (or no pole) gives the static ``psi = I_k`` (constant D-G scalings).
     """
     if isinstance(order, bool) or int(order) != order or order < 0:
-        raise ValueError(f"lag_basis: expected an integer order >= 0, found {order!r}")
+        raise OptionError(f"lag_basis: expected an integer order >= 0, found {order!r}")
     ps = [to_fmpq(p) for p in poles] if order else []
     if any(not p > 0 for p in ps):
-        raise ValueError(f"lag_basis: expected positive poles, found {list(poles)}")
+        raise OptionError(f"lag_basis: expected positive poles, found {list(poles)}")
     if not (isinstance(k, int) and k > 0):
-        raise ValueError(f"lag_basis: expected k >= 1, found {k!r}")
+        raise OptionError(f"lag_basis: expected k >= 1, found {k!r}")
     ns = k * int(order) * len(ps)
     A, B = fmpq_mat(ns, ns), fmpq_mat(ns, k)
     C, D = fmpq_mat(k + ns, ns), fmpq_mat(k + ns, k)
@@ -344,8 +345,8 @@ def skew_from_upper(values: Sequence[float], q: int) -> fmpq_mat:
     ``values`` lists ``Y[i, j]``, ``i < j``, row by row (``q (q - 1) / 2`` floats, exact).
     """
     if len(values) != q * (q - 1) // 2:
-        raise ValueError(f"skew_from_upper: expected {q * (q - 1) // 2} entries, found "
-                         f"{len(values)}")
+        raise DimensionError(f"skew_from_upper: expected {q * (q - 1) // 2} entries, found "
+                             f"{len(values)}")
     Y = fmpq_mat(q, q)
     it = iter(values)
     for i in range(q):
@@ -370,7 +371,7 @@ def multiplier_system(M: Exact, k: int, lo: float, hi: float, poles: Sequence[fl
     on the performance input); ``n_lead`` is the number of states of ``(x, xi_zeta)``.
     """
     if not lo <= hi:
-        raise ValueError(f"multiplier_system: expected lo <= hi, found [{lo}, {hi}]")
+        raise OptionError(f"multiplier_system: expected lo <= hi, found [{lo}, {hi}]")
     a, b = to_fmpq(lo), to_fmpq(hi)
     c, r = (a + b) / 2, (b - a) / 2
     Ac, Bh, Bw, Cd, Ddd, Ddw, Cz, Dzh, Dzw = recentered(M, k, c)
@@ -447,24 +448,24 @@ def multiplier_holds(M: Exact, k: int, lo: float, hi: float, poles: Sequence[flo
     n = A_a.nrows()
     p = C_o.nrows() - 2 * q - m
     if (X.nrows(), X.ncols(), Y.nrows(), Y.ncols()) != (q, q, q, q):
-        raise ValueError(f"multiplier_holds: expected {q}x{q} multipliers X and Y")
+        raise DimensionError(f"multiplier_holds: expected {q}x{q} multipliers X and Y")
     if X != X.transpose() or Y != -Y.transpose():
-        raise ValueError("multiplier_holds: X must be symmetric and Y skew-symmetric")
+        raise OptionError("multiplier_holds: X must be symmetric and Y skew-symmetric")
     if isinstance(P, fmpq_mat):
         shape, symmetric = (P.nrows(), P.ncols()), P == P.transpose()
     else:
         P = np.asarray(P, dtype=float)
         shape, symmetric = P.shape, bool(np.array_equal(P, P.T))
     if shape != (n, n) or not symmetric:
-        raise ValueError(f"multiplier_holds: expected an exactly symmetric {n}x{n} P, found "
-                         f"shape {shape}")
+        raise DimensionError(f"multiplier_holds: expected an exactly symmetric {n}x{n} P, found "
+                             f"shape {shape}")
     if not (math.isfinite(gamma) and gamma > 0):
-        raise ValueError(f"multiplier_holds: expected a finite gamma > 0, found {gamma}")
+        raise OptionError(f"multiplier_holds: expected a finite gamma > 0, found {gamma}")
     G0 = GL = None
     if congruence is not None:
         G = np.asarray(congruence, dtype=float)
         if G.shape != (n, n):
-            raise ValueError(f"multiplier_holds: expected a {n}x{n} congruence")
+            raise DimensionError(f"multiplier_holds: expected a {n}x{n} congruence")
         G0 = G[:n0, :n0]
         GL = np.eye(n + B_a.ncols())
         GL[:n, :n] = G

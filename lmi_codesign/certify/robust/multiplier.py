@@ -43,6 +43,7 @@ import numpy as np
 import scipy.linalg as sla
 from flint import arb, fmpq
 
+from ...errors import SolverError
 from ...lmi.solve import solve_detailed
 from ...systems import System
 from ...tolerances import IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, NO_POLE_GRID_HI, NO_POLE_GRID_LO
@@ -413,7 +414,7 @@ def _work_coordinates(data, approx, r: float, k: int, prec: int) -> _Work:
     approx_s = tuple(exact.fmpq_to_float(X) for X in data_s)
     try:
         work = ModalCandidates(*approx_s, data_s, 1.0, prec) if A.shape[0] else None
-    except ValueError as exc:
+    except (SolverError, ValueError) as exc:
         work = None
         log.info("multiplier: no modal work coordinates (%s); using the original ones", exc)
     if work is not None:

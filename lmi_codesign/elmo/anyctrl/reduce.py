@@ -24,6 +24,7 @@ from dataclasses import replace
 import numpy as np
 import scipy.linalg as sla
 
+from ...errors import OptionError
 from ...systems import System
 from .upper import AnyUpper, UpperBudget, certify_best, hop_search, unstructured_config
 from .bracket import REDUCED_RTOL
@@ -62,15 +63,16 @@ def balanced_truncation(K: System, order: int) -> System:
 
     Raises
     ------
-    ValueError
-        If ``order`` is below the number of kept (not stable) poles or above ``K``'s order.
+    OptionError
+        (a ``ValueError``) If ``order`` is below the number of kept (not stable) poles or
+        above ``K``'s order.
     """
     n = K.n_states
     T, Ti, s = _split(np.asarray(K.A, float))
     keep_u = n - s
     if not keep_u <= order <= n:
-        raise ValueError(f"balanced truncation: order must be in [{keep_u}, {n}] (the "
-                         f"controller has {keep_u} poles that are not stable), found {order}")
+        raise OptionError(f"balanced truncation: order must be in [{keep_u}, {n}] (the "
+                          f"controller has {keep_u} poles that are not stable), found {order}")
     A, B, C = Ti @ K.A @ T, Ti @ K.B, K.C @ T
     As, Bs, Cs = A[:s, :s], B[:s], C[:, :s]
     r = order - keep_u

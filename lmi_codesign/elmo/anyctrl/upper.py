@@ -40,6 +40,7 @@ from typing import Sequence
 
 import numpy as np
 
+from ...errors import StructureError
 from ...systems import System
 from ...tunable import ControllerStructure
 from ...tunable.blocks import StateSpaceBlock
@@ -171,7 +172,7 @@ def unstructured_config(config: StrategyConfig, initial: System) -> StrategyConf
     ``config.plant.y`` to ``config.plant.u``); the mass must be fixed (no parameter block).
     """
     if config.options.tune_mass:
-        raise ValueError("unstructured_config: expected a configuration at a fixed mass")
+        raise StructureError("unstructured_config: expected a configuration at a fixed mass")
     block = StateSpaceBlock("K", tuple(config.plant.y), tuple(config.plant.u),
                             order=initial.n_states, initial=initial)
     return replace(config, structure=ControllerStructure([block]))

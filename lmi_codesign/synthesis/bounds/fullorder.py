@@ -79,7 +79,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
-from ...errors import ChannelError
+from ...errors import ChannelError, InternalError
 from ...lmi.solve import solve_detailed
 from ...plants import Plant
 from ..lmi_path.affine_lft import jacobi_max_eig
@@ -123,7 +123,8 @@ class FullOrderBound:
 
     def __post_init__(self) -> None:
         if self.gamma is not None and not (math.isfinite(self.gamma) and self.gamma >= 0):
-            raise ValueError(f"FullOrderBound: gamma must be finite and >= 0, found {self.gamma}")
+            raise InternalError(f"FullOrderBound: gamma must be finite and >= 0, found "
+                                f"{self.gamma}")
 
     @property
     def value(self) -> float | None:

@@ -41,7 +41,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ...errors import SolverError, StabilizationError
+from ...errors import OptionError, SolverError, StabilizationError
 from .._threads import one_blas_thread
 from .affine_lft import AffineLftProblem, riccati_certificates
 from .lmi_iterate import (IterState, StepBuilder, StepOutcome, initial_certificates, initial_g,
@@ -150,25 +150,25 @@ class ConvexConcaveOptions:
 
     def __post_init__(self) -> None:
         if self.step not in ("auto", "dense", "reduced"):
-            raise ValueError(f"ConvexConcaveOptions: step must be 'auto', 'dense' or "
-                             f"'reduced', found {self.step!r}")
+            raise OptionError(f"ConvexConcaveOptions: step must be 'auto', 'dense' or "
+                              f"'reduced', found {self.step!r}")
         for name in ("max_iter", "patience", "max_rejects"):
             if int(getattr(self, name)) < 1:
-                raise ValueError(f"ConvexConcaveOptions: {name} must be >= 1, found "
-                                 f"{getattr(self, name)}")
+                raise OptionError(f"ConvexConcaveOptions: {name} must be >= 1, found "
+                                  f"{getattr(self, name)}")
         for name in ("rtol", "eps_init", "prox", "prox_min", "prox_max", "margin",
                      "recenter_eps"):
             v = float(getattr(self, name))
             if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"ConvexConcaveOptions: {name} must be a positive finite "
-                                 f"number, found {v}")
+                raise OptionError(f"ConvexConcaveOptions: {name} must be a positive finite "
+                                  f"number, found {v}")
         if self.prox_min > self.prox_max:
-            raise ValueError("ConvexConcaveOptions: prox_min must be <= prox_max")
+            raise OptionError("ConvexConcaveOptions: prox_min must be <= prox_max")
         if self.time_limit is not None and not self.time_limit > 0:
-            raise ValueError(f"ConvexConcaveOptions: time_limit must be positive, found "
-                             f"{self.time_limit}")
+            raise OptionError(f"ConvexConcaveOptions: time_limit must be positive, found "
+                              f"{self.time_limit}")
         if int(self.probe) < 0:
-            raise ValueError(f"ConvexConcaveOptions: probe must be >= 0, found {self.probe}")
+            raise OptionError(f"ConvexConcaveOptions: probe must be >= 0, found {self.probe}")
 
 
 @dataclass(frozen=True, eq=False)

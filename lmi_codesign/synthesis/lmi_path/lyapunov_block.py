@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from ...errors import InternalError
 from ...tolerances import TINY
 from ..tolerances import IPM_SCHUR_REG
 
@@ -82,8 +83,8 @@ class LyapunovBlock:
         self.p, self.q, self.w, self.val = _sym_index(self.n)
         self.r = self.p.size
         if self.idx.size != self.r + self.Fd.shape[0] or self.G.shape[1] != N:
-            raise ValueError(f"LyapunovBlock: {self.idx.size} variables for {self.r} + "
-                             f"{self.Fd.shape[0]} coefficients, G {self.G.shape}, N = {N}")
+            raise InternalError(f"LyapunovBlock: {self.idx.size} variables for {self.r} + "
+                                f"{self.Fd.shape[0]} coefficients, G {self.G.shape}, N = {N}")
         self._flat = np.ascontiguousarray(self.Fd.reshape(self.Fd.shape[0], N * N))
 
     @property
@@ -181,7 +182,7 @@ class ArrowSchur:
         local = np.zeros(self.nx, int)
         for gi, g in enumerate(self.groups):
             if np.any(owner[g] >= 0):
-                raise ValueError("ArrowSchur: groups overlap")
+                raise InternalError("ArrowSchur: groups overlap")
             owner[g] = gi
             local[g] = np.arange(g.size)
         self.shared = np.flatnonzero(owner < 0)
@@ -213,7 +214,7 @@ class ArrowSchur:
         if pg.size:
             g = own[pg]
             if np.any(g != g[0]):
-                raise ValueError("ArrowSchur: a block couples two groups")
+                raise InternalError("ArrowSchur: a block couples two groups")
             lg = self.local[idx[pg]]
             self.D[g[0]][np.ix_(lg, lg)] += M[np.ix_(pg, pg)]
             self.C[g[0]][np.ix_(lg, ls)] += M[np.ix_(pg, ps)]

@@ -25,7 +25,8 @@ _LAZY = {
     **{name: ".errors" for name in (
         "CertificationError", "ChannelError", "DimensionError", "InputFormatError",
         "LmiCodesignError", "ModelError", "SolverError", "StabilizationError",
-        "StructureError", "VerificationError")},
+        "StructureError", "VerificationError", "OptionError", "ArgumentTypeError",
+        "InternalError")},
 }
 
 __all__ = [
@@ -35,7 +36,7 @@ __all__ = [
     "HinfNorm", "hinf_norm", "sigma", "sigma_max",
     "LmiCodesignError", "DimensionError", "ChannelError", "InputFormatError", "ModelError",
     "StructureError", "SolverError", "StabilizationError", "CertificationError",
-    "VerificationError",
+    "VerificationError", "OptionError", "ArgumentTypeError", "InternalError",
 ]
 
 

@@ -134,3 +134,22 @@ def test_the_traceback_is_shown_only_with_verbose(verbose):
         assert "in build_elmo" in p.stderr and "ValueError: operands" in p.stderr, p.stderr
     else:
         assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+
+
+@pytest.mark.parametrize("exc, code, words", [
+    (errors.StructureError("strategy IV: expected a fixed mass"), 2, "bad input: strategy IV"),
+    (errors.SolverError("no stabilizing start"), 1, "error: no stabilizing start"),
+    (ValueError("shapes (3,4) and (5,) not aligned"), 1, "internal error (ValueError): shapes"),
+], ids=lambda v: type(v).__name__ if isinstance(v, BaseException) else None)
+def test_elmo_reports_named_errors_like_every_command(monkeypatch, capsys, exc, code, words):
+    """``elmo`` used to report every named error raised during the run as exit 2 (bad input),
+    a failed computation included; it now goes through the common handler."""
+    import lmi_codesign.cli.elmo as cli_elmo
+
+    def run_elmo(_args):
+        raise exc
+    monkeypatch.setattr(cli_elmo, "run_elmo", run_elmo)
+    got = main(["elmo", "--quick"])
+    err = capsys.readouterr().err
+    assert got == code, err
+    assert err.startswith(f"lmi-codesign elmo: {words}"), err

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import logging
 import math
-import sys
 import time
 from pathlib import Path
 
@@ -35,7 +34,8 @@ folder (report.md/html, figures, certificates, summary.json).
 
 Exit status: 0 everything promised was proven; 3 the run completed but a promised
 certificate (a design, a limit, a robust certificate) could not be obtained (listed at the end
-and in the report); 2 bad input."""
+and in the report); 2 bad input; 1 a failed computation or an internal error (one line, as
+for every command)."""
 
 
 def _frequencies(text: str) -> tuple[float | None, ...]:
@@ -346,13 +346,9 @@ def run_elmo(args, say=print) -> tuple[dict, tuple]:
 
 
 def run(args) -> int:
-    from ..errors import LmiCodesignError
-
     _check(args)         # bad input: exit 2 with one line, before any model is built
     logging.basicConfig(level=logging.WARNING)
-    try:
-        _, missing = run_elmo(args)
-    except LmiCodesignError as exc:
-        print(f"lmi-codesign elmo: error: {exc}", file=sys.stderr)
-        return 2
+    # a named error raised during the run is reported by the common handler of
+    # lmi_codesign.cli: bad input (exit 2) or a failed computation (exit 1)
+    _, missing = run_elmo(args)
     return EXIT_MISSING if missing else 0

@@ -162,9 +162,9 @@ def _numerical_failure(exc: BaseException) -> bool:
 def _input_error(command: str, exc: BaseException) -> int:
     """Report a named library error (exit 1) or bad input (exit 2) in one line.
 
-    Bad input is a named error that is also a ``ValueError`` (:class:`~lmi_codesign.errors.
-    InputFormatError`, :class:`~lmi_codesign.errors.DimensionError`, ...) or an ``OSError`` (a
-    file that cannot be read or written). A message that already starts with the command's
+    Bad input is a named error that is also a ``ValueError`` (``InputFormatError``,
+    ``DimensionError``, ``OptionError``, ...) or an ``OSError`` (a file that cannot be read or
+    written). A message that already starts with the command's
     name (the checks of a subcommand name themselves, e.g. ``limits: expected --grid ...``) is
     printed without that name repeated."""
     text = _without_prefix(str(exc), command)

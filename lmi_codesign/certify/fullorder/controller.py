@@ -28,6 +28,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
+from ...errors import OptionError
 from ...lmi.solve import SolveStatus, solve_detailed
 from ...plants import Plant
 from ...systems import System
@@ -238,7 +239,7 @@ def certified_upper(plant: Plant, level: float, *, solver: str = "CLARABEL",
     """
     t0 = time.process_time()
     if route not in ROUTES:
-        raise ValueError(f"certified_upper: expected route one of {ROUTES}, found {route!r}")
+        raise OptionError(f"certified_upper: expected route one of {ROUTES}, found {route!r}")
     pb, d, f, Q12, Q21 = setup(plant) if data is None else data
     g = float(level) * float(d.factor)
     if route == "linearized":

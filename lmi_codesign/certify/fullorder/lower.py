@@ -25,6 +25,7 @@ from typing import Any
 
 from flint import fmpq_mat
 
+from ...errors import CertificationError
 from ...plants import Plant
 from .. import format as fmt
 from ..certificate import encode_plant, plant_blocks
@@ -91,7 +92,7 @@ class FullOrderLower:
     def write(self, path: str | Path) -> Path:
         """Write the certificate (only a verified one exists)."""
         if self.document is None:
-            raise ValueError("no full-order certificate was issued (nothing proven)")
+            raise CertificationError("no full-order certificate was issued (nothing proven)")
         path = Path(path)
         path.write_text(json.dumps(self.document, indent=1) + "\n", encoding="utf-8")
         return path

@@ -34,6 +34,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
+from ...errors import OptionError
 from ...errors import ChannelError, CertificationError
 from ...plants import Plant
 from ...systems import System
@@ -323,13 +324,13 @@ def _stacked_route(plant: Plant, chans, solver, time_limit, max_levels, deadline
 
 def _check_options(fallback: str, max_levels: int, budget_s: float | None) -> None:
     if fallback not in FALLBACK_MODES:
-        raise ValueError(f"multichannel_bracket: expected fallback in {FALLBACK_MODES}, "
+        raise OptionError(f"multichannel_bracket: expected fallback in {FALLBACK_MODES}, "
                          f"found {fallback!r}")
     if not (isinstance(max_levels, int) and 1 <= max_levels <= len(UPPER_STEPS)):
-        raise ValueError(f"multichannel_bracket: expected max_levels in 1..{len(UPPER_STEPS)}, "
+        raise OptionError(f"multichannel_bracket: expected max_levels in 1..{len(UPPER_STEPS)}, "
                          f"found {max_levels!r}")
     if budget_s is not None and not budget_s > 0:
-        raise ValueError(f"multichannel_bracket: expected budget_s > 0 (CPU seconds), found "
+        raise OptionError(f"multichannel_bracket: expected budget_s > 0 (CPU seconds), found "
                          f"{budget_s!r}")
 
 

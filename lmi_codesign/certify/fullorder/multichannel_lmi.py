@@ -34,6 +34,7 @@ from typing import Sequence
 import cvxpy as cp
 import numpy as np
 
+from ...errors import OptionError
 from ...lmi.solve import SolveStatus, solve_detailed
 from ...systems import System
 from . import dual as dl
@@ -197,7 +198,7 @@ def controller_at(sc: ScaledChannels, pb: dict, level: float, *, solver: str = "
     if not (math.isfinite(level) and level > 0):
         return None, None, f"level {level!r} is not a positive number"
     if not kappa >= 1:
-        raise ValueError(f"controller_at: expected kappa >= 1, found {kappa!r}")
+        raise OptionError(f"controller_at: expected kappa >= 1, found {kappa!r}")
     vals, _, status = _solve(sc, float(level) * sc.factor, solver, time_limit, kappa)
     if vals is None:
         return None, None, f"common-Lyapunov LMIs at {level:.6g}: {status}"

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from flint import fmpq
 
+from ...errors import InternalError
 from .. import exact
 from . import dual_exact as dx
 
@@ -54,7 +55,7 @@ def forced_restriction(N, F, G, n: int, max_steps: int = 64):
         if T.ncols() == N.ncols():
             return N, W
         N = N * T
-    raise ValueError("forced_restriction: no fixed point within the step limit")
+    raise InternalError("forced_restriction: no fixed point within the step limit")
 
 
 def output_nulling_subspace(A, B, C, D):

@@ -51,6 +51,8 @@ LADDER_STEPS = 16
 #: Rungs tried after the first certified one (its controller's norm can be far above the
 #: level; AC12: level 0.03 certified 4.97, level 1 certified 0.548).
 LADDER_AFTER = 4
+#: ``U / L`` above this on a singular plant gets a note (the issue's 1 %).
+WIDE_RATIO = 1.01
 #: Controller gains above this are reported in the notes (singular plants).
 LARGE_GAIN = 1e4
 
@@ -196,6 +198,11 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
                    "the optimum" if up.route == "riccati" else
                    "singular plant: the infimum is not attained")
             notes.append(f"controller gains up to {up.gain:.3g} ({why})")
+    if (lo.level is not None and up is not None and up.gamma_hi is not None and gr is None
+            and up.gamma_hi > WIDE_RATIO * lo.level and not any(n.startswith("L from") for n in notes)):
+        notes.append(f"U/L above {WIDE_RATIO:g} on a singular plant (D12 or D21 rank "
+                     "deficient): the coupled bound is proven, but the infimum need not be "
+                     "attained, and which side is loose is not established")
     tu = time.process_time() - t1 + tr
     how = ("the central (Riccati) controller" if up is not None and up.route == "riccati"
            else "a full-order controller from the primal LMIs")

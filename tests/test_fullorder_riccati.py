@@ -239,3 +239,32 @@ def test_one_sided_proof_needs_d11_zero_on_a_singular_plant(he1):
         d["claims"]["kind"] = "coupling"
     with pytest.raises(fmt.UnreadableCertificate):
         verify_fullorder_document(_reseal(doc, couple))
+
+
+def test_axis_eigenvalue_hand_cases():
+    # n = 1: H = [Ab, -G; -Q, -Ab] with Ab = 0, G = -1, Q = 1 is [[0, 1], [-1, 0]] (+-j: on the
+    # axis); Ab = 1, G = Q = 0 gives diag(1, -1) (off it); Ab = 0, G = 1, Q = 1 gives
+    # [[0, -1], [-1, 0]] (+-1)
+    from lmi_codesign.certify import exact
+    with exact.working_precision(256):
+        assert rx.axis_eigenvalue(_q([[0]]), _q([[-1]]), _q([[1]]))
+        assert not rx.axis_eigenvalue(_q([[1]]), _q([[0]]), _q([[0]]))
+        assert not rx.axis_eigenvalue(_q([[0]]), _q([[1]]), _q([[1]]))
+
+
+def test_eb1_axis_kind_and_its_tampering():
+    """EB1 (regular): below the optimum the output-injection Hamiltonian has eigenvalues on the
+    axis, so no stabilizing Y exists. Before this kind, L was the coupled Farkas bound 3.104017
+    (benchmarks/results/bracket.md); now it is within 1e-6 (relative) of U = 3.104079 (same
+    table), never above it. Resealed at 3.2 (above U: false) or relabelled to the other side,
+    the file is rejected."""
+    p = compleib.load("EB1")
+    r = certified_lower(p, target=riccati_level(p))
+    assert r.mode == "riccati" and r.document["claims"]["kind"] == "Y_axis"
+    assert 3.104079 * (1 - 1e-6) <= r.level <= 3.104079
+    assert r.document["proof"]["vector"] is None and r.document["proof"]["Y"] is None
+    assert not verify_fullorder_document(_level(r.document, 3.2)).verified
+
+    def relabel(d):
+        d["claims"]["kind"] = "X_axis"
+    assert not verify_fullorder_document(_reseal(r.document, relabel)).verified

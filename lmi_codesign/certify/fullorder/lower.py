@@ -134,7 +134,7 @@ def _riccati_document(pb: dict, r: RiccatiLower) -> dict[str, Any]:
         "plant": encode_plant(pb),
         "proof": {"state_exponents": [int(x) for x in e], "w_exponent": int(a),
                   "z_exponent": int(b), "X": side("X"), "Y": side("Y"),
-                  "vector": fmt.encode_rational_matrix(r.vector)},
+                  "vector": None if r.vector is None else fmt.encode_rational_matrix(r.vector)},
         "metadata": {"step_below_float_optimum": r.step, "enclosure_radii": list(r.radii)},
     }
     return fmt.seal(doc)

@@ -40,6 +40,11 @@ one-sided kinds below need only their own side's assumptions when ``D11 = 0``
   ``rho(X Y) = lambda_max(X^(1/2) Y X^(1/2)) >= (w^T X Y X w) / (w^T X w)`` (Rayleigh
   quotient at ``X^(1/2) w``), so either a solution is not semidefinite or ``rho(X Y) > g^2``.
 * ``X_indefinite`` (``Y_indefinite``): the solution is enclosed and ``v^T X v < 0``.
+* ``X_axis`` (``Y_axis``): the Hamiltonian ``H = [bar A, -G; -Q, -bar A^T]`` has an eigenvalue on
+  the imaginary axis, so no stabilizing solution exists (:func:`axis_eigenvalue`: the spectrum
+  of a real Hamiltonian matrix is symmetric under ``lambda -> -conj(lambda)``; an isolating
+  enclosure whose mirror image meets no other enclosure holds an eigenvalue equal to its own
+  mirror image).
 
 **Enclosure** of the stabilizing solution near a rational symmetric ``X0``
 (:func:`enclose`). With ``A0 = bar A - G X0`` and the exact residual ``F0`` of ``X0``,
@@ -65,7 +70,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Mapping
 
-from flint import arb, fmpq, fmpq_mat, fmpq_poly
+from flint import acb, acb_mat, arb, arb_mat, fmpq, fmpq_mat, fmpq_poly
 
 from .. import exact
 from . import dual_exact as dx
@@ -74,7 +79,13 @@ __all__ = ["KINDS", "SideProof", "are_blocks", "no_axis_zeros", "enclose", "Ricc
            "check_riccati"]
 
 #: The kinds of proof: the condition shown to fail (module docstring).
-KINDS = ("coupling", "X_indefinite", "Y_indefinite")
+KINDS = ("coupling", "X_indefinite", "Y_indefinite", "X_axis", "Y_axis")
+#: The kinds that need no enclosure (and no vector): the Hamiltonian's spectrum is the proof.
+AXIS_KINDS = ("X_axis", "Y_axis")
+
+
+#: Working precision (bits) of the eigenvalue enclosures of the axis kinds.
+AXIS_PREC = 256
 
 
 @dataclass(frozen=True)
@@ -216,6 +227,30 @@ def enclose(Ab: fmpq_mat, G: fmpq_mat, Q: fmpq_mat, s: SideProof) -> arb | None:
     return r
 
 
+def axis_eigenvalue(Ab: fmpq_mat, G: fmpq_mat, Q: fmpq_mat) -> bool:
+    """True when ``H = [Ab, -G; -Q, -Ab^T]`` is proven to have an eigenvalue on the imaginary
+    axis. The eigenvalues are enclosed in pairwise disjoint balls, each holding exactly one
+    (``acb_mat.eig``, Rump's method, which fails unless it isolates all ``2 n`` of them;
+    disjointness is re-checked here). ``H`` is real and Hamiltonian, so ``-conj(lambda)`` is an
+    eigenvalue with ``lambda``; if the mirror image of ball ``i`` meets no other ball, the
+    mirror of its eigenvalue lies in ball ``i`` itself and, the eigenvalue there being unique,
+    equals it: its real part is 0. Call under
+    :func:`lmi_codesign.certify.exact.working_precision`."""
+    H = exact._blocks([[Ab, -G], [-Q, -Ab.transpose()]])
+    try:
+        E = acb_mat(arb_mat(H)).eig(algorithm="rump")
+    except ValueError:          # not isolated at this precision: nothing proven
+        return False
+    m = len(E)
+    if any(E[i].overlaps(E[j]) for i in range(m) for j in range(i + 1, m)):
+        return False
+    for i in range(m):
+        mirror = acb(-E[i].real, E[i].imag)
+        if all(not mirror.overlaps(E[j]) for j in range(m) if j != i):
+            return True
+    return False
+
+
 def _norm(v: fmpq_mat) -> arb:
     return _frobenius_upper(v)
 
@@ -290,20 +325,25 @@ def applies(d: dx.ExactData, kind: str) -> tuple[bool, bool]:
 
 
 def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, SideProof],
-                  vector: fmpq_mat, prec: int = exact.DEFAULT_PREC) -> RiccatiCheck:
+                  vector: fmpq_mat | None, prec: int = exact.DEFAULT_PREC) -> RiccatiCheck:
     """Check a Riccati certificate at the *original* level ``level`` (module docstring; the
     scaled level is ``level * d.factor``). ``sides``: ``"X"`` and/or ``"Y"``, as ``kind``
-    needs; ``vector``: ``w`` (coupling) or ``v`` (indefinite), a column. ``ValueError`` for
-    data that do not fit the plant."""
+    needs (none for the axis kinds); ``vector``: ``w`` (coupling) or ``v`` (indefinite), a
+    column, None for the axis kinds. ``ValueError`` for data that do not fit the plant."""
     if kind not in KINDS:
         raise ValueError(f"expected a kind in {list(KINDS)}, found {kind!r}")
-    need = ("X", "Y") if kind == "coupling" else (kind[0],)
+    need = ("X", "Y") if kind == "coupling" else (() if kind in AXIS_KINDS else (kind[0],))
     if set(sides) != set(need):
         raise ValueError(f"kind {kind!r} needs exactly the sides {list(need)}, found "
                          f"{sorted(sides)}")
     n = d.A.nrows()
-    if vector.nrows() != n or vector.ncols() != 1 or n == 0:
-        raise ValueError(f"expected a nonzero plant and a {n} x 1 vector")
+    if n == 0:
+        raise ValueError("expected a plant with states")
+    if kind in AXIS_KINDS:
+        if vector is not None:
+            raise ValueError(f"kind {kind!r} takes no vector")
+    elif vector is None or vector.nrows() != n or vector.ncols() != 1:
+        raise ValueError(f"expected a {n} x 1 vector")
     g = level * d.factor
     yd = dual_side(d)
     regular, axis = applies(d, kind)
@@ -313,6 +353,10 @@ def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, S
         return RiccatiCheck(True, False, False, False)
     data = {"X": (d.A, d.B1, d.B2, d.C1, d.D11, d.D12), "Y": yd}
     radii = {}
+    if kind in AXIS_KINDS:
+        with exact.working_precision(max(prec, AXIS_PREC)):
+            fails = axis_eigenvalue(*are_blocks(*data[kind[0]], g))
+        return RiccatiCheck(True, True, True, bool(fails))
     with exact.working_precision(prec):
         for side in need:
             r = enclose(*are_blocks(*data[side], g), sides[side])

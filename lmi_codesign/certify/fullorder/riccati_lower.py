@@ -155,8 +155,12 @@ def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int, side: str | Non
         sides = {k: _side(_data(d, k), g) for k in ((side,) if side else ("X", "Y"))}
     except ValueError:
         return None, None, None, "the Riccati weight is singular"
-    if any(s is None for s in sides.values()):
-        return None, None, None, "no stabilizing Riccati solution"
+    missing = [k for k, v in sides.items() if v is None]
+    if missing:
+        # no stabilizing solution: perhaps the Hamiltonian has an eigenvalue on the axis
+        kind = f"{missing[0]}_axis"
+        chk = rx.check_riccati(d, exact.to_fmpq(level), kind, {}, None, prec=prec)
+        return chk, kind, ({}, None), "ok" if chk.ok else "no stabilizing Riccati solution"
     if side is None:
         kind, vec = _kind(sides)
         if kind != "coupling":

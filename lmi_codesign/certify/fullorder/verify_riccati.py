@@ -13,9 +13,9 @@ format helpers; no solver). Checks, in order:
    :data:`.riccati_exact.KINDS`, ``claims.plant_digest`` the identity of the file's plant
    (and the stored plant equal to the caller's, bit for bit, when one is given);
 3. the proof: integer power-of-two exponents, for each side the kind needs (``X`` and ``Y``
-   for ``coupling``, one of them otherwise; the other must be null) a rational symmetric
-   solution ``X0``, a rational symmetric ``P`` and positive rationals ``kappa``, ``bound``,
-   and a rational column ``vector``;
+   for ``coupling``, one of them for an indefinite kind, none for an axis kind; the others
+   must be null) a rational symmetric solution ``X0``, a rational symmetric ``P`` and positive
+   rationals ``kappa``, ``bound``, and a rational column ``vector`` (null for an axis kind);
 4. :func:`.riccati_exact.check_riccati` at the claimed level: the exact rank and
    imaginary-axis zero conditions under which the theorem applies (for a one-sided kind on a
    singular plant, that side's and ``D11 = 0``: :func:`.riccati_exact.applies`), the
@@ -95,7 +95,8 @@ def _read(doc: dict[str, Any]):
            "b": exponent(proof["z_exponent"], "proof.z_exponent"),
            "sides": {k: s for k in ("X", "Y")
                      if (s := _side(proof[k], f"proof.{k}")) is not None},
-           "vector": fmt.decode_rational_matrix(proof["vector"], "proof.vector")}
+           "vector": (None if proof["vector"] is None else
+                      fmt.decode_rational_matrix(proof["vector"], "proof.vector"))}
     return claims, gamma, plant, out
 
 

@@ -36,7 +36,10 @@ def _full_information_plant():
 
 
 def test_analytic_no_authority_plant_coupled_certificate():
-    r = certified_lower(_no_authority_plant())
+    # the Farkas kind alone (the Riccati kind, tried first by default, is tested in
+    # tests/test_fullorder_riccati.py); by default L is at least as high and still <= 1
+    assert 1.0 * (1 - 1e-6) <= certified_lower(_no_authority_plant()).level <= 1.0
+    r = certified_lower(_no_authority_plant(), riccati=False)
     assert r.level is not None, r.dual.reason
     assert r.dual.mode == "full"
     # optimum exactly 1 (docstring); the search backs off by at most 2e-2 (dual.BACKOFFS)
@@ -46,8 +49,12 @@ def test_analytic_no_authority_plant_coupled_certificate():
 
 def test_analytic_full_information_one_sided_certificate():
     """D21 = [0; 1] is not of full row rank: only the R (state-feedback) side is certified;
-    its optimum is also 1/sqrt(2) here (the Riccati equation above is the state-feedback one)."""
-    r = certified_lower(_full_information_plant())
+    its optimum is also 1/sqrt(2) here (the Riccati equation above is the state-feedback one).
+    The Farkas kind alone; by default the full-information Riccati kind proves 1/sqrt(2)
+    within 1e-6."""
+    assert (1 / np.sqrt(2) * (1 - 1e-6) <= certified_lower(_full_information_plant()).level
+            <= 1 / np.sqrt(2))
+    r = certified_lower(_full_information_plant(), riccati=False)
     assert r.level is not None, r.dual.reason
     assert r.dual.mode == "R"
     assert 1 / np.sqrt(2) * (1 - 2e-2) <= r.level <= 1 / np.sqrt(2)
@@ -68,7 +75,8 @@ def test_ac15_lower_bound_between_the_relaxation_and_a_controller():
 
 @pytest.fixture(scope="module")
 def issued():
-    r = certified_lower(_no_authority_plant())
+    # a Farkas certificate (the tampering tests below edit its multipliers)
+    r = certified_lower(_no_authority_plant(), riccati=False)
     assert r.document is not None
     return r.document
 
@@ -289,17 +297,22 @@ def test_cli_limits_multichannel_bracket_file_verifies_and_tampering_is_caught(c
 
 
 def test_regular_random_plant_within_a_thousandth_of_the_float_optimum():
-    """tests/_lmi_helpers.regular_random_plant: gamma_full (float, trusted) 0.43337; L is
-    proven (coupled or one-sided) within 1e-3 below it and not above it (rtol 1e-6, the
-    float value's own rounding-down FULL_RTOL is smaller)."""
+    """tests/_lmi_helpers.regular_random_plant: gamma_full (float, trusted) 0.43337; the
+    Farkas L is proven within 1e-3 below it and not above it (rtol 1e-6, the float value's own
+    rounding-down FULL_RTOL is smaller). The default (Riccati first) L is within 1e-6 of
+    0.4333659, the tuned order-2 controller's norm of tests/test_fullorder.py, and never above
+    it: the float gamma_full itself reads 1e-5 (relative) below the optimum here."""
     from lmi_codesign.synthesis.bounds.fullorder import gamma_full_channel
     p = regular_random_plant()
-    r = certified_lower(p)
+    r = certified_lower(p, riccati=False)
     ref = gamma_full_channel(p)
     assert ref.trustworthy
     assert r.level is not None, r.dual.reason
     assert r.level <= ref.gamma * (1 + 1e-6)
     assert r.level >= ref.gamma * (1 - 1e-3)
+    r = certified_lower(p)
+    assert r.mode == "riccati"
+    assert 0.4333659 * (1 - 1e-6) <= r.level <= 0.4333659
 
 
 def test_the_verifier_imports_no_solver_or_search_code():
@@ -398,7 +411,7 @@ def test_state_unseen_by_z_gives_exact_zero_rows():
                       D12=[[0.0], [1.0]], D21=[[0.0, 1.0]])
     pb = plant_blocks(p)
     assert unseen_states(dx.scaled_data(pb, [0, 0], 0, 0), "R") == [1]
-    r = certified_lower(p)
+    r = certified_lower(p, riccati=False)
     assert r.level is not None, r.dual.reason
     assert 1.0 * (1 - 2e-2) <= r.level <= 1.0
     assert verify_fullorder_document(r.document).verified

@@ -323,15 +323,18 @@ def test_verify_module_imports_only_allowed_modules():
 
 #: The verifiers of the limit and robust proof kinds and their exact modules: the relative
 #: imports each may make, as ``(level, module) -> names`` (``None``: any name). Level 1 is the
-#: proof kind's own package (its exact modules only), level 2 the shared modules of certify/.
+#: proof kind's own package (its exact modules only), level 2 the shared modules of certify/,
+#: level 3 the package's exception classes (``lmi_codesign.errors``, standard library only).
+_ERRORS = {(3, "errors"): None}
 PROOF_KIND_IMPORTS = {
     "limits/verify.py": {(2, None): {"exact", "format"}, (1, None): {"exact", "rank"},
-                         (2, "verify_data"): None},
-    "limits/exact.py": {(2, None): {"exact"}},
-    "limits/rank.py": {(2, None): {"exact"}},
+                         (2, "verify_data"): None, **_ERRORS},
+    "limits/exact.py": {(2, None): {"exact"}, **_ERRORS},
+    "limits/rank.py": {(2, None): {"exact"}, **_ERRORS},
     "robust/verify.py": {(2, None): {"exact", "format"}, (1, None): {"exact"},
-                         (2, "verify"): {"VerificationReport"}, (2, "verify_data"): None},
-    "robust/exact.py": {(2, "exact"): None},
+                         (2, "verify"): {"VerificationReport"}, (2, "verify_data"): None,
+                         **_ERRORS},
+    "robust/exact.py": {(2, "exact"): None, **_ERRORS},
 }
 
 

@@ -168,11 +168,12 @@ def _riccati(pb: dict, target: float | None):
 
 def certified_lower(plant: Plant, *, solver: str = "CLARABEL",
                     time_limit: float | None = None, target: float | None = None,
-                    floor: float | None = None) -> FullOrderLower:
+                    floor: float | None = None, riccati: bool = True) -> FullOrderLower:
     """The certified full-order lower bound of ``plant`` (module docstring).
 
     ``target``: the float Riccati optimum of a regular plant (it also steers the coupled
     Farkas search, :func:`.dual.dual_lower_bound`); None: the Farkas search alone.
+    ``riccati``: False for the Farkas certificate alone (no Riccati proof is tried).
     ``floor``: a level already proven otherwise (the frequency-wise limit); no certificate at
     or below it is issued (the Farkas search does not try such levels), so ``level`` can be
     None where only such levels would have been proven.
@@ -182,7 +183,7 @@ def certified_lower(plant: Plant, *, solver: str = "CLARABEL",
     """
     t0 = time.process_time()
     pb = plant_blocks(plant)
-    ric, rdoc, rver = _riccati(pb, target)
+    ric, rdoc, rver = _riccati(pb, target) if riccati else (None, None, None)
     if rdoc is not None and floor is not None and not ric.level > floor:
         rdoc = None          # a level at or below the floor is not worth a certificate
     if rdoc is not None and target is not None and ric.level >= target * (1.0 - RICCATI_ENOUGH):

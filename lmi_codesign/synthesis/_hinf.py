@@ -46,10 +46,10 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
-import scipy.linalg as sla
 from scipy.linalg import lapack
 
 from ..norms import hamiltonian_matrix
+from ._lu import lu_factor, lu_solve
 from .tolerances import MARGINAL_RTOL
 from ..tolerances import (D_MARGIN, IMAG_AXIS_FLOOR, IMAG_AXIS_RTOL, LEVEL_SCALE_HI,
                           LEVEL_SCALE_LO, NO_POLE_GRID_HI, NO_POLE_GRID_LO, TINY)
@@ -108,9 +108,9 @@ def sigma_derivatives(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
     non-finite derivatives of a finite ``G`` give ``sigma' = sigma'' = 0``.
     """
     p, m = G.shape
-    if not np.all(np.isfinite(G)):
+    if not np.isfinite(G).all():
         return math.nan, 0.0, 0.0, _unit(p), _unit(m)
-    scale = float(np.max(np.abs(G))) if G.size else 0.0
+    scale = float(np.abs(G).max()) if G.size else 0.0
     if not scale > 0.0:
         return 0.0, 0.0, 0.0, _unit(p), _unit(m)
     s1, d1, d2, u, v = _sigma_derivatives_scaled(G / scale, G1 / scale, G2 / scale)
@@ -156,7 +156,7 @@ def _sigma_derivatives_scaled(G: np.ndarray, G1: np.ndarray, G2: np.ndarray
     lpp = 2.0 * float(np.vdot(Gv, G2 @ v).real) + 2.0 * float(np.vdot(G1v, G1v).real)
     den = l1 - lam[:-1]
     if den.size:
-        if np.any(den <= SIGMA_GAP * l1):
+        if (den <= SIGMA_GAP * l1).any():
             return s1, lp / (2.0 * s1), -math.inf, Gv / s1, v
         c = W[:, :-1].conj().T @ (G1.conj().T @ Gv + Gh @ G1v)
         lpp += 2.0 * float(np.sum((c.real ** 2 + c.imag ** 2) / den))
@@ -224,10 +224,10 @@ class ResponseEvaluator:
             G1 = (self.Cm * (-1j * r * r)) @ self.Bm
             G2 = (self.Cm * (-2.0 * r * r * r)) @ self.Bm
             return G, G1, G2
-        lu = sla.lu_factor(1j * w * np.eye(self.n) - self.A)
-        X1 = sla.lu_solve(lu, self.B.astype(complex))
-        X2 = sla.lu_solve(lu, X1)
-        X3 = sla.lu_solve(lu, X2)
+        lu = lu_factor(1j * w * np.eye(self.n) - self.A)
+        X1 = lu_solve(lu, self.B.astype(complex))
+        X2 = lu_solve(lu, X1)
+        X3 = lu_solve(lu, X2)
         return self.C @ X1 + self.D, -1j * (self.C @ X2), -2.0 * (self.C @ X3)
 
     def direct(self, w: float) -> np.ndarray:
@@ -258,13 +258,13 @@ class ResponseEvaluator:
         for _ in range(max_iter):
             if d1 == 0.0:
                 break
-            if d2 < 0 and np.isfinite(d2):
+            if d2 < 0 and math.isfinite(d2):
                 step = -d1 / d2
                 if 0.5 * d1 * step <= POLISH_GAIN_TOL * s:
                     break
             else:
                 step = np.sign(d1) * 1e-2 * w
-            step = float(np.clip(step, -0.5 * w, 0.5 * w))
+            step = min(max(float(step), -0.5 * w), 0.5 * w)
             for _ in range(30):
                 if abs(step) <= xtol * w:
                     return (w, s, u, v) if vectors else (w, s)
@@ -343,7 +343,7 @@ class ResponseEvaluator:
         singular ``R`` or ``S`` (a level so small that ``gamma^2`` underflows) raises
         ``numpy.linalg.LinAlgError``."""
         A, B, C, D = self.A, self.B, self.C, self.D
-        if not np.any(D) and LEVEL_SCALE_LO <= gamma <= LEVEL_SCALE_HI:
+        if not D.any() and LEVEL_SCALE_LO <= gamma <= LEVEL_SCALE_HI:
             if self._bbt is None:
                 self._bbt, self._ctc = B @ B.T, C.T @ C
             n = self.n
@@ -354,7 +354,7 @@ class ResponseEvaluator:
             H[n:, n:] = -A.T
         else:
             H = hamiltonian_matrix(A, B, C, D, gamma)
-        if not np.all(np.isfinite(H)):
+        if not np.isfinite(H).all():
             return None
         wr, wi, _, _, info = lapack.dgeev(H, compute_vl=0, compute_vr=0)
         ev = wr + 1j * wi if info == 0 else np.linalg.eigvals(H)
@@ -375,8 +375,8 @@ def _smax_stack(G: np.ndarray) -> np.ndarray:
     the Gram matrix overflows (entries beyond ~1e154), each matrix is first divided by its
     largest entry."""
     out = _smax_gram(G)
-    bad = ~np.isfinite(out) & np.all(np.isfinite(G), axis=(1, 2))
-    if np.any(bad):
+    bad = ~np.isfinite(out) & np.isfinite(G).all(axis=(1, 2))
+    if bad.any():
         c = np.max(np.abs(G[bad]), axis=(1, 2))
         out[bad] = c * _smax_gram(G[bad] / c[:, None, None])
     return out
@@ -425,8 +425,8 @@ def _eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _start_frequencies(lam: np.ndarray, count: int = 12) -> np.ndarray:
     """DC and, for the ``count`` least damped poles, ``|Im lambda|`` and ``|lambda|``."""
     mag = np.abs(lam)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        damping = np.where(mag > 0, np.abs(lam.real) / mag, 1.0)
+    pos = mag > 0
+    damping = np.where(pos, np.abs(lam.real) / np.where(pos, mag, 1.0), 1.0)
     sel = np.argsort(damping, kind="stable")[:count]
     return np.concatenate([[0.0], np.abs(lam[sel].imag), mag[sel]])
 
@@ -463,14 +463,14 @@ def _hinf_fast(A, B, C, D, rtol, warm, max_iter, polish) -> FastNorm:
     """The level-set loop of :func:`hinf_fast`."""
     n, m, p = A.shape[0], B.shape[1], C.shape[0]
     empty = np.zeros(0, complex)
-    if not all(np.all(np.isfinite(X)) for X in (A, B, C, D)):
+    if not all(np.isfinite(X).all() for X in (A, B, C, D)):
         # a NaN or an overflow from a solver or a line search: a failed evaluation
         return FastNorm(np.inf, np.nan, empty, empty, False, np.nan, 0)
     if n:
         A, B, C = _balance(A, B, C)
         lam, V = _eig(A)
-        alpha = float(np.max(lam.real))
-        if not alpha < -MARGINAL_RTOL * max(1.0, float(np.max(np.abs(lam)))):
+        alpha = float(lam.real.max())
+        if not alpha < -MARGINAL_RTOL * max(1.0, float(np.abs(lam).max())):
             # unstable, or a pole within round-off of the axis: its low-frequency peak
             # (~ |c b| / |alpha|) is below what the level sets resolve, so the value
             # computed there is not the norm (ROC8: a double pole at -6e-17 evaluated at

@@ -22,8 +22,8 @@ gradients of a finite-difference Hessian.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 from .tolerances import HESSIAN_SIGMA_GAP
+from ._lu import lu_factor, lu_solve
 
 __all__ = ["channel_jacobian", "sigma_bilinear", "peak_hessian_exact"]
 
@@ -89,10 +89,10 @@ def _transfers(cl, Dyr: np.ndarray, w: float):
         return (cl.D.astype(complex), cl.Dzr.astype(complex), cl.Dyw.astype(complex),
                 Dyr.astype(complex), None)
     nw = cl.B.shape[1]
-    lu = sla.lu_factor(1j * w * np.eye(n) - cl.A)
-    X = sla.lu_solve(lu, np.hstack([cl.B, cl.Br]).astype(complex))
-    Y = sla.lu_solve(lu, X)
-    Z = sla.lu_solve(lu, Y[:, :nw])
+    lu = lu_factor(1j * w * np.eye(n) - cl.A)
+    X = lu_solve(lu, np.hstack([cl.B, cl.Br]).astype(complex))
+    Y = lu_solve(lu, X)
+    Z = lu_solve(lu, Y[:, :nw])
     XB, XR, YB, YR = X[:, :nw], X[:, nw:], Y[:, :nw], Y[:, nw:]
     T = cl.C @ XB + cl.D
     Tzr = cl.C @ XR + cl.Dzr

@@ -52,6 +52,7 @@ from ..requirements import Channel, HinfBound, Requirement
 from ..systems import System
 from ..tunable.structure import ControllerStructure
 from ._hinf import hinf_fast, make_evaluator
+from ._lu import lu_factor, lu_solve
 from ._second_order import channel_jacobian, peak_hessian_exact
 from .channels import ChannelModel, _Closed, design_plant
 from .tolerances import (CONJUGATE_TOL, DEFECTIVE_TOL, HESSIAN_FREQ_STEP, HESSIAN_REL_STEP,
@@ -334,9 +335,9 @@ class TuningProblem:
             a = cl.Dzr.conj().T @ u
             b = cl.Dyw @ v
         else:
-            lu = sla.lu_factor(1j * w * np.eye(nx) - cl.A)
-            b = cl.Cy @ sla.lu_solve(lu, cl.B @ v) + cl.Dyw @ v
-            a = cl.Br.conj().T @ sla.lu_solve(lu, cl.C.conj().T @ u, trans=2) + cl.Dzr.conj().T @ u
+            lu = lu_factor(1j * w * np.eye(nx) - cl.A)
+            b = cl.Cy @ lu_solve(lu, cl.B @ v) + cl.Dyw @ v
+            a = cl.Br.conj().T @ lu_solve(lu, cl.C.conj().T @ u, trans=2) + cl.Dzr.conj().T @ u
         return np.real(np.outer(a.conj(), b))
 
     def _peak(self, j, ch, cl, w, u, v, value, jac, index: int = 0) -> Peak:

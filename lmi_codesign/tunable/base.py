@@ -251,7 +251,10 @@ class AffineBlock(TunableBlock):
     def matrix(self, theta: Sequence[float]) -> np.ndarray:
         M0, Ms = self.affine()
         t = self._theta(theta)
-        return M0 + np.tensordot(t, Ms, axes=(0, 0)) if t.size else M0.copy()
+        if not t.size:
+            return M0.copy()
+        # np.tensordot(t, Ms, axes=(0, 0)) without its wrapping: the same reshapes and np.dot
+        return M0 + np.dot(t.reshape(1, -1), Ms.reshape(t.size, -1)).reshape(Ms.shape[1:])
 
     def jacobian(self, theta: Sequence[float]) -> np.ndarray:
         self._theta(theta)

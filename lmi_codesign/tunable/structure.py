@@ -47,18 +47,29 @@ class Assembly:
     def matrix(self, block_matrices: Sequence[np.ndarray]) -> np.ndarray:
         """Assemble ``M`` from the matrices of *all* blocks (only the subset is used)."""
         M = np.zeros(self.shape)
-        for b, r, c in zip(self.blocks, self.rows, self.cols):
-            M[np.ix_(r, c)] += block_matrices[b]
+        for b, ix in zip(self.blocks, self._index()):
+            M[ix] += block_matrices[b]
         return M
+
+    def _index(self) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """``np.ix_(rows[b], cols[b])`` of every block, built once (the optimizer assembles
+        and differentiates thousands of times per run)."""
+        ix = self.__dict__.get("_ix")
+        if ix is None:
+            ix = tuple(np.ix_(r, c) for r, c in zip(self.rows, self.cols))
+            object.__setattr__(self, "_ix", ix)
+        return ix
 
     def gradient(self, G: np.ndarray, block_jacobians: Sequence[np.ndarray],
                  slices: Sequence[slice], n_parameters: int) -> np.ndarray:
         """Chain rule: from ``d f / d M`` (shape of ``M``) to ``d f / d theta``."""
         g = np.zeros(n_parameters)
-        for b, r, c in zip(self.blocks, self.rows, self.cols):
+        for b, ix in zip(self.blocks, self._index()):
             J = block_jacobians[b]
             if J.shape[0]:
-                g[slices[b]] = np.tensordot(J, G[np.ix_(r, c)], axes=([1, 2], [0, 1]))
+                # np.tensordot(J, G[ix], axes=([1, 2], [0, 1])) without its wrapping: the same
+                # reshapes and np.dot
+                g[slices[b]] = np.dot(J.reshape(J.shape[0], -1), G[ix].reshape(-1))
         return g
 
 

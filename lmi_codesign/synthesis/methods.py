@@ -36,6 +36,14 @@ from .tolerances import MIN_TIME_LIMIT
 
 __all__ = ["MethodOptions", "run_alternate", "run_lmi"]
 
+#: A later chain's alternation seed within this distance of a seed an earlier chain alternated
+#: (max-norm, relative to ``max(1, ||theta||_inf)``), at no lower gamma (beyond the rounds'
+#: ``tol``), where that alternation did not lower gamma by more than ``tol``, is not alternated
+#: again (:func:`_repeats`): the two chains' starts often end at the same point (TF2: the same
+#: bits; NN2, EB3, AC4, DIS2 within 1e-5 relative, COMPleib 3 starts seed 1), and an alternation
+#: from it repeats the same unproductive LMI phase (0.44 s of TF2's 2.1 s).
+REPEAT_SEED_RTOL = 1e-5
+
 
 @dataclass(frozen=True)
 class MethodOptions:
@@ -185,6 +193,7 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
     fallback = None
     errors = []
     bests = []
+    done: list[tuple] = []      # (seed theta, gamma there, gamma of its alternation)
     stab = None
     chains = _chain_options(options, mopts)
     for c, opts in enumerate(chains):
@@ -206,7 +215,10 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
         safety += sf
         history += [{**h, "chain": label} for h in hist]
         sd = [(i, th, first, f"{what}, {label}") for i, th, first, what in sd]
+        sd = [x for x in sd if not _repeats(problem, x, done, mopts.tol, progress)]
         rs = _run_seeds(problem, opts, progress, "alternate", sd, tc, mopts, safety)
+        done += [(sd[k][1], r.handovers[0].gamma_in if r.handovers else r.gamma, r.gamma)
+                 for k, r in rs]
         results += [(k + len(seeds), r) for k, r in rs]
         seeds += sd
         bests.append((opts, label, fb))
@@ -218,6 +230,25 @@ def _alternate_chains(problem: TuningProblem, options, progress, mopts: MethodOp
                                  safety):
         fallback = min(fallback, cand, key=lambda f: f[0])
     return seeds, fallback, results, history
+
+
+def _repeats(problem: TuningProblem, seed: tuple, done: list[tuple], tol: float,
+             progress) -> bool:
+    """Whether the alternation ``seed`` ``(index, theta, first, what)`` repeats one in
+    ``done`` (:data:`REPEAT_SEED_RTOL`): a seed within that distance of a seed already
+    alternated, at no lower gamma, whose alternation lowered gamma by at most ``tol``
+    (relative); that alternation's result stands for it."""
+    th = np.asarray(seed[1], float)
+    g = problem.objective(th)
+    for th0, g0, g1 in done:
+        near = np.max(np.abs(th - th0), initial=0.0) <= REPEAT_SEED_RTOL * max(
+            1.0, float(np.max(np.abs(th0), initial=0.0)))
+        if near and g >= g0 * (1.0 - tol) and g0 - g1 <= tol * abs(g0):
+            if progress:
+                progress(f"alternate from start {seed[0] + 1} ({seed[3]}): skipped, the point "
+                         f"an earlier chain alternated without improvement (gamma {g:.9g})")
+            return True
+    return False
 
 
 def _scaled_restarts(problem: TuningProblem, progress, mopts: MethodOptions, bests: list,

@@ -7,7 +7,6 @@ import math
 from typing import Sequence
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from .problem import TuningProblem
 from .tolerances import LINE_SEARCH_XATOL
@@ -18,6 +17,10 @@ __all__ = ["line_search"]
 def line_search(problem: TuningProblem, theta: np.ndarray, idx: Sequence[int], evals: int
                 ) -> tuple[np.ndarray, int]:
     """Golden-section search on each parameter in ``idx`` (bounded); keep only decreases."""
+    # scipy.optimize on first use: its import (~0.15 s) is not paid by the runs without
+    # parameters held fixed in the LMI path (the usual case)
+    from scipy.optimize import minimize_scalar
+
     s = problem.structure
     th = theta.copy()
     f0 = problem.objective(th)

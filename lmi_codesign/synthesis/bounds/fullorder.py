@@ -75,13 +75,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Sequence
 
-import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
 from ...errors import ChannelError
-from ...lmi.solve import solve_detailed
 from ...plants import Plant
+from ._conic import solve_clarabel
 from ..lmi_path.affine_lft import jacobi_max_eig
 from ...tolerances import TINY
 from ..tolerances import (FEEDTHROUGH_ROUND_DOWN, FULL_AGREE_RTOL, FULL_MARGIN, FULL_RTOL,
@@ -286,7 +285,11 @@ def _lmis(data, R, S, gamma, N12, N21):
     W1 = sla.block_diag(N12, np.eye(nw))
     W2 = sla.block_diag(N21, np.eye(nz))
     I_z, I_w, I_n = np.eye(nz), np.eye(nw), np.eye(A.shape[0])
-    block = np.block if isinstance(R, np.ndarray) else cp.bmat   # numbers, or cvxpy variables
+    if isinstance(R, np.ndarray):                 # numbers, or cvxpy variables
+        block = np.block
+    else:
+        import cvxpy as cp
+        block = cp.bmat
     M1 = block([[A @ R + R @ A.T, R @ C1.T, B1], [C1 @ R, -gamma * I_z, D11],
                 [B1.T, D11.T, -gamma * I_w]])
     M2 = block([[A.T @ S + S @ A, S @ B1, C1.T], [B1.T @ S, -gamma * I_w, D11.T],
@@ -314,6 +317,12 @@ def _solve(data, solver: str, margin: float, time_limit: float | None, which: st
     A = data[0]
     n = A.shape[0]
     N12, N21 = ga_data(data)
+    if str(solver).upper() == "CLARABEL":
+        # the same problem in Clarabel's conic form, without cvxpy (._conic)
+        return solve_clarabel(data, margin, time_limit, which, _lmis, N12, N21)
+    import cvxpy as cp
+
+    from ...lmi.solve import solve_detailed
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()

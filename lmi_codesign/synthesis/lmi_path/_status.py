@@ -7,14 +7,19 @@ core's :class:`lmi_codesign.lmi.solve.SolveStatus`; this module only adapts its 
 
 from __future__ import annotations
 
-import cvxpy as cp
+from typing import TYPE_CHECKING
 
-from ...lmi.solve import solve_detailed
+if TYPE_CHECKING:
+    import cvxpy as cp
 
 __all__ = ["solve_problem"]
 
 
-def solve_problem(problem: cp.Problem, solver: str = "CLARABEL", **kwargs) -> tuple[bool, str]:
-    """Solve ``problem``; return ``(ok, status)`` with ``ok`` True only for an optimal solve."""
+def solve_problem(problem: "cp.Problem", solver: str = "CLARABEL", **kwargs
+                  ) -> tuple[bool, str]:
+    """Solve ``problem``; return ``(ok, status)`` with ``ok`` True only for an optimal solve
+    (:mod:`lmi_codesign.lmi.solve`, and with it cvxpy, imported on the first call)."""
+    from ...lmi.solve import solve_detailed
+
     out = solve_detailed(problem, solver, **kwargs)
     return out.ok, out.status.value

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import numpy as np
 
-import cvxpy as cp
 
 from ._status import solve_problem
 from .affine_lft import AffineLftProblem, brl_matrix, g_ratio, step_margin, whiten
@@ -257,6 +256,8 @@ class DenseStep:
 
     def __init__(self, problem: AffineLftProblem, margin: float = LMI_MARGIN,
                  solver: str = "CLARABEL", tau: float = WHITEN_TAU) -> None:
+        # cvxpy only for this fallback: a tuning run that never needs it does not import it
+        import cvxpy as cp
         self.problem = problem
         self.solver = solver
         self.margin = margin

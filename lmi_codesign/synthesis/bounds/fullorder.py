@@ -29,9 +29,10 @@ to H-infinity control", IJRNC 4(4), 1994, Theorem 4.3; also Iwasaki & Skelton, A
 singular problems (``D12``, ``D21`` rank deficient), where Riccati formulas do not apply, and
 does not depend on ``D22`` (loop shifting maps a controller for ``D22 = 0`` to one for any
 ``D22``, preserving the closed loop wherever the loop is well posed). ``min gamma`` is solved by
-Clarabel (through :mod:`lmi_codesign.lmi.solve`) on a scaled plant: balanced states, unit
-columns of ``[B2; D12]`` and rows of ``[C2, D21]`` (absorbed by the controller), and one common
-factor on ``w`` and ``z`` (undone on ``gamma``).
+Clarabel, called directly in its conic form (:mod:`._conic`; another solver goes through cvxpy
+and :mod:`lmi_codesign.lmi.solve`), on a scaled plant: balanced states, unit columns of
+``[B2; D12]`` and rows of ``[C2, D21]`` (absorbed by the controller), and one common factor on
+``w`` and ``z`` (undone on ``gamma``).
 
 Trust: a solver status is not a proof (Clarabel returns "optimal" on PAS with an answer off by
 40x; see the test on PAS), so the bound is flagged *trustworthy* only when all of these hold:

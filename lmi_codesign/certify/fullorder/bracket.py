@@ -167,8 +167,8 @@ def certified_bracket(plant: Plant, *, solver: str = "CLARABEL",
     tl = time.process_time() - t0
     notes = [] if lo.level is not None else [f"L not proven: {lo.reason}"]
     if lo.mode == "riccati" and gr is None:
-        which = {"X_indefinite": "full-information (state-feedback)",
-                 "Y_indefinite": "full-control (output-injection)"}.get(lo.riccati.kind, "")
+        which = ("full-information (state-feedback)" if lo.riccati.kind.startswith("X")
+                 else "full-control (output-injection)")
         notes.append(f"L from the {which} Riccati bound (singular plant: the other side's "
                      "condition is not used" + (f"; {lo.free_directions}" if lo.free_directions
                                                 else "") + ")")

@@ -268,3 +268,39 @@ def test_eb1_axis_kind_and_its_tampering():
     def relabel(d):
         d["claims"]["kind"] = "X_axis"
     assert not verify_fullorder_document(_reseal(r.document, relabel)).verified
+
+
+def _random_regular(seed: int, d11: bool, d22: bool) -> Plant:
+    """A seeded random regular plant (full-rank D12, D21), optionally with D11, D22."""
+    rng = np.random.default_rng(seed)
+    n, nw, nz, nu, ny = 4, 3, 3, 1, 2
+    A = rng.standard_normal((n, n)) - 0.5 * np.eye(n)
+    D11 = 0.3 * rng.standard_normal((nz, nw)) if d11 else np.zeros((nz, nw))
+    return Plant.from_matrices(A, rng.standard_normal((n, nw)), rng.standard_normal((n, nu)),
+                               rng.standard_normal((nz, n)), rng.standard_normal((ny, n)), D11,
+                               rng.standard_normal((nz, nu)), rng.standard_normal((ny, nw)),
+                               0.5 * rng.standard_normal((ny, nu)) if d22 else None,
+                               name=f"random {seed}")
+
+
+@pytest.mark.parametrize("seed, d11, d22", [(15, False, False), (15, True, False),
+                                            (15, False, True), (16, True, True)])
+def test_random_regular_bound_below_the_hinfsyn_controller(seed, d11, d22):
+    """An independent implementation (slycot's hinfsyn through python-control) builds a
+    controller; L may not exceed its closed-loop norm (lmi_codesign.norms), nor our certified
+    U, and it lies within 1e-4 (relative) of U on these regular plants. (Seeds where hinfsyn
+    returns a controller; the sweep of benchmarks/bench_riccati_random.py: 100 plants, no
+    violation.)"""
+    pytest.importorskip("slycot")
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from bench_riccati_random import hinfsyn_norm
+
+    p = _random_regular(seed, d11, d22)
+    b = certified_bracket(p)
+    assert b.lower.mode == "riccati"
+    hs = hinfsyn_norm(p)
+    assert hs is not None
+    assert b.L <= hs and b.L <= b.U
+    assert b.U <= b.L * (1 + 1e-4)

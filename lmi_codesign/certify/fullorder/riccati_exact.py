@@ -85,7 +85,11 @@ AXIS_KINDS = ("X_axis", "Y_axis")
 
 
 #: Working precision (bits) of the eigenvalue enclosures of the axis kinds.
-AXIS_PREC = 256
+AXIS_PREC = 128
+#: The enclosure methods of python-flint's ``acb_mat.eig`` tried in turn (both certify
+#: isolated simple eigenvalues): van der Hoeven-Mourrain (measured 5-6 times faster on 80 x 80
+#: matrices: 0.9 s against 5.2 s at 128 bits), then Rump's (tighter).
+AXIS_ALGORITHMS = ("vdhoeven_mourrain", "rump")
 
 
 @dataclass(frozen=True)
@@ -230,16 +234,21 @@ def enclose(Ab: fmpq_mat, G: fmpq_mat, Q: fmpq_mat, s: SideProof) -> arb | None:
 def axis_eigenvalue(Ab: fmpq_mat, G: fmpq_mat, Q: fmpq_mat) -> bool:
     """True when ``H = [Ab, -G; -Q, -Ab^T]`` is proven to have an eigenvalue on the imaginary
     axis. The eigenvalues are enclosed in pairwise disjoint balls, each holding exactly one
-    (``acb_mat.eig``, Rump's method, which fails unless it isolates all ``2 n`` of them;
-    disjointness is re-checked here). ``H`` is real and Hamiltonian, so ``-conj(lambda)`` is an
+    (``acb_mat.eig`` for simple eigenvalues, :data:`AXIS_ALGORITHMS` in turn, each of which
+    fails unless it isolates all ``2 n`` of them; disjointness is re-checked here). ``H`` is real and Hamiltonian, so ``-conj(lambda)`` is an
     eigenvalue with ``lambda``; if the mirror image of ball ``i`` meets no other ball, the
     mirror of its eigenvalue lies in ball ``i`` itself and, the eigenvalue there being unique,
     equals it: its real part is 0. Call under
     :func:`lmi_codesign.certify.exact.working_precision`."""
-    H = exact._blocks([[Ab, -G], [-Q, -Ab.transpose()]])
-    try:
-        E = acb_mat(arb_mat(H)).eig(algorithm="rump")
-    except ValueError:          # not isolated at this precision: nothing proven
+    H = acb_mat(arb_mat(exact._blocks([[Ab, -G], [-Q, -Ab.transpose()]])))
+    E = None
+    for algorithm in AXIS_ALGORITHMS:
+        try:
+            E = H.eig(algorithm=algorithm)
+            break
+        except ValueError:      # not isolated by this method at this precision
+            continue
+    if E is None:
         return False
     m = len(E)
     if any(E[i].overlaps(E[j]) for i in range(m) for j in range(i + 1, m)):

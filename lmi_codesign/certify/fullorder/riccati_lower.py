@@ -45,6 +45,9 @@ BISECTION_RTOL = 1e-10
 MAX_DOUBLINGS = 60
 #: Stability margin of the float test, relative to ``max |A_ij|`` (as in :mod:`.central`).
 STABLE_RTOL = 1e-8
+#: Relative real part (of the largest eigenvalue modulus) below which a float Hamiltonian
+#: eigenvalue counts as on the axis, so that the exact axis check is worth running.
+AXIS_RTOL = 1e-6
 #: Relative size below which an eigenvalue of ``X`` counts as zero when the kind is chosen.
 INDEFINITE_RTOL = 1e-8
 
@@ -124,6 +127,15 @@ def _lyapunov(Ab, G, sol) -> rx.SideProof | None:
     return rx.SideProof(Xq, exact.fmpq_matrix(P), fmpq(1, 2), bound)
 
 
+def _looks_on_axis(d: dx.ExactData, side: str, g: fmpq) -> bool:
+    """Float test: the side's Hamiltonian has an eigenvalue within :data:`AXIS_RTOL` (relative
+    to its largest modulus) of the imaginary axis."""
+    Ab, G, Q = (_float(M) for M in rx.are_blocks(*_data(d, side), g))
+    ev = np.linalg.eigvals(np.block([[Ab, -G], [-Q, -Ab.T]]))
+    scale = max(1.0, float(np.abs(ev).max())) if ev.size else 1.0
+    return bool(ev.size and np.abs(ev.real).min() <= AXIS_RTOL * scale)
+
+
 def _kind(sides: dict):
     """The failing condition read off the float solutions, and its vector."""
     Xf, Yf = (_float(sides[k].X) for k in ("X", "Y"))
@@ -157,10 +169,14 @@ def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int, side: str | Non
         return None, None, None, "the Riccati weight is singular"
     missing = [k for k, v in sides.items() if v is None]
     if missing:
-        # no stabilizing solution: perhaps the Hamiltonian has an eigenvalue on the axis
-        kind = f"{missing[0]}_axis"
-        chk = rx.check_riccati(d, exact.to_fmpq(level), kind, {}, None, prec=prec)
-        return chk, kind, ({}, None), "ok" if chk.ok else "no stabilizing Riccati solution"
+        # no stabilizing solution: perhaps the Hamiltonian has an eigenvalue on the axis (the
+        # exact check only where the float spectrum shows one)
+        k = next((k for k in missing if _looks_on_axis(d, k, g)), None)
+        if k is None:
+            return None, None, None, "no stabilizing Riccati solution"
+        chk = rx.check_riccati(d, exact.to_fmpq(level), f"{k}_axis", {}, None, prec=prec)
+        return (chk, f"{k}_axis", ({}, None),
+                "ok" if chk.ok else "no stabilizing Riccati solution")
     if side is None:
         kind, vec = _kind(sides)
         if kind != "coupling":

@@ -26,14 +26,16 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import time  # noqa: E402
-import warnings  # noqa: E402
+
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_bracket import _hinfsyn_norm  # noqa: E402
 from lmi_codesign.certify.fullorder.bracket import certified_bracket  # noqa: E402
-from lmi_codesign.norms import hinf_norm  # noqa: E402
 from lmi_codesign.plants import Plant  # noqa: E402
-from lmi_codesign.systems import System  # noqa: E402
 
 
 def random_plant(seed: int, kind: str) -> Plant:
@@ -56,27 +58,9 @@ def random_plant(seed: int, kind: str) -> Plant:
 
 
 def hinfsyn_norm(plant: Plant) -> float | None:
-    """Closed-loop norm of python-control's ``hinfsyn`` controller (None if it fails)."""
-    try:
-        import control
-        P = plant.to_control()
-        order = list(plant.w) + list(plant.u)
-        outs = list(plant.z) + list(plant.y)
-        ss = control.ss(P.A, P.B[:, [P.input_labels.index(s) for s in order]],
-                        P.C[[P.output_labels.index(s) for s in outs]],
-                        P.D[[P.output_labels.index(s) for s in outs]][
-                            :, [P.input_labels.index(s) for s in order]])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            K, _, _, _ = control.hinfsyn(ss, len(plant.y), len(plant.u))
-        Ks = System(K.A, K.B, K.C, K.D, inputs=list(plant.y), outputs=list(plant.u),
-                    name="hinfsyn")
-        cl = plant.closed_loop(Ks)
-        if cl.A.size and np.linalg.eigvals(cl.A).real.max() >= 0:
-            return None
-        return float(hinf_norm(cl).value)
-    except Exception:  # noqa: BLE001 -- the reference failing is reported, not fatal
-        return None
+    """Closed-loop norm of python-control's ``hinfsyn`` controller (None if it fails), from
+    ``bench_bracket``'s CPU-limited child process."""
+    return _hinfsyn_norm(plant)[0]
 
 
 def main() -> None:

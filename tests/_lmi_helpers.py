@@ -77,3 +77,11 @@ def regular_random_plant() -> Plant:
     C2 = rng.standard_normal((1, n))
     return channel_plant(A, B1, B2, C1, C2, np.zeros((2, 2)), np.array([[0.0], [1.0]]),
                          np.array([[0.0, 1.0]]))
+
+
+def first_order_plant(a: float) -> Plant:
+    """``x' = a x + w1 + u``, ``z = [x; u]``, ``y = x + w2``: a first-order regular plant."""
+    return Plant.from_matrices(np.array([[a]]), np.array([[1.0, 0.0]]), np.array([[1.0]]),
+                               np.array([[1.0], [0.0]]), np.array([[1.0]]), np.zeros((2, 2)),
+                               np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), None,
+                               name=f"first-order a={a}")

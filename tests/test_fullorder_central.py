@@ -12,15 +12,8 @@ from lmi_codesign.certify.fullorder import central as ce
 from lmi_codesign.certify.fullorder.bracket import certified_bracket
 from lmi_codesign.certify.fullorder.controller import certified_upper, riccati_level, setup
 from lmi_codesign.certify.verify import verify_document
-from lmi_codesign.plants import Plant
 
-
-def _state_feedback_plant(a: float) -> Plant:
-    """``x' = a x + w + u``, ``z = [x; u]``, ``y = x + w2``: a first-order regular plant."""
-    return Plant.from_matrices(np.array([[a]]), np.array([[1.0, 0.0]]), np.array([[1.0]]),
-                               np.array([[1.0], [0.0]]), np.array([[1.0]]), np.zeros((2, 2)),
-                               np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), None,
-                               name=f"first-order a={a}")
+from _lmi_helpers import first_order_plant
 
 
 def test_normalization_gives_unit_d12_d21_and_keeps_the_level():
@@ -74,7 +67,7 @@ def test_first_order_plant_level_matches_the_scalar_riccati_solution():
     # x' = a x + w1 + u, z = (x, u), y = x + w2: by the level test the optimum solves
     # a scalar problem; the bisection must land on a level whose central controller certifies
     # within 1e-5 of it, and no level below the proven L passes
-    p = _state_feedback_plant(1.0)
+    p = first_order_plant(1.0)
     g = riccati_level(p)
     assert g is not None and g > 0
     b = certified_bracket(p)

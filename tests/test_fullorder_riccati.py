@@ -25,6 +25,8 @@ from lmi_codesign.certify.fullorder.verify import loads_fullorder, verify_fullor
 from lmi_codesign.certify.fullorder.verify_riccati import RICCATI_FORMAT
 from lmi_codesign.plants import Plant
 
+from _lmi_helpers import first_order_plant
+
 
 def _q(rows) -> fmpq_mat:
     rows = [list(r) for r in rows]
@@ -54,14 +56,6 @@ def test_axis_zero_of_the_control_channel_is_found():
     assert rx.no_axis_zeros(A, B, _q([[1]]), _q([[0]])) is False
 
 
-def _first_order(a: float) -> Plant:
-    """``x' = a x + w1 + u``, ``z = [x; u]``, ``y = x + w2``."""
-    return Plant.from_matrices(np.array([[a]]), np.array([[1.0, 0.0]]), np.array([[1.0]]),
-                               np.array([[1.0], [0.0]]), np.array([[1.0]]), np.zeros((2, 2)),
-                               np.array([[0.0], [1.0]]), np.array([[0.0, 1.0]]), None,
-                               name=f"first-order a={a}")
-
-
 def test_first_order_plant_bound_meets_the_analytic_optimum():
     """For the first-order plant both Riccati equations are
     ``2 a X + 1 - (1 - g^-2) X^2 = 0`` (Doyle, Glover, Khargonekar & Francis, IEEE TAC 34(8),
@@ -71,7 +65,7 @@ def test_first_order_plant_bound_meets_the_analytic_optimum():
     a = 1.0
     xg = (lambda g: (a + math.sqrt(a * a + 1 - g ** -2)) / (1 - g ** -2))
     g_opt = brentq(lambda g: xg(g) - g, 1.0001, 100.0, xtol=1e-14)
-    p = _first_order(a)
+    p = first_order_plant(a)
     r = certified_lower(p, target=riccati_level(p))
     assert r.mode == "riccati" and r.document is not None
     assert g_opt * (1 - 1e-5) <= r.level <= g_opt * (1 + 1e-9)

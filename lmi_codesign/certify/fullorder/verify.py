@@ -31,10 +31,9 @@ from flint import fmpq_mat
 
 from .. import exact
 from .. import format as fmt
-from ..verify_data import (Rejected, check_digest, get_field, lower_bound_claim_problems,
-                           plant_data, plant_digest)
+from ..verify_data import Rejected, check_digest, lower_bound_claim_problems, plant_digest
 from . import dual_exact as dx
-from .verify_common import FullOrderVerification, check_given_plant, exponent
+from .verify_common import FullOrderVerification, check_given_plant, read_members
 from .verify_riccati import RICCATI_FORMAT, verify_riccati_document
 
 __all__ = ["FULLORDER_FORMAT", "STATEMENT", "MODES", "FullOrderVerification",
@@ -59,29 +58,7 @@ def loads_fullorder(text: str, where: str = "certificate") -> dict[str, Any]:
 
 
 def _read(doc: dict[str, Any]) -> tuple[dict, float, dict, dict]:
-    if set(doc) != _MEMBERS:
-        raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
-                                        f"{sorted(_MEMBERS)}, found {sorted(doc)}")
-    claims = get_field(doc, "claims", "certificate")
-    if not isinstance(claims, dict) or set(claims) != _CLAIMS:
-        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(_CLAIMS)}")
-    gamma = fmt.decode_float(claims["gamma_lo_any_controller"], "claims.gamma_lo_any_controller")
-    plant = plant_data(doc)
-    if plant is None:
-        raise fmt.UnreadableCertificate("plant: a full-order certificate must hold its plant")
-    if not isinstance(claims["plant_digest"], str):
-        raise fmt.UnreadableCertificate("claims.plant_digest: expected a string of 64 hex "
-                                        f"digits, found {claims['plant_digest']!r}")
-    proof = get_field(doc, "proof", "certificate")
-    if not isinstance(proof, dict) or set(proof) != _PROOF:
-        raise fmt.UnreadableCertificate(f"proof: expected exactly {sorted(_PROOF)}")
-    n = plant["A"].shape[0]
-    e = proof["state_exponents"]
-    if not isinstance(e, list) or len(e) != n:
-        raise fmt.UnreadableCertificate(f"proof.state_exponents: expected {n} integers")
-    out = {"e": [exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
-           "a": exponent(proof["w_exponent"], "proof.w_exponent"),
-           "b": exponent(proof["z_exponent"], "proof.z_exponent")}
+    claims, gamma, plant, proof, out = read_members(doc, _MEMBERS, _CLAIMS, _PROOF)
     for k in ("N12", "N21", "Z1", "Z2", "Z12"):
         out[k] = fmt.decode_rational_matrix(proof[k], f"proof.{k}")
     return claims, gamma, plant, out

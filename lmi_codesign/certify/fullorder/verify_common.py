@@ -9,9 +9,10 @@ from typing import Any, Mapping
 
 from .. import format as fmt
 from ..limits.verify import plant_difference
-from ..verify_data import Rejected, plant_digest
+from ..verify_data import Rejected, get_field, plant_data, plant_digest
 
-__all__ = ["MAX_EXPONENT", "FullOrderVerification", "exponent", "check_given_plant"]
+__all__ = ["MAX_EXPONENT", "FullOrderVerification", "exponent", "check_given_plant",
+           "read_members"]
 
 #: Largest absolute power-of-two exponent a proof may use (keeps the exact data bounded).
 MAX_EXPONENT = 1000
@@ -57,3 +58,35 @@ def check_given_plant(plant: dict, given: Mapping[str, Any] | None,
         raise Rejected(f"the certificate is about another plant (sha256 "
                        f"{plant_digest(plant)[:16]}..., the file's {plant_digest(given)[:16]}"
                        f"...): {diff}")
+
+
+def read_members(doc: dict[str, Any], members: set, claim_keys: set, proof_keys: set
+                 ) -> tuple[dict, float, dict, dict, dict]:
+    """The parts both full-order formats share, read under the strict rules:
+    ``(claims, gamma, plant, proof, scaling)``, ``scaling`` the exponents ``e``, ``a``, ``b``
+    of the power-of-two scaling. ``UnreadableCertificate`` for any member that is missing,
+    extra or of the wrong type."""
+    if set(doc) != members:
+        raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
+                                        f"{sorted(members)}, found {sorted(doc)}")
+    claims = get_field(doc, "claims", "certificate")
+    if not isinstance(claims, dict) or set(claims) != claim_keys:
+        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(claim_keys)}")
+    gamma = fmt.decode_float(claims["gamma_lo_any_controller"], "claims.gamma_lo_any_controller")
+    plant = plant_data(doc)
+    if plant is None:
+        raise fmt.UnreadableCertificate("plant: a full-order certificate must hold its plant")
+    if not isinstance(claims["plant_digest"], str):
+        raise fmt.UnreadableCertificate("claims.plant_digest: expected a string of 64 hex "
+                                        f"digits, found {claims['plant_digest']!r}")
+    proof = get_field(doc, "proof", "certificate")
+    if not isinstance(proof, dict) or set(proof) != proof_keys:
+        raise fmt.UnreadableCertificate(f"proof: expected exactly {sorted(proof_keys)}")
+    n = plant["A"].shape[0]
+    e = proof["state_exponents"]
+    if not isinstance(e, list) or len(e) != n:
+        raise fmt.UnreadableCertificate(f"proof.state_exponents: expected {n} integers")
+    scaling = {"e": [exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
+               "a": exponent(proof["w_exponent"], "proof.w_exponent"),
+               "b": exponent(proof["z_exponent"], "proof.z_exponent")}
+    return claims, gamma, plant, proof, scaling

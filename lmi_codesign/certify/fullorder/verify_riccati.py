@@ -31,11 +31,10 @@ from typing import Any, Mapping
 
 from .. import exact
 from .. import format as fmt
-from ..verify_data import (Rejected, check_digest, get_field, lower_bound_claim_problems,
-                           plant_data, plant_digest)
+from ..verify_data import Rejected, check_digest, lower_bound_claim_problems, plant_digest
 from . import dual_exact as dx
 from . import riccati_exact as rx
-from .verify_common import FullOrderVerification, check_given_plant, exponent
+from .verify_common import FullOrderVerification, check_given_plant, read_members
 
 __all__ = ["RICCATI_FORMAT", "RICCATI_STATEMENT", "verify_riccati_document"]
 
@@ -73,30 +72,10 @@ def _side(d: Any, where: str) -> rx.SideProof | None:
 
 
 def _read(doc: dict[str, Any]):
-    if set(doc) != _MEMBERS:
-        raise fmt.UnreadableCertificate(f"certificate: expected exactly the members "
-                                        f"{sorted(_MEMBERS)}, found {sorted(doc)}")
-    claims = get_field(doc, "claims", "certificate")
-    if not isinstance(claims, dict) or set(claims) != _CLAIMS:
-        raise fmt.UnreadableCertificate(f"claims: expected exactly {sorted(_CLAIMS)}")
-    gamma = fmt.decode_float(claims["gamma_lo_any_controller"], "claims.gamma_lo_any_controller")
-    plant = plant_data(doc)
-    if plant is None:
-        raise fmt.UnreadableCertificate("plant: a full-order certificate must hold its plant")
-    proof = get_field(doc, "proof", "certificate")
-    if not isinstance(proof, dict) or set(proof) != _PROOF:
-        raise fmt.UnreadableCertificate(f"proof: expected exactly {sorted(_PROOF)}")
-    n = plant["A"].shape[0]
-    e = proof["state_exponents"]
-    if not isinstance(e, list) or len(e) != n:
-        raise fmt.UnreadableCertificate(f"proof.state_exponents: expected {n} integers")
-    out = {"e": [exponent(x, f"proof.state_exponents[{i}]") for i, x in enumerate(e)],
-           "a": exponent(proof["w_exponent"], "proof.w_exponent"),
-           "b": exponent(proof["z_exponent"], "proof.z_exponent"),
-           "sides": {k: s for k in ("X", "Y")
-                     if (s := _side(proof[k], f"proof.{k}")) is not None},
-           "vector": (None if proof["vector"] is None else
-                      fmt.decode_rational_matrix(proof["vector"], "proof.vector"))}
+    claims, gamma, plant, proof, out = read_members(doc, _MEMBERS, _CLAIMS, _PROOF)
+    out["sides"] = {k: s for k in ("X", "Y") if (s := _side(proof[k], f"proof.{k}")) is not None}
+    out["vector"] = (None if proof["vector"] is None else
+                     fmt.decode_rational_matrix(proof["vector"], "proof.vector"))
     return claims, gamma, plant, out
 
 

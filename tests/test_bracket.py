@@ -328,7 +328,7 @@ def test_the_verifier_imports_no_solver_or_search_code():
              (2, "limits.verify"): {"plant_difference"},
              (1, "verify_riccati"): {"RICCATI_FORMAT", "verify_riccati_document"},
              (1, "verify_common"): {"FullOrderVerification", "check_given_plant",
-                                     "read_members"}}
+                                     "read_members", "verdict"}}
     for name in ("verify.py", "dual_exact.py", "verify_riccati.py", "riccati_exact.py",
                  "verify_common.py"):
         for node in ast.walk(ast.parse((root / name).read_text())):

@@ -33,7 +33,7 @@ from .. import exact
 from .. import format as fmt
 from ..verify_data import Rejected, check_digest, lower_bound_claim_problems, plant_digest
 from . import dual_exact as dx
-from .verify_common import FullOrderVerification, check_given_plant, read_members
+from .verify_common import FullOrderVerification, check_given_plant, read_members, verdict
 from .verify_riccati import RICCATI_FORMAT, verify_riccati_document
 
 __all__ = ["FULLORDER_FORMAT", "STATEMENT", "MODES", "FullOrderVerification",
@@ -141,11 +141,8 @@ def verify_fullorder_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_
     except Rejected as exc:
         ok, msg = False, str(exc)
     else:
-        name = doc["plant"].get("name", "") if isinstance(doc["plant"], dict) else ""
-        ok, msg = True, (f"verified: plant {name or '(unnamed)'} [sha256 "
-                         f"{claims['plant_digest'][:16]}...]: every stabilizing controller of "
-                         f"any order has ||T_zw||_inf >= {gamma!r} ({mode} elimination "
-                         f"conditions; the multipliers rule out levels up to {ratio})")
+        ok, msg = True, verdict(doc, claims, gamma, f"{mode} elimination conditions; the "
+                                f"multipliers rule out levels up to {ratio}")
     return FullOrderVerification(ok, msg, tuple(checks), gamma, mode, time.perf_counter() - t0)
 
 

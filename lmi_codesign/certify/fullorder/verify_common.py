@@ -12,7 +12,7 @@ from ..limits.verify import plant_difference
 from ..verify_data import Rejected, get_field, plant_data, plant_digest
 
 __all__ = ["MAX_EXPONENT", "FullOrderVerification", "exponent", "check_given_plant",
-           "read_members"]
+           "read_members", "verdict"]
 
 #: Largest absolute power-of-two exponent a proof may use (keeps the exact data bounded).
 MAX_EXPONENT = 1000
@@ -90,3 +90,10 @@ def read_members(doc: dict[str, Any], members: set, claim_keys: set, proof_keys:
                "a": exponent(proof["w_exponent"], "proof.w_exponent"),
                "b": exponent(proof["z_exponent"], "proof.z_exponent")}
     return claims, gamma, plant, proof, scaling
+
+
+def verdict(doc: dict[str, Any], claims: dict, gamma: float, how: str) -> str:
+    """The sentence of a verified full-order certificate (``how``: the proof, in words)."""
+    name = doc["plant"].get("name", "") if isinstance(doc["plant"], dict) else ""
+    return (f"verified: plant {name or '(unnamed)'} [sha256 {claims['plant_digest'][:16]}...]: "
+            f"every stabilizing controller of any order has ||T_zw||_inf >= {gamma!r} ({how})")

@@ -34,7 +34,7 @@ from .. import format as fmt
 from ..verify_data import Rejected, check_digest, lower_bound_claim_problems, plant_digest
 from . import dual_exact as dx
 from . import riccati_exact as rx
-from .verify_common import FullOrderVerification, check_given_plant, read_members
+from .verify_common import FullOrderVerification, check_given_plant, read_members, verdict
 
 __all__ = ["RICCATI_FORMAT", "RICCATI_STATEMENT", "verify_riccati_document"]
 
@@ -134,10 +134,7 @@ def verify_riccati_document(doc: dict[str, Any], *, prec: int = exact.DEFAULT_PR
     except Rejected as exc:
         ok, msg = False, str(exc)
     else:
-        name = doc["plant"].get("name", "") if isinstance(doc["plant"], dict) else ""
-        ok, msg = True, (f"verified: plant {name or '(unnamed)'} [sha256 "
-                         f"{claims['plant_digest'][:16]}...]: every stabilizing controller of "
-                         f"any order has ||T_zw||_inf >= {gamma!r} (Riccati characterization: "
-                         f"{claims['kind']} condition fails)")
+        ok, msg = True, verdict(doc, claims, gamma, f"Riccati characterization: "
+                                f"{claims['kind']} condition fails")
     return FullOrderVerification(ok, msg, tuple(checks), gamma, "riccati",
                                  time.perf_counter() - t0)

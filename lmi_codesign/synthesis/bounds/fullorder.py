@@ -308,7 +308,8 @@ def _lmis(data, R, S, gamma, N12, N21):
 PROBLEMS = ("full", "R", "S")
 
 
-def _solve(data, solver: str, margin: float, time_limit: float | None, which: str = "full"):
+def _solve(data, solver: str, margin: float, time_limit: float | None, which: str = "full",
+           direct: bool = True):
     """``min gamma``; returns ``(gamma, dual_value, status, R, S)`` (None values on failure).
 
     ``which`` is one of :data:`PROBLEMS`. ``dual_value`` is the Lagrangian at ``R = S = 0,
@@ -319,7 +320,7 @@ def _solve(data, solver: str, margin: float, time_limit: float | None, which: st
     A = data[0]
     n = A.shape[0]
     N12, N21 = ga_data(data)
-    if str(solver).upper() == "CLARABEL":
+    if direct and str(solver).upper() == "CLARABEL":
         # the same problem in Clarabel's conic form, without cvxpy (._conic)
         return solve_clarabel(data, margin, time_limit, which, _lmis, N12, N21)
     import cvxpy as cp
@@ -370,16 +371,35 @@ def _attained(data, R, S, gamma, which: str = "full") -> bool:
     return ok and lam3 > -PSD_CHECK_TOL * scale3
 
 
-def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit):
+def _bound(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit,
+           direct: bool = True):
     """One LMI problem on two differently scaled realizations, with the trust checks.
 
     Returns ``(value or None, reasons, details)``: ``value`` is the smallest primal/dual value
-    rounded down by ``rtol``; ``reasons`` lists the failed checks (empty: trustworthy).
+    rounded down by ``rtol``; ``reasons`` lists the failed checks (empty: trustworthy). With
+    Clarabel the problem is first solved in its conic form directly (``direct``); where that
+    result fails a check, the cvxpy formulation is solved as well and its result is kept when
+    it passes them all (COMPleib AC8 and HE5: the direct form's point fails the float LMI
+    check or its second scaling ends inaccurate, the cvxpy one passes, as before the direct
+    form existed).
     """
+    out = _bound_once(raw, which, solver=solver, rtol=rtol, agree_rtol=agree_rtol,
+                      margin=margin, time_limit=time_limit, direct=direct)
+    if out[1] and direct and str(solver).upper() == "CLARABEL":
+        alt = _bound_once(raw, which, solver=solver, rtol=rtol, agree_rtol=agree_rtol,
+                          margin=margin, time_limit=time_limit, direct=False)
+        if not alt[1]:
+            return alt
+    return out
+
+
+def _bound_once(raw, which: str, *, solver, rtol, agree_rtol, margin, time_limit,
+                direct: bool):
+    """:func:`_bound` with one formulation."""
     solves = []  # (mode, scale c, gamma, dual, status, R, S, data)
     for mode in ("full", "states", "raw"):
         data, c = _scale(raw, mode)
-        g, d, st, R, S = _solve(data, solver, margin, time_limit, which)
+        g, d, st, R, S = _solve(data, solver, margin, time_limit, which, direct)
         solves.append((mode, c, g, d, st, R, S, data))
         if sum(1 for x in solves if x[2] is not None) == 2:
             break

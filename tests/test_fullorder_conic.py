@@ -54,3 +54,14 @@ def test_ac15_as_with_the_cvxpy_form():
     b = fo.gamma_full(compleib.load("AC15"))
     assert b.trustworthy, b.reason
     assert b.gamma == pytest.approx(14.855467431964145, rel=1e-6)
+
+
+@pytest.mark.parametrize("name, value", [("AC8", 1.61666), ("HE5", 1.76526)])
+def test_regular_plants_stay_trusted(name, value):
+    """AC8 and HE5 (regular): gamma_full was trusted through cvxpy (1.61666 and 1.76526,
+    benchmarks/results/limits.md of stop 29); the direct form alone fails a trust check there
+    (the float LMI check on AC8, an inaccurate second scaling on HE5), so the cvxpy form is
+    solved as well, and the value is trusted as before (rel 1e-5)."""
+    b = fo.gamma_full(compleib.load(name))
+    assert b.trustworthy, b.reason
+    assert b.gamma == pytest.approx(value, rel=1e-5)

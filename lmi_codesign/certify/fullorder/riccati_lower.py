@@ -1,18 +1,22 @@
-"""Search for a Riccati full-order lower bound of a regular plant (a search aid: the claim
-rests on :mod:`.riccati_exact`, checked by the verifier).
+"""Search for a Riccati full-order lower bound (a search aid: the claim rests on
+:mod:`.riccati_exact`, checked by the verifier).
 
-Below the float Riccati optimum ``g_r`` (:func:`.controller.riccati_level`) one of the
-necessary conditions of the Glover-Doyle theorem fails; at the levels ``g_r (1 - eps)``,
-``eps`` in :data:`STEPS` (largest level first), the float stabilizing solutions are computed,
-refined by Newton steps on their *exact* residual, and the failing condition is read off:
-``X`` or ``Y`` indefinite, else the coupling ``rho(X Y) >= g^2`` with ``w = Y v``, ``v`` the
-top eigenvector of ``X Y`` (for which the Rayleigh quotient of :mod:`.riccati_exact` equals the
-top eigenvalue). The Lyapunov matrix of each enclosure solves ``A0^T P + P A0 = -I`` in floats,
-with ``kappa = 1/2`` and ``bound`` the next power of two above ``lambda_max(P)``. The first
-level whose exact check passes is returned. This is where the Farkas route of :mod:`.dual` can
-stall: a stable invariant zero whose minimal polynomial also has unstable roots makes every
-coupled multiplier singular on an irrational subspace (COMPleib HE5), and the Riccati solutions
-``X, Y`` are merely semidefinite there, which costs the enclosure nothing.
+Below the float Riccati optimum ``g_r`` (:func:`.controller.riccati_level`) of a regular plant
+one of the necessary conditions of the Glover-Doyle theorem fails; on a singular plant with
+``D11 = 0``, below one side's float optimum (:func:`one_sided_level`), that side's condition
+fails. At the levels ``g_r (1 - eps)``, ``eps`` in :data:`STEPS` (largest level first, then
+:data:`REFINE_STEPS` geometric bisection steps), the float stabilizing solutions are computed,
+refined by Newton steps on their *exact* residual (the corrections summed exactly), and the
+failing condition is read off: ``X`` or ``Y`` indefinite, else the coupling
+``rho(X Y) >= g^2`` with ``w = Y v``, ``v`` the top eigenvector of ``X Y`` (for which the
+Rayleigh quotient of :mod:`.riccati_exact` equals the top eigenvalue); where a side has no
+stabilizing solution and its float Hamiltonian spectrum touches the axis, the axis kind. The
+Lyapunov matrix of each enclosure solves ``A0^T P + P A0 = -I`` in floats, with
+``kappa = 1/2`` and ``bound`` the power of two above ``2 lambda_max(P)``. This is where the
+Farkas route of :mod:`.dual` can stall: a stable invariant zero whose minimal polynomial also
+has unstable roots makes every coupled multiplier singular on an irrational subspace (COMPleib
+HE5), while the Riccati solutions ``X, Y`` are merely semidefinite there, which costs the
+enclosure nothing.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from . import dual_exact as dx
 from . import riccati_exact as rx
 from .dual import pow2_scaling
 
-__all__ = ["RiccatiLower", "riccati_lower_bound", "STEPS"]
+__all__ = ["RiccatiLower", "riccati_lower_bound", "one_sided_level", "STEPS"]
 
 #: Relative steps below the float Riccati optimum, tried in order (largest level first).
 STEPS = (1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1)

@@ -101,25 +101,38 @@ class Bracket:
         return None if self.upper is None else self.upper.certificate
 
 
+def _at_level(plant: Plant, level: float, solver: str, time_limit, data: tuple, *,
+              first: bool) -> tuple[FullOrderUpper | None, FullOrderUpper]:
+    """The routes of :data:`UPPER_ROUTES` at ``level`` in order (stopping at the first that
+    certifies when ``first``): ``(smallest certified result or None, last attempt)``."""
+    best = last = None
+    for route in UPPER_ROUTES:
+        last = certified_upper(plant, level, solver=solver, time_limit=time_limit, route=route,
+                               data=data)
+        if last.gamma_hi is not None:
+            if best is None or last.gamma_hi < best.gamma_hi:
+                best = last
+            if first:
+                break
+    return best, last
+
+
 def _best_upper(plant: Plant, base: float, solver: str, time_limit, data: tuple
                 ) -> FullOrderUpper:
     """The smallest certified norm over the levels ``base (1 + r)`` below the best so far; at
     each level the routes of :data:`UPPER_ROUTES` in order, the next one only where the
     previous one certified nothing at that level; when none certifies, the ladder
-    :data:`LADDER_FACTOR`, :data:`LADDER_STEPS` up to :data:`LADDER_AFTER` rungs past the first
-    certified one (and below the best norm so far), keeping the smallest norm."""
-    best, last = None, None
+    :data:`LADDER_FACTOR`, :data:`LADDER_STEPS` (every route at each rung) up to
+    :data:`LADDER_AFTER` rungs past the first certified one (and below the best norm so far),
+    keeping the smallest norm."""
+    best = last = None
     for step in UPPER_STEPS:
         level = base * (1 + step)
         if best is not None and level >= best.gamma_hi:
             break
-        for route in UPPER_ROUTES:
-            last = certified_upper(plant, level, solver=solver, time_limit=time_limit,
-                                   route=route, data=data)
-            if last.gamma_hi is not None:
-                if best is None or last.gamma_hi < best.gamma_hi:
-                    best = last
-                break
+        got, last = _at_level(plant, level, solver, time_limit, data, first=True)
+        if got is not None and (best is None or got.gamma_hi < best.gamma_hi):
+            best = got
     if best is None:
         found = None
         for k in range(1, LADDER_STEPS + 1):
@@ -128,11 +141,9 @@ def _best_upper(plant: Plant, base: float, solver: str, time_limit, data: tuple
             level = base * LADDER_FACTOR ** k
             if best is not None and level >= best.gamma_hi:
                 break
-            for route in UPPER_ROUTES:
-                last = certified_upper(plant, level, solver=solver, time_limit=time_limit,
-                                       route=route, data=data)
-                if last.gamma_hi is not None and (best is None or last.gamma_hi < best.gamma_hi):
-                    best, found = last, k if found is None else found
+            got, last = _at_level(plant, level, solver, time_limit, data, first=False)
+            if got is not None and (best is None or got.gamma_hi < best.gamma_hi):
+                best, found = got, k if found is None else found
     return best if best is not None else last
 
 

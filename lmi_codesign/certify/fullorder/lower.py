@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from flint import fmpq_mat
 
 from ...errors import CertificationError
@@ -122,7 +123,8 @@ def _riccati_document(pb: dict, r: RiccatiLower) -> dict[str, Any]:
     def side(k: str):
         s = r.sides.get(k)
         return None if s is None else {
-            "solution": fmt.encode_rational_matrix(s.X), "lyapunov": fmt.encode_rational_matrix(s.P),
+            "solution": fmt.encode_rational_matrix(s.X),
+            "lyapunov": fmt.encode_rational_matrix(s.P),
             **{m: fmt.encode_rational_matrix(fmpq_mat(1, 1, [getattr(s, m)]))
                for m in ("kappa", "bound")}}
 
@@ -145,13 +147,12 @@ def _issued(doc: dict):
     return fv.verify_fullorder_document(fv.loads_fullorder(json.dumps(doc)))
 
 
-def _riccati(pb: dict, target: float | None):
+def _riccati(pb: dict, target: float | None, floor: float | None):
     """The best verified Riccati bound: both sides at the float optimum ``target`` of a regular
     plant, else each side alone where ``D11 = 0`` and that side is regular (the
     full-information or full-control bound); ``(RiccatiLower, document, verification)``, the
-    last two None when nothing was verified."""
-    import numpy as np
-
+    last two None when nothing was verified or the level is not above ``floor`` (then no
+    document is issued at all)."""
     if target is not None:
         runs = [riccati_lower_bound(pb, target)]
     elif not np.any(np.asarray(pb["D11"], float)):
@@ -161,6 +162,8 @@ def _riccati(pb: dict, target: float | None):
     best = max((r for r in runs if r.level is not None), key=lambda r: r.level, default=None)
     if best is None:
         return runs[0], None, None
+    if floor is not None and not best.level > floor:
+        return best, None, None     # a level at or below the floor is not worth a certificate
     doc = _riccati_document(pb, best)
     ver = _issued(doc)
     return (best, doc, ver) if ver.verified else (best, None, ver)
@@ -183,9 +186,7 @@ def certified_lower(plant: Plant, *, solver: str = "CLARABEL",
     """
     t0 = time.process_time()
     pb = plant_blocks(plant)
-    ric, rdoc, rver = _riccati(pb, target) if riccati else (None, None, None)
-    if rdoc is not None and floor is not None and not ric.level > floor:
-        rdoc = None          # a level at or below the floor is not worth a certificate
+    ric, rdoc, rver = _riccati(pb, target, floor) if riccati else (None, None, None)
     if rdoc is not None and target is not None and ric.level >= target * (1.0 - RICCATI_ENOUGH):
         return FullOrderLower(ric.level, rdoc, None, rver, time.process_time() - t0, ric)
     if rdoc is not None:

@@ -76,7 +76,7 @@ from .. import exact
 from . import dual_exact as dx
 
 __all__ = ["KINDS", "SideProof", "are_blocks", "no_axis_zeros", "enclose", "RiccatiCheck",
-           "check_riccati"]
+           "applies", "check_riccati", "check_condition"]
 
 #: The kinds of proof: the condition shown to fail (module docstring).
 KINDS = ("coupling", "X_indefinite", "Y_indefinite", "X_axis", "Y_axis")
@@ -192,6 +192,8 @@ def no_axis_zeros(A, B, C, D) -> bool:
 
 
 def _frobenius_upper(M: fmpq_mat) -> arb:
+    """A ball holding the Frobenius norm of ``M`` (its upper end bounds the spectral norm;
+    for a column it is the Euclidean norm)."""
     total = fmpq(0)
     for i in range(M.nrows()):
         for j in range(M.ncols()):
@@ -260,10 +262,6 @@ def axis_eigenvalue(Ab: fmpq_mat, G: fmpq_mat, Q: fmpq_mat) -> bool:
     return False
 
 
-def _norm(v: fmpq_mat) -> arb:
-    return _frobenius_upper(v)
-
-
 def _quad(v: fmpq_mat, M: fmpq_mat, u: fmpq_mat) -> fmpq:
     return (v.transpose() * M * u)[0, 0]
 
@@ -274,9 +272,9 @@ def coupling_fails(X0: fmpq_mat, rx: arb, Y0: fmpq_mat, ry: arb, w: fmpq_mat, le
     (module docstring): with ``a = X w = a0 + d``, ``||d|| <= rx ||w||``."""
     a0 = X0 * w
     ya0 = Y0 * a0
-    nw, na = _norm(w), _norm(a0)
+    nw, na = _frobenius_upper(w), _frobenius_upper(a0)
     dlt = rx * nw
-    num = (arb((a0.transpose() * ya0)[0, 0]) - 2 * dlt * _norm(ya0)
+    num = (arb((a0.transpose() * ya0)[0, 0]) - 2 * dlt * _frobenius_upper(ya0)
            - dlt * dlt * _frobenius_upper(Y0) - ry * (na + dlt) ** 2)
     wa = arb((w.transpose() * a0)[0, 0])
     return bool(wa - nw * dlt > 0 and num - arb(level * level) * (wa + nw * dlt) > 0)
@@ -333,12 +331,9 @@ def applies(d: dx.ExactData, kind: str) -> tuple[bool, bool]:
     return rank[other], rank[other] and zeros[other]()
 
 
-def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, SideProof],
-                  vector: fmpq_mat | None, prec: int = exact.DEFAULT_PREC) -> RiccatiCheck:
-    """Check a Riccati certificate at the *original* level ``level`` (module docstring; the
-    scaled level is ``level * d.factor``). ``sides``: ``"X"`` and/or ``"Y"``, as ``kind``
-    needs (none for the axis kinds); ``vector``: ``w`` (coupling) or ``v`` (indefinite), a
-    column, None for the axis kinds. ``ValueError`` for data that do not fit the plant."""
+def _validate(d: dx.ExactData, kind: str, sides: Mapping[str, SideProof],
+              vector: fmpq_mat | None) -> tuple[str, ...]:
+    """The sides ``kind`` needs, after checking that the data fit it (``ValueError``)."""
     if kind not in KINDS:
         raise ValueError(f"expected a kind in {list(KINDS)}, found {kind!r}")
     need = ("X", "Y") if kind == "coupling" else (() if kind in AXIS_KINDS else (kind[0],))
@@ -353,19 +348,38 @@ def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, S
             raise ValueError(f"kind {kind!r} takes no vector")
     elif vector is None or vector.nrows() != n or vector.ncols() != 1:
         raise ValueError(f"expected a {n} x 1 vector")
-    g = level * d.factor
-    yd = dual_side(d)
+    return need
+
+
+def check_riccati(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, SideProof],
+                  vector: fmpq_mat | None, prec: int = exact.DEFAULT_PREC) -> RiccatiCheck:
+    """Check a Riccati certificate at the *original* level ``level`` (module docstring; the
+    scaled level is ``level * d.factor``): :func:`applies`, then :func:`check_condition`.
+    ``sides``: ``"X"`` and/or ``"Y"``, as ``kind`` needs (none for the axis kinds);
+    ``vector``: ``w`` (coupling) or ``v`` (indefinite), a column, None for the axis kinds.
+    ``ValueError`` for data that do not fit the plant."""
+    _validate(d, kind, sides, vector)
     regular, axis = applies(d, kind)
     if not regular:
         return RiccatiCheck(False, False, False, False)
     if not axis:
         return RiccatiCheck(True, False, False, False)
-    data = {"X": (d.A, d.B1, d.B2, d.C1, d.D11, d.D12), "Y": yd}
-    radii = {}
+    return check_condition(d, level, kind, sides, vector, prec)
+
+
+def check_condition(d: dx.ExactData, level: fmpq, kind: str, sides: Mapping[str, SideProof],
+                    vector: fmpq_mat | None, prec: int = exact.DEFAULT_PREC) -> RiccatiCheck:
+    """The level-dependent part of :func:`check_riccati`: the enclosures and the failing
+    condition, for a plant on which :func:`applies` holds for ``kind`` (not checked here; a
+    search that already knows it calls this at each level)."""
+    need = _validate(d, kind, sides, vector)
+    g = level * d.factor
+    data = {"X": (d.A, d.B1, d.B2, d.C1, d.D11, d.D12), "Y": dual_side(d)}
     if kind in AXIS_KINDS:
         with exact.working_precision(max(prec, AXIS_PREC)):
             fails = axis_eigenvalue(*are_blocks(*data[kind[0]], g))
         return RiccatiCheck(True, True, True, bool(fails))
+    radii = {}
     with exact.working_precision(prec):
         for side in need:
             r = enclose(*are_blocks(*data[side], g), sides[side])

@@ -152,20 +152,13 @@ def _kind(sides: dict):
     return "coupling", Yf @ v
 
 
-def _largest_float_below(q: fmpq) -> float:
-    f = float(q.p) / float(q.q)
-    while exact.to_fmpq(f) > q:
-        f = math.nextafter(f, -math.inf)
-    return f
-
-
 def _data(d: dx.ExactData, side: str) -> tuple:
     return (d.A, d.B1, d.B2, d.C1, d.D11, d.D12) if side == "X" else rx.dual_side(d)
 
 
-def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int, side: str | None = None):
+def _attempt(d: dx.ExactData, level: float, prec: int, side: str | None, cache: dict):
     """The check at ``level``: both sides (the kind read off the solutions), or only ``side``
-    (``"X"``/``"Y"``: its indefinite kind)."""
+    (``"X"``/``"Y"``: its indefinite kind); ``(check, kind, (sides, vector), why)``."""
     g = exact.to_fmpq(level) * d.factor
     try:
         sides = {k: _side(_data(d, k), g) for k in ((side,) if side else ("X", "Y"))}
@@ -178,7 +171,7 @@ def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int, side: str | Non
         k = next((k for k in missing if _looks_on_axis(d, k, g)), None)
         if k is None:
             return None, None, None, "no stabilizing Riccati solution"
-        chk = rx.check_riccati(d, exact.to_fmpq(level), f"{k}_axis", {}, None, prec=prec)
+        chk = _check(d, level, f"{k}_axis", {}, None, prec, cache)
         return (chk, f"{k}_axis", ({}, None),
                 "ok" if chk.ok else "no stabilizing Riccati solution")
     if side is None:
@@ -188,8 +181,21 @@ def _attempt(pb: dict, d: dx.ExactData, level: float, prec: int, side: str | Non
     else:
         kind, vec = f"{side}_indefinite", np.linalg.eigh(_float(sides[side].X))[1][:, :1]
     v = exact.fmpq_matrix(vec)
-    chk = rx.check_riccati(d, exact.to_fmpq(level), kind, sides, v, prec=prec)
+    chk = _check(d, level, kind, sides, v, prec, cache)
     return chk, kind, (sides, v), "ok" if chk.ok else _why(chk)
+
+
+def _check(d: dx.ExactData, level: float, kind: str, sides: dict, vector, prec: int,
+           cache: dict) -> rx.RiccatiCheck:
+    """:func:`.riccati_exact.check_riccati`, with its level-free part
+    (:func:`.riccati_exact.applies`: exact zero dynamics, up to 3 s on COMPleib CM1) computed
+    once per kind in ``cache``."""
+    if kind not in cache:
+        cache[kind] = rx.applies(d, kind)
+    regular, axis = cache[kind]
+    if not (regular and axis):
+        return rx.RiccatiCheck(regular, regular and axis, False, False)
+    return rx.check_condition(d, exact.to_fmpq(level), kind, sides, vector, prec=prec)
 
 
 def _why(chk: rx.RiccatiCheck) -> str:
@@ -211,23 +217,24 @@ def riccati_lower_bound(pb: dict, target: float | None, *, prec: int = exact.DEF
     (:func:`one_sided_level`; ``target`` is then ignored)."""
     scaling = pow2_scaling(pb)
     d = dx.scaled_data(pb, *scaling)
-    why = "no step tried"
+    ranks = {"X": d.D12.rank() == d.D12.ncols(), "Y": d.D21.rank() == d.D21.nrows()}
+    if not all(ranks[k] for k in ((side,) if side else ("X", "Y"))):
+        return RiccatiLower(None, None, scaling, {}, None,
+                            reason="D12 or D21 is rank deficient")
     if side is not None:
         g1 = one_sided_level(d, side)
         target = None if g1 is None else g1 / float(d.factor)
     if target is None or not (target > 0 and math.isfinite(target)):
         return RiccatiLower(None, None, scaling, {}, None, reason="no Riccati optimum")
-    ranks = {"X": d.D12.rank() == d.D12.ncols(), "Y": d.D21.rank() == d.D21.nrows()}
-    if not all(ranks[k] for k in ((side,) if side else ("X", "Y"))):
-        return RiccatiLower(None, None, scaling, {}, None,
-                            reason="D12 or D21 is rank deficient")
-    best, failed = None, None
+    cache: dict = {}          # kind -> rx.applies(d, kind), level-free
+    attempt = (lambda eps: _try(d, scaling, target, eps, prec, side, cache))
+    best, failed, why = None, None, "no step tried"
     for eps in steps:
-        got, why = _try(pb, d, target, eps, prec, side)
-        if got is not None:
-            best = got
+        best, why = attempt(eps)
+        if best is not None:
             break
-        if why.startswith(("the theorem's rank", "an invariant zero")):
+        if cache and not any(all(v) for v in cache.values()):
+            # the theorem applies to none of the kinds met so far: no level can be proven
             return RiccatiLower(None, None, scaling, {}, None, reason=why)
         failed = eps
     if best is None:
@@ -235,7 +242,7 @@ def riccati_lower_bound(pb: dict, target: float | None, *, prec: int = exact.DEF
     lo, hi = failed, best.step
     for _ in range(REFINE_STEPS if lo is not None else 0):
         mid = math.sqrt(lo * hi)
-        got, _ = _try(pb, d, target, mid, prec, side)
+        got, _ = attempt(mid)
         if got is not None:
             best, hi = got, mid
         else:
@@ -243,14 +250,14 @@ def riccati_lower_bound(pb: dict, target: float | None, *, prec: int = exact.DEF
     return best
 
 
-def _try(pb, d, target: float, eps: float, prec: int, side: str | None = None):
+def _try(d: dx.ExactData, scaling: tuple, target: float, eps: float, prec: int,
+         side: str | None, cache: dict):
     """``(RiccatiLower, "ok")`` at ``target (1 - eps)`` when proven, else ``(None, why)``."""
-    level = _largest_float_below(exact.to_fmpq(target * (1.0 - eps)))
-    chk, kind, proof, why = _attempt(pb, d, level, prec, side)
+    level = target * (1.0 - eps)          # a float: the level is its exact value
+    chk, kind, proof, why = _attempt(d, level, prec, side, cache)
     if chk is None or not chk.ok:
         return None, why
-    return RiccatiLower(level, kind, pow2_scaling(pb), proof[0], proof[1], chk.radii, "ok",
-                        eps), why
+    return RiccatiLower(level, kind, scaling, proof[0], proof[1], chk.radii, "ok", eps), why
 
 
 def _side_passes(d: dx.ExactData, side: str, g: float) -> bool:
